@@ -1,0 +1,4 @@
+"""`python -m ltlcraft`: the same entry point as the console script."""
+from ltlcraft.cli import main
+
+raise SystemExit(main())

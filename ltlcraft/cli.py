@@ -1,0 +1,57 @@
+"""argparse front end: one subcommand per module in `ltlcraft.commands`.
+
+Exit codes follow Spot: 0 success, 1 negative verdict (no plan, violated trace), 2 bad input.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from ltlcraft import __version__
+from ltlcraft.errors import LtlcraftError
+
+# Each name is a module `ltlcraft.commands.<name>` exposing `register(subparsers)`, which adds its
+# parser and sets `func(args) -> int` as the default.
+COMMANDS: tuple[str, ...] = ("eval",)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The full parser; kept separate so tests and docs can inspect it."""
+    parser = argparse.ArgumentParser(
+        prog="ltlcraft",
+        description="LTL missions for two robots carrying one object: "
+        "translate formulas, compile plans, co-simulate, verify traces.",
+        epilog="Exit codes: 0 success, 1 negative result (no plan / trace violates its goal), 2 bad input.",
+    )
+    parser.add_argument("--version", action="version", version=f"ltlcraft {__version__}")
+    parser.add_argument("--debug", action="store_true", help="show a traceback on errors")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in COMMANDS:
+        importlib.import_module(f"ltlcraft.commands.{name.replace('-', '_')}").register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Parse `argv`, run the subcommand, and map user errors to exit code 2 (1 for negative results)."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help(sys.stderr)
+        return 2
+    try:
+        return int(args.func(args))
+    except LtlcraftError as err:
+        if args.debug:
+            raise
+        print(f"ltlcraft {args.command}: {err}", file=sys.stderr)
+        return int(getattr(err, "exit_code", 2))
+    except KeyboardInterrupt:
+        print("ltlcraft: interrupted", file=sys.stderr)
+        return 130
+
+
+def entrypoint() -> None:
+    """Console-script target."""
+    raise SystemExit(main())

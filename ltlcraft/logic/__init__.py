@@ -1,0 +1,1 @@
+"""Pure temporal logic: formulas, parsing, semantics, automata. Knows nothing of robots."""

@@ -1,0 +1,1 @@
+"""The robots' world as data: mission specs, the product with the workspace, plans."""

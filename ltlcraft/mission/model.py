@@ -1,0 +1,175 @@
+"""The mission as frozen data: workspace, regions, object, agents, protocol and run settings.
+
+Defaults are the values of `shared/sim-notes.md`; `spec.py` fills these from YAML.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True, slots=True)
+class Region:
+    """An area of interest B_r(c): a disc of `radius` metres around `center`."""
+
+    name: str
+    center: tuple[float, float]
+    radius: float
+
+    def contains(self, x: float, y: float) -> bool:
+        return math.hypot(x - self.center[0], y - self.center[1]) <= self.radius
+
+
+@dataclass(frozen=True, slots=True)
+class Workspace:
+    """The arena: an axis-aligned box `[xmin, ymin], [xmax, ymax]` in metres."""
+
+    bounds: tuple[tuple[float, float], tuple[float, float]] = ((0.0, 0.0), (4.0, 4.0))
+
+    @property
+    def diameter(self) -> float:
+        (x0, y0), (x1, y1) = self.bounds
+        return math.hypot(x1 - x0, y1 - y0)
+
+
+@dataclass(frozen=True, slots=True)
+class ObjectParams:
+    """The carried object: rest length L0 (m), stiffness k_s (N/m), force bound F̄ (N), torsion k_θ
+    (N·m/rad) and the cubic torque coefficient κ: F = F̄ tanh(k_s (L0-L)/F̄), T = k_θ φ (1 + κ φ²)."""
+
+    length: float = 1.0
+    stiffness: float = 250.0
+    max_force: float = 30.0
+    torsion: float = 2.0
+    kappa: float = 0.5
+
+
+@dataclass(frozen=True, slots=True)
+class Agent:
+    """One robot: start pose (x, y, θ), whether it leads first, its labelling L_i (region -> the
+    services it can provide there) and its LTL goal over those services."""
+
+    name: str
+    start: tuple[float, float, float]
+    leader: bool
+    services: tuple[tuple[str, tuple[str, ...]], ...]
+    goal: str
+
+    @property
+    def labelling(self) -> dict[str, tuple[str, ...]]:
+        return dict(self.services)
+
+    @property
+    def service_names(self) -> frozenset[str]:
+        return frozenset(s for _, ss in self.services for s in ss)
+
+
+@dataclass(frozen=True, slots=True)
+class Protocol:
+    """Constants agreed before start, the only shared knowledge: spin frequency f_syn (Hz), spin
+    duration t_syn (s), and the racing weights W1 (s/m) and W2 (s) of eq. (10)."""
+
+    f_syn: float = 1.0
+    t_syn: float = 3.0
+    w1: float = 2.0
+    w2: float = 2.4
+
+
+@dataclass(frozen=True, slots=True)
+class Planner:
+    """Planner objective: prefix_cost + suffix_weight * suffix_cost."""
+
+    suffix_weight: float = 10.0
+
+
+@dataclass(frozen=True, slots=True)
+class Noise:
+    """Standard deviations of each robot's sensor noise: F (N), T (N·m), lateral force (N)."""
+
+    force: float = 0.1
+    torque: float = 0.01
+    lateral: float = 0.1
+
+
+@dataclass(frozen=True, slots=True)
+class Simulation:
+    """Run settings: step dt (s), trace sample rate (Hz), horizon (s), suffix cycles to complete,
+    seed, and sensor noise."""
+
+    dt: float = 0.001
+    sample_rate: float = 100.0
+    duration: float = 900.0
+    cycles: int = 2
+    seed: int = 0
+    noise: Noise = field(default_factory=Noise)
+
+
+@dataclass(frozen=True, slots=True)
+class Gains:
+    """Controller gains and limits (sim-notes §2–5); `controllers:` in a spec overrides any field."""
+
+    # Leader: Aicardi et al. steering law, saturation, arrival rule.
+    gamma: float = 1.0
+    k: float = 5.0
+    h: float = 6.0
+    u_max: float = 0.3
+    r_max: float = 0.8
+    arrive_radius: float = 0.15
+    arrive_heading_deg: float = 10.0
+    # Follower: prescribed-performance law, eq. (9).
+    f_d: float = 5.0
+    rho_f0: float = 12.0
+    rho_f_inf: float = 3.0
+    rho_tau0: float = 1.5
+    rho_tau_inf: float = 0.2
+    funnel_rate: float = 0.5
+    k_f: float = 0.25
+    k_tau: float = 0.4
+    uf_max: float = 0.6
+    rf_max: float = 1.5
+    filter_tau: float = 0.005
+    # Synchronisation: align, spin, detector.
+    align_gain: float = 2.0
+    align_torque: float = 0.04
+    align_hold: float = 1.0
+    spin_amplitude: float = 0.25
+    detect_a_min: float = 0.2
+    detect_ratio: float = 0.85
+    detect_confirm: float = 0.15
+    # Racing claims.
+    claim_c0: float = 1.5
+    claim_slot: float = 1.0
+    claim_arm: float = 1.3
+    claim_force: float = 0.8
+    claim_torque: float = 0.08
+    claim_lateral: float = 0.15
+    claim_hold: float = 0.05
+
+
+@dataclass(frozen=True, slots=True)
+class Mission:
+    """A whole mission file, validated. `source` is the file it came from (for messages)."""
+
+    name: str
+    workspace: Workspace
+    regions: tuple[Region, ...]
+    object: ObjectParams
+    agents: tuple[Agent, ...]
+    protocol: Protocol = field(default_factory=Protocol)
+    planner: Planner = field(default_factory=Planner)
+    simulation: Simulation = field(default_factory=Simulation)
+    controllers: Gains = field(default_factory=Gains)
+    version: int = 1
+    source: str = ""
+
+    def region(self, name: str) -> Region:
+        for r in self.regions:
+            if r.name == name:
+                return r
+        raise KeyError(name)
+
+    def agent(self, name: str) -> Agent:
+        for a in self.agents:
+            if a.name == name:
+                return a
+        raise KeyError(name)

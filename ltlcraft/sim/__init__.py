@@ -1,0 +1,1 @@
+"""The built-in co-simulation backend: two unicycles carrying a compliant object."""
