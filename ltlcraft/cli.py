@@ -14,7 +14,7 @@ from ltlcraft.errors import LtlcraftError
 
 # Each name is a module `ltlcraft.commands.<name>` exposing `register(subparsers)`, which adds its
 # parser and sets `func(args) -> int` as the default.
-COMMANDS: tuple[str, ...] = ("eval",)
+COMMANDS: tuple[str, ...] = ("eval", "translate", "report", "compile", "schema", "run", "verify", "sweep")
 
 
 def build_parser() -> argparse.ArgumentParser:

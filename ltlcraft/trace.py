@@ -11,10 +11,13 @@ from __future__ import annotations
 import gzip
 import json
 import os
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
+from operator import itemgetter
 from pathlib import Path
 from typing import IO, Any
+
+import numpy as np
 
 from ltlcraft.errors import TraceError
 
@@ -120,23 +123,23 @@ def iter_records(path: str | os.PathLike[str]) -> Iterator[tuple[int, dict[str, 
         raise TraceError(msg) from None
 
 
-def read_trace(path: str | os.PathLike[str]) -> Trace:
-    """Read and structurally check a whole trace (header, time order, end record and counts)."""
-    p = Path(path)
-    header: dict[str, Any] | None = None
-    samples: list[dict[str, Any]] = []
-    events: list[dict[str, Any]] = []
+def _checked_records(p: Path) -> Iterator[tuple[int, str, dict[str, Any]]]:
+    """(line, kind, record) with kind "header" | "sample" | "event", in file order, after the
+    structural checks of `read_trace`; the end record is checked (counts included), not yielded."""
+    header_seen = False
     end: dict[str, Any] | None = None
+    n_samples = n_events = 0
     last_t = float("-inf")
     for lineno, rec in iter_records(p):
-        if header is None:
+        if not header_seen:
             if rec.get("format") != FORMAT:
                 msg = f"{p}:{lineno}: not an ltlcraft trace (header 'format' is {rec.get('format')!r})"
                 raise TraceError(msg)
             if rec.get("version") != VERSION:
                 msg = f"{p}:{lineno}: unsupported trace version {rec.get('version')!r} (this ltlcraft reads {VERSION})"
                 raise TraceError(msg)
-            header = rec
+            header_seen = True
+            yield lineno, "header", rec
             continue
         if end is not None:
             msg = f"{p}:{lineno}: data after the end record"
@@ -145,7 +148,7 @@ def read_trace(path: str | os.PathLike[str]) -> Trace:
             end = rec
             continue
         t = rec.get("t")
-        if not isinstance(t, (int, float)):
+        if not isinstance(t, (int, float)) or isinstance(t, bool):
             msg = f"{p}:{lineno}: record has no numeric time 't'"
             raise TraceError(msg)
         if t < last_t:
@@ -156,20 +159,169 @@ def read_trace(path: str | os.PathLike[str]) -> Trace:
             if rec["event"] not in EVENT_KINDS:
                 msg = f"{p}:{lineno}: unknown event kind {rec['event']!r}"
                 raise TraceError(msg)
-            events.append(rec)
+            n_events += 1
+            yield lineno, "event", rec
         elif "agents" in rec:
-            samples.append(rec)
+            n_samples += 1
+            yield lineno, "sample", rec
         else:
             msg = f"{p}:{lineno}: record is neither a sample nor an event"
             raise TraceError(msg)
-    if header is None:
+    if not header_seen:
         msg = f"{p}: empty trace"
         raise TraceError(msg)
     if end is None:
-        msg = f"{p}: truncated trace: no end record (last line read: {len(samples) + len(events) + 1})"
+        msg = f"{p}: truncated trace: no end record (last line read: {n_samples + n_events + 1})"
         raise TraceError(msg)
-    if end.get("samples") != len(samples) or end.get("events") != len(events):
+    if end.get("samples") != n_samples or end.get("events") != n_events:
         msg = (f"{p}: end record counts {end.get('samples')} samples and {end.get('events')} events, "
-               f"file holds {len(samples)} and {len(events)}")
+               f"file holds {n_samples} and {n_events}")
         raise TraceError(msg)
-    return Trace(header, tuple(samples), tuple(events), end)
+    yield 0, "end", end
+
+
+def read_trace(path: str | os.PathLike[str]) -> Trace:
+    """Read and structurally check a whole trace (header, time order, end record and counts)."""
+    parts: dict[str, list[dict[str, Any]]] = {"header": [], "sample": [], "event": [], "end": []}
+    for _, kind, rec in _checked_records(Path(path)):
+        parts[kind].append(rec)
+    return Trace(parts["header"][0], tuple(parts["sample"]), tuple(parts["event"]), parts["end"][0])
+
+
+# Sample fields: run-level true values, and each agent's own pose, command, mode and sensed values.
+RUN_FIELDS = ("L", "F", "T_f", "phi_f", "phi_l", "F_d", "rho_f", "rho_tau", "c_ml")
+AGENT_FIELDS = ("x", "y", "theta", "u", "r", "F", "T", "lateral")
+MODES = ("lead", "align", "spin", "wait", "follow")
+
+
+@dataclass(frozen=True, slots=True)
+class Columns:
+    """All samples as numpy arrays (row i = sample i), for vectorised checks.
+
+    `leader[i]` and `mode[i, a]` are indices into `agents` and `MODES` (-1: absent or unknown);
+    a JSON null in a numeric field reads as NaN.
+    """
+
+    agents: tuple[str, ...]
+    t: np.ndarray
+    leader: np.ndarray
+    mode: np.ndarray
+    run: np.ndarray
+    agent: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def value(self, name: str) -> np.ndarray:
+        """A run-level column (one of RUN_FIELDS), shape (n,)."""
+        return self.run[:, RUN_FIELDS.index(name)]
+
+    def per_agent(self, name: str) -> np.ndarray:
+        """A per-agent column (one of AGENT_FIELDS), shape (n, len(agents))."""
+        return self.agent[:, :, AGENT_FIELDS.index(name)]
+
+
+@dataclass(frozen=True, slots=True)
+class ColumnarTrace:
+    """A trace with its samples as `Columns` instead of records (a fraction of the memory)."""
+
+    header: Mapping[str, Any]
+    columns: Columns
+    events: tuple[Mapping[str, Any], ...]
+    end: Mapping[str, Any]
+
+
+def _tuple_getter(keys: tuple[str, ...]) -> Callable[[Mapping[str, Any]], tuple[Any, ...]]:
+    """itemgetter that always returns a tuple, even for one key."""
+    if len(keys) == 1:
+        return lambda d: (d[keys[0]],)
+    return itemgetter(*keys)
+
+
+def _codes(values: list[Any], names: tuple[str, ...]) -> np.ndarray:
+    index = {n: i for i, n in enumerate(names)}
+    return np.fromiter((index.get(v, -1) if isinstance(v, str) else -1 for v in values),
+                       dtype=np.int64, count=len(values))
+
+
+def _floats(p: Path, rows: list[tuple[Any, ...]], lines: list[int], per_line: int, width: int) -> np.ndarray:
+    """rows -> float array (n, width); null -> NaN; a non-number names its line."""
+    try:
+        return np.array(rows, dtype=float).reshape(len(rows), width)
+    except (TypeError, ValueError):
+        pass
+    out = np.empty((len(rows), width))
+    for i, row in enumerate(rows):
+        for j, v in enumerate(row):
+            if v is None:
+                out[i, j] = np.nan
+            elif isinstance(v, (int, float)) and not isinstance(v, bool):
+                out[i, j] = v
+            else:
+                msg = f"{p}:{lines[i // per_line]}: sample field has a non-numeric value {v!r}"
+                raise TraceError(msg)
+    return out
+
+
+def read_columnar(path: str | os.PathLike[str]) -> ColumnarTrace:
+    """Read a trace as `read_trace` does (same checks), keeping the samples as `Columns`.
+
+    The agents are those of the first sample, in its order; every sample must have the same ones
+    and every field of RUN_FIELDS, AGENT_FIELDS, `leader` and `mode`.
+    """
+    p = Path(path)
+    header: Mapping[str, Any] = {}
+    end: Mapping[str, Any] = {}
+    events: list[dict[str, Any]] = []
+    agents: tuple[str, ...] = ()
+    t: list[float] = []
+    leaders: list[Any] = []
+    modes: list[Any] = []
+    run_rows: list[tuple[Any, ...]] = []
+    agent_rows: list[tuple[Any, ...]] = []
+    lines: list[int] = []
+    run_get = _tuple_getter(RUN_FIELDS)
+    agent_get = _tuple_getter(AGENT_FIELDS)
+    agents_get = _tuple_getter(("",))
+    for lineno, kind, rec in _checked_records(p):
+        if kind == "sample":
+            try:
+                per_agent = rec["agents"]
+                if not agents:
+                    agents = tuple(per_agent)
+                    if not agents:
+                        msg = f"{p}:{lineno}: sample has no agents"
+                        raise TraceError(msg)
+                    agents_get = _tuple_getter(agents)
+                if len(per_agent) != len(agents):
+                    msg = f"{p}:{lineno}: sample has agents {sorted(per_agent)}, the first had {sorted(agents)}"
+                    raise TraceError(msg)
+                run_rows.append(run_get(rec))
+                leaders.append(rec["leader"])
+                for a in agents_get(per_agent):
+                    agent_rows.append(agent_get(a))
+                    modes.append(a["mode"])
+            except KeyError as err:
+                msg = f"{p}:{lineno}: sample lacks field {err.args[0]!r}"
+                raise TraceError(msg) from None
+            except TypeError:
+                msg = f"{p}:{lineno}: sample is not shaped as {{'agents': {{ID: {{...}}}}, ...}}"
+                raise TraceError(msg) from None
+            t.append(rec["t"])
+            lines.append(lineno)
+        elif kind == "event":
+            events.append(rec)
+        elif kind == "header":
+            header = rec
+        else:
+            end = rec
+    n, m = len(t), max(len(agents), 1)
+    columns = Columns(
+        agents=agents,
+        t=np.asarray(t, dtype=float),
+        leader=_codes(leaders, agents),
+        mode=_codes(modes, MODES).reshape(n, len(agents)),
+        run=_floats(p, run_rows, lines, 1, len(RUN_FIELDS)),
+        agent=_floats(p, agent_rows, lines, m, len(AGENT_FIELDS)).reshape(n, len(agents), len(AGENT_FIELDS)),
+    )
+    return ColumnarTrace(header, columns, tuple(events), end)

@@ -1,7 +1,17 @@
-"""A robot's plan: a lasso of waypoints (region, service), prefix then a suffix repeated forever."""
+"""A robot's plan: a lasso of waypoints (region, service), prefix then a suffix repeated forever;
+its cost, independent certification, JSON form and one-line rendering."""
 from __future__ import annotations
 
+import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
+
+from ltlcraft.errors import SpecError
+from ltlcraft.logic.formula import Formula
+from ltlcraft.logic.lasso import holds
+from ltlcraft.logic.parse import parse
+from ltlcraft.mission.model import Mission
 
 
 @dataclass(frozen=True, slots=True)
@@ -32,3 +42,136 @@ class Plan:
     certified: bool
     automaton_states: int = 0
     automaton_edges: int = 0
+
+
+Point = tuple[float, float]
+
+
+def lasso_cost(start: Point, where: Mapping[str, Point], prefix: Sequence[Waypoint],
+               suffix: Sequence[Waypoint], weight: float) -> Cost:
+    """The objective of a lasso as written: |start→w1| + … + |wk→c1| + weight·(|c1→c2| + … + |cm→c1|)."""
+    if not suffix:
+        raise ValueError("a plan's suffix must be non-empty")
+    pts = [where[w.region] for w in prefix]
+    cyc = [where[w.region] for w in suffix]
+    route = [start, *pts, cyc[0]]
+    pre = sum(math.dist(a, b) for a, b in zip(route, route[1:]))
+    suf = sum(math.dist(a, b) for a, b in zip(cyc, cyc[1:] + cyc[:1]))
+    return Cost(pre, suf, pre + weight * suf)
+
+
+def canonical(prefix: Sequence[Waypoint], suffix: Sequence[Waypoint]) -> tuple[tuple[Waypoint, ...], tuple[Waypoint, ...]]:
+    """The same infinite route written once: the suffix reduced to its primitive root and the
+    prefix's tail folded into it while it repeats the suffix's end (never costs more)."""
+    cyc = list(suffix)
+    m = len(cyc)
+    for p in range(1, m + 1):
+        if m % p == 0 and cyc == cyc[:p] * (m // p):
+            cyc = cyc[:p]
+            break
+    pre = list(prefix)
+    while pre and pre[-1] == cyc[-1]:
+        pre.pop()
+        cyc = cyc[-1:] + cyc[:-1]
+    return tuple(pre), tuple(cyc)
+
+
+def word(prefix: Sequence[Waypoint], suffix: Sequence[Waypoint]) -> tuple[tuple[frozenset[str], ...], tuple[frozenset[str], ...]]:
+    """A lasso's word: one letter per waypoint, the service provided there (∅ for none)."""
+    def letter(w: Waypoint) -> frozenset[str]:
+        return frozenset() if w.service is None else frozenset({w.service})
+    return tuple(map(letter, prefix)), tuple(map(letter, suffix))
+
+
+def check_lasso(plan: Plan, goal: Formula, start: Point, where: Mapping[str, Point],
+                labelling: Mapping[str, Sequence[str]], weight: float) -> bool:
+    """Independent certificate: each service is offered where it is provided (None only where the
+    region offers nothing), the word satisfies `goal` (lasso semantics) and the cost is right."""
+    if not plan.suffix:
+        return False
+    for w in plan.prefix + plan.suffix:
+        offered = labelling.get(w.region)
+        if offered is None or (w.service not in offered if w.service is not None else bool(offered)):
+            return False
+    if not holds(goal, *word(plan.prefix, plan.suffix)):
+        return False
+    cost = lasso_cost(start, where, plan.prefix, plan.suffix, weight)
+    return all(math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-9) for a, b in
+               zip((cost.prefix, cost.suffix, cost.total), (plan.cost.prefix, plan.cost.suffix, plan.cost.total)))
+
+
+def certify(plan: Plan, mission: Mission) -> bool:
+    """Does `plan` provide only offered services, satisfy its agent's goal and cost what it says?"""
+    try:
+        agent = mission.agent(plan.agent)
+    except KeyError:
+        return False
+    where = {r.name: r.center for r in mission.regions}
+    return check_lasso(plan, parse(agent.goal), agent.start[:2], where, agent.labelling,
+                       mission.planner.suffix_weight)
+
+
+def plan_to_json(plan: Plan) -> dict[str, Any]:
+    """The JSON form of one plan (the `agents.<ID>` entry of `ltlcraft compile --json`)."""
+    def wps(ws: Sequence[Waypoint]) -> list[dict[str, Any]]:
+        return [{"region": w.region, "service": w.service} for w in ws]
+    return {
+        "agent": plan.agent,
+        "prefix": wps(plan.prefix),
+        "suffix": wps(plan.suffix),
+        "cost": {"prefix": plan.cost.prefix, "suffix": plan.cost.suffix, "total": plan.cost.total},
+        "certified": plan.certified,
+        "automaton": {"states": plan.automaton_states, "edges": plan.automaton_edges},
+    }
+
+
+def plan_from_json(d: Mapping[str, Any], agent: str | None = None) -> Plan:
+    """Inverse of `plan_to_json`; `agent` names the plan when `d` has no "agent" entry.
+    Malformed input raises SpecError."""
+    try:
+        def wps(items: Any) -> tuple[Waypoint, ...]:
+            out = []
+            for item in items:
+                service = item["service"]
+                if not isinstance(item["region"], str) or not (service is None or isinstance(service, str)):
+                    raise TypeError("region and service must be strings")
+                out.append(Waypoint(item["region"], service))
+            return tuple(out)
+        cost = d["cost"]
+        auto = d.get("automaton", {})
+        plan = Plan(
+            agent=str(d["agent"] if agent is None else agent),
+            prefix=wps(d["prefix"]), suffix=wps(d["suffix"]),
+            cost=Cost(float(cost["prefix"]), float(cost["suffix"]), float(cost["total"])),
+            certified=bool(d["certified"]),
+            automaton_states=int(auto.get("states", 0)), automaton_edges=int(auto.get("edges", 0)),
+        )
+    except (KeyError, TypeError, ValueError, AttributeError) as err:
+        raise SpecError(f"malformed plan JSON: {type(err).__name__}: {err}") from None
+    if not plan.suffix:
+        raise SpecError("malformed plan JSON: the suffix is empty")
+    return plan
+
+
+def plans_to_json(spec: str, plans: Mapping[str, Plan]) -> dict[str, Any]:
+    """The document written by `ltlcraft compile --json/--out`."""
+    return {"spec": spec, "agents": {name: plan_to_json(p) for name, p in plans.items()}}
+
+
+def plans_from_json(doc: Mapping[str, Any]) -> dict[str, Plan]:
+    """Inverse of `plans_to_json` (the spec name is not kept)."""
+    agents = doc.get("agents") if isinstance(doc, Mapping) else None
+    if not isinstance(agents, Mapping):
+        raise SpecError('malformed plan JSON: expected {"spec": ..., "agents": {...}}')
+    return {name: plan_from_json(d, name) for name, d in agents.items()}
+
+
+def render(plan: Plan, weight: float) -> str:
+    """One line for humans: `A  prefix P1:pA1 → P4:pA4   suffix (P5:pA5)^ω   cost 1.0 + 10×2.0 = 21.0  certified`."""
+    def wps(ws: Sequence[Waypoint]) -> str:
+        return " → ".join(w.region if w.service is None else f"{w.region}:{w.service}" for w in ws)
+    prefix = wps(plan.prefix) if plan.prefix else "ε"
+    status = "certified" if plan.certified else "NOT certified"
+    c = plan.cost
+    return (f"{plan.agent}  prefix {prefix}   suffix ({wps(plan.suffix)})^ω   "
+            f"cost {c.prefix:.2f} + {weight:g}×{c.suffix:.2f} = {c.total:.2f}  {status}")

@@ -1,0 +1,54 @@
+"""Planner benchmark: ltlcraft's product search on the 17 instances of `shared/bench/planner`.
+
+Prints one row per instance: in-process planning time (median of repeats, translation included),
+our total, and the ratios to P_MAS_TG's reported total, to the reference optimum `opt_total`
+and to the free-entry product optimum with ltl2ba's automaton (`freeprod_total`).
+
+    python bench/plan.py [--data DIR] [--repeat N] [--only NAME ...]
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import statistics
+import time
+from pathlib import Path
+
+from ltlcraft.mission.product import plan_instance
+
+DATA = Path("/work/shared/bench/planner")
+
+
+def _ratio(ours: float, theirs: str) -> str:
+    return f"{ours / float(theirs):.4f}" if theirs else "—"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--data", type=Path, default=DATA)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--only", nargs="*", default=None)
+    args = ap.parse_args()
+    rows = {r["instance"]: r for r in csv.DictReader((args.data / "results.csv").open())}
+    print("| instance | N | time (s) | total | prefix | suffix | waypoints | / peer | / opt | / freeprod |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for name, row in rows.items():
+        if args.only and name not in args.only:
+            continue
+        inst = json.loads((args.data / "instances" / f"{name}.json").read_text())
+        regions = {r: (v["center"], v["services"]) for r, v in inst["regions"].items()}
+        times = []
+        for _ in range(args.repeat):
+            t0 = time.perf_counter()
+            plan = plan_instance(inst["start"], regions, inst["goal"], inst["suffix_weight"])
+            times.append(time.perf_counter() - t0)
+        c = plan.cost
+        peer = row["peer_total"] if row["peer_status"] == "ok" else ""
+        print(f"| {name} | {row['n']} | {statistics.median(times):.4f} | {c.total:.4f} | {c.prefix:.4f} | "
+              f"{c.suffix:.4f} | {len(plan.prefix)}+{len(plan.suffix)} | {_ratio(c.total, peer)} | "
+              f"{_ratio(c.total, row['opt_total'])} | {_ratio(c.total, row['freeprod_total'])} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,26 @@
+"""`ltlcraft report TRACE [--out DIR] [--gif]`: figures and a self-contained HTML page for a trace."""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "report", help="draw a trace's figures and its self-contained HTML report",
+        description="Draw snapshots.png (one panel per leadership leg, as the paper's Fig. 1), "
+        "trajectory.png, forces.png, sync.png and timeline.png from a trace, and report.html, one "
+        "page with the figures embedded, the spec, the plans, the legs and the verifier's verdicts.")
+    p.add_argument("trace", type=Path, help="a trace written by `ltlcraft run` (.jsonl or .jsonl.gz)")
+    p.add_argument("-o", "--out", type=Path, metavar="DIR",
+                   help="output folder (default: reports/<mission name>/)")
+    p.add_argument("--gif", action="store_true", help="also write animation.gif (at most 200 frames)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ltlcraft.report.build import build_report, default_out_dir
+
+    out = args.out if args.out is not None else default_out_dir(args.trace)
+    print(build_report(args.trace, out, gif=args.gif))
+    return 0

@@ -1,0 +1,20 @@
+"""`ltlcraft schema`: print the JSON Schema of mission files."""
+from __future__ import annotations
+
+import argparse
+import json
+
+from ltlcraft.mission.schema import mission_schema
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add the `schema` subcommand."""
+    p = sub.add_parser("schema", help="print the JSON Schema of mission files",
+                       description="Print the JSON Schema (draft 2020-12) of the mission file format, version 1.")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Print the schema."""
+    print(json.dumps(mission_schema(), indent=2))
+    return 0

@@ -1,0 +1,191 @@
+"""`ltlcraft sweep`: Monte Carlo over noise, parameters and faults, each run simulated and verified."""
+from __future__ import annotations
+
+import argparse
+import shlex
+import time
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+from ltlcraft.commands.run import default_out_dir
+from ltlcraft.mission.model import Mission
+from ltlcraft.mission.spec import DEFAULT_SPEC, load_mission
+from ltlcraft.sim.faults import KINDS, Fault, parse_fault
+from ltlcraft.sweep.engine import Task, default_workers, plans_for, run_mission, run_task, run_tasks
+from ltlcraft.sweep.params import SCALES, Range, SweepError, check_unique, parse_vary, run_seed, tunable_keys
+from ltlcraft.sweep.progress import Progress
+from ltlcraft.sweep.summary import RunRecord, format_table, summarize, write_json
+
+DEADLOCK_AFTER = 60.0
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add the `sweep` subcommand."""
+    p = sub.add_parser(
+        "sweep",
+        help="Monte Carlo runs over noise, parameters and faults, each verified",
+        description="Run the mission N times, run i with the seed SeedSequence(SEED).spawn(N)[i]; "
+        "each --vary parameter is drawn uniformly from its range and each --fault drawn from that "
+        "same seed, so any run replays alone (--replay i). Each run is verified; the summary table "
+        "goes to stdout, summary.json and success.png to DIR.",
+        epilog="Exit codes: 0 the sweep ran (with --strict: and every run succeeded), "
+        "1 a run failed under --strict or no plan exists, 2 bad input.",
+    )
+    p.add_argument("spec", nargs="?", default=DEFAULT_SPEC, help=f"mission file (default {DEFAULT_SPEC})")
+    p.add_argument("--runs", type=int, default=20, metavar="N", help="number of runs (default 20)")
+    p.add_argument("--seed", type=int, default=None, metavar="S",
+                   help="sweep seed (default: the spec's simulation.seed)")
+    p.add_argument("--vary", action="append", default=[], metavar="KEY=LOW:HIGH",
+                   help="draw KEY uniformly from [LOW, HIGH] per run, e.g. simulation.noise.scale=1:3, "
+                   "object.stiffness=150:350, protocol.w2=1:4 (repeatable; --list-keys shows all)")
+    p.add_argument("--fault", action="append", default=[], metavar="KIND[:P=V,...]",
+                   help=f"inject a fault in every run: {', '.join(KINDS)}, e.g. bias:force=0.3 or "
+                   "delay:agent=G,delay=0.1 (repeatable)")
+    p.add_argument("--workers", type=int, default=None, metavar="W",
+                   help="local worker processes (default: the number of cores)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run on a Dask cluster, e.g. tcp://host:8786 (pip install 'ltlcraft[dask]')")
+    p.add_argument("--out", type=Path, metavar="DIR",
+                   help="output folder (default reports/<mission name>/sweep)")
+    p.add_argument("--duration", type=float, metavar="T", help="simulated horizon per run, s (default: spec)")
+    p.add_argument("--cycles", type=int, metavar="K", help="suffix cycles to complete per run (default: spec)")
+    p.add_argument("--deadlock-after", type=float, default=DEADLOCK_AFTER, metavar="T",
+                   help=f"a run with no provide event for T s is a deadlock (default {DEADLOCK_AFTER:g})")
+    p.add_argument("--replay", type=int, metavar="I",
+                   help="run only run I of this sweep (same other options), keep its trace in DIR")
+    p.add_argument("--strict", action="store_true", help="exit 1 unless every run succeeded")
+    p.add_argument("--list-keys", action="store_true", help="print the keys --vary accepts and exit")
+    p.set_defaults(func=run)
+
+
+def _base_mission(args: argparse.Namespace) -> Mission:
+    mission = load_mission(args.spec)
+    sim = mission.simulation
+    if args.duration is not None:
+        if not args.duration > 0:
+            raise SweepError(f"--duration must be positive, got {args.duration:g}")
+        sim = replace(sim, duration=args.duration)
+    if args.cycles is not None:
+        if args.cycles < 1:
+            raise SweepError(f"--cycles must be at least 1, got {args.cycles}")
+        sim = replace(sim, cycles=args.cycles)
+    return replace(mission, simulation=sim)
+
+
+def replay_command(args: argparse.Namespace, seed: int) -> str:
+    """The command that re-runs run `{index}` of this sweep alone (a template for str.format)."""
+    words = ["ltlcraft", "sweep", args.spec, "--seed", str(seed)]
+    words += [w for v in args.vary for w in ("--vary", v)]
+    words += [w for f in args.fault for w in ("--fault", f)]
+    for flag, value in (("--duration", args.duration), ("--cycles", args.cycles)):
+        if value is not None:
+            words += [flag, f"{value:g}"]
+    if args.deadlock_after != DEADLOCK_AFTER:
+        words += ["--deadlock-after", f"{args.deadlock_after:g}"]
+    if args.out is not None:
+        words += ["--out", str(args.out)]
+    return shlex.join(words).replace("{", "{{").replace("}", "}}") + " --replay {index}"
+
+
+def rerun_command(args: argparse.Namespace) -> str | None:
+    """`ltlcraft run SPEC --seed {seed} ...`, which reproduces a run when nothing is drawn or injected."""
+    if args.vary or args.fault:
+        return None
+    words = ["ltlcraft", "run", args.spec]
+    for flag, value in (("--duration", args.duration), ("--cycles", args.cycles)):
+        if value is not None:
+            words += [flag, f"{value:g}"]
+    return shlex.join(words).replace("{", "{{").replace("}", "}}") + " --seed {seed}"
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.list_keys:
+        scaled = {k: f"factor on {', '.join(v)}" for k, v in SCALES.items()}
+        for key, tp in tunable_keys().items():
+            print(f"{key:<34} {scaled.get(key, tp.__name__)}")
+        return 0
+    if args.runs < 1:
+        raise SweepError(f"--runs must be at least 1, got {args.runs}")
+    if args.workers is not None and args.workers < 1:
+        raise SweepError(f"--workers must be at least 1, got {args.workers}")
+    if args.deadlock_after <= 0:
+        raise SweepError(f"--deadlock-after must be positive, got {args.deadlock_after:g}")
+    ranges = tuple(parse_vary(v) for v in args.vary)
+    check_unique(ranges)
+    faults = tuple(parse_fault(f) for f in args.fault)
+    mission = _base_mission(args)
+    seed = mission.simulation.seed if args.seed is None else args.seed
+    out = args.out if args.out is not None else default_out_dir(mission.name) / "sweep"
+    plans_for(mission, mission)  # fail fast on an unsatisfiable goal (exit 1) before any run starts
+    # Check the requests against this mission once (unknown fault agent, bad override) with run 0.
+    run_mission(Task(mission, 0, run_seed(seed, 0), ranges, faults))
+    if args.replay is not None:
+        return _replay(mission, seed, ranges, faults, args, out)
+    tasks = [Task(mission, i, run_seed(seed, i), ranges, faults, args.deadlock_after) for i in range(args.runs)]
+    workers = args.workers or default_workers()
+    progress = Progress(len(tasks))
+    start = time.monotonic()
+    try:
+        records = run_tasks(tasks, workers=workers, scheduler=args.scheduler, on_result=progress)
+    finally:
+        progress.close()
+    elapsed = time.monotonic() - start
+    agents = [a.name for a in mission.agents]
+    summary = summarize(records, agents=agents, replay=replay_command(args, seed),
+                        rerun=rerun_command(args))
+    summary = {"sweep": _request(args, seed, ranges, faults, workers), **summary,
+               "timing": {"elapsed_s": round(elapsed, 3), "runs_per_minute": round(60 * len(records) / elapsed, 3)}}
+    write_json(out / "summary.json", summary)
+    from ltlcraft.sweep.plot import plot_success  # matplotlib only when a sweep has run
+
+    plot = plot_success(records, ranges, out / "success.png")
+    print(format_table(summary))
+    print(f"\n{len(records)} runs in {elapsed:.1f} s ({60 * len(records) / elapsed:.1f} runs/min); "
+          f"wrote {out / 'summary.json'}" + (f" and {plot}" if plot else ""))
+    return 1 if args.strict and summary["success"] < len(records) else 0
+
+
+def _request(args: argparse.Namespace, seed: int, ranges: tuple[Range, ...], faults: tuple[Fault, ...],
+             workers: int) -> dict[str, Any]:
+    return {"spec": args.spec, "seed": seed, "runs": args.runs, "vary": [str(r) for r in ranges],
+            "faults": list(args.fault), "duration": args.duration, "cycles": args.cycles,
+            "deadlock_after": args.deadlock_after,
+            "engine": f"dask {args.scheduler}" if args.scheduler else f"{workers} local workers",
+            "seeds": "run i has seed SeedSequence(seed).spawn(n)[i].generate_state(1)[0]; its draws use "
+                     "spawn_key (1,) (parameters) and (2,) (faults) of that seed"}
+
+
+def _replay(mission: Mission, seed: int, ranges: tuple[Range, ...], faults: tuple[Fault, ...],
+            args: argparse.Namespace, out: Path) -> int:
+    i = args.replay
+    if i < 0:
+        raise SweepError(f"--replay must be a run index >= 0, got {i}")
+    trace = out / f"run-{i}.jsonl.gz"
+    out.mkdir(parents=True, exist_ok=True)
+    rec = run_task(Task(mission, i, run_seed(seed, i), ranges, faults, args.deadlock_after,
+                        trace=str(trace), raise_errors=args.debug))
+    print(_describe(rec))
+    if rec.outcome != "error":
+        print(f"trace: {trace}")
+    return 0 if rec.success else 1
+
+
+def _describe(rec: RunRecord) -> str:
+    lines = [f"run {rec.index}: seed {rec.seed}, {rec.outcome} at t = {rec.mission_time:.2f} s"
+             + ("" if rec.success else "  (not a success)")]
+    if rec.overrides:
+        lines.append("  parameters: " + ", ".join(f"{k}={v:.6g}" for k, v in rec.overrides.items()))
+    for f in rec.faults:
+        lines.append("  fault: " + ", ".join(f"{k}={v}" for k, v in f.items()))
+    if rec.verdicts:
+        lines.append("  verdicts: " + ", ".join(f"{a} {v}" for a, v in rec.verdicts.items()))
+    lines.append(f"  provides {rec.provides}, leads {rec.leads}, longest gap without a provide {rec.max_gap:.1f} s")
+    lines.append(f"  sync missed/false {rec.sync_missed}/{rec.sync_false}, claims missed/false "
+                 f"{rec.claims_missed}/{rec.claims_false}, funnel violations {rec.funnel_violations}")
+    if rec.checks_failed:
+        lines.append("  failed checks: " + ", ".join(f"{k} ({v})" for k, v in rec.checks_failed.items()))
+    if rec.error:
+        lines.append(f"  error: {rec.error}")
+    return "\n".join(lines)
+

@@ -1,0 +1,183 @@
+"""`ltlcraft verify TRACE`: certify from a recorded trace what each robot provided (fit for CI)."""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import tempfile
+import xml.etree.ElementTree as ET
+from collections.abc import Sequence
+from pathlib import Path
+
+from ltlcraft.errors import LtlcraftError
+from ltlcraft.mission.spec import load_mission
+from ltlcraft.verify import AgentVerdict, Check, Lasso, VerifyResult, verify_trace
+
+WORD_WIDTH = 36
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add the `verify` subcommand."""
+    p = sub.add_parser(
+        "verify",
+        help="verify a recorded trace: validity, contact, protocol, LTL verdict per agent",
+        description="Re-derive from a trace's samples and events whether each robot's provided "
+        "services were valid and satisfy its goal, whether contact was kept and the protocol "
+        "followed. Per agent the word of provided services is `violated` (no continuation "
+        "satisfies the goal), `certified` (a prefix of a lasso satisfying the goal, with at least "
+        "--min-cycles copies of its loop seen) or `inconclusive`.",
+        epilog="Exit codes: 0 nothing violated (--strict: everything certified), 1 otherwise, "
+        "2 bad input (truncated or corrupt trace, wrong version, spec not matching the trace).",
+    )
+    p.add_argument("trace", metavar="TRACE", help="trace file written by `ltlcraft run` (.jsonl or .jsonl.gz)")
+    p.add_argument("--spec", metavar="SPEC", help="mission file that must match the trace's own mission")
+    p.add_argument("--min-cycles", type=_positive, default=2, metavar="K",
+                   help="full loop copies to observe before certifying (default 2)")
+    p.add_argument("--infer", action="store_true",
+                   help="judge each word on the shortest lasso that explains it, not on the recorded plan")
+    p.add_argument("--strict", action="store_true", help="exit 1 unless every agent is certified")
+    p.add_argument("--json", action="store_true", help="print the full result as JSON instead of tables")
+    p.add_argument("--junit", metavar="FILE", help="also write a JUnit XML report (one case per agent per check)")
+    p.set_defaults(func=run)
+
+
+def _positive(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
+    return value
+
+
+def run(args: argparse.Namespace) -> int:
+    """Verify, print, optionally write JUnit; the exit code is the verdict."""
+    mission = load_mission(args.spec) if args.spec else None
+    result = verify_trace(args.trace, mission, min_cycles=args.min_cycles, infer=args.infer)
+    if args.junit:
+        write_junit(result, Path(args.junit), strict=args.strict)
+    if args.json:
+        print(json.dumps(result.to_json(), indent=2))
+    else:
+        print(render(result, strict=args.strict))
+    return result.exit_code(args.strict)
+
+
+# ------------------------------------------------------------------------------------------------
+# Text
+# ------------------------------------------------------------------------------------------------
+
+def _shorten(items: Sequence[str], width: int = WORD_WIDTH) -> str:
+    """Space-joined items, cut to `width` characters with a count of what was left out."""
+    text = " ".join(items)
+    if len(text) <= width:
+        return text or "ε"
+    shown: list[str] = []
+    for item in items:
+        if len(" ".join([*shown, item])) > width - 12:
+            break
+        shown.append(item)
+    return f"{' '.join(shown)} … (+{len(items) - len(shown)})"
+
+
+def lasso_text(lasso: Lasso | None) -> str:
+    """`u (v)^ω`, or `-` when there is no lasso."""
+    if lasso is None:
+        return "-"
+    u, v = lasso
+    return f"{_shorten(u, WORD_WIDTH // 2) + ' ' if u else ''}({_shorten(v, WORD_WIDTH // 2)})^ω"
+
+
+def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    """Left-aligned columns; the last column is not padded."""
+    widths = [max(len(r[i]) for r in (header, *rows)) for i in range(len(header) - 1)]
+    return "\n".join("  ".join([*(c.ljust(w) for c, w in zip(r, widths)), r[-1]]).rstrip()
+                     for r in (header, *rows))
+
+
+def _time(t: float | None) -> str:
+    return "" if t is None else f"{t:.3f}"
+
+
+def _agent_row(a: AgentVerdict) -> list[str]:
+    return [a.agent, a.verdict, _shorten(a.word), f"{lasso_text(a.lasso)}", a.reason]
+
+
+def _check_row(c: Check) -> list[str]:
+    return [c.name, c.agent or "run", "ok" if c.ok else "FAIL", str(c.count), _time(c.first), _time(c.last), c.detail]
+
+
+def render(result: VerifyResult, strict: bool = False) -> str:
+    """The human report: a line on the trace, the agents' verdicts, the checks, the outcome."""
+    t0, t1 = result.span
+    head = (f"trace {result.trace}: mission {result.mission}, {result.samples} samples, {result.events} events, "
+            f"t = {t0:.3f}–{t1:.3f} s, ended: {result.end_reason or '?'}")
+    lasso = "lasso (inferred)" if result.infer else "lasso (plan)"
+    agents = _table(["agent", "verdict", "word", lasso, "evidence"], [_agent_row(a) for a in result.agents])
+    checks = _table(["check", "scope", "result", "count", "first s", "last s", "detail"],
+                    [_check_row(c) for c in result.checks])
+    n_cert = sum(a.verdict == "certified" for a in result.agents)
+    failed = [c for c in result.checks if not c.ok]
+    code = result.exit_code(strict)
+    summary = (f"{n_cert} of {len(result.agents)} agents certified (min cycles {result.min_cycles}), "
+               f"{len(failed)} of {len(result.checks)} checks failed"
+               f"{' (strict)' if strict else ''}: {'PASS' if code == 0 else 'FAIL'}")
+    return f"{head}\n\n{agents}\n\n{checks}\n\n{summary}"
+
+
+# ------------------------------------------------------------------------------------------------
+# JUnit XML
+# ------------------------------------------------------------------------------------------------
+
+def junit_tree(result: VerifyResult, strict: bool = False) -> ET.ElementTree:
+    """One <testcase> per agent per check (classname MISSION.AGENT, run-level checks under
+    MISSION.run) plus an `ltl` case per agent; inconclusive is skipped, or a failure with strict."""
+    suite = ET.Element("testsuite", name=f"ltlcraft verify {result.mission}")
+    props = ET.SubElement(suite, "properties")
+    for key in ("trace", "min_cycles", "infer"):
+        ET.SubElement(props, "property", name=key, value=str(getattr(result, key)))
+    failures = skipped = 0
+    for a in result.agents:
+        case = ET.SubElement(suite, "testcase", classname=f"{result.mission}.{a.agent}", name="ltl", time="0")
+        text = f"word: {' '.join(a.word) or 'ε'}\nlasso: {lasso_text(a.lasso)}\n{a.reason}"
+        if a.verdict == "violated" or (strict and a.verdict == "inconclusive"):
+            failures += 1
+            ET.SubElement(case, "failure", message=f"{a.verdict}: {a.reason}", type=a.verdict).text = text
+        elif a.verdict == "inconclusive":
+            skipped += 1
+            ET.SubElement(case, "skipped", message=f"inconclusive: {a.reason}")
+        else:
+            ET.SubElement(case, "system-out").text = text
+    for c in result.checks:
+        case = ET.SubElement(suite, "testcase", classname=f"{result.mission}.{c.agent or 'run'}",
+                             name=c.name, time="0")
+        if not c.ok:
+            failures += 1
+            where = f"{c.count} violation(s), t = {_time(c.first)}–{_time(c.last)} s"
+            ET.SubElement(case, "failure", message=c.detail, type="check").text = f"{where}\n{c.detail}"
+    suite.set("tests", str(len(result.agents) + len(result.checks)))
+    suite.set("failures", str(failures))
+    suite.set("errors", "0")
+    suite.set("skipped", str(skipped))
+    root = ET.Element("testsuites", name="ltlcraft verify", tests=suite.get("tests", "0"),
+                      failures=str(failures), errors="0", skipped=str(skipped))
+    root.append(suite)
+    ET.indent(root)
+    return ET.ElementTree(root)
+
+
+def write_junit(result: VerifyResult, path: Path, strict: bool = False) -> None:
+    """Write the JUnit report atomically (a temporary file beside it, then a rename)."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent)
+    except OSError as err:
+        raise LtlcraftError(f"{path}: cannot write the JUnit report ({err.strerror})") from None
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            junit_tree(result, strict).write(fh, encoding="utf-8", xml_declaration=True)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise

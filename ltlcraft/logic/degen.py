@@ -1,0 +1,64 @@
+"""Degeneralisation: TGBA → state-based Büchi automaton, with level skipping and SCC awareness.
+
+A BA state is a TGBA state with a level: the number of acceptance sets already seen in order
+on the current round. An edge advances the level past every set it carries in a row; a round
+completed lands in the accepting level. Levels only matter inside SCCs with an accepting cycle,
+and entering such an SCC may start at any level, so an existing copy of the target is reused.
+"""
+from __future__ import annotations
+
+from ltlcraft.logic.buchi import Buchi, Edge, accepting_components, normalize
+
+
+def degeneralize(aut: Buchi) -> Buchi:
+    """A state-based Büchi automaton (`n_acc == 1`, `state_acc`) with the language of `aut`."""
+    n = aut.n_acc
+    comps, comp_of, good = accepting_components(aut)
+    cyclic = [False] * len(comps)
+    for s, out in enumerate(aut.edges):
+        if any(comp_of[e.dst] == comp_of[s] for e in out):
+            cyclic[comp_of[s]] = True
+
+    index: dict[tuple[int, int], int] = {}
+    states: list[tuple[int, int]] = []
+    first_copy: dict[int, int] = {}
+
+    def state(q: int, level: int) -> int:
+        k = index.get((q, level))
+        if k is None:
+            k = index[(q, level)] = len(states)
+            states.append((q, level))
+            first_copy.setdefault(q, k)
+        return k
+
+    def advance(level: int, marks: int) -> int:
+        level = 0 if level == n else level
+        while level < n and marks >> level & 1:
+            level += 1
+        return level
+
+    def entry_level(q: int) -> int:
+        # Outside accepting SCCs a single copy suffices: accepting iff on no cycle at all.
+        if good[comp_of[q]]:
+            return 0
+        return 0 if cyclic[comp_of[q]] else n
+
+    state(aut.initial, entry_level(aut.initial) if n else 0)
+    edges: list[tuple[Edge, ...]] = []
+    for q, level in states:
+        out = []
+        for e in aut.edges[q]:
+            if not n:
+                dst = state(e.dst, 0)
+            elif comp_of[e.dst] == comp_of[q] and good[comp_of[q]]:
+                dst = state(e.dst, advance(level, e.marks))
+            elif e.dst in first_copy:
+                dst = first_copy[e.dst]
+            else:
+                dst = state(e.dst, entry_level(e.dst))
+            out.append(Edge(dst, e.pos, e.neg, 0))
+        edges.append(tuple(out))
+    accepting = [not n or level == n for _, level in states]
+    marked = tuple(tuple(Edge(e.dst, e.pos, e.neg, 1 if accepting[k] else 0) for e in out)
+                   for k, out in enumerate(edges))
+    return normalize(Buchi(aut.atoms, marked, 1, True, aut.name, 0))

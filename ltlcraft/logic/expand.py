@@ -1,0 +1,211 @@
+"""LTL (negation normal form) → TGBA by on-the-fly expansion, after Couvreur (FM'99) and Spot.
+
+A state is a formula (the conjunction of obligations still to meet). Expanding it yields terms
+`(cube, next obligations, promises)`: the cube must hold now, the obligations from the next
+letter on, and each promise names an eventuality postponed by this step. An eventuality `g`
+(from `f U g`, `F g`, `f M g` with g' = f & g) gets one acceptance set, marking the transitions
+that do not postpone it; a run is accepting when none is postponed forever.
+"""
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from ltlcraft.errors import InternalError
+from ltlcraft.logic.buchi import Buchi, Edge, normalize
+from ltlcraft.logic.formula import FALSE, TRUE, And, Formula, Op
+
+# A term: (pos, neg, next obligations, promised eventualities).
+Term = tuple[int, int, frozenset[Formula], frozenset[Formula]]
+_EMPTY: frozenset[Formula] = frozenset()
+
+
+@dataclass(frozen=True, slots=True)
+class Alphabet:
+    """The atoms (bit i = atoms[i]) and whether letters hold exactly one atom (`exclusive`)."""
+
+    atoms: tuple[str, ...]
+    exclusive: bool
+
+    @property
+    def full(self) -> int:
+        return (1 << len(self.atoms)) - 1
+
+    def cube(self, pos: int, neg: int) -> tuple[int, int] | None:
+        """The canonical form of the cube `pos & !neg`, or None when no letter satisfies it.
+
+        Under exclusivity a positive literal fixes the letter, so the negative ones are dropped;
+        a purely negative cube needs some atom left un-negated.
+        """
+        if pos & neg:
+            return None
+        if not self.exclusive:
+            return pos, neg
+        if pos:
+            return (pos, 0) if pos & (pos - 1) == 0 else None
+        if neg == self.full:
+            return None
+        rest = self.full & ~neg
+        return (rest, 0) if rest & (rest - 1) == 0 else (0, neg)
+
+
+def _dominates(a: Term, b: Term) -> bool:
+    """Term a makes b redundant: a weaker cube, fewer obligations, fewer postponements."""
+    return (a[0] & ~b[0] == 0 and a[1] & ~b[1] == 0
+            and a[2] <= b[2] and a[3] <= b[3])
+
+
+def _prune(terms: list[Term]) -> tuple[Term, ...]:
+    """Drop duplicate and dominated terms (LTL2BA's transition simplification)."""
+    # Sorting by obligation count first makes dominators come before what they dominate.
+    order = sorted(set(terms), key=lambda t: (len(t[2]) + len(t[3]), (t[0] | t[1]).bit_count(),
+                                              t[0], t[1], sorted(x.sort_key for x in t[2]),
+                                              sorted(x.sort_key for x in t[3])))
+    kept: list[Term] = []
+    for t in order:
+        if not any(_dominates(k, t) for k in kept):
+            kept.append(t)
+    return tuple(kept)
+
+
+def _conjuncts(f: Formula) -> frozenset[Formula]:
+    """The obligations of `f` as a set of conjuncts (`1` has none)."""
+    if f is TRUE:
+        return _EMPTY
+    return frozenset(f.args) if f.op is Op.AND else frozenset((f,))
+
+
+class Expander:
+    """Memoised expansion of formulas into terms over one alphabet."""
+
+    def __init__(self, alphabet: Alphabet) -> None:
+        self.alphabet = alphabet
+        self.bit = {name: 1 << i for i, name in enumerate(alphabet.atoms)}
+        self.memo: dict[Formula, tuple[Term, ...]] = {}
+
+    def product(self, xs: Sequence[Term], ys: Sequence[Term]) -> tuple[Term, ...]:
+        out = []
+        cube = self.alphabet.cube
+        for p1, n1, x1, r1 in xs:
+            for p2, n2, x2, r2 in ys:
+                c = cube(p1 | p2, n1 | n2)
+                if c is not None:
+                    out.append((c[0], c[1], x1 | x2, r1 | r2))
+        return _prune(out)
+
+    def terms(self, f: Formula) -> tuple[Term, ...]:
+        """The terms of `f`: a disjunction equivalent to it, one disjunct per transition."""
+        got = self.memo.get(f)
+        if got is None:
+            got = self.memo[f] = self._expand(f)
+        return got
+
+    def _literal(self, name: str | None, positive: bool) -> tuple[Term, ...]:
+        b = self.bit[name or ""]
+        c = self.alphabet.cube(b, 0) if positive else self.alphabet.cube(0, b)
+        return () if c is None else ((c[0], c[1], _EMPTY, _EMPTY),)
+
+    def _expand(self, f: Formula) -> tuple[Term, ...]:  # noqa: PLR0911 - one case per operator
+        op, args = f.op, f.args
+        if op is Op.TRUE:
+            c = self.alphabet.cube(0, 0)
+            return () if c is None else ((c[0], c[1], _EMPTY, _EMPTY),)
+        if op is Op.FALSE:
+            return ()
+        if op is Op.AP:
+            return self._literal(f.name, True)
+        if op is Op.NOT and args[0].op is Op.AP:
+            return self._literal(args[0].name, False)
+        if op is Op.AND:
+            acc = self.terms(args[0])
+            for a in args[1:]:
+                acc = self.product(acc, self.terms(a))
+            return acc
+        if op is Op.OR:
+            return _prune([t for a in args for t in self.terms(a)])
+        if op is Op.X:
+            return ((0, 0, _conjuncts(args[0]), _EMPTY),)
+        stay = (0, 0, frozenset((f,)), _EMPTY)
+        if op is Op.F:
+            return _prune([*self.terms(args[0]), (0, 0, frozenset((f,)), frozenset(args))])
+        if op is Op.G:
+            return self.product(self.terms(args[0]), (stay,))
+        a, b = args
+        if op is Op.U:
+            wait = (0, 0, frozenset((f,)), frozenset((b,)))
+            return _prune([*self.terms(b), *self.product(self.terms(a), (wait,))])
+        if op is Op.W:
+            return _prune([*self.terms(b), *self.product(self.terms(a), (stay,))])
+        if op is Op.R:
+            both = self.product(self.terms(a), self.terms(b))
+            return _prune([*both, *self.product(self.terms(b), (stay,))])
+        if op is Op.M:
+            wait = (0, 0, frozenset((f,)), frozenset((And(a, b),)))
+            both = self.product(self.terms(a), self.terms(b))
+            return _prune([*both, *self.product(self.terms(b), (wait,))])
+        msg = f"expand: formula not in negation normal form: {f}"
+        raise InternalError(msg)
+
+
+def _merge_cubes(cubes: set[tuple[int, int]]) -> list[tuple[int, int]]:
+    """A smaller equivalent set of cubes: drop subsumed ones, join `c & x` with `c & !x`."""
+    work = set(cubes)
+    changed = True
+    while changed:
+        changed = False
+        items = sorted(work)
+        for i, (p1, n1) in enumerate(items):
+            for p2, n2 in items[i + 1:]:
+                if p1 & ~p2 == 0 and n1 & ~n2 == 0:
+                    work.discard((p2, n2))
+                    changed = True
+                elif p2 & ~p1 == 0 and n2 & ~n1 == 0:
+                    work.discard((p1, n1))
+                    changed = True
+                else:
+                    diff = (p1 ^ p2) | (n1 ^ n2)
+                    if diff & (diff - 1) == 0 and (p1 | n1) == (p2 | n2):
+                        work.discard((p1, n1))
+                        work.discard((p2, n2))
+                        work.add((p1 & ~diff, n1 & ~diff))
+                        changed = True
+                if changed:
+                    break
+            if changed:
+                break
+    return sorted(work)
+
+
+def expand(f: Formula, alphabet: Alphabet) -> Buchi:
+    """The TGBA of the NNF formula `f` (states reachable from `f`, normalized).
+
+    Acceptance sets are the eventualities met while exploring, ordered by `sort_key`.
+    """
+    ex = Expander(alphabet)
+    index = {f: 0}
+    states = [f]
+    raw: list[list[tuple[int, int, int, frozenset[Formula]]]] = []
+    for s in states:
+        out = []
+        for pos, neg, nxt, prom in ex.terms(s):
+            dst = And(*nxt) if nxt else TRUE
+            if dst is FALSE:
+                continue
+            k = index.get(dst)
+            if k is None:
+                k = index[dst] = len(states)
+                states.append(dst)
+            out.append((k, pos, neg, prom))
+        raw.append(out)
+    events = sorted({g for out in raw for *_, prom in out for g in prom}, key=lambda g: g.sort_key)
+    bit = {g: 1 << i for i, g in enumerate(events)}
+    full = (1 << len(events)) - 1
+    edges = []
+    for out in raw:
+        groups: dict[tuple[int, int], set[tuple[int, int]]] = {}
+        for dst, pos, neg, prom in out:
+            marks = full & ~sum(bit[g] for g in prom)
+            groups.setdefault((dst, marks), set()).add((pos, neg))
+        edges.append(tuple(Edge(dst, p, n, marks) for (dst, marks), cubes in groups.items()
+                           for p, n in _merge_cubes(cubes)))
+    return normalize(Buchi(alphabet.atoms, tuple(edges), len(events), False, str(f), 0))

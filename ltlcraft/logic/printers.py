@@ -1,0 +1,83 @@
+"""Print formulas for other tools: Spin's `spin -f` syntax and the LBT prefix syntax.
+
+(Spot syntax is `str(f)` itself.) Spin has no `W`, `M`, `xor` and reads `U` left-associatively,
+so `to_spin` rewrites those operators and parenthesises every binary operand.
+LBT names atoms `p0 p1 ...` in the sorted order of the formula's atom names.
+"""
+from __future__ import annotations
+
+import functools
+import re
+
+from ltlcraft.logic.formula import And, Formula, G, Op, Or, U
+
+_SPIN_BINARY = {Op.AND: "&&", Op.OR: "||", Op.IMPLIES: "->", Op.EQUIV: "<->", Op.U: "U", Op.R: "V"}
+_SPIN_UNARY = {Op.NOT: "!", Op.X: "X", Op.F: "<>", Op.G: "[]"}
+
+
+_SPIN_NAME = re.compile(r"[a-z][a-zA-Z0-9_]*\Z")
+
+
+def _spin_name(f: Formula) -> str:
+    """Spin's lexer reads a lowercase letter then letters, digits and `_`; true/false are constants."""
+    name = f.name or ""
+    if not _SPIN_NAME.match(name) or name in ("true", "false"):
+        msg = f"atomic proposition {name!r} cannot be written in Spin syntax (use lowercase snake_case)"
+        raise ValueError(msg)
+    return name
+
+
+@functools.lru_cache(maxsize=4096)
+def to_spin(f: Formula) -> str:
+    """`f` in Spin's LTL syntax (`[] <> U V X ! && || -> <->`), fully parenthesised.
+
+    Rewrites `a W b` to `(a U b) || []a`, `a M b` to `b U (a && b)` and `a xor b` to `!(a <-> b)`.
+    Atoms must be lowercase identifiers (Spin's rule); others raise ValueError.
+    """
+    op = f.op
+    if op is Op.TRUE:
+        return "true"
+    if op is Op.FALSE:
+        return "false"
+    if op is Op.AP:
+        return _spin_name(f)
+    if op is Op.W:
+        return to_spin(Or(U(*f.args), G(f.args[0])))
+    if op is Op.M:
+        a, b = f.args
+        return f"({to_spin(b)} U {to_spin(And(a, b))})"
+    if op is Op.XOR:
+        a, b = f.args
+        return f"!({to_spin(a)} <-> {to_spin(b)})"
+    if op in _SPIN_UNARY:
+        # Operands are atoms, parenthesised binaries or unaries: self-delimiting.
+        return _SPIN_UNARY[op] + to_spin(f.args[0])
+    return "(" + f" {_SPIN_BINARY[op]} ".join(to_spin(a) for a in f.args) + ")"
+
+_LBT = {
+    Op.NOT: "!", Op.X: "X", Op.F: "F", Op.G: "G", Op.AND: "&", Op.OR: "|", Op.XOR: "^",
+    Op.IMPLIES: "i", Op.EQUIV: "e", Op.U: "U", Op.R: "V", Op.W: "W", Op.M: "M",
+}
+
+
+def to_lbt(f: Formula) -> str:
+    """`f` in LBT prefix syntax, atoms renamed `p0 p1 ...` by sorted name: `G i p0 V p1 ! p2`."""
+    index = {name: i for i, name in enumerate(sorted(f.atoms()))}
+    out: list[str] = []
+
+    def walk(g: Formula) -> None:
+        if g.op is Op.TRUE:
+            out.append("t")
+        elif g.op is Op.FALSE:
+            out.append("f")
+        elif g.op is Op.AP:
+            out.append(f"p{index[g.name]}")
+        else:
+            # Unary: one symbol; binary: one; n-ary &/| as nested binary ones: `& & a b c`.
+            out.extend([_LBT[g.op]] * max(1, len(g.args) - 1))
+            for a in g.args:
+                walk(a)
+
+    walk(f)
+    return " ".join(out)
+

@@ -1,0 +1,473 @@
+"""Planning: each agent's transition system (fully connected over the regions it labels) times
+its goal's automaton, searched for the cost-optimal accepting lasso, certified, as a `Plan`.
+
+A *slot* is one thing a robot can do in one step: go to a region and provide one service there
+(a region offering two services gives two slots; a benchmark region offering none gives the
+empty letter). The product node is (automaton state q, slot i); moving to slot j along an
+automaton edge q→q' that reads j's letter costs |i j|. The objective is prefix + β·cycle, where
+the prefix may end at any product node of the cycle. The product's N² edges are never built:
+
+* Prefix: one Dijkstra from the start over (q, i), each step relaxing every slot at once (numpy).
+* Cycle through x = (q, i): an A* over (marks seen, q, j) back to (all marks, q, i), with the
+  consistent heuristic "return to i after passing a target of every missing mark", restricted to
+  the disc of radius budget/2 around i (a cheaper cycle never leaves it).
+* Candidates x in order of the lower bound d(x) + β·2·max_k dist(i, targets of mark k), stopped
+  once it reaches the best total; a first solve on the slots nearest the start gives an upper
+  bound UB, and slots farther than UB·max(1, 1/2β) from the start are dropped beforehand.
+The result is exact for the given automaton.
+"""
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ltlcraft.errors import InternalError, UnsatisfiableError
+from ltlcraft.logic.buchi import Buchi, Edge, accepting_lasso, is_empty, scc_map
+from ltlcraft.logic.formula import Formula
+from ltlcraft.logic.parse import parse
+from ltlcraft.logic.translate import translate
+from ltlcraft.mission.model import Mission
+from ltlcraft.logic.lasso import holds
+from ltlcraft.mission.plan import Plan, Waypoint, canonical, certify, check_lasso, lasso_cost, word
+
+_NEAREST_FIRST = 64  # slots of the first, bound-giving solve
+_SLACK = 1e-9  # relative slack on geometric prunings, so round-off never drops the optimum
+_PAIRS = 40_000  # largest target-pair matrix worth computing for a lower bound
+
+
+@dataclass(frozen=True, slots=True)
+class Lasso:
+    """Slot indices of an optimal product lasso: prefix (ending on the cycle's entry) and cycle."""
+
+    prefix: tuple[int, ...]
+    cycle: tuple[int, ...]
+    cost: float
+
+
+@dataclass(frozen=True, slots=True)
+class _Edges:
+    """Automaton edges leaving each state as (dst, marks, bool mask over the current slots)."""
+
+    out: tuple[tuple[tuple[int, int, np.ndarray], ...], ...]
+
+    def restrict(self, idx: np.ndarray) -> _Edges:
+        return _Edges(tuple(tuple((d, m, mask[idx]) for d, m, mask in row) for row in self.out))
+
+
+def _edges(aut: Buchi, letters: np.ndarray) -> _Edges:
+    """Which slots each automaton edge can step to (its cube matches the slot's letter), one
+    mask per (destination, marks) pair."""
+    rows = []
+    for row in aut.edges:
+        masks: dict[tuple[int, int], np.ndarray] = {}
+        for e in row:
+            mask = ((letters & e.pos) == e.pos) & ((letters & e.neg) == 0)
+            key = (e.dst, e.marks)
+            masks[key] = masks[key] | mask if key in masks else mask
+        rows.append(tuple((d, m, mask) for (d, m), mask in masks.items() if mask.any()))
+    return _Edges(tuple(rows))
+
+
+def quotient(aut: Buchi) -> Buchi:
+    """Merge bisimilar states (same edges, marks and successor classes) and drop edges whose
+    marks are a strict subset of a parallel edge's: the product's costs are unchanged."""
+    cls = [0] * aut.n_states
+    while True:
+        sigs = [frozenset((cls[e.dst], e.pos, e.neg, e.marks) for e in row) for row in aut.edges]
+        ids: dict[tuple[int, frozenset], int] = {}
+        new = [ids.setdefault((cls[q], sigs[q]), len(ids)) for q in range(aut.n_states)]
+        if len(ids) == len(set(cls)):
+            break
+        cls = new
+    order = sorted(set(cls), key=cls.index)  # representatives in the original state order
+    rename = {c: i for i, c in enumerate(order)}
+    edges = []
+    for c in order:
+        row = {(rename[cls[e.dst]], e.pos, e.neg, e.marks) for e in aut.edges[cls.index(c)]}
+        kept = [r for r in row if not any(o[:3] == r[:3] and o[3] != r[3] and o[3] & r[3] == r[3] for o in row)]
+        edges.append(tuple(Edge(d, p, n, m) for d, p, n, m in sorted(kept)))
+    return Buchi(aut.atoms, tuple(edges), aut.n_acc, aut.state_acc, aut.name, rename[cls[aut.initial]])
+
+
+def _row(xy: np.ndarray, p: np.ndarray) -> np.ndarray:
+    return np.hypot(xy[:, 0] - p[0], xy[:, 1] - p[1])
+
+
+def optimal_lasso(aut: Buchi, start: tuple[float, float], xy: np.ndarray, letters: np.ndarray,
+                  beta: float) -> Lasso | None:
+    """The cheapest accepting product lasso (prefix + β·cycle), or None when there is none.
+
+    `xy` (n×2) and `letters` (n, bitmasks over `aut.atoms`) describe the slots.
+    """
+    if beta <= 0:
+        raise ValueError("suffix weight must be > 0")
+    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+    letters = np.asarray(letters, dtype=np.int64)
+    p0 = np.asarray(start, dtype=float)
+    edges = _edges(aut, letters)
+    n = len(xy)
+    d0 = _row(xy, p0)
+    order = np.argsort(d0, kind="stable")
+    size = _NEAREST_FIRST
+    while True:
+        sub = np.sort(order[:size])
+        found = _solve(aut, p0, xy, edges, sub, beta, None)
+        if found is not None or size >= n:
+            break
+        size *= 4
+    if found is None or size >= n:
+        return found
+    reach = found.cost * max(1.0, 1.0 / (2.0 * beta)) * (1 + _SLACK) + _SLACK
+    keep = np.flatnonzero(d0 <= reach)
+    return _solve(aut, p0, xy, edges, keep, beta, found)
+
+
+def _solve(aut: Buchi, p0: np.ndarray, xy_all: np.ndarray, edges_all: _Edges, sub: np.ndarray,
+           beta: float, incumbent: Lasso | None) -> Lasso | None:
+    """Exact optimum over the slots `sub` (global indices in and out), beating `incumbent`."""
+    xy = xy_all[sub]
+    edges = edges_all.restrict(sub)
+    best = incumbent.cost if incumbent is not None else math.inf
+    result = incumbent
+    targets = _mark_targets(aut, edges, len(sub))
+    if any(not t.any() for t in targets):
+        return result
+    # Lower bound of a cycle through slot i: out to the nearest target of each mark and back.
+    reach = np.zeros(len(sub))
+    for t in targets:
+        near, _ = cKDTree(xy[t]).query(xy)
+        reach = np.maximum(reach, 2.0 * near)
+    # From slot i, a plan still has to pay at least togo[i] = min_j |i j| + β·reach[j] over the
+    # entries j that could still beat the incumbent.
+    togo = _cost_to_go(xy, beta * reach, _row(xy, p0), best)
+    dist, parent = _prefix(p0, xy, edges, aut.initial, togo, best)
+    bound = dist + beta * reach[None, :]
+    cand = np.flatnonzero(np.isfinite(bound).ravel())
+    cand = cand[np.argsort(bound.ravel()[cand], kind="stable")]
+    n = len(sub)
+    for flat in cand:
+        if not bound.flat[flat] < best:
+            break
+        q, i = divmod(int(flat), n)
+        budget = (best - dist[q, i]) / beta
+        if not _cycle_bound(xy, targets, i, budget) < budget:
+            continue
+        cyc = _cycle(xy, edges, aut.n_acc, targets, q, i, budget)
+        if cyc is None:
+            continue
+        cost, loop = cyc
+        total = dist[q, i] + beta * cost
+        if total < best:
+            best = total
+            path = _unwind(parent, int(flat), n)
+            result = Lasso(tuple(int(sub[j]) for j in path), tuple(int(sub[j]) for j in loop), float(total))
+    return result
+
+
+def _cycle_bound(xy: np.ndarray, targets: list[np.ndarray], i: int, budget: float) -> float:
+    """A lower bound on any cycle through slot i that meets every mark (inf when none can cost
+    less than `budget`): for each pair of marks, the cheapest triangle i → t_k → t_l → i."""
+    d = _row(xy, xy[i])
+    reach = d <= budget / 2 * (1 + _SLACK) + _SLACK
+    near = [np.flatnonzero(t & reach) for t in targets]
+    if any(not len(t) for t in near):
+        return math.inf
+    bound = 2.0 * max((float(d[t].min()) for t in near), default=0.0)
+    for a, b in itertools.combinations(near, 2):
+        if len(a) * len(b) <= _PAIRS:
+            cross = np.hypot(xy[a, None, 0] - xy[None, b, 0], xy[a, None, 1] - xy[None, b, 1])
+            bound = max(bound, float((d[a, None] + cross + d[None, b]).min()))
+    return bound
+
+
+def _mark_targets(aut: Buchi, edges: _Edges, n: int) -> list[np.ndarray]:
+    """For each acceptance mark, the slots entered by some edge carrying it inside a strongly
+    connected component (only those edges can lie on a cycle)."""
+    _, comp = scc_map([[d for d, _, _ in row] for row in edges.out])
+    out = [np.zeros(n, dtype=bool) for _ in range(aut.n_acc)]
+    for q, row in enumerate(edges.out):
+        for dst, marks, mask in row:
+            for k in range(aut.n_acc):
+                if marks >> k & 1 and comp[q] == comp[dst]:
+                    out[k] |= mask
+    return out
+
+
+def _cost_to_go(xy: np.ndarray, exit_cost: np.ndarray, first: np.ndarray, best: float) -> np.ndarray:
+    """min_j |i j| + exit_cost[j] over the entries j with first[j] + exit_cost[j] < best, for
+    every slot i (0 without an incumbent): 1-Lipschitz, so a consistent A* heuristic."""
+    if not math.isfinite(best):
+        return np.zeros(len(xy))
+    entries = np.flatnonzero(first + exit_cost < best)
+    out = np.full(len(xy), math.inf)
+    if not len(entries):
+        return out
+    ex, ec = xy[entries], exit_cost[entries]
+    step = max(1, 2_000_000 // len(entries))
+    for lo in range(0, len(xy), step):
+        block = xy[lo:lo + step]
+        d = np.hypot(block[:, None, 0] - ex[None, :, 0], block[:, None, 1] - ex[None, :, 1])
+        out[lo:lo + step] = (d + ec[None, :]).min(axis=1)
+    return out
+
+
+def _prefix(p0: np.ndarray, xy_all: np.ndarray, edges_all: _Edges, q0: int, togo_all: np.ndarray,
+            limit: float) -> tuple[np.ndarray, np.ndarray]:
+    """Shortest distances from the start to the product nodes (q, i) with d + togo[i] < limit
+    (inf elsewhere; an A* with the consistent heuristic `togo`), and parents as flat indices
+    (-1: first step from the start)."""
+    first_all = _row(xy_all, p0)
+    near = np.flatnonzero(first_all + togo_all < limit) if math.isfinite(limit) else np.arange(len(xy_all))
+    xy, first, edges, togo = xy_all[near], first_all[near], edges_all.restrict(near), togo_all[near]
+    n_q, n = len(edges.out), len(xy)
+    dist = np.full((n_q, n), math.inf)
+    parent = np.full((n_q, n), -1, dtype=np.int64)
+    for dst, _, mask in edges.out[q0]:
+        better = mask & (first < dist[dst])
+        dist[dst, better] = first[better]
+    frontier = dist + togo[None, :]
+    # Nodes already at their straight-line distance from the start cannot improve: skip them.
+    loose = dist > first[None, :]
+    while frontier.size:
+        flat = int(np.argmin(frontier))
+        q, i = divmod(flat, n)
+        if not frontier[q, i] < limit:
+            break
+        frontier[q, i] = math.inf
+        for dst, _, mask in edges.out[q]:
+            idx = np.flatnonzero(mask & loose[dst])
+            if not len(idx):
+                continue
+            cand = dist[q, i] + np.hypot(xy[idx, 0] - xy[i, 0], xy[idx, 1] - xy[i, 1])
+            better = cand < dist[dst, idx]
+            if better.any():
+                idx, cand = idx[better], cand[better]
+                dist[dst, idx] = cand
+                frontier[dst, idx] = cand + togo[idx]
+                parent[dst, idx] = flat
+                loose[dst, idx] = cand > first[idx]
+    dist[np.isfinite(frontier)] = math.inf  # reached but not settled below the limit
+    # Back to the indices of `xy_all`.
+    n_all = len(xy_all)
+    dist_all = np.full((n_q, n_all), math.inf)
+    dist_all[:, near] = dist
+    parent_all = np.full((n_q, n_all), -1, dtype=np.int64)
+    q_of, i_of = np.divmod(parent, n)
+    parent_all[:, near] = np.where(parent >= 0, q_of * n_all + near[i_of], -1)
+    return dist_all, parent_all
+
+
+def _unwind(parent: np.ndarray, flat: int, n: int) -> list[int]:
+    """Slots along the parent chain ending at product node `flat` (in order from the start)."""
+    path = []
+    while flat >= 0:
+        path.append(flat % n)
+        flat = int(parent.flat[flat])
+    return path[::-1]
+
+
+def _cycle(xy_all: np.ndarray, edges_all: _Edges, n_acc: int, targets_all: list[np.ndarray],
+           qx: int, ix: int, budget: float) -> tuple[float, list[int]] | None:
+    """The cheapest cycle from product node (qx, ix) back to it meeting every mark, if it costs
+    less than `budget`: (cost, slots c1..cm with cm = ix)."""
+    back_all = _row(xy_all, xy_all[ix])
+    if math.isfinite(budget):
+        loc = np.flatnonzero(back_all <= budget / 2 * (1 + _SLACK) + _SLACK)
+    else:
+        loc = np.arange(len(xy_all))
+    xy = xy_all[loc]
+    back = back_all[loc]
+    li = int(np.searchsorted(loc, ix))
+    edges = edges_all.restrict(loc) if len(loc) < len(xy_all) else edges_all
+    full = (1 << n_acc) - 1
+    # via[k][j]: shortest way from j back to ix through a target of mark k (triangle inequality).
+    via = []
+    for t in targets_all:
+        tl = np.flatnonzero(t[loc])
+        if not len(tl):
+            return None
+        d = np.hypot(xy[:, None, 0] - xy[None, tl, 0], xy[:, None, 1] - xy[None, tl, 1])
+        via.append((d + back[None, tl]).min(axis=1))
+    h = np.empty((full + 1, len(loc)))
+    for m in range(full + 1):
+        h[m] = back
+        for k in range(n_acc):
+            if not m >> k & 1:
+                h[m] = np.maximum(h[m], via[k])
+    n_q, n = len(edges.out), len(loc)
+    g = np.full((full + 1, n_q, n), math.inf)
+    parent = np.full((full + 1, n_q, n), -1, dtype=np.int64)
+    frontier = np.full((full + 1, n_q, n), math.inf)
+    for dst, marks, mask in edges.out[qx]:
+        better = mask & (back < g[marks, dst])
+        g[marks, dst, better] = back[better]
+        frontier[marks, dst, better] = back[better] + h[marks, better]
+    target = (full * n_q + qx) * n + li
+    while True:
+        flat = int(np.argmin(frontier))
+        if not frontier.flat[flat] < budget:
+            return None
+        if flat == target:
+            break
+        m, rest = divmod(flat, n_q * n)
+        q, j = divmod(rest, n)
+        frontier.flat[flat] = math.inf
+        cand = g[m, q, j] + _row(xy, xy[j])
+        for dst, marks, mask in edges.out[q]:
+            m2 = m | marks
+            better = mask & (cand < g[m2, dst])
+            if better.any():
+                g[m2, dst, better] = cand[better]
+                frontier[m2, dst, better] = cand[better] + h[m2, better]
+                parent[m2, dst, better] = flat
+    loop = []
+    while flat >= 0:
+        loop.append(int(loc[flat % n]))
+        flat = int(parent.flat[flat])
+    return float(g.flat[target]), loop[::-1]
+
+
+# --------------------------------------------------------------------------------------------
+# Plans for agents and benchmark instances
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class _Slot:
+    """One step option: provide `service` (None: nothing) at `region`, centred at `center`."""
+
+    region: str
+    service: str | None
+    center: tuple[float, float]
+
+
+def synthesize(mission: Mission) -> dict[str, Plan]:
+    """Certified cost-optimal plans for every agent; UnsatisfiableError when a goal has none."""
+    where = {r.name: r.center for r in mission.regions}
+    plans = {}
+    for agent in mission.agents:
+        slots = [_Slot(region, s, where[region]) for region, services in agent.services for s in services]
+        plan = _plan(agent.name, parse(agent.goal), agent.start[:2], slots, sorted(agent.service_names),
+                     mission.planner.suffix_weight)
+        if not certify(plan, mission):
+            raise InternalError(f"the plan for agent {agent.name} failed certification: {plan}")
+        plans[agent.name] = plan
+    return plans
+
+
+def plan_instance(start_xy: Sequence[float], regions: Mapping[str, tuple[Sequence[float], Sequence[str]]],
+                  goal: str, suffix_weight: float) -> Plan:
+    """Benchmark entry: regions name -> (center, services), services possibly empty (letter ∅)."""
+    formula = parse(goal)
+    slots = []
+    for name, (center, services) in regions.items():
+        c = (float(center[0]), float(center[1]))
+        slots += [_Slot(name, s, c) for s in services] if services else [_Slot(name, None, c)]
+    atoms = sorted({s.service for s in slots if s.service is not None} | formula.atoms())
+    start = (float(start_xy[0]), float(start_xy[1]))
+    plan = _plan("agent", formula, start, slots, atoms, suffix_weight)
+    where = {s.region: s.center for s in slots}
+    labelling = {name: tuple(services) for name, (_, services) in regions.items()}
+    if not check_lasso(plan, formula, start, where, labelling, suffix_weight):
+        raise InternalError(f"the plan failed certification: {plan}")
+    return plan
+
+
+def _plan(agent: str, goal: Formula, start: tuple[float, float], slots: Sequence[_Slot],
+          atoms: Sequence[str], weight: float) -> Plan:
+    """Translate, search the product, and write the optimal lasso canonically (not yet certified).
+
+    Letters are exclusive (one service per step); a slot providing nothing reads a fresh atom
+    that the goal does not mention, which is the same as reading the empty letter."""
+    atoms = list(atoms)
+    if any(s.service is None for s in slots):
+        atoms.append(_fresh(atoms))
+    aut = translate(goal, form="tgba", exclusive=True, atoms=atoms)
+    bit = {a: 1 << i for i, a in enumerate(aut.atoms)}
+    letters = np.array([bit[atoms[-1] if s.service is None else s.service] for s in slots], dtype=np.int64)
+    xy = np.array([s.center for s in slots], dtype=float).reshape(-1, 2)
+    found = optimal_lasso(quotient(aut), start, xy, letters, weight)
+    if found is None:
+        raise UnsatisfiableError(_explain(agent, goal, atoms, {s.service for s in slots}))
+    def wps(idx: Sequence[int]) -> list[Waypoint]:
+        return [Waypoint(slots[i].region, slots[i].service) for i in idx]
+    where = {s.region: s.center for s in slots}
+    prefix, suffix = canonical(*_tighten(goal, start, where, *canonical(wps(found.prefix), wps(found.cycle)), weight))
+    cost = lasso_cost(start, where, prefix, suffix, weight)
+    if cost.total > found.cost * (1 + 1e-9) + 1e-9:
+        raise InternalError(f"canonical plan costs {cost.total}, more than the product's {found.cost}")
+    return Plan(agent, prefix, suffix, cost, True, aut.n_states, aut.n_edges)
+
+
+def _tighten(goal: Formula, start: tuple[float, float], where: Mapping[str, tuple[float, float]],
+             prefix: tuple[Waypoint, ...], cycle: tuple[Waypoint, ...], weight: float,
+             ) -> tuple[tuple[Waypoint, ...], tuple[Waypoint, ...]]:
+    """Drop waypoints, first to last, while the word still satisfies the goal and the cost does
+    not rise: among optimal plans prefer fewer steps (e.g. no free repeat P1 → P1), and take any
+    saving the automaton's product could not see."""
+    cost = lasso_cost(start, where, prefix, cycle, weight).total
+    improved = True
+    while improved:
+        improved = False
+        n = len(prefix)
+        for i in range(n + len(cycle)):
+            pre, cyc = (prefix[:i] + prefix[i + 1:], cycle) if i < n else (prefix, cycle[:i - n] + cycle[i - n + 1:])
+            if not cyc:
+                continue
+            new = lasso_cost(start, where, pre, cyc, weight).total
+            if new <= cost * (1 + 1e-12) and holds(goal, *word(pre, cyc)):
+                prefix, cycle, cost, improved = pre, cyc, min(cost, new), True
+                break
+    return prefix, cycle
+
+
+def _fresh(atoms: Sequence[str]) -> str:
+    """An atom name not in `atoms`, standing for "no service"."""
+    name = "_none"
+    while name in atoms:
+        name += "_"
+    return name
+
+
+def _only(aut: Buchi, atoms: Sequence[str]) -> Buchi:
+    """The exclusive automaton `aut` reading only the letters {x} for x in `atoms`."""
+    bits = [1 << aut.atoms.index(x) for x in atoms]
+    everything = (1 << len(aut.atoms)) - 1
+    return Buchi(aut.atoms, tuple(
+        tuple(Edge(e.dst, b, everything & ~b, e.marks) for e in row for b in bits if e.matches(b))
+        for row in aut.edges
+    ), aut.n_acc, aut.state_acc, aut.name, aut.initial)
+
+
+def _explain(agent: str, goal: Formula, atoms: Sequence[str], offered: set[str | None]) -> str:
+    """Why no plan exists, in terms a user can act on. The transition system is fully connected,
+    so the product is empty iff no word over the letters the agent can produce satisfies the goal."""
+    head = f"agent {agent}: no plan satisfies the goal {goal}"
+    if is_empty(translate(goal, form="tgba")):
+        return f"{head}: the formula is unsatisfiable by itself (no infinite word satisfies it)"
+    services = [a for a in atoms if a in goal.atoms() or a in offered]
+    none = _fresh(services)
+    everything = services + [none]
+    if is_empty(translate(goal, form="tgba", exclusive=True, atoms=everything)):
+        found = accepting_lasso(translate(goal, form="tgba"))
+        both = next((sorted(x) for x in (found[0] + found[1] if found else ()) if len(x) > 1), None)
+        example = f" (e.g. {' and '.join(both)} at once)" if both else ""
+        return (f"{head}: every word satisfying it provides two or more services in one step{example}, "
+                "but a robot provides exactly one service per step")
+    # Which single missing letter would make the goal satisfiable?
+    aut = translate(goal, form="tgba", exclusive=True, atoms=everything)
+    have = [a for a in services if a in offered] + ([none] if None in offered else [])
+    missing = [a for a in everything if a not in have and not is_empty(_only(aut, [*have, a]))]
+    if none in missing:
+        return (f"{head}: it is satisfiable only with steps that provide none of {agent}'s services, "
+                f"but every step of a plan provides one of them ({', '.join(have)})")
+    if missing:
+        names = " or ".join(f"'{a}'" for a in missing)
+        return f"{head}: it needs service {names}, which no region of {agent} offers"
+    return (f"{head}: no sequence of the services {agent} offers ({', '.join(have)}) satisfies it; "
+            "it needs several services that no region offers")

@@ -1,0 +1,102 @@
+"""`build_report`: a trace in, `snapshots.png` … `timeline.png` and a self-contained `report.html` out."""
+from __future__ import annotations
+
+import json
+import os
+import re
+from collections.abc import Iterator, Mapping
+from pathlib import Path
+from typing import Any
+
+from ltlcraft.errors import LtlcraftError, TraceError
+from ltlcraft.report.animate import write_gif
+from ltlcraft.report.data import load_run
+from ltlcraft.report.draw import agent_color
+from ltlcraft.report.figures import render_figures
+from ltlcraft.report.html import Verification, render_html
+from ltlcraft.trace import iter_records
+
+PAGE = "report.html"
+GIF = "animation.gif"
+
+
+def write_atomic(path: Path, data: bytes) -> None:
+    """Write `data` to `path` through a temporary file in the same folder, so no partial file is left."""
+    tmp = path.with_name(f".{path.name}.partial")
+    try:
+        tmp.write_bytes(data)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def default_out_dir(trace_path: str | os.PathLike[str]) -> Path:
+    """`reports/<mission name>/`, the name read from the trace header (made safe as a folder name)."""
+    for _, header in iter_records(trace_path):
+        mission = header.get("mission")
+        name = mission.get("name") if isinstance(mission, Mapping) else None
+        if not isinstance(name, str) or not name:
+            msg = f"{trace_path}:1: trace header has no mission name; give --out"
+            raise TraceError(msg)
+        return Path("reports") / (re.sub(r"[^\w.-]+", "_", name).strip("._") or "mission")
+    msg = f"{trace_path}: empty trace"
+    raise TraceError(msg)
+
+
+def _verdicts(obj: Any, owner: str = "") -> Iterator[tuple[str, str]]:
+    """(whose, verdict) for every `verdict` field in the verifier's JSON."""
+    if isinstance(obj, Mapping):
+        who = str(obj.get("agent", owner))
+        for k, v in obj.items():
+            if k == "verdict" and not isinstance(v, (Mapping, list)):
+                yield who, str(v)
+            else:
+                yield from _verdicts(v, str(k) if isinstance(v, Mapping) and k != "verdict" else who)
+    elif isinstance(obj, list):
+        for v in obj:
+            yield from _verdicts(v, owner)
+
+
+def verification_of(trace_path: Path, result: Any) -> Verification:
+    """The verifier's answer as JSON: `result` if given, else `verify_trace(trace_path)` when the
+    verifier is importable; 'not verified' (with the reason) otherwise."""
+    if result is None:
+        try:
+            from ltlcraft.verify import verify_trace
+        except ImportError:
+            return Verification(None, "not verified: the verifier (ltlcraft.verify) is not available")
+        try:
+            result = verify_trace(trace_path)
+        except LtlcraftError as err:
+            return Verification(None, f"not verified: {err}")
+    data = result.to_json() if hasattr(result, "to_json") else result
+    data = json.loads(data) if isinstance(data, str) else json.loads(json.dumps(data))  # tuples -> lists
+    found = ", ".join(f"{who}: {v}" if who else v for who, v in _verdicts(data))
+    overall = ("certified" if data.get("certified") else "violated" if data.get("violated") else "inconclusive"
+               ) if isinstance(data, Mapping) and "certified" in data else "verified"
+    failed = [c.get("name") for c in data.get("checks", ()) if isinstance(c, Mapping) and c.get("ok") is False
+              ] if isinstance(data, Mapping) else []
+    status = overall + (f" ({found})" if found else "") + (f"; failed checks: {', '.join(map(str, failed))}"
+                                                             if failed else "")
+    return Verification(data, status)
+
+
+def build_report(trace_path: str | os.PathLike[str], out_dir: str | os.PathLike[str], *,
+                 verify_result: Any = None, gif: bool = False) -> Path:
+    """Draw the figures of the trace at `trace_path` and write them and `report.html` (written last)
+    into `out_dir`; `verify_result` is a VerifyResult (or its JSON) to show instead of verifying
+    here. Returns the HTML path."""
+    trace = Path(trace_path)
+    run = load_run(trace)
+    figures = render_figures(run)
+    verification = verification_of(trace, verify_result)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    for fig in figures:
+        write_atomic(out / fig.spec.file, fig.png)
+    if gif:
+        write_gif(run, out / GIF)
+    colors = {a: agent_color(run, a) for a in run.agents}
+    page = out / PAGE
+    write_atomic(page, render_html(run, figures, verification, colors, gif=GIF if gif else None).encode("utf-8"))
+    return page

@@ -1,0 +1,180 @@
+"""Shared drawing: agent colours, the workspace with its regions, robot glyphs, paths, PNG output.
+
+Figures are plain `matplotlib.figure.Figure` objects on an Agg canvas: no pyplot, no display, and
+no global figure registry to leak between reports.
+"""
+from __future__ import annotations
+
+import io
+import math
+from collections.abc import Iterable
+
+import matplotlib
+
+matplotlib.use("Agg")  # no display: the report is rendered off-screen
+
+import numpy as np  # noqa: E402
+from matplotlib.axes import Axes  # noqa: E402
+from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
+from matplotlib.patches import Circle, Polygon, Rectangle  # noqa: E402
+
+from ltlcraft.report.data import NO_LEADER, RunData, decimate  # noqa: E402
+
+# The paper's colours first (green for Agent-A, blue for Agent-G), then matplotlib's cycle.
+AGENT_COLORS = ("#2ca02c", "#1f77b4", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2")
+AGENT_STYLES = ("-", "--", ":", "-.")
+MODE_COLORS = {"lead": "#d62728", "align": "#ff7f0e", "spin": "#9467bd", "wait": "#bcbd22",
+               "follow": "#17becf"}
+PATH_POINTS = 1500
+
+
+def agent_color(run: RunData, agent: str) -> str:
+    return AGENT_COLORS[run.agents.index(agent) % len(AGENT_COLORS)]
+
+
+def mode_color(mode: str) -> str:
+    return MODE_COLORS.get(mode, "#7f7f7f")
+
+
+def new_figure(width: float, height: float) -> Figure:
+    fig = Figure(figsize=(width, height), dpi=100, layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def png_bytes(fig: Figure) -> bytes:
+    """The figure as PNG (no timestamp metadata, so the same run gives the same bytes)."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", metadata={"Software": None})
+    return buf.getvalue()
+
+
+def draw_workspace(ax: Axes, run: RunData, *, goal: str | None = None, goal_color: str = "k",
+                   services: bool = True, fontsize: float = 8.0) -> dict[str, Circle]:
+    """Arena box and regions to scale, each labelled with its name (and services); `goal` filled.
+    Returns the region discs by name (the animation recolours the goal)."""
+    (x0, y0), (x1, y1) = run.bounds
+    ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, lw=1.2, ec="0.3"))
+    span = max(x1 - x0, y1 - y0)
+    pad = 0.04 * span
+    ax.set_xlim(x0 - pad, x1 + pad)
+    ax.set_ylim(y0 - pad, y1 + pad)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    discs = {}
+    for r in run.regions:
+        is_goal = r.name == goal
+        discs[r.name] = ax.add_patch(Circle(r.center, r.radius, fc=goal_color if is_goal else "0.85",
+                            alpha=0.6 if is_goal else 1.0, ec=goal_color if is_goal else "0.4",
+                            lw=2.0 if is_goal else 0.8, zorder=1))
+        label = r.name
+        if services and r.services:
+            label += "\n" + "; ".join(",".join(ss) for _, ss in r.services)
+        above = r.center[1] + 1.3 * r.radius + 0.09 * span <= y1
+        ax.text(r.center[0], r.center[1] + (1.3 if above else -1.3) * r.radius, label, ha="center",
+                va="bottom" if above else "top", fontsize=fontsize, zorder=5, linespacing=1.0,
+                fontweight="bold" if is_goal else "normal")
+    return discs
+
+
+def robot_outline(x: float, y: float, theta: float, size: float) -> np.ndarray:
+    """An isosceles triangle pointing along `theta`, centred on the mid-axle point."""
+    body = np.array([[size, 0.0], [-0.6 * size, 0.55 * size], [-0.6 * size, -0.55 * size]])
+    c, s = math.cos(theta), math.sin(theta)
+    return body @ np.array([[c, s], [-s, c]]) + (x, y)
+
+
+def glyph_size(run: RunData) -> float:
+    (x0, y0), (x1, y1) = run.bounds
+    return 0.035 * max(x1 - x0, y1 - y0)
+
+
+def draw_pair(ax: Axes, run: RunData, i: int, *, leader: str | None = None) -> None:
+    """Both robots at sample `i` as oriented triangles and the object as a bar between them."""
+    xs = [float(run.x[a][i]) for a in run.agents]
+    ys = [float(run.y[a][i]) for a in run.agents]
+    ax.plot(xs, ys, color="0.15", lw=3.0, solid_capstyle="round", zorder=6)
+    size = glyph_size(run)
+    for a in run.agents:
+        ax.add_patch(Polygon(robot_outline(float(run.x[a][i]), float(run.y[a][i]), float(run.theta[a][i]), size),
+                             closed=True, fc=agent_color(run, a), ec="k", lw=2.0 if a == leader else 0.8,
+                             zorder=7))
+
+
+def leader_color(code: int) -> str:
+    return AGENT_COLORS[code % len(AGENT_COLORS)] if code != NO_LEADER else "#7f7f7f"
+
+
+def path_pieces(run: RunData, idx: np.ndarray, cut: int | None = None) -> list[tuple[int, int, int]]:
+    """The decimated path `idx` split where the leader changes (and at sample `cut`), as
+    (first, last, leader code) positions in `idx`; a piece ends where the next one starts."""
+    codes = run.leader[idx]
+    starts = {0, *(np.flatnonzero(np.diff(codes)) + 1).tolist()}
+    if cut is not None and 0 < (k := int(np.searchsorted(idx, cut))) < len(idx):
+        starts.add(k)
+    ordered = sorted(starts)
+    pieces = [(a, b, int(codes[a])) for a, b in zip(ordered, [*ordered[1:], len(idx) - 1]) if b > a]
+    return pieces or [(0, 0, int(codes[0]))]
+
+
+def path_lines(ax: Axes, run: RunData, idx: np.ndarray, pieces: list[tuple[int, int, int]]) -> list[
+        tuple[Line2D, str, int, int]]:
+    """One line per agent and piece, coloured by who led, agents told apart by line style."""
+    lines = []
+    for k, a in enumerate(run.agents):
+        for first, last, code in pieces:
+            (line,) = ax.plot(run.x[a][idx[first:last + 1]], run.y[a][idx[first:last + 1]], lw=1.4,
+                              color=leader_color(code), ls=AGENT_STYLES[k % len(AGENT_STYLES)], zorder=3)
+            lines.append((line, a, first, last))
+    return lines
+
+
+def draw_paths(ax: Axes, run: RunData, upto: int, *, fade_before: int = 0) -> None:
+    """Each robot's path over samples [0, upto], coloured by who led; the part before sample
+    `fade_before` is drawn faint."""
+    idx = decimate(upto + 1, PATH_POINTS)
+    for line, _, first, _ in path_lines(ax, run, idx, path_pieces(run, idx, fade_before)):
+        if idx[first] < fade_before:
+            line.set_alpha(0.35)
+
+
+def pair_legend_handles(run: RunData) -> list[Line2D]:
+    """Legend entries: who led (path colour) and which robot a path belongs to (line style)."""
+    handles = [Line2D([], [], color=agent_color(run, a), lw=2, label=f"{a} leads") for a in run.agents]
+    handles += [Line2D([], [], color="0.3", lw=1.4, ls=AGENT_STYLES[k % len(AGENT_STYLES)],
+                       label=f"path of {a}") for k, a in enumerate(run.agents)]
+    return handles
+
+
+def shade_leaders(ax: Axes, run: RunData) -> None:
+    """Shade the time axis by who led (the agents' colours, faint)."""
+    for start, stop, code in spans(run.t, run.leader):
+        if code != NO_LEADER:
+            ax.axvspan(start, stop, color=AGENT_COLORS[code % len(AGENT_COLORS)], alpha=0.08, lw=0)
+
+
+def spans(t: np.ndarray, codes: np.ndarray) -> Iterable[tuple[float, float, int]]:
+    """Maximal runs of equal `codes` as (start time, end time, code)."""
+    if len(codes) == 0:
+        return []
+    cut = np.flatnonzero(np.diff(codes)) + 1
+    starts = np.concatenate([[0], cut])
+    stops = np.concatenate([cut, [len(codes) - 1]])
+    return [(float(t[a]), float(t[b]), int(codes[a])) for a, b in zip(starts, stops)]
+
+
+def no_data(ax: Axes, what: str) -> None:
+    ax.text(0.5, 0.5, f"no {what} in this trace", transform=ax.transAxes, ha="center", va="center",
+            color="0.4")
+
+
+def has_data(values: np.ndarray) -> bool:
+    return bool(np.isfinite(values).any())
+
+
+def stride(run: RunData, limit: int = 4000) -> np.ndarray:
+    """Sample indices for time-series plots of long runs."""
+    return decimate(len(run.t), limit)

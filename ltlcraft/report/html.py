@@ -1,0 +1,202 @@
+"""The self-contained HTML page: summary, verdicts, legs, figures (base64 PNG), plans and the spec.
+
+Every piece of text from the trace goes through `html.escape`; the page loads nothing external.
+"""
+from __future__ import annotations
+
+import base64
+import html
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import yaml
+
+from ltlcraft import __version__
+from ltlcraft.report.data import RunData, goal_of
+from ltlcraft.report.figures import RenderedFigure
+
+CSS = """
+body{font-family:system-ui,-apple-system,"Segoe UI",sans-serif;margin:1.5em auto;max-width:1100px;
+padding:0 1em;color:#222;line-height:1.4}
+h1{font-size:1.6em;margin-bottom:.2em}h2{border-bottom:1px solid #ccc;padding-bottom:.2em;margin-top:1.6em}
+table{border-collapse:collapse;margin:.5em 0;font-size:.92em}
+th,td{border:1px solid #ccc;padding:.25em .55em;text-align:left;vertical-align:top}
+th{background:#f3f3f3}td.num{text-align:right;font-variant-numeric:tabular-nums}
+figure{margin:1em 0}figure img{max-width:100%;border:1px solid #ddd}
+figcaption{font-size:.9em;color:#444}pre{background:#f7f7f7;padding:.7em;overflow-x:auto;font-size:.85em}
+.verdict{font-weight:bold;padding:.05em .45em;border-radius:.3em}
+.ok{background:#d9f2d9}.bad{background:#f8d7d7}.meh{background:#fff3cd}
+.swatch{display:inline-block;width:.8em;height:.8em;border-radius:.2em;margin-right:.3em;vertical-align:-.05em}
+code{font-size:.92em}
+"""
+GOOD = frozenset({"certified", "ok", "valid", "pass", "passed", "satisfied", "true"})
+BAD = frozenset({"violated", "invalid", "fail", "failed", "error", "false"})
+VERDICT_KEYS = frozenset({"verdict", "status", "ok"})
+
+
+@dataclass(frozen=True, slots=True)
+class Verification:
+    """What the verifier said: its JSON (None when not verified) and a one-line status."""
+
+    result: Any
+    status: str
+
+
+def esc(value: object) -> str:
+    return html.escape(str(value), quote=True)
+
+
+def _num(value: float | None, fmt: str = ".2f", unit: str = "") -> str:
+    return "–" if value is None else f"{value:{fmt}}{unit}"
+
+
+def _table(head: Sequence[str] | None, rows: Iterable[Sequence[str]], numeric: frozenset[int] = frozenset()) -> str:
+    """A table from already-escaped cells (no header row when `head` is None)."""
+    out = ["<table>"]
+    if head is not None:
+        out += ["<thead><tr>", *(f"<th>{h}</th>" for h in head), "</tr></thead>"]
+    out.append("<tbody>")
+    for row in rows:
+        cells = (f'<td class="num">{c}</td>' if i in numeric else f"<td>{c}</td>" for i, c in enumerate(row))
+        out += ["<tr>", *cells, "</tr>"]
+    out.append("</tbody></table>")
+    return "".join(out)
+
+
+def badge(value: object) -> str:
+    """A verdict word, coloured: green for certified/ok, red for violated/failed, amber otherwise."""
+    low = str(value).lower()
+    cls = "ok" if low in GOOD else "bad" if low in BAD else "meh"
+    return f'<span class="verdict {cls}">{esc(value)}</span>'
+
+
+def _cell(key: str, value: Any) -> str:
+    if key in VERDICT_KEYS and not isinstance(value, (Mapping, list)):
+        return badge(value)
+    return json_html(value)
+
+
+def json_html(obj: Any) -> str:
+    """A JSON value (lists, not tuples) as nested tables; a list of objects becomes one table."""
+    if isinstance(obj, Mapping):
+        rows = [(f"<code>{esc(k)}</code>", _cell(str(k), v)) for k, v in obj.items()]
+        return _table(None, rows) if rows else "{}"
+    if isinstance(obj, list):
+        if obj and all(isinstance(o, Mapping) for o in obj):
+            keys = list(dict.fromkeys(str(k) for o in obj for k in o))
+            return _table([f"<code>{esc(k)}</code>" for k in keys],
+                          ([_cell(k, o.get(k, "")) for k in keys] for o in obj))
+        if all(not isinstance(o, (Mapping, list)) for o in obj):
+            return esc(" ".join(map(str, obj))) if obj else "[]"
+        return "<ol>" + "".join(f"<li>{json_html(o)}</li>" for o in obj) + "</ol>"
+    if obj is None:
+        return "–"
+    return esc(obj)
+
+
+def _swatch(color: str) -> str:
+    return f'<span class="swatch" style="background:{esc(color)}"></span>'
+
+
+def _summary(run: RunData, verification: Verification) -> str:
+    h, m = run.header, run.mission
+    leads = {a: sum(1 for leg in run.legs if leg.leader == a) for a in run.agents}
+    rows = [
+        ("mission", esc(run.name)), ("spec file", esc(m.get("source") or "–")),
+        ("trace", esc(run.source)), ("backend", esc(h.get("backend", "–"))), ("seed", esc(h.get("seed", "–"))),
+        ("step dt / sample rate", esc(f"{h.get('dt', '–')} s / {h.get('sample_rate', '–')} Hz")),
+        ("simulated time", esc(f"{run.t[-1] - run.t[0]:.2f} s")),
+        ("samples / events", esc(f"{len(run.t)} / {len(run.events)}")),
+        ("end of run", esc(run.end.get("reason", "–"))),
+        ("legs led", esc(", ".join(f"{a}: {n}" for a, n in leads.items()))),
+        ("verification", esc(verification.status)),
+    ]
+    return _table(None, rows)
+
+
+def _legs(run: RunData) -> str:
+    head = ["leg", "leader", "start (s)", "waypoint", "service", "arrival (s)", "sync error (ms)",
+            *(f"C<sub>{esc(a)}</sub> (s) [N, d]" for a in run.agents), "next leader"]
+    rows = []
+    for leg in run.legs:
+        crit = []
+        for a in run.agents:
+            c = leg.criteria.get(a)
+            extra = "" if c is None else f" [{c.n if c.n is not None else '–'}, {_num(c.distance, unit=' m')}]"
+            crit.append("–" if c is None else esc(f"{c.value:.2f}{extra}"))
+        err = None if leg.sync_error is None else 1000.0 * leg.sync_error
+        rows.append([str(leg.index), esc(leg.leader), _num(leg.start), esc(goal_of(run, leg) or "–"),
+                     esc(leg.service or "–"), _num(leg.arrival), _num(err, "+.1f"), *crit, esc(leg.winner or "–")])
+    return _table(head, rows, numeric=frozenset({0, 2, 5, 6, *range(7, 7 + len(run.agents))}))
+
+
+def _waypoints(steps: Iterable[Mapping[str, Any]]) -> str:
+    return esc(" → ".join(f"{w.get('region')}/{w.get('service') or '–'}" for w in steps)) or "–"
+
+
+def _plans(run: RunData) -> str:
+    if not run.plans:
+        return "<p>The trace header holds no plans.</p>"
+    rows = []
+    for agent, plan in run.plans.items():
+        cost = plan.get("cost") or {}
+        rows.append([esc(agent), _waypoints(plan.get("prefix") or ()), _waypoints(plan.get("suffix") or ()),
+                     esc(", ".join(f"{k} {v:.3g}" if isinstance(v, float) else f"{k} {v}" for k, v in cost.items())),
+                     esc(plan.get("certified", "–"))])
+    return _table(("agent", "prefix", "suffix (repeated)", "cost (m)", "certified"), rows)
+
+
+def _spec(run: RunData, colors: Mapping[str, str]) -> str:
+    regions = _table(("region", "centre (m)", "radius (m)", "services"), (
+        [esc(r.name), esc(f"({r.center[0]:g}, {r.center[1]:g})"), esc(f"{r.radius:g}"),
+         "; ".join(f"{_swatch(colors[a])}{esc(a)}: {esc(', '.join(ss))}" for a, ss in r.services) or "–"]
+        for r in run.regions))
+    agents = _table(("agent", "start (x, y, θ)", "leads first", "goal (LTL)"), (
+        [_swatch(colors[a.get("name")]) + esc(a.get("name")), esc(a.get("start")), esc(a.get("leader")),
+         f"<code>{esc(a.get('goal'))}</code>"] for a in run.mission.get("agents", ())))
+    text = yaml.safe_dump(dict(run.mission), sort_keys=False, default_flow_style=None, allow_unicode=True)
+    return (f"<h3>Regions</h3>{regions}<h3>Agents</h3>{agents}"
+            f"<h3>Whole mission (as recorded in the trace header)</h3><pre>{esc(text)}</pre>")
+
+
+def _figure(fig: RenderedFigure) -> str:
+    data = base64.b64encode(fig.png).decode("ascii")
+    s = fig.spec
+    return (f'<figure id="{esc(s.file)}"><img src="data:image/png;base64,{data}" alt="{esc(s.title)}">'
+            f"<figcaption><b>{esc(s.title)}</b> ({esc(s.file)}). {esc(s.caption)}</figcaption></figure>")
+
+
+def _verification(verification: Verification) -> str:
+    if verification.result is None:
+        return f"<p>{badge('not verified')} {esc(verification.status)}</p>"
+    return f"<p>{esc(verification.status)}</p>{json_html(verification.result)}"
+
+
+def render_html(run: RunData, figures: Sequence[RenderedFigure], verification: Verification,
+                colors: Mapping[str, str], *, gif: str | None = None) -> str:
+    """The whole page as one string."""
+    sources = _table(("figure", "trace fields plotted"), (
+        [esc(f.spec.file), "<br>".join(f"<code>{esc(s)}</code>" for s in f.spec.sources)] for f in figures))
+    legend = " ".join(f"{_swatch(colors[a])}{esc(a)}" for a in run.agents)
+    animation = (f'<p>An animation of the run is beside this page: <a href="{esc(gif)}">{esc(gif)}</a>.</p>'
+                 if gif else "")
+    parts = [
+        "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
+        f"<title>ltlcraft run report: {esc(run.name)}</title>", f"<style>{CSS}</style></head><body>",
+        f"<h1>Run report: {esc(run.name)}</h1>",
+        f"<p>Agents: {legend}. Generated by ltlcraft {esc(__version__)} from <code>{esc(run.source.name)}</code>.</p>",
+        _summary(run, verification),
+        "<h2>Verification</h2>", _verification(verification),
+        "<h2>Leadership legs</h2>",
+        "<p>Each leg runs from a claim of leadership to the leader's arrival at its waypoint; the sync "
+        "error is the follower's detected spin end minus the true one; C is each agent's racing criterion "
+        "at the election that follows (N consecutive leads, d distance to its next waypoint).</p>",
+        _legs(run),
+        "<h2>Figures</h2>", *(_figure(f) for f in figures), animation,
+        "<h2>Data sources</h2>", sources,
+        "<h2>Plans</h2>", _plans(run),
+        "<h2>Mission</h2>", _spec(run, colors),
+        "</body></html>",
+    ]
+    return "\n".join(parts) + "\n"

@@ -1,0 +1,113 @@
+"""Executors of plans: `execute(mission, plans, options)` writes a trace with the chosen backend.
+
+The built-in backend is the co-simulation ("cosim"); another executor (e.g. a ROS 2 bridge) plugs
+in by adding an object with the `Backend` protocol to `BACKENDS`. Every backend writes the same
+trace format (`ltlcraft.trace`).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Protocol
+
+from ltlcraft.errors import SpecError
+from ltlcraft.mission import plan as plan_module
+from ltlcraft.mission.model import Mission
+from ltlcraft.mission.plan import Plan
+from ltlcraft.sim.world import simulate
+from ltlcraft.trace import TraceWriter
+
+
+@dataclass(frozen=True, slots=True)
+class RunOptions:
+    """Where and how long to run: trace path, seed, suffix cycles and horizon (None: the mission's
+    `simulation` values), and an optional progress callback `(simulated seconds, legs done)`."""
+
+    out: Path
+    seed: int | None = None
+    cycles: int | None = None
+    duration: float | None = None
+    progress: Callable[[float, int], None] | None = None
+    backend: str = "cosim"
+
+
+@dataclass(frozen=True, slots=True)
+class RunResult:
+    """What a backend reports besides the trace: end reason, end time, legs completed."""
+
+    reason: str
+    t: float
+    legs: int
+
+
+class Backend(Protocol):
+    """An executor of two agents' plans that records a trace at `options.out`."""
+
+    def __call__(self, mission: Mission, plans: Mapping[str, Plan], options: RunOptions) -> RunResult: ...
+
+
+def check_mission(mission: Mission, plans: Mapping[str, Plan]) -> None:
+    """What the co-simulation needs beyond a valid spec: two agents, one leader, whole spin cycles."""
+    if len(mission.agents) != 2:
+        msg = f"{mission.source or mission.name}: the co-simulation needs exactly 2 agents, got {len(mission.agents)}"
+        raise SpecError(msg)
+    if sum(a.leader for a in mission.agents) != 1:
+        msg = f"{mission.source or mission.name}: exactly one agent must start as leader"
+        raise SpecError(msg)
+    cyc = mission.protocol.f_syn * mission.protocol.t_syn
+    if abs(cyc - round(cyc)) > 1e-9 or cyc < 2:
+        msg = (f"{mission.source or mission.name}: protocol: t_syn * f_syn must be a whole number of "
+               f"spin cycles (>= 2), got {cyc:g}")
+        raise SpecError(msg)
+    for a in mission.agents:
+        if a.name not in plans:
+            msg = f"no plan for agent {a.name}"
+            raise SpecError(msg)
+
+
+def header(mission: Mission, plans: Mapping[str, Plan], seed: int, backend: str) -> dict[str, object]:
+    """The trace header: the full mission and plans as plain JSON, seed, step and sample rate."""
+    return {"mission": dataclasses.asdict(mission),
+            "plans": {name: plan_module.plan_to_json(p) for name, p in plans.items()},
+            "seed": seed, "dt": mission.simulation.dt, "sample_rate": mission.simulation.sample_rate,
+            "backend": backend}
+
+
+def cosim(mission: Mission, plans: Mapping[str, Plan], options: RunOptions) -> RunResult:
+    """The built-in backend: the two-unicycle co-simulation of `ltlcraft.sim.world`."""
+    check_mission(mission, plans)
+    sim = mission.simulation
+    seed = sim.seed if options.seed is None else options.seed
+    cycles = sim.cycles if options.cycles is None else options.cycles
+    duration = sim.duration if options.duration is None else options.duration
+    if not math.isfinite(duration) or duration <= 0:
+        msg = f"duration must be a positive number of seconds, got {duration}"
+        raise SpecError(msg)
+    with TraceWriter(options.out, header(mission, plans, seed, "cosim")) as writer:
+        out = simulate(mission, plans, writer, seed=seed, cycles=cycles, duration=duration,
+                       progress=options.progress)
+        writer.close(out.reason)
+    return RunResult(out.reason, out.t, out.legs)
+
+
+#: Registered executors by name; `RunOptions.backend` picks one.
+BACKENDS: dict[str, Backend] = {"cosim": cosim}
+
+
+def run(mission: Mission, plans: Mapping[str, Plan], options: RunOptions) -> RunResult:
+    """Execute with the backend named in `options` and report how the run ended."""
+    try:
+        backend = BACKENDS[options.backend]
+    except KeyError:
+        msg = f"unknown backend {options.backend!r} (known: {', '.join(sorted(BACKENDS))})"
+        raise SpecError(msg) from None
+    return backend(mission, plans, options)
+
+
+def execute(mission: Mission, plans: Mapping[str, Plan], options: RunOptions) -> Path:
+    """Execute and return the trace path (the agreed entry point; `run` also gives the end reason)."""
+    run(mission, plans, options)
+    return options.out

@@ -1,0 +1,80 @@
+"""The follower's prescribed-performance force/torque law, eq. (9), on its own F and T only.
+
+ρ(t) = (ρ0 − ρ∞)e^{−λ(t−t0)} + ρ∞; ξ_f = 2(F − F_d − ρ_f/2)/ρ_f, ξ_τ = T/ρ_τ;
+u^e = −2k_f artanh ξ_f, r = 2k_τ artanh ξ_τ (2 artanh x = ln((1+x)/(1−x)), so this is eq. (9)).
+The inputs are low-passed (5 ms), ξ is clipped to ±(1 − 1e−6) and the outputs saturated; every
+sample with |ξ| ≥ 1 is counted as a funnel violation, never hidden (sim-notes §3).
+"""
+from __future__ import annotations
+
+import math
+
+from ltlcraft.mission.model import Gains
+
+XI_CLIP = 1.0 - 1e-6
+#: Warm start at a role switch: ρ0 = max(ρ∞, |error|/WARM_SHARE), so the error starts at 80 % of the funnel.
+WARM_SHARE = 0.8
+
+
+class PPC:
+    """One robot's PPC state: filtered F and T, the two funnels, and its violation count.
+
+    `u` is the speed along the robot's effective heading (towards the partner); the caller
+    multiplies by cos β to get the body speed.
+    """
+
+    __slots__ = ("f_d", "k_f", "k_tau", "uf_max", "rf_max", "rho_f_inf", "rho_tau_inf", "_rho_f_span",
+                 "_rho_tau_span", "_decay", "_a", "f", "tq", "rho_f", "rho_tau", "violations", "xi_max")
+
+    def __init__(self, g: Gains, dt: float) -> None:
+        self.f_d, self.k_f, self.k_tau = g.f_d, g.k_f, g.k_tau
+        self.uf_max, self.rf_max = g.uf_max, g.rf_max
+        self.rho_f_inf, self.rho_tau_inf = g.rho_f_inf, g.rho_tau_inf
+        self._decay = math.exp(-g.funnel_rate * dt)   # e^{−λ dt}: the funnel decays by one product a step
+        self._a = 1.0 - math.exp(-dt / g.filter_tau)  # exact first-order low-pass coefficient
+        self._rho_f_span = 0.0
+        self._rho_tau_span = 0.0
+        self.f = self.tq = 0.0
+        self.rho_f, self.rho_tau = g.rho_f_inf, g.rho_tau_inf
+        self.violations = 0
+        self.xi_max = 0.0
+
+    def start(self, force: float, torque: float, rho_f0: float, rho_tau0: float) -> None:
+        """(Re)start both funnels at (ρ_f0, ρ_τ0) from the current readings; a restart never shrinks ρ."""
+        self.f, self.tq = force, torque
+        self._rho_f_span = max(rho_f0, self.rho_f) - self.rho_f_inf
+        self._rho_tau_span = max(rho_tau0, self.rho_tau) - self.rho_tau_inf
+        self.rho_f = self.rho_f_inf + self._rho_f_span
+        self.rho_tau = self.rho_tau_inf + self._rho_tau_span
+
+    def warm_start(self, force: float, torque: float) -> None:
+        """An ex-leader joining as follower: funnels just wide enough for the current errors."""
+        self.start(force, torque, max(self.rho_f_inf, (force - self.f_d) / WARM_SHARE),
+                   max(self.rho_tau_inf, abs(torque) / WARM_SHARE))
+
+    def command(self, force: float, torque: float) -> tuple[float, float]:
+        """(u^e, r) for this sample; advances the filter and the funnels by one step."""
+        a = self._a
+        f = self.f = self.f + a * (force - self.f)
+        tq = self.tq = self.tq + a * (torque - self.tq)
+        rho_f, rho_tau = self.rho_f, self.rho_tau
+        xf = 2.0 * (f - self.f_d) / rho_f - 1.0
+        xt = tq / rho_tau
+        m = abs(xf) if abs(xf) > abs(xt) else abs(xt)
+        if m > self.xi_max:
+            self.xi_max = m
+        if m >= 1.0:
+            self.violations += 1
+            xf = max(-XI_CLIP, min(XI_CLIP, xf))
+            xt = max(-XI_CLIP, min(XI_CLIP, xt))
+        u = -2.0 * self.k_f * math.atanh(xf)
+        r = 2.0 * self.k_tau * math.atanh(xt)
+        um, rm = self.uf_max, self.rf_max
+        u = um if u > um else (-um if u < -um else u)
+        r = rm if r > rm else (-rm if r < -rm else r)
+        d = self._decay
+        self._rho_f_span *= d
+        self._rho_tau_span *= d
+        self.rho_f = self.rho_f_inf + self._rho_f_span
+        self.rho_tau = self.rho_tau_inf + self._rho_tau_span
+        return u, r

@@ -1,0 +1,52 @@
+"""The leader's closed-loop steering to a waypoint: Aicardi, Casalino, Bicchi, Balestrino (1995).
+
+Goal frame at the waypoint centre with zero orientation; e = ‖c − p‖, ϑ = atan2(c − p),
+α = wrap(ϑ − θ). With u = γ e cos α and r = kα + γ (cos α sin α/α)(α + hϑ) the Lyapunov function
+V = ½(λe² + α² + hϑ²) has V̇ = −λγe²cos²α − kα² ≤ 0; both inputs are scaled by one factor to meet
+the speed limits, which re-parametrises time but keeps the path (sim-notes §2).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ltlcraft.mission.model import Gains
+
+TWO_PI = 2.0 * math.pi
+
+
+@dataclass(frozen=True, slots=True)
+class Steering:
+    """The law's gains, speed limits and arrival rule (e ≤ radius and |θ| ≤ heading)."""
+
+    gamma: float
+    k: float
+    h: float
+    u_max: float
+    r_max: float
+    radius: float
+    heading: float  # rad
+
+    @classmethod
+    def from_gains(cls, g: Gains) -> Steering:
+        return cls(g.gamma, g.k, g.h, g.u_max, g.r_max, g.arrive_radius, math.radians(g.arrive_heading_deg))
+
+    def command(self, x: float, y: float, th: float, gx: float, gy: float) -> tuple[float, float] | None:
+        """(u, r) towards the goal (gx, gy) from pose (x, y, th), or None once arrived: inside the
+        arrival ball with near-zero heading (the ball test alone lets 30° through)."""
+        dx, dy = gx - x, gy - y
+        e = math.hypot(dx, dy)
+        if e <= self.radius and abs((th + math.pi) % TWO_PI - math.pi) <= self.heading:
+            return None
+        vt = math.atan2(dy, dx)
+        a = (vt - th + math.pi) % TWO_PI - math.pi
+        ca = math.cos(a)
+        sinc = math.sin(a) / a if abs(a) > 1e-9 else 1.0
+        u = self.gamma * e * ca
+        r = self.k * a + self.gamma * ca * sinc * (a + self.h * vt)
+        s = 1.0
+        if abs(u) > self.u_max:
+            s = self.u_max / abs(u)
+        if abs(r) * s > self.r_max:
+            s = self.r_max / abs(r)
+        return s * u, s * r

@@ -1,0 +1,73 @@
+"""Leadership re-election by racing (eq. 10), and the implicit claim detector (sim-notes §5).
+
+Each agent waits C_i = W1‖q_i − q_next‖ + W2 N_i after its own sync instant, rounded up to a claim
+slot, plus half a slot if it led last; the first to claim leads. The waiting partner feels the
+claim as a fast change of its own force/torque/lateral-force readings.
+"""
+from __future__ import annotations
+
+import math
+
+
+def criterion(w1: float, w2: float, distance: float, n_led: int) -> float:
+    """C_i = W1 ‖q_i − q_next,i‖ + W2 N_i (seconds)."""
+    return w1 * distance + w2 * n_led
+
+
+def claim_time(t_sync: float, c: float, c0: float, slot: float, led_last: bool) -> float:
+    """t_sync + C0 + Δ⌈C/Δ⌉ + Δ/2 [led last]: claims of the two agents are ≥ Δ/2 apart and a
+    tie inside one slot goes to the agent that did not lead last."""
+    return t_sync + c0 + slot * math.ceil(c / slot - 1e-12) + (0.5 * slot if led_last else 0.0)
+
+
+class ClaimDetector:
+    """Fast (20 ms) minus slow (1 s) low-pass of (F, T, lateral), on 10-sample block averages:
+    a claim is felt when any deviation exceeds its threshold for `hold` seconds after arming."""
+
+    __slots__ = ("block", "_af", "_as", "_thr", "_need", "_acc", "_m", "_fast", "_slow", "_run", "_arm_t")
+
+    def __init__(self, dt: float, thresholds: tuple[float, float, float], hold: float,
+                 fast_tau: float = 0.02, slow_tau: float = 1.0, block_period: float = 0.01) -> None:
+        self.block = max(1, round(block_period / dt))
+        h = self.block * dt
+        self._af = 1.0 - math.exp(-h / fast_tau)
+        self._as = 1.0 - math.exp(-h / slow_tau)
+        self._thr = thresholds
+        self._need = max(1, math.ceil(hold / h - 1e-9))
+        self.reset(math.inf)
+
+    def reset(self, arm_t: float) -> None:
+        """Start afresh; deviations count only from time `arm_t` on."""
+        self._arm_t = arm_t
+        self._acc = [0.0, 0.0, 0.0]
+        self._m = 0
+        self._fast: list[float] | None = None
+        self._slow: list[float] = [0.0, 0.0, 0.0]
+        self._run = 0
+
+    def push(self, t: float, force: float, torque: float, lateral: float) -> bool:
+        """Add one sample; True once the claim is felt."""
+        acc = self._acc
+        acc[0] += force
+        acc[1] += torque
+        acc[2] += lateral
+        self._m += 1
+        if self._m < self.block:
+            return False
+        b = [v / self.block for v in acc]
+        self._acc = [0.0, 0.0, 0.0]
+        self._m = 0
+        fast, slow = self._fast, self._slow
+        if fast is None:
+            self._fast = b
+            self._slow = list(b)
+            return False
+        af, as_ = self._af, self._as
+        dev = False
+        for i in range(3):
+            fast[i] += af * (b[i] - fast[i])
+            slow[i] += as_ * (b[i] - slow[i])
+            if abs(fast[i] - slow[i]) > self._thr[i]:
+                dev = True
+        self._run = self._run + 1 if dev and t >= self._arm_t else 0
+        return self._run >= self._need

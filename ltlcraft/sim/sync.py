@@ -1,0 +1,120 @@
+"""Synchronisation by a tone in the lateral force: the leader's spin and the follower's detector.
+
+The leader, after ALIGN, swings its heading θ* + A sin(2π F_syn τ) for τ ∈ [0, T_syn] in place.
+The follower averages its lateral force over blocks (100 Hz) and evaluates the Kenefic–Nuttall
+ML tone index C_ML(ω_syn) on a sliding window of T_syn. With whole cycles a12 = 0 and
+a11 = a22 = N/2, so C_ML = (2/N)(I² + Q²) = (2/N)|Z|², Z = Σ f_j e^{−iωj}: an O(1) sliding DFT
+bin (sim-notes §4). The peak of C marks the window that covers the spin exactly: its end is the
+estimate of the instant the spin ended.
+"""
+from __future__ import annotations
+
+import cmath
+import math
+from collections import deque
+
+#: Recompute the sliding sum exactly every this many windows (rounding drift stays ~1e-14).
+REFRESH_WINDOWS = 8
+
+
+def spin_heading(theta0: float, amplitude: float, f_syn: float, tau: float) -> float:
+    """θ*(τ) = θ0 + A sin(2π F_syn τ): starts and ends at θ0 with zero mean over whole cycles."""
+    return theta0 + amplitude * math.sin(2.0 * math.pi * f_syn * tau)
+
+
+class ToneDetector:
+    """Sliding C_ML(ω_syn) over the last N block averages, with the peak rule of sim-notes §4.
+
+    `push(t, value)` takes one raw sample at the robot's sensor rate; every `block` samples it
+    updates the index and returns the estimated spin end once a peak is confirmed, else None.
+    """
+
+    __slots__ = ("block", "n", "rate", "_rot", "_c_min", "_ratio", "_confirm", "_drop", "_acc", "_m",
+                 "_k", "_win", "_z", "_s1", "_s2", "_phase", "_back", "_dt", "_cand_c", "_cand_t", "_armed", "c",
+                 "share")
+
+    def __init__(self, f_syn: float, t_syn: float, dt: float, a_min: float, ratio: float, confirm: float,
+                 block_period: float = 0.01, drop: float = 0.05) -> None:
+        self.block = max(1, round(block_period / dt))
+        self.rate = 1.0 / (self.block * dt)               # block rate f_s (100 Hz)
+        self.n = round(t_syn * self.rate)                   # window length N
+        omega = 2.0 * math.pi * f_syn / self.rate
+        self._rot = cmath.exp(-1j * omega)                  # e^{−iω}: one block further
+        self._back = self._rot ** (-self.n)                 # e^{+iωN}: from block k back to k − N
+        self._dt = dt
+        self._c_min = self.n * a_min * a_min / 8.0          # C > N a_min²/8
+        self._ratio = ratio
+        self._confirm = confirm
+        self._drop = drop
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget everything (on entering FOLLOW)."""
+        self._acc = 0.0
+        self._m = 0
+        self._k = 0
+        self._win: deque[float] = deque()
+        self._z = 0j                 # Σ f_j e^{−iωj} over the window, j absolute block index
+        self._s1 = self._s2 = 0.0
+        self._phase = 1 + 0j         # e^{−iωk}
+        self._cand_c = 0.0
+        self._cand_t = 0.0
+        self._armed = True           # False after a detection, until C falls below the threshold
+        self.c = 0.0
+        self.share = 0.0
+
+    def push(self, t: float, value: float) -> float | None:
+        """Add one sample taken at time t; return the spin-end estimate when a peak is confirmed.
+        A block stands for the interval its samples cover, so it is stamped t + dt."""
+        self._acc += value
+        self._m += 1
+        if self._m < self.block:
+            return None
+        f = self._acc / self.block
+        self._acc = 0.0
+        self._m = 0
+        return self._update(t + self._dt, f)
+
+    def _update(self, t: float, f: float) -> float | None:
+        n, win = self.n, self._win
+        win.append(f)
+        self._z += f * self._phase
+        self._s1 += f
+        self._s2 += f * f
+        if len(win) > n:
+            old = win.popleft()
+            self._z -= old * self._phase * self._back
+            self._s1 -= old
+            self._s2 -= old * old
+        self._k += 1
+        self._phase *= self._rot
+        if self._k % (REFRESH_WINDOWS * n) == 0:
+            self._refresh()
+        if len(win) < n:
+            return None
+        c = self.c = 2.0 * abs(self._z) ** 2 / n
+        energy = self._s2 - self._s1 * self._s1 / n
+        share = self.share = c / energy if energy > 0.0 else 0.0
+        if not self._armed:
+            self._armed = c <= self._c_min
+            return None
+        if c > self._c_min and share > self._ratio and c > self._cand_c:
+            self._cand_c, self._cand_t = c, t
+            return None
+        if self._cand_c > 0.0 and t - self._cand_t >= self._confirm and c < (1.0 - self._drop) * self._cand_c:
+            found = self._cand_t
+            self._cand_c = 0.0
+            self._armed = False
+            return found
+        return None
+
+    def _refresh(self) -> None:
+        """Recompute Z, S1, S2 exactly from the window (phase restarts at the window's start)."""
+        self._phase = 1 + 0j
+        z = 0j
+        for f in self._win:
+            z += f * self._phase
+            self._phase *= self._rot
+        self._z = z
+        self._s1 = sum(self._win)
+        self._s2 = sum(f * f for f in self._win)

@@ -1,0 +1,100 @@
+"""Protocol figures of one run, read from its trace events: missed/false syncs and claims, gaps.
+
+The world records each robot's declared events (`spin_end`, `sync_detected` with the true spin end
+beside the estimate, `claim`, `yield`, `provide`) and how the run ended; everything here is
+recomputed from those, so a stored trace gives the same figures as the live run.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+# A detection or a reaction more than this long after its cause does not count as one (s).
+REACTION = 1.0
+# A sync estimate further than this from the true spin end is a false detection (s).
+SYNC_TOLERANCE = 0.5
+# How the world names the end of a run, and what a sweep calls it.
+OUTCOME_OF_REASON = {"cycles_done": "completed", "duration": "timeout", "contact_lost": "contact_lost",
+                     "crushed": "crushed"}
+
+
+@dataclass(frozen=True, slots=True)
+class Protocol:
+    """Event-level figures of one run."""
+
+    sync_missed: int
+    sync_false: int
+    claims_missed: int
+    claims_false: int
+    provides: dict[str, int]
+    leads: dict[str, int]
+    max_gap: float
+
+
+def _partner(agents: Sequence[str], a: str) -> str:
+    return next(b for b in agents if b != a)
+
+
+def _sync_figures(events: Sequence[Mapping[str, Any]], agents: Sequence[str]) -> tuple[int, int]:
+    """(missed, false): a spin end no partner detected within REACTION s (detections of the same
+    spin are matched by the recorded true spin end), and detections far from any spin end."""
+    ends = [(e["t"], e["agent"]) for e in events if e["event"] == "spin_end"]
+    found: set[tuple[float, str]] = set()
+    false = 0
+    for e in events:
+        if e["event"] != "sync_detected":
+            continue
+        true_end, estimate = e.get("true_end"), e.get("estimate")
+        ok = (isinstance(true_end, (int, float)) and isinstance(estimate, (int, float))
+              and math.isfinite(true_end) and abs(estimate - true_end) <= SYNC_TOLERANCE
+              and e["t"] - true_end <= REACTION)
+        match = [(t, a) for t, a in ends if ok and a != e["agent"] and abs(t - true_end) < 1e-6]
+        if match:
+            found.add(match[0])
+        else:
+            false += 1
+    return len(ends) - len(found), false
+
+
+def _claim_figures(events: Sequence[Mapping[str, Any]], agents: Sequence[str]) -> tuple[int, int]:
+    """(missed, false): a claim the waiting partner did not yield to within REACTION s, and a yield
+    with no claim by the partner in the REACTION s before it."""
+    waiting = dict.fromkeys(agents, False)
+    missed = false = 0
+    claims: list[tuple[float, str]] = []
+    yields: list[tuple[float, str]] = []
+    for e in events:
+        kind, a = e["event"], e["agent"]
+        if kind in ("spin_end", "sync_detected"):
+            waiting[a] = True
+        elif kind in ("claim", "yield"):
+            if kind == "claim" and waiting[_partner(agents, a)]:
+                claims.append((e["t"], a))
+            if kind == "yield":
+                yields.append((e["t"], a))
+            waiting[a] = False
+    for t, a in claims:
+        b = _partner(agents, a)
+        if not any(y == b and t <= ty <= t + REACTION for ty, y in yields):
+            missed += 1
+    for ty, y in yields:
+        if not any(a != y and ty - REACTION <= t <= ty for t, a in claims):
+            false += 1
+    return missed, false
+
+
+def protocol_figures(events: Sequence[Mapping[str, Any]], agents: Sequence[str], end_t: float) -> Protocol:
+    """All event-level figures of a run that ended at `end_t`."""
+    sync_missed, sync_false = _sync_figures(events, agents)
+    claims_missed, claims_false = _claim_figures(events, agents)
+    provides = [e["t"] for e in events if e["event"] == "provide"]
+    marks = [0.0, *provides, end_t]
+    return Protocol(
+        sync_missed=sync_missed, sync_false=sync_false,
+        claims_missed=claims_missed, claims_false=claims_false,
+        provides={a: sum(e["event"] == "provide" and e["agent"] == a for e in events) for a in agents},
+        leads={a: sum(e["event"] == "lead" and e["agent"] == a for e in events) for a in agents},
+        max_gap=max(b - a for a, b in zip(marks, marks[1:])),
+    )

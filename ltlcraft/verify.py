@@ -1,0 +1,527 @@
+"""Replay a trace against its mission and certify what each robot provided.
+
+Everything is re-derived from the samples and events (the simulator's own flags are never
+trusted): behaviour validity of every `provide`, the contact invariants, the protocol (one
+leader, leadership changes only after a sync, fairness), and per agent an LTL verdict on the
+finite word of provided services: `violated` (a bad prefix), `certified` (a prefix of a lasso
+that satisfies the goal, with enough loop copies seen) or `inconclusive`.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, get_args, get_origin, get_type_hints
+
+import numpy as np
+
+from ltlcraft.errors import InternalError, SpecError, TraceError
+from ltlcraft.logic.buchi import Buchi, letter_mask, nonempty_states
+from ltlcraft.logic.lasso import holds
+from ltlcraft.logic.parse import parse
+from ltlcraft.logic.translate import translate
+from ltlcraft.mission.model import Agent, Mission
+from ltlcraft.mission.plan import Plan, certify, plan_from_json
+from ltlcraft.trace import MODES, Columns, read_columnar
+
+VERDICTS = ("certified", "inconclusive", "violated")
+# Modes in which an agent acts as the leader; `wait` is neither, `follow` is the follower.
+LEADING_MODES = ("lead", "align", "spin")
+SYNC_EVENTS = ("sync_detected", "spin_end")
+# Mission fields a spec may legitimately differ in from the trace: where it was read from, and
+# run settings that `ltlcraft run` options (--cycles, --duration, --seed) override.
+NOT_COMPARED = ("source", "simulation")
+# Rounding slack (m) on "the provider is inside the region": the trace rounds to 1e-6.
+POSITION_TOL = 1e-5
+
+Lasso = tuple[tuple[str, ...], tuple[str, ...]]
+
+
+@dataclass(frozen=True, slots=True)
+class Check:
+    """One check over the run (`agent` None) or one agent: whether it holds, how many samples or
+    events break it, the first and last time they do, and a line on the first failure."""
+
+    name: str
+    agent: str | None
+    ok: bool
+    count: int = 0
+    first: float | None = None
+    last: float | None = None
+    detail: str = ""
+
+
+@dataclass(frozen=True, slots=True)
+class AgentVerdict:
+    """The LTL verdict of one agent: its provided word, the lasso it was judged on, and why."""
+
+    agent: str
+    goal: str
+    word: tuple[str, ...]
+    verdict: str
+    reason: str
+    lasso: Lasso | None = None
+    lasso_source: str = ""
+    cycles: int = 0
+
+
+@dataclass(frozen=True, slots=True)
+class VerifyResult:
+    """Everything `verify_trace` found; `exit_code(strict)` is the CLI's verdict."""
+
+    trace: str
+    mission: str
+    samples: int
+    events: int
+    span: tuple[float, float]
+    end_reason: str
+    min_cycles: int
+    infer: bool
+    agents: tuple[AgentVerdict, ...]
+    checks: tuple[Check, ...]
+
+    @property
+    def violated(self) -> bool:
+        """Some agent's word is a bad prefix, or some check fails."""
+        return any(a.verdict == "violated" for a in self.agents) or not all(c.ok for c in self.checks)
+
+    @property
+    def certified(self) -> bool:
+        """Every agent is certified and every check holds."""
+        return all(a.verdict == "certified" for a in self.agents) and all(c.ok for c in self.checks)
+
+    def exit_code(self, strict: bool = False) -> int:
+        """0 when nothing is violated (strict: when everything is certified), else 1."""
+        return 0 if (self.certified if strict else not self.violated) else 1
+
+    def to_json(self) -> dict[str, Any]:
+        """The whole result as JSON-ready data (lassos as {"prefix", "loop"})."""
+        out = dataclasses.asdict(self)
+        out["span"] = list(self.span)
+        for a in out["agents"]:
+            a["word"] = list(a["word"])
+            if a["lasso"] is not None:
+                a["lasso"] = {"prefix": list(a["lasso"][0]), "loop": list(a["lasso"][1])}
+        out["violated"] = self.violated
+        out["certified"] = self.certified
+        return out
+
+
+# ------------------------------------------------------------------------------------------------
+# The mission and plans recorded in the header
+# ------------------------------------------------------------------------------------------------
+
+def _build(tp: Any, value: Any, path: str) -> Any:
+    """Rebuild a model value of type `tp` from its `dataclasses.asdict` JSON form."""
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, dict):
+            raise TraceError(f"header {path}: expected an object, got {json.dumps(value)}")
+        hints = get_type_hints(tp)
+        known = {f.name: f for f in dataclasses.fields(tp)}
+        for key in value:
+            if key not in known:
+                raise TraceError(f"header {path}: unknown field {key!r}")
+        for name, f in known.items():
+            required = f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+            if required and name not in value:
+                raise TraceError(f"header {path}: missing field {name!r}")
+        return tp(**{k: _build(hints[k], v, f"{path}.{k}") for k, v in value.items()})
+    origin, args = get_origin(tp), get_args(tp)
+    if origin is tuple:
+        if not isinstance(value, list) or (args[-1] is not Ellipsis and len(value) != len(args)):
+            raise TraceError(f"header {path}: expected a list of {len(args)}, got {json.dumps(value)}")
+        types = [args[0]] * len(value) if args[-1] is Ellipsis else list(args)
+        return tuple(_build(a, v, f"{path}[{i}]") for i, (a, v) in enumerate(zip(types, value)))
+    if tp is float and isinstance(value, (int, float)) and not isinstance(value, bool):
+        return float(value)
+    if tp in (int, str, bool) and type(value) is tp:
+        return value
+    if tp in (int, str, bool, float):
+        raise TraceError(f"header {path}: expected {tp.__name__}, got {json.dumps(value)}")
+    raise InternalError(f"cannot rebuild a value of type {tp!r} from a trace header")
+
+
+def mission_from_header(header: Mapping[str, Any]) -> Mission:
+    """The Mission a trace was recorded for, from its header's `mission` object."""
+    if "mission" not in header:
+        raise TraceError("header has no 'mission'")
+    return _build(Mission, header["mission"], "mission")
+
+
+def _plain(mission: Mission) -> dict[str, Any]:
+    """The mission as plain JSON data (tuples as lists), minus the fields not compared."""
+    data = json.loads(json.dumps(dataclasses.asdict(mission)))
+    return {k: v for k, v in data.items() if k not in NOT_COMPARED}
+
+
+def _named(items: list[Any]) -> dict[str, Any] | None:
+    """A list of {"name": ...} objects keyed by name (None if it is not one)."""
+    if items and all(isinstance(x, dict) and isinstance(x.get("name"), str) for x in items):
+        keyed = {x["name"]: x for x in items}
+        if len(keyed) == len(items):
+            return keyed
+    return None
+
+
+def _differences(trace: Any, spec: Any, path: str) -> Iterator[str]:
+    """Where two plain missions differ, as 'path differs: trace X, spec Y' lines."""
+    if isinstance(trace, list) and isinstance(spec, list):
+        a, b = _named(trace), _named(spec)
+        if a is not None and b is not None:
+            trace, spec = a, b
+    if isinstance(trace, dict) and isinstance(spec, dict):
+        for key in [*trace, *(k for k in spec if k not in trace)]:
+            sub = f"{path}.{key}" if path else key
+            if key not in spec:
+                yield f"{sub} is in the trace but not in the spec"
+            elif key not in trace:
+                yield f"{sub} is in the spec but not in the trace"
+            else:
+                yield from _differences(trace[key], spec[key], sub)
+    elif trace != spec:
+        yield f"{path} differs: trace {json.dumps(trace)}, spec {json.dumps(spec)}"
+
+
+def require_same_mission(recorded: Mission, spec: Mission, trace: str) -> None:
+    """Raise SpecError naming the first fields where the spec differs from the trace's mission."""
+    diffs = list(_differences(_plain(recorded), _plain(spec), ""))
+    if diffs:
+        more = f" (and {len(diffs) - 3} more)" if len(diffs) > 3 else ""
+        where = spec.source or "the spec"
+        raise SpecError(f"{where} does not match the mission of {trace}: {'; '.join(diffs[:3])}{more}")
+
+
+def _header_plans(header: Mapping[str, Any], mission: Mission) -> dict[str, Plan]:
+    plans = header.get("plans", {})
+    if not isinstance(plans, dict):
+        raise TraceError("header 'plans' is not an object")
+    out = {}
+    for name, data in plans.items():
+        if name not in {a.name for a in mission.agents}:
+            raise TraceError(f"header plans.{name}: no such agent in the mission")
+        try:
+            out[name] = plan_from_json(data, name)
+        except SpecError as err:
+            raise TraceError(f"header plans.{name}: {err}") from None
+    return out
+
+
+def _plan_check(plan: Plan, agent: Agent, mission: Mission) -> Check:
+    """The recorded plan must only use services offered where it provides them, and certify."""
+    labelling = agent.labelling
+    for w in (*plan.prefix, *plan.suffix):
+        if w.service is not None and w.service not in labelling.get(w.region, ()):
+            offered = ", ".join(labelling.get(w.region, ())) or "nothing"
+            return Check("plan", agent.name, False, 1, detail=f"the plan provides {w.service!r} at "
+                         f"{w.region}, which offers {offered}")
+    if not certify(plan, mission):
+        return Check("plan", agent.name, False, 1, detail="the plan does not certify against the mission")
+    return Check("plan", agent.name, True, detail="services offered; certified")
+
+
+# ------------------------------------------------------------------------------------------------
+# Numeric checks over the samples (vectorised)
+# ------------------------------------------------------------------------------------------------
+
+def _over_samples(name: str, t: np.ndarray, bad: np.ndarray, describe: Any) -> Check:
+    """A sample check from its violation mask; `describe(i)` explains the first bad sample i."""
+    idx = np.flatnonzero(bad)
+    if not idx.size:
+        return Check(name, None, True)
+    return Check(name, None, False, int(idx.size), float(t[idx[0]]), float(t[idx[-1]]), describe(int(idx[0])))
+
+
+def contact_checks(mission: Mission, c: Columns, events: Sequence[Mapping[str, Any]]) -> list[Check]:
+    """F in (0, F̄) and |φ_f| < π/2 on every sample; the follower's funnel 0 < F − F_d < ρ_f,
+    |T_f| < ρ_τ on every sample where some agent is in mode `follow`; no contact_lost event."""
+    t, f_max = c.t, mission.object.max_force
+    force, phi = c.value("F"), c.value("phi_f")
+    err, rho_f = force - c.value("F_d"), c.value("rho_f")
+    torque, rho_tau = c.value("T_f"), c.value("rho_tau")
+    follower = (c.mode == MODES.index("follow")).any(axis=1)
+    lost = [e for e in events if e["event"] == "contact_lost"]
+    at = lambda i: f"at t = {t[i]:.3f} s"  # noqa: E731 - a one-line formatter shared below
+    return [
+        _over_samples("contact.force", t, ~((force > 0) & (force < f_max)),
+                      lambda i: f"F = {force[i]:.4g} N {at(i)}, outside (0, {f_max:g})"),
+        _over_samples("contact.phi_f", t, ~(np.abs(phi) < math.pi / 2),
+                      lambda i: f"|phi_f| = {abs(phi[i]):.4g} rad {at(i)}, not below pi/2"),
+        _over_samples("contact.funnel_force", t, follower & ~((err > 0) & (err < rho_f)),
+                      lambda i: f"F - F_d = {err[i]:.4g} N {at(i)}, outside (0, rho_f = {rho_f[i]:.4g})"),
+        _over_samples("contact.funnel_torque", t, follower & ~(np.abs(torque) < rho_tau),
+                      lambda i: f"|T_f| = {abs(torque[i]):.4g} N·m {at(i)}, not below rho_tau = {rho_tau[i]:.4g}"),
+        Check("contact.kept", None, not lost, len(lost),
+              lost[0]["t"] if lost else None, lost[-1]["t"] if lost else None,
+              f"contact_lost event at t = {lost[0]['t']:.3f} s ({lost[0].get('reason', 'no reason')})" if lost else ""),
+    ]
+
+
+def fairness_bound(mission: Mission) -> int | None:
+    """⌊W1·D/W2⌋ + 1, the most consecutive leaderships of one agent (sim-notes §5); None if W2 = 0."""
+    p = mission.protocol
+    return None if p.w2 <= 0 else math.floor(p.w1 * mission.workspace.diameter / p.w2) + 1
+
+
+def protocol_checks(mission: Mission, c: Columns, events: Sequence[Mapping[str, Any]]) -> list[Check]:
+    """One leader at every sample, the mission's first leader first, leadership changes only after a
+    sync, and no run of consecutive `lead` legs of one agent beyond the fairness bound."""
+    t, leader, names = c.t, c.leader, c.agents
+    leading = np.isin(c.mode, [MODES.index(m) for m in LEADING_MODES])
+    n_leading = leading.sum(axis=1)
+    who = leading.argmax(axis=1)
+    bad = (leader < 0) | (n_leading > 1) | ((n_leading == 1) & (who != leader))
+
+    def one_leader(i: int) -> str:
+        if leader[i] < 0:
+            return f"the sample at t = {t[i]:.3f} s names no agent of the mission as leader"
+        modes = ", ".join(f"{names[a]} in {MODES[c.mode[i, a]]}" for a in np.flatnonzero(leading[i]))
+        return f"at t = {t[i]:.3f} s the sample names leader {names[leader[i]]} but {modes}"
+
+    checks = [_over_samples("protocol.one_leader", t, bad, one_leader)]
+
+    first = next(a.name for a in mission.agents if a.leader) if any(a.leader for a in mission.agents) else None
+    starts_right = first is None or (leader[0] >= 0 and names[leader[0]] == first)
+    checks.append(Check("protocol.first_leader", None, starts_right, int(not starts_right),
+                        *((float(t[0]), float(t[0])) if not starts_right else (None, None)),
+                        "" if starts_right else f"the first sample's leader is not {first}, the mission's"))
+
+    changes = np.flatnonzero(leader[1:] != leader[:-1]) + 1
+    tc = t[changes]
+    syncs = np.sort(np.array([e["t"] for e in events if e["event"] in SYNC_EVENTS], dtype=float))
+    since = np.concatenate(([-math.inf], tc[:-1]))
+    unsynced = np.searchsorted(syncs, tc, "right") - np.searchsorted(syncs, since, "right") == 0
+
+    def change(j: int) -> str:
+        i = changes[j]
+        who_from = names[leader[i - 1]] if leader[i - 1] >= 0 else "?"
+        who_to = names[leader[i]] if leader[i] >= 0 else "?"
+        return f"leadership passes {who_from} -> {who_to} at t = {tc[j]:.3f} s with no sync since " + (
+            "the start" if j == 0 else f"the previous change at t = {tc[j - 1]:.3f} s")
+
+    checks.append(_over_samples("protocol.sync_before_change", tc, unsynced, change))
+
+    bound = fairness_bound(mission)
+    leads = [e for e in events if e["event"] == "lead"]
+    over = np.zeros(len(leads), bool)
+    run = 0
+    for k, e in enumerate(leads):
+        run = run + 1 if k and e["agent"] == leads[k - 1]["agent"] else 1
+        over[k] = bound is not None and run > bound
+    lead_t = np.array([e["t"] for e in leads], dtype=float)
+    checks.append(_over_samples(
+        "protocol.fairness", lead_t, over,
+        lambda k: f"{leads[k]['agent']} starts a leadership beyond the bound floor(W1*D/W2) + 1 = {bound} "
+        f"in a row at t = {lead_t[k]:.3f} s"))
+    return checks
+
+
+# ------------------------------------------------------------------------------------------------
+# Per agent: validity of each provide, and the LTL verdict on the word
+# ------------------------------------------------------------------------------------------------
+
+def _outside(c: Columns, col: int, t: float, center: tuple[float, float], radius: float,
+             speed: float) -> str | None:
+    """Why agent `col` cannot have been inside the disc at time t, or None if it can: the samples
+    just before and after t must each lie within the radius plus what the agent can drive
+    (at `speed`) between that sample and t."""
+    i = int(np.searchsorted(c.t, t, "right"))
+    for k in (i - 1, i):
+        if 0 <= k < len(c):
+            x, y = float(c.per_agent("x")[k, col]), float(c.per_agent("y")[k, col])
+            d = math.hypot(x - center[0], y - center[1])
+            slack = speed * abs(t - float(c.t[k]))
+            if not d <= radius + slack + POSITION_TOL:
+                return (f"at t = {c.t[k]:.3f} s it is at ({x:.3f}, {y:.3f}), {d:.3f} m from the centre: "
+                        f"outside the radius {radius:g}" + (f" + {slack:.4f} m it can drive by then" if slack else ""))
+    return None
+
+
+def validity_check(mission: Mission, agent: Agent, c: Columns, provides: Sequence[Mapping[str, Any]]) -> Check:
+    """Each `provide` names a service the agent's labelling offers at that region, the agent lies
+    in the region then (judged from the samples around it, see `_outside`), and it is the leader at
+    the last sample at or before it."""
+    labelling = agent.labelling
+    col = c.agents.index(agent.name)
+    speed = mission.controllers.u_max
+    problems: list[tuple[float, str]] = []
+    for e in provides:
+        region, service, t = e["region"], e["service"], e["t"]
+        where = f"provide {service!r} at {region} (t = {t:.3f} s)"
+        if region not in {r.name for r in mission.regions}:
+            problems.append((t, f"{where}: the mission has no region {region!r}"))
+            continue
+        if service not in labelling.get(region, ()):
+            offered = ", ".join(labelling.get(region, ())) or "nothing"
+            problems.append((t, f"{where}: not offered there ({agent.name} is offered {offered} at {region})"))
+        reg = mission.region(region)
+        why = _outside(c, col, t, reg.center, reg.radius, speed)
+        if why is not None:
+            problems.append((t, f"{where}: {agent.name} is not in {region}: {why}"))
+        at = int(np.searchsorted(c.t, t, "right")) - 1
+        if at >= 0 and c.leader[at] != col:
+            problems.append((t, f"{where}: {agent.name} is not the leader"))
+    if not problems:
+        return Check("validity", agent.name, True, detail=f"{len(provides)} provide events valid")
+    return Check("validity", agent.name, False, len(problems), problems[0][0], problems[-1][0], problems[0][1])
+
+
+def bad_prefix(aut: Buchi, word: Sequence[str]) -> int | None:
+    """The length of the shortest prefix of `word` after which no state of `aut` has a non-empty
+    language (0: none at the start), or None when every prefix can still be continued."""
+    live = nonempty_states(aut)
+    current = {aut.initial} & live
+    if not current:
+        return 0
+    for k, service in enumerate(word, 1):
+        letter = letter_mask(aut, (service,))
+        current = {e.dst for q in current for e in aut.edges[q] if e.dst in live and e.matches(letter)}
+        if not current:
+            return k
+    return None
+
+
+def lasso_letter(lasso: Lasso, i: int) -> str:
+    """Letter i (from 0) of u·v^ω."""
+    u, v = lasso
+    return u[i] if i < len(u) else v[(i - len(u)) % len(v)]
+
+
+def departure(word: Sequence[str], lasso: Lasso) -> int | None:
+    """The first position where `word` is not a prefix of u·v^ω, or None."""
+    return next((i for i, s in enumerate(word) if s != lasso_letter(lasso, i)), None)
+
+
+def copies(word: Sequence[str], lasso: Lasso) -> int:
+    """Full copies of the loop v that `word` shows after the prefix u (assuming it explains it)."""
+    u, v = lasso
+    return max(0, (len(word) - len(u)) // len(v))
+
+
+def infer_lasso(word: Sequence[str], min_cycles: int) -> Lasso | None:
+    """The shortest lasso u·v^ω (least |u|+|v|, then least |u|) of which `word` is a prefix with
+    at least `min_cycles` full copies of v; None when there is none."""
+    w, n = tuple(word), len(word)
+    for total in range(1, n + 1):
+        for p in range(total):
+            q = total - p
+            if p + min_cycles * q <= n and w[p + q:] == w[p:n - q]:
+                return w[:p], w[p:p + q]
+    return None
+
+
+def _copies(n: int) -> str:
+    return f"{n} full cop{'y' if n == 1 else 'ies'}"
+
+
+def _letters(services: Sequence[str]) -> list[frozenset[str]]:
+    return [frozenset({s}) for s in services]
+
+
+def _plan_lasso(plan: Plan) -> Lasso | None:
+    """The plan's word: services of its prefix and suffix waypoints (None if the loop provides none)."""
+    u = tuple(w.service for w in plan.prefix if w.service is not None)
+    v = tuple(w.service for w in plan.suffix if w.service is not None)
+    return (u, v) if v else None
+
+
+def ltl_verdict(agent: Agent, word: Sequence[str], times: Sequence[float], lasso: Lasso | None,
+                source: str, missing: str, min_cycles: int) -> AgentVerdict:
+    """Judge `word` against the agent's goal: violated if a bad prefix, certified if it is a prefix
+    of `lasso` with ≥ min_cycles loop copies and the lasso satisfies the goal, else inconclusive
+    (`missing` says why there is no lasso when it is None)."""
+    goal = parse(agent.goal, source=f"goal of agent {agent.name}")
+    word = tuple(word)
+    aut = translate(goal, exclusive=True, atoms=sorted(agent.service_names | goal.atoms()))
+    k = bad_prefix(aut, word)
+    base = AgentVerdict(agent.name, agent.goal, word, "violated", "", lasso, source)
+    if k == 0:
+        return dataclasses.replace(base, reason="the goal is unsatisfiable: no word satisfies it")
+    if k is not None:
+        return dataclasses.replace(base, reason=f"bad prefix: no continuation of the first {k} services "
+                                   f"satisfies the goal (service {k}: {word[k - 1]!r} at t = {times[k - 1]:.3f} s)")
+    if lasso is None:
+        return dataclasses.replace(base, verdict="inconclusive", reason=missing)
+    cycles = copies(word, lasso)
+    base = dataclasses.replace(base, verdict="inconclusive", cycles=cycles)
+    i = departure(word, lasso)
+    if i is not None:
+        return dataclasses.replace(base, cycles=0, reason=f"the word leaves the {source} lasso at service "
+                                   f"{i + 1}: {word[i]!r} at t = {times[i]:.3f} s, the lasso has "
+                                   f"{lasso_letter(lasso, i)!r}")
+    if cycles < min_cycles:
+        return dataclasses.replace(base, reason=f"{_copies(cycles)} of the loop observed, "
+                                   f"{min_cycles} required (--min-cycles)")
+    if not holds(goal, _letters(lasso[0]), _letters(lasso[1])):
+        return dataclasses.replace(base, reason=f"the {source} lasso does not satisfy the goal")
+    return dataclasses.replace(base, verdict="certified",
+                               reason=f"{_copies(cycles)} of the loop observed (>= {min_cycles}); "
+                               "the lasso satisfies the goal")
+
+
+# ------------------------------------------------------------------------------------------------
+# The whole trace
+# ------------------------------------------------------------------------------------------------
+
+def _check_events(events: Sequence[Mapping[str, Any]], names: set[str]) -> None:
+    for n, e in enumerate(events, 1):
+        if e.get("agent") not in names:
+            raise TraceError(f"event {n} ({e['event']} at t = {e['t']}) names agent {e.get('agent')!r}, "
+                             f"not one of the mission's {sorted(names)}")
+        if e["event"] == "provide" and not (isinstance(e.get("region"), str) and isinstance(e.get("service"), str)):
+            raise TraceError(f"event {n} (provide at t = {e['t']}) lacks a 'region' or 'service' string")
+
+
+def verify_trace(trace_path: str | os.PathLike[str], mission: Mission | None = None, *,
+                 min_cycles: int = 2, infer: bool = False) -> VerifyResult:
+    """Verify a trace file against its own mission or, if given, `mission` (which must match it).
+
+    With `infer`, each agent is judged on the shortest lasso that explains its word instead of the
+    plan recorded in the header. Raises TraceError / SpecError on bad input.
+    """
+    if min_cycles < 1:
+        raise ValueError("min_cycles must be at least 1")
+    path = Path(trace_path)
+    trace = read_columnar(path)
+    recorded = mission_from_header(trace.header)
+    if mission is not None:
+        require_same_mission(recorded, mission, str(path))
+    else:
+        mission = recorded
+    names = {a.name for a in mission.agents}
+    c = trace.columns
+    if not len(c):
+        raise TraceError(f"{path}: the trace holds no samples")
+    if set(c.agents) != names:
+        raise TraceError(f"{path}: samples record agents {sorted(c.agents)}, the mission has {sorted(names)}")
+    _check_events(trace.events, names)
+    plans = _header_plans(trace.header, mission)
+
+    checks: list[Check] = []
+    verdicts: list[AgentVerdict] = []
+    for agent in mission.agents:
+        provides = [e for e in trace.events if e["event"] == "provide" and e["agent"] == agent.name]
+        checks.append(validity_check(mission, agent, c, provides))
+        plan = plans.get(agent.name)
+        plan_ok = False
+        if plan is not None:
+            checks.append(_plan_check(plan, agent, mission))
+            plan_ok = checks[-1].ok
+        word = [e["service"] for e in provides]
+        times = [e["t"] for e in provides]
+        if infer:
+            lasso, source = infer_lasso(word, min_cycles), "inferred"
+            missing = f"no lasso explains the word with {min_cycles} full copies of its loop"
+        else:
+            lasso, source = (_plan_lasso(plan) if plan_ok else None), "plan"
+            missing = ("no plan for this agent in the trace header (try --infer)" if plan is None else
+                       "the plan in the trace header is not valid for the mission" if not plan_ok else
+                       "the plan's loop provides no service")
+        verdicts.append(ltl_verdict(agent, word, times, lasso, source, missing, min_cycles))
+    checks += contact_checks(mission, c, trace.events)
+    checks += protocol_checks(mission, c, trace.events)
+    return VerifyResult(str(path), mission.name, len(c), len(trace.events), (float(c.t[0]), float(c.t[-1])),
+                        str(trace.end.get("reason", "")), min_cycles, infer, tuple(verdicts), tuple(checks))

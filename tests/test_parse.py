@@ -1,0 +1,207 @@
+"""Parser: Spot/Spin syntax, precedence and associativity, atom lexing, errors, round trips, words."""
+from __future__ import annotations
+
+import pytest
+from hypothesis import given, settings
+from strategies import formulas
+
+from ltlcraft.errors import FormulaSyntaxError
+from ltlcraft.logic.formula import (
+    FALSE, TRUE, And, Equiv, F, G, Implies, M, Not, Or, R, U, W, X, Xor, ap,
+)
+from ltlcraft.logic.parse import parse, parse_word
+
+a, b, c, d = ap("a"), ap("b"), ap("c"), ap("d")
+
+PRECEDENCE = [
+    # STYLE.md §3(a) and §2 examples
+    ("GFa", G(F(a))),
+    ("a U b U c", U(a, U(b, c))),
+    ("a U b & c", And(U(a, b), c)),
+    ("F a U b", U(F(a), b)),
+    ("!a U b", U(Not(a), b)),
+    ("a -> b -> c", Implies(a, Implies(b, c))),
+    ("a <-> b <-> c", Equiv(a, Equiv(b, c))),
+    ("a -> b <-> c", Implies(a, Equiv(b, c))),
+    ("aUb", ap("aUb")),
+    ("X0", ap("X0")),
+    ("X 0", FALSE),
+    ("1U a", F(a)),
+    ("0R a", G(a)),
+    ("Fab", F(ap("ab"))),
+    ('G"GFa"', G(ap("GFa"))),
+    # the ladder: -> < | < xor < & < U R W M < F G X !
+    ("a | b -> c", Implies(Or(a, b), c)),
+    ("a -> b | c", Implies(a, Or(b, c))),
+    ("a | b xor c", Or(a, Xor(b, c))),
+    ("a xor b | c", Or(Xor(a, b), c)),
+    ("a xor b & c", Xor(a, And(b, c))),
+    ("a & b xor c", Xor(And(a, b), c)),
+    ("a xor b xor c", Xor(Xor(a, b), c)),
+    ("a & b U c", And(a, U(b, c))),
+    ("a R b W c M d", R(a, W(b, M(c, d)))),
+    ("a U b R c", U(a, R(b, c))),
+    ("X a U b", U(X(a), b)),
+    ("G a R b", R(G(a), b)),
+    ("!F a", Not(F(a))),
+    ("F!a", F(Not(a))),
+    ("X!X a", X(Not(X(a)))),
+    ("!a & b", And(Not(a), b)),
+    ("a | b & c", Or(a, And(b, c))),
+    # operator splitting and atoms
+    ("FGa", F(G(a))),
+    ("XXa", X(X(a))),
+    ("FXa", F(X(a))),
+    ("GF(a)", G(F(a))),
+    ("F(a)U b", U(F(a), b)),
+    ("FX0", F(ap("X0"))),
+    ("F1", ap("F1")),
+    ("Ua", ap("Ua")),
+    ("a.b_1", ap("a.b_1")),
+    ("trueish", ap("trueish")),
+    ("TRUE | False", TRUE),
+    ("true & x", ap("x")),
+    ('"a b" U "U"', U(ap("a b"), ap("U"))),
+    # aliases (Spot and Spin)
+    ("~a && b || c", Or(And(Not(a), b), c)),
+    ("a /\\ b \\/ c", Or(And(a, b), c)),
+    ("a + b", Or(a, b)),
+    ("a => b", Implies(a, b)),
+    ("a --> b", Implies(a, b)),
+    ("a <=> b", Equiv(a, b)),
+    ("a <--> b", Equiv(a, b)),
+    ("a ^ b", Xor(a, b)),
+    ("[]<>a", G(F(a))),
+    ("<>[]a", F(G(a))),
+    ("()a", X(a)),
+    ("X[!]a | X[!] b", Or(X(a), X(b))),
+    ("a V b", R(a, b)),
+    ("[](a -> <>b)", G(Implies(a, F(b)))),
+    ("[] (p U q) && <> !r", And(G(U(ap("p"), ap("q"))), F(Not(ap("r"))))),
+    # Spot-printed formulas
+    ("G((F(a | GXd) <-> (b | XX(0))) M 1)", G(F(Equiv(F(Or(a, G(X(d)))), b)))),
+    ("(d xor G!(!c W 0)) R c", R(Xor(d, G(Not(G(Not(c))))), c)),
+    ("G(a -> (b R !c))", G(Implies(a, R(b, Not(c))))),
+    ("a\n  U\n b", U(a, b)),
+]
+
+
+@pytest.mark.parametrize(("text", "expected"), PRECEDENCE)
+def test_precedence_and_lexing(text: str, expected: object) -> None:
+    assert parse(text) is expected
+
+
+ERRORS = [
+    # (input, message fragment, line, column)
+    ("", "empty formula", 1, 1),
+    ("   ", "empty formula", 1, 1),
+    ("a U", 'missing right operand for "U"', 1, 3),
+    ("G(a U)", 'missing right operand for "U"', 1, 5),
+    ("a &&", 'missing right operand for "&&"', 1, 3),
+    ("a -> ", 'missing right operand for "->"', 1, 3),
+    ("a & & b", 'missing right operand for "&"', 1, 3),
+    ("X", 'missing operand for "X"', 1, 1),
+    ("a & G", 'missing operand for "G"', 1, 5),
+    ("(a", "missing closing parenthesis", 1, 1),
+    ("G((a U b)", "missing closing parenthesis", 1, 2),
+    ("a)", 'unexpected ")"', 1, 2),
+    ("(a))", 'unexpected ")"', 1, 4),
+    ("( )", "empty parentheses", 1, 1),
+    ("& a", 'missing left operand for "&"', 1, 1),
+    ("(U b)", 'missing left operand for "U"', 1, 2),
+    ("a b", 'missing operator before "b"', 1, 3),
+    ("(a) X b", 'missing operator before "X"', 1, 5),
+    ("a % b", "unknown character", 1, 3),
+    ("X[a", "unknown character", 1, 2),
+    ('"abc', "missing closing quote", 1, 1),
+    ('G ""', "empty atomic proposition name", 1, 3),
+    ("2a", "must not start with a digit", 1, 1),
+    ("a & 10", 'missing operator before "0"', 1, 6),
+    ("a &\n  (b U", 'missing right operand for "U"', 2, 6),
+]
+
+
+@pytest.mark.parametrize(("text", "fragment", "line", "column"), ERRORS)
+def test_syntax_errors(text: str, fragment: str, line: int, column: int) -> None:
+    with pytest.raises(FormulaSyntaxError) as info:
+        parse(text)
+    err = info.value
+    assert fragment in err.message
+    assert (err.line, err.column) == (line, column)
+    assert "^" in str(err) and "Lark" not in str(err) and "Token" not in str(err)
+
+
+def test_error_offsets_point_into_the_enclosing_file() -> None:
+    with pytest.raises(FormulaSyntaxError) as info:
+        parse("G(a U)", source="mission.yaml", line_offset=6, col_offset=10)
+    err = info.value
+    assert (err.line, err.column, err.source) == (7, 15, "mission.yaml")
+    rendered = str(err).splitlines()
+    assert rendered[0].startswith("mission.yaml:7:15: missing right operand")
+    # the caret sits under the `U` of the shown line
+    assert rendered[2].index("^") - len("    ") == rendered[1].index("U") - len(">>> ")
+
+
+def test_errors_on_later_lines_keep_their_own_column() -> None:
+    with pytest.raises(FormulaSyntaxError) as info:
+        parse("a &\n(b U", line_offset=2, col_offset=8)
+    assert (info.value.line, info.value.column) == (4, 4)
+
+
+@settings(max_examples=300, deadline=None)
+@given(formulas())
+def test_printing_reparses_to_the_same_object(f: object) -> None:
+    assert parse(str(f)) is f
+
+
+@settings(max_examples=200, deadline=None)
+@given(formulas(atoms=("X0", "F1x", "trueish", "a b", "U", "xor", "0", "G")))
+def test_printing_reparses_with_awkward_atom_names(f: object) -> None:
+    assert parse(str(f)) is f
+
+
+def test_atom_names_needing_quotes_round_trip() -> None:
+    for name in ["X0", "F1x", "true", "False", "U", "xor", "a b", "1a", "0", "F", "Fa", "GFa", "é"]:
+        f = X(U(ap(name), ap("b")))
+        assert parse(str(f)) is f
+
+
+WORDS = [
+    ("a & !b; b; cycle{a; !a & c}", ((frozenset("a"), frozenset("b")), (frozenset("a"), frozenset("c")))),
+    ("cycle{1}", ((), (frozenset(),))),
+    ("true; cycle{ a & b }", ((frozenset(),), (frozenset("ab"),))),
+    ("!a;cycle{!b}", ((frozenset(),), (frozenset(),))),
+    ('"x y"; cycle{a}', ((frozenset({"x y"}),), (frozenset("a"),))),
+]
+
+
+@pytest.mark.parametrize(("text", "expected"), WORDS)
+def test_parse_word(text: str, expected: object) -> None:
+    assert parse_word(text) == expected
+
+
+WORD_ERRORS = [
+    ("", "empty word", 1),
+    ("a; b", 'missing "cycle{...}"', 5),
+    ("cycle{}", "empty cycle", 1),
+    ("cycle{ }", "empty cycle", 1),
+    ("a; cycle{b", 'missing closing "}"', 4),
+    ("a cycle{b}", 'missing ";"', 3),
+    ("cycle{b} c", "unexpected text", 10),
+    ("a;;cycle{b}", "empty letter", 3),
+    ("cycle{a; b;}", "empty letter", 12),
+    ("cycle{a & !a}", "contradictory letter", 7),
+    ("cycle{a | b}", "conjunction of literals", 7),
+    ("cycle{0}", "conjunction of literals", 7),
+    ("b; cycle{a; X b}", "conjunction of literals", 13),
+    ("a; cycle{b & }", 'missing right operand for "&"', 12),
+]
+
+
+@pytest.mark.parametrize(("text", "fragment", "column"), WORD_ERRORS)
+def test_parse_word_errors(text: str, fragment: str, column: int) -> None:
+    with pytest.raises(FormulaSyntaxError) as info:
+        parse_word(text)
+    assert fragment in info.value.message
+    assert info.value.column == column
+    assert str(info.value).splitlines()[1] == f">>> {text}"

@@ -1,0 +1,159 @@
+"""Leader steering, follower PPC, tone detector and claim detector, each on its own."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ltlcraft.mission.model import Gains
+from ltlcraft.sim.follower import PPC
+from ltlcraft.sim.leader import Steering
+from ltlcraft.sim.physics import unicycle_step, wrap
+from ltlcraft.sim.racing import ClaimDetector, claim_time, criterion
+from ltlcraft.sim.sync import ToneDetector
+
+G = Gains()
+DT = 1e-3
+
+
+def _lyapunov(st: Steering, x, y, th, gx, gy):
+    e = math.hypot(gx - x, gy - y)
+    vt = math.atan2(gy - y, gx - x)
+    a = wrap(vt - th)
+    return 0.5 * (e * e + a * a + st.h * vt * vt)   # λ = 1
+
+
+@pytest.mark.parametrize("start", [(0.0, 0.0, 0.0), (2.0, 1.0, 2.5), (-1.0, 2.0, -1.0), (0.5, -1.5, 0.5)])
+def test_steering_arrives_with_near_zero_heading_and_v_decreases(start):
+    st = Steering.from_gains(G)
+    gx, gy = 1.0, 0.5
+    x, y, th = start
+    v_prev = math.inf
+    for _ in range(60000):
+        cmd = st.command(x, y, th, gx, gy)
+        if cmd is None:
+            break
+        u, r = cmd
+        assert abs(u) <= G.u_max + 1e-12 and abs(r) <= G.r_max + 1e-12
+        v = _lyapunov(st, x, y, th, gx, gy)
+        if abs(math.atan2(gy - y, gx - x)) < 3.0:        # away from the ±π cut of ϑ
+            assert v <= v_prev + 1e-4
+        v_prev = v
+        x, y, th = unicycle_step(x, y, th, u, r, DT)
+    else:
+        pytest.fail("did not arrive within 60 s")
+    assert math.hypot(gx - x, gy - y) <= G.arrive_radius
+    assert abs(wrap(th)) <= math.radians(G.arrive_heading_deg)
+
+
+def test_ppc_is_eq9_and_its_funnel_decays_exponentially():
+    ppc = PPC(G, DT)
+    ppc.start(8.0, 0.3, G.rho_f0, G.rho_tau0)
+    ppc._a = 1.0                                            # no filter: compare the bare law
+    for k in range(1, 2000):
+        rho_f, rho_tau = ppc.rho_f, ppc.rho_tau
+        f, tq = 8.0 + 0.5 * math.sin(k / 50), 0.3 * math.cos(k / 70)
+        u, r = ppc.command(f, tq)
+        e_f = f - G.f_d - rho_f / 2
+        u9 = -G.k_f * math.log((1 + 2 * e_f / rho_f) / (1 - 2 * e_f / rho_f))
+        r9 = G.k_tau * math.log((1 + tq / rho_tau) / (1 - tq / rho_tau))
+        assert u == pytest.approx(max(-G.uf_max, min(G.uf_max, u9)), abs=1e-12)
+        assert r == pytest.approx(max(-G.rf_max, min(G.rf_max, r9)), abs=1e-12)
+    t = 1999 * DT
+    assert ppc.rho_f == pytest.approx((G.rho_f0 - G.rho_f_inf) * math.exp(-G.funnel_rate * t) + G.rho_f_inf)
+    assert ppc.violations == 0
+
+
+def test_ppc_counts_violations_and_keeps_outputs_bounded():
+    ppc = PPC(G, DT)
+    ppc.start(7.0, 0.0, G.rho_f0, G.rho_tau0)
+    for _ in range(50):
+        u, r = ppc.command(4.0, 5.0)                        # F ≤ F_d and |T| > ρ_τ: outside both funnels
+        assert math.isfinite(u) and abs(u) <= G.uf_max and abs(r) <= G.rf_max
+    assert ppc.violations > 0 and ppc.xi_max >= 1.0
+
+
+def test_warm_start_fits_the_error_and_never_shrinks_the_funnel():
+    ppc = PPC(G, DT)
+    ppc.warm_start(G.f_d + 4.0, -0.4)
+    assert ppc.rho_f == pytest.approx(5.0) and ppc.rho_tau == pytest.approx(0.5)
+    ppc.warm_start(G.f_d + 0.5, 0.01)
+    assert ppc.rho_f == pytest.approx(5.0) and ppc.rho_tau == pytest.approx(0.5)
+
+
+def _c_ml_paper(f: np.ndarray, omega: float) -> float:
+    """C_ML(ω) as printed in the paper, window-relative i = 0..N-1."""
+    i = np.arange(len(f))
+    c, s = np.cos(i * omega), np.sin(i * omega)
+    big_i, q = f @ c, f @ s
+    a11, a12, a22 = c @ c, s @ c, s @ s
+    return (a22 * big_i ** 2 - 2 * a12 * big_i * q + a11 * q ** 2) / (a11 * a22 - a12 ** 2)
+
+
+def test_sliding_index_equals_the_paper_formula_on_the_window():
+    det = ToneDetector(1.0, 3.0, DT, G.detect_a_min, G.detect_ratio, G.detect_confirm)
+    rng = np.random.default_rng(3)
+    blocks = rng.normal(0.3, 1.0, 9 * det.n)                # crosses the exact refresh at 8N
+    omega = 2 * math.pi * 1.0 / det.rate
+    for k, f in enumerate(blocks):
+        det._update(k * 0.01, float(f))
+        if k + 1 >= det.n and k % 97 == 0:
+            assert det.c == pytest.approx(_c_ml_paper(blocks[k + 1 - det.n:k + 1], omega), rel=1e-9)
+
+
+def _tone_run(amplitude: float, sigma: float, seed: int, drift: float = 0.0) -> list[float]:
+    """Feed 1 kHz samples: noise, a spin tone over [5, 8] s, noise again; return the estimates."""
+    det = ToneDetector(1.0, 3.0, DT, G.detect_a_min, G.detect_ratio, G.detect_confirm)
+    rng = np.random.default_rng(seed)
+    found = []
+    for k in range(12000):
+        t = k * DT
+        v = sigma * rng.standard_normal() + drift * t
+        if 5.0 <= t < 8.0:
+            v += amplitude * math.sin(2 * math.pi * (t - 5.0))
+        est = det.push(t, v)
+        if est is not None:
+            found.append(est)
+    return found
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_tone_end_is_found_within_20_ms(seed):
+    found = _tone_run(0.5, 0.1, seed)
+    assert len(found) == 1 and abs(found[0] - 8.0) < 0.02
+
+
+@pytest.mark.parametrize("drift", [0.0, 0.5])
+def test_noise_and_drift_alone_never_look_like_a_spin(drift):
+    assert _tone_run(0.0, 0.1, 11, drift) == []
+
+
+def _claim_run(ramp_start: float, slope: float, arm: float, seed: int = 0) -> float | None:
+    det = ClaimDetector(DT, (G.claim_force, G.claim_torque, G.claim_lateral), G.claim_hold)
+    det.reset(arm)
+    rng = np.random.default_rng(seed)
+    for k in range(8000):
+        t = k * DT
+        f = 6.5 + 0.1 * rng.standard_normal() + (slope * (t - ramp_start) if t > ramp_start else 0.0)
+        if det.push(t, f, 0.01 * rng.standard_normal(), 0.1 * rng.standard_normal()):
+            return t
+    return None
+
+
+def test_claim_is_felt_quickly_and_not_from_noise_or_before_arming():
+    felt = _claim_run(4.0, -75.0, arm=1.3)
+    assert felt is not None and 4.0 < felt < 4.2
+    assert _claim_run(math.inf, 0.0, arm=1.3, seed=4) is None
+    assert _claim_run(0.5, -75.0, arm=math.inf) is None
+
+
+def test_claim_slots_half_offset_and_tie_rule():
+    c = criterion(2.0, 2.4, 1.4, 1)
+    assert c == pytest.approx(5.2)
+    assert claim_time(10.0, c, 1.5, 1.0, led_last=False) == pytest.approx(17.5)
+    assert claim_time(10.0, c, 1.5, 1.0, led_last=True) == pytest.approx(18.0)
+    # Within one slot the agent that did not lead last claims first, whatever the exact C.
+    assert claim_time(0.0, 5.9, 1.5, 1.0, False) < claim_time(0.0, 5.1, 1.5, 1.0, True)
+    # A slot apart, the smaller criterion wins even against the half-slot offset.
+    assert claim_time(0.0, 4.9, 1.5, 1.0, True) < claim_time(0.0, 5.9, 1.5, 1.0, False)

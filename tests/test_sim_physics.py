@@ -1,0 +1,134 @@
+"""The plant: eqs. (5) and corrected (6) against finite differences, exact unicycle step, springs."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ltlcraft.mission.model import Noise, ObjectParams
+from ltlcraft.sim import physics as ph
+
+OBJ = ObjectParams()
+
+
+def _configs(n: int, seed: int):
+    """Random leader/follower configurations near the carrying pose, in both mount conventions."""
+    rng = np.random.default_rng(seed)
+    for k in range(n):
+        beta_l, beta_f = (math.pi, 0.0) if k % 2 == 0 else (0.0, math.pi)
+        fx, fy, ft = rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-math.pi, math.pi)
+        length = rng.uniform(0.9, 0.99)
+        rod = ft + beta_f + rng.uniform(-0.6, 0.6)                 # φ_f within ±0.6 rad
+        lx, ly = fx + length * math.cos(rod), fy + length * math.sin(rod)
+        lt = rod - beta_l - math.pi + rng.uniform(-1.2, 1.2)        # φ_l within ±1.2 rad
+        yield (lx, ly, lt), beta_l, (fx, fy, ft), beta_f, rng.uniform(-0.3, 0.3, size=4)
+
+
+def _state(leader, beta_l, follower, beta_f):
+    g = ph.geometry(leader, beta_l, follower, beta_f)
+    return g, ph.axial_force(OBJ, g.length), ph.joint_torque(OBJ, g.phi_f)
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_force_and_torque_rates_match_finite_differences(seed):
+    h = 1e-6
+    for leader, beta_l, follower, beta_f, (u_l, r_l, u_f, r_f) in _configs(40, seed):
+        g, _, _ = _state(leader, beta_l, follower, beta_f)
+        ue_l, ue_f = ph.effective_speeds(u_l, beta_l, u_f, beta_f)
+        ends = []
+        for s in (-h, h):
+            lp = ph.unicycle_step(*leader, u_l, r_l, s)
+            fp = ph.unicycle_step(*follower, u_f, r_f, s)
+            ends.append(_state(lp, beta_l, fp, beta_f))
+        (_, f0, t0), (_, f1, t1) = ends
+        assert (f1 - f0) / (2 * h) == pytest.approx(ph.force_rate(OBJ, g, ue_l, ue_f), rel=1e-5, abs=1e-5)
+        assert (t1 - t0) / (2 * h) == pytest.approx(ph.torque_rate(OBJ, g, ue_l, ue_f, r_f), rel=1e-5, abs=1e-5)
+
+
+def test_printed_eq6_with_cos_phi_l_is_wrong():
+    """The paper prints u_l cos φ_l in (6); the simulated geometry follows sin φ_l."""
+    worst = 0.0
+    for leader, beta_l, follower, beta_f, (u_l, _, u_f, r_f) in _configs(40, 7):
+        g, _, _ = _state(leader, beta_l, follower, beta_f)
+        ue_l, ue_f = ph.effective_speeds(u_l, beta_l, u_f, beta_f)
+        printed = ph.joint_torque_slope(OBJ, g.phi_f) * (-r_f + (ue_l * math.cos(g.phi_l) + ue_f * math.sin(g.phi_f)) / g.length)
+        worst = max(worst, abs(printed - ph.torque_rate(OBJ, g, ue_l, ue_f, r_f)))
+    assert worst > 0.1
+
+
+def test_rod_turning_leader_does_not_change_follower_force_or_torque():
+    """(5)–(6) hold no r_l: a leader spinning in place is invisible in F and T (joints at the axles)."""
+    for leader, beta_l, follower, beta_f, _ in _configs(10, 4):
+        _, f0, t0 = _state(leader, beta_l, follower, beta_f)
+        _, f1, t1 = _state(ph.unicycle_step(*leader, 0.0, 1.3, 0.2), beta_l, follower, beta_f)
+        assert (f1, t1) == pytest.approx((f0, t0), abs=1e-12)
+
+
+@pytest.mark.parametrize(("u", "r"), [(0.3, 0.8), (-0.2, -1.5), (0.25, 0.0), (0.0, 1.0)])
+def test_exact_unicycle_step_matches_fine_integration(u, r):
+    x, y, th = 0.3, -0.2, 0.7
+    n = 20000
+    fx, fy, ft = x, y, th
+    for _ in range(n):            # midpoint rule, error O(h²) with h = 5e-8
+        mid = ft + 0.5 * r * 1e-3 / n
+        fx += u * 1e-3 / n * math.cos(mid)
+        fy += u * 1e-3 / n * math.sin(mid)
+        ft += r * 1e-3 / n
+    assert ph.unicycle_step(x, y, th, u, r, 1e-3) == pytest.approx((fx, fy, ft), abs=1e-12)
+
+
+def test_spring_models_are_monotone_and_bounded():
+    lengths = np.linspace(0.2, 1.2, 201)
+    forces = [ph.axial_force(OBJ, v) for v in lengths]
+    assert all(a > b for a, b in zip(forces, forces[1:]))
+    assert all(abs(f) < OBJ.max_force for f in forces)
+    assert ph.axial_force(OBJ, 0.97) == pytest.approx(7.3, abs=0.1)
+    assert ph.joint_torque(OBJ, 0.0) == 0.0
+    assert ph.joint_torque(OBJ, math.pi / 2) == pytest.approx(7.02, abs=0.01)
+    phis = np.linspace(-3, 3, 121)
+    torques = [ph.joint_torque(OBJ, p) for p in phis]
+    assert all(a < b for a, b in zip(torques, torques[1:]))
+
+
+def test_plant_stops_on_lost_or_crushed_contact():
+    for gap, reason in ((1.0, "contact_lost"), (1.02, "contact_lost"), (0.5, "crushed")):
+        plant = ph.Plant(OBJ, ((gap, 0.0, math.pi), (0.0, 0.0, 0.0)), 1e-3)
+        with pytest.raises(ph.ContactLost) as info:
+            plant.read()
+        assert info.value.reason == reason
+    ok = ph.Plant(OBJ, ((0.97, 0.0, 0.0), (0.0, 0.0, 0.0)), 1e-3).read()
+    assert 0 < ok.force < OBJ.max_force
+
+
+def test_mount_angles_and_lateral_force_from_moment_balance():
+    plant = ph.Plant(OBJ, ((0.97, 0.0, 0.0), (0.0, 0.0, 0.0)), 1e-3)
+    assert plant.betas == (math.pi, 0.0)                         # front robot π, rear robot 0
+    plant.poses[0] = (0.97, 0.0, 0.25)                            # front robot turned in place
+    rd = plant.read()
+    assert rd.psi == pytest.approx((-0.25, 0.0))
+    assert rd.lateral == pytest.approx((ph.joint_torque(OBJ, -0.25) + 0.0) / 0.97)
+
+
+def test_deflection_is_continuous_past_half_a_turn():
+    """A robot that turns a full circle in place winds its joint spring by 2π (no wrap jump)."""
+    plant = ph.Plant(OBJ, ((0.97, 0.0, 0.0), (0.0, 0.0, 0.0)), 1e-2)
+    psis = []
+    for _ in range(700):
+        plant.advance(0.0, 1.0, 0.0, 0.0)
+        psis.append(plant.read().psi[0])
+    assert max(abs(b - a) for a, b in zip(psis, psis[1:])) < 0.011
+    assert psis[-1] == pytest.approx(-7.0, abs=1e-9)
+
+
+def test_noise_is_seeded_and_has_the_requested_spread():
+    noise = Noise(force=0.1, torque=0.01, lateral=0.2)
+    runs = []
+    for seed in (5, 5, 6):
+        src = ph.NoiseSource(np.random.default_rng(seed), noise)
+        runs.append([src.draw() for _ in range(3)])
+    assert runs[0] == runs[1] != runs[2]
+    src = ph.NoiseSource(np.random.default_rng(5), noise, bias=(0.3, 0.0, 0.0))
+    z = np.array([src.draw() for _ in range(3 * ph.NOISE_BLOCK // 2)])
+    assert z.mean(axis=0) == pytest.approx((0.3, 0.0, 0.0), abs=0.01)
+    assert z.std(axis=0) == pytest.approx((0.1, 0.01, 0.2), rel=0.05)

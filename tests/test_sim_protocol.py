@@ -1,0 +1,161 @@
+"""The whole protocol: the paper's leadership order, contact and funnels held, synchronisation,
+claims, a second mission, determinism."""
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from ltlcraft.mission.model import Agent, Mission, ObjectParams, Region, Simulation, Workspace
+from ltlcraft.mission.product import synthesize
+from ltlcraft.mission.spec import load_mission
+from ltlcraft.sim.backend import RunOptions, execute, run
+from ltlcraft.trace import read_trace
+
+ROOT = Path(__file__).resolve().parents[1]
+PAPER_ORDER = ["A:P1", "A:P4", "G:P2", "G:P3", "A:P5"]
+SEEDS = (0, 1, 2)
+
+
+@pytest.fixture(scope="module")
+def paper():
+    mission = load_mission(ROOT / "specs" / "paper.yaml")
+    return mission, synthesize(mission)
+
+
+@pytest.fixture(scope="module")
+def paper_traces(paper, tmp_path_factory):
+    """Each seed until both agents completed 2 suffix cycles (~215 s simulated)."""
+    mission, plans = paper
+    out = tmp_path_factory.mktemp("paper")
+    return {s: read_trace(execute(mission, plans, RunOptions(out / f"s{s}.jsonl", seed=s, cycles=2, duration=400)))
+            for s in SEEDS}
+
+
+def _kind(trace, kind):
+    return [e for e in trace.events if e["event"] == kind]
+
+
+def _word(trace, agent):
+    return [e["service"] for e in _kind(trace, "provide") if e["agent"] == agent]
+
+
+def _plan_word(plan, n):
+    return [w.service for w in itertools.islice(itertools.chain(plan.prefix, itertools.cycle(plan.suffix)), n)]
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_paper_order_and_fair_alternation(paper, paper_traces, seed):
+    _, plans = paper
+    tr = paper_traces[seed]
+    assert tr.end["reason"] == "cycles_done"
+    order = [f"{e['agent']}:{e['region']}" for e in _kind(tr, "arrive")]
+    assert order[:5] == PAPER_ORDER
+    leaders = [o.split(":")[0] for o in order]
+    assert max(len(list(g)) for _, g in itertools.groupby(leaders)) <= 2
+    for agent, plan in plans.items():                 # each provides its plan's word, 2 cycles at least
+        word = _word(tr, agent)
+        assert word == _plan_word(plan, len(word))
+        assert len(word) >= len(plan.prefix) + 2 * len(plan.suffix)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_object_held_and_follower_in_its_funnel(paper, paper_traces, seed):
+    mission, _ = paper
+    tr = paper_traces[seed]
+    assert not _kind(tr, "contact_lost")
+    f_d = mission.controllers.f_d
+    for s in tr.samples:
+        assert 0.0 < s["F"] - f_d < s["rho_f"], s["t"]
+        assert abs(s["phi_f"]) < math.pi / 2, s["t"]
+        assert abs(s["T_f"]) < s["rho_tau"], s["t"]
+        assert s["L"] < mission.object.length
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_sync_estimate_and_claims(paper_traces, seed):
+    tr = paper_traces[seed]
+    syncs = _kind(tr, "sync_detected")
+    assert len(syncs) == len(_kind(tr, "spin_end")) >= 10
+    for e in syncs:
+        assert abs(e["estimate"] - e["true_end"]) < 0.1
+    # Elections: between one spin end and the next, exactly one claim, felt by the other agent
+    # after it was made and before that agent's own claim time.
+    ends = [e["t"] for e in _kind(tr, "spin_end")] + [math.inf]
+    for start, stop in zip(ends, ends[1:]):
+        window = [e for e in tr.events if start <= e["t"] < stop]
+        claims = [e for e in window if e["event"] == "claim"]
+        yields = [e for e in window if e["event"] == "yield"]
+        if stop == math.inf and not claims:
+            continue                                   # the run ended inside this election
+        assert len(claims) == 1 and len(yields) == 1
+        (c,), (y,) = claims, yields
+        assert y["agent"] != c["agent"] and c["t"] < y["t"]
+        loser = next(e for e in window if e["agent"] == y["agent"] and e["event"] in ("spin_end", "sync_detected"))
+        assert y["t"] < loser["claim_at"]
+        assert c["claim_at"] < loser["claim_at"]
+
+
+def _second_mission() -> Mission:
+    """Other layout and goals than the paper: 3 A-regions visited in order, G between two regions,
+    G leads first, another object stiffness."""
+    regions = (Region("R1", (0.8, 0.8), 0.15), Region("R2", (3.0, 1.0), 0.15), Region("R3", (3.1, 3.0), 0.15),
+               Region("R4", (1.0, 3.2), 0.15), Region("R5", (2.0, 2.0), 0.15))
+    a = Agent("A", (2.3, 1.6, 1.2), False, (("R2", ("a2",)), ("R3", ("a3",)), ("R5", ("a5",))),
+              "GF(a5 & X(a3 & X a2))")
+    th = 1.2
+    g = Agent("G", (2.3 + 0.96 * math.cos(th), 1.6 + 0.96 * math.sin(th), th + math.pi), True,
+              (("R1", ("g1",)), ("R4", ("g4",))), "G F g1 & G F g4 & G(g1 -> X !g1)")
+    return Mission(name="second", workspace=Workspace(((0.0, 0.0), (4.0, 4.0))), regions=regions,
+                   object=ObjectParams(stiffness=300.0), agents=(a, g), simulation=Simulation(seed=3))
+
+
+def test_second_mission_completes_with_both_goals_progressing(tmp_path):
+    mission = _second_mission()
+    plans = synthesize(mission)
+    result = run(mission, plans, RunOptions(tmp_path / "t.jsonl", cycles=1, duration=400))
+    tr = read_trace(tmp_path / "t.jsonl")
+    assert result.reason == tr.end["reason"] == "cycles_done"
+    assert {e["agent"] for e in _kind(tr, "arrive")} == {"A", "G"}
+    for agent, plan in plans.items():
+        word = _word(tr, agent)
+        assert word == _plan_word(plan, len(word))
+        assert len(word) >= len(plan.prefix) + len(plan.suffix)
+    assert all(0.0 < s["F"] - mission.controllers.f_d < s["rho_f"] for s in tr.samples)
+    assert all(abs(e["estimate"] - e["true_end"]) < 0.1 for e in _kind(tr, "sync_detected"))
+
+
+def test_same_seed_gives_a_byte_identical_trace(paper, tmp_path):
+    mission, plans = paper
+    paths = [execute(mission, plans, RunOptions(tmp_path / f"{k}.jsonl", seed=s, duration=20))
+             for k, s in enumerate((7, 7, 8))]
+    a, b, c = (p.read_bytes() for p in paths)
+    assert a == b
+    assert a != c
+
+
+def test_header_holds_mission_plans_and_run_settings(paper, tmp_path):
+    mission, plans = paper
+    tr = read_trace(execute(mission, plans, RunOptions(tmp_path / "t.jsonl", seed=4, duration=1)))
+    h = tr.header
+    assert h["format"] == "ltlcraft-trace" and h["backend"] == "cosim" and h["seed"] == 4
+    assert h["mission"] == json.loads(json.dumps(dataclasses.asdict(mission)))
+    assert set(h["plans"]) == {"A", "G"} and h["dt"] == mission.simulation.dt
+    assert tr.end["reason"] == "duration"
+    assert len(tr.samples) == round(1 / mission.simulation.dt) // round(1 / (mission.simulation.sample_rate * mission.simulation.dt)) + 1
+    modes = {s["agents"]["A"]["mode"] for s in tr.samples} | {s["agents"]["G"]["mode"] for s in tr.samples}
+    assert modes == {"lead", "follow"}
+
+
+def test_lost_contact_ends_the_run_with_its_reason(paper, tmp_path):
+    mission, plans = paper
+    a, g = mission.agents
+    apart = dataclasses.replace(mission, agents=(a, dataclasses.replace(g, start=(0.5, 3.06, 0.5))))
+    result = run(apart, plans, RunOptions(tmp_path / "t.jsonl", duration=5))
+    tr = read_trace(tmp_path / "t.jsonl")
+    assert result.reason == tr.end["reason"] == "contact_lost"
+    assert _kind(tr, "contact_lost")[0]["reason"] == "contact_lost"

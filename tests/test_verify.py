@@ -1,0 +1,265 @@
+"""The verifier's parts on small inputs: header mission, spec matching, the LTL verdict's pieces,
+and the vectorised contact/protocol checks on hand-made columns."""
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from ltlcraft.errors import SpecError, TraceError
+from ltlcraft.logic.lasso import holds
+from ltlcraft.logic.parse import parse
+from ltlcraft.logic.translate import translate
+from ltlcraft.mission.model import Agent, Region
+from ltlcraft.mission.spec import load_mission
+from ltlcraft.trace import AGENT_FIELDS, MODES, RUN_FIELDS, Columns
+from ltlcraft.verify import (
+    bad_prefix, contact_checks, copies, departure, fairness_bound, infer_lasso, ltl_verdict,
+    mission_from_header, protocol_checks, require_same_mission,
+)
+from strategies import formulas
+
+PAPER = load_mission(Path(__file__).parents[1] / "specs" / "paper.yaml")
+
+
+def header_of(mission) -> dict:
+    return {"mission": json.loads(json.dumps(dataclasses.asdict(mission)))}
+
+
+# -- the mission in the header ----------------------------------------------------------------------
+
+def test_header_mission_round_trips() -> None:
+    assert mission_from_header(header_of(PAPER)) == PAPER
+
+
+@pytest.mark.parametrize(("edit", "fragment"), [
+    (lambda m: m.pop("regions"), "header mission: missing field 'regions'"),
+    (lambda m: m.update(colour="red"), "header mission: unknown field 'colour'"),
+    (lambda m: m["regions"][1].update(center=[3.48]), "header mission.regions[1].center: expected a list of 2"),
+    (lambda m: m["agents"][0].update(leader="yes"), 'header mission.agents[0].leader: expected bool, got "yes"'),
+    (lambda m: m["object"].update(max_force=None), "header mission.object.max_force: expected float, got null"),
+])
+def test_header_mission_errors_name_the_field(edit, fragment: str) -> None:
+    h = header_of(PAPER)
+    edit(h["mission"])
+    with pytest.raises(TraceError) as err:
+        mission_from_header(h)
+    assert fragment in str(err.value)
+
+
+def with_region(mission, name: str, center: tuple[float, float]):
+    regions = tuple(Region(r.name, center if r.name == name else r.center, r.radius) for r in mission.regions)
+    return dataclasses.replace(mission, regions=regions)
+
+
+def test_spec_mismatch_names_the_field_and_both_values() -> None:
+    spec = with_region(PAPER, "P2", (3.5, 1.78))
+    with pytest.raises(SpecError) as err:
+        require_same_mission(PAPER, spec, "t.jsonl")
+    assert "regions.P2.center differs: trace [3.48, 1.78], spec [3.5, 1.78]" in str(err.value)
+    assert "t.jsonl" in str(err.value)
+
+
+def test_spec_mismatch_reports_missing_and_extra_entries() -> None:
+    spec = dataclasses.replace(PAPER, regions=(*PAPER.regions, Region("P6", (1.0, 1.0), 0.2)))
+    with pytest.raises(SpecError, match="regions.P6 is in the spec but not in the trace"):
+        require_same_mission(PAPER, spec, "t")
+    goal = dataclasses.replace(PAPER.agents[1], goal="GF pG2")
+    with pytest.raises(SpecError, match=r'agents.G.goal differs: trace "GF pG2 & GF pG3", spec "GF pG2"'):
+        require_same_mission(PAPER, dataclasses.replace(PAPER, agents=(PAPER.agents[0], goal)), "t")
+
+
+def test_run_settings_and_source_are_not_compared() -> None:
+    sim = dataclasses.replace(PAPER.simulation, cycles=7, duration=12.0, seed=5)
+    require_same_mission(PAPER, dataclasses.replace(PAPER, simulation=sim, source="elsewhere.yaml"), "t")
+
+
+# -- LTL pieces ---------------------------------------------------------------------------------------
+
+def aut(text: str, atoms=("a", "b", "c")):
+    return translate(parse(text), exclusive=True, atoms=atoms)
+
+
+@pytest.mark.parametrize(("goal", "word", "expected"), [
+    ("G !c", "a b c a", 3),
+    ("G !c", "a b a", None),
+    ("G(a -> X b)", "a b a c", 4),
+    ("GF a & GF b", "c c c c", None),
+    ("a & X c", "a b", 2),
+    ("b U c", "b b a", 3),
+    ("F a & G !a", "", 0),
+])
+def test_bad_prefix_is_the_shortest_prefix_with_no_good_continuation(goal: str, word: str, expected) -> None:
+    assert bad_prefix(aut(goal), word.split()) == expected
+
+
+@settings(max_examples=150, deadline=None)
+@given(formulas(max_size=12), st.lists(st.sampled_from("abc"), max_size=6),
+       st.lists(st.sampled_from("abc"), max_size=3), st.lists(st.sampled_from("abc"), min_size=1, max_size=3))
+def test_bad_prefix_agrees_with_the_lasso_oracle(f, word, more, loop) -> None:
+    """Past a bad prefix no lasso satisfies the goal; before it, the oracle may not refute it."""
+    k = bad_prefix(translate(f, exclusive=True, atoms=("a", "b", "c")), word)
+    letters = [frozenset({s}) for s in (*word, *more)]
+    cycle = [frozenset({s}) for s in loop]
+    if k is not None:
+        assert not holds(f, letters[:k] + letters[len(word):], cycle)
+        assert not holds(f, letters, cycle)
+
+
+def test_bad_prefix_is_tight_for_a_satisfiable_continuation() -> None:
+    """Before the bad position some continuation satisfies the goal, found by brute force."""
+    f = parse("G(a -> X b) & GF c")
+    word = "c a b a a".split()
+    k = bad_prefix(aut("G(a -> X b) & GF c"), word)
+    assert k == 5
+    letters = [frozenset({s}) for s in word]
+    continuations = ([frozenset({s}) for s in seq] for n in range(1, 4) for seq in itertools.product("abc", repeat=n))
+    assert any(holds(f, letters[:k - 1], list(loop)) for loop in continuations)
+
+
+def test_departure_and_copies() -> None:
+    lasso = (("x",), ("a", "b"))
+    assert departure("x a b a".split(), lasso) is None
+    assert departure("x a a".split(), lasso) == 2
+    assert copies("x a b a b a".split(), lasso) == 2
+    assert copies("x".split(), lasso) == 0
+
+
+@pytest.mark.parametrize(("word", "k", "expected"), [
+    ("a b a b", 2, ((), ("a", "b"))),
+    ("c a b a b a", 2, (("c",), ("a", "b"))),
+    ("a a b a b", 2, (("a",), ("a", "b"))),
+    ("a b c", 2, None),
+    ("a b c a b c", 3, None),
+    ("", 1, None),
+])
+def test_infer_lasso_examples(word: str, k: int, expected) -> None:
+    assert infer_lasso(word.split(), k) == expected
+
+
+@given(st.lists(st.sampled_from("ab"), max_size=9), st.integers(1, 3))
+def test_infer_lasso_is_the_shortest_explanation(word, k) -> None:
+    """Brute force: every (u, v) with v inside the word that it is a prefix of, K copies of v seen."""
+    w = tuple(word)
+    explaining = [(w[:p], w[p:p + q]) for p in range(len(w)) for q in range(1, len(w) - p + 1)]
+    explaining = [lasso for lasso in explaining if departure(w, lasso) is None and copies(w, lasso) >= k]
+    found = infer_lasso(word, k)
+    if found is None:
+        assert explaining == []
+    else:
+        assert found in explaining
+        assert len(found[0]) + len(found[1]) == min(len(u) + len(v) for u, v in explaining)
+
+
+AGENT = Agent("A", (0.0, 0.0, 0.0), True, (("P1", ("a",)), ("P2", ("b",)), ("P3", ("c",))), "GF a & GF b & G !c")
+
+
+def test_verdicts_violated_certified_inconclusive() -> None:
+    times = [float(i) for i in range(9)]
+    v = ltl_verdict(AGENT, "a b a b c".split(), times, ((), ("a", "b")), "plan", "", 2)
+    assert v.verdict == "violated" and "first 5 services" in v.reason and "'c' at t = 4.000 s" in v.reason
+    v = ltl_verdict(AGENT, "a b a b a".split(), times, ((), ("a", "b")), "plan", "", 2)
+    assert (v.verdict, v.cycles) == ("certified", 2)
+    v = ltl_verdict(AGENT, "a b a".split(), times, ((), ("a", "b")), "plan", "", 2)
+    assert v.verdict == "inconclusive" and "1 full copy of the loop observed, 2 required" in v.reason
+    v = ltl_verdict(AGENT, "a a b".split(), times, ((), ("a", "b")), "plan", "", 2)
+    assert v.verdict == "inconclusive" and "leaves the plan lasso at service 2: 'a'" in v.reason
+    v = ltl_verdict(AGENT, "a a a a".split(), times, ((), ("a",)), "inferred", "", 2)
+    assert v.verdict == "inconclusive" and "inferred lasso does not satisfy the goal" in v.reason
+    v = ltl_verdict(AGENT, ["a"], times, None, "plan", "no plan here", 2)
+    assert (v.verdict, v.reason) == ("inconclusive", "no plan here")
+
+
+# -- contact and protocol on hand-made columns --------------------------------------------------------
+
+def columns(n: int = 6, leader=None, modes=None, **run) -> Columns:
+    """n samples 0.1 s apart of a healthy pair (A leads, G follows); override any run column."""
+    values = {"L": 0.97, "F": 7.0, "T_f": 0.0, "phi_f": 0.0, "phi_l": 0.0, "F_d": 5.0, "rho_f": 3.0,
+              "rho_tau": 0.2, "c_ml": 0.0}
+    values.update(run)
+    mode = np.array(modes if modes is not None else [["lead", "follow"]] * n)
+    return Columns(
+        agents=("A", "G"), t=np.arange(n) * 0.1,
+        leader=np.array(leader if leader is not None else [0] * n),
+        mode=np.vectorize(MODES.index)(mode),
+        run=np.stack([np.broadcast_to(np.asarray(values[f], float), (n,)) for f in RUN_FIELDS], axis=1),
+        agent=np.zeros((n, 2, len(AGENT_FIELDS))))
+
+
+def failing(checks) -> dict:
+    return {c.name: c for c in checks if not c.ok}
+
+
+def test_healthy_columns_pass_every_check() -> None:
+    c = columns()
+    assert failing(contact_checks(PAPER, c, [])) == {}
+    assert failing(protocol_checks(PAPER, c, [])) == {}
+
+
+def test_contact_violations_are_counted_and_located() -> None:
+    force = [7.0, 0.0, 7.0, -1.0, 7.0, 30.0]
+    bad = failing(contact_checks(PAPER, columns(F=force), []))
+    c = bad["contact.force"]
+    assert (c.count, c.first, c.last) == (3, pytest.approx(0.1), pytest.approx(0.5))
+    assert "F = 0 N at t = 0.100 s, outside (0, 30)" in c.detail
+    phi = failing(contact_checks(PAPER, columns(phi_f=[0, 0, 1.6, 0, -1.58, 0]), []))["contact.phi_f"]
+    assert (phi.count, phi.first, phi.last) == (2, pytest.approx(0.2), pytest.approx(0.4))
+
+
+def test_funnel_applies_only_where_some_agent_follows() -> None:
+    modes = [["lead", "follow"], ["align", "follow"], ["spin", "follow"], ["wait", "wait"], ["wait", "wait"],
+             ["lead", "wait"]]
+    err = [2.0, 2.0, 3.5, 4.0, -1.0, 5.0]  # F - F_d against rho_f = 3
+    bad = failing(contact_checks(PAPER, columns(F=[5.0 + e for e in err], modes=modes), []))
+    assert set(bad) == {"contact.funnel_force"}
+    assert (bad["contact.funnel_force"].count, bad["contact.funnel_force"].first) == (1, pytest.approx(0.2))
+    torque = failing(contact_checks(PAPER, columns(T_f=[0, 0.3, 0, 0, 0.3, 0], modes=modes), []))
+    assert torque["contact.funnel_torque"].count == 1
+
+
+def test_contact_lost_event_fails_the_run() -> None:
+    lost = [{"t": 0.3, "event": "contact_lost", "agent": "A", "reason": "stretched"}]
+    c = failing(contact_checks(PAPER, columns(), lost))["contact.kept"]
+    assert c.first == 0.3 and "stretched" in c.detail
+
+
+def test_two_leaders_and_unsynced_changes_are_protocol_violations() -> None:
+    modes = [["lead", "follow"]] * 3 + [["lead", "lead"]] + [["lead", "follow"]] * 2
+    bad = failing(protocol_checks(PAPER, columns(modes=modes), []))
+    assert set(bad) == {"protocol.one_leader"}
+    assert "A in lead, G in lead" in bad["protocol.one_leader"].detail
+    # One sample names G the leader while A still leads: two changes, neither after a sync.
+    bad = failing(protocol_checks(PAPER, columns(leader=[0, 0, 1, 0, 0, 0]), []))
+    assert set(bad) == {"protocol.one_leader", "protocol.sync_before_change"}
+    assert bad["protocol.sync_before_change"].count == 2
+    assert "passes A -> G at t = 0.200 s with no sync since the start" in bad["protocol.sync_before_change"].detail
+
+
+def test_a_change_after_a_sync_is_fine_but_each_sync_serves_once() -> None:
+    modes = [["lead", "follow"], ["spin", "follow"], ["wait", "wait"], ["follow", "lead"], ["follow", "lead"],
+             ["lead", "follow"]]
+    sync = [{"t": 0.15, "event": "sync_detected", "agent": "G"}]
+    checks = failing(protocol_checks(PAPER, columns(leader=[0, 0, 0, 1, 1, 0], modes=modes), sync))
+    assert set(checks) == {"protocol.sync_before_change"}
+    assert checks["protocol.sync_before_change"].count == 1
+    assert checks["protocol.sync_before_change"].first == pytest.approx(0.5)
+
+
+def test_first_leader_must_be_the_missions() -> None:
+    modes = [["follow", "lead"]] * 6
+    bad = failing(protocol_checks(PAPER, columns(leader=[1] * 6, modes=modes), []))
+    assert set(bad) == {"protocol.first_leader"}
+
+
+def test_fairness_bound_counts_consecutive_legs() -> None:
+    assert fairness_bound(PAPER) == 5  # floor(2 * 4*sqrt(2) / 2.4) + 1
+    leads = [{"t": float(i), "event": "lead", "agent": a} for i, a in enumerate("AAGAAAAAAG")]
+    c = failing(protocol_checks(PAPER, columns(), leads))["protocol.fairness"]
+    assert (c.count, c.first) == (1, 8.0)
+    assert failing(protocol_checks(PAPER, columns(), leads[:8])) == {}

@@ -1,0 +1,297 @@
+"""`ltlcraft verify` end to end: a real `ltlcraft run` trace passes, and every kind of tampering
+with it fails the verifier for the right reason (exit code and message); JSON and JUnit output."""
+from __future__ import annotations
+
+import dataclasses
+import json
+import xml.etree.ElementTree as ET
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from ltlcraft.cli import main
+from ltlcraft.mission.plan import plan_to_json
+from ltlcraft.mission.product import synthesize
+from ltlcraft.mission.spec import load_mission
+from ltlcraft.trace import TraceWriter
+from ltlcraft.verify import verify_trace
+
+SPEC = Path(__file__).parents[1] / "specs" / "paper.yaml"
+Records = list[dict]
+
+
+@pytest.fixture(scope="session")
+def trace(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """One real run of the paper's mission, one suffix cycle per agent (about 95 s simulated)."""
+    out = tmp_path_factory.mktemp("run")
+    assert main(["run", str(SPEC), "-o", str(out), "--cycles", "1", "--no-report"]) == 0
+    return out / "trace.jsonl"
+
+
+def records(path: Path) -> Records:
+    return [json.loads(line) for line in path.read_text().splitlines()]
+
+
+def tamper(src: Path, dst: Path, edit: Callable[[Records], None], fix_end: bool = True) -> Path:
+    """Apply `edit` to the records of `src` and write `dst`; `fix_end` recounts the end record."""
+    recs = records(src)
+    edit(recs)
+    if fix_end:
+        body = recs[1:-1]
+        recs[-1].update(samples=sum("agents" in r for r in body), events=sum("event" in r for r in body))
+    dst.write_text("".join(json.dumps(r) + "\n" for r in recs))
+    return dst
+
+
+def provides(recs: Records, agent: str) -> list[int]:
+    """Indices of the agent's provide events."""
+    return [i for i, r in enumerate(recs) if r.get("event") == "provide" and r["agent"] == agent]
+
+
+def verify(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str]:
+    """Run `ltlcraft verify ARGS`; the exit code and stdout + stderr."""
+    code = main(["verify", *args])
+    out = capsys.readouterr()
+    return code, out.out + out.err
+
+
+def agent_line(output: str, agent: str) -> str:
+    """The row of the agents table for `agent`."""
+    return next(line for line in output.splitlines() if line.split()[:1] == [agent])
+
+
+def check_line(output: str, name: str, scope: str) -> str:
+    """The row of the checks table for (check, scope)."""
+    return next(line for line in output.splitlines() if line.split()[:2] == [name, scope])
+
+
+# -- the untampered trace -------------------------------------------------------------------------------
+
+def test_real_run_is_certified_with_one_cycle(trace: Path, capsys) -> None:
+    code, out = verify(capsys, str(trace), "--min-cycles", "1", "--strict")
+    assert code == 0, out
+    assert agent_line(out, "A").split()[1] == agent_line(out, "G").split()[1] == "certified"
+    assert "(pA1 pA4 pA5)^ω" in agent_line(out, "A") and "(pG2 pG3)^ω" in agent_line(out, "G")
+    assert "0 of 13 checks failed (strict): PASS" in out
+
+
+def test_too_few_cycles_is_inconclusive_and_fails_only_strict(trace: Path, capsys) -> None:
+    code, out = verify(capsys, str(trace))
+    for agent in ("A", "G"):
+        assert agent_line(out, agent).split()[1] == "inconclusive"
+        assert "1 full copy of the loop observed, 2 required (--min-cycles)" in agent_line(out, agent)
+    assert code == 0
+    assert verify(capsys, str(trace), "--strict")[0] == 1
+
+
+def test_infer_finds_the_plans_loops(trace: Path) -> None:
+    r = verify_trace(trace, min_cycles=1, infer=True)
+    assert [(a.verdict, a.lasso, a.lasso_source) for a in r.agents] == [
+        ("certified", ((), ("pA1", "pA4", "pA5")), "inferred"), ("certified", ((), ("pG2", "pG3")), "inferred")]
+
+
+def test_spec_that_matches_is_accepted_and_result_is_deterministic(trace: Path) -> None:
+    a = verify_trace(trace, load_mission(SPEC), min_cycles=1)
+    assert a.certified and a.to_json() == verify_trace(trace, min_cycles=1).to_json()
+
+
+# -- tampering: bad input (exit 2) ----------------------------------------------------------------------
+
+def test_deleted_provide_without_fixing_the_end_record(trace: Path, tmp_path: Path, capsys) -> None:
+    bad = tamper(trace, tmp_path / "t.jsonl", lambda rs: rs.pop(provides(rs, "A")[1]), fix_end=False)
+    code, out = verify(capsys, str(bad))
+    assert code == 2 and "end record counts" in out and "events, file holds" in out
+
+
+def test_file_cut_mid_line(trace: Path, tmp_path: Path, capsys) -> None:
+    text = trace.read_text()
+    bad = tmp_path / "t.jsonl"
+    bad.write_text(text[: len(text) // 2])
+    code, out = verify(capsys, str(bad))
+    assert code == 2 and "truncated line (no newline at end of file)" in out
+    assert out.startswith("ltlcraft verify: ") and "Traceback" not in out
+
+
+def test_final_line_dropped(trace: Path, tmp_path: Path, capsys) -> None:
+    bad = tamper(trace, tmp_path / "t.jsonl", lambda rs: rs.pop(), fix_end=False)
+    code, out = verify(capsys, str(bad))
+    assert code == 2 and "truncated trace: no end record" in out
+
+
+def test_wrong_format_version(trace: Path, tmp_path: Path, capsys) -> None:
+    bad = tamper(trace, tmp_path / "t.jsonl", lambda rs: rs[0].update(version=2))
+    code, out = verify(capsys, str(bad))
+    assert code == 2 and "unsupported trace version 2" in out
+
+
+def move_p2(rs: Records) -> None:
+    next(r for r in rs[0]["mission"]["regions"] if r["name"] == "P2")["center"] = [3.5, 1.78]
+
+
+def test_changed_header_mission_against_the_spec(trace: Path, tmp_path: Path, capsys) -> None:
+    bad = tamper(trace, tmp_path / "t.jsonl", move_p2)
+    code, out = verify(capsys, str(bad), "--spec", str(SPEC))
+    assert code == 2 and "regions.P2.center differs: trace [3.5, 1.78], spec [3.48, 1.78]" in out
+
+
+# -- tampering: violations (exit 1) ---------------------------------------------------------------------
+
+def test_changed_header_mission_without_spec_breaks_validity(trace: Path, tmp_path: Path, capsys) -> None:
+    bad = tamper(trace, tmp_path / "t.jsonl", move_p2)
+    code, out = verify(capsys, str(bad), "--min-cycles", "1")
+    assert code == 1
+    assert "FAIL" in check_line(out, "validity", "G") and "G is not in P2" in check_line(out, "validity", "G")
+
+
+def test_deleted_provide_with_fixed_counts_is_caught_by_the_word(trace: Path, tmp_path: Path, capsys) -> None:
+    bad = tamper(trace, tmp_path / "t.jsonl", lambda rs: rs.pop(provides(rs, "A")[1]))
+    code, out = verify(capsys, str(bad), "--min-cycles", "1", "--strict")
+    assert code == 1 and "leaves the plan lasso at service 2: 'pA5'" in out and "the lasso has 'pA4'" in out
+    inferred = verify_trace(bad, min_cycles=1, infer=True).agents[0]
+    assert inferred.verdict == "inconclusive" and "inferred lasso does not satisfy the goal" in inferred.reason
+
+
+def test_provide_moved_to_a_region_not_offering_it(trace: Path, tmp_path: Path, capsys) -> None:
+    bad = tamper(trace, tmp_path / "t.jsonl", lambda rs: rs[provides(rs, "A")[1]].update(region="P5"))
+    code, out = verify(capsys, str(bad), "--min-cycles", "1")
+    assert code == 1
+    row = check_line(out, "validity", "A")
+    assert "FAIL" in row and "provide 'pA4' at P5" in row and "not offered there (A is offered pA5 at P5)" in row
+
+
+def test_position_shifted_out_of_the_region(trace: Path, tmp_path: Path, capsys) -> None:
+    def shift(rs: Records) -> None:
+        t = rs[provides(rs, "A")[0]]["t"]
+        for r in rs:
+            if "agents" in r and abs(r["t"] - t) < 0.5:
+                r["agents"]["A"]["x"] += 0.3
+
+    code, out = verify(capsys, str(tamper(trace, tmp_path / "t.jsonl", shift)), "--min-cycles", "1")
+    assert code == 1
+    row = check_line(out, "validity", "A")
+    assert "FAIL" in row and "provide 'pA1' at P1" in row and "A is not in P1" in row and "outside the radius 0.15" in row
+
+
+def test_force_not_positive_on_one_sample(trace: Path, tmp_path: Path) -> None:
+    samples_at: list[float] = []
+
+    def crush(rs: Records) -> None:
+        k = [i for i, r in enumerate(rs) if "agents" in r][500]
+        rs[k]["F"] = 0.0
+        samples_at.append(rs[k]["t"])
+
+    r = verify_trace(tamper(trace, tmp_path / "t.jsonl", crush), min_cycles=1)
+    force = next(c for c in r.checks if c.name == "contact.force")
+    assert (force.ok, force.count, force.first, force.last) == (False, 1, samples_at[0], samples_at[0])
+    assert f"F = 0 N at t = {samples_at[0]:.3f} s, outside (0, 30)" in force.detail
+    assert r.exit_code() == 1
+
+
+def test_leader_changed_without_a_sync(trace: Path, tmp_path: Path, capsys) -> None:
+    def usurp(rs: Records) -> None:
+        k = next(i for i, r in enumerate(rs) if "agents" in r and r["t"] >= 5.0)  # A is on its first leg
+        assert rs[k]["agents"]["A"]["mode"] == "lead"
+        rs[k]["leader"] = "G"
+
+    code, out = verify(capsys, str(tamper(trace, tmp_path / "t.jsonl", usurp)), "--min-cycles", "1")
+    assert code == 1
+    assert "names leader G but A in lead" in check_line(out, "protocol.one_leader", "run")
+    sync = check_line(out, "protocol.sync_before_change", "run")
+    assert sync.split()[2:4] == ["FAIL", "2"] and "passes A -> G at t = 5.000 s with no sync since the start" in sync
+
+
+# -- output formats -------------------------------------------------------------------------------------
+
+def test_json_output_is_the_full_result(trace: Path, capsys) -> None:
+    code, out = verify(capsys, str(trace), "--json", "--min-cycles", "1")
+    doc = json.loads(out)
+    assert code == 0 and doc["certified"] and not doc["violated"]
+    assert [a["lasso"] for a in doc["agents"]] == [{"prefix": [], "loop": ["pA1", "pA4", "pA5"]},
+                                                   {"prefix": [], "loop": ["pG2", "pG3"]}]
+    assert {c["name"] for c in doc["checks"]} >= {"validity", "plan", "contact.force", "protocol.fairness"}
+
+
+def test_junit_has_a_case_per_agent_per_check_and_marks_failures(trace: Path, tmp_path: Path, capsys) -> None:
+    bad = tamper(trace, tmp_path / "t.jsonl", lambda rs: rs[provides(rs, "A")[1]].update(region="P5"))
+    report = tmp_path / "out" / "junit.xml"
+    code, _ = verify(capsys, str(bad), "--junit", str(report), "--strict")
+    assert code == 1 and [p.name for p in report.parent.iterdir()] == ["junit.xml"]
+    suite = ET.parse(report).getroot().find("testsuite")
+    cases = {(c.get("classname"), c.get("name")): c for c in suite.iter("testcase")}
+    for agent in ("A", "G"):
+        assert {(f"paper-experiment.{agent}", n) for n in ("ltl", "validity", "plan")} <= set(cases)
+    assert ("paper-experiment.run", "contact.force") in cases
+    failed = {k for k, c in cases.items() if c.find("failure") is not None}
+    assert failed == {("paper-experiment.A", "validity"), ("paper-experiment.A", "ltl"), ("paper-experiment.G", "ltl")}
+    assert suite.get("failures") == "3" and suite.get("tests") == str(len(cases))
+    assert "1 full copy" in cases[("paper-experiment.G", "ltl")].find("failure").get("message")
+
+
+def test_junit_skips_inconclusive_when_not_strict(trace: Path, tmp_path: Path, capsys) -> None:
+    report = tmp_path / "junit.xml"
+    assert verify(capsys, str(trace), "--junit", str(report))[0] == 0
+    suite = ET.parse(report).getroot().find("testsuite")
+    assert (suite.get("failures"), suite.get("skipped")) == ("0", "2")
+
+
+# -- random edits never certify a violated word -------------------------------------------------------
+
+SAFE_GOAL = "GF pA1 & GF pA4 & G !pA5"
+# pA5 is provided four times, so three edits leave it in the word: every edit stays violated.
+WORD = [("P1", "pA1"), ("P4", "pA4")] * 3 + [("P5", "pA5"), ("P1", "pA1"), ("P5", "pA5"), ("P4", "pA4"),
+                                            ("P5", "pA5"), ("P5", "pA5")]
+
+
+@pytest.fixture(scope="module")
+def violated_trace(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A synthetic trace in which A (goal: never pA5) leads every leg and provides WORD."""
+    paper = load_mission(SPEC)
+    a = dataclasses.replace(paper.agents[0], goal=SAFE_GOAL)
+    mission = dataclasses.replace(paper, agents=(a, paper.agents[1]))
+    plans = synthesize(mission)
+    header = {"mission": dataclasses.asdict(mission), "plans": {n: plan_to_json(p) for n, p in plans.items()},
+              "seed": 0, "dt": 0.001, "sample_rate": 1.0, "backend": "synthetic"}
+    path = tmp_path_factory.mktemp("synthetic") / "violated.jsonl"
+    with TraceWriter(path, header) as w:
+        for k, (region, service) in enumerate(WORD):
+            x, y = mission.region(region).center
+            for t, mode in ((2.0 * k, "lead"), (2.0 * k + 1, "align")):
+                w.sample({"t": t, "leader": "A",
+                          "agents": {"A": {"x": x, "y": y, "theta": 0, "u": 0, "r": 0, "mode": mode, "F": 7,
+                                           "T": 0, "lateral": 0},
+                                     "G": {"x": x - 0.97, "y": y, "theta": 0, "u": 0, "r": 0, "mode": "follow",
+                                           "F": 7, "T": 0, "lateral": 0}},
+                          "L": 0.97, "F": 7.0, "T_f": 0.0, "phi_f": 0.0, "phi_l": 0.0, "F_d": 5.0, "rho_f": 3.0,
+                          "rho_tau": 0.2, "c_ml": 0.0})
+            w.event(2.0 * k + 1, "provide", "A", region=region, service=service)
+        w.close("duration")
+    return path
+
+
+EDITS = st.lists(st.tuples(st.sampled_from(["delete", "duplicate", "swap"]), st.integers(0, 99), st.integers(0, 99)),
+                 max_size=3)
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(edits=EDITS)
+def test_random_provide_edits_never_certify_a_violated_word(violated_trace: Path, tmp_path: Path, edits) -> None:
+    def edit(rs: Records) -> None:
+        for kind, i, j in edits:
+            idx = provides(rs, "A")
+            a, b = idx[i % len(idx)], idx[j % len(idx)]
+            if kind == "delete":
+                rs.pop(a)
+            elif kind == "duplicate":
+                rs.insert(a + 1, dict(rs[a]))
+            else:
+                for key in ("region", "service"):
+                    rs[a][key], rs[b][key] = rs[b][key], rs[a][key]
+
+    bad = tamper(violated_trace, tmp_path / "edited.jsonl", edit)
+    for infer in (False, True):
+        r = verify_trace(bad, min_cycles=1, infer=infer)
+        assert r.agents[0].verdict == "violated" and "bad prefix" in r.agents[0].reason
+        assert r.exit_code(strict=False) == 1
