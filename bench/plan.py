@@ -21,7 +21,7 @@ DATA = Path("/work/shared/bench/planner")
 
 
 def _ratio(ours: float, theirs: str) -> str:
-    return f"{ours / float(theirs):.4f}" if theirs else "—"
+    return f"{ours / float(theirs):.6f}" if theirs else "—"
 
 
 def main() -> None:
@@ -33,6 +33,8 @@ def main() -> None:
     rows = {r["instance"]: r for r in csv.DictReader((args.data / "results.csv").open())}
     print("| instance | N | time (s) | total | prefix | suffix | waypoints | / peer | / opt | / freeprod |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    worst: dict[str, float] = {}
+    slowest: dict[int, float] = {}
     for name, row in rows.items():
         if args.only and name not in args.only:
             continue
@@ -48,6 +50,13 @@ def main() -> None:
         print(f"| {name} | {row['n']} | {statistics.median(times):.4f} | {c.total:.4f} | {c.prefix:.4f} | "
               f"{c.suffix:.4f} | {len(plan.prefix)}+{len(plan.suffix)} | {_ratio(c.total, peer)} | "
               f"{_ratio(c.total, row['opt_total'])} | {_ratio(c.total, row['freeprod_total'])} |", flush=True)
+        worst["opt"] = max(worst.get("opt", 0.0), c.total / float(row["opt_total"]))
+        if peer:
+            worst["peer"] = max(worst.get("peer", 0.0), c.total / float(peer))
+        slowest[int(row["n"])] = max(slowest.get(int(row["n"]), 0.0), statistics.median(times))
+    print()
+    print("worst ratio: " + ", ".join(f"/ {k} {v:.6f}" for k, v in worst.items()))
+    print("slowest median time per N: " + ", ".join(f"{n}: {t:.4f} s" for n, t in sorted(slowest.items())))
 
 
 if __name__ == "__main__":

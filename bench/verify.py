@@ -82,7 +82,7 @@ def main(n_file: int = 200_000, n_memory: int = 1_000_000) -> None:
         t_num = best(lambda: numeric(m, c, events))
         t_all = best(lambda: verify_trace(long, min_cycles=1), 1)
         big = tiled_columns(c, n_memory)
-        t_big = best(lambda: contact_checks(m, big, events) and protocol_checks(m, big, events))
+        t_big = best(lambda: numeric(m, big, events))
     n = len(c)
     rows = [
         (f"read + JSON parse into columns ({size / 1e6:.0f} MB)", n, t_read),

@@ -4,7 +4,8 @@ Line 1 is a header `{"format": "ltlcraft-trace", "version": 1, "mission": ..., "
 "seed": s, "dt": ..., "sample_rate": ...}`; then samples (`{"t": ..., "agents": {...}, ...}`) and
 events (`{"t": ..., "event": KIND, "agent": ID, ...}`) in time order; the last line is
 `{"end": true, "reason": ..., "samples": n, "events": m}`. A trace is written to a temporary file
-and renamed into place on success, so no partial trace is ever left behind.
+and renamed into place on success, so no partial trace is ever left behind. `read_trace` gives the
+records; `read_columnar` (same checks) gives the samples as numpy columns for vectorised checks.
 """
 from __future__ import annotations
 

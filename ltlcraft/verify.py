@@ -12,7 +12,7 @@ import dataclasses
 import json
 import math
 import os
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, get_args, get_origin, get_type_hints
@@ -28,7 +28,6 @@ from ltlcraft.mission.model import Agent, Mission
 from ltlcraft.mission.plan import Plan, certify, plan_from_json
 from ltlcraft.trace import MODES, Columns, read_columnar
 
-VERDICTS = ("certified", "inconclusive", "violated")
 # Modes in which an agent acts as the leader; `wait` is neither, `follow` is the follower.
 LEADING_MODES = ("lead", "align", "spin")
 SYNC_EVENTS = ("sync_detected", "spin_end")
@@ -227,7 +226,7 @@ def _plan_check(plan: Plan, agent: Agent, mission: Mission) -> Check:
 # Numeric checks over the samples (vectorised)
 # ------------------------------------------------------------------------------------------------
 
-def _over_samples(name: str, t: np.ndarray, bad: np.ndarray, describe: Any) -> Check:
+def _over_samples(name: str, t: np.ndarray, bad: np.ndarray, describe: Callable[[int], str]) -> Check:
     """A sample check from its violation mask; `describe(i)` explains the first bad sample i."""
     idx = np.flatnonzero(bad)
     if not idx.size:
@@ -283,11 +282,12 @@ def protocol_checks(mission: Mission, c: Columns, events: Sequence[Mapping[str, 
 
     checks = [_over_samples("protocol.one_leader", t, bad, one_leader)]
 
-    first = next(a.name for a in mission.agents if a.leader) if any(a.leader for a in mission.agents) else None
-    starts_right = first is None or (leader[0] >= 0 and names[leader[0]] == first)
-    checks.append(Check("protocol.first_leader", None, starts_right, int(not starts_right),
-                        *((float(t[0]), float(t[0])) if not starts_right else (None, None)),
-                        "" if starts_right else f"the first sample's leader is not {first}, the mission's"))
+    first = next((a.name for a in mission.agents if a.leader), None)
+    if first is None or (leader[0] >= 0 and names[leader[0]] == first):
+        checks.append(Check("protocol.first_leader", None, True))
+    else:
+        checks.append(Check("protocol.first_leader", None, False, 1, float(t[0]), float(t[0]),
+                            f"the first sample's leader is not {first}, who leads first in the mission"))
 
     changes = np.flatnonzero(leader[1:] != leader[:-1]) + 1
     tc = t[changes]
@@ -306,16 +306,15 @@ def protocol_checks(mission: Mission, c: Columns, events: Sequence[Mapping[str, 
 
     bound = fairness_bound(mission)
     leads = [e for e in events if e["event"] == "lead"]
-    over = np.zeros(len(leads), bool)
-    run = 0
+    runs: list[int] = []  # runs[k]: how many legs in a row leads[k]'s agent has led with it
     for k, e in enumerate(leads):
-        run = run + 1 if k and e["agent"] == leads[k - 1]["agent"] else 1
-        over[k] = bound is not None and run > bound
+        runs.append(runs[-1] + 1 if k and e["agent"] == leads[k - 1]["agent"] else 1)
     lead_t = np.array([e["t"] for e in leads], dtype=float)
+    over = np.array(runs, dtype=np.int64) > (bound if bound is not None else math.inf)
     checks.append(_over_samples(
         "protocol.fairness", lead_t, over,
-        lambda k: f"{leads[k]['agent']} starts a leadership beyond the bound floor(W1*D/W2) + 1 = {bound} "
-        f"in a row at t = {lead_t[k]:.3f} s"))
+        lambda k: f"{leads[k]['agent']} starts its leg {runs[k]} in a row at t = {lead_t[k]:.3f} s; "
+        f"the bound floor(W1*D/W2) + 1 is {bound}"))
     return checks
 
 
@@ -433,7 +432,7 @@ def ltl_verdict(agent: Agent, word: Sequence[str], times: Sequence[float], lasso
     """Judge `word` against the agent's goal: violated if a bad prefix, certified if it is a prefix
     of `lasso` with ≥ min_cycles loop copies and the lasso satisfies the goal, else inconclusive
     (`missing` says why there is no lasso when it is None)."""
-    goal = parse(agent.goal, source=f"goal of agent {agent.name}")
+    goal = parse(agent.goal)
     word = tuple(word)
     aut = translate(goal, exclusive=True, atoms=sorted(agent.service_names | goal.atoms()))
     k = bad_prefix(aut, word)
@@ -475,6 +474,27 @@ def _check_events(events: Sequence[Mapping[str, Any]], names: set[str]) -> None:
             raise TraceError(f"event {n} (provide at t = {e['t']}) lacks a 'region' or 'service' string")
 
 
+def _judge_agent(mission: Mission, agent: Agent, c: Columns, events: Sequence[Mapping[str, Any]],
+                 plan: Plan | None, min_cycles: int, infer: bool) -> tuple[list[Check], AgentVerdict]:
+    """One agent's validity and plan checks, and its LTL verdict on the plan's or inferred lasso."""
+    provides = [e for e in events if e["event"] == "provide" and e["agent"] == agent.name]
+    checks = [validity_check(mission, agent, c, provides)]
+    if plan is not None:
+        checks.append(_plan_check(plan, agent, mission))
+    plan_ok = plan is not None and checks[-1].ok
+    word = [e["service"] for e in provides]
+    times = [e["t"] for e in provides]
+    if infer:
+        lasso, source = infer_lasso(word, min_cycles), "inferred"
+        missing = f"no lasso explains the word with {min_cycles} full copies of its loop"
+    else:
+        lasso, source = (_plan_lasso(plan) if plan is not None and plan_ok else None), "plan"
+        missing = ("no plan for this agent in the trace header (try --infer)" if plan is None else
+                   "the plan in the trace header is not valid for the mission" if not plan_ok else
+                   "the plan's loop provides no service")
+    return checks, ltl_verdict(agent, word, times, lasso, source, missing, min_cycles)
+
+
 def verify_trace(trace_path: str | os.PathLike[str], mission: Mission | None = None, *,
                  min_cycles: int = 2, infer: bool = False) -> VerifyResult:
     """Verify a trace file against its own mission or, if given, `mission` (which must match it).
@@ -498,29 +518,17 @@ def verify_trace(trace_path: str | os.PathLike[str], mission: Mission | None = N
     if set(c.agents) != names:
         raise TraceError(f"{path}: samples record agents {sorted(c.agents)}, the mission has {sorted(names)}")
     _check_events(trace.events, names)
+    for agent in mission.agents:  # a bad goal is bad input, reported before anything parses it
+        parse(agent.goal, source=f"{path} (goal of agent {agent.name})")
     plans = _header_plans(trace.header, mission)
 
     checks: list[Check] = []
     verdicts: list[AgentVerdict] = []
     for agent in mission.agents:
-        provides = [e for e in trace.events if e["event"] == "provide" and e["agent"] == agent.name]
-        checks.append(validity_check(mission, agent, c, provides))
-        plan = plans.get(agent.name)
-        plan_ok = False
-        if plan is not None:
-            checks.append(_plan_check(plan, agent, mission))
-            plan_ok = checks[-1].ok
-        word = [e["service"] for e in provides]
-        times = [e["t"] for e in provides]
-        if infer:
-            lasso, source = infer_lasso(word, min_cycles), "inferred"
-            missing = f"no lasso explains the word with {min_cycles} full copies of its loop"
-        else:
-            lasso, source = (_plan_lasso(plan) if plan_ok else None), "plan"
-            missing = ("no plan for this agent in the trace header (try --infer)" if plan is None else
-                       "the plan in the trace header is not valid for the mission" if not plan_ok else
-                       "the plan's loop provides no service")
-        verdicts.append(ltl_verdict(agent, word, times, lasso, source, missing, min_cycles))
+        agent_checks, verdict = _judge_agent(mission, agent, c, trace.events, plans.get(agent.name),
+                                             min_cycles, infer)
+        checks += agent_checks
+        verdicts.append(verdict)
     checks += contact_checks(mission, c, trace.events)
     checks += protocol_checks(mission, c, trace.events)
     return VerifyResult(str(path), mission.name, len(c), len(trace.events), (float(c.t[0]), float(c.t[-1])),

@@ -6,6 +6,7 @@ import itertools
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from ltlcraft.errors import SpecError, UnsatisfiableError
@@ -146,3 +147,35 @@ def test_regions_without_service_give_the_empty_letter() -> None:
     plan = plan_instance((0.0, 0.0), regions, "GF a & GF !a & G !b", 10.0)
     assert set(plan.suffix) == {Waypoint("R0", "a"), Waypoint("R1", None)}
     assert plan.cost.total == pytest.approx(1.0 + 10 * 2.0)
+
+
+GOALS = ["GF a & GF b", "GF a & GF b & G !c", "F(a & F b) & GF c", "(!b U a) & GF b", "GF(a & X b)", "FG a | GF b & GF c"]
+
+
+def brute_instance(start: tuple[float, float], regions: dict[str, tuple[tuple[float, float], list[str]]],
+                   goal: str, beta: float, max_prefix: int = 2, max_cycle: int = 3) -> float:
+    f = parse(goal)
+    steps = [(c, s) for c, ss in regions.values() for s in ss]
+    best = math.inf
+    for k in range(max_prefix + 1):
+        for pre in itertools.product(steps, repeat=k):
+            for m in range(1, max_cycle + 1):
+                for cyc in itertools.product(steps, repeat=m):
+                    pts = [start, *(c for c, _ in pre), cyc[0][0]]
+                    loop = [c for c, _ in cyc]
+                    cost = sum(map(math.dist, pts, pts[1:])) + beta * sum(map(math.dist, loop, loop[1:] + loop[:1]))
+                    if cost < best and holds(f, [frozenset({s}) for _, s in pre], [frozenset({s}) for _, s in cyc]):
+                        best = cost
+    return best
+
+
+@pytest.mark.parametrize("goal", GOALS)
+def test_plans_match_a_semantic_brute_force_on_random_instances(goal: str) -> None:
+    rng = np.random.default_rng(7)
+    for _ in range(3):
+        pts = rng.uniform(0, 4, size=(4, 2))
+        regions = {f"R{i}": ((float(x), float(y)), [s]) for i, ((x, y), s) in enumerate(zip(pts, "abca"))}
+        start = (float(rng.uniform(0, 4)), float(rng.uniform(0, 4)))
+        beta = float(rng.choice([1.0, 10.0]))
+        plan = plan_instance(start, regions, goal, beta)
+        assert plan.cost.total == pytest.approx(brute_instance(start, regions, goal, beta), rel=1e-9)

@@ -8,7 +8,6 @@ import json
 import math
 import shutil
 import subprocess
-import sys
 from dataclasses import dataclass
 from html.parser import HTMLParser
 from pathlib import Path
@@ -19,11 +18,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from ltlcraft.cli import main
+from ltlcraft.cli import build_parser, main
 from ltlcraft.errors import TraceError
 from ltlcraft.mission.model import Agent, Mission, ObjectParams, Region, Workspace
 from ltlcraft.report import build_report
-from ltlcraft.report.build import default_out_dir
 from ltlcraft.report.data import load_run
 from ltlcraft.report.figures import FIGURES
 from ltlcraft.report.signals import funnel_violations
@@ -230,6 +228,9 @@ class StandInResult:
                 "violated": True, "certified": False}
 
 
+STAND_IN = StandInResult((("A", "certified"), ("G", "inconclusive")))
+
+
 @pytest.fixture(autouse=True)
 def _no_open_figures():
     """Figures are closed after every test; the report itself must not leave pyplot figures open."""
@@ -242,9 +243,8 @@ def _no_open_figures():
 @pytest.fixture(scope="module")
 def synthetic(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
     d = tmp_path_factory.mktemp("synthetic")
-    trace = write_trace(d / "run.jsonl", violate=(2.0, 2.5))
-    result = StandInResult((("A", "certified"), ("G", "inconclusive")))
-    return trace, build_report(trace, d / "report", verify_result=result)
+    trace = write_trace(d / "run.jsonl", rate=10.0, violate=(2.0, 2.5))
+    return trace, build_report(trace, d / "report", verify_result=STAND_IN)
 
 
 # --- tests ---------------------------------------------------------------------------------------------
@@ -324,29 +324,26 @@ def test_the_page_names_every_agent_verdict_and_leg(synthetic: tuple[Path, Path]
         assert f.file in text and all(s in text for s in f.sources)
 
 
-def test_text_from_the_trace_is_escaped_and_the_default_folder_is_safe(tmp_path: Path) -> None:
+def test_text_is_escaped_the_default_folder_is_safe_and_no_verifier_means_not_verified(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
     name = "a/b <script>alert(1)</script>"
-    trace = write_trace(tmp_path / "evil.jsonl", script=SCRIPT[:1], mission=synthetic_mission(name))
-    page = build_report(trace, tmp_path / "out", verify_result=StandInResult((("A", "<b>x</b>"),)))
+    trace = write_trace(tmp_path / "evil.jsonl", script=SCRIPT[:1], rate=5.0, mission=synthetic_mission(name))
+    build_parser()  # import every command module first: `ltlcraft verify` needs the verifier
+    monkeypatch.delattr("ltlcraft.verify.verify_trace")  # importing the verifier now fails
+    monkeypatch.chdir(tmp_path)
+    assert main(["report", str(trace)]) == 0
+    page = Path("reports", "a_b_script_alert_1_script", "report.html")
+    assert capsys.readouterr().out.strip() == str(page)
     raw = page.read_text(encoding="utf-8")
-    assert "<script>" not in raw and "<b>x</b>" not in raw
-    assert "&lt;script&gt;" in raw and "&lt;b&gt;x&lt;/b&gt;" in raw
-    assert default_out_dir(trace) == Path("reports") / "a_b_script_alert_1_script"
+    assert "<script>" not in raw and "&lt;script&gt;alert(1)&lt;/script&gt;" in raw
+    assert "not verified" in " ".join(parse_page(page).text)
 
 
-def test_without_a_verifier_the_page_says_not_verified(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setitem(sys.modules, "ltlcraft.verify", None)  # importing it now fails
-    trace = write_trace(tmp_path / "t.jsonl", script=SCRIPT[:1])
-    text = " ".join(parse_page(build_report(trace, tmp_path / "out")).text)
-    assert "not verified" in text
-
-
-def test_the_same_trace_gives_the_same_files(tmp_path: Path) -> None:
-    trace = write_trace(tmp_path / "t.jsonl", script=SCRIPT[:2])
-    one = build_report(trace, tmp_path / "one", verify_result=StandInResult((("A", "certified"),)))
-    two = build_report(trace, tmp_path / "two", verify_result=StandInResult((("A", "certified"),)))
+def test_the_same_trace_gives_the_same_files(synthetic: tuple[Path, Path], tmp_path: Path) -> None:
+    trace, first = synthetic
+    again = build_report(trace, tmp_path / "again", verify_result=STAND_IN)
     for f in ["report.html", *(s.file for s in FIGURES)]:
-        assert (one.parent / f).read_bytes() == (two.parent / f).read_bytes(), f
+        assert (first.parent / f).read_bytes() == (again.parent / f).read_bytes(), f
 
 
 def _rewrite(src: Path, dst: Path, edit) -> Path:
@@ -357,7 +354,7 @@ def _rewrite(src: Path, dst: Path, edit) -> Path:
 
 
 def test_a_missing_field_is_a_clear_trace_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    good = write_trace(tmp_path / "good.jsonl", script=SCRIPT[:1])
+    good = write_trace(tmp_path / "good.jsonl", script=SCRIPT[:1], rate=5.0)
     samples = lambda lines: [r for r in lines if "agents" in r]  # noqa: E731
     no_x = _rewrite(good, tmp_path / "no_x.jsonl", lambda ls: samples(ls)[2]["agents"]["G"].pop("x"))
     with pytest.raises(TraceError, match=r"sample 3 .*'agents\.G\.x'"):

@@ -104,9 +104,9 @@ def test_plant_stops_on_lost_or_crushed_contact():
 def test_mount_angles_and_lateral_force_from_moment_balance():
     plant = ph.Plant(OBJ, ((0.97, 0.0, 0.0), (0.0, 0.0, 0.0)), 1e-3)
     assert plant.betas == (math.pi, 0.0)                         # front robot π, rear robot 0
-    plant.poses[0] = (0.97, 0.0, 0.25)                            # front robot turned in place
+    plant.place(0, (0.97, 0.0, 0.25))                             # front robot turned in place
     rd = plant.read()
-    assert rd.psi == pytest.approx((-0.25, 0.0))
+    assert (rd.psi0, rd.psi1) == pytest.approx((-0.25, 0.0))
     assert rd.lateral == pytest.approx((ph.joint_torque(OBJ, -0.25) + 0.0) / 0.97)
 
 
@@ -116,7 +116,7 @@ def test_deflection_is_continuous_past_half_a_turn():
     psis = []
     for _ in range(700):
         plant.advance(0.0, 1.0, 0.0, 0.0)
-        psis.append(plant.read().psi[0])
+        psis.append(plant.read().psi0)
     assert max(abs(b - a) for a, b in zip(psis, psis[1:])) < 0.011
     assert psis[-1] == pytest.approx(-7.0, abs=1e-9)
 
@@ -124,11 +124,14 @@ def test_deflection_is_continuous_past_half_a_turn():
 def test_noise_is_seeded_and_has_the_requested_spread():
     noise = Noise(force=0.1, torque=0.01, lateral=0.2)
     runs = []
-    for seed in (5, 5, 6):
-        src = ph.NoiseSource(np.random.default_rng(seed), noise)
+    for seeds in ((5, 6), (5, 6), (5, 7)):
+        src = ph.NoiseSource([np.random.default_rng(s) for s in seeds], noise)
         runs.append([src.draw() for _ in range(3)])
-    assert runs[0] == runs[1] != runs[2]
-    src = ph.NoiseSource(np.random.default_rng(5), noise, bias=(0.3, 0.0, 0.0))
+    assert runs[0] == runs[1]
+    assert [d[:3] for d in runs[0]] == [d[:3] for d in runs[2]]      # robot 0's sensor: its own stream
+    assert [d[3:] for d in runs[0]] != [d[3:] for d in runs[2]]
+    src = ph.NoiseSource([np.random.default_rng(5), np.random.default_rng(6)], noise,
+                         biases=[(0.3, 0.0, 0.0), (0.0, 0.0, -0.1)])
     z = np.array([src.draw() for _ in range(3 * ph.NOISE_BLOCK // 2)])
-    assert z.mean(axis=0) == pytest.approx((0.3, 0.0, 0.0), abs=0.01)
-    assert z.std(axis=0) == pytest.approx((0.1, 0.01, 0.2), rel=0.05)
+    assert z.mean(axis=0) == pytest.approx((0.3, 0.0, 0.0, 0.0, 0.0, -0.1), abs=0.01)
+    assert z.std(axis=0) == pytest.approx((0.1, 0.01, 0.2) * 2, rel=0.05)

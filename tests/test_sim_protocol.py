@@ -68,6 +68,7 @@ def test_object_held_and_follower_in_its_funnel(paper, paper_traces, seed):
     mission, _ = paper
     tr = paper_traces[seed]
     assert not _kind(tr, "contact_lost")
+    assert tr.samples[-1]["violations"] == 0
     f_d = mission.controllers.f_d
     for s in tr.samples:
         assert 0.0 < s["F"] - f_d < s["rho_f"], s["t"]

@@ -48,3 +48,18 @@ def test_run_rejects_bad_arguments_with_exit_2(tmp_path, capsys):
         assert exc.code == 2
     else:
         raise AssertionError("--cycles 0 accepted")
+
+
+def test_progress_bar_redraws_one_line():
+    import io
+
+    from ltlcraft.commands.run import ProgressBar
+
+    buf = io.StringIO()
+    bar = ProgressBar(buf, 100.0, width=10)
+    bar(50.0, 3)
+    bar(100.0, 7)
+    bar.done()
+    first, second = buf.getvalue().split("\r")[1:]
+    assert first.startswith("[#####-----]") and "t =    50.0 / 100 s" in first and first.endswith("legs 3")
+    assert second.startswith("[##########]") and second.endswith("legs 7\n")

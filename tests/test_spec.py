@@ -54,10 +54,10 @@ def test_minimal_file_gets_model_defaults_and_file_stem_name(tmp_path: Path) -> 
 
 
 def test_partial_sections_override_single_fields(tmp_path: Path) -> None:
-    text = BASE + "simulation: {seed: 3, noise: {force: 0.5}}\ncontrollers: {k: 4}\nplanner: {suffix_weight: 2}\n"
+    text = BASE + "simulation: {seed: 3, dt: 2e-3, noise: {force: 0.5}}\ncontrollers: {k: 4}\nplanner: {suffix_weight: 2}\n"
     m = load_mission(write(tmp_path, text))
-    assert m.simulation.seed == 3 and m.simulation.noise.force == 0.5
-    assert m.simulation.dt == Simulation().dt and m.simulation.noise.torque == Simulation().noise.torque
+    assert m.simulation.seed == 3 and m.simulation.noise.force == 0.5 and m.simulation.dt == 0.002
+    assert m.simulation.duration == Simulation().duration and m.simulation.noise.torque == Simulation().noise.torque
     assert m.controllers.k == 4.0 and m.controllers.gamma == Gains().gamma
     assert m.planner.suffix_weight == 2.0
 
@@ -85,6 +85,7 @@ CASES = [
     ("{P2: [pG2]}", "{P2: [pA1]}", "agents.G.services.P2[0]: service 'pA1' is already offered by agent A"),
     ('goal: "GF pA1 & GF pA4"', 'goal: "GF pA1 & GF (pA4"', ":11:24: agents.A.goal: missing closing parenthesis"),
     ("goal: GF pG2", "goal: GF pG2 &", ":15:18: agents.G.goal: missing right operand for \"&\""),
+    ("goal: GF pG2", "goal: |\n      GF pG2 U", ":16:14: agents.G.goal: missing right operand for \"U\""),
     ('goal: "GF pA1 & GF pA4"', 'goal: "GF pA1 & GF pA7"', "agents.A.goal: the goal names service 'pA7', which A offers at no region"),
     ('goal: "GF pA1 & GF pA4"', 'goal: "GF pA1 & GF pG2"', "it is a service of agent G"),
     ("    leader: true\n", "", "agents: exactly one agent must start as leader ('leader: true'), got none"),
@@ -97,6 +98,7 @@ CASES = [
     ("  G:\n", "  H:\n    start: [1, 1, 0]\n    services: {P2: [h]}\n    goal: GF h\n  G:\n",
      "agents: expected exactly 2 agents (the method is for two robots"),
     ("version: 1\n", "version: 1\nsimulation: {seed: -1}\n", "simulation.seed: expected an integer >= 0"),
+    ("version: 1\n", "version: 1\nsimulation: {dt: '1e-3'}\n", ":2:18: simulation.dt: expected a number > 0, got the string '1e-3'"),
     ("version: 1\n", "version: 1\nsimulation: {cycles: 1.5}\n", "simulation.cycles: expected an integer >= 1"),
     ("version: 1\n", "version: 1\ncontrollers: {gama: 1}\n", "controllers.gama: unknown key 'gama'; did you mean 'gamma'?"),
     ("version: 1\n", "version: 1\nplanner: {suffix_weight: 0}\n", "planner.suffix_weight: expected a number > 0"),

@@ -295,3 +295,45 @@ def test_random_provide_edits_never_certify_a_violated_word(violated_trace: Path
         r = verify_trace(bad, min_cycles=1, infer=infer)
         assert r.agents[0].verdict == "violated" and "bad prefix" in r.agents[0].reason
         assert r.exit_code(strict=False) == 1
+
+
+# -- malformed content beyond the structure (exit 2) and header plans ------------------------------------
+
+@pytest.mark.parametrize(("edit", "fragment"), [
+    (lambda rs: rs[provides(rs, "A")[0]].update(agent="Z"), "names agent 'Z', not one of the mission's ['A', 'G']"),
+    (lambda rs: rs[provides(rs, "A")[0]].pop("service"), "(provide at t = 1.0) lacks a 'region' or 'service' string"),
+    (lambda rs: rs[0]["plans"]["A"].pop("suffix"), "header plans.A: malformed plan JSON"),
+    (lambda rs: rs[0]["plans"].update(Z=rs[0]["plans"]["A"]), "header plans.Z: no such agent in the mission"),
+    (lambda rs: rs[0]["mission"]["agents"][0].update(goal="G (pA1"), "t.jsonl (goal of agent A):1:3: missing closing parenthesis"),
+    (lambda rs: rs[0]["mission"].pop("agents"), "header mission: missing field 'agents'"),
+    (lambda rs: [r["agents"].pop("G") for r in rs if "agents" in r], "samples record agents ['A'], the mission has ['A', 'G']"),
+])
+def test_malformed_content_is_bad_input(violated_trace: Path, tmp_path: Path, capsys, edit, fragment: str) -> None:
+    code, out = verify(capsys, str(tamper(violated_trace, tmp_path / "t.jsonl", edit)))
+    assert code == 2 and fragment in out and "Traceback" not in out
+
+
+def test_missing_or_invalid_plans_leave_the_verdict_inconclusive(violated_trace: Path, tmp_path: Path) -> None:
+    def honest(rs: Records) -> None:  # A provides its plan's word, (pA1 pA4)^ω, twice
+        for k, i in enumerate(provides(rs, "A")):
+            rs[i].update(region=("P1", "P4")[k % 2], service=("pA1", "pA4")[k % 2])
+
+    good = tamper(violated_trace, tmp_path / "good.jsonl", honest)
+    assert verify_trace(good, min_cycles=2).agents[0].verdict == "certified"
+
+    def no_plans(rs: Records) -> None:
+        honest(rs)
+        rs[0]["plans"] = {}
+
+    a = verify_trace(tamper(violated_trace, tmp_path / "none.jsonl", no_plans), min_cycles=2).agents[0]
+    assert (a.verdict, a.reason) == ("inconclusive", "no plan for this agent in the trace header (try --infer)")
+
+    def bad_plan(rs: Records) -> None:
+        honest(rs)
+        rs[0]["plans"]["A"]["suffix"][0]["service"] = "pA5"
+
+    r = verify_trace(tamper(violated_trace, tmp_path / "bad.jsonl", bad_plan), min_cycles=2)
+    plan = next(c for c in r.checks if c.name == "plan" and c.agent == "A")
+    assert not plan.ok and plan.detail == "the plan provides 'pA5' at P1, which offers pA1"
+    assert r.agents[0].verdict == "inconclusive" and "not valid for the mission" in r.agents[0].reason
+    assert r.exit_code() == 1

@@ -19,8 +19,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ltlcraft.report.build import build_report, default_out_dir
+    from ltlcraft.commands.run import default_out_dir  # the folder `ltlcraft run` writes to
+    from ltlcraft.report.build import build_report, mission_name
 
-    out = args.out if args.out is not None else default_out_dir(args.trace)
+    out = args.out if args.out is not None else default_out_dir(mission_name(args.trace))
     print(build_report(args.trace, out, gif=args.gif))
     return 0

@@ -152,4 +152,5 @@ def print_legs(trace: Path, result: RunResult, stream: TextIO) -> None:
         cs = "".join(f"  {_num(leg.criteria[a].value if a in leg.criteria else None, '7.2f'):>7}" for a in agents)
         print(f"{leg.index:>3}  {leg.leader:<6}  {leg.goal or '-':<8}  {leg.service or '-':<8}  "
               f"{_num(leg.arrival, '9.2f'):>9}  {_num(err, '+11.0f'):>11}{cs}  {leg.winner or '-'}", file=stream)
-    print(f"end: {result.reason} at t = {result.t:.2f} s, {result.legs} legs", file=stream)
+    print(f"end: {result.reason} at t = {result.t:.2f} s, {result.legs} legs, "
+          f"{result.violations} funnel violations", file=stream)

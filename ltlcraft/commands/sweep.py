@@ -182,7 +182,8 @@ def _describe(rec: RunRecord) -> str:
         lines.append("  verdicts: " + ", ".join(f"{a} {v}" for a, v in rec.verdicts.items()))
     lines.append(f"  provides {rec.provides}, leads {rec.leads}, longest gap without a provide {rec.max_gap:.1f} s")
     lines.append(f"  sync missed/false {rec.sync_missed}/{rec.sync_false}, claims missed/false "
-                 f"{rec.claims_missed}/{rec.claims_false}, funnel violations {rec.funnel_violations}")
+                 f"{rec.claims_missed}/{rec.claims_false}, fallback rules fired {rec.recoveries}, "
+                 f"funnel violations {rec.funnel_violations}")
     if rec.checks_failed:
         lines.append("  failed checks: " + ", ".join(f"{k} ({v})" for k, v in rec.checks_failed.items()))
     if rec.error:

@@ -8,10 +8,12 @@ import tempfile
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ltlcraft.errors import LtlcraftError
-from ltlcraft.mission.spec import load_mission
-from ltlcraft.verify import AgentVerdict, Check, Lasso, VerifyResult, verify_trace
+
+if TYPE_CHECKING:  # the verifier (numpy, the translator) is imported only when the command runs
+    from ltlcraft.verify import AgentVerdict, Check, Lasso, VerifyResult
 
 WORD_WIDTH = 36
 
@@ -53,6 +55,9 @@ def _positive(text: str) -> int:
 
 def run(args: argparse.Namespace) -> int:
     """Verify, print, optionally write JUnit; the exit code is the verdict."""
+    from ltlcraft.mission.spec import load_mission
+    from ltlcraft.verify import verify_trace
+
     mission = load_mission(args.spec) if args.spec else None
     result = verify_trace(args.trace, mission, min_cycles=args.min_cycles, infer=args.infer)
     if args.junit:
@@ -138,24 +143,29 @@ def junit_tree(result: VerifyResult, strict: bool = False) -> ET.ElementTree:
     for key in ("trace", "min_cycles", "infer"):
         ET.SubElement(props, "property", name=key, value=str(getattr(result, key)))
     failures = skipped = 0
-    for a in result.agents:
-        case = ET.SubElement(suite, "testcase", classname=f"{result.mission}.{a.agent}", name="ltl", time="0")
-        text = f"word: {' '.join(a.word) or 'ε'}\nlasso: {lasso_text(a.lasso)}\n{a.reason}"
-        if a.verdict == "violated" or (strict and a.verdict == "inconclusive"):
-            failures += 1
-            ET.SubElement(case, "failure", message=f"{a.verdict}: {a.reason}", type=a.verdict).text = text
-        elif a.verdict == "inconclusive":
-            skipped += 1
-            ET.SubElement(case, "skipped", message=f"inconclusive: {a.reason}")
-        else:
-            ET.SubElement(case, "system-out").text = text
-    for c in result.checks:
-        case = ET.SubElement(suite, "testcase", classname=f"{result.mission}.{c.agent or 'run'}",
-                             name=c.name, time="0")
-        if not c.ok:
-            failures += 1
-            where = f"{c.count} violation(s), t = {_time(c.first)}–{_time(c.last)} s"
-            ET.SubElement(case, "failure", message=c.detail, type="check").text = f"{where}\n{c.detail}"
+    groups: list[tuple[str | None, AgentVerdict | None]] = [(a.agent, a) for a in result.agents]
+    for scope, verdict in [*groups, (None, None)]:
+        classname = f"{result.mission}.{scope or 'run'}"
+        if verdict is not None:
+            case = ET.SubElement(suite, "testcase", classname=classname, name="ltl", time="0")
+            text = f"word: {' '.join(verdict.word) or 'ε'}\nlasso: {lasso_text(verdict.lasso)}\n{verdict.reason}"
+            if verdict.verdict == "violated" or (strict and verdict.verdict == "inconclusive"):
+                failures += 1
+                ET.SubElement(case, "failure", message=f"{verdict.verdict}: {verdict.reason}",
+                              type=verdict.verdict).text = text
+            elif verdict.verdict == "inconclusive":
+                skipped += 1
+                ET.SubElement(case, "skipped", message=f"inconclusive: {verdict.reason}")
+            else:
+                ET.SubElement(case, "system-out").text = text
+        for c in result.checks:
+            if c.agent != scope:
+                continue
+            case = ET.SubElement(suite, "testcase", classname=classname, name=c.name, time="0")
+            if not c.ok:
+                failures += 1
+                where = f"{c.count} violation(s), t = {_time(c.first)}–{_time(c.last)} s"
+                ET.SubElement(case, "failure", message=c.detail, type="check").text = f"{where}\n{c.detail}"
     suite.set("tests", str(len(result.agents) + len(result.checks)))
     suite.set("failures", str(failures))
     suite.set("errors", "0")

@@ -82,6 +82,7 @@ class Expander:
         self.alphabet = alphabet
         self.bit = {name: 1 << i for i, name in enumerate(alphabet.atoms)}
         self.memo: dict[Formula, tuple[Term, ...]] = {}
+        self.cover_memo: dict[tuple[Formula, Formula], bool] = {}
 
     def product(self, xs: Sequence[Term], ys: Sequence[Term]) -> tuple[Term, ...]:
         out = []
@@ -99,6 +100,25 @@ class Expander:
         if got is None:
             got = self.memo[f] = self._expand(f)
         return got
+
+    def covers(self, c: Formula, d: Formula) -> bool:
+        """Every term of d is dominated by a term of c, so `c & d` expands exactly like d."""
+        key = (c, d)
+        got = self.cover_memo.get(key)
+        if got is None:
+            tc = self.terms(c)
+            got = self.cover_memo[key] = all(any(_dominates(x, y) for x in tc)
+                                             for y in self.terms(d))
+        return got
+
+    def state(self, nxt: frozenset[Formula]) -> Formula:
+        """The state for obligations `nxt`, without conjuncts another conjunct covers."""
+        kept: list[Formula] = []
+        for c in sorted(nxt, key=lambda g: g.sort_key, reverse=True):
+            if not any(self.covers(c, d) for d in kept):
+                kept = [d for d in kept if not self.covers(d, c)]
+                kept.append(c)
+        return And(*kept)
 
     def _literal(self, name: str | None, positive: bool) -> tuple[Term, ...]:
         b = self.bit[name or ""]
@@ -188,7 +208,7 @@ def expand(f: Formula, alphabet: Alphabet) -> Buchi:
     for s in states:
         out = []
         for pos, neg, nxt, prom in ex.terms(s):
-            dst = And(*nxt) if nxt else TRUE
+            dst = ex.state(nxt)
             if dst is FALSE:
                 continue
             k = index.get(dst)

@@ -1,8 +1,8 @@
 """SCC-based pruning: drop states with an empty language and acceptance marks that cannot matter.
 
-Marks only count on cycles. Edges between SCCs (taken at most once) get every mark, which lets
-simulation merge more; edges inside SCCs that hold no accepting cycle get none; an acceptance
-set implied by another one on every accepting cycle is removed.
+Marks only count on cycles: edges between SCCs (taken at most once) and edges inside SCCs that
+hold no accepting cycle lose them, so that equal behaviours look equal to simulation; an
+acceptance set implied by another one on every accepting cycle is removed.
 """
 from __future__ import annotations
 
@@ -42,15 +42,10 @@ def scc_filter(aut: Buchi) -> Buchi:
         live[c] = good[c] or any(live[comp_of[e.dst]] for s in members for e in aut.edges[s])
     if not live[comp_of[aut.initial]]:
         return empty_automaton(aut.atoms, aut.n_acc, aut.state_acc, aut.name)
-    cyclic = [False] * len(comps)
-    for s, out in enumerate(aut.edges):
-        if any(comp_of[e.dst] == comp_of[s] for e in out):
-            cyclic[comp_of[s]] = True
     internal = [e.marks for s, out in enumerate(aut.edges) if good[comp_of[s]]
                 for e in out if comp_of[e.dst] == comp_of[s]]
     drop = _useless_sets(aut, internal)
     keep = [i for i in range(aut.n_acc) if not drop >> i & 1]
-    full = (1 << len(keep)) - 1
     edges = []
     for s, out in enumerate(aut.edges):
         c = comp_of[s]
@@ -59,12 +54,9 @@ def scc_filter(aut: Buchi) -> Buchi:
             if not live[comp_of[e.dst]]:
                 continue
             if aut.state_acc:
-                # One mark set per state: full on states outside any cycle, none on rejecting SCCs.
-                marks = _compress(e.marks, keep) if good[c] else 0 if cyclic[c] else full
-            elif comp_of[e.dst] != c:
-                marks = full
-            else:
                 marks = _compress(e.marks, keep) if good[c] else 0
+            else:
+                marks = _compress(e.marks, keep) if good[c] and comp_of[e.dst] == c else 0
             new.append(Edge(e.dst, e.pos, e.neg, marks))
         edges.append(tuple(new))
     return normalize(Buchi(aut.atoms, tuple(edges), len(keep), aut.state_acc, aut.name,

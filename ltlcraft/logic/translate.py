@@ -34,11 +34,11 @@ def _one_atom_edges(aut: Buchi) -> Buchi:
                            aut.initial))
 
 
-def _reduced(aut: Buchi) -> Buchi:
+def _reduced(aut: Buchi, exclusive: bool) -> Buchi:
     """Alternate SCC pruning and simulation reduction until the size stops shrinking."""
     aut = scc_filter(aut)
     while True:
-        smaller = scc_filter(reduce(aut))
+        smaller = scc_filter(reduce(aut, exclusive))
         if (smaller.n_states, smaller.n_edges) >= (aut.n_states, aut.n_edges):
             return aut
         aut = smaller
@@ -46,9 +46,9 @@ def _reduced(aut: Buchi) -> Buchi:
 
 @functools.lru_cache(maxsize=4096)
 def _translate(f: Formula, form: str, exclusive: bool, atoms: tuple[str, ...]) -> Buchi:
-    aut = _reduced(expand(simplify(f), Alphabet(atoms, exclusive)))
+    aut = _reduced(expand(simplify(f), Alphabet(atoms, exclusive)), exclusive)
     if form == "ba":
-        aut = _reduced(degeneralize(aut))
+        aut = _reduced(degeneralize(aut), exclusive)
     if exclusive:
         aut = _one_atom_edges(aut)
     return Buchi(aut.atoms, aut.edges, aut.n_acc, aut.state_acc, str(f), 0)

@@ -11,13 +11,16 @@ the prefix may end at any product node of the cycle. The product's N² edges are
 * Cycle through x = (q, i): an A* over (marks seen, q, j) back to (all marks, q, i), with the
   consistent heuristic "return to i after passing a target of every missing mark", restricted to
   the disc of radius budget/2 around i (a cheaper cycle never leaves it).
-* Candidates x in order of the lower bound d(x) + β·2·max_k dist(i, targets of mark k), stopped
-  once it reaches the best total; a first solve on the slots nearest the start gives an upper
-  bound UB, and slots farther than UB·max(1, 1/2β) from the start are dropped beforehand.
+* Candidates x in order of the lower bound d(x) + β·(cycle bound at i), stopped once it reaches
+  the best total; the prefix search is an A* towards candidates that could still win.
+* Solves on growing sets of the slots nearest the start (64, 256, ...) give upper bounds UB;
+  slots farther than UB·max(1, 1/2β) from the start cannot be on a cheaper plan, so the last
+  solve covers all the others and is exact.
 The result is exact for the given automaton.
 """
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from collections.abc import Mapping, Sequence
@@ -29,13 +32,13 @@ from scipy.spatial import cKDTree
 from ltlcraft.errors import InternalError, UnsatisfiableError
 from ltlcraft.logic.buchi import Buchi, Edge, accepting_lasso, is_empty, scc_map
 from ltlcraft.logic.formula import Formula
+from ltlcraft.logic.lasso import holds
 from ltlcraft.logic.parse import parse
 from ltlcraft.logic.translate import translate
 from ltlcraft.mission.model import Mission
-from ltlcraft.logic.lasso import holds
 from ltlcraft.mission.plan import Plan, Waypoint, canonical, certify, check_lasso, lasso_cost, word
 
-_NEAREST_FIRST = 64  # slots of the first, bound-giving solve
+_NEAREST_FIRST = 64  # slots of the first, bound-giving solve (then 4× more each round)
 _SLACK = 1e-9  # relative slack on geometric prunings, so round-off never drops the optimum
 _PAIRS = 40_000  # largest target-pair matrix worth computing for a lower bound
 
@@ -110,21 +113,18 @@ def optimal_lasso(aut: Buchi, start: tuple[float, float], xy: np.ndarray, letter
     letters = np.asarray(letters, dtype=np.int64)
     p0 = np.asarray(start, dtype=float)
     edges = _edges(aut, letters)
-    n = len(xy)
     d0 = _row(xy, p0)
     order = np.argsort(d0, kind="stable")
+    found: Lasso | None = None
     size = _NEAREST_FIRST
     while True:
-        sub = np.sort(order[:size])
-        found = _solve(aut, p0, xy, edges, sub, beta, None)
-        if found is not None or size >= n:
-            break
+        # Every waypoint of a plan cheaper than `found` lies within `reach` of the start.
+        reach = math.inf if found is None else found.cost * max(1.0, 1.0 / (2.0 * beta)) * (1 + _SLACK) + _SLACK
+        inside = int(np.searchsorted(d0[order], reach, side="right"))
+        found = _solve(aut, p0, xy, edges, np.sort(order[:min(size, inside)]), beta, found)
+        if inside <= size:
+            return found
         size *= 4
-    if found is None or size >= n:
-        return found
-    reach = found.cost * max(1.0, 1.0 / (2.0 * beta)) * (1 + _SLACK) + _SLACK
-    keep = np.flatnonzero(d0 <= reach)
-    return _solve(aut, p0, xy, edges, keep, beta, found)
 
 
 def _solve(aut: Buchi, p0: np.ndarray, xy_all: np.ndarray, edges_all: _Edges, sub: np.ndarray,
@@ -356,7 +356,7 @@ def synthesize(mission: Mission) -> dict[str, Plan]:
                      mission.planner.suffix_weight)
         if not certify(plan, mission):
             raise InternalError(f"the plan for agent {agent.name} failed certification: {plan}")
-        plans[agent.name] = plan
+        plans[agent.name] = dataclasses.replace(plan, certified=True)
     return plans
 
 
@@ -375,12 +375,13 @@ def plan_instance(start_xy: Sequence[float], regions: Mapping[str, tuple[Sequenc
     labelling = {name: tuple(services) for name, (_, services) in regions.items()}
     if not check_lasso(plan, formula, start, where, labelling, suffix_weight):
         raise InternalError(f"the plan failed certification: {plan}")
-    return plan
+    return dataclasses.replace(plan, certified=True)
 
 
 def _plan(agent: str, goal: Formula, start: tuple[float, float], slots: Sequence[_Slot],
           atoms: Sequence[str], weight: float) -> Plan:
-    """Translate, search the product, and write the optimal lasso canonically (not yet certified).
+    """Translate, search the product, and write the optimal lasso canonically (`certified` is
+    False: the caller certifies).
 
     Letters are exclusive (one service per step); a slot providing nothing reads a fresh atom
     that the goal does not mention, which is the same as reading the empty letter."""
@@ -394,14 +395,14 @@ def _plan(agent: str, goal: Formula, start: tuple[float, float], slots: Sequence
     found = optimal_lasso(quotient(aut), start, xy, letters, weight)
     if found is None:
         raise UnsatisfiableError(_explain(agent, goal, atoms, {s.service for s in slots}))
-    def wps(idx: Sequence[int]) -> list[Waypoint]:
-        return [Waypoint(slots[i].region, slots[i].service) for i in idx]
     where = {s.region: s.center for s in slots}
-    prefix, suffix = canonical(*_tighten(goal, start, where, *canonical(wps(found.prefix), wps(found.cycle)), weight))
+    lasso = canonical([Waypoint(slots[i].region, slots[i].service) for i in found.prefix],
+                      [Waypoint(slots[i].region, slots[i].service) for i in found.cycle])
+    prefix, suffix = canonical(*_tighten(goal, start, where, *lasso, weight))
     cost = lasso_cost(start, where, prefix, suffix, weight)
     if cost.total > found.cost * (1 + 1e-9) + 1e-9:
         raise InternalError(f"canonical plan costs {cost.total}, more than the product's {found.cost}")
-    return Plan(agent, prefix, suffix, cost, True, aut.n_states, aut.n_edges)
+    return Plan(agent, prefix, suffix, cost, False, aut.n_states, aut.n_edges)
 
 
 def _tighten(goal: Formula, start: tuple[float, float], where: Mapping[str, tuple[float, float]],

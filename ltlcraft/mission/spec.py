@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NoReturn
@@ -32,6 +33,7 @@ _BOOL = "tag:yaml.org,2002:bool"
 _STR = "tag:yaml.org,2002:str"
 _NULL = "tag:yaml.org,2002:null"
 
+_EXPONENT = re.compile(r"[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)[eE][-+]?[0-9]+")
 _TOP_KEYS = ("version", "name", "workspace", "regions", "object", "agents", "protocol", "planner",
              "simulation", "controllers")
 _AGENT_KEYS = ("start", "leader", "services", "goal")
@@ -64,10 +66,6 @@ def load_spec(path: str | Path) -> LoadedSpec:
     except OSError as err:
         raise SpecError(f"{path}: cannot read ({err.strerror})") from None
     return _Reader(str(path), text).mission()
-
-
-def _plain(value: Any) -> str:
-    return "a boolean" if isinstance(value, bool) else type(value).__name__
 
 
 class _Reader:
@@ -133,6 +131,8 @@ class _Reader:
         """A finite int/float scalar (YAML booleans and quoted strings are not numbers)."""
         want = what or ("an integer" if integer else "a number")
         tags = (_INT,) if integer else (_INT, _FLOAT)
+        if not integer and isinstance(node, yaml.ScalarNode) and node.style is None and _EXPONENT.fullmatch(node.value):
+            return float(node.value)  # YAML 1.1 reads a plain `1e-3` as a string; people mean a number
         if not isinstance(node, yaml.ScalarNode) or node.tag not in tags:
             self.fail(node, path, f"expected {want}, got {self.describe(node)}")
         value = self.scalar_value(node)
@@ -325,11 +325,17 @@ class _Reader:
 
     def check_goal(self, goal: str, node: yaml.Node, path: str, agent: str,
                    services: tuple[tuple[str, tuple[str, ...]], ...], owner: dict[str, str]) -> None:
-        """The goal parses (errors point into the YAML file) and names only this agent's services."""
-        quoted = 1 if node.style in ('"', "'") else 0
+        """The goal parses (errors point into the YAML file: exact on the scalar's first line) and
+        names only this agent's services."""
+        line, col = node.start_mark.line, node.start_mark.column
+        if node.style in ('"', "'"):
+            col += 1  # after the opening quote
+        elif node.style in ("|", ">"):  # block scalar: the text starts on the next line, indented
+            line += 1
+            following = self.text.splitlines()[line] if line < len(self.text.splitlines()) else ""
+            col = len(following) - len(following.lstrip(" "))
         try:
-            formula = parse(goal, source=self.source, line_offset=node.start_mark.line,
-                            col_offset=node.start_mark.column + quoted)
+            formula = parse(goal, source=self.source, line_offset=line, col_offset=col)
         except FormulaSyntaxError as err:
             lines = self.text.splitlines()
             shown = lines[err.line - 1] if 0 < err.line <= len(lines) else goal

@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import json
 import os
-import re
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
@@ -30,15 +29,15 @@ def write_atomic(path: Path, data: bytes) -> None:
         tmp.unlink(missing_ok=True)
 
 
-def default_out_dir(trace_path: str | os.PathLike[str]) -> Path:
-    """`reports/<mission name>/`, the name read from the trace header (made safe as a folder name)."""
+def mission_name(trace_path: str | os.PathLike[str]) -> str:
+    """The mission name in the trace's header line (read without loading the whole trace)."""
     for _, header in iter_records(trace_path):
         mission = header.get("mission")
         name = mission.get("name") if isinstance(mission, Mapping) else None
         if not isinstance(name, str) or not name:
-            msg = f"{trace_path}:1: trace header has no mission name; give --out"
+            msg = f"{trace_path}:1: trace header has no mission name"
             raise TraceError(msg)
-        return Path("reports") / (re.sub(r"[^\w.-]+", "_", name).strip("._") or "mission")
+        return name
     msg = f"{trace_path}: empty trace"
     raise TraceError(msg)
 

@@ -233,7 +233,9 @@ def run_data(trace: Trace, src: Path) -> RunData:
     t = _column(samples, lambda s: s["t"], "t", src)
     for i, e in enumerate(trace.events):
         _need(e, "agent", f"{src}: event {i + 1} ({e.get('event')})")
-    legs = extract_legs(trace.events, t, agents[int(leader[0])] if leader[0] >= 0 else agents[0])
+    flagged = [a.get("name") for a in trace.header["mission"]["agents"] if a.get("leader")]
+    first = agents[int(leader[0])] if leader[0] != NO_LEADER else (flagged or agents)[0]
+    legs = extract_legs(trace.events, t, str(first))
     return RunData(
         source=src, header=trace.header, end=trace.end, name=name, agents=agents, bounds=bounds,
         regions=regions, modes=tuple(modes), t=t, x=cols["x"], y=cols["y"], theta=cols["theta"],

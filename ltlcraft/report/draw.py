@@ -51,14 +51,44 @@ def png_bytes(fig: Figure) -> bytes:
     return buf.getvalue()
 
 
+def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    ab = b - a
+    k = 0.0 if not ab.any() else float(np.clip((p - a) @ ab / (ab @ ab), 0.0, 1.0))
+    return float(np.linalg.norm(p - (a + k * ab)))
+
+
+def _label_place(center: tuple[float, float], radius: float, bounds: tuple[tuple[float, float], tuple[float, float]],
+                 avoid: tuple[tuple[float, float], tuple[float, float]] | None) -> tuple[float, float, str, str]:
+    """Where a region's label goes: above, else below, left or right of its disc; the first side
+    that stays in the arena and clear of the `avoid` segment (the object), else the clearest one."""
+    (x0, y0), (x1, y1) = bounds
+    scale = max(x1 - x0, y1 - y0) / 4.0
+    cx, cy = center
+    gap = 1.3 * radius
+    sides = [  # anchor x, y, ha, va, label centre
+        (cx, cy + gap, "center", "bottom", (cx, cy + gap + 0.12 * scale)),
+        (cx, cy - gap, "center", "top", (cx, cy - gap - 0.12 * scale)),
+        (cx - gap, cy, "right", "center", (cx - gap - 0.2 * scale, cy)),
+        (cx + gap, cy, "left", "center", (cx + gap + 0.2 * scale, cy)),
+    ]
+    inside = [s for s in sides if x0 + 0.2 * scale <= s[4][0] <= x1 - 0.2 * scale
+              and y0 + 0.12 * scale <= s[4][1] <= y1 - 0.12 * scale] or sides
+    if avoid is None:
+        return inside[0][:4]
+    a, b = np.asarray(avoid[0], float), np.asarray(avoid[1], float)
+    clear = [_segment_distance(np.asarray(s[4]), a, b) for s in inside]
+    good = [s for s, c in zip(inside, clear) if c > 0.3 * scale]
+    return (good[0] if good else inside[int(np.argmax(clear))])[:4]
+
+
 def draw_workspace(ax: Axes, run: RunData, *, goal: str | None = None, goal_color: str = "k",
-                   services: bool = True, fontsize: float = 8.0) -> dict[str, Circle]:
-    """Arena box and regions to scale, each labelled with its name (and services); `goal` filled.
-    Returns the region discs by name (the animation recolours the goal)."""
+                   services: bool = True, fontsize: float = 8.0,
+                   avoid: tuple[tuple[float, float], tuple[float, float]] | None = None) -> dict[str, Circle]:
+    """Arena box and regions to scale, each labelled with its name (and services) clear of the
+    `avoid` segment; `goal` filled. Returns the region discs by name (the animation recolours them)."""
     (x0, y0), (x1, y1) = run.bounds
     ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, lw=1.2, ec="0.3"))
-    span = max(x1 - x0, y1 - y0)
-    pad = 0.04 * span
+    pad = 0.04 * max(x1 - x0, y1 - y0)
     ax.set_xlim(x0 - pad, x1 + pad)
     ax.set_ylim(y0 - pad, y1 + pad)
     ax.set_aspect("equal")
@@ -68,16 +98,21 @@ def draw_workspace(ax: Axes, run: RunData, *, goal: str | None = None, goal_colo
     for r in run.regions:
         is_goal = r.name == goal
         discs[r.name] = ax.add_patch(Circle(r.center, r.radius, fc=goal_color if is_goal else "0.85",
-                            alpha=0.6 if is_goal else 1.0, ec=goal_color if is_goal else "0.4",
-                            lw=2.0 if is_goal else 0.8, zorder=1))
+                                            alpha=0.6 if is_goal else 1.0, ec=goal_color if is_goal else "0.4",
+                                            lw=2.0 if is_goal else 0.8, zorder=1))
         label = r.name
         if services and r.services:
             label += "\n" + "; ".join(",".join(ss) for _, ss in r.services)
-        above = r.center[1] + 1.3 * r.radius + 0.09 * span <= y1
-        ax.text(r.center[0], r.center[1] + (1.3 if above else -1.3) * r.radius, label, ha="center",
-                va="bottom" if above else "top", fontsize=fontsize, zorder=5, linespacing=1.0,
-                fontweight="bold" if is_goal else "normal")
+        x, y, ha, va = _label_place(r.center, r.radius, run.bounds, avoid)
+        ax.text(x, y, label, ha=ha, va=va, fontsize=fontsize, zorder=5, linespacing=1.0,
+                multialignment="center", fontweight="bold" if is_goal else "normal")
     return discs
+
+
+def pair_segment(run: RunData, i: int) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The object at sample `i`: the segment between the first two robots."""
+    a, b = run.agents[0], run.agents[-1]
+    return (float(run.x[a][i]), float(run.y[a][i])), (float(run.x[b][i]), float(run.y[b][i]))
 
 
 def robot_outline(x: float, y: float, theta: float, size: float) -> np.ndarray:

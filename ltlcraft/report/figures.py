@@ -34,7 +34,7 @@ WORKSPACE = "header.mission.{workspace.bounds, regions, agents[].services}"
 
 FIGURES: tuple[FigureSpec, ...] = (
     FigureSpec("snapshots.png", "The run leg by leg (the paper's Fig. 1)",
-               "One panel per leadership leg, at the leg's end: both robots (triangles pointing along "
+               "The start, then one panel per leadership leg at the leg's end: both robots (triangles pointing along "
                "their heading, the leader outlined in bold) and the object between them; each path is "
                "coloured by who led at the time; the leader's goal is filled in its colour.",
                (POSE, "samples[].leader", WORKSPACE, "events: lead, arrive (region), provide (service)",

@@ -86,10 +86,9 @@ def sync_figure(run: RunData) -> Figure:
     ax, ax_e = fig.subplots(2, 1, sharex=True, height_ratios=(3, 1))
     shade_leaders(ax, run)
     idx = stride(run, 6000)
-    c = run.c_ml[idx]
+    c = np.where(run.c_ml[idx] > 0, run.c_ml[idx], np.nan)  # 0: the detector is not running
     if has_data(c):
-        floor = max(float(np.nanmax(c)) * 1e-6, 1e-6)
-        ax.semilogy(run.t[idx], np.clip(c, floor, None), color="k", lw=0.8, label="C_ML (follower's detector)")
+        ax.semilogy(run.t[idx], c, color="k", lw=0.8, label="C_ML (follower's detector; gaps: not running)")
     else:
         no_data(ax, "detector statistic c_ml")
     if run.threshold is not None:
@@ -134,7 +133,8 @@ def timeline_figure(run: RunData) -> Figure:
     for k, a in enumerate(run.agents):
         y = len(rows) - 2 - k
         for start, stop, code in spans(run.t, run.mode[a]):
-            ax.broken_barh([(start, stop - start)], (y - 0.35, 0.7), color=mode_color(run.modes[code]))
+            if code != NO_LEADER:  # a sample without a mode
+                ax.broken_barh([(start, stop - start)], (y - 0.35, 0.7), color=mode_color(run.modes[code]))
         provides = [e for e in run.events_of("provide") if e["agent"] == a]
         for j, e in enumerate(provides):
             ax.plot(e["t"], y + 0.42, "v", color="k", ms=6, zorder=4)
@@ -142,7 +142,8 @@ def timeline_figure(run: RunData) -> Figure:
                         textcoords="offset points", fontsize=7, rotation=20)
     ax.set_yticks(range(len(rows)), rows[::-1])
     ax.set_ylim(-0.6, len(rows) - 0.4)
-    used = sorted({run.modes[c] for a in run.agents for c in np.unique(run.mode[a])}, key=run.modes.index)
+    used = sorted({run.modes[c] for a in run.agents for c in np.unique(run.mode[a]) if c != NO_LEADER},
+                  key=run.modes.index)
     handles = [Patch(color=mode_color(m), label=m) for m in used]
     handles += [Patch(color=agent_color(run, a), label=f"{a} leads") for a in run.agents]
     handles.append(Line2D([], [], marker="v", ls="", color="k", label="service provided"))
@@ -150,7 +151,7 @@ def timeline_figure(run: RunData) -> Figure:
     ax.set_title("Leadership and modes per agent")
     _criteria(ax_c, run)
     ax_c.set_xlabel("time (s)")
-    ax_c.set_xlim(run.t[0], run.t[-1])
+    ax_c.set_xlim(run.t[0], run.t[-1] + 0.03 * (run.t[-1] - run.t[0]))  # room for the last label
     return fig
 
 

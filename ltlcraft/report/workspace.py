@@ -2,12 +2,13 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Polygon
 
-from ltlcraft.report.data import RunData, goal_of
+from ltlcraft.report.data import Leg, RunData, goal_of
 from ltlcraft.report.draw import (
     agent_color,
     draw_pair,
@@ -16,43 +17,63 @@ from ltlcraft.report.draw import (
     glyph_size,
     new_figure,
     pair_legend_handles,
+    pair_segment,
     robot_outline,
 )
 
 PANEL_INCHES = 3.4
 
 
-def _leg_title(run: RunData, k: int) -> str:
-    leg = run.legs[k]
-    letter = chr(ord("a") + k) if k < 26 else str(k + 1)
-    goal = goal_of(run, leg) or "?"
-    service = f", {leg.service}" if leg.service else ""
-    status = f"arrived t = {leg.arrival:.1f} s" if leg.arrival is not None else f"no arrival (t = {leg.end:.1f} s)"
-    return f"({letter}) leg {leg.index}: {leg.leader} leads to {goal}{service}\n{status}"
+@dataclass(frozen=True, slots=True)
+class _Panel:
+    """One snapshot: the pair at `sample`, paths before `fade_before` faint, `leg`'s goal filled."""
+
+    sample: int
+    fade_before: int
+    leg: Leg
+    title: str
+
+
+def _panels(run: RunData) -> list[_Panel]:
+    """The start (the paper's Fig. 1(a)), then each leg at its end."""
+    first = run.legs[0]
+    panels = [_Panel(0, 0, first, f"start: {first.leader} leads to {goal_of(run, first) or '?'}\nt = {run.t[0]:.1f} s")]
+    for leg in run.legs:
+        service = f", {leg.service}" if leg.service else ""
+        status = f"arrived t = {leg.arrival:.1f} s" if leg.arrival is not None else f"no arrival (t = {leg.end:.1f} s)"
+        panels.append(_Panel(leg.end_sample, int(run.t.searchsorted(leg.start)), leg,
+                             f"leg {leg.index}: {leg.leader} leads to {goal_of(run, leg) or '?'}{service}\n{status}"))
+    return panels
 
 
 def snapshots_figure(run: RunData) -> Figure:
-    """One panel per leg at the leg's end: paths so far by leader, robots, object, goal highlighted."""
-    n = len(run.legs)
+    """The start and one panel per leg at the leg's end: paths so far coloured by leader, robots,
+    object, the leader's goal highlighted."""
+    panels = _panels(run)
+    n = len(panels)
     cols = min(n, 3 if n <= 9 else 4)
     rows = math.ceil(n / cols)
     fig = new_figure(PANEL_INCHES * cols, PANEL_INCHES * rows + 0.5)
     axes = fig.subplots(rows, cols, squeeze=False)
-    samples_at = [int(run.t.searchsorted(leg.start)) for leg in run.legs]
     for k, ax in enumerate(axes.flat):
         if k >= n:
             ax.set_axis_off()
             continue
-        leg = run.legs[k]
-        draw_workspace(ax, run, goal=goal_of(run, leg), goal_color=agent_color(run, leg.leader), fontsize=6.5)
-        draw_paths(ax, run, leg.end_sample, fade_before=samples_at[k])
-        draw_pair(ax, run, leg.end_sample, leader=leg.leader)
-        ax.set_title(_leg_title(run, k), fontsize=8.5, color=agent_color(run, leg.leader))
-        if k % cols:
-            ax.set_ylabel("")
-        if k + cols < n:
+        p = panels[k]
+        color = agent_color(run, p.leg.leader)
+        draw_workspace(ax, run, goal=goal_of(run, p.leg), goal_color=color, fontsize=6.5,
+                       avoid=pair_segment(run, p.sample))
+        if p.sample > 0:
+            draw_paths(ax, run, p.sample, fade_before=p.fade_before)
+        draw_pair(ax, run, p.sample, leader=p.leg.leader)
+        letter = chr(ord("a") + k) if k < 26 else str(k + 1)
+        ax.set_title(f"({letter}) {p.title}", fontsize=8.5, color=color)
+        inner_x, inner_y = k + cols < n, k % cols > 0  # another panel below / to the left
+        ax.tick_params(labelsize=7, labelbottom=not inner_x, labelleft=not inner_y)
+        if inner_x:
             ax.set_xlabel("")
-        ax.tick_params(labelsize=7)
+        if inner_y:
+            ax.set_ylabel("")
     fig.suptitle(f"{run.name}: the run leg by leg (faint: earlier legs; bold outline: leader)", fontsize=10)
     fig.legend(handles=pair_legend_handles(run), loc="outside lower center", ncols=2 * len(run.agents),
                fontsize=8)
@@ -63,8 +84,8 @@ def trajectory_figure(run: RunData) -> Figure:
     """The whole run on one workspace plot: paths by leader, start and end poses, arrivals."""
     fig = new_figure(7.5, 7.0)
     ax = fig.subplots()
-    draw_workspace(ax, run, services=True)
     last = len(run.t) - 1
+    draw_workspace(ax, run, services=True, avoid=pair_segment(run, last))
     draw_paths(ax, run, last)
     size = glyph_size(run)
     for a in run.agents:

@@ -36,11 +36,13 @@ class RunOptions:
 
 @dataclass(frozen=True, slots=True)
 class RunResult:
-    """What a backend reports besides the trace: end reason, end time, legs completed."""
+    """What a backend reports besides the trace: end reason, end time, legs completed, and
+    funnel violations (follower samples with |ξ| ≥ 1)."""
 
     reason: str
     t: float
     legs: int
+    violations: int = 0
 
 
 class Backend(Protocol):
@@ -90,7 +92,7 @@ def cosim(mission: Mission, plans: Mapping[str, Plan], options: RunOptions) -> R
         out = simulate(mission, plans, writer, seed=seed, cycles=cycles, duration=duration,
                        progress=options.progress)
         writer.close(out.reason)
-    return RunResult(out.reason, out.t, out.legs)
+    return RunResult(out.reason, out.t, out.legs, out.violations)
 
 
 #: Registered executors by name; `RunOptions.backend` picks one.

@@ -120,7 +120,7 @@ class NoiseSource:
         if i >= NOISE_BLOCK:
             z = np.hstack([rng.standard_normal((NOISE_BLOCK, 3)) * self._sigma + b
                            for rng, b in zip(self._rngs, self._bias, strict=True)])
-            self._block = list(map(tuple, z.tolist()))
+            self._block = list(map(tuple, z.tolist()))   # tuples: one unpack per tick
             i = 0
         self._i = i + 1
         return self._block[i]
@@ -173,8 +173,9 @@ class Plant:
         self.betas = (mount_angle(poses[0], poses[1]), mount_angle(poses[1], poses[0]))
         self.dt = dt
         (self._x0, self._y0, self._t0), (self._x1, self._y1, self._t1) = poses
-        self._psi0 = self._psi1 = 0.0
-        self.read()
+        a01 = math.atan2(self._y1 - self._y0, self._x1 - self._x0)
+        self._psi0 = wrap(a01 - self._t0 - self.betas[0])
+        self._psi1 = wrap(a01 + math.pi - self._t1 - self.betas[1])
 
     @property
     def poses(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:

@@ -7,8 +7,10 @@ anything of one agent to the other; it only reads the agents' declared events an
 
 Trace records written here (floats rounded to 6 decimals):
 - samples at `simulation.sample_rate`: `{"t", "agents": {ID: {"x","y","theta","u","r","mode","F","T",
-  "lateral"}}, "leader", "L", "F", "T_f", "phi_f", "phi_l", "F_d", "rho_f", "rho_tau", "c_ml"}` —
-  per-agent values as sensed, run-level values true (follower = the agent that is not `leader`);
+  "lateral"}}, "leader", "L", "F", "T_f", "phi_f", "phi_l", "F_d", "rho_f", "rho_tau", "c_ml",
+  "violations"}` — per-agent values as sensed, run-level values true (follower = the agent that is
+  not `leader`, `phi_l`/`phi_f` unwrapped), `violations` the PPC steps so far at which either
+  agent's PPC had |ξ| ≥ 1;
 - events declared by the agents: `lead` (region), `arrive` (region), `provide` (region, service),
   `spin_start`, `spin_end` (criterion, n_led, distance, claim_at), `sync_detected` (estimate,
   true_end, criterion, n_led, distance, claim_at), `claim` (criterion, n_led, distance, claim_at),
@@ -43,11 +45,13 @@ def _rounded(data: Mapping[str, Any]) -> dict[str, Any]:
 
 @dataclass(frozen=True, slots=True)
 class Outcome:
-    """How a run ended: reason (cycles_done | duration | contact_lost | crushed), end time, legs."""
+    """How a run ended: reason (cycles_done | duration | contact_lost | crushed), end time, legs
+    arrived, and PPC steps with |ξ| ≥ 1 (funnel violations: the guarantee was lost there)."""
 
     reason: str
     t: float
     legs: int
+    violations: int
 
 
 def build_agents(mission: Mission, plans: Mapping[str, Plan], betas: tuple[float, float]) -> tuple[Agent, Agent]:
@@ -84,7 +88,7 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
         except ContactLost as err:
             writer.event(_round(t), "contact_lost", names[leader],
                          **_rounded({"reason": err.reason, "L": err.length, "F": err.force}))
-            return Outcome(err.reason, t, legs)
+            return Outcome(err.reason, t, legs, _violations(agents))
         n0f, n0t, n0l, n1f, n1t, n1l = noise.draw()
         force, fn = st.force, st.lateral
         o0 = _obs(Observation, (t, st.x0, st.y0, st.th0, force + n0f, st.tq0 + n0t, fn + n0l))
@@ -107,13 +111,17 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
                     writer.event(_round(t), kind, names[i], **_rounded(data))
             if min(agents[0].cycles_done(), agents[1].cycles_done()) >= cycles:
                 writer.sample(_sample(t, names, agents, (o0, o1), (c0, c1), st, leader, f_d))
-                return Outcome("cycles_done", t, legs)
+                return Outcome("cycles_done", t, legs, _violations(agents))
         if k % every == 0:
             writer.sample(_sample(t, names, agents, (o0, o1), (c0, c1), st, leader, f_d))
             if progress is not None and k % per_second == 0:
                 progress(t, legs)
         plant.advance(c0.u, c0.r, c1.u, c1.r)
-    return Outcome("duration", n_steps * dt, legs)
+    return Outcome("duration", n_steps * dt, legs, _violations(agents))
+
+
+def _violations(agents: tuple[Agent, Agent]) -> int:
+    return agents[0].ppc.violations + agents[1].ppc.violations
 
 
 _obs = tuple.__new__
@@ -134,4 +142,5 @@ def _sample(t: float, names: tuple[str, str], agents: tuple[Agent, Agent], obs: 
     return {"t": round(t, 6), "agents": per, "leader": names[leader], "L": round(st.length, 6),
             "F": round(st.force, 6), "T_f": round(st.tq1 if fol else st.tq0, 6), "phi_f": round(psi_f, 6),
             "phi_l": round(-psi_l, 6), "F_d": f_d, "rho_f": round(fa.ppc.rho_f, 6),
-            "rho_tau": round(fa.ppc.rho_tau, 6), "c_ml": round(fa.tone.c, 6) if fa.mode == FOLLOW else 0.0}
+            "rho_tau": round(fa.ppc.rho_tau, 6), "c_ml": round(fa.tone.c, 6) if fa.mode == FOLLOW else 0.0,
+            "violations": _violations(agents)}

@@ -101,7 +101,7 @@ def run_task(task: Task) -> RunRecord:
         provides=fig.provides, leads=fig.leads,
         funnel_violations=failed.get("contact.funnel_force", 0) + failed.get("contact.funnel_torque", 0),
         sync_missed=fig.sync_missed, sync_false=fig.sync_false,
-        claims_missed=fig.claims_missed, claims_false=fig.claims_false,
+        claims_missed=fig.claims_missed, claims_false=fig.claims_false, recoveries=fig.recoveries,
         max_gap=round(fig.max_gap, 6),
         deadlock=outcome in ("completed", "timeout") and fig.max_gap >= task.deadlock_after,
         checks_failed=failed,

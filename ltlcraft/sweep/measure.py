@@ -28,6 +28,7 @@ class Protocol:
     sync_false: int
     claims_missed: int
     claims_false: int
+    recoveries: int
     provides: dict[str, int]
     leads: dict[str, int]
     max_gap: float
@@ -44,7 +45,7 @@ def _sync_figures(events: Sequence[Mapping[str, Any]], agents: Sequence[str]) ->
     found: set[tuple[float, str]] = set()
     false = 0
     for e in events:
-        if e["event"] != "sync_detected":
+        if e["event"] != "sync_detected" or e.get("fallback"):
             continue
         true_end, estimate = e.get("true_end"), e.get("estimate")
         ok = (isinstance(true_end, (int, float)) and isinstance(estimate, (int, float))
@@ -59,12 +60,13 @@ def _sync_figures(events: Sequence[Mapping[str, Any]], agents: Sequence[str]) ->
 
 
 def _claim_figures(events: Sequence[Mapping[str, Any]], agents: Sequence[str]) -> tuple[int, int]:
-    """(missed, false): a claim the waiting partner did not yield to within REACTION s, and a yield
-    with no claim by the partner in the REACTION s before it."""
+    """(missed, false): a claim the waiting partner did not yield to within REACTION s, or yielded
+    to only because it was moved (the fallback rule), and a yield with no claim by the partner in
+    the REACTION s before it."""
     waiting = dict.fromkeys(agents, False)
     missed = false = 0
     claims: list[tuple[float, str]] = []
-    yields: list[tuple[float, str]] = []
+    yields: list[tuple[float, str, bool]] = []
     for e in events:
         kind, a = e["event"], e["agent"]
         if kind in ("spin_end", "sync_detected"):
@@ -73,16 +75,23 @@ def _claim_figures(events: Sequence[Mapping[str, Any]], agents: Sequence[str]) -
             if kind == "claim" and waiting[_partner(agents, a)]:
                 claims.append((e["t"], a))
             if kind == "yield":
-                yields.append((e["t"], a))
+                yields.append((e["t"], a, e.get("cause", "felt") == "felt"))
             waiting[a] = False
     for t, a in claims:
         b = _partner(agents, a)
-        if not any(y == b and t <= ty <= t + REACTION for ty, y in yields):
+        if not any(y == b and t <= ty <= t + REACTION and felt for ty, y, felt in yields):
             missed += 1
-    for ty, y in yields:
+    for ty, y, _ in yields:
         if not any(a != y and ty - REACTION <= t <= ty for t, a in claims):
             false += 1
     return missed, false
+
+
+def _is_recovery(e: Mapping[str, Any]) -> bool:
+    """A fallback rule fired: a stalled follower re-ran the election, or a waiting robot yielded
+    because it was moved rather than because it felt the claim (`ltlcraft.sim.agent.Agent`)."""
+    return (e["event"] == "sync_detected" and bool(e.get("fallback"))) or (
+        e["event"] == "yield" and e.get("cause") == "moved")
 
 
 def protocol_figures(events: Sequence[Mapping[str, Any]], agents: Sequence[str], end_t: float) -> Protocol:
@@ -94,6 +103,7 @@ def protocol_figures(events: Sequence[Mapping[str, Any]], agents: Sequence[str],
     return Protocol(
         sync_missed=sync_missed, sync_false=sync_false,
         claims_missed=claims_missed, claims_false=claims_false,
+        recoveries=sum(map(_is_recovery, events)),
         provides={a: sum(e["event"] == "provide" and e["agent"] == a for e in events) for a in agents},
         leads={a: sum(e["event"] == "lead" and e["agent"] == a for e in events) for a in agents},
         max_gap=max(b - a for a, b in zip(marks, marks[1:])),

@@ -40,6 +40,7 @@ class RunRecord:
     sync_false: int = 0
     claims_missed: int = 0
     claims_false: int = 0
+    recoveries: int = 0
     max_gap: float = 0.0
     deadlock: bool = False
     checks_failed: dict[str, int] = field(default_factory=dict)
@@ -81,6 +82,7 @@ def summarize(records: Sequence[RunRecord], *, agents: Sequence[str], replay: st
         "sync_false": _tally(records, "sync_false"),
         "claims_missed": _tally(records, "claims_missed"),
         "claims_false": _tally(records, "claims_false"),
+        "recoveries": _tally(records, "recoveries"),
         "deadlocks": sum(r.deadlock for r in records),
         "verdicts": per_agent,
         "mission_time": {f"q{int(q * 100)}": float(np.quantile(times, q)) for q in QUANTILES} if times else {},
@@ -109,7 +111,7 @@ def format_table(summary: Mapping[str, Any]) -> str:
     rows.append(("dropped or crushed", share(summary["dropped_or_crushed"])))
     for key, label in (("funnel_violations", "funnel violations"), ("sync_missed", "missed sync detections"),
                        ("sync_false", "false sync detections"), ("claims_missed", "missed claims"),
-                       ("claims_false", "false claims")):
+                       ("claims_false", "false claims"), ("recoveries", "fallback rules fired")):
         tally = summary[key]
         rows.append((label, f"{share(tally['runs'])}  ({tally['events']} events)"))
     rows.append(("deadlocks", share(summary["deadlocks"])))
