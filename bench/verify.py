@@ -75,7 +75,7 @@ def main(n_file: int = 200_000, n_memory: int = 1_000_000) -> None:
         long = Path(tmp) / "long.jsonl"
         tile(run, long, n_file)
         size = long.stat().st_size
-        t_read = best(lambda: read_columnar(long), 1)
+        t_read = best(lambda: read_columnar(long), 2)
         trace = read_columnar(long)
         m = mission_from_header(trace.header)
         c, events = trace.columns, trace.events

@@ -339,33 +339,36 @@ def _outside(c: Columns, col: int, t: float, center: tuple[float, float], radius
     return None
 
 
+def _provide_problems(mission: Mission, agent: Agent, c: Columns, e: Mapping[str, Any]) -> list[str]:
+    """What is wrong with one `provide` event of `agent` (nothing: a valid step of its behaviour)."""
+    region, service, t = e["region"], e["service"], e["t"]
+    if region not in {r.name for r in mission.regions}:
+        return [f"the mission has no region {region!r}"]
+    problems = []
+    offered = agent.labelling.get(region, ())
+    if service not in offered:
+        problems.append(f"not offered there ({agent.name} is offered {', '.join(offered) or 'nothing'} at {region})")
+    col = c.agents.index(agent.name)
+    reg = mission.region(region)
+    why = _outside(c, col, t, reg.center, reg.radius, mission.controllers.u_max)
+    if why is not None:
+        problems.append(f"{agent.name} is not in {region}: {why}")
+    at = int(np.searchsorted(c.t, t, "right")) - 1
+    if at >= 0 and c.leader[at] != col:
+        problems.append(f"{agent.name} is not the leader")
+    return problems
+
+
 def validity_check(mission: Mission, agent: Agent, c: Columns, provides: Sequence[Mapping[str, Any]]) -> Check:
     """Each `provide` names a service the agent's labelling offers at that region, the agent lies
     in the region then (judged from the samples around it, see `_outside`), and it is the leader at
-    the last sample at or before it."""
-    labelling = agent.labelling
-    col = c.agents.index(agent.name)
-    speed = mission.controllers.u_max
-    problems: list[tuple[float, str]] = []
-    for e in provides:
-        region, service, t = e["region"], e["service"], e["t"]
-        where = f"provide {service!r} at {region} (t = {t:.3f} s)"
-        if region not in {r.name for r in mission.regions}:
-            problems.append((t, f"{where}: the mission has no region {region!r}"))
-            continue
-        if service not in labelling.get(region, ()):
-            offered = ", ".join(labelling.get(region, ())) or "nothing"
-            problems.append((t, f"{where}: not offered there ({agent.name} is offered {offered} at {region})"))
-        reg = mission.region(region)
-        why = _outside(c, col, t, reg.center, reg.radius, speed)
-        if why is not None:
-            problems.append((t, f"{where}: {agent.name} is not in {region}: {why}"))
-        at = int(np.searchsorted(c.t, t, "right")) - 1
-        if at >= 0 and c.leader[at] != col:
-            problems.append((t, f"{where}: {agent.name} is not the leader"))
-    if not problems:
+    the last sample at or before it. Counts the invalid events; details the first."""
+    bad = [(e, why) for e in provides if (why := _provide_problems(mission, agent, c, e))]
+    if not bad:
         return Check("validity", agent.name, True, detail=f"{len(provides)} provide events valid")
-    return Check("validity", agent.name, False, len(problems), problems[0][0], problems[-1][0], problems[0][1])
+    (e, why), last = bad[0], bad[-1][0]
+    detail = f"provide {e['service']!r} at {e['region']} (t = {e['t']:.3f} s): {'; '.join(why)}"
+    return Check("validity", agent.name, False, len(bad), e["t"], last["t"], detail)
 
 
 def bad_prefix(aut: Buchi, word: Sequence[str]) -> int | None:

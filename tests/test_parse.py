@@ -112,8 +112,8 @@ ERRORS = [
     ("a b", 'missing operator before "b"', 1, 3),
     ("(a) X b", 'missing operator before "X"', 1, 5),
     ("a % b", "unknown character", 1, 3),
-    ("X[a", "unknown character", 1, 2),
-    ('"abc', "missing closing quote", 1, 1),
+    ("X[a", 'unexpected "a" in X[...]', 1, 3),  # scantl.ll sqbracket state: only numbers, separators, ] and !]
+    ('"abc', "unclosed string", 1, 1),  # scantl.ll in_STRING <<EOF>>
     ('G ""', "empty atomic proposition name", 1, 3),
     ("2a", "must not start with a digit", 1, 1),
     ("a & 10", 'missing operator before "0"', 1, 6),
@@ -191,9 +191,11 @@ WORD_ERRORS = [
     ("a;;cycle{b}", "empty letter", 3),
     ("cycle{a; b;}", "empty letter", 12),
     ("cycle{a & !a}", "contradictory letter", 7),
-    ("cycle{a | b}", "conjunction of literals", 7),
-    ("cycle{0}", "conjunction of literals", 7),
-    ("b; cycle{a; X b}", "conjunction of literals", 13),
+    ("cycle{a | b}", "ambiguous letter", 7),  # word.cc accepts any Boolean formula; ours must fix its atoms
+    ("cycle{a xor b}", "ambiguous letter", 7),
+    ("cycle{b | !b}", "ambiguous letter", 7),
+    ("cycle{0}", "contradictory letter", 7),
+    ("b; cycle{a; X b}", "must be a Boolean formula", 13),  # word.cc: parse_infix_boolean
     ("a; cycle{b & }", 'missing right operand for "&"', 12),
 ]
 

@@ -47,6 +47,10 @@ def synthetic_mission(name: str = "synthetic") -> Mission:
 SCRIPT = (("A", "P1"), ("A", "P3"), ("G", "P2"))
 
 
+class _ContactLost(Exception):
+    pass
+
+
 @dataclass
 class _Sim:
     """A kinematic stand-in for the co-simulation: the leader drives straight to its goal and drags
@@ -56,6 +60,7 @@ class _Sim:
     mission: Mission
     h: float
     violate: tuple[float, float] | None
+    lose_contact_at: float = math.inf
     t: float = 0.0
     leg_t0: float = 0.0
 
@@ -68,6 +73,9 @@ class _Sim:
         self.writer.event(round(self.t, 6), kind, agent, **data)
 
     def sample(self, modes: dict[str, str], spin: float = 0.0) -> None:
+        if self.t >= self.lose_contact_at:
+            self.event("contact_lost", self.leader, reason="slack", L=1.01, F=0.0)
+            raise _ContactLost
         tau = self.t - self.leg_t0
         rho_f, rho_tau = 9.0 * math.exp(-0.5 * tau) + 3.0, 1.3 * math.exp(-0.5 * tau) + 0.2
         force = 5.0 + 0.4 * rho_f + 0.3 * math.sin(self.t)
@@ -112,11 +120,44 @@ def _criterion(sim: _Sim, agent: str, goal: str, n: int) -> dict[str, Any]:
     return {"criterion": round(2.0 * d + 2.4 * n, 6), "n_led": n, "distance": round(d, 6)}
 
 
+def _legs(sim: _Sim, script: tuple[tuple[str, str], ...], services: dict[str, dict[str, tuple[str, ...]]],
+          goals: dict[str, list[str]], led: dict[str, int], initial_lead_event: bool) -> None:
+    mission = sim.mission
+    for k, (leader, goal) in enumerate(script):
+        if k > 0 or initial_lead_event:
+            sim.event("lead", leader, region=goal)
+        fol = sim.follower
+        sim.drive(mission.region(goal).center)
+        sim.event("arrive", leader, region=goal)
+        sim.event("provide", leader, region=goal, service=services[leader][goal][0])
+        sim.hold(1.0, {leader: "align", fol: "follow"})
+        sim.event("spin_start", leader)
+        sim.hold(3.0, {leader: "spin", fol: "follow"}, spinning=True)
+        spin_end = round(sim.t, 6)
+        nxt = {a: next((g for who, g in script[k + 1:] if who == a), gs[0]) for a, gs in goals.items()}
+        sim.event("spin_end", leader, **_criterion(sim, leader, nxt[leader], led[leader]))
+        sim.hold(0.2, {leader: "wait", fol: "follow"})
+        sim.event("sync_detected", fol, estimate=spin_end + SYNC_ERROR, true_end=spin_end,
+                  **_criterion(sim, fol, nxt[fol], led[fol]))
+        sim.hold(1.5, {leader: "wait", fol: "wait"})
+        if k + 1 == len(script):
+            break
+        winner = script[k + 1][0]
+        loser = next(a for a in led if a != winner)
+        sim.event("claim", winner, **_criterion(sim, winner, nxt[winner], led[winner]))
+        led[winner], led[loser] = led[winner] + 1, 0
+        sim.leader = winner
+        sim.leg_t0 = sim.t
+        sim.hold(sim.h, {winner: "lead", loser: "wait"})
+        sim.event("yield", loser)
+
+
 def write_trace(path: Path, *, script: tuple[tuple[str, str], ...] = SCRIPT, rate: float = 20.0,
                 initial_lead_event: bool = True, violate: tuple[float, float] | None = None,
-                mission: Mission | None = None) -> Path:
+                lose_contact_at: float = math.inf, mission: Mission | None = None) -> Path:
     """A trace of `script` in the exact trace format, each leg: lead, arrive + provide, align,
-    spin, sync detection, election (claim by the next leader, yield by the other)."""
+    spin, sync detection, election (claim by the next leader, yield by the other); the run stops
+    with `contact_lost` at time `lose_contact_at`."""
     mission = mission or synthetic_mission()
     services = {a.name: a.labelling for a in mission.agents}
     goals = {a.name: [g for who, g in script if who == a.name] or [a.services[0][0]] for a in mission.agents}
@@ -127,35 +168,13 @@ def write_trace(path: Path, *, script: tuple[tuple[str, str], ...] = SCRIPT, rat
               "sample_rate": rate, "backend": "synthetic"}
     led = {a.name: int(a.leader) for a in mission.agents}
     with TraceWriter(path, header) as writer:
-        sim = _Sim(writer, mission, 1.0 / rate, violate)
-        for k, (leader, goal) in enumerate(script):
-            if k > 0 or initial_lead_event:
-                sim.event("lead", leader, region=goal)
-            fol = sim.follower
-            sim.drive(mission.region(goal).center)
-            sim.event("arrive", leader, region=goal)
-            sim.event("provide", leader, region=goal, service=services[leader][goal][0])
-            sim.hold(1.0, {leader: "align", fol: "follow"})
-            sim.event("spin_start", leader)
-            sim.hold(3.0, {leader: "spin", fol: "follow"}, spinning=True)
-            spin_end = round(sim.t, 6)
-            nxt = {a: next((g for who, g in script[k + 1:] if who == a), gs[0]) for a, gs in goals.items()}
-            sim.event("spin_end", leader, **_criterion(sim, leader, nxt[leader], led[leader]))
-            sim.hold(0.2, {leader: "wait", fol: "follow"})
-            sim.event("sync_detected", fol, estimate=spin_end + SYNC_ERROR, true_end=spin_end,
-                      **_criterion(sim, fol, nxt[fol], led[fol]))
-            sim.hold(1.5, {leader: "wait", fol: "wait"})
-            if k + 1 == len(script):
-                break
-            winner = script[k + 1][0]
-            loser = next(a for a in led if a != winner)
-            sim.event("claim", winner, **_criterion(sim, winner, nxt[winner], led[winner]))
-            led[winner], led[loser] = led[winner] + 1, 0
-            sim.leader = winner
-            sim.leg_t0 = sim.t
-            sim.hold(sim.h, {winner: "lead", loser: "wait"})
-            sim.event("yield", loser)
-        writer.close("cycles_done")
+        sim = _Sim(writer, mission, 1.0 / rate, violate, lose_contact_at)
+        try:
+            _legs(sim, script, services, goals, led, initial_lead_event)
+        except _ContactLost:
+            writer.close("contact_lost")
+        else:
+            writer.close("cycles_done")
     return path
 
 
@@ -263,6 +282,16 @@ def test_legs_are_recovered_from_the_events(tmp_path: Path) -> None:
         assert run.threshold == pytest.approx(1.5)  # N a_min²/8 with N = 3 s · 100 Hz, a_min = 0.2 N
 
 
+def test_an_unfinished_run_still_reports_its_last_leg(tmp_path: Path) -> None:
+    trace = write_trace(tmp_path / "cut.jsonl", rate=5.0, lose_contact_at=8.0)
+    run = load_run(trace)
+    last = run.legs[-1]
+    assert [leg.leader for leg in run.legs] == ["A", "A"] and run.end["reason"] == "contact_lost"
+    assert last.goal == "P3" and last.arrival is None and last.service is None and not last.criteria
+    rows = leg_rows(parse_page(build_report(trace, tmp_path / "out", verify_result=STAND_IN)))
+    assert rows[-1][1:6] == ["A", f"{last.start:.2f}", "P3", "–", "–"]
+
+
 def test_funnel_violations_are_found_only_where_the_force_leaves_the_funnel(tmp_path: Path) -> None:
     clean = load_run(write_trace(tmp_path / "clean.jsonl"))
     assert all(len(v) == 0 for v in funnel_violations(clean))
@@ -324,21 +353,6 @@ def test_the_page_names_every_agent_verdict_and_leg(synthetic: tuple[Path, Path]
         assert f.file in text and all(s in text for s in f.sources)
 
 
-def test_text_is_escaped_the_default_folder_is_safe_and_no_verifier_means_not_verified(
-        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
-    name = "a/b <script>alert(1)</script>"
-    trace = write_trace(tmp_path / "evil.jsonl", script=SCRIPT[:1], rate=5.0, mission=synthetic_mission(name))
-    build_parser()  # import every command module first: `ltlcraft verify` needs the verifier
-    monkeypatch.delattr("ltlcraft.verify.verify_trace")  # importing the verifier now fails
-    monkeypatch.chdir(tmp_path)
-    assert main(["report", str(trace)]) == 0
-    page = Path("reports", "a_b_script_alert_1_script", "report.html")
-    assert capsys.readouterr().out.strip() == str(page)
-    raw = page.read_text(encoding="utf-8")
-    assert "<script>" not in raw and "&lt;script&gt;alert(1)&lt;/script&gt;" in raw
-    assert "not verified" in " ".join(parse_page(page).text)
-
-
 def test_the_same_trace_gives_the_same_files(synthetic: tuple[Path, Path], tmp_path: Path) -> None:
     trace, first = synthetic
     again = build_report(trace, tmp_path / "again", verify_result=STAND_IN)
@@ -376,20 +390,28 @@ def test_a_missing_field_is_a_clear_trace_error(tmp_path: Path, capsys: pytest.C
     assert "truncated" in capsys.readouterr().err
 
 
-def test_cli_writes_the_report_and_a_bounded_gif(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_cli_defaults_escaping_no_verifier_and_a_bounded_gif(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
     from PIL import Image
 
-    trace = write_trace(tmp_path / "t.jsonl.gz", script=SCRIPT[:1], rate=5.0)
+    name = "a/b <script>alert(1)</script>"
+    trace = write_trace(tmp_path / "evil.jsonl.gz", script=SCRIPT[:1], rate=5.0, mission=synthetic_mission(name))
     with gzip.open(trace, "rt") as fh:  # the gzip variant of the format is read as well
         n_samples = sum(1 for line in fh if '"agents"' in line)
-    out = tmp_path / "out"
-    assert main(["report", str(trace), "--out", str(out), "--gif"]) == 0
+    build_parser()  # import every command module first: `ltlcraft verify` needs the verifier
+    monkeypatch.delattr("ltlcraft.verify.verify_trace")  # importing the verifier now fails
+    monkeypatch.chdir(tmp_path)
+    assert main(["report", str(trace), "--gif"]) == 0
+    out = Path("reports", "a_b_script_alert_1_script")  # the folder `ltlcraft run` uses, made safe
     assert capsys.readouterr().out.strip() == str(out / "report.html")
+    raw = (out / "report.html").read_text(encoding="utf-8")
+    assert "<script>" not in raw and "&lt;script&gt;alert(1)&lt;/script&gt;" in raw
+    assert "not verified" in " ".join(parse_page(out / "report.html").text)
+    assert 'href="animation.gif"' in raw
     gif = out / "animation.gif"
     assert gif.read_bytes()[:6] == b"GIF89a"
     with Image.open(gif) as im:
         assert 1 < im.n_frames <= min(200, n_samples)
-    assert 'href="animation.gif"' in (out / "report.html").read_text(encoding="utf-8")
 
 
 # --- a real co-simulated run of the paper's mission --------------------------------------------------

@@ -46,6 +46,17 @@ def test_force_and_torque_rates_match_finite_differences(seed):
         assert (t1 - t0) / (2 * h) == pytest.approx(ph.torque_rate(OBJ, g, ue_l, ue_f, r_f), rel=1e-5, abs=1e-5)
 
 
+def test_plant_geometry_is_eq2_in_the_mount_angle_convention():
+    """The simulated plant's ψ, F and T are the φ_l, φ_f, F, T that eqs. (5)–(6) are about."""
+    for leader, beta_l, follower, beta_f, _ in _configs(40, 5):
+        plant = ph.Plant(OBJ, (leader, follower), 1e-3)
+        assert plant.betas == (beta_l, beta_f)
+        g, force, torque = _state(leader, beta_l, follower, beta_f)
+        st = plant.read()
+        assert (st.length, st.force, st.tq1) == pytest.approx((g.length, force, torque), abs=1e-12)
+        assert (-st.psi0, st.psi1) == pytest.approx((g.phi_l, g.phi_f), abs=1e-12)
+
+
 def test_printed_eq6_with_cos_phi_l_is_wrong():
     """The paper prints u_l cos φ_l in (6); the simulated geometry follows sin φ_l."""
     worst = 0.0

@@ -8,12 +8,14 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from ltlcraft.mission.model import Agent, Mission, ObjectParams, Region, Simulation, Workspace
 from ltlcraft.mission.product import synthesize
 from ltlcraft.mission.spec import load_mission
 from ltlcraft.sim.backend import RunOptions, execute, run
+from ltlcraft.sim.faults import Bias, Saturation
 from ltlcraft.trace import read_trace
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -160,3 +162,25 @@ def test_lost_contact_ends_the_run_with_its_reason(paper, tmp_path):
     tr = read_trace(tmp_path / "t.jsonl")
     assert result.reason == tr.end["reason"] == "contact_lost"
     assert _kind(tr, "contact_lost")[0]["reason"] == "contact_lost"
+
+
+def test_faults_corrupt_only_the_faulted_robot(paper, tmp_path):
+    mission, plans = paper
+    nominal = read_trace(execute(mission, plans, RunOptions(tmp_path / "n.jsonl", seed=1, duration=6)))
+    faulty = read_trace(execute(mission, plans, RunOptions(
+        tmp_path / "f.jsonl", seed=1, duration=6,
+        faults=(Bias(agent="G", force=0.3), Saturation(agent="A", scale=0.1, u_limit=0.6, r_limit=1.5)))))
+    assert [f["kind"] for f in faulty.header["faults"]] == ["bias", "saturation"]
+    assert "faults" not in nominal.header
+
+    def offset(tr):
+        return float(np.mean([s["agents"]["G"]["F"] - s["agents"]["A"]["F"] for s in tr.samples]))
+
+    assert offset(nominal) == pytest.approx(0.0, abs=0.03)
+    assert offset(faulty) == pytest.approx(0.3, abs=0.03)
+
+    def turn(tr):                                   # A's largest heading change between samples
+        th = np.unwrap([s["agents"]["A"]["theta"] for s in tr.samples])
+        return float(np.abs(np.diff(th)).max())
+
+    assert turn(faulty) <= 0.1 * 1.5 / mission.simulation.sample_rate + 1e-6 < turn(nominal)

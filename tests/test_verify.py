@@ -21,7 +21,7 @@ from ltlcraft.mission.spec import load_mission
 from ltlcraft.trace import AGENT_FIELDS, MODES, RUN_FIELDS, Columns
 from ltlcraft.verify import (
     bad_prefix, contact_checks, copies, departure, fairness_bound, infer_lasso, ltl_verdict,
-    mission_from_header, protocol_checks, require_same_mission,
+    mission_from_header, protocol_checks, require_same_mission, validity_check,
 )
 from strategies import formulas
 
@@ -263,3 +263,21 @@ def test_fairness_bound_counts_consecutive_legs() -> None:
     c = failing(protocol_checks(PAPER, columns(), leads))["protocol.fairness"]
     assert (c.count, c.first) == (1, 8.0)
     assert failing(protocol_checks(PAPER, columns(), leads[:8])) == {}
+
+
+def test_validity_counts_each_invalid_provide_once() -> None:
+    c = columns(leader=[0, 0, 0, 1, 1, 1], modes=[["lead", "follow"]] * 3 + [["follow", "lead"]] * 3)
+    c.agent[:, 0, AGENT_FIELDS.index("x")], c.agent[:, 0, AGENT_FIELDS.index("y")] = 1.30, 3.47  # A in P1
+    events = [{"t": 0.1, "region": "P1", "service": "pA1"},   # valid
+              {"t": 0.2, "region": "P9", "service": "pA1"},   # no such region
+              {"t": 0.2, "region": "P1", "service": "pA4"},   # not offered at P1
+              {"t": 0.25, "region": "P4", "service": "pA4"},  # A is 1.3 m away from P4
+              {"t": 0.4, "region": "P1", "service": "pA1"}]   # G leads by then
+    check = validity_check(PAPER, PAPER.agents[0], c, events)
+    assert (check.ok, check.count, check.first, check.last) == (False, 4, 0.2, 0.4)
+    assert check.detail == "provide 'pA1' at P9 (t = 0.200 s): the mission has no region 'P9'"
+    problems = [validity_check(PAPER, PAPER.agents[0], c, [e]).detail for e in events[2:]]
+    assert "not offered there (A is offered pA1 at P1)" in problems[0]
+    assert "A is not in P4" in problems[1] and "outside the radius 0.15 + 0.0150 m it can drive by then" in problems[1]
+    assert problems[2].endswith("A is not the leader")
+    assert validity_check(PAPER, PAPER.agents[0], c, events[:1]).ok

@@ -3,6 +3,7 @@ with it fails the verifier for the right reason (exit code and message); JSON an
 from __future__ import annotations
 
 import dataclasses
+import gzip
 import json
 import xml.etree.ElementTree as ET
 from collections.abc import Callable
@@ -93,9 +94,13 @@ def test_infer_finds_the_plans_loops(trace: Path) -> None:
         ("certified", ((), ("pA1", "pA4", "pA5")), "inferred"), ("certified", ((), ("pG2", "pG3")), "inferred")]
 
 
-def test_spec_that_matches_is_accepted_and_result_is_deterministic(trace: Path) -> None:
+def test_spec_that_matches_is_accepted_and_result_is_deterministic(trace: Path, tmp_path: Path) -> None:
     a = verify_trace(trace, load_mission(SPEC), min_cycles=1)
     assert a.certified and a.to_json() == verify_trace(trace, min_cycles=1).to_json()
+    packed = tmp_path / "trace.jsonl.gz"
+    packed.write_bytes(gzip.compress(trace.read_bytes()))
+    b = verify_trace(packed, min_cycles=1)
+    assert dataclasses.replace(b, trace=a.trace) == a
 
 
 # -- tampering: bad input (exit 2) ----------------------------------------------------------------------
@@ -159,7 +164,8 @@ def test_provide_moved_to_a_region_not_offering_it(trace: Path, tmp_path: Path, 
     code, out = verify(capsys, str(bad), "--min-cycles", "1")
     assert code == 1
     row = check_line(out, "validity", "A")
-    assert "FAIL" in row and "provide 'pA4' at P5" in row and "not offered there (A is offered pA5 at P5)" in row
+    assert row.split()[2:4] == ["FAIL", "1"]
+    assert "provide 'pA4' at P5" in row and "not offered there (A is offered pA5 at P5)" in row
 
 
 def test_position_shifted_out_of_the_region(trace: Path, tmp_path: Path, capsys) -> None:

@@ -3,13 +3,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
-import tempfile
 from pathlib import Path
-from typing import Any
 
-from ltlcraft.errors import LtlcraftError, SpecError
+from ltlcraft.errors import SpecError
+from ltlcraft.fsutil import write_atomic
 from ltlcraft.mission.plan import plans_to_json, render
 from ltlcraft.mission.product import synthesize
 from ltlcraft.mission.spec import DEFAULT_SPEC, load_spec
@@ -45,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
     plans = synthesize(mission)
     doc = plans_to_json(mission.name, plans)
     if args.out is not None:
-        write_json(args.out, doc)
+        write_atomic(args.out, json.dumps(doc, indent=2) + "\n")
     if args.json:
         print(json.dumps(doc, indent=2))
     else:
@@ -54,17 +52,3 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def write_json(path: Path, doc: Any) -> None:
-    """Write `doc` as JSON via a temporary file and a rename: readers never see a partial file."""
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent if str(path.parent) else ".")
-    except OSError as err:
-        raise LtlcraftError(f"{path}: cannot write ({err.strerror})") from None
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as out:
-            json.dump(doc, out, indent=2)
-            out.write("\n")
-        os.replace(tmp, path)
-    except OSError as err:
-        Path(tmp).unlink(missing_ok=True)
-        raise LtlcraftError(f"{path}: cannot write ({err.strerror})") from None

@@ -12,6 +12,7 @@ from typing import Any, TextIO
 import numpy as np
 
 from ltlcraft.errors import SpecError
+from ltlcraft.fsutil import write_atomic
 from ltlcraft.mission.plan import plans_to_json
 from ltlcraft.mission.product import synthesize
 from ltlcraft.mission.spec import DEFAULT_SPEC, load_mission
@@ -77,11 +78,7 @@ def run(args: argparse.Namespace) -> int:
     if out.exists() and not out.is_dir():
         msg = f"{out}: exists and is not a folder"
         raise SpecError(msg)
-    out.mkdir(parents=True, exist_ok=True)
-    plan_path = out / PLANS
-    tmp = plan_path.with_name(f".{PLANS}.partial")
-    tmp.write_text(json.dumps(plans_to_json(str(spec), plans), indent=2) + "\n", encoding="utf-8")
-    tmp.replace(plan_path)
+    write_atomic(out / PLANS, json.dumps(plans_to_json(str(spec), plans), indent=2) + "\n")
     duration = args.duration if args.duration is not None else mission.simulation.duration
     bar = ProgressBar(sys.stderr, duration) if sys.stderr.isatty() else None
     options = RunOptions(out / TRACE, seed=args.seed, cycles=args.cycles, duration=args.duration,

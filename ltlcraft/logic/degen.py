@@ -3,7 +3,8 @@
 A BA state is a TGBA state with a level: the number of acceptance sets already seen in order
 on the current round. An edge advances the level past every set it carries in a row; a round
 completed lands in the accepting level. Levels only matter inside SCCs with an accepting cycle,
-and entering such an SCC may start at any level, so an existing copy of the target is reused.
+and entering such an SCC may start at any level: an existing copy of the target is reused, else
+the level the target's internal in-edges all lead to.
 """
 from __future__ import annotations
 
@@ -19,6 +20,12 @@ def degeneralize(aut: Buchi) -> Buchi:
         if any(comp_of[e.dst] == comp_of[s] for e in out):
             cyclic[comp_of[s]] = True
 
+    # Marks shared by every edge entering q from inside its SCC: a good level to enter q at.
+    common = [-1] * aut.n_states
+    for s, out in enumerate(aut.edges):
+        for e in out:
+            if comp_of[e.dst] == comp_of[s]:
+                common[e.dst] &= e.marks
     index: dict[tuple[int, int], int] = {}
     states: list[tuple[int, int]] = []
     first_copy: dict[int, int] = {}
@@ -40,7 +47,7 @@ def degeneralize(aut: Buchi) -> Buchi:
     def entry_level(q: int) -> int:
         # Outside accepting SCCs a single copy suffices: accepting iff on no cycle at all.
         if good[comp_of[q]]:
-            return 0
+            return advance(0, common[q])
         return 0 if cyclic[comp_of[q]] else n
 
     state(aut.initial, entry_level(aut.initial) if n else 0)

@@ -41,7 +41,8 @@ _SYMBOL = {
     Op.U: " U ", Op.R: " R ", Op.W: " W ", Op.M: " M ",
 }
 _BARE_AP = re.compile(r"(?:[a-zA-EH-WYZ_.]|[FGX][0-9])[a-zA-Z0-9_.]*\Z")
-_RESERVED = frozenset({"F", "G", "M", "R", "U", "V", "W", "X", "xor"})
+# Spot's keywords (spot/parsetl/scantl.ll): single-letter operators, `S` (since), xor, first_match.
+_RESERVED = frozenset({"F", "G", "M", "R", "S", "U", "V", "W", "X", "xor", "first_match"})
 
 
 def quote_needed(name: str) -> bool:
@@ -62,6 +63,7 @@ class Formula:
     name: str | None
     size: int = field(compare=False)
     text: str = field(compare=False, repr=False)
+    boolean: bool = field(compare=False, repr=False)
 
     _table: ClassVar[dict[tuple[object, ...], Formula]] = {}
 
@@ -83,31 +85,28 @@ class Formula:
     @property
     def is_boolean(self) -> bool:
         """True when the formula has no temporal operator."""
-        if self.op in (Op.X, Op.F, Op.G) or self.op in TEMPORAL_BINARY:
-            return False
-        return all(a.is_boolean for a in self.args)
+        return self.boolean
 
     def atoms(self) -> frozenset[str]:
         """Names of the atomic propositions occurring in the formula."""
-        if self.op is Op.AP:
-            return frozenset({self.name or ""})
-        out: frozenset[str] = frozenset()
-        for a in self.args:
-            out |= a.atoms()
-        return out
+        return frozenset(f.name for f in self.subformulas() if f.name is not None)
 
     def subformulas(self) -> list[Formula]:
-        """All distinct subformulas, children before parents (a topological order)."""
+        """All distinct subformulas, children before parents (a topological order).
+
+        Iterative (an explicit stack), so formulas nested thousands deep are fine.
+        """
         seen: dict[Formula, None] = {}
-
-        def walk(f: Formula) -> None:
-            if f in seen:
-                return
-            for a in f.args:
-                walk(a)
-            seen[f] = None
-
-        walk(self)
+        stack: list[tuple[Formula, int]] = [(self, 0)]
+        while stack:
+            f, i = stack.pop()
+            if i < len(f.args):
+                stack.append((f, i + 1))
+                child = f.args[i]
+                if child not in seen:
+                    stack.append((child, 0))
+            elif f not in seen:
+                seen[f] = None
         return list(seen)
 
 
@@ -124,11 +123,18 @@ def _operand(f: Formula) -> str:
     return f"({f.text})"
 
 
-def _unary_operand(f: Formula) -> str:
-    """After `X`/`F`/`G`/`!`, a constant or digit-led text must be parenthesised (`X0` is an atom)."""
-    if f.op in UNARY or (f.op is Op.AP and not f.text[0].isdigit()):
+def _unary_operand(op: Op, f: Formula) -> str:
+    """Operand text after `X`/`F`/`G`/`!`, parenthesised where Spot's lexer would glue it on:
+    constants (`X0` is an atom), and after `F` an atom named `alse...` (`False` is 0)."""
+    glued = f.op in (Op.TRUE, Op.FALSE) or (op is Op.F and f.text[:4].lower() == "alse")
+    if (f.op in UNARY or f.op is Op.AP) and not glued:
         return f.text
     return f"({f.text})"
+
+
+def _quote(name: str) -> str:
+    """`name` as Spot writes an atom: bare when possible, else in double quotes with `\\` escaped."""
+    return '"' + name.replace("\\", "\\\\") + '"' if quote_needed(name) else name
 
 
 def _make(op: Op, args: tuple[Formula, ...] = (), name: str | None = None) -> Formula:
@@ -142,13 +148,14 @@ def _make(op: Op, args: tuple[Formula, ...] = (), name: str | None = None) -> Fo
         text = "0"
     elif op is Op.AP:
         assert name is not None
-        text = f'"{name}"' if quote_needed(name) else name
+        text = _quote(name)
     elif op in UNARY:
-        text = _SYMBOL[op] + _unary_operand(args[0])
+        text = _SYMBOL[op] + _unary_operand(op, args[0])
     else:
         text = _SYMBOL[op].join(_operand(a) for a in args)
     size = 1 + sum(a.size for a in args)
-    node = Formula(op, args, name, size, text)
+    temporal = op in (Op.X, Op.F, Op.G) or op in TEMPORAL_BINARY
+    node = Formula(op, args, name, size, text, not temporal and all(a.boolean for a in args))
     Formula._table[key] = node
     return node
 

@@ -20,32 +20,46 @@ from ltlcraft.errors import FormulaSyntaxError
 from ltlcraft.logic.formula import (
     FALSE, TRUE, And, Equiv, F, Formula, G, Implies, M, Not, Op, Or, R, U, W, X, Xor, ap,
 )
+from ltlcraft.logic.lasso import truth_vector
 
-# Punctuation lexemes and their terminals; the scanner tries longer ones first (`<->` before `<>`).
+# Spot's lexer (spot/parsetl/scantl.ll), rule for rule: at each position the longest lexeme wins,
+# ties go to the rule listed first (keywords before atoms), and the atoms allowed depend on whether
+# an operand was just read (flex start condition `not_prop`, scantl.ll:462-486).
+# Punctuation, including Spot's UTF-8 operators (scantl.ll:71-83, 367-374, 404-417).
 _PUNCT = {
-    "<-->": "_EQUIV", "<->": "_EQUIV", "<=>": "_EQUIV",
-    "-->": "_IMPLIES", "->": "_IMPLIES", "=>": "_IMPLIES",
-    "&&": "_AND", "&": "_AND", "/\\": "_AND",
-    "||": "_OR", "|": "_OR", "\\/": "_OR", "+": "_OR",
-    "^": "_XOR", "!": "_NOT", "~": "_NOT",
-    "[]": "_ALWAYS", "<>": "_EVENTUALLY", "()": "_NEXT", "(": "_LPAR", ")": "_RPAR",
-    "X[!]": "_NEXT",  # Spot's strong next: the same as X on infinite words
+    "||": "_OR", "|": "_OR", "+": "_OR", "\\/": "_OR", "∨": "_OR", "∪": "_OR",
+    "&&": "_AND", "/\\": "_AND", "∧": "_AND", "∩": "_AND", "&": "_AND",
+    "*": "_AND",  # Wring's `*` is an and in LTL formulas (parsetl.yy: `subformula OP_STAR subformula`)
+    "^": "_XOR", "⊕": "_XOR",
+    "->": "_IMPLIES", "-->": "_IMPLIES", "→": "_IMPLIES", "⟶": "_IMPLIES",
+    "=>": "_IMPLIES", "⇒": "_IMPLIES", "⟹": "_IMPLIES",
+    "<->": "_EQUIV", "<-->": "_EQUIV", "↔": "_EQUIV", "<=>": "_EQUIV", "⇔": "_EQUIV",
+    "!": "_NOT", "~": "_NOT", "¬": "_NOT",
+    "<>": "_EVENTUALLY", "◇": "_EVENTUALLY", "⋄": "_EVENTUALLY", "♢": "_EVENTUALLY",
+    "[]": "_ALWAYS", "□": "_ALWAYS", "⬜": "_ALWAYS", "◻": "_ALWAYS",
+    "()": "_NEXT", "○": "_NEXT", "◯": "_NEXT", "Ⓧ": "_NEXT",  # Ⓧ is X[!]: the same as X on infinite words
+    "(": "_LPAR", ")": "_RPAR",
+    "=0": "_POST_NEG", "\u0305": "_POST_NEG", "\u0304": "_POST_NEG", "=1": "_POST_POS",  # Wring's a=0, a=1
 }
-_KEYWORDS = {
-    "U": "_UNTIL", "R": "_RELEASE", "V": "_RELEASE", "W": "_WEAK", "M": "_STRONG", "xor": "_XOR",
-}
-_PREFIX_OPS = {"F": "_EVENTUALLY", "G": "_ALWAYS", "X": "_NEXT"}
-_SCANNER = re.compile(
-    r"(?P<space>\s+)"
-    r'|(?P<quoted>"[^"\n]*"?)'
-    r"|(?P<punct>" + "|".join(re.escape(p) for p in sorted(_PUNCT, key=len, reverse=True)) + ")"
-    r"|(?P<word>[a-zA-Z_.][a-zA-Z0-9_.]*)"
-    r"|(?P<number>[0-9])"
-    r"|(?P<other>.)",
-    re.DOTALL,
+# PSL/SVA lexemes Spot knows but ltlcraft does not support (SEREs are not LTL): a clear error.
+_SERE = (
+    "[]->", "[]-->", "[]=>", "|->", "|-->", "|=>", "<>->", "<>-->", "<>=>", "↦", "⤇",
+    "{", "}", ";", ":", "##", "[*", "[+]", "[:*", "[:+]", "[=", "[->",
 )
-_UNARY = frozenset({"_NOT", "_NEXT", "_EVENTUALLY", "_ALWAYS"})
-_OPERAND_END = frozenset({"AP", "TRUE", "FALSE", "_RPAR"})
+_LEXEMES = sorted([*_PUNCT, *_SERE], key=len, reverse=True)
+_LETTER_OPS = {
+    "U": "_UNTIL", "R": "_RELEASE", "V": "_RELEASE", "W": "_WEAK", "M": "_STRONG",
+    "F": "_EVENTUALLY", "G": "_ALWAYS", "X": "_NEXT",
+}
+_SPACE = frozenset(" \t\n\r")  # Spot skips exactly these (scantl.ll:456); \f or \v are errors
+_AP_CHARS = frozenset("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_.")
+_NOT_FGX = _AP_CHARS - frozenset("FGX")
+_AP_START = _AP_CHARS - frozenset("0123456789FGX")  # [a-zA-EH-WYZ_.]
+_AP_START_AFTER_OPERAND = _AP_START - frozenset("MRUVW")  # [a-zA-EH-LN-QSTYZ_.]
+_UNBOUNDED = 255  # fnode::unbounded() = UINT8_MAX (spot/tl/formula.hh); larger counts are errors
+_BRACKET = re.compile(r"[FGX][ \t\n\r]*\[")
+_UNARY = frozenset({"_NOT", "_NEXT", "_EVENTUALLY", "_ALWAYS", "XREP", "FREP", "GREP"})
+_OPERAND_END = frozenset({"AP", "TRUE", "FALSE", "_RPAR", "_POST_NEG", "_POST_POS"})
 _OPERAND_START = frozenset({"AP", "TRUE", "FALSE", "_LPAR"}) | _UNARY
 
 
@@ -58,54 +72,201 @@ class _Failure(Exception):
         self.pos = pos
 
 
+def _atom_length(text: str, pos: int, after_operand: bool) -> int:
+    """Length of the bare atom Spot's lexer would read at `pos` (0 if none), scantl.ll:462-486.
+
+    Normally `[a-zA-EH-WYZ_.][a-zA-Z0-9_.]*` or `[FGX][0-9][a-zA-Z0-9_.]*`; right after an operand
+    an atom may not start with F G X M R U V W nor have F G X second, so `(a)Ub` is `a U b`.
+    """
+    n, c = len(text), text[pos]
+    if after_operand:
+        if c not in _AP_START_AFTER_OPERAND:
+            return 0
+        if pos + 1 >= n or text[pos + 1] not in _NOT_FGX:
+            return 1
+    elif c not in _AP_START and not (c in "FGX" and pos + 1 < n and text[pos + 1].isdigit() and text[pos + 1].isascii()):
+        return 0
+    end = pos + 1
+    while end < n and text[end] in _AP_CHARS:
+        end += 1
+    return end - pos
+
+
+def _keyword(text: str, pos: int) -> tuple[str, int, int] | None:
+    """(kind, match length, consumed length) of the keyword rule matching at `pos`, if any."""
+    c = text[pos]
+    if c in "tT" and text[pos:pos + 4].lower() == "true":
+        return "TRUE", 4, 4
+    if c in "fF" and text[pos:pos + 5].lower() == "false":
+        return "FALSE", 5, 5
+    if text.startswith("xor", pos):
+        return "_XOR", 3, 3
+    if text.startswith("first_match", pos):
+        return "SERE", 11, 11
+    if c == "S":
+        return "SINCE", 1, 1
+    if c in _LETTER_OPS:
+        m = _BRACKET.match(text, pos) if c in "FGX" else None
+        if m is None:
+            return _LETTER_OPS[c], 1, 1
+        if text.startswith("]", m.end()):  # X[]f is X G f: Spot matches `X[]` but keeps only `X`
+            return _LETTER_OPS[c], m.end() + 1 - pos, 1
+        return c + "REP", m.end() - pos, m.end() - pos
+    return None
+
+
+_SQBKT = re.compile(r"[ \t\n\r]*(?:(?P<close>!?\])|(?P<num>[0-9]+)|(?P<sep>,|\.\.|:|to)|(?P<inf>\$|inf))")
+
+
+def _bracket(text: str, op: str, pos: int, start: int) -> tuple[str, int]:
+    """Read the `[...]` of X[n], X[!], F[n:m], G[n:m] (parsetl.yy OP_XREP/FREP/GREP rules).
+
+    Returns the range as `min:max` (`max` is `$` when unbounded) and the offset after `]`.
+    """
+    items: list[tuple[str, str, int]] = []
+    while True:
+        m = _SQBKT.match(text, pos)
+        if m is None:
+            rest = text[pos:].lstrip(" \t\n\r")
+            if not rest:
+                raise _Failure(f"missing closing bracket for {op}[...]", start)
+            raise _Failure(f'unexpected "{rest[0]}" in {op}[...]', len(text) - len(rest))
+        kind = m.lastgroup or ""
+        at = m.start(kind)
+        items.append((kind, m.group(kind), at))
+        pos = m.end()
+        if kind == "close":
+            break
+    for kind, value, at in items:
+        if kind == "num" and int(value) >= _UNBOUNDED:
+            raise _Failure(f"{value} exceeds maximum supported repetition ({_UNBOUNDED - 1})", at)
+    shape = [k for k, _, _ in items[:-1]]
+    nums = [int(v) for k, v, _ in items if k == "num"]
+    if op == "X":
+        if shape == []:
+            if items[-1][1] == "!]":
+                return "1:1", pos
+        elif shape == ["num"]:
+            return f"{nums[0]}:{nums[0]}", pos
+        raise _Failure("X[...] expects one number, as in X[3] or X[!]", start)
+    if shape == ["num", "sep", "num"]:
+        return f"{nums[0]}:{nums[1]}", pos
+    if shape in (["num", "sep"], ["num", "sep", "inf"]):
+        return f"{nums[0]}:$", pos
+    raise _Failure(f"{op}[n:m] expects two parameters, as in {op}[2:5] or {op}[2:$]", start)
+
+
+def _comment_end(text: str, pos: int) -> int:
+    """Offset after the (nestable) comment opened by `/*` at `pos`, as Spot's in_COMMENT rules scan it."""
+    n, level, i = len(text), 1, pos + 1
+    while i < n and text[i] == "*":
+        i += 1
+    while level:
+        if i >= n:
+            raise _Failure("unclosed comment", pos)
+        if text.startswith("/*", i):
+            level, i = level + 1, i + 2
+            while i < n and text[i] == "*":
+                i += 1
+        elif text[i] == "*":
+            while i < n and text[i] == "*":
+                i += 1
+            if text.startswith("/", i):
+                level, i = level - 1, i + 1
+        else:  # "/"[^*\n\r]* or any run of other characters
+            i += 1
+            while i < n and text[i] not in "*/\n\r":
+                i += 1
+    return i
+
+
+def _string_end(text: str, pos: int) -> tuple[str, int]:
+    """Name and end offset of the quoted atom at `pos`; `\\c` stands for `c`, newlines are allowed."""
+    out, i, n = [], pos + 1, len(text)
+    while i < n and text[i] != '"':
+        if text[i] == "\\":
+            if i + 1 >= n or text[i + 1] in "\n\r":
+                raise _Failure("unclosed string", pos)
+            i += 1
+        out.append(text[i])
+        i += 1
+    if i >= n:
+        raise _Failure("unclosed string", pos)
+    name = "".join(out)
+    if not name:
+        raise _Failure("empty atomic proposition name", pos)
+    if '"' in name:
+        raise _Failure("atomic proposition names must not contain a double quote", pos)
+    return name, i + 1
+
+
 def _tokens(text: str) -> Iterator[Token]:
-    """Split `text` into Lark tokens, folding aliases and splitting `FGa` into `F`, `G`, `a`."""
-    line, line_start = 1, 0
-    pos = 0
+    """Split `text` into Lark tokens the way Spot's scanner does (see the comment above `_PUNCT`)."""
+    line, line_start, pos, n = 1, 0, 0, len(text)
+    after_operand = False
 
     def tok(kind: str, value: str, start: int, end: int) -> Token:
         return Token(kind, value, start, line, start - line_start + 1, line, end - line_start + 1, end)
 
-    while pos < len(text):
-        m = _SCANNER.match(text, pos)
-        assert m is not None  # the `other` branch matches any character
-        kind, lexeme = m.lastgroup, m.group()
-        if kind == "space":
-            for i, ch in enumerate(lexeme):
-                if ch == "\n":
-                    line, line_start = line + 1, pos + i + 1
-            pos = m.end()
-        elif kind == "quoted":
-            if len(lexeme) < 2 or not lexeme.endswith('"'):
-                raise _Failure("missing closing quote", pos)
-            if lexeme == '""':
-                raise _Failure("empty atomic proposition name", pos)
-            yield tok("AP", lexeme[1:-1], pos, m.end())
-            pos = m.end()
-        elif kind == "word":
-            if lexeme in _KEYWORDS:
-                yield tok(_KEYWORDS[lexeme], lexeme, pos, m.end())
-                pos = m.end()
-            elif lexeme.lower() in ("true", "false"):
-                yield tok(lexeme.upper(), lexeme, pos, m.end())
-                pos = m.end()
-            elif lexeme[0] in _PREFIX_OPS and not lexeme[1:2].isdigit():
-                # An atom cannot start with F, G or X unless a digit follows: `FGa` is F(G(a)).
-                yield tok(_PREFIX_OPS[lexeme[0]], lexeme[0], pos, pos + 1)
-                pos += 1
+    while pos < n:
+        c = text[pos]
+        if c in _SPACE or text.startswith("/*", pos):
+            end = pos + 1 if c in _SPACE else _comment_end(text, pos)
+            while end < n and text[end] in _SPACE:
+                end += 1
+            for i in range(pos, end):
+                if text[i] == "\n":
+                    line, line_start = line + 1, i + 1
+            pos = end
+            continue
+        if c == '"':
+            name, end = _string_end(text, pos)
+            yield tok("AP", name, pos, end)
+            line += text.count("\n", pos, end)
+            if "\n" in text[pos:end]:
+                line_start = text.rfind("\n", pos, end) + 1
+            pos, after_operand = end, True
+            continue
+        if c in "01":
+            yield tok("TRUE" if c == "1" else "FALSE", c, pos, pos + 1)
+            pos, after_operand = pos + 1, False
+            continue
+        width = _atom_length(text, pos, after_operand)
+        keyword = _keyword(text, pos)
+        if keyword is not None and keyword[1] >= width:
+            kind, _, used = keyword
+            if kind == "SERE":
+                raise _Failure('SERE operators such as "first_match" are not supported', pos)
+            if kind == "SINCE":
+                raise _Failure('the past-time operator "S" (since) is not supported', pos)
+            if kind.endswith("REP"):
+                value, end = _bracket(text, c, pos + used, pos)
+                yield tok(kind, value, pos, end)
+                pos = end
             else:
-                yield tok("AP", lexeme, pos, m.end())
-                pos = m.end()
-        elif kind == "number":  # one digit, as in Spot: `1U a` is `1 U a`
-            if lexeme not in ("0", "1"):
-                raise _Failure(f'unexpected digit "{lexeme}" (atoms must not start with a digit)', pos)
-            yield tok("TRUE" if lexeme == "1" else "FALSE", lexeme, pos, m.end())
-            pos = m.end()
-        elif kind == "punct":
-            yield tok(_PUNCT[lexeme], lexeme, pos, m.end())
-            pos = m.end()
-        else:
-            raise _Failure(f'unknown character "{lexeme}"', pos)
+                yield tok(kind, text[pos:pos + used], pos, pos + used)
+                pos += used
+            after_operand = False
+            continue
+        if width:
+            yield tok("AP", text[pos:pos + width], pos, pos + width)
+            pos, after_operand = pos + width, True
+            continue
+        lexeme = next((x for x in _LEXEMES if text.startswith(x, pos)), None)
+        if lexeme is None:
+            if c.isdigit():
+                raise _Failure(f'unexpected digit "{c}" (atoms must not start with a digit)', pos)
+            shown = f'"{c}"' if c.isprintable() else f"U+{ord(c):04X}"
+            raise _Failure(f"unknown character {shown}", pos)
+        if lexeme in _SERE:
+            raise _Failure(f'SERE/PSL operator "{lexeme}" is not supported (LTL only)', pos)
+        kind = _PUNCT[lexeme]
+        yield tok(kind, lexeme, pos, pos + len(lexeme))
+        pos += len(lexeme)
+        if kind == "_RPAR":
+            after_operand = True
+        elif kind not in ("_POST_NEG", "_POST_POS"):
+            after_operand = False
 
 
 class _LtlLexer(Lexer):
@@ -118,11 +279,34 @@ class _LtlLexer(Lexer):
         return _tokens(data)
 
 
+def _range(token: Token) -> tuple[int, int | None]:
+    """(min, max) of an `n:m` / `n:$` range token; reversed bounds are swapped, as Spot does."""
+    low, high = str(token).split(":")
+    if high == "$":
+        return int(low), None
+    return min(int(low), int(high)), max(int(low), int(high))
+
+
+def _nested(token: Token, f: Formula, join: type | object, closure: object) -> Formula:
+    """Spot's fnode::nested_unop_range: F[n:m] f = X^n (f | X(f | ... X f)), F[n:$] f = X^n F f."""
+    low, high = _range(token)
+    out = closure(f) if high is None else f  # type: ignore[operator]
+    for _ in range(low, low if high is None else high):
+        out = join(f, X(out))  # type: ignore[operator]
+    for _ in range(low):
+        out = X(out)
+    return out
+
+
 # Grammar rule alias -> smart constructor applied to the rule's operands.
 _CONSTRUCTORS = {
     "not_": Not, "next_": X, "eventually": F, "always": G, "and_": And, "or_": Or, "xor": Xor,
     "implies": Implies, "equiv": Equiv, "until": U, "release": R, "weak": W, "strong": M,
     "true": lambda _token: TRUE, "false": lambda _token: FALSE, "ap": lambda token: ap(str(token)),
+    "negated_ap": lambda token: Not(ap(str(token))),
+    "next_n": lambda token, f: _nested(token, f, Or, F),  # X[n]: low == high, so no join happens
+    "eventually_range": lambda token, f: _nested(token, f, Or, F),
+    "always_range": lambda token, f: _nested(token, f, And, G),
 }
 
 
@@ -138,17 +322,21 @@ def _parser() -> Lark:
     """The LALR parser, built once (grammar shipped next to this module as package data)."""
     grammar = (Path(__file__).with_name("ltl.lark")).read_text(encoding="utf-8")
     return Lark(
-        grammar, parser="lalr", lexer=_LtlLexer, transformer=_Build(),
-        propagate_positions=True, maybe_placeholders=False,
+        grammar, parser="lalr", lexer=_LtlLexer, transformer=_Build(), maybe_placeholders=False,
     )
 
 
-def _describe(tokens: list[Token], bad: Token, end: int) -> tuple[str, int]:
+def _describe(text: str, tokens: list[Token], bad: Token) -> tuple[str, int]:
     """Turn the LALR failure at token `bad` into (message, character offset) in Spot's words."""
+    end = len(text.rstrip())
+    if not tokens:
+        return "empty formula", 0
     before = [t for t in tokens if t.end_pos <= (bad.start_pos if bad.type != "$END" else end)]
     prev = before[-1] if before else None
     prev_kind = prev.type if prev else None
-    prev_text = f'"{prev}"' if prev is not None else ""
+    prev_text = f'"{text[prev.start_pos:prev.end_pos]}"' if prev is not None else ""
+    if bad.type in ("_POST_NEG", "_POST_POS"):
+        return f'"{bad}" may only follow an atomic proposition', bad.start_pos
     if prev is not None and prev_kind in _UNARY:
         return f"missing operand for {prev_text}", prev.start_pos
     if prev is not None and prev_kind not in _OPERAND_END and prev_kind != "_LPAR":
@@ -178,7 +366,7 @@ def _parse_raw(text: str) -> Formula:
         return _parser().parse(text)
     except UnexpectedToken as err:
         tokens = list(_tokens(text))
-        message, pos = _describe(tokens, err.token, len(text.rstrip()))
+        message, pos = _describe(text, tokens, err.token)
         raise _Failure(message, pos) from None
     except UnexpectedInput as err:  # never seen (EOF arrives as a `$END` token); keeps Lark inside
         raise _Failure(f"syntax error: {err}", 0) from None
@@ -210,67 +398,102 @@ def parse(text: str, *, source: str | None = None, line_offset: int = 0, col_off
 
 Letter = frozenset[str]
 
-_CYCLE = re.compile(r"cycle\s*\{")
+_CYCLE = re.compile(r"cycle[ \t\n\r]*\{")
+_MAX_LETTER_ATOMS = 12  # a letter that is not a conjunction of literals is decided by truth table
 
 
-def _letter(piece: str, start: int, text: str) -> Letter:
-    """One letter: `1`/`true` or a conjunction of literals; returns the atoms it makes true."""
+def _located(message: str, text: str, pos: int) -> FormulaSyntaxError:
+    return _error(message, text, pos, None, 0, 0)
+
+
+def _delimiter(text: str, pos: int) -> int:
+    """Offset of the next `;` or `}` outside double quotes, or -1 (Spot's skip_next_formula)."""
+    quoted, i = False, pos
+    while i < len(text):
+        c = text[i]
+        if not quoted and c in ";}":
+            return i
+        if c == '"':
+            quoted = not quoted
+        elif quoted and c == "\\":
+            i += 1
+        i += 1
+    return -1
+
+
+def _valuation(f: Formula) -> list[Letter]:
+    """The valuations of f's atoms (as sets of true atoms) that satisfy the Boolean formula f."""
+    literals = f.args if f.op is Op.AND else (f,)
+    if all(x.op in (Op.AP, Op.TRUE) or (x.op is Op.NOT and x.args[0].op is Op.AP) for x in literals):
+        true_atoms = frozenset(x.name for x in literals if x.name is not None)
+        clash = any(x.op is Op.NOT and x.args[0].name in true_atoms for x in literals)
+        return [] if clash else [true_atoms]
+    names = sorted(f.atoms())
+    if len(names) > _MAX_LETTER_ATOMS:
+        return [frozenset(), frozenset()]  # too many atoms to decide: reported as ambiguous
+    table = [frozenset(a for j, a in enumerate(names) if k >> j & 1) for k in range(1 << len(names))]
+    hits = truth_vector(f, (), table)
+    return [table[k] for k in range(len(table)) if hits >> k & 1]
+
+
+def _letter(text: str, start: int, end: int) -> Letter:
+    """The letter written in text[start:end]: a Boolean formula that must fix every atom it
+    mentions (`a & !b`, `!(a | b)`, `1`); atoms it does not mention are false."""
+    piece = text[start:end]
+    first = start + len(piece) - len(piece.lstrip())
+    if not piece.strip():
+        raise _located("empty letter", text, start)
     line = text.count("\n", 0, start)
     col = start - (text.rfind("\n", 0, start) + 1)
-    if not piece.strip():
-        raise _error("empty letter", text, start, None, 0, 0)
     try:
         f = parse(piece, line_offset=line, col_offset=col)
     except FormulaSyntaxError as err:
         raise FormulaSyntaxError(err.message, text, err.line, err.column) from None
-    literals = f.args if f.op is Op.AND else (f,)
-    true_atoms, false_atoms = set(), set()
-    for lit in literals:
-        if lit.op is Op.AP:
-            true_atoms.add(lit.name)
-        elif lit.op is Op.NOT and lit.args[0].op is Op.AP:
-            false_atoms.add(lit.args[0].name)
-        elif lit.op is not Op.TRUE:
-            first = len(piece) - len(piece.lstrip())
-            raise _error(f'a letter must be a conjunction of literals, not "{f}"', text, start + first, None, 0, 0)
-    clash = true_atoms & false_atoms
-    if clash:
-        raise _error(f'contradictory letter: "{min(clash)}" is both true and false', text, start, None, 0, 0)
-    return frozenset(n for n in true_atoms if n is not None)
-
-
-def _letters(text: str, start: int, end: int) -> list[Letter]:
-    """Letters separated by `;` in text[start:end]."""
-    out, pos = [], start
-    for piece in text[start:end].split(";"):
-        out.append(_letter(piece, pos, text))
-        pos += len(piece) + 1
-    return out
+    if not f.is_boolean:
+        raise _located(f'a letter must be a Boolean formula, not "{f}"', text, first)
+    models = _valuation(f)
+    if not models:
+        raise _located(f'contradictory letter "{f}": no valuation of its atoms satisfies it', text, first)
+    if len(models) > 1:
+        raise _located(
+            f'ambiguous letter "{f}": it must fix every atom it mentions (write a conjunction of '
+            "literals such as a & !b); unmentioned atoms are false", text, first,
+        )
+    return models[0]
 
 
 def parse_word(text: str) -> tuple[tuple[Letter, ...], tuple[Letter, ...]]:
-    """Parse a lasso word in Spot's syntax, `a & !b; b; cycle{a; !a & c}`, into (prefix, loop).
-
-    Each letter lists the atoms that are true; atoms a letter does not mention are false.
+    """Parse a lasso word in Spot's syntax (spot/twaalgos/word.cc), `a & !b; b; cycle{a; !a & c}`,
+    into (prefix, loop). Each letter lists the atoms that are true; unmentioned atoms are false.
     """
     if not text.strip():
-        raise _error("empty word", text, 0, None, 0, 0)
-    m = _CYCLE.search(text)
-    if m is None:
-        raise _error('missing "cycle{...}"', text, len(text.rstrip()), None, 0, 0)
-    close = text.find("}", m.end())
-    if close < 0:
-        raise _error('missing closing "}"', text, m.start(), None, 0, 0)
-    if text[close + 1:].strip():
-        trailing = close + 1 + (len(text[close + 1:]) - len(text[close + 1:].lstrip()))
-        raise _error('unexpected text after "cycle{...}"', text, trailing, None, 0, 0)
-    if not text[m.end():close].strip():
-        raise _error("empty cycle", text, m.start(), None, 0, 0)
-    head = text[:m.start()]
+        raise _located("empty word", text, 0)
     prefix: list[Letter] = []
-    if head.strip():
-        last = head.rfind(";")
-        if head[last + 1:].strip():
-            raise _error('missing ";" before "cycle{...}"', text, m.start(), None, 0, 0)
-        prefix = _letters(text, 0, last)
-    return tuple(prefix), tuple(_letters(text, m.end(), close))
+    pos = len(text) - len(text.lstrip())
+    while (cycle := _CYCLE.match(text, pos)) is None:
+        ind = _delimiter(text, pos)
+        if ind < 0:
+            raise _located('missing "cycle{...}"', text, len(text.rstrip()))
+        if text[ind] == "}":
+            late = _CYCLE.search(text, pos, ind)
+            if late is not None:
+                raise _located('missing ";" before "cycle{...}"', text, late.start())
+            raise _located('expected ";" between letters ("}" only closes cycle{...})', text, ind)
+        prefix.append(_letter(text, pos, ind))
+        pos = ind + 1
+        pos += len(text[pos:]) - len(text[pos:].lstrip())
+    loop: list[Letter] = []
+    pos = cycle.end()
+    while True:
+        ind = _delimiter(text, pos)
+        if ind < 0:
+            raise _located('missing closing "}"', text, cycle.start())
+        if text[ind] == "}" and not loop and not text[pos:ind].strip():
+            raise _located("empty cycle", text, cycle.start())
+        loop.append(_letter(text, pos, ind))
+        pos = ind + 1
+        if text[ind] == "}":
+            break
+    if text[pos:].strip():
+        raise _located('unexpected text after "cycle{...}"', text, pos + len(text[pos:]) - len(text[pos:].lstrip()))
+    return tuple(prefix), tuple(loop)

@@ -10,6 +10,8 @@ Labels are handled as truth tables over the letters (Python ints, one bit per le
 from __future__ import annotations
 
 from collections.abc import Sequence
+import functools
+import operator
 from functools import lru_cache
 
 from ltlcraft.logic.buchi import Buchi, Edge, normalize
@@ -141,11 +143,12 @@ def _order(sigs: Sequence[Signature], up: Sequence[frozenset[int]]) -> list[froz
     n = len(sigs)
     if n > MAX_ORDERED:
         return [frozenset((x,)) for x in range(n)]
+    support = [functools.reduce(operator.or_, (letters for _, letters in sig), 0) for sig in sigs]
     result = []
     for x in range(n):
         above = [x]
         for y in range(n):
-            if y == x:
+            if y == x or support[x] & ~support[y]:
                 continue
             ok = True
             for chain, letters in sigs[x]:

@@ -35,23 +35,42 @@ def _one_atom_edges(aut: Buchi) -> Buchi:
 
 
 def _reduced(aut: Buchi, exclusive: bool) -> Buchi:
-    """Alternate SCC pruning and simulation reduction until the size stops shrinking."""
+    """Alternate SCC pruning and simulation reduction while either still shrinks the automaton."""
     aut = scc_filter(aut)
     while True:
-        smaller = scc_filter(reduce(aut, exclusive))
-        if (smaller.n_states, smaller.n_edges) >= (aut.n_states, aut.n_edges):
+        reduced = reduce(aut, exclusive)
+        if _size(reduced) >= _size(aut):
             return aut
-        aut = smaller
+        aut = scc_filter(reduced)
+        if _size(aut) == _size(reduced):
+            return aut
+
+
+def _restrict(aut: Buchi) -> Buchi:
+    """The automaton restricted to letters holding exactly one atom."""
+    alphabet = Alphabet(aut.atoms, exclusive=True)
+    edges = tuple(tuple(Edge(e.dst, *cube, e.marks) for e in out
+                        if (cube := alphabet.cube(e.pos, e.neg)) is not None)
+                  for out in aut.edges)
+    return Buchi(aut.atoms, edges, aut.n_acc, aut.state_acc, aut.name, aut.initial)
+
+
+def _size(aut: Buchi) -> tuple[int, int]:
+    return aut.n_states, aut.n_edges
 
 
 @functools.lru_cache(maxsize=4096)
 def _translate(f: Formula, form: str, exclusive: bool, atoms: tuple[str, ...]) -> Buchi:
-    aut = _reduced(expand(simplify(f), Alphabet(atoms, exclusive)), exclusive)
     if form == "ba":
-        aut = _reduced(degeneralize(aut), exclusive)
+        best = _reduced(degeneralize(_translate(f, "tgba", exclusive, atoms)), exclusive)
+    else:
+        best = _reduced(expand(simplify(f), Alphabet(atoms, exclusive)), exclusive)
     if exclusive:
-        aut = _one_atom_edges(aut)
-    return Buchi(aut.atoms, aut.edges, aut.n_acc, aut.state_acc, str(f), 0)
+        # Pruning letters early usually wins; restricting the general automaton never loses
+        # states, so keep whichever is smaller: exclusivity never makes an automaton larger.
+        restricted = _reduced(_restrict(_translate(f, form, False, atoms)), True)
+        best = _one_atom_edges(min(best, restricted, key=_size))
+    return Buchi(best.atoms, best.edges, best.n_acc, best.state_acc, str(f), 0)
 
 
 def translate(

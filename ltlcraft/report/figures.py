@@ -48,8 +48,9 @@ FIGURES: tuple[FigureSpec, ...] = (
     FigureSpec("forces.png", "Forces and funnels",
                "The true axial force F with the follower's funnel [F_d, F_d + ρ_f(t)], the true follower "
                "joint torque with ±ρ_τ(t), and each robot's sensed lateral force; red crosses mark samples "
-               "outside a funnel; the background shows who led.",
-               ("samples[].{F, F_d, rho_f, T_f, rho_tau, leader}", "samples[].agents.<ID>.lateral"),
+               "outside a funnel, a red line the loss of contact; the background shows who led.",
+               ("samples[].{F, F_d, rho_f, T_f, rho_tau, leader}", "samples[].agents.<ID>.lateral",
+                "events: contact_lost (reason)"),
                forces_figure),
     FigureSpec("sync.png", "Synchronisation",
                "The follower's spin detector statistic C_ML (log scale) with its threshold N a_min²/8 "

@@ -76,6 +76,12 @@ def forces_figure(run: RunData) -> Figure:
         no_data(ax_n, "lateral force")
     ax_n.set_ylabel("lateral force (N)")
     ax_n.set_xlabel("time (s)")
+    for e in run.events_of("contact_lost"):
+        for ax in (ax_f, ax_t, ax_n):
+            ax.axvline(e["t"], color="#d62728", lw=1.5)
+        ax_n.annotate(f"contact lost ({e.get('reason', '?')})", (e["t"], 0.0), xycoords=("data", "axes fraction"),
+                      xytext=(-4, 4), textcoords="offset points", ha="right", va="bottom", color="#d62728",
+                      fontsize=8)
     ax_f.set_title("Contact forces and the follower's prescribed-performance funnels (background: who leads)")
     return fig
 

@@ -47,7 +47,12 @@ class Command(NamedTuple):
 
 
 class Agent:
-    """The controller of one robot; `step(obs)` once per sensor sample (dt)."""
+    """The controller of one robot; `step(obs)` once per sensor sample (dt).
+
+    Following, a robot drives its effective frame θ + β (β its own mount angle, 0 when the rod
+    leaves its front, π when it leaves its back), so the front robot reverses its body frame when
+    it becomes the follower after a swap (sim-notes §8.2); leading, it steers its body frame.
+    """
 
     def __init__(self, name: str, plan: Plan, centers: Mapping[str, tuple[float, float]], beta: float,
                  leader: bool, protocol: Protocol, gains: Gains, dt: float) -> None:
@@ -117,8 +122,7 @@ class Agent:
     def _follow(self, obs: Observation) -> Command:
         t_hat = self.tone.push(obs.t, obs.lateral)
         if t_hat is None:
-            u, r = self.ppc.command(obs.F, obs.T)
-            return _new(Command, (self._dir * u, r, ()))
+            return self._ppc(obs)
         return self._ppc(obs, (("sync_detected", {"estimate": t_hat, **self._enter_wait(obs, t_hat)}),))
 
     def _lead(self, obs: Observation, events: tuple[Event, ...] = ()) -> Command:
@@ -181,8 +185,7 @@ class Agent:
             self.tone.reset()
             return self._ppc(obs, (("yield", {}),))
         if obs.t < self._t_claim - 1e-9:
-            u, r = self.ppc.command(obs.F, obs.T)
-            return _new(Command, (self._dir * u, r, ()))
+            return self._ppc(obs)
         claim = ("claim", self._race)
         self.n_led += 1
         self.led_last = True

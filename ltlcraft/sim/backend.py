@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
@@ -17,6 +17,7 @@ from ltlcraft.errors import SpecError
 from ltlcraft.mission import plan as plan_module
 from ltlcraft.mission.model import Mission
 from ltlcraft.mission.plan import Plan
+from ltlcraft.sim.faults import Fault, describe
 from ltlcraft.sim.world import simulate
 from ltlcraft.trace import TraceWriter
 
@@ -24,7 +25,8 @@ from ltlcraft.trace import TraceWriter
 @dataclass(frozen=True, slots=True)
 class RunOptions:
     """Where and how long to run: trace path, seed, suffix cycles and horizon (None: the mission's
-    `simulation` values), and an optional progress callback `(simulated seconds, legs done)`."""
+    `simulation` values), an optional progress callback `(simulated seconds, legs done)`, the
+    backend's name, and resolved faults to inject (`ltlcraft.sim.faults.resolve`)."""
 
     out: Path
     seed: int | None = None
@@ -32,6 +34,7 @@ class RunOptions:
     duration: float | None = None
     progress: Callable[[float, int], None] | None = None
     backend: str = "cosim"
+    faults: tuple[Fault, ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -70,12 +73,18 @@ def check_mission(mission: Mission, plans: Mapping[str, Plan]) -> None:
             raise SpecError(msg)
 
 
-def header(mission: Mission, plans: Mapping[str, Plan], seed: int, backend: str) -> dict[str, object]:
-    """The trace header: the full mission and plans as plain JSON, seed, step and sample rate."""
-    return {"mission": dataclasses.asdict(mission),
-            "plans": {name: plan_module.plan_to_json(p) for name, p in plans.items()},
-            "seed": seed, "dt": mission.simulation.dt, "sample_rate": mission.simulation.sample_rate,
-            "backend": backend}
+def header(mission: Mission, plans: Mapping[str, Plan], seed: int, backend: str,
+           faults: Sequence[Fault] = ()) -> dict[str, object]:
+    """The trace header: the full mission and plans as plain JSON, seed, step, sample rate,
+    backend, and the injected faults when there are any."""
+    head: dict[str, object] = {
+        "mission": dataclasses.asdict(mission),
+        "plans": {name: plan_module.plan_to_json(p) for name, p in plans.items()},
+        "seed": seed, "dt": mission.simulation.dt, "sample_rate": mission.simulation.sample_rate,
+        "backend": backend}
+    if faults:
+        head["faults"] = [describe(f) for f in faults]
+    return head
 
 
 def cosim(mission: Mission, plans: Mapping[str, Plan], options: RunOptions) -> RunResult:
@@ -88,9 +97,9 @@ def cosim(mission: Mission, plans: Mapping[str, Plan], options: RunOptions) -> R
     if not math.isfinite(duration) or duration <= 0:
         msg = f"duration must be a positive number of seconds, got {duration}"
         raise SpecError(msg)
-    with TraceWriter(options.out, header(mission, plans, seed, "cosim")) as writer:
+    with TraceWriter(options.out, header(mission, plans, seed, "cosim", options.faults)) as writer:
         out = simulate(mission, plans, writer, seed=seed, cycles=cycles, duration=duration,
-                       progress=options.progress)
+                       progress=options.progress, faults=options.faults)
         writer.close(out.reason)
     return RunResult(out.reason, out.t, out.legs, out.violations)
 

@@ -109,8 +109,9 @@ class NoiseSource:
     def __init__(self, rngs: Sequence[np.random.Generator], noise: Noise,
                  biases: Sequence[tuple[float, float, float]] | None = None) -> None:
         self._rngs = tuple(rngs)
-        self._sigma = np.array([noise.force, noise.torque, noise.lateral])
-        self._bias = np.zeros((len(self._rngs), 3)) if biases is None else np.asarray(biases, dtype=float)
+        k = len(self._rngs)
+        self._sigma = np.tile([noise.force, noise.torque, noise.lateral], k)[:, None]
+        self._bias = np.zeros((3 * k, 1)) if biases is None else np.asarray(biases, dtype=float).reshape(3 * k, 1)
         self._block: list[tuple[float, ...]] = []
         self._i = NOISE_BLOCK
 
@@ -118,9 +119,8 @@ class NoiseSource:
         """The next offsets (bias plus noise): F, T, lateral of robot 0, then of robot 1, ..."""
         i = self._i
         if i >= NOISE_BLOCK:
-            z = np.hstack([rng.standard_normal((NOISE_BLOCK, 3)) * self._sigma + b
-                           for rng, b in zip(self._rngs, self._bias, strict=True)])
-            self._block = list(map(tuple, z.tolist()))   # tuples: one unpack per tick
+            z = np.concatenate([rng.standard_normal((NOISE_BLOCK, 3)) for rng in self._rngs], axis=1).T
+            self._block = list(zip(*(z * self._sigma + self._bias).tolist()))   # one tuple per tick
             i = 0
         self._i = i + 1
         return self._block[i]

@@ -14,20 +14,21 @@ Trace records written here (floats rounded to 6 decimals):
 - events declared by the agents: `lead` (region), `arrive` (region), `provide` (region, service),
   `spin_start`, `spin_end` (criterion, n_led, distance, claim_at), `sync_detected` (estimate,
   true_end, criterion, n_led, distance, claim_at), `claim` (criterion, n_led, distance, claim_at),
-  `yield`; and `contact_lost` (reason, L, F) from the world.
+  `yield`; and `contact_lost` (reason: contact_lost | crushed, L, F) from the world.
 """
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from ltlcraft.mission.model import Mission
+from ltlcraft.mission.model import Mission, Noise
 from ltlcraft.mission.plan import Plan
-from ltlcraft.sim.agent import FOLLOW, Agent, Command, Observation
+from ltlcraft.sim.agent import FOLLOW, SPIN, Agent, Command, Observation
+from ltlcraft.sim.faults import Fault, Injector
 from ltlcraft.sim.physics import ContactLost, NoiseSource, Plant, State, wrap
 from ltlcraft.trace import TraceWriter
 
@@ -63,9 +64,12 @@ def build_agents(mission: Mission, plans: Mapping[str, Plan], betas: tuple[float
 
 
 def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *, seed: int, cycles: int,
-             duration: float, progress: Progress | None = None, observer: Observer | None = None) -> Outcome:
+             duration: float, progress: Progress | None = None, observer: Observer | None = None,
+             faults: Sequence[Fault] = ()) -> Outcome:
     """Run the co-simulation until both agents completed `cycles` suffix cycles, `duration` passed
-    or the contact failed; samples and events go to `writer` (the caller closes it)."""
+    or the contact failed; samples and events go to `writer` (the caller closes it). `faults`
+    (`ltlcraft.sim.faults`) corrupt a robot's readings before its agent sees them and its
+    commands before its wheels execute them; the trace records what the agents saw and asked."""
     sim = mission.simulation
     dt = sim.dt
     plant = Plant(mission.object, (mission.agents[0].start, mission.agents[1].start), dt)
@@ -79,6 +83,7 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
     n_steps = math.floor(duration / dt + 1e-9)
     f_d = mission.controllers.f_d
     step0, step1 = agents[0].step, agents[1].step
+    inj = _injectors(faults, names, dt, duration, sim.noise, seed)
     spin_end = math.nan
     legs = 0
     for k in range(n_steps + 1):
@@ -91,8 +96,13 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
             return Outcome(err.reason, t, legs, _violations(agents))
         n0f, n0t, n0l, n1f, n1t, n1l = noise.draw()
         force, fn = st.force, st.lateral
-        o0 = _obs(Observation, (t, st.x0, st.y0, st.th0, force + n0f, st.tq0 + n0t, fn + n0l))
-        o1 = _obs(Observation, (t, st.x1, st.y1, st.th1, force + n1f, st.tq1 + n1t, fn + n1l))
+        s0 = (force + n0f, st.tq0 + n0t, fn + n0l)
+        s1 = (force + n1f, st.tq1 + n1t, fn + n1l)
+        if inj is not None:
+            spinning = agents[0].mode == SPIN or agents[1].mode == SPIN
+            s0, s1 = inj[0].sense(t, s0, spinning), inj[1].sense(t, s1, spinning)
+        o0 = _obs(Observation, (t, st.x0, st.y0, st.th0, *s0))
+        o1 = _obs(Observation, (t, st.x1, st.y1, st.th1, *s1))
         c0, c1 = step0(o0), step1(o1)
         if observer is not None:
             observer(names[0], o0, c0)
@@ -116,8 +126,22 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
             writer.sample(_sample(t, names, agents, (o0, o1), (c0, c1), st, leader, f_d))
             if progress is not None and k % per_second == 0:
                 progress(t, legs)
-        plant.advance(c0.u, c0.r, c1.u, c1.r)
+        if inj is None:
+            plant.advance(c0.u, c0.r, c1.u, c1.r)
+        else:
+            plant.advance(*inj[0].act((c0.u, c0.r)), *inj[1].act((c1.u, c1.r)))
     return Outcome("duration", n_steps * dt, legs, _violations(agents))
+
+
+def _injectors(faults: Sequence[Fault], names: tuple[str, str], dt: float, duration: float, noise: Noise,
+               seed: int) -> tuple[Injector, Injector] | None:
+    """One fault injector per robot, or None when no fault touches either (the nominal fast path)."""
+    if not faults:
+        return None
+    sigma = (noise.force, noise.torque, noise.lateral)
+    a, b = (Injector(faults, name, dt=dt, duration=duration, noise=sigma, seed=seed, index=i)
+            for i, name in enumerate(names))
+    return (a, b) if a.active or b.active else None
 
 
 def _violations(agents: tuple[Agent, Agent]) -> int:
@@ -133,10 +157,11 @@ def _sample(t: float, names: tuple[str, str], agents: tuple[Agent, Agent], obs: 
     fol = 1 - leader
     per = {}
     for i in (0, 1):
-        o, c = obs[i], cmds[i]
-        per[names[i]] = {"x": round(o.x, 6), "y": round(o.y, 6), "theta": round(wrap(o.theta), 6),
-                         "u": round(c.u, 6), "r": round(c.r, 6), "mode": agents[i].mode,
-                         "F": round(o.F, 6), "T": round(o.T, 6), "lateral": round(o.lateral, 6)}
+        _, x, y, th, force, torque, lateral = obs[i]
+        u, r, _ = cmds[i]
+        per[names[i]] = {"x": round(x, 6), "y": round(y, 6), "theta": round(wrap(th), 6),
+                         "u": round(u, 6), "r": round(r, 6), "mode": agents[i].mode,
+                         "F": round(force, 6), "T": round(torque, 6), "lateral": round(lateral, 6)}
     fa = agents[fol]
     psi_f, psi_l = (st.psi1, st.psi0) if fol else (st.psi0, st.psi1)
     return {"t": round(t, 6), "agents": per, "leader": names[leader], "L": round(st.length, 6),

@@ -1,0 +1,133 @@
+"""LTL → Büchi translation: language agrees with the lasso semantics, exclusivity, determinism."""
+from __future__ import annotations
+
+import os
+import random
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from hypothesis import given, settings
+from strategies import exclusive_lasso_words, formulas, random_formula, random_word
+
+from ltlcraft.logic.buchi import accepting_lasso, accepts, intersect, is_empty
+from ltlcraft.logic.formula import FALSE, TRUE, G, Not, ap
+from ltlcraft.logic.lasso import holds
+from ltlcraft.logic.parse import parse
+from ltlcraft.logic.translate import translate
+
+ATOMS = ("a", "b", "c")
+BENCH = Path("/work/shared/bench/formulas")
+PATTERN_SETS = ("dac", "eh", "sb", "hkrss", "p", "sejk")
+
+
+def _bench(name: str) -> list[str]:
+    return [line.replace("X[!]", "X") for line in (BENCH / f"{name}.ltl").read_text().splitlines()
+            if line.strip()]
+
+
+needs_bench = pytest.mark.skipif(not BENCH.is_dir(), reason="shared benchmark formulas absent")
+
+
+@pytest.mark.parametrize("chunk", range(4))
+def test_language_matches_lasso_semantics_on_random_formulas(chunk: int) -> None:
+    """2,000 formulas in all, each as BA and TGBA, with and without exclusivity, on 20 words."""
+    rng = random.Random(chunk)
+    for _ in range(500):
+        f = random_formula(rng, ATOMS, size=rng.randint(1, 20))
+        for exclusive in (False, True):
+            auts = [translate(f, form=form, exclusive=exclusive, atoms=ATOMS) for form in ("tgba", "ba")]
+            assert auts[1].state_acc and auts[1].n_acc == 1
+            for _ in range(20):
+                prefix, loop = random_word(rng, ATOMS, exclusive=exclusive)
+                truth = holds(f, prefix, loop)
+                for aut in auts:
+                    assert accepts(aut, prefix, loop) == truth, (str(f), exclusive, prefix, loop)
+
+
+@settings(max_examples=150, deadline=None)
+@given(formulas(ATOMS, max_size=16), exclusive_lasso_words(ATOMS))
+def test_exclusive_automata_read_one_atom_per_edge(f, word) -> None:  # noqa: ANN001
+    aut = translate(f, exclusive=True, atoms=ATOMS)
+    assert all(e.neg == 0 and e.pos.bit_count() == 1 for out in aut.edges for e in out)
+    assert accepts(aut, *word) == holds(f, *word)
+
+
+def test_complement_products_are_empty_and_witnesses_satisfy_the_formula() -> None:
+    rng = random.Random(11)
+    for _ in range(400):
+        f = random_formula(rng, ATOMS, size=rng.randint(1, 20))
+        for form in ("tgba", "ba"):
+            aut = translate(f, form=form)
+            assert is_empty(intersect(aut, translate(Not(f), form=form)))
+            found = accepting_lasso(aut)
+            assert (found is None) == is_empty(aut)
+            if found is not None:
+                assert holds(f, *found)
+        excl = accepting_lasso(translate(f, exclusive=True, atoms=ATOMS))
+        if excl is not None:
+            assert all(len(letter) == 1 for part in excl for letter in part) and holds(f, *excl)
+
+
+def test_constants_and_free_atoms() -> None:
+    for form in ("tgba", "ba"):
+        assert is_empty(translate(FALSE, form=form))
+        top = translate(TRUE, form=form)
+        assert top.atoms == () and top.n_states == 1 and accepts(top, [], [frozenset()])
+        free = translate(G(ap("a")), form=form, atoms=["z", "a"])
+        assert free.atoms == ("z", "a")
+        assert accepts(free, [], [frozenset({"a", "z"}), frozenset({"a"})])
+        assert not accepts(free, [frozenset({"z"})], [frozenset({"a"})])
+    # Under exclusivity with no atom at all, no letter exists.
+    assert is_empty(translate(TRUE, exclusive=True))
+    assert not is_empty(translate(TRUE, exclusive=True, atoms=["x"]))
+    assert is_empty(translate(parse("F(a & b)"), exclusive=True))
+
+
+def test_bad_arguments_are_refused() -> None:
+    with pytest.raises(ValueError, match="form"):
+        translate(ap("a"), form="dra")
+    with pytest.raises(ValueError, match="missing"):
+        translate(parse("a U b"), atoms=["a"])
+    with pytest.raises(ValueError, match="duplicate"):
+        translate(ap("a"), atoms=["a", "a"])
+
+
+@needs_bench
+@pytest.mark.parametrize("name", PATTERN_SETS)
+def test_pattern_sets_translate_and_exclusive_is_never_larger(name: str) -> None:
+    rng = random.Random(name)
+    for text in _bench(name):
+        f = parse(text)
+        atoms = sorted(f.atoms())
+        for form in ("tgba", "ba"):
+            plain = translate(f, form=form)
+            excl = translate(f, form=form, exclusive=True)
+            assert excl.n_states <= plain.n_states, (text, form)
+            for _ in range(3):
+                word = random_word(rng, atoms, exclusive=True)
+                assert accepts(excl, *word) == accepts(plain, *word) == holds(f, *word), text
+
+
+_DUMP = """
+import random, sys
+sys.path.insert(0, "tests")
+from strategies import random_formula
+from ltlcraft.logic.translate import translate
+rng = random.Random(3)
+for _ in range(60):
+    f = random_formula(rng, ("a", "b", "c"), size=14)
+    for form in ("tgba", "ba"):
+        print(repr(translate(f, form=form)))
+"""
+
+
+def test_output_does_not_depend_on_hash_seeds() -> None:
+    root = Path(__file__).resolve().parent.parent
+    outs = {
+        subprocess.run([sys.executable, "-c", _DUMP], cwd=root, capture_output=True, text=True,
+                       check=True, env={**os.environ, "PYTHONHASHSEED": seed}).stdout
+        for seed in ("1", "2")
+    }
+    assert len(outs) == 1 and next(iter(outs)).count("Buchi(") == 120
