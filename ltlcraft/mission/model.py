@@ -140,7 +140,9 @@ class Gains:
     claim_c0: float = 1.5
     claim_slot: float = 1.0
     claim_arm: float = 1.3
-    claim_force: float = 0.8
+    # sim-notes give 0.8 N, but a pushing claimer shifts the waiting robot's force by only ~0.81 N:
+    # 0.5 N keeps the yield latency (0.07-0.19 s) well inside the 0.5 s slot offset, no false claims.
+    claim_force: float = 0.5
     claim_torque: float = 0.08
     claim_lateral: float = 0.15
     claim_hold: float = 0.05

@@ -10,7 +10,6 @@ from typing import Any
 from ltlcraft.errors import LtlcraftError, TraceError
 from ltlcraft.report.animate import write_gif
 from ltlcraft.report.data import load_run
-from ltlcraft.report.draw import agent_color
 from ltlcraft.report.figures import render_figures
 from ltlcraft.report.html import Verification, render_html
 from ltlcraft.trace import iter_records
@@ -95,7 +94,6 @@ def build_report(trace_path: str | os.PathLike[str], out_dir: str | os.PathLike[
         write_atomic(out / fig.spec.file, fig.png)
     if gif:
         write_gif(run, out / GIF)
-    colors = {a: agent_color(run, a) for a in run.agents}
     page = out / PAGE
-    write_atomic(page, render_html(run, figures, verification, colors, gif=GIF if gif else None).encode("utf-8"))
+    write_atomic(page, render_html(run, figures, verification, gif=GIF if gif else None).encode("utf-8"))
     return page

@@ -14,6 +14,7 @@ import yaml
 
 from ltlcraft import __version__
 from ltlcraft.report.data import RunData, goal_of
+from ltlcraft.report.draw import agent_color
 from ltlcraft.report.figures import RenderedFigure
 
 CSS = """
@@ -173,9 +174,10 @@ def _verification(verification: Verification) -> str:
     return f"<p>{esc(verification.status)}</p>{json_html(verification.result)}"
 
 
-def render_html(run: RunData, figures: Sequence[RenderedFigure], verification: Verification,
-                colors: Mapping[str, str], *, gif: str | None = None) -> str:
-    """The whole page as one string."""
+def render_html(run: RunData, figures: Sequence[RenderedFigure], verification: Verification, *,
+                gif: str | None = None) -> str:
+    """The whole page as one string (`gif`: the animation's file name beside it, if any)."""
+    colors = {a: agent_color(run, a) for a in run.agents}
     sources = _table(("figure", "trace fields plotted"), (
         [esc(f.spec.file), "<br>".join(f"<code>{esc(s)}</code>" for s in f.spec.sources)] for f in figures))
     legend = " ".join(f"{_swatch(colors[a])}{esc(a)}" for a in run.agents)

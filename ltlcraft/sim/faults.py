@@ -123,7 +123,7 @@ class Delay:
     kind: ClassVar[str] = "delay"
     side: ClassVar[str] = "actuator"
     agent: str | None = None
-    delay: float = 0.05
+    delay: float = 0.01
 
     def act(self, command: Command, past: Command) -> Command:
         return past

@@ -7,9 +7,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ltlcraft.fsutil import write_atomic
 from ltlcraft.report.draw import new_figure, png_bytes
 from ltlcraft.sweep.params import Range
-from ltlcraft.sweep.summary import RunRecord, write_atomic
+from ltlcraft.sweep.summary import RunRecord
 
 
 def binned_rate(values: Sequence[float], success: Sequence[bool], lo: float, hi: float,

@@ -6,7 +6,6 @@ whichever engine ran them; wall-clock figures are kept apart, under "timing".
 from __future__ import annotations
 
 import json
-import os
 from collections import Counter
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
@@ -14,6 +13,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from ltlcraft.fsutil import write_atomic
 
 VERDICTS = ("certified", "inconclusive", "violated")
 # How a run ended; "completed" means the requested suffix cycles were all observed.
@@ -137,17 +138,6 @@ def format_table(summary: Mapping[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def write_atomic(path: Path, data: bytes) -> None:
-    """Write `data` to `path` through a temporary file and a rename: never a partial file."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.partial")
-    try:
-        tmp.write_bytes(data)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-
-
 def write_json(path: Path, data: Mapping[str, Any]) -> None:
-    """Write `data` as JSON atomically."""
-    write_atomic(path, (json.dumps(data, indent=1, allow_nan=False) + "\n").encode())
+    """Write `data` as JSON atomically (never a partial file; NaN is refused before writing)."""
+    write_atomic(path, json.dumps(data, indent=1, allow_nan=False) + "\n")
