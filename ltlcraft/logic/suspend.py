@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import functools
 
-from ltlcraft.logic.formula import And, F, Formula, G, Op, Or, rebuild
+from ltlcraft.logic.formula import And, F, Formula, G, Op, Or, X, rebuild
 from ltlcraft.logic.rewrite import is_eventual, is_universal
 
 # For GF (resp. FG): the junction its argument is split over, the operators stripped from its
@@ -36,13 +36,13 @@ def _recurrence(inner: Op, x: Formula) -> Formula:
     if x2.op is other:
         # GF(a & e1 & e2) = GF a & GF e1 & GF e2 for eventual e_i; dually FG(a | u) for universal.
         split = [y for y in x2.args if pure(y)]
+        rest = [y for y in x2.args if not pure(y)]
         if split:
-            rest = rebuild(other, tuple(y for y in x2.args if not pure(y))) if len(split) < len(
-                x2.args) - 1 else next((y for y in x2.args if not pure(y)), None)
+            meet = And if other is Op.AND else Or
             pieces = [_recurrence(inner, y) for y in split]
-            if rest is not None:
-                pieces.append(_recurrence(inner, rest))
-            return (And if other is Op.AND else Or)(*pieces)
+            if rest:
+                pieces.append(_recurrence(inner, meet(*rest)))
+            return meet(*pieces)
     if x2 is not x and x2.op in (Op.X, Op.F, Op.G, junction):
         return _recurrence(inner, x2)
     unary = F if inner is Op.F else G
@@ -61,4 +61,6 @@ def suspend(f: Formula) -> Formula:
         return And(*(suspend(G(y)) for y in f.args[0].args))  # G(a & b) = G a & G b
     if f.op is Op.F and f.args[0].op is Op.OR:
         return Or(*(suspend(F(y)) for y in f.args[0].args))  # F(a | b) = F a | F b
+    if f.op in (Op.G, Op.F) and f.args[0].op is Op.X:
+        return X(suspend(rebuild(f.op, f.args[0].args)))  # G X a = X G a, F X a = X F a
     return rebuild(f.op, tuple(suspend(y) for y in f.args))

@@ -1,6 +1,6 @@
 """LTL → Büchi automata: simplify, expand to a TGBA, prune, reduce by simulation, degeneralise.
 
-The pipeline is `rewrite.simplify` (NNF) → `expand` (Couvreur-style tableau, dominated
+The pipeline is `rewrite.simplify` (NNF) with `suspend`'s G F / F G rules → `expand` (Couvreur-style tableau, dominated
 transitions pruned) → `scc_filter` → `simulation.reduce` (direct-simulation quotient) → for
 `form="ba"`, `degeneralize` and the same reductions again. Every step keeps the language.
 """
@@ -16,6 +16,7 @@ from ltlcraft.logic.formula import Formula
 from ltlcraft.logic.rewrite import simplify
 from ltlcraft.logic.sccfilter import scc_filter
 from ltlcraft.logic.simulation import reduce
+from ltlcraft.logic.suspend import suspend
 
 FORMS = ("tgba", "ba")
 
@@ -64,7 +65,7 @@ def _translate(f: Formula, form: str, exclusive: bool, atoms: tuple[str, ...]) -
     if form == "ba":
         best = _reduced(degeneralize(_translate(f, "tgba", exclusive, atoms)), exclusive)
     else:
-        best = _reduced(expand(simplify(f), Alphabet(atoms, exclusive)), exclusive)
+        best = _reduced(expand(simplify(suspend(simplify(f))), Alphabet(atoms, exclusive)), exclusive)
     if exclusive:
         # Pruning letters early usually wins; restricting the general automaton never loses
         # states, so keep whichever is smaller: exclusivity never makes an automaton larger.
