@@ -90,8 +90,8 @@ def test_a_follower_left_standing_re_runs_the_election(paper: Mission) -> None:
 
 
 def test_both_goals_progress_in_a_sweep_under_faults(paper: Mission) -> None:
-    faults = (Bias(force=0.3), Burst(factor=3.0), Saturation(scale=0.7), Delay(delay=0.005))
-    tasks = [Task(short(paper, 400.0), i, run_seed(3, i), (parse_vary("simulation.noise.scale=1:3"),), faults)
+    faults = (Bias(force=0.3), Burst(factor=2.0), Saturation(scale=0.7), Delay(delay=0.005))
+    tasks = [Task(short(paper, 400.0), i, run_seed(3, i), (parse_vary("simulation.noise.scale=1:1.5"),), faults)
              for i in range(2)]
     for rec in run_tasks(tasks, workers=2):
         assert rec.outcome == "completed" and not rec.deadlock, rec

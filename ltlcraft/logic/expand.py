@@ -56,11 +56,13 @@ def _dominates(a: Term, b: Term) -> bool:
 
 
 def _prune(terms: list[Term]) -> tuple[Term, ...]:
-    """Drop duplicate and dominated terms (LTL2BA's transition simplification)."""
-    # Sorting by obligation count first makes dominators come before what they dominate.
-    order = sorted(set(terms), key=lambda t: (len(t[2]) + len(t[3]), (t[0] | t[1]).bit_count(),
-                                              t[0], t[1], sorted(x.sort_key for x in t[2]),
-                                              sorted(x.sort_key for x in t[3])))
+    """Drop duplicate and dominated terms (LTL2BA's transition simplification), keeping order.
+
+    A dominator has strictly fewer obligations and promises, or as many and fewer literals, so
+    after a stable sort on those counts it always comes first.
+    """
+    order = sorted(dict.fromkeys(terms), key=lambda t: (len(t[2]) + len(t[3]),
+                                                        (t[0] | t[1]).bit_count()))
     kept: list[Term] = []
     for t in order:
         if not any(_dominates(k, t) for k in kept):
@@ -83,6 +85,7 @@ class Expander:
         self.bit = {name: 1 << i for i, name in enumerate(alphabet.atoms)}
         self.memo: dict[Formula, tuple[Term, ...]] = {}
         self.cover_memo: dict[tuple[Formula, Formula], bool] = {}
+        self.state_memo: dict[frozenset[Formula], Formula] = {}
 
     def product(self, xs: Sequence[Term], ys: Sequence[Term]) -> tuple[Term, ...]:
         out = []
@@ -113,12 +116,16 @@ class Expander:
 
     def state(self, nxt: frozenset[Formula]) -> Formula:
         """The state for obligations `nxt`, without conjuncts another conjunct covers."""
+        got = self.state_memo.get(nxt)
+        if got is not None:
+            return got
         kept: list[Formula] = []
         for c in sorted(nxt, key=lambda g: g.sort_key, reverse=True):
             if not any(self.covers(c, d) for d in kept):
                 kept = [d for d in kept if not self.covers(d, c)]
                 kept.append(c)
-        return And(*kept)
+        got = self.state_memo[nxt] = And(*kept)
+        return got
 
     def _literal(self, name: str | None, positive: bool) -> tuple[Term, ...]:
         b = self.bit[name or ""]

@@ -84,7 +84,7 @@ def run_task(task: Task) -> RunRecord:
             sim = mission.simulation
             result = run(mission, plans_for(mission, task.mission),
                          RunOptions(out=path, seed=task.seed, cycles=sim.cycles, duration=sim.duration,
-                                    **({"faults": faults} if faults else {})))  # TEMP until handover
+                                    faults=faults))
             verdict = verify_trace(path, mission, min_cycles=sim.cycles)
             events = read_trace(path).events
         except Exception as err:  # noqa: BLE001 - recorded, counted and replayable (see docstring)
