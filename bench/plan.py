@@ -17,7 +17,7 @@ from pathlib import Path
 
 from ltlcraft.mission.product import plan_instance
 
-DATA = Path("/work/shared/bench/planner")
+DATA = Path(__file__).resolve().parent / "data" / "planner"
 
 
 def _ratio(ours: float, theirs: str) -> str:
