@@ -55,7 +55,7 @@ def main() -> None:
           + (f", faults {', '.join(args.fault)}" if args.fault else ""))
     print(f"{'engine':<34} {'wall s':>8} {'runs/min':>9} {'x real time':>12} {'same records':>13}")
     for name, dt, rpm, speed, same in rows:
-        print(f"{name:<34} {dt:>8.1f} {rpm:>9.1f} {speed:>12.1f} {str(same):>13}")
+        print(f"{name:<34} {dt:>8.1f} {rpm:>9.1f} {speed:>12.1f} {same!s:>13}")
 
 
 if __name__ == "__main__":

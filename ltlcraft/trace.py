@@ -12,6 +12,8 @@ from __future__ import annotations
 import gzip
 import json
 import os
+import reprlib
+import zlib
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from operator import itemgetter
@@ -20,7 +22,7 @@ from typing import IO, Any
 
 import numpy as np
 
-from ltlcraft.errors import TraceError
+from ltlcraft.errors import LtlcraftError, TraceError
 
 FORMAT = "ltlcraft-trace"
 VERSION = 1
@@ -55,10 +57,13 @@ class TraceWriter:
 
     def __init__(self, path: str | os.PathLike[str], header: Mapping[str, Any]) -> None:
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
         # The temporary keeps the real suffix so gzip is chosen the same way.
         self._tmp = self.path.with_name(f".{self.path.name}.partial{self.path.suffix}")
-        self._fh = _open(self._tmp, "w")
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._fh = _open(self._tmp, "w")
+        except OSError as err:
+            raise LtlcraftError(f"{self.path}: cannot write the trace ({err.strerror or err})") from None
         self._fh.write(_dumps({"format": FORMAT, "version": VERSION, **header}) + "\n")
         self.n_samples = 0
         self.n_events = 0
@@ -81,7 +86,11 @@ class TraceWriter:
         self._fh.write(_dumps(end) + "\n")
         self._fh.close()
         self._closed = True
-        os.replace(self._tmp, self.path)
+        try:
+            os.replace(self._tmp, self.path)
+        except OSError as err:
+            self._tmp.unlink(missing_ok=True)
+            raise LtlcraftError(f"{self.path}: cannot write the trace ({err.strerror or err})") from None
 
     def abort(self) -> None:
         """Drop the partial file (on an exception)."""
@@ -98,19 +107,41 @@ class TraceWriter:
             self.abort()
 
 
+class _BadValue(ValueError):
+    """A JSON value the trace format does not allow; the message says which."""
+
+
+def _no_constant(name: str) -> None:
+    """`json.loads` hook: the writer never emits NaN or Infinity (a missing value is null)."""
+    msg = f"{name} is not a valid trace value (missing values are written as null)"
+    raise _BadValue(msg)
+
+
+_DECODER = json.JSONDecoder(parse_constant=_no_constant)  # one instance: `json.loads(kw=...)` builds one per call
+
+
 def iter_records(path: str | os.PathLike[str]) -> Iterator[tuple[int, dict[str, Any]]]:
     """(line number, record) for every line, raising TraceError on a malformed line."""
     p = Path(path)
     try:
         with _open(p, "r") as fh:
             for lineno, line in enumerate(fh, 1):
+                if not line.strip():
+                    continue  # a blank line (an editor's trailing newline) holds no record
                 if not line.endswith("\n"):
                     msg = f"{p}:{lineno}: truncated line (no newline at end of file)"
                     raise TraceError(msg)
                 try:
-                    rec = json.loads(line)
+                    rec = _DECODER.decode(line)
                 except json.JSONDecodeError as err:
                     msg = f"{p}:{lineno}:{err.colno}: not valid JSON: {err.msg}"
+                    raise TraceError(msg) from None
+                except RecursionError:
+                    msg = f"{p}:{lineno}: JSON nested too deeply to be a trace record"
+                    raise TraceError(msg) from None
+                except ValueError as err:  # NaN/Infinity, or an integer too long to convert
+                    why = err if isinstance(err, _BadValue) else "a number has too many digits"
+                    msg = f"{p}:{lineno}: {why}"
                     raise TraceError(msg) from None
                 if not isinstance(rec, dict):
                     msg = f"{p}:{lineno}: expected a JSON object"
@@ -119,9 +150,27 @@ def iter_records(path: str | os.PathLike[str]) -> Iterator[tuple[int, dict[str, 
     except FileNotFoundError:
         msg = f"{p}: no such trace file"
         raise TraceError(msg) from None
-    except (OSError, EOFError, UnicodeDecodeError) as err:
-        msg = f"{p}: cannot read trace: {err}"
+    except IsADirectoryError:
+        msg = f"{p}: is a directory, not a trace file"
         raise TraceError(msg) from None
+    except EOFError:
+        msg = f"{p}: truncated trace: the gzip stream ends early (the file was cut)"
+        raise TraceError(msg) from None
+    except (gzip.BadGzipFile, zlib.error) as err:
+        msg = f"{p}: corrupt gzip data ({err}); a .gz trace must be one complete gzip stream"
+        raise TraceError(msg) from None
+    except UnicodeDecodeError:
+        gz = " (it is gzip data: name it .gz)" if _is_gzip(p) else ""
+        msg = f"{p}: not a trace: not UTF-8 text{gz}"
+        raise TraceError(msg) from None
+    except OSError as err:
+        msg = f"{p}: cannot read trace ({err.strerror or err})"
+        raise TraceError(msg) from None
+
+
+def _is_gzip(p: Path) -> bool:
+    with p.open("rb") as fh:
+        return fh.read(2) == b"\x1f\x8b"
 
 
 def _checked_records(p: Path) -> Iterator[tuple[int, str, dict[str, Any]]]:
@@ -173,6 +222,9 @@ def _checked_records(p: Path) -> Iterator[tuple[int, str, dict[str, Any]]]:
         raise TraceError(msg)
     if end is None:
         msg = f"{p}: truncated trace: no end record (last line read: {n_samples + n_events + 1})"
+        raise TraceError(msg)
+    if not isinstance(end.get("reason"), str):
+        msg = f"{p}: the end record has no 'reason' string"
         raise TraceError(msg)
     if end.get("samples") != n_samples or end.get("events") != n_events:
         msg = (f"{p}: end record counts {end.get('samples')} samples and {end.get('events')} events, "
@@ -246,20 +298,22 @@ def _codes(values: list[Any], names: tuple[str, ...]) -> np.ndarray:
 
 
 def _floats(p: Path, rows: list[tuple[Any, ...]], lines: list[int], per_line: int, width: int) -> np.ndarray:
-    """rows -> float array (n, width); null -> NaN; a non-number names its line."""
-    try:
-        return np.array(rows, dtype=float).reshape(len(rows), width)
-    except (TypeError, ValueError):
-        pass
+    """rows -> float array (n, width); null -> NaN; a non-number (a string, a boolean, an integer
+    beyond float range) names its line."""
+    if {type(v) for row in rows for v in row} <= {int, float}:
+        try:
+            return np.array(rows, dtype=float).reshape(len(rows), width)
+        except OverflowError:
+            pass
     out = np.empty((len(rows), width))
     for i, row in enumerate(rows):
         for j, v in enumerate(row):
             if v is None:
                 out[i, j] = np.nan
-            elif isinstance(v, (int, float)) and not isinstance(v, bool):
+            elif type(v) is float or (type(v) is int and abs(v) < 2.0**1023):
                 out[i, j] = v
             else:
-                msg = f"{p}:{lines[i // per_line]}: sample field has a non-numeric value {v!r}"
+                msg = f"{p}:{lines[i // per_line]}: sample field has a non-numeric value {reprlib.repr(v)}"
                 raise TraceError(msg)
     return out
 

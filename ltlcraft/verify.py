@@ -243,7 +243,7 @@ def contact_checks(mission: Mission, c: Columns, events: Sequence[Mapping[str, A
     torque, rho_tau = c.value("T_f"), c.value("rho_tau")
     follower = (c.mode == MODES.index("follow")).any(axis=1)
     lost = [e for e in events if e["event"] == "contact_lost"]
-    at = lambda i: f"at t = {t[i]:.3f} s"  # noqa: E731 - a one-line formatter shared below
+    at = lambda i: f"at t = {t[i]:.3f} s"
     return [
         _over_samples("contact.force", t, ~((force > 0) & (force < f_max)),
                       lambda i: f"F = {force[i]:.4g} N {at(i)}, outside (0, {f_max:g})"),
@@ -470,7 +470,7 @@ def ltl_verdict(agent: Agent, word: Sequence[str], times: Sequence[float], lasso
 
 def _check_events(events: Sequence[Mapping[str, Any]], names: set[str]) -> None:
     for n, e in enumerate(events, 1):
-        if e.get("agent") not in names:
+        if not isinstance(e.get("agent"), str) or e["agent"] not in names:
             raise TraceError(f"event {n} ({e['event']} at t = {e['t']}) names agent {e.get('agent')!r}, "
                              f"not one of the mission's {sorted(names)}")
         if e["event"] == "provide" and not (isinstance(e.get("region"), str) and isinstance(e.get("service"), str)):
@@ -509,21 +509,24 @@ def verify_trace(trace_path: str | os.PathLike[str], mission: Mission | None = N
         raise ValueError("min_cycles must be at least 1")
     path = Path(trace_path)
     trace = read_columnar(path)
-    recorded = mission_from_header(trace.header)
-    if mission is not None:
-        require_same_mission(recorded, mission, str(path))
-    else:
-        mission = recorded
-    names = {a.name for a in mission.agents}
-    c = trace.columns
-    if not len(c):
-        raise TraceError(f"{path}: the trace holds no samples")
-    if set(c.agents) != names:
-        raise TraceError(f"{path}: samples record agents {sorted(c.agents)}, the mission has {sorted(names)}")
-    _check_events(trace.events, names)
+    try:
+        recorded = mission_from_header(trace.header)
+        if mission is not None:
+            require_same_mission(recorded, mission, str(path))
+        else:
+            mission = recorded
+        names = {a.name for a in mission.agents}
+        c = trace.columns
+        if not len(c):
+            raise TraceError("the trace holds no samples")
+        if set(c.agents) != names:
+            raise TraceError(f"samples record agents {sorted(c.agents)}, the mission has {sorted(names)}")
+        _check_events(trace.events, names)
+        plans = _header_plans(trace.header, mission)
+    except TraceError as err:  # the checks above see records, not the file: name it here
+        raise TraceError(f"{path}: {err}") from None
     for agent in mission.agents:  # a bad goal is bad input, reported before anything parses it
         parse(agent.goal, source=f"{path} (goal of agent {agent.name})")
-    plans = _header_plans(trace.header, mission)
 
     checks: list[Check] = []
     verdicts: list[AgentVerdict] = []

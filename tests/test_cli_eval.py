@@ -1,9 +1,14 @@
 """`ltlcraft eval`: verdict on stdout, exit 0/1, and caret messages with exit 2 on bad input."""
 from __future__ import annotations
 
+import random
+import subprocess
+import sys
+
 import pytest
 
 from ltlcraft.cli import main
+from ltlcraft.logic.parse import parse, parse_word
 
 
 @pytest.mark.parametrize(
@@ -51,3 +56,77 @@ def test_help_explains_the_word_syntax(capsys: pytest.CaptureFixture[str]) -> No
     assert info.value.code == 0
     out = capsys.readouterr().out
     assert "cycle{" in out and "Exit codes" in out
+
+
+# Formulas exactly as Spot's randltl/ltlfilt print them (doc/org/randltl.org), words as Spot
+# prints them (twa_word operator<<: "a & !b; cycle{...}"); verdicts by the fixpoint evaluator.
+SPOT_PRINTED = [
+    ("G((F(a | GXd) <-> (b | XX(0))) M 1)", "a; cycle{!a & b; d}"),
+    ("(d xor G!(!c W 0)) R c", "c; cycle{c & d}"),
+    ("X(0)", "cycle{1}"),
+    ("F!a", "a; a; cycle{a}"),
+    ("F(XG(F!b M Fb) W (b R a))", "!a & b; cycle{a & !b; b}"),
+    ("G(a | Fb) W (FGb R !b)", "cycle{!a & !b}"),
+    ("!(FGc <-> (c <-> Ga)) -> ((Ga W Fa) M F(c W a))", "a & c; cycle{a; c}"),
+    ("G(((a xor Fc) W (G(a | b) R (b <-> !b))) <-> (b M 1))", "b; cycle{a & b; !a & c}"),
+    ("0 R ((□p5 R p7) W p10)", "p7; cycle{p10}"),
+    ("false V (p10 V (p10 || ([]p5 V p7)))", "cycle{p10 & p5}"),
+    ("(FALSE) R ((p10=1) R ((p10=1) + ((G(p5=1)) R (p7=1))))", "cycle{p10}"),
+    ("GFa & GFb & GFc & (GXb U (Fc U (Fc | (a R b))))", "cycle{a & b; c & b}"),
+]
+
+
+def _expected(formula: str, word: str) -> bool:
+    from test_lasso import _tree, brute_force  # the independent evaluator
+
+    return brute_force(_tree(parse(formula)), *parse_word(word))
+
+
+@pytest.mark.parametrize(("formula", "word"), SPOT_PRINTED)
+def test_spot_printed_formulas(capsys: pytest.CaptureFixture[str], formula: str, word: str) -> None:
+    verdict = _expected(formula, word)
+    assert main(["eval", formula, "--word", word]) == (0 if verdict else 1)
+    assert capsys.readouterr() == ((f"{str(verdict).lower()}\n"), "")
+
+
+def test_random_spot_printed_cases_end_to_end(capsys: pytest.CaptureFixture[str]) -> None:
+    from test_lasso import brute_force, random_tree, random_word, spot_text, spot_word
+
+    rng = random.Random(99)
+    atoms = ("a", "b", "c", "d")
+    for i in range(400):
+        tree = random_tree(rng, atoms, rng.randint(1, 30), sugar=i % 3 == 0)
+        prefix, loop = random_word(rng, atoms, max_prefix=4, max_loop=4)
+        verdict = brute_force(tree, prefix, loop)
+        code = main(["eval", spot_text(tree, rng, full=i % 4 == 0), "--word", spot_word(prefix, loop, atoms, rng)])
+        assert (code, capsys.readouterr()) == (0 if verdict else 1, ("true\n" if verdict else "false\n", ""))
+
+
+def _run(*argv: str) -> subprocess.CompletedProcess[bytes]:
+    return subprocess.run([sys.executable, "-m", "ltlcraft", *argv], capture_output=True, timeout=60, check=False)
+
+
+def test_real_process_stdout_and_exit_codes() -> None:
+    yes = _run("eval", "G((F(a | GXd) <->\t(b | XX(0)))\n M 1)", "--word", "d;  cycle{a & !b;1}")
+    no = _run("eval", "(d xor G!(!c W 0)) R c", "--word", "cycle{!c}")
+    deep = _run("eval", "X " * 2000 + "a", "--word", "cycle{a; !a}")
+    bad = _run("eval", "a S b", "--word", "cycle{a}")
+    assert (yes.returncode, yes.stdout, yes.stderr) == (0, b"true\n", b"")
+    assert (no.returncode, no.stdout, no.stderr) == (1, b"false\n", b"")
+    assert (deep.returncode, deep.stdout, deep.stderr) == (0, b"true\n", b"")
+    assert bad.returncode == 2 and bad.stdout == b"" and b"Traceback" not in bad.stderr
+    assert bad.stderr.startswith(b'ltlcraft eval: the past-time operator "S"')
+
+
+@pytest.mark.parametrize(
+    ("word", "fragment"),
+    [
+        ("cycle{a | b}", "ambiguous letter"),  # Spot would accept: letters must denote one letter here
+        ("cycle{a & !a}", "contradictory letter"),
+        ("cycle{F a}", "must be a Boolean formula"),
+    ],
+)
+def test_letters_must_denote_exactly_one_letter(capsys: pytest.CaptureFixture[str], word: str, fragment: str) -> None:
+    assert main(["eval", "a", "--word", word]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and fragment in err and "^" in err

@@ -7,7 +7,16 @@ import numpy as np
 import pytest
 
 from ltlcraft.sim.faults import (
-    Bias, Burst, Delay, Dropout, FaultError, Injector, Saturation, describe, parse_fault, resolve,
+    Bias,
+    Burst,
+    Delay,
+    Dropout,
+    FaultError,
+    Injector,
+    Saturation,
+    describe,
+    parse_fault,
+    resolve,
 )
 
 AGENTS = ("A", "G")

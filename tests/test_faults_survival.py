@@ -12,7 +12,7 @@ import pytest
 from ltlcraft.mission.model import Mission
 from ltlcraft.mission.product import synthesize
 from ltlcraft.mission.spec import load_mission
-from ltlcraft.sim.agent import WAIT, Agent, Observation, criterion_cap, stall_horizon
+from ltlcraft.sim.agent import Agent, Observation, criterion_cap, stall_horizon
 from ltlcraft.sim.faults import Bias, Burst, Delay, Saturation
 from ltlcraft.sweep.engine import Task, run_task, run_tasks
 from ltlcraft.sweep.params import Range, parse_vary, run_seed
@@ -60,7 +60,8 @@ def test_a_missed_claim_is_obeyed_through_the_moved_rule(paper: Mission, tmp_pat
     yields = [e for e in events if e["event"] == "yield"]
     assert [e["agent"] for e in claims] == ["A"]  # G never claims as well
     assert [(e["agent"], e["cause"]) for e in yields] == [("G", "moved")]
-    assert yields[0]["t"] < claims[0]["t"] + 0.5  # before G's own slot, half a slot later
+    g_slot = next(e for e in events if e["event"] == "sync_detected" and e["agent"] == "G")["claim_at"]
+    assert claims[0]["t"] < g_slot and yields[0]["t"] == pytest.approx(g_slot, abs=0.002)  # at its own slot
     assert rec.outcome == "timeout" and "protocol.one_leader" not in rec.checks_failed
     assert rec.claims_missed == 1 and rec.recoveries == 1
 

@@ -83,6 +83,49 @@ PRECEDENCE = [
     ("(d xor G!(!c W 0)) R c", R(Xor(d, G(Not(G(Not(c))))), c)),
     ("G(a -> (b R !c))", G(Implies(a, R(b, Not(c))))),
     ("a\n  U\n b", U(a, b)),
+    # Audit against Spot's own sources (spot/parsetl/parsetl.yy "Priorities", scantl.ll rules).
+    ("a <-> b -> c", Equiv(a, Implies(b, c))),  # %right OP_IMPLIES OP_EQUIV: one level, right
+    ("a -> b <-> c -> d", Implies(a, Equiv(b, Implies(c, d)))),
+    ("a & b | c & d", Or(And(a, b), And(c, d))),  # %left OP_OR < %left OP_AND
+    ("a U b W c", U(a, W(b, c))),  # %right OP_U OP_S OP_R OP_M OP_W: one level, right
+    ("a M b R c", M(a, R(b, c))),
+    ("!a xor b", Xor(Not(a), b)),
+    ("a * b U c", And(a, U(b, c))),  # Wring's `*` is and in LTL (subformula OP_STAR subformula)
+    ("a=0 U b=1", U(Not(a), b)),  # Wring's postfix negation/assertion (booleanatom OP_POST_NEG)
+    ("a Ub", U(a, b)),  # scantl.ll:475 state not_prop: after an operand no atom starts with U R V W M
+    ("(a)Ub", U(a, b)),
+    ('"x"Rb', R(ap("x"), b)),
+    ("a M1", F(a)),
+    ("c Wb", W(c, b)),
+    ("Ub", ap("Ub")),  # ... but at the start of an operand `Ub` is an atom (scantl.ll:462)
+    ("FalseU a", a),  # [fF][aA][lL][sS][eE] is matched before F (scantl.ll:254): 0 U a
+    ("True | a", TRUE),
+    ("TRUEx", ap("TRUEx")),
+    ("falsex", ap("falsex")),
+    ("xor1", ap("xor1")),  # longest match: longer than the xor keyword
+    ("Sa", ap("Sa")),
+    ("_x & .", And(ap("_x"), ap("."))),
+    ("F0 | G1", Or(ap("F0"), ap("G1"))),  # [FGX][0-9][a-zA-Z0-9_.]* (scantl.ll:463)
+    ("X[3]a", X(X(X(a)))),  # TSLF sugar, tl.tex "Syntactic Sugar"; nested_unop_range in formula.cc
+    ("X[0]a", a),
+    ("X[!]a", X(a)),  # strong next: equal to X on infinite words (tl.tex Semantics)
+    ("X[2!]a", X(X(a))),
+    ("X []a", X(G(a))),  # "X"[ \t\n\r]*"[]" yyless(1): X[]f = X G f
+    ("F[1:3]a", X(Or(a, X(Or(a, X(a)))))),
+    ("F[3:1]a", X(Or(a, X(Or(a, X(a)))))),  # nested_unop_range swaps reversed bounds
+    ("F[2..]a", X(X(F(a)))),
+    ("G[1,$]a", X(G(a))),
+    ("G[0 to 1]a", And(a, X(a))),
+    ("F[1:inf] a U b", U(X(F(a)), b)),  # %precedence OP_F OP_G OP_FREP OP_GREP: above U
+    ("□◇a", G(F(a))),  # UTF-8 operators (scantl.ll BOX DIAMOND ARROWL ...)
+    ("a → b ↔ c", Implies(a, Equiv(b, c))),
+    ("¬a ∧ b ∨ c", Or(And(Not(a), b), c)),
+    ("○a ⊕ Ⓧb", Xor(X(a), X(b))),
+    ("a\u0305 & b", And(Not(a), b)),  # combining overline: OP_POST_NEG
+    ("a /* note /* nested */ */ & b", And(a, b)),  # comments nest (scantl.ll in_COMMENT)
+    ('"a\\\\b" | "x\\y"', Or(ap("a\\b"), ap("xy"))),  # in_STRING: \\. is the next character
+    ('"multi\nline"', ap("multi\nline")),
+    ("\tG\r\n(\ra\n)", G(a)),  # [ \t\n\r]+ is whitespace
 ]
 
 
@@ -118,6 +161,23 @@ ERRORS = [
     ("2a", "must not start with a digit", 1, 1),
     ("a & 10", 'missing operator before "0"', 1, 6),
     ("a &\n  (b U", 'missing right operand for "U"', 2, 6),
+    # Spot rejects these too (scantl.ll / parsetl.yy); ltlcraft names the reason.
+    ("a S b", 'past-time operator "S"', 1, 3),  # OP_S "strict until": not LTL on infinite words
+    ("{a} U b", "SERE", 1, 1),
+    ("a ; b", "SERE", 1, 3),
+    ("first_match(a)", "SERE", 1, 1),
+    ("X[1:2] a", "X[...] expects one number", 1, 1),
+    ("F[3] a", "F[n:m] expects two parameters", 1, 1),  # parsetl.yy: "F[n:m] expects two parameters"
+    ("G[:3] a", "G[n:m] expects two parameters", 1, 1),
+    ("X[255] a", "exceeds maximum supported repetition (254)", 1, 3),  # fnode::unbounded() = 255
+    ("F[2:", "missing closing bracket", 1, 1),
+    ("G[2:$]", 'missing operand for "G[2:$]"', 1, 1),
+    ("Falsey", 'missing operator before "y"', 1, 6),  # false, then the atom y
+    ("a\fb", "unknown character U+000C", 1, 2),  # only [ \t\n\r] are blanks
+    ("/**/ a", "unclosed comment", 1, 1),  # "/""*"+ swallows both stars, as in Spot
+    ("(a)=0", "may only follow an atomic proposition", 1, 4),
+    ('"a\\"b"', "double quote", 1, 1),
+    ("1a", 'missing operator before "a"', 1, 2),
 ]
 
 
@@ -155,13 +215,14 @@ def test_printing_reparses_to_the_same_object(f: object) -> None:
 
 
 @settings(max_examples=200, deadline=None)
-@given(formulas(atoms=("X0", "F1x", "trueish", "a b", "U", "xor", "0", "G")))
+@given(formulas(atoms=("X0", "F1x", "trueish", "a b", "U", "xor", "0", "G", "alse", "S", "Ub")))
 def test_printing_reparses_with_awkward_atom_names(f: object) -> None:
     assert parse(str(f)) is f
 
 
 def test_atom_names_needing_quotes_round_trip() -> None:
-    for name in ["X0", "F1x", "true", "False", "U", "xor", "a b", "1a", "0", "F", "Fa", "GFa", "é"]:
+    for name in ["X0", "F1x", "true", "False", "U", "xor", "a b", "1a", "0", "F", "Fa", "GFa", "é",
+                 "alse", "ALSEx", "S", "V", "first_match", "a\\b", "multi\nline", "Falsey", "Ua"]:
         f = X(U(ap(name), ap("b")))
         assert parse(str(f)) is f
 
@@ -172,6 +233,12 @@ WORDS = [
     ("true; cycle{ a & b }", ((frozenset(),), (frozenset("ab"),))),
     ("!a;cycle{!b}", ((frozenset(),), (frozenset(),))),
     ('"x y"; cycle{a}', ((frozenset({"x y"}),), (frozenset("a"),))),
+    # word.cc parses each letter with parse_infix_boolean: any Boolean formula fixing its atoms
+    ("a;  b; cycle{!(a | b)}", ((frozenset("a"), frozenset("b")), (frozenset(),))),
+    ("cycle{a & (b <-> a)}", ((), (frozenset("ab"),))),
+    ("!a & b;cycle{a & !b; 1}", ((frozenset("b"),), (frozenset("a"), frozenset()))),
+    ('"cycle{" ; cycle{"}"}', ((frozenset({"cycle{"}),), (frozenset({"}"}),))),  # skip_next_formula: quotes
+    ("cycle{a;\n\tb}", ((), (frozenset("a"), frozenset("b")))),
 ]
 
 
@@ -188,6 +255,7 @@ WORD_ERRORS = [
     ("a; cycle{b", 'missing closing "}"', 4),
     ("a cycle{b}", 'missing ";"', 3),
     ("cycle{b} c", "unexpected text", 10),
+    ("a}; cycle{b}", 'expected ";" between letters', 2),
     ("a;;cycle{b}", "empty letter", 3),
     ("cycle{a; b;}", "empty letter", 12),
     ("cycle{a & !a}", "contradictory letter", 7),

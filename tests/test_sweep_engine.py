@@ -77,6 +77,7 @@ def test_replayed_run_equals_its_sweep_record(tmp_path: Path, tasks: list[Task],
     (["--vary", "object.stifness=1:2"], "did you mean 'object.stiffness'"),
     (["--fault", "bias:agent=B"], "unknown agent 'B'"),
     (["--runs", "0"], "--runs must be at least 1"),
+    (["--out", str(SPEC)], "exists and is not a folder"),
 ])
 def test_bad_requests_exit_2(argv: list[str], fragment: str, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["sweep", str(SPEC), *argv]) == 2
@@ -91,3 +92,31 @@ def test_scheduler_without_dask_exits_2(monkeypatch: pytest.MonkeyPatch, capsys:
     assert main(argv) == 2
     assert "pip install 'ltlcraft[dask]'" in capsys.readouterr().err
     assert not (tmp_path / "summary.json").exists()
+
+
+def test_an_interrupted_sweep_keeps_its_finished_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                     inline: list, capsys: pytest.CaptureFixture[str]) -> None:
+    from ltlcraft.commands import sweep as command
+
+    def first_then_interrupt(tasks, *, on_result, **_):  # type: ignore[no-untyped-def]
+        on_result(inline[0])
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(command, "run_tasks", first_then_interrupt)
+    assert main(["sweep", str(SPEC), "--runs", "3", "--duration", "1", "--out", str(tmp_path)]) == 130
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["complete"] is False and summary["runs"] == 1
+    assert "1 finished runs kept" in capsys.readouterr().err
+
+
+def test_a_running_sweep_checkpoints_its_summary(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, inline: list) -> None:
+    from ltlcraft.commands import sweep as command
+    from ltlcraft.sweep.progress import Progress
+
+    monkeypatch.setattr(command, "CHECKPOINT", 0.0)
+    sink = command._Sink(tmp_path / "summary.json", Progress(3, enabled=False), agents=["A", "G"], request={},
+                         replay="r {index}", rerun=None)
+    for n, rec in enumerate(inline[:2], 1):
+        sink(rec)
+        summary = json.loads((tmp_path / "summary.json").read_text())
+        assert summary["complete"] is False and summary["runs"] == n

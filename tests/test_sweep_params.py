@@ -6,7 +6,15 @@ import pytest
 
 from ltlcraft.mission.model import Agent, Mission, ObjectParams, Region, Workspace
 from ltlcraft.sweep.params import (
-    Range, SweepError, apply_overrides, check_unique, draw, get, parse_vary, run_seed, tunable_keys,
+    Range,
+    SweepError,
+    apply_overrides,
+    check_unique,
+    draw,
+    get,
+    parse_vary,
+    run_seed,
+    tunable_keys,
 )
 
 

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from ltlcraft.sweep.measure import protocol_figures
-from ltlcraft.sweep.plot import binned_rate, plot_success
 from ltlcraft.sweep.params import parse_vary
+from ltlcraft.sweep.plot import binned_rate, plot_success
 from ltlcraft.sweep.summary import RunRecord, format_table, summarize, write_json
 
 AGENTS = ["A", "G"]
@@ -120,3 +120,21 @@ def test_protocol_figures_count_misses_and_false_alarms() -> None:
     p = protocol_figures(events, AGENTS, 100.0)
     assert (p.sync_missed, p.sync_false, p.claims_missed, p.claims_false) == (1, 1, 1, 1)
     assert p.max_gap == 100.0
+
+
+def test_progress_line_counts_runs_and_successes() -> None:
+    import io
+
+    from ltlcraft.sweep.progress import Progress
+
+    stream = io.StringIO()
+    bar = Progress(4, stream, enabled=True)
+    bar(GOOD)
+    bar(replace(GOOD, outcome="crushed"))
+    bar.close()
+    text = stream.getvalue()
+    assert text.startswith("\r[") and "2/4  ok 1" in text.rstrip("\n").split("\r")[-1]
+    assert text.endswith("\n")
+    quiet = io.StringIO()
+    Progress(4, quiet)(GOOD)  # not a terminal: nothing drawn
+    assert quiet.getvalue() == ""

@@ -10,7 +10,9 @@ from ltlcraft.mission.schema import mission_schema
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add the `schema` subcommand."""
     p = sub.add_parser("schema", help="print the JSON Schema of mission files",
-                       description="Print the JSON Schema (draft 2020-12) of the mission file format, version 1.")
+                       description="Print the JSON Schema (draft 2020-12) of the mission file format, version 1, "
+                       "with each defaulted field's default value.",
+                       epilog="Exit codes: 0 success.")
     p.set_defaults(func=run)
 
 

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import shlex
+import sys
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -12,12 +13,28 @@ from ltlcraft.commands.run import default_out_dir
 from ltlcraft.mission.model import Mission
 from ltlcraft.mission.spec import DEFAULT_SPEC, load_mission
 from ltlcraft.sim.faults import KINDS, Fault, parse_fault
-from ltlcraft.sweep.engine import Task, default_workers, plans_for, run_mission, run_task, run_tasks
-from ltlcraft.sweep.params import SCALES, Range, SweepError, check_unique, parse_vary, run_seed, tunable_keys
+from ltlcraft.sweep.engine import (
+    Task,
+    default_workers,
+    plans_for,
+    run_mission,
+    run_task,
+    run_tasks,
+)
+from ltlcraft.sweep.params import (
+    SCALES,
+    Range,
+    SweepError,
+    check_unique,
+    parse_vary,
+    run_seed,
+    tunable_keys,
+)
 from ltlcraft.sweep.progress import Progress
 from ltlcraft.sweep.summary import RunRecord, format_table, summarize, write_json
 
 DEADLOCK_AFTER = 60.0
+CHECKPOINT = 60.0  # s between rewrites of summary.json while a sweep runs
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -41,7 +58,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                    "object.stiffness=150:350, protocol.w2=1:4 (repeatable; --list-keys shows all)")
     p.add_argument("--fault", action="append", default=[], metavar="KIND[:P=V,...]",
                    help=f"inject a fault in every run: {', '.join(KINDS)}, e.g. bias:force=0.3 or "
-                   "delay:agent=G,delay=0.1 (repeatable)")
+                   "delay:agent=G,delay=0.02 (repeatable)")
     p.add_argument("--workers", type=int, default=None, metavar="W",
                    help="local worker processes (default: the number of cores)")
     p.add_argument("--scheduler", metavar="ADDRESS",
@@ -117,6 +134,8 @@ def run(args: argparse.Namespace) -> int:
     mission = _base_mission(args)
     seed = mission.simulation.seed if args.seed is None else args.seed
     out = args.out if args.out is not None else default_out_dir(mission.name) / "sweep"
+    if out.exists() and not out.is_dir():
+        raise SweepError(f"--out {out}: exists and is not a folder")
     plans_for(mission, mission)  # fail fast on an unsatisfiable goal (exit 1) before any run starts
     # Check the requests against this mission once (unknown fault agent, bad override) with run 0.
     run_mission(Task(mission, 0, run_seed(seed, 0), ranges, faults))
@@ -124,19 +143,21 @@ def run(args: argparse.Namespace) -> int:
         return _replay(mission, seed, ranges, faults, args, out)
     tasks = [Task(mission, i, run_seed(seed, i), ranges, faults, args.deadlock_after) for i in range(args.runs)]
     workers = args.workers or default_workers()
-    progress = Progress(len(tasks))
-    start = time.monotonic()
+    sink = _Sink(out / "summary.json", Progress(len(tasks)), agents=[a.name for a in mission.agents],
+                 request=_request(args, seed, ranges, faults, workers),
+                 replay=replay_command(args, seed), rerun=rerun_command(args))
     try:
-        records = run_tasks(tasks, workers=workers, scheduler=args.scheduler, on_result=progress)
+        records = run_tasks(tasks, workers=workers, scheduler=args.scheduler, on_result=sink)
+    except KeyboardInterrupt:
+        if sink.records:
+            sink.write(complete=False)
+            print(f"ltlcraft sweep: interrupted; {len(sink.records)} finished runs kept in {sink.path}",
+                  file=sys.stderr)
+        raise
     finally:
-        progress.close()
-    elapsed = time.monotonic() - start
-    agents = [a.name for a in mission.agents]
-    summary = summarize(records, agents=agents, replay=replay_command(args, seed),
-                        rerun=rerun_command(args))
-    summary = {"sweep": _request(args, seed, ranges, faults, workers), **summary,
-               "timing": {"elapsed_s": round(elapsed, 3), "runs_per_minute": round(60 * len(records) / elapsed, 3)}}
-    write_json(out / "summary.json", summary)
+        sink.progress.close()
+    summary = sink.write(complete=True, records=records)
+    elapsed = summary["timing"]["elapsed_s"]
     from ltlcraft.sweep.plot import plot_success  # matplotlib only when a sweep has run
 
     plot = plot_success(records, ranges, out / "success.png")
@@ -144,6 +165,36 @@ def run(args: argparse.Namespace) -> int:
     print(f"\n{len(records)} runs in {elapsed:.1f} s ({60 * len(records) / elapsed:.1f} runs/min); "
           f"wrote {out / 'summary.json'}" + (f" and {plot}" if plot else ""))
     return 1 if args.strict and summary["success"] < len(records) else 0
+
+
+class _Sink:
+    """Receives each finished run: advances the progress bar and rewrites summary.json (marked
+    incomplete) every CHECKPOINT seconds, so a long sweep that is stopped keeps what it finished."""
+
+    def __init__(self, path: Path, progress: Progress, *, agents: list[str], request: dict[str, Any],
+                 replay: str, rerun: str | None) -> None:
+        self.path, self.progress, self.agents = path, progress, agents
+        self.request, self.replay, self.rerun = request, replay, rerun
+        self.records: list[RunRecord] = []
+        self.start = self.saved = time.monotonic()
+
+    def __call__(self, record: RunRecord) -> None:
+        self.progress(record)
+        self.records.append(record)
+        if time.monotonic() - self.saved >= CHECKPOINT:
+            self.write(complete=False)
+
+    def write(self, *, complete: bool, records: list[RunRecord] | None = None) -> dict[str, Any]:
+        """Summarise `records` (default: those received so far) and write the JSON atomically."""
+        records = self.records if records is None else records
+        elapsed = max(time.monotonic() - self.start, 1e-9)
+        summary = {"sweep": self.request, "complete": complete,
+                   **summarize(records, agents=self.agents, replay=self.replay, rerun=self.rerun),
+                   "timing": {"elapsed_s": round(elapsed, 3),
+                              "runs_per_minute": round(60 * len(records) / elapsed, 3)}}
+        write_json(self.path, summary)
+        self.saved = time.monotonic()
+        return summary
 
 
 def _request(args: argparse.Namespace, seed: int, ranges: tuple[Range, ...], faults: tuple[Fault, ...],

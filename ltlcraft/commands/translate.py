@@ -93,7 +93,7 @@ def _read(file: str) -> str:
     if file == "-":
         return sys.stdin.read()
     try:
-        return Path(file).read_text(encoding="utf-8")
+        return Path(file).read_text(encoding="utf-8-sig")  # a BOM some editors add is not text
     except OSError as err:
         raise InputError(f"cannot read {file}: {err.strerror or err}") from err
     except UnicodeDecodeError as err:

@@ -2,15 +2,14 @@
 from __future__ import annotations
 
 import argparse
+import io
 import json
-import os
-import tempfile
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ltlcraft.errors import LtlcraftError
+from ltlcraft.fsutil import check_output, write_atomic
 
 if TYPE_CHECKING:  # the verifier (numpy, the translator) is imported only when the command runs
     from ltlcraft.verify import AgentVerdict, Check, Lasso, VerifyResult
@@ -29,7 +28,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "satisfies the goal), `certified` (a prefix of a lasso satisfying the goal, with at least "
         "--min-cycles copies of its loop seen) or `inconclusive`.",
         epilog="Exit codes: 0 nothing violated (--strict: everything certified), 1 otherwise, "
-        "2 bad input (truncated or corrupt trace, wrong version, spec not matching the trace).",
+        "2 bad input (truncated or corrupt trace, wrong version, spec not matching the trace, "
+        "unwritable --junit).",
     )
     p.add_argument("trace", metavar="TRACE", help="trace file written by `ltlcraft run` (.jsonl or .jsonl.gz)")
     p.add_argument("--spec", metavar="SPEC", help="mission file that must match the trace's own mission")
@@ -39,7 +39,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                    help="judge each word on the shortest lasso that explains it, not on the recorded plan")
     p.add_argument("--strict", action="store_true", help="exit 1 unless every agent is certified")
     p.add_argument("--json", action="store_true", help="print the full result as JSON instead of tables")
-    p.add_argument("--junit", metavar="FILE", help="also write a JUnit XML report (one case per agent per check)")
+    p.add_argument("--junit", metavar="FILE", help="also write a JUnit XML report (one case per agent per "
+                   "check; atomically, missing folders are created)")
     p.set_defaults(func=run)
 
 
@@ -58,6 +59,8 @@ def run(args: argparse.Namespace) -> int:
     from ltlcraft.mission.spec import load_mission
     from ltlcraft.verify import verify_trace
 
+    if args.junit:
+        check_output(args.junit, [args.trace, args.spec])
     mission = load_mission(args.spec) if args.spec else None
     result = verify_trace(args.trace, mission, min_cycles=args.min_cycles, infer=args.infer)
     if args.junit:
@@ -178,16 +181,7 @@ def junit_tree(result: VerifyResult, strict: bool = False) -> ET.ElementTree:
 
 
 def write_junit(result: VerifyResult, path: Path, strict: bool = False) -> None:
-    """Write the JUnit report atomically (a temporary file beside it, then a rename)."""
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".partial", dir=path.parent)
-    except OSError as err:
-        raise LtlcraftError(f"{path}: cannot write the JUnit report ({err.strerror})") from None
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            junit_tree(result, strict).write(fh, encoding="utf-8", xml_declaration=True)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    """Write the JUnit report atomically: complete or absent, never partial."""
+    buf = io.BytesIO()
+    junit_tree(result, strict).write(buf, encoding="utf-8", xml_declaration=True)
+    write_atomic(path, buf.getvalue())

@@ -65,7 +65,8 @@ def _prune(terms: list[Term]) -> tuple[Term, ...]:
                                                         (t[0] | t[1]).bit_count()))
     kept: list[Term] = []
     for t in order:
-        if not any(_dominates(k, t) for k in kept):
+        p, n, x, r = t
+        if not any(k[0] & ~p == 0 and k[1] & ~n == 0 and k[2] <= x and k[3] <= r for k in kept):
             kept.append(t)
     return tuple(kept)
 

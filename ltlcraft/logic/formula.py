@@ -64,6 +64,7 @@ class Formula:
     size: int = field(compare=False)
     text: str = field(compare=False, repr=False)
     boolean: bool = field(compare=False, repr=False)
+    depth: int = field(compare=False, repr=False)
 
     _table: ClassVar[dict[tuple[object, ...], Formula]] = {}
 
@@ -155,7 +156,8 @@ def _make(op: Op, args: tuple[Formula, ...] = (), name: str | None = None) -> Fo
         text = _SYMBOL[op].join(_operand(a) for a in args)
     size = 1 + sum(a.size for a in args)
     temporal = op in (Op.X, Op.F, Op.G) or op in TEMPORAL_BINARY
-    node = Formula(op, args, name, size, text, not temporal and all(a.boolean for a in args))
+    depth = 1 + max((a.depth for a in args), default=0)
+    node = Formula(op, args, name, size, text, not temporal and all(a.boolean for a in args), depth)
     Formula._table[key] = node
     return node
 

@@ -46,7 +46,8 @@ _SERE = (
     "[]->", "[]-->", "[]=>", "|->", "|-->", "|=>", "<>->", "<>-->", "<>=>", "↦", "⤇",
     "{", "}", ";", ":", "##", "[*", "[+]", "[:*", "[:+]", "[=", "[->",
 )
-_LEXEMES = sorted([*_PUNCT, *_SERE], key=len, reverse=True)
+_LEXEMES = frozenset([*_PUNCT, *_SERE])
+_LEXEME_LENGTHS = sorted({len(x) for x in _LEXEMES}, reverse=True)
 _LETTER_OPS = {
     "U": "_UNTIL", "R": "_RELEASE", "V": "_RELEASE", "W": "_WEAK", "M": "_STRONG",
     "F": "_EVENTUALLY", "G": "_ALWAYS", "X": "_NEXT",
@@ -252,7 +253,7 @@ def _tokens(text: str) -> Iterator[Token]:
             yield tok("AP", text[pos:pos + width], pos, pos + width)
             pos, after_operand = pos + width, True
             continue
-        lexeme = next((x for x in _LEXEMES if text.startswith(x, pos)), None)
+        lexeme = next((text[pos:pos + k] for k in _LEXEME_LENGTHS if text[pos:pos + k] in _LEXEMES), None)
         if lexeme is None:
             if c.isdigit():
                 raise _Failure(f'unexpected digit "{c}" (atoms must not start with a digit)', pos)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import functools
 import re
 
-from ltlcraft.logic.formula import And, Formula, G, Op, Or, U
+from ltlcraft.logic.formula import Formula, Op
 
 _SPIN_BINARY = {Op.AND: "&&", Op.OR: "||", Op.IMPLIES: "->", Op.EQUIV: "<->", Op.U: "U", Op.R: "V"}
 _SPIN_UNARY = {Op.NOT: "!", Op.X: "X", Op.F: "<>", Op.G: "[]"}
@@ -27,13 +27,8 @@ def _spin_name(f: Formula) -> str:
     return name
 
 
-@functools.lru_cache(maxsize=4096)
-def to_spin(f: Formula) -> str:
-    """`f` in Spin's LTL syntax (`[] <> U V X ! && || -> <->`), fully parenthesised.
-
-    Rewrites `a W b` to `(a U b) || []a`, `a M b` to `b U (a && b)` and `a xor b` to `!(a <-> b)`.
-    Atoms must be lowercase identifiers (Spin's rule); others raise ValueError.
-    """
+def _spin_node(f: Formula, text: dict[Formula, str]) -> str:
+    """Spin text of one node, given the Spin text of its operands."""
     op = f.op
     if op is Op.TRUE:
         return "true"
@@ -41,18 +36,32 @@ def to_spin(f: Formula) -> str:
         return "false"
     if op is Op.AP:
         return _spin_name(f)
-    if op is Op.W:
-        return to_spin(Or(U(*f.args), G(f.args[0])))
-    if op is Op.M:
-        a, b = f.args
-        return f"({to_spin(b)} U {to_spin(And(a, b))})"
+    a = [text[x] for x in f.args]
+    if op is Op.W:  # a W b = [] a || (a U b)
+        return f"([]{a[0]} || ({a[0]} U {a[1]}))"
+    if op is Op.M:  # a M b = b U (a && b)
+        return f"({a[1]} U ({a[0]} && {a[1]}))"
     if op is Op.XOR:
-        a, b = f.args
-        return f"!({to_spin(a)} <-> {to_spin(b)})"
+        return f"!({a[0]} <-> {a[1]})"
     if op in _SPIN_UNARY:
         # Operands are atoms, parenthesised binaries or unaries: self-delimiting.
-        return _SPIN_UNARY[op] + to_spin(f.args[0])
-    return "(" + f" {_SPIN_BINARY[op]} ".join(to_spin(a) for a in f.args) + ")"
+        return _SPIN_UNARY[op] + a[0]
+    return "(" + f" {_SPIN_BINARY[op]} ".join(a) + ")"
+
+
+@functools.lru_cache(maxsize=4096)
+def to_spin(f: Formula) -> str:
+    """`f` in Spin's LTL syntax (`[] <> U V X ! && || -> <->`), fully parenthesised.
+
+    Rewrites `a W b` to `[]a || (a U b)`, `a M b` to `b U (a && b)` and `a xor b` to `!(a <-> b)`.
+    Atoms must be lowercase identifiers (Spin's rule); others raise ValueError. Iterative over
+    the subformulas, children first, so deep formulas are fine.
+    """
+    text: dict[Formula, str] = {}
+    for sub in f.subformulas():
+        text[sub] = _spin_node(sub, text)
+    return text[f]
+
 
 _LBT = {
     Op.NOT: "!", Op.X: "X", Op.F: "F", Op.G: "G", Op.AND: "&", Op.OR: "|", Op.XOR: "^",
@@ -64,8 +73,9 @@ def to_lbt(f: Formula) -> str:
     """`f` in LBT prefix syntax, atoms renamed `p0 p1 ...` by sorted name: `G i p0 V p1 ! p2`."""
     index = {name: i for i, name in enumerate(sorted(f.atoms()))}
     out: list[str] = []
-
-    def walk(g: Formula) -> None:
+    stack = [f]  # pre-order walk with an explicit stack (deep formulas are fine)
+    while stack:
+        g = stack.pop()
         if g.op is Op.TRUE:
             out.append("t")
         elif g.op is Op.FALSE:
@@ -75,9 +85,6 @@ def to_lbt(f: Formula) -> str:
         else:
             # Unary: one symbol; binary: one; n-ary &/| as nested binary ones: `& & a b c`.
             out.extend([_LBT[g.op]] * max(1, len(g.args) - 1))
-            for a in g.args:
-                walk(a)
-
-    walk(f)
+            stack.extend(reversed(g.args))
     return " ".join(out)
 

@@ -36,8 +36,21 @@ def _nnf(f: Formula, negated: bool) -> Formula:
     return build(*(_nnf(a, negated) for a in args))
 
 
+_SHALLOW = 100  # deeper formulas are processed children-first, so memoised recursion stays shallow
+
+
+def _bottom_up(f: Formula, *steps: Callable[[Formula], object]) -> None:
+    """Run each memoised recursive `step` on every subformula of a deep `f`, children first, so that
+    later calls recurse one level only: formulas nested thousands deep raise no RecursionError."""
+    if f.depth > _SHALLOW:
+        for sub in f.subformulas():
+            for step in steps:
+                step(sub)
+
+
 def nnf(f: Formula) -> Formula:
     """Negation normal form using the dualities U/R, W/M, F/G, X/X; xor, -> and <-> are expanded."""
+    _bottom_up(f, lambda g: _nnf(g, False), lambda g: _nnf(g, True))
     return _nnf(f, False)
 
 
@@ -64,11 +77,13 @@ def _pure(f: Formula, kind: str) -> bool:
 
 def is_eventual(f: Formula) -> bool:
     """Purely eventual (f ≡ F f): truth does not depend on any finite prefix being prepended."""
+    _bottom_up(f, lambda g: _pure(g, "eventual"))
     return _pure(f, "eventual")
 
 
 def is_universal(f: Formula) -> bool:
     """Purely universal (f ≡ G f): truth is preserved by dropping any finite prefix."""
+    _bottom_up(f, lambda g: _pure(g, "universal"))
     return _pure(f, "universal")
 
 
@@ -143,8 +158,8 @@ def _junction(f: Formula) -> Formula:
 
 # F / G -> (purity test, operator whose left operand F/G drops, operator F/G turns into a join).
 _EVENTUALLY_ALWAYS = {
-    Op.F: (is_eventual, Op.U, Op.M, And),
-    Op.G: (is_universal, Op.R, Op.W, Or),
+    Op.F: ("eventual", Op.U, Op.M, And),
+    Op.G: ("universal", Op.R, Op.W, Or),
 }
 
 
@@ -154,11 +169,11 @@ def _local(f: Formula) -> Formula:
     if op in (Op.AND, Op.OR):
         return _junction(f)
     if op is Op.X:
-        return a[0] if is_eventual(a[0]) and is_universal(a[0]) else f  # X G F a = G F a
+        return a[0] if _pure(a[0], "eventual") and _pure(a[0], "universal") else f  # X G F a = G F a
     if op in _EVENTUALLY_ALWAYS:
         pure, drop_left, merge, join = _EVENTUALLY_ALWAYS[op]
         x = a[0]
-        if pure(x):
+        if _pure(x, pure):
             return x  # F G F a = G F a; G F G a = F G a
         if x.op is Op.X:
             return X(rebuild(op, x.args))  # F X a = X F a; G X a = X G a
@@ -171,9 +186,9 @@ def _local(f: Formula) -> Formula:
         g, h = a
         if _nnf(h, True) is g:  # !b U b = F b, !b R b = G b, !b W b = 1, !b M b = 0
             return {Op.U: F(h), Op.R: G(h), Op.W: TRUE, Op.M: FALSE}[op]
-        if op is Op.U and is_eventual(h):
+        if op is Op.U and _pure(h, "eventual"):
             return h  # a U e = e
-        if op is Op.R and is_universal(h):
+        if op is Op.R and _pure(h, "universal"):
             return h  # a R u = u
         if g.op is Op.X and h.op is Op.X:
             return X(rebuild(op, (g.args[0], h.args[0])))  # (X a) U (X b) = X(a U b)
@@ -193,7 +208,18 @@ def _simplify(f: Formula) -> Formula:
     return out if out is node else _simplify(out)
 
 
+def _prepare(f: Formula) -> None:
+    """Memoise, for the simplified form of `f`, everything the rules later ask of it."""
+    g = _simplify(f)
+    for h in (g, _simplify(g)):
+        _pure(h, "eventual")
+        _pure(h, "universal")
+        _nnf(h, True)
+
+
 def simplify(f: Formula) -> Formula:
     """An equivalent formula in NNF, never larger than nnf(f), after the size-reducing rules."""
-    return _simplify(nnf(f))
+    n = nnf(f)
+    _bottom_up(n, _prepare)
+    return _simplify(n)
 

@@ -12,13 +12,16 @@ from collections.abc import Sequence
 from ltlcraft.logic.buchi import Buchi, Edge, normalize
 from ltlcraft.logic.degen import degeneralize
 from ltlcraft.logic.expand import Alphabet, expand
-from ltlcraft.logic.formula import Formula
+from ltlcraft.logic.formula import Formula, Not
 from ltlcraft.logic.rewrite import simplify
 from ltlcraft.logic.sccfilter import scc_filter
 from ltlcraft.logic.simulation import reduce
 from ltlcraft.logic.suspend import suspend
+from ltlcraft.logic.wdba import is_obligation, minimal_wdba
 
 FORMS = ("tgba", "ba")
+MAX_WDBA_INPUT = 64  # larger tableaux are not determinised
+MAX_CHECKED_WDBA_INPUT = 16  # nor, if the goal is no syntactic obligation, these
 
 
 def _one_atom_edges(aut: Buchi) -> Buchi:
@@ -61,11 +64,31 @@ def _size(aut: Buchi) -> tuple[int, int]:
 
 
 @functools.lru_cache(maxsize=4096)
+def _prepared(f: Formula) -> Formula:
+    return simplify(suspend(simplify(f)))
+
+
+@functools.lru_cache(maxsize=4096)
+def _tableau(f: Formula, exclusive: bool, atoms: tuple[str, ...]) -> Buchi:
+    """The reduced TGBA from the tableau, before any determinisation."""
+    return _reduced(expand(_prepared(f), Alphabet(atoms, exclusive)), exclusive)
+
+
+@functools.lru_cache(maxsize=4096)
 def _translate(f: Formula, form: str, exclusive: bool, atoms: tuple[str, ...]) -> Buchi:
     if form == "ba":
-        best = _reduced(degeneralize(_translate(f, "tgba", exclusive, atoms)), exclusive)
+        tgba = _translate(f, "tgba", exclusive, atoms)
+        best = tgba if tgba.state_acc and tgba.n_acc == 1 else degeneralize(tgba)
+        if best.n_states > tgba.n_states:  # else it is the reduced TGBA, state-based already
+            best = _reduced(best, exclusive)
     else:
-        best = _reduced(expand(simplify(suspend(simplify(f))), Alphabet(atoms, exclusive)), exclusive)
+        best = _tableau(f, exclusive, atoms)
+        sure = is_obligation(_prepared(f))
+        if best.n_states <= (MAX_WDBA_INPUT if sure else MAX_CHECKED_WDBA_INPUT):
+            negation = None if sure else functools.partial(_tableau, Not(f), exclusive, atoms)
+            weak = minimal_wdba(best, negation, exclusive)
+            if weak is not None and weak.n_states <= best.n_states:
+                best = weak
     if exclusive:
         # Pruning letters early usually wins; restricting the general automaton never loses
         # states, so keep whichever is smaller: exclusivity never makes an automaton larger.

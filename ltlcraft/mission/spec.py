@@ -32,6 +32,7 @@ _FLOAT = "tag:yaml.org,2002:float"
 _BOOL = "tag:yaml.org,2002:bool"
 _STR = "tag:yaml.org,2002:str"
 _NULL = "tag:yaml.org,2002:null"
+_MERGE = "tag:yaml.org,2002:merge"
 
 _EXPONENT = re.compile(r"[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)[eE][-+]?[0-9]+")
 _TOP_KEYS = ("version", "name", "workspace", "regions", "object", "agents", "protocol", "planner",
@@ -93,7 +94,13 @@ class _Reader:
         if not isinstance(node, yaml.MappingNode):
             self.fail(node, path, f"expected {what}, got {self.describe(node)}")
         out: dict[str, tuple[yaml.Node, yaml.Node]] = {}
+        merged: dict[str, tuple[yaml.Node, yaml.Node]] = {}
         for knode, vnode in node.value:
+            if knode.tag == _MERGE:  # `<<: *base`: the base's entries, unless given here
+                for base in vnode.value if isinstance(vnode, yaml.SequenceNode) else [vnode]:
+                    for key, entry in self.mapping(base, path, keys).items():
+                        merged.setdefault(key, entry)
+                continue
             if not isinstance(knode, yaml.ScalarNode) or knode.tag not in (_STR, _INT):
                 self.fail(knode, path, f"expected a name as key, got {self.describe(knode)}")
             key = str(knode.value)
@@ -105,6 +112,8 @@ class _Reader:
                 hint = f"; did you mean '{close[0]}'?" if close else f"; expected one of {', '.join(keys)}"
                 self.fail(knode, sub, f"unknown key '{key}'{hint}")
             out[key] = (knode, vnode)
+        for key, entry in merged.items():
+            out.setdefault(key, entry)
         for key in required:
             if key not in out:
                 self.fail(node, path, f"missing required key '{key}'")
@@ -132,10 +141,13 @@ class _Reader:
         want = what or ("an integer" if integer else "a number")
         tags = (_INT,) if integer else (_INT, _FLOAT)
         if not integer and isinstance(node, yaml.ScalarNode) and node.style is None and _EXPONENT.fullmatch(node.value):
-            return float(node.value)  # YAML 1.1 reads a plain `1e-3` as a string; people mean a number
-        if not isinstance(node, yaml.ScalarNode) or node.tag not in tags:
+            value = float(node.value)  # YAML 1.1 reads a plain `1e-3` as a string; people mean a number
+        elif not isinstance(node, yaml.ScalarNode) or node.tag not in tags:
             self.fail(node, path, f"expected {want}, got {self.describe(node)}")
-        value = self.scalar_value(node)
+        else:
+            value = self.scalar_value(node)
+        if isinstance(value, int) and abs(value) >= 2**63:
+            self.fail(node, path, f"expected {want}, got {node.value}, which is too large")
         if not math.isfinite(value):
             self.fail(node, path, f"expected a finite number, got {node.value}")
         return int(value) if integer else float(value)
@@ -193,8 +205,14 @@ class _Reader:
             where = f"{self.source}:{mark.line + 1}:{mark.column + 1}" if mark else self.source
             problem = err.problem or err.context or "invalid YAML"
             raise SpecError(f"{where}: YAML syntax error: {problem}") from None
+        except yaml.reader.ReaderError as err:  # a control character: locate it in the text
+            before = self.text[:err.position]
+            where = f"{self.source}:{before.count(chr(10)) + 1}:{err.position - before.rfind(chr(10))}"
+            raise SpecError(f"{where}: YAML syntax error: character U+{err.character:04X} is not allowed") from None
         except yaml.YAMLError as err:
             raise SpecError(f"{self.source}: YAML syntax error: {err}") from None
+        except RecursionError:
+            raise SpecError(f"{self.source}: YAML nested too deeply to be a mission file") from None
         if root is None:
             raise SpecError(f"{self.source}: empty file; a mission needs at least 'regions' and 'agents'")
         top = self.mapping(root, "", _TOP_KEYS, required=("regions", "agents"),
@@ -313,6 +331,9 @@ class _Reader:
             for i, item in enumerate(items):
                 where = f"{sub}[{i}]" if isinstance(vnode, yaml.SequenceNode) else sub
                 service = self.string(item, where, "a service name")
+                if '"' in service:
+                    self.fail(item, where, f"service name {service!r} contains a double quote, "
+                              "so no goal could name it")
                 if owner.get(service, agent) != agent:
                     self.fail(item, where, f"service '{service}' is already offered by agent {owner[service]}; "
                               "the two agents' services must be disjoint")
@@ -339,7 +360,11 @@ class _Reader:
         except FormulaSyntaxError as err:
             lines = self.text.splitlines()
             shown = lines[err.line - 1] if 0 < err.line <= len(lines) else goal
-            raise SpecError(f"{self.source}:{err.line}:{err.column}: {path}: {err.message}\n"
+            hint = ""
+            if node.style in ('"', "'") and node.end_mark.line > node.start_mark.line:
+                hint = (f" (the quoted goal runs from line {node.start_mark.line + 1} to line "
+                        f"{node.end_mark.line + 1}: is its closing quote missing?)")
+            raise SpecError(f"{self.source}:{err.line}:{err.column}: {path}: {err.message}{hint}\n"
                             f">>> {shown}\n    {' ' * (err.column - 1)}^") from None
         offered = sorted({s for _, ss in services for s in ss})
         for atom in sorted(formula.atoms()):

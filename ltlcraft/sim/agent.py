@@ -9,7 +9,7 @@ made a rule of construction (DESIGN.md, information boundary).
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from typing import Any, NamedTuple
 
 from ltlcraft.mission.model import Gains, Protocol
@@ -20,6 +20,13 @@ from ltlcraft.sim.racing import ClaimDetector, claim_time, criterion
 from ltlcraft.sim.sync import ToneDetector, spin_heading
 
 LEAD, ALIGN, SPIN, WAIT, FOLLOW = "lead", "align", "spin", "wait", "follow"
+# Deviations from the paper that make the protocol survive faults (see `Agent`):
+WAIT_DEADBAND = 0.3   # |ξ| below which a waiting robot holds still: a sensor bias cannot walk the pair
+WAIT_MOVED = 0.01     # m: own displacement within WAIT_WINDOW during a wait: the partner is leading
+WAIT_WINDOW = 1.0     # s (a creep below 1 cm/s, e.g. from a biased follower, is no claim)
+STALL_MOVE = 0.03     # m: a follower that has not moved this far ...
+STALL_MARGIN = 10.0   # s: ... for the longest legitimate pause plus this margin re-runs the election
+SPIN_GAIN = 20.0      # 1/s: heading error feedback during the spin (stable for delays up to ~50 ms)
 
 
 class Observation(NamedTuple):
@@ -52,6 +59,29 @@ class Agent:
     Following, a robot drives its effective frame θ + β (β its own mount angle, 0 when the rod
     leaves its front, π when it leaves its back), so the front robot reverses its body frame when
     it becomes the follower after a swap (sim-notes §8.2); leading, it steers its body frame.
+
+    Four rules go beyond the paper so that a missed or false detection, a sensor bias or a late
+    actuator cannot deadlock the pair or tear the object; each uses only the robot's own pose,
+    sensors and the constants agreed before start:
+    - WAIT deadband: while waiting, both robots regulate the same force, so a relative sensor
+      bias b makes their funnel centres disagree and the pair walks away (sim-notes §3: 34 cm in
+      6.8 s for b = 0.3 N). Inside |ξ| < WAIT_DEADBAND (±0.45 N at ρ_f = 3 N) a waiting robot
+      holds still; outside, it applies the PPC command less the command at the band's edge
+      (continuous), so it still gives way to a claimer. Any |b| < WAIT_DEADBAND·ρ_f is absorbed.
+    - Yield when moved: a waiting robot that is due to claim but whose own position moved more
+      than WAIT_MOVED within the last WAIT_WINDOW (a creep below ~1 cm/s does not count) is being
+      pulled by a leader whose claim it did not feel; it yields (event `yield` with cause "moved")
+      instead of claiming, which would make two leaders.
+    - Claim cap and stall re-election: a claim waits for min(C_i, `criterion_cap`), the largest
+      criterion a fair race produces (binding only when the partner misses syncs, so that N_i
+      grows past the fairness bound). That bounds how long a follower can legitimately stand
+      still, so a follower that has not moved STALL_MOVE for `stall_horizon` concludes that nobody
+      leads (it missed the sync and its partner felt a false claim, say) and re-runs the election
+      from its own clock (event `sync_detected` with fallback "stalled").
+      A follower that merely missed the sync needs no rule: it keeps following, and the waiting
+      ex-leader, feeling no claim, claims again at its own slot.
+    - Spin by feedforward plus feedback (SPIN_GAIN) instead of dead-beat feedback, which goes
+      unstable under any actuator delay; on track both give the same turn rates.
     """
 
     def __init__(self, name: str, plan: Plan, centers: Mapping[str, tuple[float, float]], beta: float,
@@ -83,6 +113,12 @@ class Agent:
         self._spin_th0 = 0.0
         self._t_claim = math.inf
         self._race: dict[str, Any] = {}           # C_i, N_i, distance, claim time of the last sync
+        self._u_band = 2.0 * gains.k_f * math.atanh(WAIT_DEADBAND)    # PPC command at the band's edge
+        self._r_band = 2.0 * gains.k_tau * math.atanh(WAIT_DEADBAND)
+        self._anchor = (0.0, 0.0, 0.0)           # pose and time of the stall / wait window start
+        self._moved = False                      # the last whole wait window moved the robot
+        self._c_cap = criterion_cap(centers.values(), protocol)
+        self._stall_after = stall_horizon(self._c_cap, protocol, gains)
 
     # -- plan ---------------------------------------------------------------------------------
     def waypoint(self, i: int | None = None) -> Waypoint:
@@ -112,6 +148,7 @@ class Agent:
             return self._lead(obs, (self._lead_event(),))
         g = self._g
         self.ppc.start(obs.F, obs.T, g.rho_f0, g.rho_tau0)
+        self._anchor = (obs.x, obs.y, obs.t)
         self._enter(FOLLOW)
         return self._follow(obs)
 
@@ -122,6 +159,12 @@ class Agent:
     def _follow(self, obs: Observation) -> Command:
         t_hat = self.tone.push(obs.t, obs.lateral)
         if t_hat is None:
+            ax, ay, at = self._anchor
+            if abs(obs.x - ax) > STALL_MOVE or abs(obs.y - ay) > STALL_MOVE:
+                self._anchor = (obs.x, obs.y, obs.t)
+            elif obs.t - at > self._stall_after:
+                race = self._enter_wait(obs, obs.t)
+                return self._ppc(obs, (("sync_detected", {"estimate": obs.t, "fallback": "stalled", **race}),))
             return self._ppc(obs)
         return self._ppc(obs, (("sync_detected", {"estimate": t_hat, **self._enter_wait(obs, t_hat)}),))
 
@@ -155,12 +198,16 @@ class Agent:
         return self._spin(obs, (("spin_start", {}),))
 
     def _spin(self, obs: Observation, events: tuple[Event, ...] = ()) -> Command:
-        """θ follows θ0 + A sin(2πF_syn τ) exactly at the samples (dead-beat turn rate)."""
+        """θ follows θ0 + A sin(2πF_syn τ): the profile's exact one-step increment plus SPIN_GAIN
+        times the heading error. On track this is the dead-beat turn rate (θ meets the profile at
+        every sample); unlike dead-beat feedback (gain 1/dt) it stays stable when the wheels act late."""
         p, dt = self._proto, self._dt
         tau = obs.t - self._spin_t0
         if tau < p.t_syn - 1e-9:
-            target = spin_heading(self._spin_th0, self._g.spin_amplitude, p.f_syn, tau + dt)
-            return Command(0.0, (target - obs.theta) / dt, events)
+            a, th0 = self._g.spin_amplitude, self._spin_th0
+            now = spin_heading(th0, a, p.f_syn, tau)
+            step = spin_heading(th0, a, p.f_syn, tau + dt) - now
+            return Command(0.0, step / dt + SPIN_GAIN * (now - obs.theta), events)
         sync = self._enter_wait(obs, obs.t)
         self.ppc.warm_start(obs.F, obs.T)
         return self._ppc(obs, events + (("spin_end", sync),))
@@ -171,29 +218,62 @@ class Agent:
         gx, gy = self._centers[self.waypoint().region]
         d = math.hypot(gx - obs.x, gy - obs.y)
         c = criterion(p.w1, p.w2, d, self.n_led)
-        self._t_claim = claim_time(t_sync, c, g.claim_c0, g.claim_slot, self.led_last)
+        self._t_claim = claim_time(t_sync, min(c, self._c_cap), g.claim_c0, g.claim_slot, self.led_last)
         self._claim.reset(t_sync + g.claim_arm)
+        self._anchor = (obs.x, obs.y, obs.t)
+        self._moved = False
         self._enter(WAIT)
         self._race = {"criterion": c, "n_led": self.n_led, "distance": d, "claim_at": self._t_claim}
         return self._race
 
     def _wait(self, obs: Observation) -> Command:
         if self._claim.push(obs.t, obs.F, obs.T, obs.lateral):
-            self.n_led = 0
-            self.led_last = False
-            self._enter(FOLLOW)
-            self.tone.reset()
-            return self._ppc(obs, (("yield", {}),))
+            return self._yield(obs, "felt")
+        ax, ay, at = self._anchor
         if obs.t < self._t_claim - 1e-9:
-            return self._ppc(obs)
+            if obs.t - at >= WAIT_WINDOW:        # remember whether the window just ended moved us
+                self._moved = math.hypot(obs.x - ax, obs.y - ay) > WAIT_MOVED
+                self._anchor = (obs.x, obs.y, obs.t)
+            u, r = self.ppc.command(obs.F, obs.T)
+            ub, rb = self._u_band, self._r_band
+            u = u - ub if u > ub else (u + ub if u < -ub else 0.0)
+            r = r - rb if r > rb else (r + rb if r < -rb else 0.0)
+            return _new(Command, (self._dir * u, r, ()))
+        if self._moved or math.hypot(obs.x - ax, obs.y - ay) > WAIT_MOVED:
+            return self._yield(obs, "moved")       # pulled by a claim it did not feel: no second leader
         claim = ("claim", self._race)
         self.n_led += 1
         self.led_last = True
         self._enter(LEAD)
         return self._lead(obs, (claim, self._lead_event()))
 
+    def _yield(self, obs: Observation, cause: str) -> Command:
+        """Give the lead to the partner (its claim was felt, or the pull of its leading was)."""
+        self.n_led = 0
+        self.led_last = False
+        self._enter(FOLLOW)
+        self.tone.reset()
+        self._anchor = (obs.x, obs.y, obs.t)
+        return self._ppc(obs, (("yield", {"cause": cause}),))
+
     def _lead_event(self) -> Event:
         """Announce a leg towards the next waypoint (and aim the steering at it)."""
         region = self.waypoint().region
         self._goal = self._centers[region]
         return ("lead", {"region": region})
+
+
+def criterion_cap(centers: Iterable[tuple[float, float]], protocol: Protocol) -> float:
+    """The largest criterion a fair race produces (s): W1·D + W2·n*, n* = ⌊W1·D/W2⌋ + 1 the
+    fairness bound (sim-notes §5), D the regions' spread plus the follower's 1 m lag."""
+    pts = list(centers)
+    spread = max((math.dist(a, b) for a in pts for b in pts), default=0.0) + 1.0
+    w1, w2 = protocol.w1, protocol.w2
+    return w1 * spread + (w2 * (math.floor(w1 * spread / w2) + 1) if w2 > 0 else 0.0)
+
+
+def stall_horizon(c_cap: float, protocol: Protocol, gains: Gains) -> float:
+    """The longest a follower may legitimately stand still (s): the leader's spin, its latest
+    possible claim (criterion at most `c_cap`), plus STALL_MARGIN for its align and the detection."""
+    slot = gains.claim_slot
+    return protocol.t_syn + gains.claim_c0 + slot * (math.ceil(c_cap / slot) + 1) + STALL_MARGIN

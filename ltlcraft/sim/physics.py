@@ -7,7 +7,7 @@ touches it.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -16,6 +16,8 @@ import numpy as np
 from ltlcraft.mission.model import Noise, ObjectParams
 
 TWO_PI = 2.0 * math.pi
+_PI = math.pi
+_atan2, _cos, _hypot, _sin, _tanh = math.atan2, math.cos, math.hypot, math.sin, math.tanh
 #: Compression beyond this share of F̄ is outside what the tanh model represents: the run stops
 #: as "crushed" (F = 0.999 F̄ needs δx = 3.8 F̄/k_s, 0.46 m for the default object).
 CRUSH_SHARE = 0.999
@@ -102,9 +104,10 @@ def unicycle_step(x: float, y: float, th: float, u: float, r: float, dt: float) 
 
 class NoiseSource:
     """Seeded Gaussian noise for the sensors of several robots, three channels each (F, T, lateral):
-    robot i's channels come from its own generator, drawn in blocks so a tick costs one lookup."""
+    robot i's channels come from its own generator, drawn in blocks so a tick costs one lookup.
+    Iterating gives the same stream as `draw` (one shared iterator), without a call per tick."""
 
-    __slots__ = ("_rngs", "_sigma", "_bias", "_block", "_i")
+    __slots__ = ("_rngs", "_sigma", "_bias", "_stream")
 
     def __init__(self, rngs: Sequence[np.random.Generator], noise: Noise,
                  biases: Sequence[tuple[float, float, float]] | None = None) -> None:
@@ -112,18 +115,19 @@ class NoiseSource:
         k = len(self._rngs)
         self._sigma = np.tile([noise.force, noise.torque, noise.lateral], k)[:, None]
         self._bias = np.zeros((3 * k, 1)) if biases is None else np.asarray(biases, dtype=float).reshape(3 * k, 1)
-        self._block: list[tuple[float, ...]] = []
-        self._i = NOISE_BLOCK
+        self._stream = self._blocks()
+
+    def _blocks(self) -> Iterator[tuple[float, ...]]:
+        while True:
+            z = np.concatenate([rng.standard_normal((NOISE_BLOCK, 3)) for rng in self._rngs], axis=1).T
+            yield from zip(*(z * self._sigma + self._bias).tolist())   # one tuple of Python floats per tick
+
+    def __iter__(self) -> Iterator[tuple[float, ...]]:
+        return self._stream
 
     def draw(self) -> tuple[float, ...]:
         """The next offsets (bias plus noise): F, T, lateral of robot 0, then of robot 1, ..."""
-        i = self._i
-        if i >= NOISE_BLOCK:
-            z = np.concatenate([rng.standard_normal((NOISE_BLOCK, 3)) for rng in self._rngs], axis=1).T
-            self._block = list(zip(*(z * self._sigma + self._bias).tolist()))   # one tuple per tick
-            i = 0
-        self._i = i + 1
-        return self._block[i]
+        return next(self._stream)
 
 
 class ContactLost(Exception):
@@ -163,9 +167,13 @@ class Plant:
     The joint deflections ψ_i = atan2(p_j − p_i) − θ_i − β_i are tracked unwrapped: a torsion
     spring wound past ±π keeps its sign (the leader's joint is unbounded, sim-notes §8.9), so T
     stays continuous in time.
+
+    `read` and `advance` run once per tick each: they inline `wrap`, `axial_force`,
+    `joint_torque` and `unicycle_step` with the object's constants bound once, operation for
+    operation the same expressions (so the same bits), at a fraction of the calls.
     """
 
-    __slots__ = ("obj", "betas", "dt", "_x0", "_y0", "_t0", "_x1", "_y1", "_t1", "_psi0", "_psi1")
+    __slots__ = ("obj", "betas", "dt", "_x0", "_y0", "_t0", "_x1", "_y1", "_t1", "_psi0", "_psi1", "_const")
 
     def __init__(self, obj: ObjectParams, poses: tuple[tuple[float, float, float], tuple[float, float, float]],
                  dt: float) -> None:
@@ -176,6 +184,8 @@ class Plant:
         a01 = math.atan2(self._y1 - self._y0, self._x1 - self._x0)
         self._psi0 = wrap(a01 - self._t0 - self.betas[0])
         self._psi1 = wrap(a01 + math.pi - self._t1 - self.betas[1])
+        self._const = (*self.betas, obj.length, obj.stiffness, obj.max_force, CRUSH_SHARE * obj.max_force,
+                       obj.torsion, obj.kappa)
 
     @property
     def poses(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
@@ -190,25 +200,43 @@ class Plant:
 
     def read(self) -> State:
         """Poses and true L, F, ψ, T, lateral force; raises ContactLost outside the force model."""
-        obj = self.obj
+        b0, b1, l0, ks, fmax, crush, kth, kappa = self._const
         x0, y0, t0, x1, y1, t1 = self._x0, self._y0, self._t0, self._x1, self._y1, self._t1
         dx, dy = x1 - x0, y1 - y0
-        length = math.hypot(dx, dy)
-        a01 = math.atan2(dy, dx)
+        length = _hypot(dx, dy)
+        a01 = _atan2(dy, dx)
         p0, p1 = self._psi0, self._psi1
-        psi0 = self._psi0 = p0 + wrap(a01 - t0 - self.betas[0] - p0)
-        psi1 = self._psi1 = p1 + wrap(a01 + math.pi - t1 - self.betas[1] - p1)
-        force = axial_force(obj, length)
-        if length >= obj.length:
+        psi0 = self._psi0 = p0 + ((a01 - t0 - b0 - p0 + _PI) % TWO_PI - _PI)
+        psi1 = self._psi1 = p1 + ((a01 + _PI - t1 - b1 - p1 + _PI) % TWO_PI - _PI)
+        force = fmax * _tanh(ks * (l0 - length) / fmax)
+        if length >= l0:
             raise ContactLost("contact_lost", length, force)
-        if force >= CRUSH_SHARE * obj.max_force:
+        if force >= crush:
             raise ContactLost("crushed", length, force)
-        tq0 = joint_torque(obj, psi0)
-        tq1 = joint_torque(obj, psi1)
+        tq0 = kth * psi0 * (1.0 + kappa * psi0 * psi0)
+        tq1 = kth * psi1 * (1.0 + kappa * psi1 * psi1)
         return _new_state(State, (x0, y0, t0, x1, y1, t1, length, force, psi0, psi1, tq0, tq1, (tq0 + tq1) / length))
 
     def advance(self, u0: float, r0: float, u1: float, r1: float) -> None:
-        """One exact step of both unicycles under held inputs."""
+        """One exact step of both unicycles under held inputs (`unicycle_step`, inlined)."""
         dt = self.dt
-        self._x0, self._y0, self._t0 = unicycle_step(self._x0, self._y0, self._t0, u0, r0, dt)
-        self._x1, self._y1, self._t1 = unicycle_step(self._x1, self._y1, self._t1, u1, r1, dt)
+        th = self._t0
+        if abs(r0) < 1e-9:
+            self._x0 += u0 * dt * _cos(th)
+            self._y0 += u0 * dt * _sin(th)
+            self._t0 = th + r0 * dt
+        else:
+            th2 = self._t0 = th + r0 * dt
+            k = u0 / r0
+            self._x0 += k * (_sin(th2) - _sin(th))
+            self._y0 -= k * (_cos(th2) - _cos(th))
+        th = self._t1
+        if abs(r1) < 1e-9:
+            self._x1 += u1 * dt * _cos(th)
+            self._y1 += u1 * dt * _sin(th)
+            self._t1 = th + r1 * dt
+        else:
+            th2 = self._t1 = th + r1 * dt
+            k = u1 / r1
+            self._x1 += k * (_sin(th2) - _sin(th))
+            self._y1 -= k * (_cos(th2) - _cos(th))

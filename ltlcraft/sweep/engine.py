@@ -87,7 +87,7 @@ def run_task(task: Task) -> RunRecord:
                                     faults=faults))
             verdict = verify_trace(path, mission, min_cycles=sim.cycles)
             events = read_trace(path).events
-        except Exception as err:  # noqa: BLE001 - recorded, counted and replayable (see docstring)
+        except Exception as err:
             if task.raise_errors:
                 raise
             return RunRecord(**base, outcome="error", mission_time=0.0, error=f"{type(err).__name__}: {err}")
@@ -126,7 +126,8 @@ def _pool(tasks: Sequence[Task], workers: int) -> Iterator[RunRecord]:
 
 def _dask(tasks: Sequence[Task], scheduler: str) -> Iterator[RunRecord]:
     try:
-        from dask.distributed import Client, as_completed as dask_completed
+        from dask.distributed import Client
+        from dask.distributed import as_completed as dask_completed
     except ImportError:
         raise SweepError("--scheduler needs Dask: pip install 'ltlcraft[dask]'") from None
     try:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from itertools import pairwise
 from typing import Any
 
 # A detection or a reaction more than this long after its cause does not count as one (s).
@@ -106,5 +107,5 @@ def protocol_figures(events: Sequence[Mapping[str, Any]], agents: Sequence[str],
         recoveries=sum(map(_is_recovery, events)),
         provides={a: sum(e["event"] == "provide" and e["agent"] == a for e in events) for a in agents},
         leads={a: sum(e["event"] == "lead" and e["agent"] == a for e in events) for a in agents},
-        max_gap=max(b - a for a, b in zip(marks, marks[1:])),
+        max_gap=max(b - a for a, b in pairwise(marks)),
     )

@@ -1,0 +1,125 @@
+"""Edge labels as truth tables: Python ints with one bit per letter of an automaton's alphabet.
+
+Non-exclusive letters are the 2^k valuations of the k atoms its edges mention (k ≤ MAX_ATOMS);
+exclusive letters are its atoms themselves. Truth tables make union, intersection and
+inclusion of labels single integer operations; `cubes` turns one back into edge labels.
+"""
+from __future__ import annotations
+
+from collections.abc import Sequence
+from functools import lru_cache
+
+from ltlcraft.logic.buchi import Buchi, Edge
+
+MAX_ATOMS = 12  # truth tables over 2^12 letters at most
+
+
+@lru_cache(maxsize=None)
+def _var_tables(k: int) -> tuple[int, ...]:
+    """Truth table of each of k variables over the 2^k letters (bit ℓ set iff ℓ has var j)."""
+    return tuple(sum(1 << letter for letter in range(1 << k) if letter >> j & 1)
+                 for j in range(k))
+
+
+class Letters:
+    """The letter universe of an automaton and conversions between cubes and truth tables."""
+
+    def __init__(self, aut: Buchi, exclusive: bool) -> None:
+        self.exclusive = exclusive
+        if exclusive:
+            self.bits = [1 << i for i in range(len(aut.atoms))]
+            self.names = list(aut.atoms)
+            self.size = len(self.bits)
+        else:
+            used = 0
+            for out in aut.edges:
+                for e in out:
+                    used |= e.pos | e.neg
+            self.bits = [1 << i for i in range(len(aut.atoms)) if used >> i & 1]
+            self.names = [aut.atoms[i] for i in range(len(aut.atoms)) if used >> i & 1]
+            self.size = 1 << len(self.bits)
+            self.vars = _var_tables(len(self.bits)) if len(self.bits) <= MAX_ATOMS else ()
+        self.full = (1 << self.size) - 1
+
+    @property
+    def feasible(self) -> bool:
+        return self.exclusive or len(self.bits) <= MAX_ATOMS
+
+    def table(self, e: Edge) -> int:
+        """The set of letters read by the edge's cube."""
+        if self.exclusive:
+            return sum(1 << i for i, b in enumerate(self.bits) if e.matches(b))
+        tt = self.full
+        for j, b in enumerate(self.bits):
+            if e.pos & b:
+                tt &= self.vars[j]
+            elif e.neg & b:
+                tt &= ~self.vars[j]
+        return tt
+
+    def letter(self, tt: int) -> frozenset[str]:
+        """The atoms true in the first letter of the non-empty set `tt`."""
+        first = (tt & -tt).bit_length() - 1
+        if self.exclusive:
+            return frozenset((self.names[first],))
+        return frozenset(self.names[j] for j in range(len(self.bits)) if first >> j & 1)
+
+    def cubes(self, tt: int) -> list[tuple[int, int]]:
+        """Cubes (pos, neg) whose union is exactly the letters of `tt` (an irredundant cover)."""
+        if self.exclusive:
+            return [(b, 0) for i, b in enumerate(self.bits) if tt >> i & 1]
+        return [self._lift(c) for c in self._isop(tt, tt, len(self.bits))[0]]
+
+    def _lift(self, cube: tuple[int, int]) -> tuple[int, int]:
+        pos, neg = cube
+        return (sum(b for j, b in enumerate(self.bits) if pos >> j & 1),
+                sum(b for j, b in enumerate(self.bits) if neg >> j & 1))
+
+    def _isop(self, lo: int, hi: int, k: int) -> tuple[list[tuple[int, int]], int]:
+        """Minato–Morreale irredundant sum of products of some f with lo ⊆ f ⊆ hi, and f."""
+        if lo == 0:
+            return [], 0
+        if hi == self.full:
+            return [(0, 0)], self.full
+        v = k - 1
+        while v >= 0:
+            var, shift = self.vars[v], 1 << v
+            if any(((t & var) >> shift) != (t & ~var & self.full) for t in (lo, hi)):
+                break
+            v -= 1
+        var, shift = self.vars[v], 1 << v
+
+        def cof(t: int, value: int) -> int:
+            if value:
+                half = t & var
+                return half | half >> shift
+            half = t & ~var & self.full
+            return half | half << shift
+
+        lo0, lo1, hi0, hi1 = cof(lo, 0), cof(lo, 1), cof(hi, 0), cof(hi, 1)
+        c0, r0 = self._isop(lo0 & ~hi1, hi0, v)
+        c1, r1 = self._isop(lo1 & ~hi0, hi1, v)
+        rest = (lo0 & ~r0) | (lo1 & ~r1)
+        cs, rs = self._isop(rest, hi0 & hi1, v)
+        bit = 1 << v
+        cubes = [(p, n | bit) for p, n in c0] + [(p | bit, n) for p, n in c1] + cs
+        return cubes, (r0 & ~var) | (r1 & var) | rs
+
+
+def regions(tables: Sequence[int]) -> list[tuple[int, list[int]]]:
+    """Split the letters read by some edge into regions read by the same subset of edges."""
+    parts: list[tuple[int, list[int]]] = []
+    for i, tt in enumerate(tables):
+        new = []
+        rest = tt
+        for region, members in parts:
+            inside = region & tt
+            if inside:
+                new.append((inside, [*members, i]))
+                rest &= ~inside
+            if region & ~tt:
+                new.append((region & ~tt, members))
+        if rest:
+            new.append((rest, [i]))
+        parts = new
+    return parts

@@ -1,0 +1,191 @@
+"""Minimal weak deterministic Büchi automata for obligation-like goals (Dax, Eisinger, Klaedtke).
+
+The subset construction of a (small) TGBA is made weak by declaring each of its SCCs accepting
+when one cycle in it is accepted by the original automaton, coloured (Löding) and minimised
+(Moore partition refinement). This is only right when the language is an obligation: unless the formula is a
+syntactic obligation, the result is checked against the automaton of its negation.
+"""
+from __future__ import annotations
+
+import functools
+import operator
+from collections.abc import Callable
+
+from ltlcraft.logic.buchi import Buchi, Edge, accepts, intersect, is_empty, normalize, scc_map
+from ltlcraft.logic.formula import Formula, Op
+from ltlcraft.logic.letters import Letters, regions
+
+MAX_SUBSETS = 256
+
+
+def _subsets(aut: Buchi, letters: Letters) -> list[list[tuple[int, int]]] | None:
+    """Transitions (letters, successor) of the complete subset automaton, or None if too big.
+
+    State 0 is the initial subset; the empty subset, if reached, is the rejecting sink.
+    """
+    tables = [[letters.table(e) for e in out] for out in aut.edges]
+    index = {frozenset((aut.initial,)): 0}
+    subsets = [frozenset((aut.initial,))]
+    delta: list[list[tuple[int, int]]] = []
+    for subset in subsets:
+        members = sorted(subset)
+        flat = [(tt, e.dst) for s in members for tt, e in zip(tables[s], aut.edges[s])]
+        out = []
+        parts = regions([tt for tt, _ in flat])
+        missing = letters.full & ~functools.reduce(operator.or_, (r for r, _ in parts), 0)
+        if missing:
+            parts.append((missing, []))  # to the empty subset: the rejecting sink
+        for region, hit in parts:
+            succ = frozenset(flat[i][1] for i in hit)
+            k = index.get(succ)
+            if k is None:
+                if len(subsets) >= MAX_SUBSETS:
+                    return None
+                k = index[succ] = len(subsets)
+                subsets.append(succ)
+            out.append((region, k))
+        delta.append(out)
+    return delta
+
+
+def _word_to(delta: list[list[tuple[int, int]]], start: int, goal: int, inside: set[int],
+             letters: Letters) -> list[frozenset[str]]:
+    """Letters of a shortest non-empty path from start to goal through `inside` (BFS)."""
+    parent: dict[int, tuple[int, int]] = {}
+    queue = [start]
+    for s in queue:
+        for region, d in delta[s]:
+            if d not in inside or d in parent:
+                continue
+            parent[d] = (s, region)
+            if d == goal:
+                path = []
+                node = d
+                while True:
+                    node, tt = parent[node]
+                    path.append(letters.letter(tt))
+                    if node == start:
+                        return path[::-1]
+            queue.append(d)
+    return []
+
+
+def _colors(aut: Buchi, delta: list[list[tuple[int, int]]], letters: Letters) -> list[int]:
+    """Löding's colouring: even on accepting SCCs, odd on rejecting ones, non-increasing along
+    transitions and as small as possible, so that transient states merge freely.
+
+    An SCC is accepting when one of its cycles (with a prefix reaching it) is accepted by `aut`.
+    """
+    comps, comp_of = scc_map([[d for _, d in out] for out in delta])
+    everything = set(range(len(delta)))
+    color = [0] * len(delta)
+    for c, members in enumerate(comps):  # successors' components come first
+        below = [color[d] for q in members for _, d in delta[q] if comp_of[d] != c]
+        top = max(below) if below else None
+        inside = set(members)
+        s = members[0]
+        if len(members) == 1 and not any(d == s for _, d in delta[s]):
+            value = top if top is not None else 1
+        else:
+            prefix = _word_to(delta, 0, s, everything, letters) if s != 0 else []
+            good = accepts(aut, prefix, _word_to(delta, s, s, inside, letters))
+            if top is None:
+                value = 0 if good else 1
+            else:
+                value = top if (top % 2 == 0) == good else top + 1
+        for q in members:
+            color[q] = value
+    return color
+
+
+def _minimize(delta: list[list[tuple[int, int]]], color: list[int]) -> tuple[list[int], int]:
+    """Moore refinement: class of each state, starting from the colour partition."""
+    cls = list(color)
+    count = len(set(cls))
+    while True:
+        sigs = []
+        for s, out in enumerate(delta):
+            by_class: dict[int, int] = {}
+            for region, d in out:
+                by_class[cls[d]] = by_class.get(cls[d], 0) | region
+            sigs.append((cls[s], frozenset(by_class.items())))
+        ids: dict[object, int] = {}
+        cls = [ids.setdefault(sig, len(ids)) for sig in sigs]
+        if len(ids) == count:
+            return cls, count
+        count = len(ids)
+
+
+def _build(aut: Buchi, letters: Letters, delta: list[list[tuple[int, int]]], cls: list[int],
+           count: int, color: list[int], flip: bool) -> Buchi:
+    """The quotient DBA, state-based (accepting: even colour); complemented with `flip`, else
+    without the rejecting sink."""
+    edges: list[list[Edge]] = [[] for _ in range(count)]
+    acc = [False] * count
+    sink = {c for s, c in enumerate(cls) if not delta[s] or all(
+        cls[d] == c for _, d in delta[s]) and color[s] % 2}
+    done = set()
+    for s, out in enumerate(delta):
+        c = cls[s]
+        if c in done:
+            continue
+        done.add(c)
+        acc[c] = (color[s] % 2 == 0) != flip
+        by_class: dict[int, int] = {}
+        for region, d in out:
+            by_class[cls[d]] = by_class.get(cls[d], 0) | region
+        for d, tt in sorted(by_class.items()):
+            if flip or d not in sink:
+                edges[c] += [Edge(d, p, n) for p, n in letters.cubes(tt)]
+    marked = tuple(tuple(Edge(e.dst, e.pos, e.neg, int(acc[s])) for e in out)
+                   for s, out in enumerate(edges))
+    return normalize(Buchi(aut.atoms, marked, 1, True, aut.name, cls[0]))
+
+
+_LITERAL = frozenset({Op.TRUE, Op.FALSE, Op.AP, Op.NOT})
+_CLASS_OPS = {"safety": frozenset({Op.G, Op.R, Op.W}), "guarantee": frozenset({Op.F, Op.U, Op.M})}
+
+
+@functools.lru_cache(maxsize=1 << 14)
+def _syntactic(f: Formula, kind: str) -> bool:
+    if f.op in _LITERAL:
+        return True
+    if f.op in (Op.AND, Op.OR, Op.X) or f.op in _CLASS_OPS[kind]:
+        return all(_syntactic(x, kind) for x in f.args)
+    return False
+
+
+@functools.lru_cache(maxsize=1 << 14)
+def is_obligation(f: Formula) -> bool:
+    """Syntactic obligation (Černá & Pelánek): an and/or/X combination of syntactic safety and
+    syntactic guarantee formulas (input in NNF). Its language is recognised by a weak DBA."""
+    if _syntactic(f, "safety") or _syntactic(f, "guarantee"):
+        return True
+    return f.op in (Op.AND, Op.OR, Op.X) and all(is_obligation(x) for x in f.args)
+
+
+def minimal_wdba(aut: Buchi, negation: Callable[[], Buchi] | None,
+                 exclusive: bool) -> Buchi | None:
+    """The minimal weak DBA equivalent to `aut`, or None when the subset construction is too
+    large or the language is no obligation.
+
+    Words of `aut` the DBA would miss are searched for directly; words it would accept wrongly
+    are searched for with `negation()` (the automaton of the complement language), which may be
+    None when the language is known to be an obligation, where this cannot happen.
+    """
+    letters = Letters(aut, exclusive)
+    if not letters.feasible:
+        return None
+    delta = _subsets(aut, letters)
+    if delta is None:
+        return None
+    color = _colors(aut, delta, letters)
+    cls, count = _minimize(delta, color)
+    result = _build(aut, letters, delta, cls, count, color, flip=False)
+    complement = _build(aut, letters, delta, cls, count, color, flip=True)
+    # Weak, deterministic and complete, so flipping acceptance complements exactly.
+    if not is_empty(intersect(complement, aut)):
+        return None
+    if negation is not None and not is_empty(intersect(result, negation())):
+        return None
+    return result
