@@ -40,6 +40,14 @@ def check_output(path: str | os.PathLike[str], inputs: Iterable[str | os.PathLik
     return target
 
 
+def check_folder(path: str | os.PathLike[str]) -> Path:
+    """Refuse an output folder that exists as something else, before any work is done."""
+    target = Path(path)
+    if target.exists() and not target.is_dir():
+        raise LtlcraftError(f"{target}: exists and is not a folder")
+    return target
+
+
 def _same_file(a: Path, b: Path) -> bool:
     try:
         return a.samefile(b)

@@ -107,15 +107,26 @@ def _run(*argv: str) -> subprocess.CompletedProcess[bytes]:
 
 
 def test_real_process_stdout_and_exit_codes() -> None:
-    yes = _run("eval", "G((F(a | GXd) <->\t(b | XX(0)))\n M 1)", "--word", "d;  cycle{a & !b;1}")
+    # GF(F(a | GXd) <-> b) once the constants go: true when b holds forever and a recurs.
+    formula, word = "G((F(a | GXd) <->\t(b | XX(0)))\n M 1)", "d;  cycle{a & b;b}"
+    assert _expected(formula, word)
+    yes = _run("eval", formula, "--word", word)
     no = _run("eval", "(d xor G!(!c W 0)) R c", "--word", "cycle{!c}")
-    deep = _run("eval", "X " * 2000 + "a", "--word", "cycle{a; !a}")
     bad = _run("eval", "a S b", "--word", "cycle{a}")
     assert (yes.returncode, yes.stdout, yes.stderr) == (0, b"true\n", b"")
     assert (no.returncode, no.stdout, no.stderr) == (1, b"false\n", b"")
-    assert (deep.returncode, deep.stdout, deep.stderr) == (0, b"true\n", b"")
     assert bad.returncode == 2 and bad.stdout == b"" and b"Traceback" not in bad.stderr
     assert bad.stderr.startswith(b'ltlcraft eval: the past-time operator "S"')
+
+
+def test_deeply_nested_formulas(capsys: pytest.CaptureFixture[str]) -> None:
+    deep_x = "X " * 2000 + "a"  # X^2000 a: position 2000 of (a !a)^ω, even, so a holds
+    deep_u = "".join(f"p{i} U (" for i in range(2000)) + "a" + ")" * 2000
+    assert main(["eval", deep_x, "--word", "cycle{a; !a}"]) == 0
+    assert main(["eval", deep_x, "--word", "!a; cycle{a; !a}"]) == 1
+    assert main(["eval", deep_u, "--word", "p0 & p1; cycle{a}"]) == 0
+    assert main(["eval", deep_u, "--word", "p0 & p1; cycle{p2}"]) == 1
+    assert capsys.readouterr() == ("true\nfalse\ntrue\nfalse\n", "")
 
 
 @pytest.mark.parametrize(

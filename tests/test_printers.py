@@ -102,3 +102,10 @@ def test_spin_translates_our_output() -> None:
         done = subprocess.run(["spin", "-f", text], capture_output=True, text=True, timeout=30, check=False)
         assert done.returncode == 0 and "never" in done.stdout and "syntax error" not in done.stdout, (text, done)
         checked += 1
+
+
+def test_deep_formulas_print_without_recursion_error() -> None:
+    chain = parse("".join(f"p{i} U (" for i in range(2000)) + "a" + ")" * 2000)
+    assert parse(to_spin(chain)) is chain  # only U: Spin text reads back to the same formula
+    tokens = to_lbt(parse("X " * 2000 + "a")).split()
+    assert tokens == ["X"] * 2000 + ["p0"]

@@ -143,3 +143,25 @@ def test_eventual_and_universal_classes_are_sound() -> None:
                     word = random_word(rng, ("a", "b"))
                     assert holds(wrap(f), *word) == holds(f, *word), (kind, f, word)
     assert min(checked.values()) > 100
+
+
+def test_deep_formulas_rewrite_without_recursion_error() -> None:
+    # 2,000 levels: X chains, until chains, and alternating operators with negations.
+    deep = [
+        parse("X " * 2000 + "a"),
+        parse("".join(f"p{i % 3} U (" for i in range(2000)) + "a" + ")" * 2000),
+        parse("".join(f"!(p{i % 3} {'UWRM'[i % 4]} " + ("X " if i % 2 else "F ") for i in range(2000)) + "a" + ")" * 2000),
+    ]
+    rng = random.Random(8)
+    for f in deep:
+        assert f.depth > 2000
+        n, s = nnf(f), simplify(f)
+        assert _is_nnf(n) and _is_nnf(s) and s.size <= n.size
+        for _ in range(5):
+            word = random_word(rng, ("a", "p0", "p1", "p2"))
+            assert holds(n, *word) == holds(f, *word) == holds(s, *word)
+    # the right spine decides: p0 U (p1 U (... U F a)) is purely eventual, ... U a is not
+    until_chain = "".join(f"p{i} U (" for i in range(2000))
+    assert is_eventual(parse(until_chain + "F a" + ")" * 2000))
+    assert not is_eventual(parse(until_chain + "a" + ")" * 2000))
+    assert is_universal(parse(until_chain.replace("U", "R") + "G a" + ")" * 2000))

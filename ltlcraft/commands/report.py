@@ -4,13 +4,17 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from ltlcraft.fsutil import check_folder
 
-def register(subparsers: argparse._SubParsersAction) -> None:
+
+def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add the `report` subcommand."""
     p = subparsers.add_parser(
         "report", help="draw a trace's figures and its self-contained HTML report",
         description="Draw snapshots.png (one panel per leadership leg, as the paper's Fig. 1), "
         "trajectory.png, forces.png, sync.png and timeline.png from a trace, and report.html, one "
-        "page with the figures embedded, the spec, the plans, the legs and the verifier's verdicts.")
+        "page with the figures embedded, the spec, the plans, the legs and the verifier's verdicts.",
+        epilog="Exit codes: 0 report written, 2 bad input (unreadable or damaged trace, output not a folder).")
     p.add_argument("trace", type=Path, help="a trace written by `ltlcraft run` (.jsonl or .jsonl.gz)")
     p.add_argument("-o", "--out", type=Path, metavar="DIR",
                    help="output folder (default: reports/<mission name>/)")
@@ -19,9 +23,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Write the report into `--out` (default: where `ltlcraft run` writes) and print the page's path."""
     from ltlcraft.commands.run import default_out_dir  # the folder `ltlcraft run` writes to
     from ltlcraft.report.build import build_report, mission_name
 
-    out = args.out if args.out is not None else default_out_dir(mission_name(args.trace))
+    out = check_folder(args.out if args.out is not None else default_out_dir(mission_name(args.trace)))
     print(build_report(args.trace, out, gif=args.gif))
     return 0

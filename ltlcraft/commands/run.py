@@ -11,8 +11,7 @@ from typing import Any, TextIO
 
 import numpy as np
 
-from ltlcraft.errors import SpecError
-from ltlcraft.fsutil import write_atomic
+from ltlcraft.fsutil import check_folder, write_atomic
 from ltlcraft.mission.plan import plans_to_json
 from ltlcraft.mission.product import synthesize
 from ltlcraft.mission.spec import DEFAULT_SPEC, load_mission
@@ -37,7 +36,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                    help=f"mission file (default: {DEFAULT_SPEC})")
     p.add_argument("-o", "--out", type=Path, metavar="DIR",
                    help="output folder (default: reports/<mission name>/)")
-    p.add_argument("--seed", type=int, help="noise seed (default: simulation.seed)")
+    p.add_argument("--seed", type=_seed, help="noise seed, a non-negative integer (default: simulation.seed)")
     p.add_argument("--cycles", type=_positive_int, metavar="K",
                    help="suffix cycles each agent must complete (default: simulation.cycles)")
     p.add_argument("--duration", type=_positive_float, metavar="T",
@@ -47,15 +46,23 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.set_defaults(func=run)
 
 
-def _positive_int(text: str) -> int:
+def _int_at_least(text: str, low: int, what: str) -> int:
     try:
         value = int(text)
     except ValueError:
-        value = 0
-    if value < 1:
-        msg = f"expected a positive integer, got {text!r}"
+        value = low - 1
+    if value < low:
+        msg = f"expected {what}, got {text!r}"
         raise argparse.ArgumentTypeError(msg)
     return value
+
+
+def _positive_int(text: str) -> int:
+    return _int_at_least(text, 1, "a positive integer")
+
+
+def _seed(text: str) -> int:
+    return _int_at_least(text, 0, "a non-negative integer")
 
 
 def _positive_float(text: str) -> float:
@@ -74,10 +81,7 @@ def run(args: argparse.Namespace) -> int:
     spec = Path(args.spec)
     mission = load_mission(spec)
     plans = synthesize(mission)
-    out = args.out if args.out is not None else default_out_dir(mission.name)
-    if out.exists() and not out.is_dir():
-        msg = f"{out}: exists and is not a folder"
-        raise SpecError(msg)
+    out = check_folder(args.out if args.out is not None else default_out_dir(mission.name))
     write_atomic(out / PLANS, json.dumps(plans_to_json(str(spec), plans), indent=2) + "\n")
     duration = args.duration if args.duration is not None else mission.simulation.duration
     bar = ProgressBar(sys.stderr, duration) if sys.stderr.isatty() else None

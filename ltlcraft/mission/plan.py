@@ -127,16 +127,21 @@ def plan_to_json(plan: Plan) -> dict[str, Any]:
 
 def plan_from_json(d: Mapping[str, Any], agent: str | None = None) -> Plan:
     """Inverse of `plan_to_json`; `agent` names the plan when `d` has no "agent" entry.
-    Malformed input raises SpecError."""
+    Malformed input raises SpecError naming the plan and, in words, what is wrong."""
+    where = f"plan of {agent}" if agent is not None else "plan"
+    if not isinstance(d, Mapping):
+        raise SpecError(f"malformed plan JSON: {where}: expected an object, got {type(d).__name__}")
+
+    def wps(items: Any) -> tuple[Waypoint, ...]:
+        out = []
+        for item in items:
+            service = item["service"]
+            if not isinstance(item["region"], str) or not (service is None or isinstance(service, str)):
+                raise TypeError("region and service must be strings")
+            out.append(Waypoint(item["region"], service))
+        return tuple(out)
+
     try:
-        def wps(items: Any) -> tuple[Waypoint, ...]:
-            out = []
-            for item in items:
-                service = item["service"]
-                if not isinstance(item["region"], str) or not (service is None or isinstance(service, str)):
-                    raise TypeError("region and service must be strings")
-                out.append(Waypoint(item["region"], service))
-            return tuple(out)
         cost = d["cost"]
         auto = d.get("automaton", {})
         plan = Plan(
@@ -146,10 +151,12 @@ def plan_from_json(d: Mapping[str, Any], agent: str | None = None) -> Plan:
             certified=bool(d["certified"]),
             automaton_states=int(auto.get("states", 0)), automaton_edges=int(auto.get("edges", 0)),
         )
-    except (KeyError, TypeError, ValueError, AttributeError) as err:
-        raise SpecError(f"malformed plan JSON: {type(err).__name__}: {err}") from None
+    except KeyError as err:
+        raise SpecError(f"malformed plan JSON: {where}: missing field {err}") from None
+    except (TypeError, ValueError, AttributeError) as err:
+        raise SpecError(f"malformed plan JSON: {where}: {err}") from None
     if not plan.suffix:
-        raise SpecError("malformed plan JSON: the suffix is empty")
+        raise SpecError(f"malformed plan JSON: {where}: the suffix is empty")
     return plan
 
 

@@ -18,6 +18,7 @@ Trace records written here (floats rounded to 6 decimals):
 """
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -69,7 +70,11 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
     """Run the co-simulation until both agents completed `cycles` suffix cycles, `duration` passed
     or the contact failed; samples and events go to `writer` (the caller closes it). `faults`
     (`ltlcraft.sim.faults`) corrupt a robot's readings before its agent sees them and its
-    commands before its wheels execute them; the trace records what the agents saw and asked."""
+    commands before its wheels execute them; the trace records what the agents saw and asked.
+
+    The tick runs ~10⁵ times per simulated minute, so it is written for CPython: methods bound
+    to locals, the plant's state unpacked once, noise taken from an iterator, commands unpacked,
+    and samples formatted by `_SampleFormat` instead of dicts through `json.dumps`."""
     sim = mission.simulation
     dt = sim.dt
     plant = Plant(mission.object, (mission.agents[0].start, mission.agents[1].start), dt)
@@ -81,35 +86,39 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
     every = max(1, round(1.0 / (sim.sample_rate * dt)))
     per_second = max(1, round(1.0 / dt))
     n_steps = math.floor(duration / dt + 1e-9)
-    f_d = mission.controllers.f_d
-    step0, step1 = agents[0].step, agents[1].step
     inj = _injectors(faults, names, dt, duration, sim.noise, seed)
+    fmt = _SampleFormat.build(names, mission.controllers.f_d)
+    step0, step1 = agents[0].step, agents[1].step
+    read, advance, sample = plant.read, plant.advance, writer.sample_line
     spin_end = math.nan
     legs = 0
-    for k in range(n_steps + 1):
+    for k, (n0f, n0t, n0l, n1f, n1t, n1l) in zip(range(n_steps + 1), noise):
         t = k * dt
         try:
-            st = plant.read()
+            st = read()
         except ContactLost as err:
             writer.event(_round(t), "contact_lost", names[leader],
                          **_rounded({"reason": err.reason, "L": err.length, "F": err.force}))
             return Outcome(err.reason, t, legs, _violations(agents))
-        n0f, n0t, n0l, n1f, n1t, n1l = noise.draw()
-        force, fn = st.force, st.lateral
-        s0 = (force + n0f, st.tq0 + n0t, fn + n0l)
-        s1 = (force + n1f, st.tq1 + n1t, fn + n1l)
-        if inj is not None:
+        x0, y0, th0, x1, y1, th1, _, force, _, _, tq0, tq1, fn = st
+        if inj is None:
+            o0 = _obs(Observation, (t, x0, y0, th0, force + n0f, tq0 + n0t, fn + n0l))
+            o1 = _obs(Observation, (t, x1, y1, th1, force + n1f, tq1 + n1t, fn + n1l))
+        else:
             spinning = agents[0].mode == SPIN or agents[1].mode == SPIN
-            s0, s1 = inj[0].sense(t, s0, spinning), inj[1].sense(t, s1, spinning)
-        o0 = _obs(Observation, (t, st.x0, st.y0, st.th0, *s0))
-        o1 = _obs(Observation, (t, st.x1, st.y1, st.th1, *s1))
+            s0 = inj[0].sense(t, (force + n0f, tq0 + n0t, fn + n0l), spinning)
+            s1 = inj[1].sense(t, (force + n1f, tq1 + n1t, fn + n1l), spinning)
+            o0 = _obs(Observation, (t, x0, y0, th0, *s0))
+            o1 = _obs(Observation, (t, x1, y1, th1, *s1))
         c0, c1 = step0(o0), step1(o1)
         if observer is not None:
             observer(names[0], o0, c0)
             observer(names[1], o1, c1)
-        if c0.events or c1.events:
-            for i, c in ((0, c0), (1, c1)):
-                for kind, data in c.events:
+        u0, r0, ev0 = c0
+        u1, r1, ev1 = c1
+        if ev0 or ev1:
+            for i, events in ((0, ev0), (1, ev1)):
+                for kind, data in events:
                     if kind == "spin_end":
                         spin_end = t
                     elif kind == "sync_detected":
@@ -120,16 +129,16 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
                         legs += 1
                     writer.event(_round(t), kind, names[i], **_rounded(data))
             if min(agents[0].cycles_done(), agents[1].cycles_done()) >= cycles:
-                writer.sample(_sample(t, names, agents, (o0, o1), (c0, c1), st, leader, f_d))
+                sample(fmt.line(agents, o0, o1, c0, c1, st, leader))
                 return Outcome("cycles_done", t, legs, _violations(agents))
         if k % every == 0:
-            writer.sample(_sample(t, names, agents, (o0, o1), (c0, c1), st, leader, f_d))
+            sample(fmt.line(agents, o0, o1, c0, c1, st, leader))
             if progress is not None and k % per_second == 0:
                 progress(t, legs)
         if inj is None:
-            plant.advance(c0.u, c0.r, c1.u, c1.r)
+            advance(u0, r0, u1, r1)
         else:
-            plant.advance(*inj[0].act((c0.u, c0.r)), *inj[1].act((c1.u, c1.r)))
+            advance(*inj[0].act((u0, r0)), *inj[1].act((u1, r1)))
     return Outcome("duration", n_steps * dt, legs, _violations(agents))
 
 
@@ -151,21 +160,54 @@ def _violations(agents: tuple[Agent, Agent]) -> int:
 _obs = tuple.__new__
 
 
-def _sample(t: float, names: tuple[str, str], agents: tuple[Agent, Agent], obs: tuple[Observation, Observation],
-            cmds: tuple[Command, Command], st: State, leader: int, f_d: float) -> dict[str, Any]:
-    """One trace sample: sensed per-agent values, true run-level values of the current pair."""
-    fol = 1 - leader
-    per = {}
-    for i in (0, 1):
-        _, x, y, th, force, torque, lateral = obs[i]
-        u, r, _ = cmds[i]
-        per[names[i]] = {"x": round(x, 6), "y": round(y, 6), "theta": round(wrap(th), 6),
-                         "u": round(u, 6), "r": round(r, 6), "mode": agents[i].mode,
-                         "F": round(force, 6), "T": round(torque, 6), "lateral": round(lateral, 6)}
-    fa = agents[fol]
-    psi_f, psi_l = (st.psi1, st.psi0) if fol else (st.psi0, st.psi1)
-    return {"t": round(t, 6), "agents": per, "leader": names[leader], "L": round(st.length, 6),
-            "F": round(st.force, 6), "T_f": round(st.tq1 if fol else st.tq0, 6), "phi_f": round(psi_f, 6),
-            "phi_l": round(-psi_l, 6), "F_d": f_d, "rho_f": round(fa.ppc.rho_f, 6),
-            "rho_tau": round(fa.ppc.rho_tau, 6), "c_ml": round(fa.tone.c, 6) if fa.mode == FOLLOW else 0.0,
-            "violations": _violations(agents)}
+@dataclass(frozen=True, slots=True)
+class _SampleFormat:
+    """One run's sample line as a %-template: byte for byte what `json.dumps(record,
+    separators=(",", ":"))` prints for the sample dict (keys in the same order; a float as
+    `repr(round(x, 6))`, which is what json prints), at a fraction of the cost.
+
+    Agent names, F_d and modes are JSON-encoded once. A non-finite value raises the ValueError
+    json raises: in this template only `nan`/`inf` can end in n or f before "," or "}"."""
+
+    template: str
+    names: tuple[str, str]       # JSON-encoded
+    modes: dict[str, str]        # mode -> JSON-encoded (filled on first use)
+
+    @classmethod
+    def build(cls, names: tuple[str, str], f_d: float) -> _SampleFormat:
+        def esc(v: object) -> str:
+            return json.dumps(v, allow_nan=False).replace("%", "%%")
+        per = ('{"x":%r,"y":%r,"theta":%r,"u":%r,"r":%r,"mode":%s,"F":%r,"T":%r,"lateral":%r}')
+        template = (f'{{"t":%r,"agents":{{{esc(names[0])}:{per},{esc(names[1])}:{per}}},"leader":%s,"L":%r,'
+                    f'"F":%r,"T_f":%r,"phi_f":%r,"phi_l":%r,"F_d":{esc(f_d)},"rho_f":%r,"rho_tau":%r,"c_ml":%r,'
+                    f'"violations":%r}}')
+        return cls(template, (json.dumps(names[0]), json.dumps(names[1])), {})
+
+    def line(self, agents: tuple[Agent, Agent], o0: Observation, o1: Observation, c0: Command, c1: Command,
+             st: State, leader: int) -> str:
+        """One trace sample: sensed per-agent values, true run-level values of the current pair."""
+        a0, a1 = agents
+        modes = self.modes
+        m0 = modes.get(a0.mode) or modes.setdefault(a0.mode, json.dumps(a0.mode))
+        m1 = modes.get(a1.mode) or modes.setdefault(a1.mode, json.dumps(a1.mode))
+        t, x0, y0, th0, f0, tq0, l0 = o0
+        _, x1, y1, th1, f1, tq1, l1 = o1
+        fa = agents[1 - leader]
+        ppc = fa.ppc
+        if leader:
+            tq_f, psi_f, psi_l = st.tq0, st.psi0, st.psi1
+        else:
+            tq_f, psi_f, psi_l = st.tq1, st.psi1, st.psi0
+        line = self.template % (
+            round(t, 6),
+            round(x0, 6), round(y0, 6), round(wrap(th0), 6), round(c0[0], 6), round(c0[1], 6), m0,
+            round(f0, 6), round(tq0, 6), round(l0, 6),
+            round(x1, 6), round(y1, 6), round(wrap(th1), 6), round(c1[0], 6), round(c1[1], 6), m1,
+            round(f1, 6), round(tq1, 6), round(l1, 6),
+            self.names[leader], round(st.length, 6), round(st.force, 6), round(tq_f, 6), round(psi_f, 6),
+            round(-psi_l, 6), round(ppc.rho_f, 6), round(ppc.rho_tau, 6),
+            round(fa.tone.c, 6) if fa.mode == FOLLOW else 0.0, a0.ppc.violations + a1.ppc.violations)
+        if "n," in line or "f," in line or "n}" in line or "f}" in line:
+            msg = "Out of range float values are not JSON compliant"
+            raise ValueError(msg)
+        return line
