@@ -14,8 +14,9 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="evaluate an LTL formula on an ultimately periodic word",
         description="Print `true` if the infinite word prefix·cycle^ω satisfies FORMULA, else `false`. "
         "FORMULA uses Spot's syntax (Spin's is accepted too); WORD uses Spot's word syntax: "
-        "letters separated by ';', the repeated part in cycle{...}, each letter a conjunction of "
-        "literals (atoms it does not mention are false), e.g. 'a & !b; b; cycle{a; c}'.",
+        "letters separated by ';', the repeated part in cycle{...}, each letter a Boolean formula "
+        "that fixes every atom it mentions, usually a conjunction of literals such as 'a & !b' or "
+        "'1' (atoms a letter does not mention are false), e.g. 'a & !b; b; cycle{a; c}'.",
         epilog="Exit codes: 0 the word satisfies the formula, 1 it does not, 2 bad formula or word.",
     )
     p.add_argument("formula", metavar="FORMULA", help="LTL formula, e.g. 'G(a -> F b)'")

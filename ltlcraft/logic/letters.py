@@ -108,18 +108,23 @@ class Letters:
 
 def regions(tables: Sequence[int]) -> list[tuple[int, list[int]]]:
     """Split the letters read by some edge into regions read by the same subset of edges."""
-    parts: list[tuple[int, list[int]]] = []
+    same: dict[int, list[int]] = {}
     for i, tt in enumerate(tables):
+        same.setdefault(tt, []).append(i)
+    parts: list[tuple[int, list[int]]] = []
+    for tt, indices in same.items():
         new = []
         rest = tt
         for region, members in parts:
             inside = region & tt
             if inside:
-                new.append((inside, [*members, i]))
+                new.append((inside, members + indices))
                 rest &= ~inside
-            if region & ~tt:
-                new.append((region & ~tt, members))
+                if inside != region:
+                    new.append((region & ~tt, members))
+            else:
+                new.append((region, members))
         if rest:
-            new.append((rest, [i]))
+            new.append((rest, indices))
         parts = new
     return parts

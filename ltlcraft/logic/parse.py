@@ -1,20 +1,18 @@
 """Parse LTL formulas (Spot and Spin syntax) and lasso words into hash-consed `Formula` objects.
 
-A small hand-written lexer implements Spot's atomic-proposition rules (`GFa` is `G(F(a))`, `X0`
-and `aUb` are atoms, `"..."` quotes anything), which no regular lexer can do, and feeds tokens to
-a cached Lark LALR parser whose grammar (`ltl.lark`) fixes Spot's precedence. Every failure is a
-`FormulaSyntaxError` with a 1-based line/column and a message in words; Lark errors never escape.
+A hand-written lexer reproduces Spot's scanner (`GFa` is `G(F(a))`, `X0` and `aUb` are atoms,
+`(a)Ub` is `a U b`, `"..."` quotes anything), which no regular lexer can do, and an iterative
+operator-precedence parser applies Spot's precedence table (no recursion: any nesting depth; about
+0.3 ms for a size-20 formula). Every failure is a `FormulaSyntaxError` with a 1-based line/column
+and a message in words.
 """
 from __future__ import annotations
 
 import functools
 import re
 from collections.abc import Iterator
-from pathlib import Path
 
-from lark import Lark, Token, Transformer
-from lark.exceptions import UnexpectedInput, UnexpectedToken
-from lark.lexer import Lexer
+from lark import Token
 
 from ltlcraft.errors import FormulaSyntaxError
 from ltlcraft.logic.formula import (
@@ -270,16 +268,6 @@ def _tokens(text: str) -> Iterator[Token]:
             after_operand = False
 
 
-class _LtlLexer(Lexer):
-    """Adapter giving Lark the tokens of `_tokens`."""
-
-    def __init__(self, lexer_conf: object) -> None:
-        pass
-
-    def lex(self, data: str) -> Iterator[Token]:  # type: ignore[override]
-        return _tokens(data)
-
-
 def _range(token: Token) -> tuple[int, int | None]:
     """(min, max) of an `n:m` / `n:$` range token; reversed bounds are swapped, as Spot does."""
     low, high = str(token).split(":")
@@ -299,32 +287,93 @@ def _nested(token: Token, f: Formula, join: type | object, closure: object) -> F
     return out
 
 
-# Grammar rule alias -> smart constructor applied to the rule's operands.
-_CONSTRUCTORS = {
-    "not_": Not, "next_": X, "eventually": F, "always": G, "and_": And, "or_": Or, "xor": Xor,
-    "implies": Implies, "equiv": Equiv, "until": U, "release": R, "weak": W, "strong": M,
-    "true": lambda _token: TRUE, "false": lambda _token: FALSE, "ap": lambda token: ap(str(token)),
-    "negated_ap": lambda token: Not(ap(str(token))),
-    "next_n": lambda token, f: _nested(token, f, Or, F),  # X[n]: low == high, so no join happens
-    "eventually_range": lambda token, f: _nested(token, f, Or, F),
-    "always_range": lambda token, f: _nested(token, f, And, G),
+# Binary operators: (precedence, right-associative, constructor), from parsetl.yy "Priorities":
+# %right OP_IMPLIES OP_EQUIV < %left OP_OR < %left OP_XOR < %left OP_AND < %right OP_U OP_R OP_W OP_M.
+# Prefix operators (! X F G X[n] F[n:m] G[n:m]) bind tighter than all of them.
+_BINARY = {
+    "_IMPLIES": (1, True, Implies), "_EQUIV": (1, True, Equiv), "_OR": (2, False, Or),
+    "_XOR": (3, False, Xor), "_AND": (4, False, And), "_UNTIL": (5, True, U),
+    "_RELEASE": (5, True, R), "_WEAK": (5, True, W), "_STRONG": (5, True, M),
+}
+_PREFIX = {
+    "_NOT": Not, "_NEXT": X, "_EVENTUALLY": F, "_ALWAYS": G,
+    "XREP": lambda token, f: _nested(token, f, Or, F),  # X[n]: low == high, so no join happens
+    "FREP": lambda token, f: _nested(token, f, Or, F),
+    "GREP": lambda token, f: _nested(token, f, And, G),
 }
 
 
-class _Build(Transformer):
-    """Build formulas with the smart constructors while Lark reduces (no parse tree is kept)."""
+class _Syntax(Exception):
+    """Internal: the token at which the operator-precedence parser got stuck."""
 
-    def __default__(self, data: str, children: list, meta: object) -> Formula:
-        return _CONSTRUCTORS[data](*children)
+    def __init__(self, token: Token) -> None:
+        super().__init__(token.type)
+        self.token = token
 
 
-@functools.cache
-def _parser() -> Lark:
-    """The LALR parser, built once (grammar shipped next to this module as package data)."""
-    grammar = (Path(__file__).with_name("ltl.lark")).read_text(encoding="utf-8")
-    return Lark(
-        grammar, parser="lalr", lexer=_LtlLexer, transformer=_Build(), maybe_placeholders=False,
-    )
+def _reduce(ops: list[Token], values: list[Formula]) -> None:
+    """Apply the operator on top of `ops` to the operands on top of `values`."""
+    op = ops.pop()
+    if op.type in _BINARY:
+        right = values.pop()
+        values.append(_BINARY[op.type][2](values.pop(), right))
+    elif op.type in ("XREP", "FREP", "GREP"):
+        values.append(_PREFIX[op.type](op, values.pop()))
+    else:
+        values.append(_PREFIX[op.type](values.pop()))  # type: ignore[call-arg]
+
+
+def _operator_precedence(tokens: Iterator[Token], seen: list[Token], end: Token) -> Formula:
+    """Parse with explicit stacks (no recursion, so any nesting depth is fine); tokens read so far
+    are appended to `seen` for error messages."""
+    ops: list[Token] = []
+    values: list[Formula] = []
+    want_operand = True
+    pending: Token | None = None
+    while True:
+        token = pending if pending is not None else next(tokens, end)
+        pending = None
+        if token is not end:
+            seen.append(token)
+        kind = token.type
+        if want_operand:
+            if kind in _PREFIX or kind == "_LPAR":
+                ops.append(token)
+            elif kind == "AP":
+                after = next(tokens, end)
+                if after.type in ("_POST_NEG", "_POST_POS"):
+                    seen.append(after)
+                    values.append(Not(ap(str(token))) if after.type == "_POST_NEG" else ap(str(token)))
+                else:
+                    values.append(ap(str(token)))
+                    pending = after
+                want_operand = False
+            elif kind in ("TRUE", "FALSE"):
+                values.append(TRUE if kind == "TRUE" else FALSE)
+                want_operand = False
+            else:
+                raise _Syntax(token)
+        elif kind in _BINARY:
+            level, right, _ = _BINARY[kind]
+            while ops and ops[-1].type != "_LPAR" and (
+                ops[-1].type in _PREFIX or _BINARY[ops[-1].type][0] > level
+                or (_BINARY[ops[-1].type][0] == level and not right)
+            ):
+                _reduce(ops, values)
+            ops.append(token)
+            want_operand = True
+        elif kind == "_RPAR" or token is end:
+            while ops and ops[-1].type != "_LPAR":
+                _reduce(ops, values)
+            if token is end:
+                if ops:
+                    raise _Syntax(token)
+                return values.pop()
+            if not ops:
+                raise _Syntax(token)
+            ops.pop()
+        else:
+            raise _Syntax(token)
 
 
 def _describe(text: str, tokens: list[Token], bad: Token) -> tuple[str, int]:
@@ -363,14 +412,13 @@ def _parse_raw(text: str) -> Formula:
     """Parse or raise `_Failure` (offsets relative to `text`)."""
     if not text.strip():
         raise _Failure("empty formula", 0)
+    seen: list[Token] = []
+    end = Token("$END", "", len(text), 1, 1, 1, 1, len(text))
     try:
-        return _parser().parse(text)
-    except UnexpectedToken as err:
-        tokens = list(_tokens(text))
-        message, pos = _describe(text, tokens, err.token)
+        return _operator_precedence(_tokens(text), seen, end)
+    except _Syntax as err:
+        message, pos = _describe(text, seen, err.token)
         raise _Failure(message, pos) from None
-    except UnexpectedInput as err:  # never seen (EOF arrives as a `$END` token); keeps Lark inside
-        raise _Failure(f"syntax error: {err}", 0) from None
 
 
 @functools.lru_cache(maxsize=8192)

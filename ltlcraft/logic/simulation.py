@@ -16,7 +16,8 @@ from collections.abc import Sequence
 from ltlcraft.logic.buchi import Buchi, Edge, normalize
 from ltlcraft.logic.letters import Letters, regions
 
-MAX_EDGES = 6000    # larger automata are left as they are
+MAX_EDGES = 20000   # larger automata are left as they are
+MAX_STATES = 300
 MAX_ORDERED = 300   # above this many classes, only equal signatures are related (no order)
 
 Element = tuple[int, int]               # (marks, target class)
@@ -78,7 +79,7 @@ def _order(sigs: Sequence[Signature], old_of: Sequence[int],
 def reduce(aut: Buchi, exclusive: bool = False) -> Buchi:
     """The quotient of `aut` by direct-simulation equivalence, without dominated edges."""
     letters = Letters(aut, exclusive)
-    if not letters.feasible or not 0 < aut.n_edges <= MAX_EDGES:
+    if not letters.feasible or not 0 < aut.n_edges <= MAX_EDGES or aut.n_states > MAX_STATES:
         return aut
     n = aut.n_states
     parts = [regions([letters.table(e) for e in out]) for out in aut.edges]

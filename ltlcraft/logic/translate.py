@@ -22,6 +22,7 @@ from ltlcraft.logic.wdba import is_obligation, minimal_wdba
 FORMS = ("tgba", "ba")
 MAX_WDBA_INPUT = 64  # larger tableaux are not determinised
 MAX_CHECKED_WDBA_INPUT = 16  # nor, if the goal is no syntactic obligation, these
+MAX_WDBA_EDGES_PER_STATE = 6  # nor tableaux with many more edges
 
 
 def _one_atom_edges(aut: Buchi) -> Buchi:
@@ -84,7 +85,8 @@ def _translate(f: Formula, form: str, exclusive: bool, atoms: tuple[str, ...]) -
     else:
         best = _tableau(f, exclusive, atoms)
         sure = is_obligation(_prepared(f))
-        if best.n_states <= (MAX_WDBA_INPUT if sure else MAX_CHECKED_WDBA_INPUT):
+        limit = MAX_WDBA_INPUT if sure else MAX_CHECKED_WDBA_INPUT
+        if best.n_states <= limit and best.n_edges <= MAX_WDBA_EDGES_PER_STATE * limit:
             negation = None if sure else functools.partial(_tableau, Not(f), exclusive, atoms)
             weak = minimal_wdba(best, negation, exclusive)
             if weak is not None and weak.n_states <= best.n_states:

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -160,28 +161,58 @@ def _violations(agents: tuple[Agent, Agent]) -> int:
 _obs = tuple.__new__
 
 
+#: A sample's layout: JSON-encoded strings (agent names, modes, leader, F_d) and the integer count
+#: go in as %s in a second pass, floats as NUM in the first (see `_SampleFormat`).
+_AGENT = '{"x":NUM,"y":NUM,"theta":NUM,"u":NUM,"r":NUM,"mode":%s,"F":NUM,"T":NUM,"lateral":NUM}'
+_LAYOUT = (f'{{"t":NUM,"agents":{{%s:{_AGENT},%s:{_AGENT}}},"leader":%s,"L":NUM,"F":NUM,"T_f":NUM,'
+           f'"phi_f":NUM,"phi_l":NUM,"F_d":%s,"rho_f":NUM,"rho_tau":NUM,"c_ml":NUM,"violations":%s}}')
+#: In '%.6f' text: the zeros repr(round(x, 6)) does not print (it keeps one after the point) ...
+_TRAILING = re.compile(r"(?:(?<=[1-9])|(?<=\.0))0+(?=[,}])")
+#: ... the values 0 < |x| < 1e-4, which repr prints with an exponent (1e-05) ...
+_SMALL = re.compile(r"(?<=[:-])0\.0000\d+")
+_SMALL_REPR = {f"{v:.6f}".rstrip("0"): repr(v) for v in (i / 1e6 for i in range(1, 100))}
+#: ... and what only repr itself gets right: |x| ≥ 1e9 (over 15 significant digits), inf and nan.
+_EXACT_ONLY = re.compile(r"\d{10}|:-?[in]")
+_FLOATS = {float}
+
+
+def _small_repr(m: re.Match[str]) -> str:
+    return _SMALL_REPR[m[0]]
+
+
+def _json_number(v: float) -> float:
+    """round(v, 6), refusing what `json.dumps(..., allow_nan=False)` refuses, with its message."""
+    r = round(v, 6)
+    if not math.isfinite(r):
+        msg = "Out of range float values are not JSON compliant"
+        raise ValueError(msg)
+    return r
+
+
 @dataclass(frozen=True, slots=True)
 class _SampleFormat:
-    """One run's sample line as a %-template: byte for byte what `json.dumps(record,
-    separators=(",", ":"))` prints for the sample dict (keys in the same order; a float as
-    `repr(round(x, 6))`, which is what json prints), at a fraction of the cost.
+    """One trace sample line, byte for byte what `json.dumps(record, separators=(",", ":"))`
+    prints for the sample dict (same keys, same order; a float as repr(round(x, 6)), as json
+    does), at a third of the cost: round() and repr() cost ~1 µs a float, and a sample has 25.
 
-    Agent names, F_d and modes are JSON-encoded once. A non-finite value raises the ValueError
-    json raises: in this template only `nan`/`inf` can end in n or f before "," or "}"."""
+    Fast path: all floats through one '%.6f' format (the same correctly rounded decimal that
+    round(x, 6) converts back to a float), then the trailing zeros stripped and 0 < |x| < 1e-4
+    given repr's exponent form. For 1e-4 ≤ |x| < 1e9 the stripped text has ≤ 15 significant
+    digits, so it is the shortest that reads back as round(x, 6): repr's text. Anything else
+    (an int, |x| ≥ 1e9, inf, nan) takes the exact path, which also raises json's ValueError
+    for inf and nan. The strings go in afterwards, so the patterns only ever see numbers."""
 
-    template: str
+    fast: str
+    exact: str
     names: tuple[str, str]       # JSON-encoded
+    f_d: str
     modes: dict[str, str]        # mode -> JSON-encoded (filled on first use)
 
     @classmethod
     def build(cls, names: tuple[str, str], f_d: float) -> _SampleFormat:
-        def esc(v: object) -> str:
-            return json.dumps(v, allow_nan=False).replace("%", "%%")
-        per = ('{"x":%r,"y":%r,"theta":%r,"u":%r,"r":%r,"mode":%s,"F":%r,"T":%r,"lateral":%r}')
-        template = (f'{{"t":%r,"agents":{{{esc(names[0])}:{per},{esc(names[1])}:{per}}},"leader":%s,"L":%r,'
-                    f'"F":%r,"T_f":%r,"phi_f":%r,"phi_l":%r,"F_d":{esc(f_d)},"rho_f":%r,"rho_tau":%r,"c_ml":%r,'
-                    f'"violations":%r}}')
-        return cls(template, (json.dumps(names[0]), json.dumps(names[1])), {})
+        layout = _LAYOUT.replace("%s", "%%s")
+        return cls(layout.replace("NUM", "%.6f"), layout.replace("NUM", "%r"),
+                   (json.dumps(names[0]), json.dumps(names[1])), json.dumps(f_d, allow_nan=False), {})
 
     def line(self, agents: tuple[Agent, Agent], o0: Observation, o1: Observation, c0: Command, c1: Command,
              st: State, leader: int) -> str:
@@ -198,16 +229,13 @@ class _SampleFormat:
             tq_f, psi_f, psi_l = st.tq0, st.psi0, st.psi1
         else:
             tq_f, psi_f, psi_l = st.tq1, st.psi1, st.psi0
-        line = self.template % (
-            round(t, 6),
-            round(x0, 6), round(y0, 6), round(wrap(th0), 6), round(c0[0], 6), round(c0[1], 6), m0,
-            round(f0, 6), round(tq0, 6), round(l0, 6),
-            round(x1, 6), round(y1, 6), round(wrap(th1), 6), round(c1[0], 6), round(c1[1], 6), m1,
-            round(f1, 6), round(tq1, 6), round(l1, 6),
-            self.names[leader], round(st.length, 6), round(st.force, 6), round(tq_f, 6), round(psi_f, 6),
-            round(-psi_l, 6), round(ppc.rho_f, 6), round(ppc.rho_tau, 6),
-            round(fa.tone.c, 6) if fa.mode == FOLLOW else 0.0, a0.ppc.violations + a1.ppc.violations)
-        if "n," in line or "f," in line or "n}" in line or "f}" in line:
-            msg = "Out of range float values are not JSON compliant"
-            raise ValueError(msg)
-        return line
+        values = (t, x0, y0, wrap(th0), c0[0], c0[1], f0, tq0, l0, x1, y1, wrap(th1), c1[0], c1[1], f1, tq1, l1,
+                  st.length, st.force, tq_f, psi_f, -psi_l, ppc.rho_f, ppc.rho_tau,
+                  fa.tone.c if fa.mode == FOLLOW else 0.0)
+        text = self.fast % values
+        if {*map(type, values)} == _FLOATS and not _EXACT_ONLY.search(text):
+            text = _SMALL.sub(_small_repr, _TRAILING.sub("", text))
+        else:
+            text = self.exact % tuple(map(_json_number, values))
+        n0, n1 = self.names
+        return text % (n0, m0, n1, m1, self.names[leader], self.f_d, a0.ppc.violations + a1.ppc.violations)
