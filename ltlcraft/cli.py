@@ -14,12 +14,32 @@ from ltlcraft import __version__
 from ltlcraft.errors import LtlcraftError
 
 # Each name is a module `ltlcraft.commands.<name>` exposing `register(subparsers)`, which adds its
-# parser and sets `func(args) -> int` as the default.
-COMMANDS: tuple[str, ...] = ("eval", "translate", "report", "compile", "schema", "run", "verify", "sweep")
+# parser and sets `func(args) -> int` as the default. Only the chosen command's module is imported
+# (the others would pull in numpy/scipy for nothing: `ltlcraft eval` must start fast); the line here
+# is what `ltlcraft --help` lists.
+COMMANDS: dict[str, str] = {
+    "compile": "plan each agent's cost-optimal lasso for a mission file",
+    "run": "compile the plans and co-simulate the mission",
+    "verify": "verify a recorded trace: validity, contact, protocol, LTL verdict per agent",
+    "report": "draw a trace's figures and its self-contained HTML report",
+    "sweep": "Monte Carlo runs over noise, parameters and faults, each verified",
+    "translate": "translate LTL formulas to Büchi automata",
+    "eval": "evaluate an LTL formula on an ultimately periodic word",
+    "schema": "print the JSON Schema of mission files",
+}
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The full parser; kept separate so tests and docs can inspect it."""
+def _chosen(argv: Sequence[str]) -> str | None:
+    """The subcommand named in `argv` (the first argument that is not an option), if any."""
+    for arg in argv:
+        if not arg.startswith("-"):
+            return arg if arg in COMMANDS else None
+    return None
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The parser with `command` fully registered (all of them when None); kept separate so tests
+    and docs can inspect it."""
     parser = argparse.ArgumentParser(
         prog="ltlcraft",
         description="LTL missions for two robots carrying one object: "
@@ -30,14 +50,18 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"ltlcraft {__version__}")
     parser.add_argument("--debug", action="store_true", help="show a traceback on errors (before COMMAND)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name in COMMANDS:
-        importlib.import_module(f"ltlcraft.commands.{name.replace('-', '_')}").register(sub)
+    for name, summary in COMMANDS.items():
+        if command is None or name == command:
+            importlib.import_module(f"ltlcraft.commands.{name}").register(sub)
+        else:
+            sub.add_parser(name, help=summary)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Parse `argv`, run the subcommand, and map user errors to exit code 2 (1 for negative results)."""
-    parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(_chosen(argv) or "")
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help(sys.stderr)

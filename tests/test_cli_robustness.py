@@ -92,8 +92,8 @@ SPEC_CASES: list[tuple[str, str | bytes, int, str]] = [
     ("unicode in goal", spec_with("GF charge\"", "GF charge & ☃\""), 2, "m.yaml:18:58: agents.A.goal: unknown character"),
     ("unparsable goal", spec_with("GF charge\"", "GF (charge\""), 2, "m.yaml:18:49: agents.A.goal: missing closing"),
     ("unbalanced quote", spec_with('goal: "(!deliver', 'goal: "(!deliver U fetch\n  B:\n'), 2,
-     ("m.yaml:18:31: agents.A.goal: SERE/PSL operator \":\" is not supported (LTL only) (the quoted goal runs "
-      "from line 18 to line 20: is its closing quote missing?)")),
+     "agents.A.goal: missing operator before \"B\" (the quoted goal runs from line 18 to line 20: "
+     "is its closing quote missing?)"),
     ("block goal", spec_with(GOAL_A, "goal: |\n      GF deliver\n      & GF ((charge"), 2, "m.yaml:20:"),
     ("unsatisfiable goal", spec_with("GF charge\"", "GF charge & G !charge\""), 1, "agent A: no plan satisfies"),
 ]

@@ -20,8 +20,8 @@ from ltlcraft.logic.suspend import suspend
 from ltlcraft.logic.wdba import is_obligation, minimal_wdba
 
 FORMS = ("tgba", "ba")
-MAX_WDBA_INPUT = 64  # larger tableaux are not determinised
-MAX_CHECKED_WDBA_INPUT = 16  # nor, if the goal is no syntactic obligation, these
+MAX_WDBA_INPUT = 200  # larger tableaux are not determinised
+MAX_CHECKED_WDBA_INPUT = 200  # nor, if the goal is no syntactic obligation, these
 MAX_WDBA_EDGES_PER_STATE = 6  # nor tableaux with many more edges
 
 

@@ -1,0 +1,42 @@
+"""The CLI front: lazy command loading, help listing, exit codes of the front itself."""
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from ltlcraft.cli import COMMANDS, build_parser, main
+
+
+def _subparsers(parser):  # type: ignore[no-untyped-def]
+    return next(a for a in parser._actions if a.dest == "command")
+
+
+def test_listing_matches_each_modules_own_help() -> None:
+    """The summaries `ltlcraft --help` shows without importing a module are the modules' own."""
+    full = _subparsers(build_parser())
+    shown = {a.dest: a.help for a in full._choices_actions}
+    assert shown == COMMANDS
+
+
+def test_choosing_a_command_imports_only_that_module() -> None:
+    code = ("import sys; from ltlcraft.cli import main; rc = main(['eval', 'a', '--word', 'cycle{a}']); "
+            "heavy = [m for m in ('scipy', 'matplotlib', 'ltlcraft.mission.product', 'ltlcraft.sim.world') "
+            "if m in sys.modules]; print(rc, heavy)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip().splitlines()[-1] == "0 []"
+
+
+def test_no_command_prints_help_and_exits_2(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main([]) == 2
+    err = capsys.readouterr().err
+    for name in COMMANDS:
+        assert name in err
+
+
+def test_unknown_command_is_a_usage_error(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(["frobnicate"])
+    assert exc.value.code == 2
+    assert "invalid choice" in capsys.readouterr().err
