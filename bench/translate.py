@@ -110,7 +110,7 @@ def main() -> None:
               f"{statistics.median(done_tg) if done_tg else 0:>7g}{sum(done_tg):>7}"
               f"{_ratio(ba, ref['ltl2ba']):>7}{_ratio(ba, ref['ltl3ba']):>7}"
               f"{_ratio(ba, ref['spot']):>7}{_ratio(tg, ref['spot-tgba']):>7}"
-              f"{sum(le_l2)}/{len(le_l2):<4}{sum(le_sp):>4}/{len(le_sp):<4}"
+              f"{f'{sum(le_l2)}/{len(le_l2)}':>8}{f'{sum(le_sp)}/{len(le_sp)}':>8}"
               f"{statistics.median(times) if times else 0:>8.2f}{p99:>8.1f}"
               f"{times[-1] if times else 0:>8.1f}")
     print(f"rows written to {out.relative_to(ROOT)}")

@@ -12,7 +12,7 @@ import pytest
 from ltlcraft.mission.model import Mission
 from ltlcraft.mission.product import synthesize
 from ltlcraft.mission.spec import load_mission
-from ltlcraft.sim.agent import Agent, Observation, criterion_cap, stall_horizon
+from ltlcraft.sim.agent import WAIT, Agent, Observation, criterion_cap, stall_horizon
 from ltlcraft.sim.faults import Bias, Burst, Delay, Saturation
 from ltlcraft.sweep.engine import Task, run_task, run_tasks
 from ltlcraft.sweep.params import Range, parse_vary, run_seed
@@ -100,3 +100,31 @@ def test_both_goals_progress_in_a_sweep_under_faults(paper: Mission) -> None:
         assert rec.provides["A"] >= 3 and rec.provides["G"] >= 2
         assert {f["kind"] for f in rec.faults} == {"bias", "burst", "saturation", "delay"}
         assert not math.isnan(rec.mission_time)
+
+
+def test_a_held_sample_is_no_claim_but_a_fresh_deviation_is(paper: Mission) -> None:
+    plans = synthesize(paper)
+    centers = {r.name: r.center for r in paper.regions}
+    g, p, dt = paper.controllers, paper.protocol, paper.simulation.dt
+    pose = paper.agent("G").start
+
+    def waiting_agent() -> tuple[Agent, float]:
+        agent = Agent("G", plans["G"], centers, 0.0, False, p, g, dt)
+        t = 0.0
+        while agent.mode != WAIT:  # the stall rule brings a still follower into WAIT
+            agent.step(Observation(t, *pose, 6.5, 0.0, 0.0))
+            t += dt
+        return agent, t
+
+    def kinds(agent: Agent, t: float, lateral: list[float]) -> list[str]:
+        noise = np.random.default_rng(0).normal(0.0, 0.01, 2000 + len(lateral) + 1000)  # fresh samples
+        values = np.concatenate((noise[:2000], lateral, noise[-1000:]))
+        out = []
+        for k, v in enumerate(values):
+            out += [kind for kind, _ in agent.step(Observation(t + k * dt, *pose, 6.5, 0.0, float(v))).events]
+        return out
+
+    held, t = waiting_agent()  # a dropout holding one sample 0.3 N off for 100 ms: no claim
+    assert kinds(held, t, [0.3] * 100) == []
+    fresh, t = waiting_agent()  # the same offset in samples that stay fresh: a claim is felt
+    assert kinds(fresh, t, list(0.3 + np.random.default_rng(1).normal(0.0, 0.01, 100))) == ["yield"]

@@ -228,13 +228,21 @@ def accepts(aut: Buchi, prefix: Sequence[Iterable[str]], loop: Sequence[Iterable
     return any(m >= 0 and m & full == full for m in seen)
 
 
-def nonempty_states(aut: Buchi) -> frozenset[int]:
-    """States whose language is non-empty: those that can reach an accepting SCC."""
-    comps, comp_of, good = accepting_components(aut)
+def live_components(
+    aut: Buchi, comps: list[list[int]], comp_of: list[int], good: list[bool]
+) -> list[bool]:
+    """For each SCC (as from `accepting_components`): can it reach an accepting one?"""
     live = [False] * len(comps)
     # Reverse topological order: successors' components are decided before their predecessors'.
     for c, members in enumerate(comps):
         live[c] = good[c] or any(live[comp_of[e.dst]] for s in members for e in aut.edges[s])
+    return live
+
+
+def nonempty_states(aut: Buchi) -> frozenset[int]:
+    """States whose language is non-empty: those that can reach an accepting SCC."""
+    comps, comp_of, good = accepting_components(aut)
+    live = live_components(aut, comps, comp_of, good)
     return frozenset(s for s in range(aut.n_states) if live[comp_of[s]])
 
 

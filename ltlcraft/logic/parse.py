@@ -10,9 +10,12 @@ from __future__ import annotations
 
 import functools
 import re
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
+from types import SimpleNamespace
 
-from lark import Token
+from lark import Lark, Token
+from lark.exceptions import UnexpectedInput, UnexpectedToken
+from lark.lexer import Lexer
 
 from ltlcraft.errors import FormulaSyntaxError
 from ltlcraft.logic.formula import (
@@ -287,101 +290,51 @@ def _nested(token: Token, f: Formula, join: type | object, closure: object) -> F
     return out
 
 
-# Binary operators: (precedence, right-associative, constructor), from parsetl.yy "Priorities":
-# %right OP_IMPLIES OP_EQUIV < %left OP_OR < %left OP_XOR < %left OP_AND < %right OP_U OP_R OP_W OP_M.
-# Prefix operators (! X F G X[n] F[n:m] G[n:m]) bind tighter than all of them.
-_BINARY = {
-    "_IMPLIES": (1, True, Implies), "_EQUIV": (1, True, Equiv), "_OR": (2, False, Or),
-    "_XOR": (3, False, Xor), "_AND": (4, False, And), "_UNTIL": (5, True, U),
-    "_RELEASE": (5, True, R), "_WEAK": (5, True, W), "_STRONG": (5, True, M),
+# Inline callbacks of the grammar's rule aliases: each builds its formula from the rule's children
+# (`_` terminals already dropped) when the LALR parser reduces, so no tree is built and nothing
+# recurses: nesting depth is bounded by memory only.
+_OPERATORS = {
+    "implies": Implies, "equiv": Equiv, "or_": Or, "xor": Xor, "and_": And,
+    "until": U, "release": R, "weak": W, "strong": M, "not_": Not, "next_": X, "eventually": F, "always": G,
 }
-_PREFIX = {
-    "_NOT": Not, "_NEXT": X, "_EVENTUALLY": F, "_ALWAYS": G,
-    "XREP": lambda token, f: _nested(token, f, Or, F),  # X[n]: low == high, so no join happens
-    "FREP": lambda token, f: _nested(token, f, Or, F),
-    "GREP": lambda token, f: _nested(token, f, And, G),
+_CALLBACKS: dict[str, Callable[[list], Formula]] = {
+    **{name: (lambda kids, op=op: op(*kids)) for name, op in _OPERATORS.items()},
+    "next_range": lambda kids: _nested(*kids, Or, F),  # X[n]: low == high, so no join happens
+    "eventually_range": lambda kids: _nested(*kids, Or, F),
+    "always_range": lambda kids: _nested(*kids, And, G),
+    "atom": lambda kids: ap(str(kids[0])),
+    "negated_atom": lambda kids: Not(ap(str(kids[0]))),
+    "true": lambda kids: TRUE,
+    "false": lambda kids: FALSE,
 }
 
 
-class _Syntax(Exception):
-    """Internal: the token at which the operator-precedence parser got stuck."""
+class _SpotLexer(Lexer):
+    """Lark's custom lexer: hands the LALR parser the tokens of `_tokens` (Spot's scanner)."""
 
-    def __init__(self, token: Token) -> None:
-        super().__init__(token.type)
-        self.token = token
+    def __init__(self, lexer_conf: object) -> None:
+        """Lark passes its lexer configuration; Spot's scanner needs none."""
 
-
-def _reduce(ops: list[Token], values: list[Formula]) -> None:
-    """Apply the operator on top of `ops` to the operands on top of `values`."""
-    op = ops.pop()
-    if op.type in _BINARY:
-        right = values.pop()
-        values.append(_BINARY[op.type][2](values.pop(), right))
-    elif op.type in ("XREP", "FREP", "GREP"):
-        values.append(_PREFIX[op.type](op, values.pop()))
-    else:
-        values.append(_PREFIX[op.type](values.pop()))  # type: ignore[call-arg]
+    def lex(self, data: str) -> Iterator[Token]:  # type: ignore[override]
+        """The tokens of `data`, read lazily: a lexical error surfaces when the parser gets there."""
+        return _tokens(data)
 
 
-def _operator_precedence(tokens: Iterator[Token], seen: list[Token], end: Token) -> Formula:
-    """Parse with explicit stacks (no recursion, so any nesting depth is fine); tokens read so far
-    are appended to `seen` for error messages."""
-    ops: list[Token] = []
-    values: list[Formula] = []
-    want_operand = True
-    pending: Token | None = None
-    while True:
-        token = pending if pending is not None else next(tokens, end)
-        pending = None
-        if token is not end:
-            seen.append(token)
-        kind = token.type
-        if want_operand:
-            if kind in _PREFIX or kind == "_LPAR":
-                ops.append(token)
-            elif kind == "AP":
-                after = next(tokens, end)
-                if after.type in ("_POST_NEG", "_POST_POS"):
-                    seen.append(after)
-                    values.append(Not(ap(str(token))) if after.type == "_POST_NEG" else ap(str(token)))
-                else:
-                    values.append(ap(str(token)))
-                    pending = after
-                want_operand = False
-            elif kind in ("TRUE", "FALSE"):
-                values.append(TRUE if kind == "TRUE" else FALSE)
-                want_operand = False
-            else:
-                raise _Syntax(token)
-        elif kind in _BINARY:
-            level, right, _ = _BINARY[kind]
-            while ops and ops[-1].type != "_LPAR" and (
-                ops[-1].type in _PREFIX or _BINARY[ops[-1].type][0] > level
-                or (_BINARY[ops[-1].type][0] == level and not right)
-            ):
-                _reduce(ops, values)
-            ops.append(token)
-            want_operand = True
-        elif kind == "_RPAR" or token is end:
-            while ops and ops[-1].type != "_LPAR":
-                _reduce(ops, values)
-            if token is end:
-                if ops:
-                    raise _Syntax(token)
-                return values.pop()
-            if not ops:
-                raise _Syntax(token)
-            ops.pop()
-        else:
-            raise _Syntax(token)
+@functools.cache
+def _parser() -> Lark:
+    """The LALR(1) parser of `ltl.lark` (package data next to this module), built once per process."""
+    return Lark.open_from_package(
+        __package__, "ltl.lark", parser="lalr", lexer=_SpotLexer,
+        transformer=SimpleNamespace(**_CALLBACKS),
+    )
 
 
-def _describe(text: str, tokens: list[Token], bad: Token) -> tuple[str, int]:
-    """Turn the LALR failure at token `bad` into (message, character offset) in Spot's words."""
+def _describe(text: str, before: list[Token], bad: Token) -> tuple[str, int]:
+    """Turn the LALR failure at token `bad` (read after the tokens `before`) into (message,
+    character offset) in Spot's words."""
     end = len(text.rstrip())
-    if not tokens:
+    if bad.type == "$END" and not before:
         return "empty formula", 0
-    before = [t for t in tokens if t.end_pos <= (bad.start_pos if bad.type != "$END" else end)]
     prev = before[-1] if before else None
     prev_kind = prev.type if prev else None
     prev_text = f'"{text[prev.start_pos:prev.end_pos]}"' if prev is not None else ""
@@ -408,16 +361,26 @@ def _describe(text: str, tokens: list[Token], bad: Token) -> tuple[str, int]:
     return f'missing left operand for "{bad}"', bad.start_pos
 
 
+def _tokens_before(text: str, bad: Token) -> list[Token]:
+    """The tokens the parser read before `bad` (all of them at `$END`). The scanner is
+    deterministic and lazy, so stopping at `bad` never meets a lexical error beyond it."""
+    before: list[Token] = []
+    for token in _tokens(text):
+        if bad.type != "$END" and token.start_pos >= bad.start_pos:
+            break
+        before.append(token)
+    return before
+
+
 def _parse_raw(text: str) -> Formula:
-    """Parse or raise `_Failure` (offsets relative to `text`)."""
+    """Parse or raise `_Failure` (offsets relative to `text`); no Lark exception gets out."""
     if not text.strip():
         raise _Failure("empty formula", 0)
-    seen: list[Token] = []
-    end = Token("$END", "", len(text), 1, 1, 1, 1, len(text))
     try:
-        return _operator_precedence(_tokens(text), seen, end)
-    except _Syntax as err:
-        message, pos = _describe(text, seen, err.token)
+        return _parser().parse(text)
+    except UnexpectedInput as err:  # UnexpectedToken; the end of input arrives as a `$END` token
+        bad = err.token if isinstance(err, UnexpectedToken) else Token("$END", "")
+        message, pos = _describe(text, _tokens_before(text, bad), bad)
         raise _Failure(message, pos) from None
 
 

@@ -6,7 +6,7 @@ acceptance set implied by another one on every accepting cycle is removed.
 """
 from __future__ import annotations
 
-from ltlcraft.logic.buchi import Buchi, Edge, accepting_components, normalize
+from ltlcraft.logic.buchi import Buchi, Edge, accepting_components, live_components, normalize
 
 
 def empty_automaton(atoms: tuple[str, ...], n_acc: int, state_acc: bool, name: str) -> Buchi:
@@ -37,9 +37,7 @@ def _compress(marks: int, keep: list[int]) -> int:
 def scc_filter(aut: Buchi) -> Buchi:
     """An equivalent automaton without useless states, marks or acceptance sets (normalized)."""
     comps, comp_of, good = accepting_components(aut)
-    live = [False] * len(comps)
-    for c, members in enumerate(comps):
-        live[c] = good[c] or any(live[comp_of[e.dst]] for s in members for e in aut.edges[s])
+    live = live_components(aut, comps, comp_of, good)
     if not live[comp_of[aut.initial]]:
         return empty_automaton(aut.atoms, aut.n_acc, aut.state_acc, aut.name)
     internal = [e.marks for s, out in enumerate(aut.edges) if good[comp_of[s]]

@@ -55,6 +55,7 @@ def _order(sigs: Sequence[Signature], old_of: Sequence[int],
     for y, old in enumerate(old_of):
         members.setdefault(old, []).append(y)
     support = [functools.reduce(operator.or_, (letters for _, letters in sig), 0) for sig in sigs]
+    memo: dict[tuple[frozenset[Element], frozenset[Element]], bool] = {}
     result = []
     for x in range(n):
         above = [x]
@@ -65,8 +66,13 @@ def _order(sigs: Sequence[Signature], old_of: Sequence[int],
             for chain, letters in sigs[x]:
                 covered = 0
                 for chain2, letters2 in sigs[y]:
-                    if letters2 & letters and _below(chain, chain2, up):
-                        covered |= letters2
+                    if letters2 & letters:
+                        key = (chain, chain2)
+                        below = memo.get(key)
+                        if below is None:
+                            below = memo[key] = _below(chain, chain2, up)
+                        if below:
+                            covered |= letters2
                 if letters & ~covered:
                     ok = False
                     break

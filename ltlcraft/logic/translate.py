@@ -1,8 +1,10 @@
 """LTL → Büchi automata: simplify, expand to a TGBA, prune, reduce by simulation, degeneralise.
 
-The pipeline is `rewrite.simplify` (NNF) with `suspend`'s G F / F G rules → `expand` (Couvreur-style tableau, dominated
-transitions pruned) → `scc_filter` → `simulation.reduce` (direct-simulation quotient) → for
-`form="ba"`, `degeneralize` and the same reductions again. Every step keeps the language.
+The pipeline is `rewrite.simplify` (NNF) with `suspend`'s G F / F G rules → `expand`
+(Couvreur-style tableau, dominated transitions pruned) → `scc_filter` and `simulation.reduce`
+(direct-simulation quotient) until stable → the minimal weak DBA instead when it exists and is
+no larger (`wdba`) → for `form="ba"`, `degeneralize` and the same reductions again. Every step
+keeps the language; results are memoised per (formula, form, exclusive, atoms).
 """
 from __future__ import annotations
 
@@ -20,9 +22,8 @@ from ltlcraft.logic.suspend import suspend
 from ltlcraft.logic.wdba import is_obligation, minimal_wdba
 
 FORMS = ("tgba", "ba")
-MAX_WDBA_INPUT = 200  # larger tableaux are not determinised
-MAX_CHECKED_WDBA_INPUT = 200  # nor, if the goal is no syntactic obligation, these
-MAX_WDBA_EDGES_PER_STATE = 6  # nor tableaux with many more edges
+MAX_WDBA_INPUT = 200  # larger tableaux are not determinised,
+MAX_WDBA_EDGES_PER_STATE = 6  # nor tableaux with more edges per state
 
 
 def _one_atom_edges(aut: Buchi) -> Buchi:
@@ -84,9 +85,9 @@ def _translate(f: Formula, form: str, exclusive: bool, atoms: tuple[str, ...]) -
             best = _reduced(best, exclusive)
     else:
         best = _tableau(f, exclusive, atoms)
-        sure = is_obligation(_prepared(f))
-        limit = MAX_WDBA_INPUT if sure else MAX_CHECKED_WDBA_INPUT
-        if best.n_states <= limit and best.n_edges <= MAX_WDBA_EDGES_PER_STATE * limit:
+        if (best.n_states <= MAX_WDBA_INPUT
+                and best.n_edges <= MAX_WDBA_EDGES_PER_STATE * best.n_states):
+            sure = is_obligation(_prepared(f))
             negation = None if sure else functools.partial(_tableau, Not(f), exclusive, atoms)
             weak = minimal_wdba(best, negation, exclusive)
             if weak is not None and weak.n_states <= best.n_states:

@@ -60,7 +60,7 @@ class Agent:
     leaves its front, π when it leaves its back), so the front robot reverses its body frame when
     it becomes the follower after a swap (sim-notes §8.2); leading, it steers its body frame.
 
-    Four rules go beyond the paper so that a missed or false detection, a sensor bias or a late
+    Five rules go beyond the paper so that a missed or false detection, a sensor bias or a late
     actuator cannot deadlock the pair or tear the object; each uses only the robot's own pose,
     sensors and the constants agreed before start:
     - WAIT deadband: while waiting, both robots regulate the same force, so a relative sensor
@@ -80,6 +80,9 @@ class Agent:
       from its own clock (event `sync_detected` with fallback "stalled").
       A follower that merely missed the sync needs no rule: it keeps following, and the waiting
       ex-leader, feeling no claim, claims again at its own slot.
+    - Fresh samples only: the claim detector skips a reading identical to the previous one (a
+      noisy sensor never repeats itself: this is a dropout holding its last value, whose release
+      would otherwise look like a claim); a steady noise-free reading carries no claim either.
     - Spin by feedforward plus feedback (SPIN_GAIN) instead of dead-beat feedback, which goes
       unstable under any actuator delay; on track both give the same turn rates.
     """
@@ -117,6 +120,7 @@ class Agent:
         self._r_band = 2.0 * gains.k_tau * math.atanh(WAIT_DEADBAND)
         self._anchor = (0.0, 0.0, 0.0)           # pose and time of the stall / wait window start
         self._moved = False                      # the last whole wait window moved the robot
+        self._last = (math.nan, math.nan, math.nan)   # the previous reading fed to the claim detector
         self._c_cap = criterion_cap(centers.values(), protocol)
         self._stall_after = stall_horizon(self._c_cap, protocol, gains)
 
@@ -227,8 +231,10 @@ class Agent:
         return self._race
 
     def _wait(self, obs: Observation) -> Command:
-        if self._claim.push(obs.t, obs.F, obs.T, obs.lateral):
+        reading = (obs.F, obs.T, obs.lateral)
+        if reading != self._last and self._claim.push(obs.t, *reading):
             return self._yield(obs, "felt")
+        self._last = reading
         ax, ay, at = self._anchor
         if obs.t < self._t_claim - 1e-9:
             if obs.t - at >= WAIT_WINDOW:        # remember whether the window just ended moved us

@@ -12,6 +12,7 @@ import math
 from ltlcraft.mission.model import Gains
 
 XI_CLIP = 1.0 - 1e-6
+_atanh = math.atanh  # bound once: called every step
 #: Warm start at a role switch: ρ0 = max(ρ∞, |error|/WARM_SHARE), so the error starts at 80 % of the funnel.
 WARM_SHARE = 0.8
 
@@ -24,7 +25,7 @@ class PPC:
     """
 
     __slots__ = ("f_d", "k_f", "k_tau", "uf_max", "rf_max", "rho_f_inf", "rho_tau_inf", "_rho_f_span",
-                 "_rho_tau_span", "_decay", "_a", "f", "tq", "rho_f", "rho_tau", "violations", "xi_max")
+                 "_rho_tau_span", "_decay", "_a", "f", "tq", "rho_f", "rho_tau", "violations", "xi_max", "_law")
 
     def __init__(self, g: Gains, dt: float) -> None:
         self.f_d, self.k_f, self.k_tau = g.f_d, g.k_f, g.k_tau
@@ -38,6 +39,9 @@ class PPC:
         self.rho_f, self.rho_tau = g.rho_f_inf, g.rho_tau_inf
         self.violations = 0
         self.xi_max = 0.0
+        # `command`'s constants in one tuple (one attribute read a step instead of nine)
+        self._law = (self._a, self.f_d, -2.0 * self.k_f, 2.0 * self.k_tau, self.uf_max, self.rf_max, self._decay,
+                     self.rho_f_inf, self.rho_tau_inf)
 
     def start(self, force: float, torque: float, rho_f0: float, rho_tau0: float) -> None:
         """(Re)start both funnels at (ρ_f0, ρ_τ0) from the current readings; a restart never shrinks ρ."""
@@ -53,28 +57,27 @@ class PPC:
                    max(self.rho_tau_inf, abs(torque) / WARM_SHARE))
 
     def command(self, force: float, torque: float) -> tuple[float, float]:
-        """(u^e, r) for this sample; advances the filter and the funnels by one step."""
-        a = self._a
+        """(u^e, r) for this sample; advances the filter and the funnels by one step.
+        Called every step: constants unpacked from one tuple, each |ξ| taken once."""
+        a, f_d, gain_u, gain_r, um, rm, d, rho_f_inf, rho_tau_inf = self._law
         f = self.f = self.f + a * (force - self.f)
         tq = self.tq = self.tq + a * (torque - self.tq)
-        rho_f, rho_tau = self.rho_f, self.rho_tau
-        xf = 2.0 * (f - self.f_d) / rho_f - 1.0
-        xt = tq / rho_tau
-        m = abs(xf) if abs(xf) > abs(xt) else abs(xt)
+        xf = 2.0 * (f - f_d) / self.rho_f - 1.0
+        xt = tq / self.rho_tau
+        axf, axt = abs(xf), abs(xt)
+        m = axf if axf > axt else axt
         if m > self.xi_max:
             self.xi_max = m
         if m >= 1.0:
             self.violations += 1
             xf = max(-XI_CLIP, min(XI_CLIP, xf))
             xt = max(-XI_CLIP, min(XI_CLIP, xt))
-        u = -2.0 * self.k_f * math.atanh(xf)
-        r = 2.0 * self.k_tau * math.atanh(xt)
-        um, rm = self.uf_max, self.rf_max
+        u = gain_u * _atanh(xf)       # −2 k_f artanh ξ_f (the product associates the same way)
+        r = gain_r * _atanh(xt)
         u = um if u > um else (-um if u < -um else u)
         r = rm if r > rm else (-rm if r < -rm else r)
-        d = self._decay
-        self._rho_f_span *= d
-        self._rho_tau_span *= d
-        self.rho_f = self.rho_f_inf + self._rho_f_span
-        self.rho_tau = self.rho_tau_inf + self._rho_tau_span
+        span_f = self._rho_f_span = self._rho_f_span * d
+        span_tau = self._rho_tau_span = self._rho_tau_span * d
+        self.rho_f = rho_f_inf + span_f
+        self.rho_tau = rho_tau_inf + span_tau
         return u, r

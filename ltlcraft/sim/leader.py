@@ -13,6 +13,8 @@ from dataclasses import dataclass
 from ltlcraft.mission.model import Gains
 
 TWO_PI = 2.0 * math.pi
+_PI = math.pi
+_atan2, _cos, _hypot, _sin = math.atan2, math.cos, math.hypot, math.sin   # bound once: called every step
 
 
 @dataclass(frozen=True, slots=True)
@@ -35,18 +37,20 @@ class Steering:
         """(u, r) towards the goal (gx, gy) from pose (x, y, th), or None once arrived: inside the
         arrival ball with near-zero heading (the ball test alone lets 30° through)."""
         dx, dy = gx - x, gy - y
-        e = math.hypot(dx, dy)
-        if e <= self.radius and abs((th + math.pi) % TWO_PI - math.pi) <= self.heading:
+        e = _hypot(dx, dy)
+        if e <= self.radius and abs((th + _PI) % TWO_PI - _PI) <= self.heading:
             return None
-        vt = math.atan2(dy, dx)
-        a = (vt - th + math.pi) % TWO_PI - math.pi
-        ca = math.cos(a)
-        sinc = math.sin(a) / a if abs(a) > 1e-9 else 1.0
-        u = self.gamma * e * ca
-        r = self.k * a + self.gamma * ca * sinc * (a + self.h * vt)
+        vt = _atan2(dy, dx)
+        a = (vt - th + _PI) % TWO_PI - _PI
+        ca = _cos(a)
+        sinc = _sin(a) / a if abs(a) > 1e-9 else 1.0
+        gamma = self.gamma
+        u = gamma * e * ca
+        r = self.k * a + gamma * ca * sinc * (a + self.h * vt)
         s = 1.0
-        if abs(u) > self.u_max:
-            s = self.u_max / abs(u)
-        if abs(r) * s > self.r_max:
-            s = self.r_max / abs(r)
+        au, ar = abs(u), abs(r)
+        if au > self.u_max:
+            s = self.u_max / au
+        if ar * s > self.r_max:
+            s = self.r_max / ar
         return s * u, s * r

@@ -17,7 +17,7 @@ from ltlcraft.mission.model import Noise, ObjectParams
 
 TWO_PI = 2.0 * math.pi
 _PI = math.pi
-_atan2, _cos, _hypot, _sin, _tanh = math.atan2, math.cos, math.hypot, math.sin, math.tanh
+_atan2, _cos, _hypot, _sin, _tanh = math.atan2, math.cos, math.hypot, math.sin, math.tanh  # bound once: hot path
 #: Compression beyond this share of F̄ is outside what the tanh model represents: the run stops
 #: as "crushed" (F = 0.999 F̄ needs δx = 3.8 F̄/k_s, 0.46 m for the default object).
 CRUSH_SHARE = 0.999

@@ -51,8 +51,8 @@ class ClaimDetector:
         acc[0] += force
         acc[1] += torque
         acc[2] += lateral
-        self._m += 1
-        if self._m < self.block:
+        m = self._m = self._m + 1
+        if m < self.block:
             return False
         b = [v / self.block for v in acc]
         self._acc = [0.0, 0.0, 0.0]

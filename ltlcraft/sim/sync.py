@@ -67,8 +67,8 @@ class ToneDetector:
         """Add one sample taken at time t; return the spin-end estimate when a peak is confirmed.
         A block stands for the interval its samples cover, so it is stamped t + dt."""
         self._acc += value
-        self._m += 1
-        if self._m < self.block:
+        m = self._m = self._m + 1
+        if m < self.block:
             return None
         f = self._acc / self.block
         self._acc = 0.0

@@ -31,7 +31,7 @@ from ltlcraft.mission.model import Mission, Noise
 from ltlcraft.mission.plan import Plan
 from ltlcraft.sim.agent import FOLLOW, SPIN, Agent, Command, Observation
 from ltlcraft.sim.faults import Fault, Injector
-from ltlcraft.sim.physics import ContactLost, NoiseSource, Plant, State, wrap
+from ltlcraft.sim.physics import TWO_PI, ContactLost, NoiseSource, Plant, State
 from ltlcraft.trace import TraceWriter
 
 Progress = Callable[[float, int], None]
@@ -159,6 +159,7 @@ def _violations(agents: tuple[Agent, Agent]) -> int:
 
 
 _obs = tuple.__new__
+_PI = math.pi
 
 
 #: A sample's layout: JSON-encoded strings (agent names, modes, leader, F_d) and the integer count
@@ -166,27 +167,31 @@ _obs = tuple.__new__
 _AGENT = '{"x":NUM,"y":NUM,"theta":NUM,"u":NUM,"r":NUM,"mode":%s,"F":NUM,"T":NUM,"lateral":NUM}'
 _LAYOUT = (f'{{"t":NUM,"agents":{{%s:{_AGENT},%s:{_AGENT}}},"leader":%s,"L":NUM,"F":NUM,"T_f":NUM,'
            f'"phi_f":NUM,"phi_l":NUM,"F_d":%s,"rho_f":NUM,"rho_tau":NUM,"c_ml":NUM,"violations":%s}}')
-#: In '%.6f' text: the zeros repr(round(x, 6)) does not print (it keeps one after the point) ...
-_TRAILING = re.compile(r"(?:(?<=[1-9])|(?<=\.0))0+(?=[,}])")
-#: ... the values 0 < |x| < 1e-4, which repr prints with an exponent (1e-05) ...
-_SMALL = re.compile(r"(?<=[:-])0\.0000\d+")
-_SMALL_REPR = {f"{v:.6f}".rstrip("0"): repr(v) for v in (i / 1e6 for i in range(1, 100))}
-#: ... and what only repr itself gets right: |x| ≥ 1e9 (over 15 significant digits), inf and nan.
-_EXACT_ONLY = re.compile(r"\d{10}|:-?[in]")
+#: '%.6f|' text to repr's: drop trailing zeros (runs of 5 to 2, then a single one unless it is the
+#: zero of "x.0"), then the end marks "|".
+_STRIP = (("00000|", "|"), ("0000|", "|"), ("000|", "|"), ("00|", "|"), (".0|", ".0"), ("0|", ""), ("|", ""))
+#: 0 < |x| < 1e-4 prints with an exponent in repr (1e-05): the 6-decimal texts that need it.
+_SMALL = re.compile(r":-?0\.0000\d+")
+_SMALL_REPR = {f"{sign}{v:.6f}".rstrip("0"): f"{sign}{v!r}" for sign in (":", ":-") for v in (i / 1e6 for i in range(1, 100))}
+
 _FLOATS = {float}
+
+
+class _JsonStrings(dict[str, str]):
+    """str -> its JSON text, encoded on first use (agent modes)."""
+
+    def __missing__(self, key: str) -> str:
+        text = self[key] = json.dumps(key)
+        return text
 
 
 def _small_repr(m: re.Match[str]) -> str:
     return _SMALL_REPR[m[0]]
 
 
-def _json_number(v: float) -> float:
-    """round(v, 6), refusing what `json.dumps(..., allow_nan=False)` refuses, with its message."""
-    r = round(v, 6)
-    if not math.isfinite(r):
-        msg = "Out of range float values are not JSON compliant"
-        raise ValueError(msg)
-    return r
+def _json_number(v: float) -> str:
+    """What the sample dict's `json.dumps` printed for v (it refuses inf and nan with a ValueError)."""
+    return json.dumps(round(v, 6), allow_nan=False)
 
 
 @dataclass(frozen=True, slots=True)
@@ -199,28 +204,25 @@ class _SampleFormat:
     round(x, 6) converts back to a float), then the trailing zeros stripped and 0 < |x| < 1e-4
     given repr's exponent form. For 1e-4 ≤ |x| < 1e9 the stripped text has ≤ 15 significant
     digits, so it is the shortest that reads back as round(x, 6): repr's text. Anything else
-    (an int, |x| ≥ 1e9, inf, nan) takes the exact path, which also raises json's ValueError
-    for inf and nan. The strings go in afterwards, so the patterns only ever see numbers."""
+    (an int, |x| ≥ 1e9, inf, nan) takes the exact path, json itself. The strings go in
+    afterwards, so the replacements only ever see numbers."""
 
     fast: str
     exact: str
     names: tuple[str, str]       # JSON-encoded
     f_d: str
-    modes: dict[str, str]        # mode -> JSON-encoded (filled on first use)
+    modes: _JsonStrings
 
     @classmethod
     def build(cls, names: tuple[str, str], f_d: float) -> _SampleFormat:
         layout = _LAYOUT.replace("%s", "%%s")
-        return cls(layout.replace("NUM", "%.6f"), layout.replace("NUM", "%r"),
-                   (json.dumps(names[0]), json.dumps(names[1])), json.dumps(f_d, allow_nan=False), {})
+        return cls(layout.replace("NUM", "%.6f|"), layout.replace("NUM", "%s"),
+                   (json.dumps(names[0]), json.dumps(names[1])), json.dumps(f_d, allow_nan=False), _JsonStrings())
 
     def line(self, agents: tuple[Agent, Agent], o0: Observation, o1: Observation, c0: Command, c1: Command,
              st: State, leader: int) -> str:
         """One trace sample: sensed per-agent values, true run-level values of the current pair."""
         a0, a1 = agents
-        modes = self.modes
-        m0 = modes.get(a0.mode) or modes.setdefault(a0.mode, json.dumps(a0.mode))
-        m1 = modes.get(a1.mode) or modes.setdefault(a1.mode, json.dumps(a1.mode))
         t, x0, y0, th0, f0, tq0, l0 = o0
         _, x1, y1, th1, f1, tq1, l1 = o1
         fa = agents[1 - leader]
@@ -229,13 +231,19 @@ class _SampleFormat:
             tq_f, psi_f, psi_l = st.tq0, st.psi0, st.psi1
         else:
             tq_f, psi_f, psi_l = st.tq1, st.psi1, st.psi0
-        values = (t, x0, y0, wrap(th0), c0[0], c0[1], f0, tq0, l0, x1, y1, wrap(th1), c1[0], c1[1], f1, tq1, l1,
+        values = (t, x0, y0, (th0 + _PI) % TWO_PI - _PI, c0[0], c0[1], f0, tq0, l0,     # θ wrapped as `wrap` does
+                  x1, y1, (th1 + _PI) % TWO_PI - _PI, c1[0], c1[1], f1, tq1, l1,
                   st.length, st.force, tq_f, psi_f, -psi_l, ppc.rho_f, ppc.rho_tau,
                   fa.tone.c if fa.mode == FOLLOW else 0.0)
-        text = self.fast % values
-        if {*map(type, values)} == _FLOATS and not _EXACT_ONLY.search(text):
-            text = _SMALL.sub(_small_repr, _TRAILING.sub("", text))
+        if ({*map(type, values)} == _FLOATS and -1e9 < min(values) and max(values) < 1e9
+                and "n|" not in (text := self.fast % values)):     # "nan|": min and max may miss a nan
+            for old, new in _STRIP:
+                text = text.replace(old, new)
+            if ":0.0000" in text or ":-0.0000" in text:
+                text = _SMALL.sub(_small_repr, text)
         else:
             text = self.exact % tuple(map(_json_number, values))
         n0, n1 = self.names
-        return text % (n0, m0, n1, m1, self.names[leader], self.f_d, a0.ppc.violations + a1.ppc.violations)
+        modes = self.modes
+        return text % (n0, modes[a0.mode], n1, modes[a1.mode], self.names[leader], self.f_d,
+                       a0.ppc.violations + a1.ppc.violations)
