@@ -3,7 +3,8 @@
 Prints, per set, state counts of our BA and TGBA, paired size ratios against LTL2BA, LTL3BA,
 Spot (BA) and Spot (TGBA) from `reference_sizes.csv`, and translation times; writes one row per
 formula to `reports/bench/translate.csv`. Usage: `python bench/translate.py [--quick]
-[--limit-seconds S] [--sets dac,eh,...]`.
+[--limit-seconds S] [--sets dac,eh,...]`. Times are wall-clock, cold caches, the best of three
+runs for formulas that take under 0.1 s (other load on the machine inflates single runs).
 """
 from __future__ import annotations
 
@@ -15,18 +16,19 @@ import time
 from pathlib import Path
 
 from ltlcraft.logic.parse import parse
-from ltlcraft.logic.translate import translate
+from ltlcraft.logic.translate import clear_caches, translate
 
 ROOT = Path(__file__).resolve().parent.parent
-SHARED = Path("/work/shared/bench")
+SHARED = Path(__file__).resolve().parent / "data"
 REFS = ("ltl2ba", "ltl3ba", "spot", "spot-tgba")
+REPEAT_BELOW = 0.1  # seconds: faster formulas are timed three times, keeping the best
 
 
 class _Timeout(Exception):
     pass
 
 
-def _alarm(signum: int, frame: object) -> None:
+def _expire(signum: int, frame: object) -> None:
     raise _Timeout
 
 
@@ -41,17 +43,23 @@ def _run(text: str, limit: float) -> tuple[int | None, int | None, float | None]
     """(BA states, TGBA states, seconds for both) or Nones on timeout."""
     # Spot's strong next `X[!]` equals `X` on infinite words; our grammar has only `X`.
     f = parse(text.replace("X[!]", "X"))
-    signal.setitimer(signal.ITIMER_REAL, limit)
-    try:
-        start = time.perf_counter()
-        tgba = translate(f, form="tgba")
-        ba = translate(f, form="ba")
-        took = time.perf_counter() - start
-    except _Timeout:
-        return None, None, None
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-    return ba.n_states, tgba.n_states, took
+    best = None
+    for _ in range(3):
+        clear_caches()
+        signal.setitimer(signal.ITIMER_REAL, limit)
+        try:
+            start = time.perf_counter()
+            tgba = translate(f, form="tgba")
+            ba = translate(f, form="ba")
+            took = time.perf_counter() - start
+        except _Timeout:
+            return None, None, None
+        finally:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+        best = took if best is None else min(best, took)
+        if took > REPEAT_BELOW:
+            break
+    return ba.n_states, tgba.n_states, best
 
 
 def _ref(row: dict[str, str], tool: str) -> int | None:
@@ -72,7 +80,7 @@ def main() -> None:
     ap.add_argument("--limit-seconds", type=float, default=10.0)
     ap.add_argument("--sets", default="", help="comma-separated set names (default: all)")
     args = ap.parse_args()
-    signal.signal(signal.SIGALRM, _alarm)
+    signal.signal(signal.SIGALRM, _expire)
     rows = _load(args.quick, set(filter(None, args.sets.split(","))))
     results = []
     for row in rows:
@@ -113,7 +121,8 @@ def main() -> None:
               f"{f'{sum(le_l2)}/{len(le_l2)}':>8}{f'{sum(le_sp)}/{len(le_sp)}':>8}"
               f"{statistics.median(times) if times else 0:>8.2f}{p99:>8.1f}"
               f"{times[-1] if times else 0:>8.1f}")
-    print(f"rows written to {out.relative_to(ROOT)}")
+    print(f"times: wall ms per formula (TGBA + BA); limit {args.limit_seconds:g} s; "
+          f"rows written to {out.relative_to(ROOT)}")
 
 
 if __name__ == "__main__":

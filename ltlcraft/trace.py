@@ -73,11 +73,11 @@ class TraceWriter:
         self._fh.write(_dumps(record) + "\n")
         self.n_samples += 1
 
-    def sample_line(self, line: str) -> None:
-        """Write one sample the caller already serialised as a compact JSON object without NaN or
-        Infinity (what `sample` would write for it, minus the newline): the simulator's fast path."""
-        self._fh.write(line + "\n")
-        self.n_samples += 1
+    def sample_lines(self, text: str, count: int) -> None:
+        """Write `count` samples the caller already serialised: one compact JSON object without NaN
+        or Infinity per line, each ending in a newline (what `sample` writes): the simulator's fast path."""
+        self._fh.write(text)
+        self.n_samples += count
 
     def event(self, t: float, kind: str, agent: str, **data: Any) -> None:
         if kind not in EVENT_KINDS:

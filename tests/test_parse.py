@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import pytest
 from hypothesis import given, settings
+from hypothesis import strategies as st
 from strategies import formulas
 
 from ltlcraft.errors import FormulaSyntaxError
@@ -275,3 +276,105 @@ def test_parse_word_errors(text: str, fragment: str, column: int) -> None:
     assert fragment in info.value.message
     assert info.value.column == column
     assert str(info.value).splitlines()[1] == f">>> {text}"
+
+
+# Precedence oracle independent of the parser: Spot's table (parsetl.yy "Priorities") drives a
+# printer that writes as few parentheses as possible, in any of the accepted spellings; parsing
+# that text must give exactly the formula the smart constructors build from the tree.
+BINARY_SYNTAX = {  # operator: (level, right-associative, constructor, spellings)
+    "->": (1, True, Implies, ("->", "=>", "-->", "→")),
+    "<->": (1, True, Equiv, ("<->", "<=>", "<-->", "↔")),
+    "|": (2, False, Or, ("|", "||", "\\/", "+", "∨")),
+    "xor": (3, False, Xor, ("xor", "^", "⊕")),
+    "&": (4, False, And, ("&", "&&", "/\\", "*", "∧")),
+    "U": (5, True, U, ("U",)), "R": (5, True, R, ("R", "V")), "W": (5, True, W, ("W",)), "M": (5, True, M, ("M",)),
+}
+PREFIX_SYNTAX = {  # operator: (constructor, spellings)
+    "!": (Not, ("!", "~", "¬")), "X": (X, ("X", "()", "○", "X[!]")), "F": (F, ("F", "<>", "◇")),
+    "G": (G, ("G", "[]", "□")), "X[2]": (lambda f: X(X(f)), ("X[2]",)), "G[1:$]": (lambda f: X(G(f)), ("G[1:$]",)),
+}
+LEAVES = {"a": a, "b": b, "c": c, "1": TRUE, "0": FALSE, "true": TRUE, "False": FALSE}
+PREFIX_LEVEL = 6
+
+
+@st.composite
+def _tree(draw: st.DrawFn, size: int) -> tuple:
+    """A raw syntax tree with `size` nodes: leaves are mostly atoms (constants collapse formulas)."""
+    if size <= 1:
+        return (draw(st.sampled_from(["a", "b", "c"] * 3 + sorted(set(LEAVES) - {"a", "b", "c"}))),)
+    if size == 2 or draw(st.integers(0, 9)) < 3:
+        return draw(st.sampled_from(sorted(PREFIX_SYNTAX))), draw(_tree(size - 1))
+    left = draw(st.integers(1, size - 2))
+    return draw(st.sampled_from(sorted(BINARY_SYNTAX))), draw(_tree(left)), draw(_tree(size - 1 - left))
+
+
+def _build(tree: tuple) -> object:
+    if len(tree) == 1:
+        return LEAVES[tree[0]]
+    if len(tree) == 2:
+        return PREFIX_SYNTAX[tree[0]][0](_build(tree[1]))
+    return BINARY_SYNTAX[tree[0]][2](_build(tree[1]), _build(tree[2]))
+
+
+def _show(tree: tuple, draw: st.DrawFn) -> tuple[str, int]:
+    """(text with minimal parentheses, precedence level of its top operator)."""
+    if len(tree) == 1:
+        return tree[0], PREFIX_LEVEL
+    if len(tree) == 2:
+        text, level = _show(tree[1], draw)
+        spelling = draw(st.sampled_from(PREFIX_SYNTAX[tree[0]][1]))
+        return f"{spelling} {text if level == PREFIX_LEVEL else f'({text})'}", PREFIX_LEVEL
+    level, right, _, spellings = BINARY_SYNTAX[tree[0]]
+    (left_text, left_level), (right_text, right_level) = _show(tree[1], draw), _show(tree[2], draw)
+    if left_level < level or (left_level == level and right):
+        left_text = f"({left_text})"
+    if right_level < level or (right_level == level and not right):
+        right_text = f"({right_text})"
+    space = draw(st.sampled_from([" ", "  ", "\n", " /* c */ "]))
+    return f"{left_text}{space}{draw(st.sampled_from(spellings))} {right_text}", level
+
+
+@st.composite
+def minimally_parenthesised(draw: st.DrawFn) -> tuple[str, object]:
+    tree = draw(st.integers(1, 30).flatmap(_tree))
+    return _show(tree, draw)[0], _build(tree)
+
+
+@settings(max_examples=300, deadline=None)
+@given(minimally_parenthesised())
+def test_grammar_applies_spots_precedence_and_associativity(case: tuple[str, object]) -> None:
+    text, expected = case
+    assert parse(text) is expected
+
+
+def test_nesting_depth_is_limited_by_memory_only() -> None:
+    # 5,000 levels mixing every construct (the default recursion limit is 1,000); expected built bottom-up.
+    wrappers = [
+        ("(", ")", lambda f: f), ("!(", ")", Not), ("X ", "", X), ("a U (", ")", lambda f: U(a, f)),
+        ("b & (", ")", lambda f: And(b, f)), ("X[2] ", "", lambda f: X(X(f))), ("c -> ", "", lambda f: Implies(c, f)),
+    ]
+    chosen = [wrappers[(i * 3) % len(wrappers)] for i in range(5000)]
+    text = "".join(w[0] for w in chosen) + "d" + "".join(w[1] for w in reversed(chosen))
+    expected = d
+    for _, _, build in reversed(chosen):
+        expected = build(expected)
+    assert parse(text) is expected
+    with pytest.raises(FormulaSyntaxError) as info:
+        parse(text[:-1])
+    assert info.value.message == "missing closing parenthesis"
+
+
+LAZY_ERRORS = [
+    # The syntax error comes first: text after it is never scanned (it is not even lexically valid).
+    ('a b "unclosed', 'missing operator before "b"', 1, 3),
+    ("a ) %", 'unexpected ")" without matching "("', 1, 3),
+    ("(a U) /* open", 'missing right operand for "U"', 1, 4),
+    ("G\n  (b X 2a", 'missing operator before "X"', 2, 6),
+]
+
+
+@pytest.mark.parametrize(("text", "message", "line", "column"), LAZY_ERRORS)
+def test_first_error_wins_over_later_lexical_errors(text: str, message: str, line: int, column: int) -> None:
+    with pytest.raises(FormulaSyntaxError) as info:
+        parse(text)
+    assert (info.value.message, info.value.line, info.value.column) == (message, line, column)

@@ -15,10 +15,10 @@ from ltlcraft.logic.buchi import accepting_lasso, accepts, intersect, is_empty
 from ltlcraft.logic.formula import FALSE, TRUE, G, Not, ap
 from ltlcraft.logic.lasso import holds
 from ltlcraft.logic.parse import parse
-from ltlcraft.logic.translate import translate
+from ltlcraft.logic.translate import clear_caches, translate
 
 ATOMS = ("a", "b", "c")
-BENCH = Path("/work/shared/bench/formulas")
+BENCH = Path(__file__).resolve().parent.parent / "bench" / "data" / "formulas"
 PATTERN_SETS = ("dac", "eh", "sb", "hkrss", "p", "sejk")
 
 
@@ -110,11 +110,20 @@ def test_pattern_sets_translate_and_exclusive_is_never_larger(name: str) -> None
                 assert accepts(excl, *word) == accepts(plain, *word) == holds(f, *word), text
 
 
+def test_translating_again_from_cold_caches_gives_equal_automata() -> None:
+    rng = random.Random(9)
+    fs = [random_formula(rng, ATOMS, size=14) for _ in range(40)]
+    first = [translate(f, form=form) for f in fs for form in ("tgba", "ba")]
+    clear_caches()
+    again = [translate(f, form=form) for f in fs for form in ("tgba", "ba")]
+    assert again == first and not any(a is b for a, b in zip(again, first))
+
+
 _DUMP = """
 import random, sys
 sys.path.insert(0, "tests")
 from strategies import random_formula
-from ltlcraft.logic.translate import translate
+from ltlcraft.logic.translate import clear_caches, translate
 rng = random.Random(3)
 for _ in range(60):
     f = random_formula(rng, ("a", "b", "c"), size=14)

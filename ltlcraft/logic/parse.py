@@ -1,10 +1,11 @@
 """Parse LTL formulas (Spot and Spin syntax) and lasso words into hash-consed `Formula` objects.
 
 A hand-written lexer reproduces Spot's scanner (`GFa` is `G(F(a))`, `X0` and `aUb` are atoms,
-`(a)Ub` is `a U b`, `"..."` quotes anything), which no regular lexer can do, and an iterative
-operator-precedence parser applies Spot's precedence table (no recursion: any nesting depth; about
-0.3 ms for a size-20 formula). Every failure is a `FormulaSyntaxError` with a 1-based line/column
-and a message in words.
+`(a)Ub` is `a U b`, `"..."` quotes anything, `F[2:5]` is one token), which no regular lexer can
+do, and feeds a cached Lark LALR(1) parser whose grammar, `ltl.lark`, fixes Spot's precedence.
+Inline callbacks build the formula while the parser reduces: no tree, no recursion, so any nesting
+depth works. Every failure is a `FormulaSyntaxError` with a 1-based line/column and a message in
+words, derived from the token Lark stopped at; no Lark exception gets out.
 """
 from __future__ import annotations
 
@@ -279,12 +280,14 @@ def _range(token: Token) -> tuple[int, int | None]:
     return min(int(low), int(high)), max(int(low), int(high))
 
 
-def _nested(token: Token, f: Formula, join: type | object, closure: object) -> Formula:
+def _nested(
+    token: Token, f: Formula, join: Callable[[Formula, Formula], Formula], closure: Callable[[Formula], Formula],
+) -> Formula:
     """Spot's fnode::nested_unop_range: F[n:m] f = X^n (f | X(f | ... X f)), F[n:$] f = X^n F f."""
     low, high = _range(token)
-    out = closure(f) if high is None else f  # type: ignore[operator]
+    out = closure(f) if high is None else f
     for _ in range(low, low if high is None else high):
-        out = join(f, X(out))  # type: ignore[operator]
+        out = join(f, X(out))
     for _ in range(low):
         out = X(out)
     return out
@@ -378,7 +381,7 @@ def _parse_raw(text: str) -> Formula:
         raise _Failure("empty formula", 0)
     try:
         return _parser().parse(text)
-    except UnexpectedInput as err:  # UnexpectedToken; the end of input arrives as a `$END` token
+    except UnexpectedInput as err:  # LALR raises UnexpectedToken, at the end with a `$END` token
         bad = err.token if isinstance(err, UnexpectedToken) else Token("$END", "")
         message, pos = _describe(text, _tokens_before(text, bad), bad)
         raise _Failure(message, pos) from None
@@ -386,6 +389,7 @@ def _parse_raw(text: str) -> Formula:
 
 @functools.lru_cache(maxsize=8192)
 def _parse_cached(text: str) -> Formula:
+    """`_parse_raw`, memoised: specs and tools parse the same formulas (and letters) many times."""
     return _parse_raw(text)
 
 
@@ -415,6 +419,7 @@ _MAX_LETTER_ATOMS = 12  # a letter that is not a conjunction of literals is deci
 
 
 def _located(message: str, text: str, pos: int) -> FormulaSyntaxError:
+    """The error at offset `pos` of a word `text` given on its own (no enclosing file)."""
     return _error(message, text, pos, None, 0, 0)
 
 

@@ -120,3 +120,9 @@ def translate(
         msg = f"translate: bad atom list {list(names)}: {what}"
         raise ValueError(msg)
     return _translate(f, form, exclusive, names)
+
+
+def clear_caches() -> None:
+    """Forget memoised translations (for benchmarks, or to bound a long-running process)."""
+    for cached in (_translate, _tableau, _prepared, suspend, is_obligation):
+        cached.cache_clear()

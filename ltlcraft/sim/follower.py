@@ -39,8 +39,8 @@ class PPC:
         self.rho_f, self.rho_tau = g.rho_f_inf, g.rho_tau_inf
         self.violations = 0
         self.xi_max = 0.0
-        # `command`'s constants in one tuple (one attribute read a step instead of nine)
-        self._law = (self._a, self.f_d, -2.0 * self.k_f, 2.0 * self.k_tau, self.uf_max, self.rf_max, self._decay,
+        # `command`'s gains, fixed at construction, in one tuple (one attribute read a step, not eight)
+        self._law = (self.f_d, -2.0 * self.k_f, 2.0 * self.k_tau, self.uf_max, self.rf_max, self._decay,
                      self.rho_f_inf, self.rho_tau_inf)
 
     def start(self, force: float, torque: float, rho_f0: float, rho_tau0: float) -> None:
@@ -59,7 +59,8 @@ class PPC:
     def command(self, force: float, torque: float) -> tuple[float, float]:
         """(u^e, r) for this sample; advances the filter and the funnels by one step.
         Called every step: constants unpacked from one tuple, each |ξ| taken once."""
-        a, f_d, gain_u, gain_r, um, rm, d, rho_f_inf, rho_tau_inf = self._law
+        f_d, gain_u, gain_r, um, rm, d, rho_f_inf, rho_tau_inf = self._law
+        a = self._a
         f = self.f = self.f + a * (force - self.f)
         tq = self.tq = self.tq + a * (torque - self.tq)
         xf = 2.0 * (f - f_d) / self.rho_f - 1.0
