@@ -179,6 +179,11 @@ ERRORS = [
     ("(a)=0", "may only follow an atomic proposition", 1, 4),
     ('"a\\"b"', "double quote", 1, 1),
     ("1a", 'missing operator before "a"', 1, 2),
+    # The first syntax error wins: the text after it is never scanned (here not even lexically valid).
+    ('a b "unclosed', 'missing operator before "b"', 1, 3),
+    ("a ) %", 'unexpected ")" without matching "("', 1, 3),
+    ("(a U) /* open", 'missing right operand for "U"', 1, 4),
+    ("G\n  (b X 2a", 'missing operator before "X"', 2, 6),
 ]
 
 
@@ -309,6 +314,7 @@ def _tree(draw: st.DrawFn, size: int) -> tuple:
 
 
 def _build(tree: tuple) -> object:
+    """The formula the smart constructors make of `tree` (the expected parse)."""
     if len(tree) == 1:
         return LEAVES[tree[0]]
     if len(tree) == 2:
@@ -336,6 +342,7 @@ def _show(tree: tuple, draw: st.DrawFn) -> tuple[str, int]:
 
 @st.composite
 def minimally_parenthesised(draw: st.DrawFn) -> tuple[str, object]:
+    """(minimally parenthesised text, expected formula) of a random tree of up to 30 nodes."""
     tree = draw(st.integers(1, 30).flatmap(_tree))
     return _show(tree, draw)[0], _build(tree)
 
@@ -362,19 +369,3 @@ def test_nesting_depth_is_limited_by_memory_only() -> None:
     with pytest.raises(FormulaSyntaxError) as info:
         parse(text[:-1])
     assert info.value.message == "missing closing parenthesis"
-
-
-LAZY_ERRORS = [
-    # The syntax error comes first: text after it is never scanned (it is not even lexically valid).
-    ('a b "unclosed', 'missing operator before "b"', 1, 3),
-    ("a ) %", 'unexpected ")" without matching "("', 1, 3),
-    ("(a U) /* open", 'missing right operand for "U"', 1, 4),
-    ("G\n  (b X 2a", 'missing operator before "X"', 2, 6),
-]
-
-
-@pytest.mark.parametrize(("text", "message", "line", "column"), LAZY_ERRORS)
-def test_first_error_wins_over_later_lexical_errors(text: str, message: str, line: int, column: int) -> None:
-    with pytest.raises(FormulaSyntaxError) as info:
-        parse(text)
-    assert (info.value.message, info.value.line, info.value.column) == (message, line, column)

@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from strategies import exclusive_lasso_words, formulas, random_formula, random_word
 
 from ltlcraft.logic.buchi import accepting_lasso, accepts, intersect, is_empty
-from ltlcraft.logic.formula import FALSE, TRUE, G, Not, ap
+from ltlcraft.logic.formula import FALSE, TRUE, And, F, G, Not, Or, X, ap
 from ltlcraft.logic.lasso import holds
 from ltlcraft.logic.parse import parse
 from ltlcraft.logic.translate import clear_caches, translate
@@ -84,6 +84,36 @@ def test_constants_and_free_atoms() -> None:
     assert not is_empty(translate(TRUE, exclusive=True, atoms=["x"]))
     assert is_empty(translate(parse("F(a & b)"), exclusive=True))
 
+
+def test_recurrence_of_a_bounded_formula_checks_one_occurrence_at_a_time() -> None:
+    """GF(a <-> X^n a) needs 2n + 1 states (one pending occurrence), not 3^n; same language."""
+    rng = random.Random(5)
+    for n in range(1, 7):
+        f = parse(f"GF(a <-> {'X' * n}a)")
+        for form in ("tgba", "ba"):
+            aut = translate(f, form=form)
+            assert aut.n_states <= 2 * n + 1, (n, form, aut.n_states)
+            assert is_empty(intersect(aut, translate(Not(f), form=form)))
+            for _ in range(60):
+                word = random_word(rng, ("a",), max_prefix=2 * n, max_loop=3 * n)
+                assert accepts(aut, *word) == holds(f, *word), (n, form, word)
+
+
+def test_recurrences_of_next_heavy_formulas_match_lasso_semantics() -> None:
+    """G F of random formulas with X-chains (where restarts are delayed), alone or combined."""
+    rng = random.Random(6)
+    for _ in range(300):
+        g = random_formula(rng, ATOMS, size=rng.randint(2, 8))
+        for _ in range(rng.randint(1, 3)):
+            g = rng.choice([And, Or])(g, X(X(random_formula(rng, ATOMS, size=rng.randint(1, 4)))))
+        f = G(F(g))
+        if rng.random() < 0.5:
+            f = rng.choice([And, Or])(f, random_formula(rng, ATOMS, size=rng.randint(1, 8)))
+        auts = [translate(f, form=form, atoms=ATOMS) for form in ("tgba", "ba")]
+        for _ in range(20):
+            word = random_word(rng, ATOMS, max_prefix=5, max_loop=6)
+            truth = holds(f, *word)
+            assert all(accepts(aut, *word) == truth for aut in auts), (str(f), word)
 
 def test_bad_arguments_are_refused() -> None:
     with pytest.raises(ValueError, match="form"):

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 from ltlcraft.errors import InternalError
 from ltlcraft.logic.buchi import Buchi, Edge, normalize
-from ltlcraft.logic.formula import FALSE, TRUE, And, Formula, Op
+from ltlcraft.logic.formula import FALSE, TRUE, And, Formula, Op, X
 
 # A term: (pos, neg, next obligations, promised eventualities).
 Term = tuple[int, int, frozenset[Formula], frozenset[Formula]]
@@ -133,6 +133,26 @@ class Expander:
         c = self.alphabet.cube(b, 0) if positive else self.alphabet.cube(0, b)
         return () if c is None else ((c[0], c[1], _EMPTY, _EMPTY),)
 
+    def _recurrence(self, f: Formula, g: Formula) -> tuple[Term, ...]:
+        """The terms of `f = G F g`: meet g now and restart only after g's X-horizon d, or wait.
+
+        Why the language is kept: G F g holds at i iff g holds at some j >= i and G F g holds
+        at j + e, for any e >= 1 (G F g is suffix-invariant). So f ≡ (g & X^e f) | X f with
+        e = max(d, 1): the meeting terms (g's terms, `X^(e-1) f` added to their obligations)
+        promise nothing of g, the waiting term (obligation f) postpones g. A run that waits forever is
+        rejected; an accepting run meets g, with all of g's obligations checked, at infinitely
+        many positions; conversely a word with infinitely many g-positions has a run waiting
+        for the next g-position after each restart, marked at each of them. Restarting only
+        after the horizon tracks one occurrence of g at a time instead of every overlapping
+        one: `GF(a <-> X^n a)` gets 2n + 1 states (as in Spot) instead of 3^n.
+        """
+        again: Formula = f
+        for _ in range(_horizon(g) - 1):
+            again = X(again)
+        wait = (0, 0, frozenset((f,)), frozenset((g,)))
+        meet = self.product(self.terms(g), ((0, 0, frozenset((again,)), _EMPTY),))
+        return _prune([*meet, wait])
+
     def _expand(self, f: Formula) -> tuple[Term, ...]:  # noqa: PLR0911 - one case per operator
         op, args = f.op, f.args
         if op is Op.TRUE:
@@ -156,6 +176,8 @@ class Expander:
         stay = (0, 0, frozenset((f,)), _EMPTY)
         if op is Op.F:
             return _prune([*self.terms(args[0]), (0, 0, frozenset((f,)), frozenset(args))])
+        if op is Op.G and args[0].op is Op.F:
+            return self._recurrence(f, args[0].args[0])
         if op is Op.G:
             return self.product(self.terms(args[0]), (stay,))
         a, b = args
@@ -173,6 +195,15 @@ class Expander:
             return _prune([*both, *self.product(self.terms(b), (wait,))])
         msg = f"expand: formula not in negation normal form: {f}"
         raise InternalError(msg)
+
+
+def _horizon(f: Formula) -> int:
+    """The deepest nesting of `X` in `f` through Boolean operators only (not under F, G, U...)."""
+    if f.op is Op.X:
+        return 1 + _horizon(f.args[0])
+    if f.op in (Op.AND, Op.OR):
+        return max(_horizon(a) for a in f.args)
+    return 0
 
 
 def _merge_cubes(cubes: set[tuple[int, int]]) -> list[tuple[int, int]]:

@@ -84,7 +84,7 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
     per_second = max(1, round(1.0 / dt))
     n_steps = math.floor(duration / dt + 1e-9)
     inj = _injectors(faults, names, dt, duration, sim.noise, seed)
-    out = _Samples(writer, names, mission.controllers.f_d)
+    out = _Samples(writer, names, mission.controllers.f_d)   # holds samples back: write events via `out` too
     step0, step1 = agents[0].step, agents[1].step
     read, advance, sample = plant.read, plant.advance, out.sample
     spin_end = math.nan
@@ -164,16 +164,17 @@ _PI = math.pi
 _AGENT = '{"x":NUM,"y":NUM,"theta":NUM,"u":NUM,"r":NUM,"mode":STR,"F":NUM,"T":NUM,"lateral":NUM}'
 _LAYOUT = (f'{{"t":NUM,"agents":{{STR:{_AGENT},STR:{_AGENT}}},"leader":STR,"L":NUM,"F":NUM,"T_f":NUM,'
            f'"phi_f":NUM,"phi_l":NUM,"F_d":STR,"rho_f":NUM,"rho_tau":NUM,"c_ml":NUM,"violations":STR}}')
-#: '%f|' (= '%.6f|') text to repr's: drop trailing zeros (runs of 5 to 2, then a single one unless it is the
-#: zero of "x.0"), then the end marks "|".
+#: '%f|' (= '%.6f|') text to repr's: drop trailing zeros (runs of 5 to 2, then a single one unless
+#: it is the zero of "x.0"), then the end marks "|".
 _STRIP = (("00000|", "|"), ("0000|", "|"), ("000|", "|"), ("00|", "|"), (".0|", ".0"), ("0|", ""), ("|", ""))
 #: 0 < |x| < 1e-4 prints with an exponent in repr (1e-05): the 6-decimal texts that need it.
 _SMALL = re.compile(r":-?0\.0000\d+")
-_SMALL_REPR = {f"{sign}{v:.6f}".rstrip("0"): f"{sign}{v!r}" for sign in (":", ":-") for v in (i / 1e6 for i in range(1, 100))}
+_SMALL_REPR = {f"{sign}{v:.6f}".rstrip("0"): f"{sign}{v!r}"
+               for sign in (":", ":-") for v in (i / 1e6 for i in range(1, 100))}
 _FLOATS = {float}
 #: Samples formatted before they are written in one go; templates kept per (leader, modes, violations).
-BATCH = 50
-MAX_TEMPLATES = 1024
+_BATCH = 50
+_MAX_TEMPLATES = 1024
 
 
 def _small_repr(m: re.Match[str]) -> str:
@@ -221,7 +222,7 @@ class _Samples:
         n0, n1 = self._names
         strings = (n0, json.dumps(m0), n1, json.dumps(m1), self._names[leader], self._f_d, json.dumps(violations))
         plain = not any("|" in s or ":" in s for s in strings)
-        if len(self._templates) >= MAX_TEMPLATES:
+        if len(self._templates) >= _MAX_TEMPLATES:
             self._templates.clear()
         fast = _template("%f|", strings) if plain else None     # %f is %.6f, and parses faster
         pair = self._templates[key] = (_template("%s", strings), fast)
@@ -248,7 +249,7 @@ class _Samples:
         if (fast is not None and {*map(type, values)} == _FLOATS and -1e9 < min(values) and max(values) < 1e9
                 and "n|" not in (text := fast % values)):           # "nan|": min and max may miss a nan
             self._pending.append(text)
-            if len(self._pending) >= BATCH:
+            if len(self._pending) >= _BATCH:
                 self.flush()
         else:
             line = exact % tuple(map(_json_number, values))
@@ -262,8 +263,7 @@ class _Samples:
             text = "\n".join(pending) + "\n"
             for old, new in _STRIP:
                 text = text.replace(old, new)
-            if ":0.0000" in text or ":-0.0000" in text:
-                text = _SMALL.sub(_small_repr, text)
+            text = _SMALL.sub(_small_repr, text)     # (most batches hold one: no `in` test first)
             self._writer.sample_lines(text, len(pending))
             pending.clear()
 
