@@ -4,7 +4,8 @@ A state is a formula (the conjunction of obligations still to meet). Expanding i
 `(cube, next obligations, promises)`: the cube must hold now, the obligations from the next
 letter on, and each promise names an eventuality postponed by this step. An eventuality `g`
 (from `f U g`, `F g`, `f M g` with g' = f & g) gets one acceptance set, marking the transitions
-that do not postpone it; a run is accepting when none is postponed forever.
+that do not postpone it; a run is accepting when none is postponed forever. `G F g` waits
+for g's X-horizon before trying g again, so one occurrence of g is checked at a time.
 """
 from __future__ import annotations
 
@@ -139,12 +140,12 @@ class Expander:
         Why the language is kept: G F g holds at i iff g holds at some j >= i and G F g holds
         at j + e, for any e >= 1 (G F g is suffix-invariant). So f ≡ (g & X^e f) | X f with
         e = max(d, 1): the meeting terms (g's terms, `X^(e-1) f` added to their obligations)
-        promise nothing of g, the waiting term (obligation f) postpones g. A run that waits forever is
-        rejected; an accepting run meets g, with all of g's obligations checked, at infinitely
-        many positions; conversely a word with infinitely many g-positions has a run waiting
-        for the next g-position after each restart, marked at each of them. Restarting only
-        after the horizon tracks one occurrence of g at a time instead of every overlapping
-        one: `GF(a <-> X^n a)` gets 2n + 1 states (as in Spot) instead of 3^n.
+        promise nothing of g, the waiting term (obligation f) postpones g. A run that waits
+        forever is rejected; an accepting run meets g, with all of g's obligations checked, at
+        infinitely many positions; conversely a word with infinitely many g-positions has a
+        run waiting for the next g-position after each restart, marked at each of them.
+        Restarting only after the horizon tracks one occurrence of g at a time instead of
+        every overlapping one: `GF(a <-> X^n a)` gets 2n + 1 states (as in Spot), not 3^n.
         """
         again: Formula = f
         for _ in range(_horizon(g) - 1):
