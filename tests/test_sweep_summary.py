@@ -55,7 +55,8 @@ def test_summary_counts_and_orders_by_index() -> None:
 
 def test_worst_runs_come_first_with_their_seed_and_replay_command() -> None:
     s = summarize(records(), agents=AGENTS, replay="ltlcraft sweep x --replay {index}")
-    assert [w["index"] for w in s["worst"]] == [4, 1, 2]  # violated, then dropped, then deadlocked
+    # violated, then dropped, then deadlocked, then the successes, slowest first
+    assert [w["index"] for w in s["worst"]] == [4, 1, 2, 3, 0]
     assert s["worst"][0]["seed"] == 14 and s["worst"][0]["replay"] == "ltlcraft sweep x --replay 4"
 
 

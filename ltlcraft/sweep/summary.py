@@ -72,7 +72,8 @@ def summarize(records: Sequence[RunRecord], *, agents: Sequence[str], replay: st
     outcomes = Counter(r.outcome for r in records)
     times = [r.mission_time for r in records if r.outcome == "completed"]
     per_agent = {a: {v: sum(r.verdicts.get(a) == v for r in records) for v in VERDICTS} for a in agents}
-    worst = sorted((r for r in records if not r.success), key=RunRecord.badness, reverse=True)[:WORST_SHOWN]
+    # Worst first; when every run succeeded these are still the ones nearest to failing.
+    worst = sorted(records, key=RunRecord.badness, reverse=True)[:WORST_SHOWN]
     return {
         "runs": len(records),
         "success": sum(r.success for r in records),
