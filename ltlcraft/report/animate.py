@@ -3,15 +3,16 @@ no ffmpeg). The static workspace is drawn once and each frame only blits the mov
 is ~50x faster than redrawing the figure per frame as FuncAnimation.save does."""
 from __future__ import annotations
 
-import os
+import io
 from pathlib import Path
 
 import numpy as np
-from PIL import Image
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Polygon
 from matplotlib.text import Text
+from PIL import Image
 
+from ltlcraft.fsutil import write_atomic
 from ltlcraft.report.data import RunData, decimate, goal_of, leg_at
 from ltlcraft.report.draw import (
     PATH_POINTS,
@@ -63,14 +64,9 @@ def write_gif(run: RunData, path: Path, *, max_frames: int = MAX_FRAMES, fps: in
         rgb = np.asarray(canvas.buffer_rgba())[:, :, :3]
         images.append(Image.fromarray(rgb).quantize(colors=128, method=Image.Quantize.FASTOCTREE,
                                                       dither=Image.Dither.NONE))
-    tmp = path.with_name(f".{path.name}.partial{path.suffix}")
-    try:
-        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:], duration=round(1000 / fps),
-                       loop=0)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-    return path
+    buf = io.BytesIO()
+    images[0].save(buf, format="GIF", save_all=True, append_images=images[1:], duration=round(1000 / fps), loop=0)
+    return write_atomic(path, buf.getvalue())
 
 
 def _pose_frame(run: RunData, i: int, m: int, idx: np.ndarray, trails: list[tuple[Line2D, str, int, int]],

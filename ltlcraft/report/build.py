@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from ltlcraft.errors import LtlcraftError, TraceError
+from ltlcraft.fsutil import write_atomic
 from ltlcraft.report.animate import write_gif
 from ltlcraft.report.data import load_run
 from ltlcraft.report.figures import render_figures
@@ -16,16 +17,6 @@ from ltlcraft.trace import iter_records
 
 PAGE = "report.html"
 GIF = "animation.gif"
-
-
-def write_atomic(path: Path, data: bytes) -> None:
-    """Write `data` to `path` through a temporary file in the same folder, so no partial file is left."""
-    tmp = path.with_name(f".{path.name}.partial")
-    try:
-        tmp.write_bytes(data)
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 def mission_name(trace_path: str | os.PathLike[str]) -> str:
