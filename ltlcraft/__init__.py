@@ -22,6 +22,7 @@ __all__ = ["__version__", *_API]
 
 
 def __getattr__(name: str) -> Any:
+    """Import the public API lazily (PEP 562), so `import ltlcraft` stays cheap for the CLI."""
     if name in _API:
         return getattr(importlib.import_module(_API[name]), name)
     msg = f"module 'ltlcraft' has no attribute {name!r}"

@@ -70,6 +70,7 @@ class TraceWriter:
         self._closed = False
 
     def sample(self, record: Mapping[str, Any]) -> None:
+        """Append one sample record (compact JSON, one line)."""
         self._fh.write(_dumps(record) + "\n")
         self.n_samples += 1
 
@@ -80,6 +81,7 @@ class TraceWriter:
         self.n_samples += count
 
     def event(self, t: float, kind: str, agent: str, **data: Any) -> None:
+        """Append one event at time `t`; `kind` must be one of EVENT_KINDS, so a typo fails at once."""
         if kind not in EVENT_KINDS:
             msg = f"unknown trace event kind {kind!r}"
             raise ValueError(msg)

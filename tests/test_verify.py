@@ -77,7 +77,12 @@ def test_spec_mismatch_reports_missing_and_extra_entries() -> None:
 
 def test_run_settings_and_source_are_not_compared() -> None:
     sim = dataclasses.replace(PAPER.simulation, cycles=7, duration=12.0, seed=5)
-    require_same_mission(PAPER, dataclasses.replace(PAPER, simulation=sim, source="elsewhere.yaml"), "t")
+    settings = dataclasses.replace(PAPER, simulation=sim, source="elsewhere.yaml")
+    require_same_mission(PAPER, settings, "t")  # accepted: raises nothing
+    with pytest.raises(SpecError) as err:  # one real difference on top: only it is reported
+        require_same_mission(PAPER, with_region(settings, "P2", (3.5, 1.78)), "t")
+    detail = str(err.value).split(": ", 1)[1]
+    assert detail == "regions.P2.center differs: trace [3.48, 1.78], spec [3.5, 1.78]"
 
 
 # -- LTL pieces ---------------------------------------------------------------------------------------

@@ -15,7 +15,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
         "trajectory.png, forces.png, sync.png and timeline.png from a trace, and report.html, one "
         "page with the figures embedded, the spec, the plans, the legs and the verifier's verdicts.",
         epilog="Exit codes: 0 report written, 2 bad input (unreadable or damaged trace, output not a folder).")
-    p.add_argument("trace", type=Path, help="a trace written by `ltlcraft run` (.jsonl or .jsonl.gz)")
+    p.add_argument("trace", type=Path, metavar="TRACE", help="a trace written by `ltlcraft run` (.jsonl or .jsonl.gz)")
     p.add_argument("-o", "--out", type=Path, metavar="DIR",
                    help="output folder (default: reports/<mission name>/)")
     p.add_argument("--gif", action="store_true", help="also write animation.gif (at most 200 frames)")

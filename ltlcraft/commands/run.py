@@ -120,12 +120,14 @@ class ProgressBar:
         self.stream, self.duration, self.width = stream, duration, width
 
     def __call__(self, t: float, legs: int) -> None:
+        """Redraw the bar for simulated time `t` and `legs` legs so far."""
         filled = min(self.width, int(self.width * t / self.duration))
         bar = "#" * filled + "-" * (self.width - filled)
         self.stream.write(f"\r[{bar}]  t = {t:7.1f} / {self.duration:g} s  legs {legs}")
         self.stream.flush()
 
     def done(self) -> None:
+        """End the bar's line, so what is printed next starts on a fresh one."""
         self.stream.write("\n")
         self.stream.flush()
 

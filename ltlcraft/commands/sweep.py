@@ -49,7 +49,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         epilog="Exit codes: 0 the sweep ran (with --strict: and every run succeeded), "
         "1 a run failed under --strict or no plan exists, 2 bad input.",
     )
-    p.add_argument("spec", nargs="?", default=DEFAULT_SPEC, help=f"mission file (default {DEFAULT_SPEC})")
+    p.add_argument("spec", nargs="?", default=DEFAULT_SPEC, metavar="SPEC", help=f"mission file (default {DEFAULT_SPEC})")
     p.add_argument("--runs", type=int, default=20, metavar="N", help="number of runs (default 20)")
     p.add_argument("--seed", type=int, default=None, metavar="S",
                    help="sweep seed (default: the spec's simulation.seed)")
@@ -117,6 +117,7 @@ def rerun_command(args: argparse.Namespace) -> str | None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """List the keys, replay one run, or run the whole sweep; exit 1 under --strict when a run failed."""
     if args.list_keys:
         scaled = {k: f"factor on {', '.join(v)}" for k, v in SCALES.items()}
         for key, tp in tunable_keys().items():
@@ -144,7 +145,7 @@ def run(args: argparse.Namespace) -> int:
     tasks = [Task(mission, i, run_seed(seed, i), ranges, faults, args.deadlock_after) for i in range(args.runs)]
     workers = args.workers or default_workers()
     sink = _Sink(out / "summary.json", Progress(len(tasks)), agents=[a.name for a in mission.agents],
-                 request=_request(args, seed, ranges, faults, workers),
+                 request=_request(args, seed, ranges, workers),
                  replay=replay_command(args, seed), rerun=rerun_command(args))
     try:
         records = run_tasks(tasks, workers=workers, scheduler=args.scheduler, on_result=sink)
@@ -197,8 +198,8 @@ class _Sink:
         return summary
 
 
-def _request(args: argparse.Namespace, seed: int, ranges: tuple[Range, ...], faults: tuple[Fault, ...],
-             workers: int) -> dict[str, Any]:
+def _request(args: argparse.Namespace, seed: int, ranges: tuple[Range, ...], workers: int) -> dict[str, Any]:
+    """The sweep's inputs as recorded in summary.json, so a reader can re-run it."""
     return {"spec": args.spec, "seed": seed, "runs": args.runs, "vary": [str(r) for r in ranges],
             "faults": list(args.fault), "duration": args.duration, "cycles": args.cycles,
             "deadlock_after": args.deadlock_after,

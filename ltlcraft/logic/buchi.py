@@ -42,14 +42,17 @@ class Buchi:
 
     @property
     def n_states(self) -> int:
+        """Number of states (states are 0 .. n_states - 1)."""
         return len(self.edges)
 
     @property
     def n_edges(self) -> int:
+        """Number of edges over all states."""
         return sum(len(out) for out in self.edges)
 
     @property
     def all_marks(self) -> int:
+        """The bitmask with every acceptance set: a cycle is accepting when its marks cover it."""
         return (1 << self.n_acc) - 1
 
     def state_marks(self, s: int) -> int:

@@ -30,6 +30,7 @@ class Alphabet:
 
     @property
     def full(self) -> int:
+        """The bitmask with every atom."""
         return (1 << len(self.atoms)) - 1
 
     def cube(self, pos: int, neg: int) -> tuple[int, int] | None:
@@ -90,6 +91,7 @@ class Expander:
         self.state_memo: dict[frozenset[Formula], Formula] = {}
 
     def product(self, xs: Sequence[Term], ys: Sequence[Term]) -> tuple[Term, ...]:
+        """The conjunction of two term lists: every consistent pair joined, dominated terms pruned."""
         out = []
         cube = self.alphabet.cube
         for p1, n1, x1, r1 in xs:

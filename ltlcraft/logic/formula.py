@@ -33,7 +33,6 @@ class Op(enum.IntEnum):
 
 
 UNARY = frozenset({Op.NOT, Op.X, Op.F, Op.G})
-BINARY = frozenset({Op.XOR, Op.IMPLIES, Op.EQUIV, Op.U, Op.R, Op.W, Op.M})
 TEMPORAL_BINARY = frozenset({Op.U, Op.R, Op.W, Op.M})
 _SYMBOL = {
     Op.NOT: "!", Op.X: "X", Op.F: "F", Op.G: "G", Op.AND: " & ", Op.OR: " | ",

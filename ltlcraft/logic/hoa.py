@@ -54,6 +54,7 @@ class Scanner:
         self.index = 0
 
     def error(self, message: str, offset_or_token: int | Token) -> AutomatonSyntaxError:
+        """A syntax error at a token or text offset, with its line and column, for the caller to raise."""
         if isinstance(offset_or_token, Token):
             line, column = offset_or_token.line, offset_or_token.column
         else:
@@ -98,9 +99,11 @@ class Scanner:
 
     # --- cursor -------------------------------------------------------------------------------
     def peek(self) -> Token:
+        """The current token, not consumed."""
         return self.tokens[self.index]
 
     def next(self) -> Token:
+        """Consume and return the current token (EOF is never consumed)."""
         tok = self.tokens[self.index]
         if tok.kind != "EOF":
             self.index += 1
@@ -115,12 +118,14 @@ class Scanner:
         return left
 
     def expect(self, kind: str, what: str) -> Token:
+        """Consume a token of `kind`, or fail naming `what` was expected."""
         tok = self.next()
         if tok.kind != kind:
             raise self.error(f"expected {what}, got {describe(tok)}", tok)
         return tok
 
     def expect_value(self, value: str) -> Token:
+        """Consume the token `value`, or fail naming it."""
         tok = self.next()
         if tok.value != value or tok.kind == "STRING":
             raise self.error(f"expected '{value}', got {describe(tok)}", tok)

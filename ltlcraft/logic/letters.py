@@ -43,6 +43,7 @@ class Letters:
 
     @property
     def feasible(self) -> bool:
+        """Whether the letters can be enumerated (exclusive, or at most MAX_ATOMS atoms)."""
         return self.exclusive or len(self.bits) <= MAX_ATOMS
 
     def table(self, e: Edge) -> int:

@@ -73,7 +73,6 @@ _NEVER_TOKEN = re.compile(
     r"|(?P<IDENT>[A-Za-z_][A-Za-z0-9_.]*)|(?P<INT>[0-9]+)|(?P<PUNCT>[{}():;!])"
 )
 _KEYWORDS = frozenset({"never", "do", "od", "if", "fi", "goto", "skip", "atomic", "assert", "true", "false"})
-_ACCEPT_ALL = -1  # target of Spin's `atomic { g -> assert(!g) }`: accept whatever follows
 
 
 class _NeverReader:

@@ -17,6 +17,7 @@ class Region:
     radius: float
 
     def contains(self, x: float, y: float) -> bool:
+        """Whether the point (x, y) lies in the closed disc of the region."""
         return math.hypot(x - self.center[0], y - self.center[1]) <= self.radius
 
 
@@ -28,6 +29,7 @@ class Workspace:
 
     @property
     def diameter(self) -> float:
+        """Length of the workspace diagonal, the longest straight drive in it."""
         (x0, y0), (x1, y1) = self.bounds
         return math.hypot(x1 - x0, y1 - y0)
 
@@ -57,10 +59,12 @@ class Agent:
 
     @property
     def labelling(self) -> dict[str, tuple[str, ...]]:
+        """Region name -> services the agent offers there, as a dict for lookups."""
         return dict(self.services)
 
     @property
     def service_names(self) -> frozenset[str]:
+        """Every service the agent offers somewhere: the atoms its goal may use."""
         return frozenset(s for _, ss in self.services for s in ss)
 
 
@@ -165,12 +169,14 @@ class Mission:
     source: str = ""
 
     def region(self, name: str) -> Region:
+        """The region called `name`."""
         for r in self.regions:
             if r.name == name:
                 return r
         raise KeyError(name)
 
     def agent(self, name: str) -> Agent:
+        """The agent called `name`."""
         for a in self.agents:
             if a.name == name:
                 return a

@@ -100,13 +100,16 @@ class RunData:
 
     @property
     def mission(self) -> Mapping[str, Any]:
+        """The mission as recorded in the trace header."""
         return self.header["mission"]
 
     @property
     def plans(self) -> Mapping[str, Any]:
+        """The plans recorded in the trace header (empty when absent)."""
         return self.header.get("plans") or {}
 
     def events_of(self, *kinds: str) -> list[Mapping[str, Any]]:
+        """The events of the given kinds, in trace order."""
         return [e for e in self.events if e["event"] in kinds]
 
 

@@ -32,14 +32,17 @@ PATH_POINTS = 1500
 
 
 def agent_color(run: RunData, agent: str) -> str:
+    """The agent's colour, fixed by its position in the mission so every figure agrees."""
     return AGENT_COLORS[run.agents.index(agent) % len(AGENT_COLORS)]
 
 
 def mode_color(mode: str) -> str:
+    """The colour of an agent mode (grey for an unknown one)."""
     return MODE_COLORS.get(mode, "#7f7f7f")
 
 
 def new_figure(width: float, height: float) -> Figure:
+    """A figure on an Agg canvas, without pyplot, so drawing needs no display and keeps no global state."""
     fig = Figure(figsize=(width, height), dpi=100, layout="constrained")
     FigureCanvasAgg(fig)
     return fig
@@ -126,6 +129,7 @@ def robot_outline(x: float, y: float, theta: float, size: float) -> np.ndarray:
 
 
 def glyph_size(run: RunData) -> float:
+    """Robot glyph size in metres: a fixed fraction of the workspace, so it reads at any scale."""
     (x0, y0), (x1, y1) = run.bounds
     return 0.035 * max(x1 - x0, y1 - y0)
 
@@ -143,6 +147,7 @@ def draw_pair(ax: Axes, run: RunData, i: int, *, leader: str | None = None) -> N
 
 
 def leader_color(code: int) -> str:
+    """The colour of the agent with this leader code (grey for no leader)."""
     return AGENT_COLORS[code % len(AGENT_COLORS)] if code != NO_LEADER else "#7f7f7f"
 
 
@@ -205,11 +210,13 @@ def spans(t: np.ndarray, codes: np.ndarray) -> Iterable[tuple[float, float, int]
 
 
 def no_data(ax: Axes, what: str) -> None:
+    """Mark an empty panel, so a missing trace field shows as such rather than as a blank plot."""
     ax.text(0.5, 0.5, f"no {what} in this trace", transform=ax.transAxes, ha="center", va="center",
             color="0.4")
 
 
 def has_data(values: np.ndarray) -> bool:
+    """Whether any value is finite (missing trace fields are read as NaN)."""
     return bool(np.isfinite(values).any())
 
 

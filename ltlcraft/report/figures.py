@@ -25,6 +25,8 @@ class FigureSpec:
 
 @dataclass(frozen=True, slots=True)
 class RenderedFigure:
+    """One figure of the report: its spec and its PNG bytes."""
+
     spec: FigureSpec
     png: bytes
 

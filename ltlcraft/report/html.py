@@ -45,6 +45,7 @@ class Verification:
 
 
 def esc(value: object) -> str:
+    """`value` as HTML text, quotes escaped, so it is safe in element bodies and attributes."""
     return html.escape(str(value), quote=True)
 
 

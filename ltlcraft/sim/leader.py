@@ -31,6 +31,7 @@ class Steering:
 
     @classmethod
     def from_gains(cls, g: Gains) -> Steering:
+        """The steering law with the gains of a mission's `controllers` section."""
         return cls(g.gamma, g.k, g.h, g.u_max, g.r_max, g.arrive_radius, math.radians(g.arrive_heading_deg))
 
     def command(self, x: float, y: float, th: float, gx: float, gy: float) -> tuple[float, float] | None:

@@ -189,6 +189,7 @@ class Plant:
 
     @property
     def poses(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """Both robots' current poses (x, y, θ)."""
         return (self._x0, self._y0, self._t0), (self._x1, self._y1, self._t1)
 
     def place(self, i: int, pose: tuple[float, float, float]) -> None:

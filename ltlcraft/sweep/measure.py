@@ -39,7 +39,7 @@ def _partner(agents: Sequence[str], a: str) -> str:
     return next(b for b in agents if b != a)
 
 
-def _sync_figures(events: Sequence[Mapping[str, Any]], agents: Sequence[str]) -> tuple[int, int]:
+def _sync_figures(events: Sequence[Mapping[str, Any]]) -> tuple[int, int]:
     """(missed, false): a spin end no partner detected within REACTION s (detections of the same
     spin are matched by the recorded true spin end), and detections far from any spin end."""
     ends = [(e["t"], e["agent"]) for e in events if e["event"] == "spin_end"]
@@ -97,7 +97,7 @@ def _is_recovery(e: Mapping[str, Any]) -> bool:
 
 def protocol_figures(events: Sequence[Mapping[str, Any]], agents: Sequence[str], end_t: float) -> Protocol:
     """All event-level figures of a run that ended at `end_t`."""
-    sync_missed, sync_false = _sync_figures(events, agents)
+    sync_missed, sync_false = _sync_figures(events)
     claims_missed, claims_false = _claim_figures(events, agents)
     provides = [e["t"] for e in events if e["event"] == "provide"]
     marks = [0.0, *provides, end_t]

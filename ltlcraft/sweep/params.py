@@ -44,6 +44,7 @@ class Range:
     integer: bool = False
 
     def draw(self, rng: np.random.Generator) -> float | int:
+        """One value drawn uniformly from [low, high] (an integer one when `integer`)."""
         if self.integer:
             return int(rng.integers(int(self.low), int(self.high) + 1))
         return float(rng.uniform(self.low, self.high))

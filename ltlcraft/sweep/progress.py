@@ -22,6 +22,7 @@ class Progress:
         self.start = time.monotonic()
 
     def __call__(self, record: RunRecord) -> None:
+        """Count one finished run and redraw the line."""
         self.done += 1
         self.ok += record.success
         if self.enabled:
@@ -29,6 +30,7 @@ class Progress:
             self.stream.flush()
 
     def line(self) -> str:
+        """The progress line for the runs counted so far."""
         elapsed = max(time.monotonic() - self.start, 1e-9)
         rate = self.done / elapsed * 60
         left = (self.total - self.done) / (self.done / elapsed) if self.done else 0.0
@@ -37,6 +39,7 @@ class Progress:
                 f"{rate:.1f} runs/min  ETA {int(left) // 60}:{int(left) % 60:02d}")
 
     def close(self) -> None:
+        """End the progress line, if one was drawn."""
         if self.enabled and self.done:
             self.stream.write("\n")
             self.stream.flush()
