@@ -75,9 +75,10 @@ def test_missed_syncs_do_not_deadlock(paper: Mission) -> None:
 def test_a_follower_left_standing_re_runs_the_election(paper: Mission) -> None:
     plans = synthesize(paper)
     centers = {r.name: r.center for r in paper.regions}
+    diameter = paper.workspace.diameter
     g, p, dt = paper.controllers, paper.protocol, paper.simulation.dt
-    agent = Agent("G", plans["G"], centers, 0.0, False, p, g, dt)
-    horizon = stall_horizon(criterion_cap(centers.values(), p), p, g)
+    agent = Agent("G", plans["G"], centers, 0.0, False, p, g, dt, diameter)
+    horizon = stall_horizon(criterion_cap(diameter, p), p, g)
     pose = paper.agent("G").start
     events: list[tuple[float, str]] = []
     t = 0.0
@@ -105,11 +106,12 @@ def test_both_goals_progress_in_a_sweep_under_faults(paper: Mission) -> None:
 def test_a_held_sample_is_no_claim_but_a_fresh_deviation_is(paper: Mission) -> None:
     plans = synthesize(paper)
     centers = {r.name: r.center for r in paper.regions}
+    diameter = paper.workspace.diameter
     g, p, dt = paper.controllers, paper.protocol, paper.simulation.dt
     pose = paper.agent("G").start
 
     def waiting_agent() -> tuple[Agent, float]:
-        agent = Agent("G", plans["G"], centers, 0.0, False, p, g, dt)
+        agent = Agent("G", plans["G"], centers, 0.0, False, p, g, dt, diameter)
         t = 0.0
         while agent.mode != WAIT:  # the stall rule brings a still follower into WAIT
             agent.step(Observation(t, *pose, 6.5, 0.0, 0.0))

@@ -110,3 +110,15 @@ def test_a_running_agent_holds_no_reference_to_the_partner_or_the_world(recorded
         assert [o for o in objs if isinstance(o, Agent)] == [ag]
         services = {o.service for o in objs if type(o).__name__ == "Waypoint"}
         assert services == set(mission.agent(ag.name).service_names)   # its own plan, not the partner's
+
+
+def test_an_agent_knows_only_the_regions_of_its_own_plan(recorded):
+    """The partner's regions (where its goal leads) are not part of what an agent is given."""
+    mission, plans, _ = recorded
+    betas = Plant(mission.object, (mission.agents[0].start, mission.agents[1].start), mission.simulation.dt).betas
+    for ag in build_agents(mission, plans, betas):
+        plan = plans[ag.name]
+        known = set(ag._centers)  # noqa: SLF001 - the test inspects what the agent was handed
+        assert known == {wp.region for wp in (*plan.prefix, *plan.suffix)}
+        partner = next(p for name, p in plans.items() if name != ag.name)
+        assert not known & {wp.region for wp in partner.suffix}

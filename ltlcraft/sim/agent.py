@@ -9,7 +9,7 @@ made a rule of construction (DESIGN.md, information boundary).
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from typing import Any, NamedTuple
 
 from ltlcraft.mission.model import Gains, Protocol
@@ -88,7 +88,7 @@ class Agent:
     """
 
     def __init__(self, name: str, plan: Plan, centers: Mapping[str, tuple[float, float]], beta: float,
-                 leader: bool, protocol: Protocol, gains: Gains, dt: float) -> None:
+                 leader: bool, protocol: Protocol, gains: Gains, dt: float, diameter: float) -> None:
         if not plan.suffix:
             msg = f"agent {name}: plan has an empty suffix"
             raise ValueError(msg)
@@ -121,7 +121,7 @@ class Agent:
         self._anchor = (0.0, 0.0, 0.0)           # pose and time of the stall / wait window start
         self._moved = False                      # the last whole wait window moved the robot
         self._last = (math.nan, math.nan, math.nan)   # the previous reading fed to the claim detector
-        self._c_cap = criterion_cap(centers.values(), protocol)
+        self._c_cap = criterion_cap(diameter, protocol)
         self._stall_after = stall_horizon(self._c_cap, protocol, gains)
 
     # -- plan ---------------------------------------------------------------------------------
@@ -269,13 +269,12 @@ class Agent:
         return ("lead", {"region": region})
 
 
-def criterion_cap(centers: Iterable[tuple[float, float]], protocol: Protocol) -> float:
+def criterion_cap(diameter: float, protocol: Protocol) -> float:
     """The largest criterion a fair race produces (s): W1·D + W2·n*, n* = ⌊W1·D/W2⌋ + 1 the
-    fairness bound (sim-notes §5), D the regions' spread plus the follower's 1 m lag."""
-    pts = list(centers)
-    spread = max((math.dist(a, b) for a in pts for b in pts), default=0.0) + 1.0
+    fairness bound (sim-notes §5), D the workspace diameter (the arena is known to both robots;
+    the partner's regions are not)."""
     w1, w2 = protocol.w1, protocol.w2
-    return w1 * spread + (w2 * (math.floor(w1 * spread / w2) + 1) if w2 > 0 else 0.0)
+    return w1 * diameter + (w2 * (math.floor(w1 * diameter / w2) + 1) if w2 > 0 else 0.0)
 
 
 def stall_horizon(c_cap: float, protocol: Protocol, gains: Gains) -> float:

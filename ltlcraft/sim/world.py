@@ -54,10 +54,16 @@ class Outcome:
 
 
 def build_agents(mission: Mission, plans: Mapping[str, Plan], betas: tuple[float, float]) -> tuple[Agent, Agent]:
-    """One `Agent` per robot, each given only its own plan, mount angle and the shared constants."""
+    """One `Agent` per robot, each given only its own plan, the centres of its own waypoints, its
+    mount angle and the shared constants (protocol, gains, step, the arena's diameter)."""
     centers = {r.name: r.center for r in mission.regions}
-    a, b = (Agent(ag.name, plans[ag.name], centers, beta, ag.leader, mission.protocol, mission.controllers,
-                  mission.simulation.dt) for ag, beta in zip(mission.agents, betas, strict=True))
+
+    def own(plan: Plan) -> dict[str, tuple[float, float]]:
+        return {wp.region: centers[wp.region] for wp in (*plan.prefix, *plan.suffix)}
+
+    a, b = (Agent(ag.name, plans[ag.name], own(plans[ag.name]), beta, ag.leader, mission.protocol,
+                  mission.controllers, mission.simulation.dt, mission.workspace.diameter)
+            for ag, beta in zip(mission.agents, betas, strict=True))
     return a, b
 
 
