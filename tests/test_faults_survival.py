@@ -74,7 +74,7 @@ def test_missed_syncs_do_not_deadlock(paper: Mission) -> None:
 
 def test_a_follower_left_standing_re_runs_the_election(paper: Mission) -> None:
     plans = synthesize(paper)
-    centers = {r.name: r.center for r in paper.regions}
+    centers = {wp.region: paper.region(wp.region).center for wp in plans["G"].suffix}
     diameter = paper.workspace.diameter
     g, p, dt = paper.controllers, paper.protocol, paper.simulation.dt
     agent = Agent("G", plans["G"], centers, 0.0, False, p, g, dt, diameter)
@@ -105,7 +105,7 @@ def test_both_goals_progress_in_a_sweep_under_faults(paper: Mission) -> None:
 
 def test_a_held_sample_is_no_claim_but_a_fresh_deviation_is(paper: Mission) -> None:
     plans = synthesize(paper)
-    centers = {r.name: r.center for r in paper.regions}
+    centers = {wp.region: paper.region(wp.region).center for wp in plans["G"].suffix}
     diameter = paper.workspace.diameter
     g, p, dt = paper.controllers, paper.protocol, paper.simulation.dt
     pose = paper.agent("G").start

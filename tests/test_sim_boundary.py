@@ -118,7 +118,8 @@ def test_an_agent_knows_only_the_regions_of_its_own_plan(recorded):
     betas = Plant(mission.object, (mission.agents[0].start, mission.agents[1].start), mission.simulation.dt).betas
     for ag in build_agents(mission, plans, betas):
         plan = plans[ag.name]
-        known = set(ag._centers)  # noqa: SLF001 - the test inspects what the agent was handed
-        assert known == {wp.region for wp in (*plan.prefix, *plan.suffix)}
-        partner = next(p for name, p in plans.items() if name != ag.name)
-        assert not known & {wp.region for wp in partner.suffix}
+        handed = ag._centers  # noqa: SLF001 - the test inspects what the agent was handed
+        own = {wp.region for wp in (*plan.prefix, *plan.suffix)}
+        assert set(handed) == own
+        others = {r.center for r in mission.regions if r.name not in own}
+        assert others and not others & set(handed.values())

@@ -151,7 +151,7 @@ def print_legs(trace: Path, result: RunResult, stream: TextIO) -> None:
     head = f"{'leg':>3}  {'leader':<6}  {'waypoint':<8}  {'service':<8}  {'arrival/s':>9}  {'sync err/ms':>11}"
     print(head + "".join(f"  {'C_' + a + '/s':>7}" for a in agents) + "  next", file=stream)
     for leg in legs:
-        err = None if leg.detected is None or leg.spin_end is None else 1000.0 * (leg.detected - leg.spin_end)
+        err = None if leg.sync_error is None else 1000.0 * leg.sync_error
         cs = "".join(f"  {_num(leg.criteria[a].value if a in leg.criteria else None, '7.2f'):>7}" for a in agents)
         print(f"{leg.index:>3}  {leg.leader:<6}  {leg.goal or '-':<8}  {leg.service or '-':<8}  "
               f"{_num(leg.arrival, '9.2f'):>9}  {_num(err, '+11.0f'):>11}{cs}  {leg.winner or '-'}", file=stream)

@@ -60,10 +60,6 @@ class Buchi:
         out = self.edges[s]
         return out[0].marks if out else 0
 
-    def successors(self, s: int, letter: int) -> list[Edge]:
-        """Edges leaving `s` that read `letter`."""
-        return [e for e in self.edges[s] if e.matches(letter)]
-
 
 # --------------------------------------------------------------------------------------------
 # Graph utilities (iterative, so deep automata never hit Python's recursion limit)

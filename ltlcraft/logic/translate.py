@@ -113,8 +113,9 @@ def translate(
     if form not in FORMS:
         msg = f"unknown automaton form {form!r} (expected one of {', '.join(FORMS)})"
         raise ValueError(msg)
-    names = tuple(sorted(f.atoms())) if atoms is None else tuple(atoms)
-    missing = f.atoms() - set(names)
+    used = f.atoms()
+    names = tuple(sorted(used)) if atoms is None else tuple(atoms)
+    missing = used - set(names)
     if missing or len(set(names)) != len(names):
         what = f"atoms {sorted(missing)} of the formula missing" if missing else "duplicate atoms"
         msg = f"translate: bad atom list {list(names)}: {what}"

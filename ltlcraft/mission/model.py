@@ -16,10 +16,6 @@ class Region:
     center: tuple[float, float]
     radius: float
 
-    def contains(self, x: float, y: float) -> bool:
-        """Whether the point (x, y) lies in the closed disc of the region."""
-        return math.hypot(x - self.center[0], y - self.center[1]) <= self.radius
-
 
 @dataclass(frozen=True, slots=True)
 class Workspace:

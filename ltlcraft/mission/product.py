@@ -451,17 +451,18 @@ def _explain(agent: str, goal: Formula, atoms: Sequence[str], offered: set[str |
     head = f"agent {agent}: no plan satisfies the goal {goal}"
     if is_empty(translate(goal, form="tgba")):
         return f"{head}: the formula is unsatisfiable by itself (no infinite word satisfies it)"
-    services = [a for a in atoms if a in goal.atoms() or a in offered]
+    used = goal.atoms()
+    services = [a for a in atoms if a in used or a in offered]
     none = _fresh(services)
     everything = services + [none]
-    if is_empty(translate(goal, form="tgba", exclusive=True, atoms=everything)):
+    aut = translate(goal, form="tgba", exclusive=True, atoms=everything)
+    if is_empty(aut):
         found = accepting_lasso(translate(goal, form="tgba"))
         both = next((sorted(x) for x in (found[0] + found[1] if found else ()) if len(x) > 1), None)
         example = f" (e.g. {' and '.join(both)} at once)" if both else ""
         return (f"{head}: every word satisfying it provides two or more services in one step{example}, "
                 "but a robot provides exactly one service per step")
     # Which single missing letter would make the goal satisfiable?
-    aut = translate(goal, form="tgba", exclusive=True, atoms=everything)
     have = [a for a in services if a in offered] + ([none] if None in offered else [])
     missing = [a for a in everything if a not in have and not is_empty(_only(aut, [*have, a]))]
     if none in missing:

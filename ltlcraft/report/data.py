@@ -15,14 +15,11 @@ from typing import Any
 import numpy as np
 
 from ltlcraft.errors import TraceError
-from ltlcraft.trace import Trace, read_trace
+from ltlcraft.sim.sync import detector_threshold as tone_threshold
+from ltlcraft.trace import MODES, Trace, read_trace
 
-MODES: tuple[str, ...] = ("lead", "align", "spin", "wait", "follow")
 NO_LEADER = -1
 # The follower's detector averages blocks of this many simulation steps (sim-notes §4).
-DETECTOR_BLOCK = 10
-
-
 @dataclass(frozen=True, slots=True)
 class RegionInfo:
     """A region of the mission and, per agent, the services it can provide there."""
@@ -208,8 +205,7 @@ def detector_threshold(header: Mapping[str, Any]) -> float | None:
     dt = header.get("dt")
     if not all(isinstance(v, (int, float)) and v > 0 for v in (t_syn, a_min, dt)):
         return None
-    n = round(t_syn / (DETECTOR_BLOCK * dt))
-    return n * a_min * a_min / 8.0
+    return tone_threshold(t_syn, dt, a_min)
 
 
 def run_data(trace: Trace, src: Path) -> RunData:

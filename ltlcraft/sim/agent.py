@@ -1,7 +1,8 @@
 """One robot's decision logic: LEAD → ALIGN → SPIN → WAIT → {LEAD, FOLLOW}, FOLLOW → WAIT.
 
 An `Agent` sees only its `Observation` (time, own pose, own sensor readings) and the constants
-agreed before start (protocol, gains, its own plan, the region map, its own mount angle). It
+agreed before start (protocol, gains, the arena's diameter), its own plan and the centres of
+its own waypoints, and its own mount angle. It
 returns a `Command` (body speed u, turn rate r) and the events it declares. It holds no reference
 to the world, the plant or the other robot: that is the paper's "no explicit communication",
 made a rule of construction (DESIGN.md, information boundary).

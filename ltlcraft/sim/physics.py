@@ -187,11 +187,6 @@ class Plant:
         self._const = (*self.betas, obj.length, obj.stiffness, obj.max_force, CRUSH_SHARE * obj.max_force,
                        obj.torsion, obj.kappa)
 
-    @property
-    def poses(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
-        """Both robots' current poses (x, y, θ)."""
-        return (self._x0, self._y0, self._t0), (self._x1, self._y1, self._t1)
-
     def place(self, i: int, pose: tuple[float, float, float]) -> None:
         """Move robot i (tests and set-up); the deflections keep unwrapping from their last values."""
         if i == 0:

@@ -22,6 +22,21 @@ def spin_heading(theta0: float, amplitude: float, f_syn: float, tau: float) -> f
     return theta0 + amplitude * math.sin(2.0 * math.pi * f_syn * tau)
 
 
+BLOCK_PERIOD = 0.01  # f_n is averaged over blocks of this length: f_s = 100 Hz (sim-notes §4)
+
+
+def detector_window(t_syn: float, dt: float, block_period: float = BLOCK_PERIOD) -> tuple[int, float, int]:
+    """(samples per block, block rate f_s, window length N in blocks) of the tone detector."""
+    block = max(1, round(block_period / dt))
+    rate = 1.0 / (block * dt)
+    return block, rate, round(t_syn * rate)
+
+
+def detector_threshold(t_syn: float, dt: float, a_min: float, block_period: float = BLOCK_PERIOD) -> float:
+    """The peak threshold C > N a_min²/8 on the detector index (sim-notes §4)."""
+    return detector_window(t_syn, dt, block_period)[2] * a_min * a_min / 8.0
+
+
 class ToneDetector:
     """Sliding C_ML(ω_syn) over the last N block averages, with the peak rule of sim-notes §4.
 
@@ -34,15 +49,13 @@ class ToneDetector:
                  "share")
 
     def __init__(self, f_syn: float, t_syn: float, dt: float, a_min: float, ratio: float, confirm: float,
-                 block_period: float = 0.01, drop: float = 0.05) -> None:
-        self.block = max(1, round(block_period / dt))
-        self.rate = 1.0 / (self.block * dt)               # block rate f_s (100 Hz)
-        self.n = round(t_syn * self.rate)                   # window length N
+                 block_period: float = BLOCK_PERIOD, drop: float = 0.05) -> None:
+        self.block, self.rate, self.n = detector_window(t_syn, dt, block_period)
         omega = 2.0 * math.pi * f_syn / self.rate
         self._rot = cmath.exp(-1j * omega)                  # e^{−iω}: one block further
         self._back = self._rot ** (-self.n)                 # e^{+iωN}: from block k back to k − N
         self._dt = dt
-        self._c_min = self.n * a_min * a_min / 8.0          # C > N a_min²/8
+        self._c_min = detector_threshold(t_syn, dt, a_min, block_period)
         self._ratio = ratio
         self._confirm = confirm
         self._drop = drop
