@@ -26,7 +26,7 @@ from ltlcraft.logic.parse import parse
 from ltlcraft.logic.translate import translate
 from ltlcraft.mission.model import Agent, Mission
 from ltlcraft.mission.plan import Plan, certify, plan_from_json
-from ltlcraft.trace import MODES, Columns, read_columnar
+from ltlcraft.trace import MODES, ColumnarTrace, Columns, read_columnar
 
 # Modes in which an agent acts as the leader; `wait` is neither, `follow` is the follower.
 LEADING_MODES = ("lead", "align", "spin")
@@ -505,10 +505,15 @@ def verify_trace(trace_path: str | os.PathLike[str], mission: Mission | None = N
     With `infer`, each agent is judged on the shortest lasso that explains its word instead of the
     plan recorded in the header. Raises TraceError / SpecError on bad input.
     """
+    path = Path(trace_path)
+    return verify_columnar(read_columnar(path), path, mission, min_cycles=min_cycles, infer=infer)
+
+
+def verify_columnar(trace: ColumnarTrace, path: Path, mission: Mission | None = None, *,
+                    min_cycles: int = 2, infer: bool = False) -> VerifyResult:
+    """`verify_trace` on a trace already read from `path` (for callers that also need its events)."""
     if min_cycles < 1:
         raise ValueError("min_cycles must be at least 1")
-    path = Path(trace_path)
-    trace = read_columnar(path)
     try:
         recorded = mission_from_header(trace.header)
         if mission is not None:

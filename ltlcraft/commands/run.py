@@ -7,17 +7,15 @@ import math
 import re
 import sys
 from pathlib import Path
-from typing import Any, TextIO
-
-import numpy as np
+from typing import TextIO
 
 from ltlcraft.fsutil import check_folder, write_atomic
 from ltlcraft.mission.plan import plans_to_json
 from ltlcraft.mission.product import synthesize
 from ltlcraft.mission.spec import DEFAULT_SPEC, load_mission
+from ltlcraft.report.data import RunData, load_run
 from ltlcraft.sim.backend import BACKENDS, RunOptions, RunResult
 from ltlcraft.sim.backend import run as run_backend
-from ltlcraft.trace import iter_records
 
 TRACE, PLANS = "trace.jsonl", "plan.json"
 FAILED = {"contact_lost": "the object fell: contact lost", "crushed": "the object was crushed"}
@@ -92,9 +90,10 @@ def run(args: argparse.Namespace) -> int:
     finally:
         if bar is not None:
             bar.done()
-    print_legs(options.out, result, sys.stdout)
+    data = load_run(options.out)  # read the trace once, for the legs and the report
+    print_legs(data, result, sys.stdout)
     if not args.no_report:
-        make_report(options.out, out)
+        make_report(data, out)
     if result.reason in FAILED:
         print(f"ltlcraft run: {FAILED[result.reason]} at t = {result.t:.3f} s", file=sys.stderr)
         return 1
@@ -106,11 +105,11 @@ def default_out_dir(name: str) -> Path:
     return Path("reports") / (re.sub(r"[^\w.-]+", "_", name).strip("._") or "mission")
 
 
-def make_report(trace: Path, out: Path) -> None:
+def make_report(data: RunData, out: Path) -> None:
     """The report hook: figures and report.html next to the trace."""
     from ltlcraft.report.build import build_report
 
-    print(build_report(trace, out))
+    print(build_report(data.source, out, run=data))
 
 
 class ProgressBar:
@@ -132,25 +131,16 @@ class ProgressBar:
         self.stream.flush()
 
 
-def _events(trace: Path) -> list[dict[str, Any]]:
-    return [rec for _, rec in iter_records(trace) if "event" in rec]
-
-
 def _num(value: float | None, spec: str) -> str:
     return "-" if value is None else format(value, spec)
 
 
-def print_legs(trace: Path, result: RunResult, stream: TextIO) -> None:
+def print_legs(data: RunData, result: RunResult, stream: TextIO) -> None:
     """One line per leg: leader, waypoint, service, arrival, sync error and each agent's C_i."""
-    from ltlcraft.report.data import extract_legs
-
-    events = _events(trace)
-    first = next((e["agent"] for e in events if e["event"] == "lead"), "?")
-    legs = extract_legs(events, np.array([0.0, result.t]), first)
-    agents = sorted({e["agent"] for e in events})
+    agents = sorted(data.agents)
     head = f"{'leg':>3}  {'leader':<6}  {'waypoint':<8}  {'service':<8}  {'arrival/s':>9}  {'sync err/ms':>11}"
     print(head + "".join(f"  {'C_' + a + '/s':>7}" for a in agents) + "  next", file=stream)
-    for leg in legs:
+    for leg in data.legs:
         err = None if leg.sync_error is None else 1000.0 * leg.sync_error
         cs = "".join(f"  {_num(leg.criteria[a].value if a in leg.criteria else None, '7.2f'):>7}" for a in agents)
         print(f"{leg.index:>3}  {leg.leader:<6}  {leg.goal or '-':<8}  {leg.service or '-':<8}  "

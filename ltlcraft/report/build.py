@@ -10,7 +10,7 @@ from typing import Any
 from ltlcraft.errors import LtlcraftError, TraceError
 from ltlcraft.fsutil import write_atomic
 from ltlcraft.report.animate import write_gif
-from ltlcraft.report.data import load_run
+from ltlcraft.report.data import RunData, load_run
 from ltlcraft.report.figures import render_figures
 from ltlcraft.report.html import Verification, render_html
 from ltlcraft.trace import iter_records
@@ -71,12 +71,12 @@ def verification_of(trace_path: Path, result: Any) -> Verification:
 
 
 def build_report(trace_path: str | os.PathLike[str], out_dir: str | os.PathLike[str], *,
-                 verify_result: Any = None, gif: bool = False) -> Path:
+                 verify_result: Any = None, gif: bool = False, run: RunData | None = None) -> Path:
     """Draw the figures of the trace at `trace_path` and write them and `report.html` (written last)
     into `out_dir`; `verify_result` is a VerifyResult (or its JSON) to show instead of verifying
-    here. Returns the HTML path."""
+    here, `run` the trace's data if the caller has already loaded it. Returns the HTML path."""
     trace = Path(trace_path)
-    run = load_run(trace)
+    run = load_run(trace) if run is None else run
     figures = render_figures(run)
     verification = verification_of(trace, verify_result)
     out = Path(out_dir)

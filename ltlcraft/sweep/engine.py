@@ -72,8 +72,8 @@ def run_task(task: Task) -> RunRecord:
     the simulation) becomes an "error" record with the message, so one bad run cannot sink a
     thousand; `ltlcraft sweep --replay i --debug` shows its traceback."""
     from ltlcraft.sim.backend import RunOptions, run
-    from ltlcraft.trace import read_trace
-    from ltlcraft.verify import verify_trace
+    from ltlcraft.trace import read_columnar
+    from ltlcraft.verify import verify_columnar
 
     base: dict = {"index": task.index, "seed": task.seed, "overrides": {}, "faults": []}
     with tempfile.TemporaryDirectory(prefix="ltlcraft-sweep-") as tmp:
@@ -85,8 +85,9 @@ def run_task(task: Task) -> RunRecord:
             result = run(mission, plans_for(mission, task.mission),
                          RunOptions(out=path, seed=task.seed, cycles=sim.cycles, duration=sim.duration,
                                     faults=faults))
-            verdict = verify_trace(path, mission, min_cycles=sim.cycles)
-            events = read_trace(path).events
+            trace = read_columnar(path)  # read once: the verdict and the protocol figures share it
+            verdict = verify_columnar(trace, path, mission, min_cycles=sim.cycles)
+            events = trace.events
         except Exception as err:
             if task.raise_errors:
                 raise
