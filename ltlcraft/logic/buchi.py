@@ -55,6 +55,11 @@ class Buchi:
         """The bitmask with every acceptance set: a cycle is accepting when its marks cover it."""
         return (1 << self.n_acc) - 1
 
+    @property
+    def marks_on_states(self) -> bool:
+        """Every edge leaving a state carries the same marks (acceptance can be read as state-based)."""
+        return all(len({e.marks for e in out}) <= 1 for out in self.edges)
+
     def state_marks(self, s: int) -> int:
         """Marks of state `s` for a state-based automaton (those of its outgoing edges)."""
         out = self.edges[s]

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from ltlcraft.logic.buchi import Buchi, Edge
 from ltlcraft.logic.formula import quote_needed
-from ltlcraft.logic.hoa import acceptance
+from ltlcraft.logic.hoa import acceptance, escape
 
 _ACC_NAME = {0: "all", 1: "Büchi"}
 
@@ -18,7 +18,7 @@ def to_dot(aut: Buchi, name: str | None = None) -> str:
     title = aut.name if name is None else name
     kind = _ACC_NAME.get(aut.n_acc, f"gen. Büchi {aut.n_acc}")
     lines = [
-        f'digraph "{_escape(title)}" {{' if title else "digraph G {",
+        f'digraph "{escape(title)}" {{' if title else "digraph G {",
         "  rankdir=LR",
         f'  label="{acceptance(aut.n_acc)}\\n[{kind}]"',
         '  labelloc="t"',
@@ -34,7 +34,7 @@ def to_dot(aut: Buchi, name: str | None = None) -> str:
         else:
             lines.append(f'  {s} [label="{s}{_marks(marks)}"]')
         for e in out:
-            text = _escape(_formula(aut, e)) + ("" if aut.state_acc else _marks(e.marks))
+            text = escape(_formula(aut, e)) + ("" if aut.state_acc else _marks(e.marks))
             lines.append(f'  {s} -> {e.dst} [label="{text}"]')
     lines.append("}")
     return "\n".join(lines) + "\n"
@@ -54,8 +54,3 @@ def _marks(marks: int) -> str:
     """`\\n{0,1}` (a DOT line break, then the sets), or nothing without marks."""
     sets = [str(i) for i in range(marks.bit_length()) if marks >> i & 1]
     return "\\n{" + ",".join(sets) + "}" if sets else ""
-
-
-def _escape(text: str) -> str:
-    """Text for inside a DOT double-quoted string."""
-    return text.replace("\\", "\\\\").replace('"', '\\"')

@@ -217,9 +217,14 @@ def acceptance(n_acc: int) -> str:
     return "&".join(f"Inf({i})" for i in range(n_acc)) or "t"
 
 
+def escape(text: str) -> str:
+    """Text for inside a C-like double-quoted string (HOA, DOT)."""
+    return text.replace("\\", "\\\\").replace('"', '\\"')
+
+
 def quote(text: str) -> str:
     """A C-like double-quoted string."""
-    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    return '"' + escape(text) + '"'
 
 
 def _unquote(token: str) -> str:
@@ -523,7 +528,7 @@ class _HoaReader:
             fresh = [Edge(e.dst, e.pos, e.neg) for s in self.starts for e in table[s]]
             table.append(list(dict.fromkeys(fresh)))
         aut = normalize(Buchi(self.atoms, tuple(map(tuple, table)), len(self.inf_sets), False, self.name, initial))
-        uniform = all(len({e.marks for e in out}) <= 1 for out in aut.edges)
+        uniform = aut.marks_on_states
         if "trans-acc" in self.properties:
             state_acc = False
         elif "state-acc" in self.properties:

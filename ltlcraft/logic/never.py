@@ -48,7 +48,7 @@ def to_never(aut: Buchi) -> str:
 def _accepting(aut: Buchi) -> list[bool]:
     if aut.n_acc == 0:
         return [True] * aut.n_states
-    state_based = aut.n_acc == 1 and all(len({e.marks for e in out}) <= 1 for out in aut.edges)
+    state_based = aut.n_acc == 1 and aut.marks_on_states
     if not state_based:
         raise ValueError(
             "a never claim needs a state-based Büchi automaton (one acceptance set, marks on states); "

@@ -35,8 +35,10 @@ def _recurrence(inner: Op, x: Formula) -> Formula:
     x2 = join(*parts)
     if x2.op is other:
         # GF(a & e1 & e2) = GF a & GF e1 & GF e2 for eventual e_i; dually FG(a | u) for universal.
-        split = [y for y in x2.args if pure(y)]
-        rest = [y for y in x2.args if not pure(y)]
+        split: list[Formula] = []
+        rest: list[Formula] = []
+        for y in x2.args:
+            (split if pure(y) else rest).append(y)
         if split:
             meet = And if other is Op.AND else Or
             pieces = [_recurrence(inner, y) for y in split]

@@ -107,9 +107,10 @@ class Agent:
         self._a = 1.0 - math.exp(-dt / gains.filter_tau)
         self.index = 0                           # waypoints provided so far
         self.n_led = 1 if leader else 0          # consecutive leaderships; the initial lead counts
-        self.led_last = leader
         self.mode = LEAD if leader else FOLLOW
         self._act = self._first
+        self._modes = {LEAD: self._lead, ALIGN: self._align, SPIN: self._spin, WAIT: self._wait,
+                       FOLLOW: self._follow}
         self._goal = (math.nan, math.nan)         # centre of the region being led to
         self._tq = 0.0                           # low-passed own torque (ALIGN)
         self._hold_until = math.inf
@@ -137,14 +138,18 @@ class Agent:
         return max(0, self.index - len(self._prefix)) // len(self._suffix)
 
     # -- the step -----------------------------------------------------------------------------
+    @property
+    def led_last(self) -> bool:
+        """Whether this robot led the last leg: its run of consecutive leaderships is unbroken."""
+        return self.n_led > 0
+
     def step(self, obs: Observation) -> Command:
         """Map one observation to a command; mode switches take effect from the next step."""
         return self._act(obs)
 
     def _enter(self, mode: str) -> None:
         self.mode = mode
-        self._act = {LEAD: self._lead, ALIGN: self._align, SPIN: self._spin, WAIT: self._wait,
-                     FOLLOW: self._follow}[mode]
+        self._act = self._modes[mode]
 
     def _first(self, obs: Observation) -> Command:
         """The first step: the initial leader announces its leg; the follower opens its funnels cold."""
@@ -250,14 +255,12 @@ class Agent:
             return self._yield(obs, "moved")       # pulled by a claim it did not feel: no second leader
         claim = ("claim", self._race)
         self.n_led += 1
-        self.led_last = True
         self._enter(LEAD)
         return self._lead(obs, (claim, self._lead_event()))
 
     def _yield(self, obs: Observation, cause: str) -> Command:
         """Give the lead to the partner (its claim was felt, or the pull of its leading was)."""
         self.n_led = 0
-        self.led_last = False
         self._enter(FOLLOW)
         self.tone.reset()
         self._anchor = (obs.x, obs.y, obs.t)
