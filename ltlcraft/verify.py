@@ -12,32 +12,30 @@ import dataclasses
 import json
 import math
 import os
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Any, get_args, get_origin, get_type_hints
+from typing import Any
 
 import numpy as np
 
-from ltlcraft.errors import InternalError, SpecError, TraceError
-from ltlcraft.logic.buchi import Buchi, letter_mask, nonempty_states
+from ltlcraft.errors import SpecError
 from ltlcraft.logic.lasso import holds
-from ltlcraft.logic.parse import parse
 from ltlcraft.logic.translate import translate
+from ltlcraft.logic.words import LassoWord, bad_prefix, infer_lasso, letters
+from ltlcraft.mission.codec import mission_to_json
 from ltlcraft.mission.model import Agent, Mission
-from ltlcraft.mission.plan import Plan, certify, plan_from_json
-from ltlcraft.trace import MODES, ColumnarTrace, Columns, read_columnar
+from ltlcraft.mission.plan import Plan
+from ltlcraft.trace import MODES, Columns, Event, Provide, Trace, read_trace
+from ltlcraft.vocab import CheckName, EventKind, Mode, Verdict
 
-# Modes in which an agent acts as the leader; `wait` is neither, `follow` is the follower.
-LEADING_MODES = ("lead", "align", "spin")
-SYNC_EVENTS = ("sync_detected", "spin_end")
+SYNC_EVENTS = (EventKind.SYNC_DETECTED, EventKind.SPIN_END)
 # Mission fields a spec may legitimately differ in from the trace: where it was read from, and
 # run settings that `ltlcraft run` options (--cycles, --duration, --seed) override.
 NOT_COMPARED = ("source", "simulation")
 # Rounding slack (m) on "the provider is inside the region": the trace rounds to 1e-6.
 POSITION_TOL = 1e-5
 
-Lasso = tuple[tuple[str, ...], tuple[str, ...]]
+Lasso = LassoWord[str]  # a lasso of provided services
 
 
 @dataclass(frozen=True, slots=True)
@@ -45,7 +43,7 @@ class Check:
     """One check over the run (`agent` None) or one agent: whether it holds, how many samples or
     events break it, the first and last time they do, and a line on the first failure."""
 
-    name: str
+    name: CheckName
     agent: str | None
     ok: bool
     count: int = 0
@@ -61,7 +59,7 @@ class AgentVerdict:
     agent: str
     goal: str
     word: tuple[str, ...]
-    verdict: str
+    verdict: Verdict
     reason: str
     lasso: Lasso | None = None
     lasso_source: str = ""
@@ -86,12 +84,12 @@ class VerifyResult:
     @property
     def violated(self) -> bool:
         """Some agent's word is a bad prefix, or some check fails."""
-        return any(a.verdict == "violated" for a in self.agents) or not all(c.ok for c in self.checks)
+        return any(a.verdict is Verdict.VIOLATED for a in self.agents) or not all(c.ok for c in self.checks)
 
     @property
     def certified(self) -> bool:
         """Every agent is certified and every check holds."""
-        return all(a.verdict == "certified" for a in self.agents) and all(c.ok for c in self.checks)
+        return all(a.verdict is Verdict.CERTIFIED for a in self.agents) and all(c.ok for c in self.checks)
 
     def exit_code(self, strict: bool = False) -> int:
         """0 when nothing is violated (strict: when everything is certified), else 1."""
@@ -101,59 +99,22 @@ class VerifyResult:
         """The whole result as JSON-ready data (lassos as {"prefix", "loop"})."""
         out = dataclasses.asdict(self)
         out["span"] = list(self.span)
-        for a in out["agents"]:
+        for a, verdict in zip(out["agents"], self.agents, strict=True):
             a["word"] = list(a["word"])
-            if a["lasso"] is not None:
-                a["lasso"] = {"prefix": list(a["lasso"][0]), "loop": list(a["lasso"][1])}
+            if verdict.lasso is not None:
+                a["lasso"] = {"prefix": list(verdict.lasso.prefix), "loop": list(verdict.lasso.loop)}
         out["violated"] = self.violated
         out["certified"] = self.certified
         return out
 
 
 # ------------------------------------------------------------------------------------------------
-# The mission and plans recorded in the header
+# The mission given against the one recorded in the header
 # ------------------------------------------------------------------------------------------------
-
-def _build(tp: Any, value: Any, path: str) -> Any:
-    """Rebuild a model value of type `tp` from its `dataclasses.asdict` JSON form."""
-    if dataclasses.is_dataclass(tp):
-        if not isinstance(value, dict):
-            raise TraceError(f"header {path}: expected an object, got {json.dumps(value)}")
-        hints = get_type_hints(tp)
-        known = {f.name: f for f in dataclasses.fields(tp)}
-        for key in value:
-            if key not in known:
-                raise TraceError(f"header {path}: unknown field {key!r}")
-        for name, f in known.items():
-            required = f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
-            if required and name not in value:
-                raise TraceError(f"header {path}: missing field {name!r}")
-        return tp(**{k: _build(hints[k], v, f"{path}.{k}") for k, v in value.items()})
-    origin, args = get_origin(tp), get_args(tp)
-    if origin is tuple:
-        if not isinstance(value, list) or (args[-1] is not Ellipsis and len(value) != len(args)):
-            raise TraceError(f"header {path}: expected a list of {len(args)}, got {json.dumps(value)}")
-        types = [args[0]] * len(value) if args[-1] is Ellipsis else list(args)
-        return tuple(_build(a, v, f"{path}[{i}]") for i, (a, v) in enumerate(zip(types, value)))
-    if tp is float and isinstance(value, (int, float)) and not isinstance(value, bool):
-        return float(value)
-    if tp in (int, str, bool) and type(value) is tp:
-        return value
-    if tp in (int, str, bool, float):
-        raise TraceError(f"header {path}: expected {tp.__name__}, got {json.dumps(value)}")
-    raise InternalError(f"cannot rebuild a value of type {tp!r} from a trace header")
-
-
-def mission_from_header(header: Mapping[str, Any]) -> Mission:
-    """The Mission a trace was recorded for, from its header's `mission` object."""
-    if "mission" not in header:
-        raise TraceError("header has no 'mission'")
-    return _build(Mission, header["mission"], "mission")
-
 
 def _plain(mission: Mission) -> dict[str, Any]:
     """The mission as plain JSON data (tuples as lists), minus the fields not compared."""
-    data = json.loads(json.dumps(dataclasses.asdict(mission)))
+    data = json.loads(json.dumps(mission_to_json(mission)))
     return {k: v for k, v in data.items() if k not in NOT_COMPARED}
 
 
@@ -194,39 +155,25 @@ def require_same_mission(recorded: Mission, spec: Mission, trace: str) -> None:
         raise SpecError(f"{where} does not match the mission of {trace}: {'; '.join(diffs[:3])}{more}")
 
 
-def _header_plans(header: Mapping[str, Any], mission: Mission) -> dict[str, Plan]:
-    plans = header.get("plans", {})
-    if not isinstance(plans, dict):
-        raise TraceError("header 'plans' is not an object")
-    out = {}
-    for name, data in plans.items():
-        if name not in {a.name for a in mission.agents}:
-            raise TraceError(f"header plans.{name}: no such agent in the mission")
-        try:
-            out[name] = plan_from_json(data, name)
-        except SpecError as err:
-            raise TraceError(f"header plans.{name}: {err}") from None
-    return out
-
-
-def _plan_check(plan: Plan, agent: Agent, mission: Mission) -> Check:
-    """The recorded plan must only use services offered where it provides them, and certify."""
+def _plan_check(plan: Plan, agent: Agent) -> Check:
+    """The recorded plan must only use services offered where it provides them, and certify
+    (the reader certified it afresh against the mission)."""
     labelling = agent.labelling
     for w in (*plan.prefix, *plan.suffix):
         if w.service is not None and w.service not in labelling.get(w.region, ()):
             offered = ", ".join(labelling.get(w.region, ())) or "nothing"
-            return Check("plan", agent.name, False, 1, detail=f"the plan provides {w.service!r} at "
+            return Check(CheckName.PLAN, agent.name, False, 1, detail=f"the plan provides {w.service!r} at "
                          f"{w.region}, which offers {offered}")
-    if not certify(plan, mission):
-        return Check("plan", agent.name, False, 1, detail="the plan does not certify against the mission")
-    return Check("plan", agent.name, True, detail="services offered; certified")
+    if not plan.certified:
+        return Check(CheckName.PLAN, agent.name, False, 1, detail="the plan does not certify against the mission")
+    return Check(CheckName.PLAN, agent.name, True, detail="services offered; certified")
 
 
 # ------------------------------------------------------------------------------------------------
 # Numeric checks over the samples (vectorised)
 # ------------------------------------------------------------------------------------------------
 
-def _over_samples(name: str, t: np.ndarray, bad: np.ndarray, describe: Callable[[int], str]) -> Check:
+def _over_samples(name: CheckName, t: np.ndarray, bad: np.ndarray, describe: Callable[[int], str]) -> Check:
     """A sample check from its violation mask; `describe(i)` explains the first bad sample i."""
     idx = np.flatnonzero(bad)
     if not idx.size:
@@ -234,28 +181,29 @@ def _over_samples(name: str, t: np.ndarray, bad: np.ndarray, describe: Callable[
     return Check(name, None, False, int(idx.size), float(t[idx[0]]), float(t[idx[-1]]), describe(int(idx[0])))
 
 
-def contact_checks(mission: Mission, c: Columns, events: Sequence[Mapping[str, Any]]) -> list[Check]:
+def contact_checks(mission: Mission, c: Columns, events: Sequence[Event]) -> list[Check]:
     """F in (0, F̄) and |φ_f| < π/2 on every sample; the follower's funnel 0 < F − F_d < ρ_f,
     |T_f| < ρ_τ on every sample where some agent is in mode `follow`; no contact_lost event."""
     t, f_max = c.t, mission.object.max_force
     force, phi = c.value("F"), c.value("phi_f")
     err, rho_f = force - c.value("F_d"), c.value("rho_f")
     torque, rho_tau = c.value("T_f"), c.value("rho_tau")
-    follower = (c.mode == MODES.index("follow")).any(axis=1)
-    lost = [e for e in events if e["event"] == "contact_lost"]
+    follower = (c.mode == MODES.index(Mode.FOLLOW)).any(axis=1)
+    lost = [e for e in events if e.kind is EventKind.CONTACT_LOST]
     at = lambda i: f"at t = {t[i]:.3f} s"
     return [
-        _over_samples("contact.force", t, ~((force > 0) & (force < f_max)),
+        _over_samples(CheckName.CONTACT_FORCE, t, ~((force > 0) & (force < f_max)),
                       lambda i: f"F = {force[i]:.4g} N {at(i)}, outside (0, {f_max:g})"),
-        _over_samples("contact.phi_f", t, ~(np.abs(phi) < math.pi / 2),
+        _over_samples(CheckName.CONTACT_PHI_F, t, ~(np.abs(phi) < math.pi / 2),
                       lambda i: f"|phi_f| = {abs(phi[i]):.4g} rad {at(i)}, not below pi/2"),
-        _over_samples("contact.funnel_force", t, follower & ~((err > 0) & (err < rho_f)),
+        _over_samples(CheckName.CONTACT_FUNNEL_FORCE, t, follower & ~((err > 0) & (err < rho_f)),
                       lambda i: f"F - F_d = {err[i]:.4g} N {at(i)}, outside (0, rho_f = {rho_f[i]:.4g})"),
-        _over_samples("contact.funnel_torque", t, follower & ~(np.abs(torque) < rho_tau),
+        _over_samples(CheckName.CONTACT_FUNNEL_TORQUE, t, follower & ~(np.abs(torque) < rho_tau),
                       lambda i: f"|T_f| = {abs(torque[i]):.4g} N·m {at(i)}, not below rho_tau = {rho_tau[i]:.4g}"),
-        Check("contact.kept", None, not lost, len(lost),
-              lost[0]["t"] if lost else None, lost[-1]["t"] if lost else None,
-              f"contact_lost event at t = {lost[0]['t']:.3f} s ({lost[0].get('reason', 'no reason')})" if lost else ""),
+        Check(CheckName.CONTACT_KEPT, None, not lost, len(lost),
+              lost[0].t if lost else None, lost[-1].t if lost else None,
+              f"contact_lost event at t = {lost[0].t:.3f} s ({getattr(lost[0], 'reason', '') or 'no reason'})"
+              if lost else ""),
     ]
 
 
@@ -265,11 +213,11 @@ def fairness_bound(mission: Mission) -> int | None:
     return None if p.w2 <= 0 else math.floor(p.w1 * mission.workspace.diameter / p.w2) + 1
 
 
-def protocol_checks(mission: Mission, c: Columns, events: Sequence[Mapping[str, Any]]) -> list[Check]:
+def protocol_checks(mission: Mission, c: Columns, events: Sequence[Event]) -> list[Check]:
     """One leader at every sample, the mission's first leader first, leadership changes only after a
     sync, and no run of consecutive `lead` legs of one agent beyond the fairness bound."""
     t, leader, names = c.t, c.leader, c.agents
-    leading = np.isin(c.mode, [MODES.index(m) for m in LEADING_MODES])
+    leading = np.isin(c.mode, [MODES.index(m) for m in MODES if m.leading])
     n_leading = leading.sum(axis=1)
     who = leading.argmax(axis=1)
     bad = (leader < 0) | (n_leading > 1) | ((n_leading == 1) & (who != leader))
@@ -280,18 +228,18 @@ def protocol_checks(mission: Mission, c: Columns, events: Sequence[Mapping[str, 
         modes = ", ".join(f"{names[a]} in {MODES[c.mode[i, a]]}" for a in np.flatnonzero(leading[i]))
         return f"at t = {t[i]:.3f} s the sample names leader {names[leader[i]]} but {modes}"
 
-    checks = [_over_samples("protocol.one_leader", t, bad, one_leader)]
+    checks = [_over_samples(CheckName.PROTOCOL_ONE_LEADER, t, bad, one_leader)]
 
     first = next((a.name for a in mission.agents if a.leader), None)
     if first is None or (leader[0] >= 0 and names[leader[0]] == first):
-        checks.append(Check("protocol.first_leader", None, True))
+        checks.append(Check(CheckName.PROTOCOL_FIRST_LEADER, None, True))
     else:
-        checks.append(Check("protocol.first_leader", None, False, 1, float(t[0]), float(t[0]),
+        checks.append(Check(CheckName.PROTOCOL_FIRST_LEADER, None, False, 1, float(t[0]), float(t[0]),
                             f"the first sample's leader is not {first}, who leads first in the mission"))
 
     changes = np.flatnonzero(leader[1:] != leader[:-1]) + 1
     tc = t[changes]
-    syncs = np.sort(np.array([e["t"] for e in events if e["event"] in SYNC_EVENTS], dtype=float))
+    syncs = np.sort(np.array([e.t for e in events if e.kind in SYNC_EVENTS], dtype=float))
     since = np.concatenate(([-math.inf], tc[:-1]))
     unsynced = np.searchsorted(syncs, tc, "right") - np.searchsorted(syncs, since, "right") == 0
 
@@ -302,18 +250,18 @@ def protocol_checks(mission: Mission, c: Columns, events: Sequence[Mapping[str, 
         return f"leadership passes {who_from} -> {who_to} at t = {tc[j]:.3f} s with no sync since " + (
             "the start" if j == 0 else f"the previous change at t = {tc[j - 1]:.3f} s")
 
-    checks.append(_over_samples("protocol.sync_before_change", tc, unsynced, change))
+    checks.append(_over_samples(CheckName.PROTOCOL_SYNC_BEFORE_CHANGE, tc, unsynced, change))
 
     bound = fairness_bound(mission)
-    leads = [e for e in events if e["event"] == "lead"]
+    leads = [e for e in events if e.kind is EventKind.LEAD]
     runs: list[int] = []  # runs[k]: how many legs in a row leads[k]'s agent has led with it
     for k, e in enumerate(leads):
-        runs.append(runs[-1] + 1 if k and e["agent"] == leads[k - 1]["agent"] else 1)
-    lead_t = np.array([e["t"] for e in leads], dtype=float)
+        runs.append(runs[-1] + 1 if k and e.agent == leads[k - 1].agent else 1)
+    lead_t = np.array([e.t for e in leads], dtype=float)
     over = np.array(runs, dtype=np.int64) > (bound if bound is not None else math.inf)
     checks.append(_over_samples(
-        "protocol.fairness", lead_t, over,
-        lambda k: f"{leads[k]['agent']} starts its leg {runs[k]} in a row at t = {lead_t[k]:.3f} s; "
+        CheckName.PROTOCOL_FAIRNESS, lead_t, over,
+        lambda k: f"{leads[k].agent} starts its leg {runs[k]} in a row at t = {lead_t[k]:.3f} s; "
         f"the bound floor(W1*D/W2) + 1 is {bound}"))
     return checks
 
@@ -339,9 +287,9 @@ def _outside(c: Columns, col: int, t: float, center: tuple[float, float], radius
     return None
 
 
-def _provide_problems(mission: Mission, agent: Agent, c: Columns, e: Mapping[str, Any]) -> list[str]:
+def _provide_problems(mission: Mission, agent: Agent, c: Columns, e: Provide) -> list[str]:
     """What is wrong with one `provide` event of `agent` (nothing: a valid step of its behaviour)."""
-    region, service, t = e["region"], e["service"], e["t"]
+    region, service, t = e.region, e.service, e.t
     if region not in {r.name for r in mission.regions}:
         return [f"the mission has no region {region!r}"]
     problems = []
@@ -359,75 +307,27 @@ def _provide_problems(mission: Mission, agent: Agent, c: Columns, e: Mapping[str
     return problems
 
 
-def validity_check(mission: Mission, agent: Agent, c: Columns, provides: Sequence[Mapping[str, Any]]) -> Check:
+def validity_check(mission: Mission, agent: Agent, c: Columns, provides: Sequence[Provide]) -> Check:
     """Each `provide` names a service the agent's labelling offers at that region, the agent lies
     in the region then (judged from the samples around it, see `_outside`), and it is the leader at
     the last sample at or before it. Counts the invalid events; details the first."""
     bad = [(e, why) for e in provides if (why := _provide_problems(mission, agent, c, e))]
     if not bad:
-        return Check("validity", agent.name, True, detail=f"{len(provides)} provide events valid")
+        return Check(CheckName.VALIDITY, agent.name, True, detail=f"{len(provides)} provide events valid")
     (e, why), last = bad[0], bad[-1][0]
-    detail = f"provide {e['service']!r} at {e['region']} (t = {e['t']:.3f} s): {'; '.join(why)}"
-    return Check("validity", agent.name, False, len(bad), e["t"], last["t"], detail)
-
-
-def bad_prefix(aut: Buchi, word: Sequence[str]) -> int | None:
-    """The length of the shortest prefix of `word` after which no state of `aut` has a non-empty
-    language (0: none at the start), or None when every prefix can still be continued."""
-    live = nonempty_states(aut)
-    current = {aut.initial} & live
-    if not current:
-        return 0
-    for k, service in enumerate(word, 1):
-        letter = letter_mask(aut, (service,))
-        current = {e.dst for q in current for e in aut.edges[q] if e.dst in live and e.matches(letter)}
-        if not current:
-            return k
-    return None
-
-
-def lasso_letter(lasso: Lasso, i: int) -> str:
-    """Letter i (from 0) of u·v^ω."""
-    u, v = lasso
-    return u[i] if i < len(u) else v[(i - len(u)) % len(v)]
-
-
-def departure(word: Sequence[str], lasso: Lasso) -> int | None:
-    """The first position where `word` is not a prefix of u·v^ω, or None."""
-    return next((i for i, s in enumerate(word) if s != lasso_letter(lasso, i)), None)
-
-
-def copies(word: Sequence[str], lasso: Lasso) -> int:
-    """Full copies of the loop v that `word` shows after the prefix u (assuming it explains it)."""
-    u, v = lasso
-    return max(0, (len(word) - len(u)) // len(v))
-
-
-def infer_lasso(word: Sequence[str], min_cycles: int) -> Lasso | None:
-    """The shortest lasso u·v^ω (least |u|+|v|, then least |u|) of which `word` is a prefix with
-    at least `min_cycles` full copies of v; None when there is none."""
-    w, n = tuple(word), len(word)
-    for total in range(1, n + 1):
-        for p in range(total):
-            q = total - p
-            if p + min_cycles * q <= n and w[p + q:] == w[p:n - q]:
-                return w[:p], w[p:p + q]
-    return None
+    detail = f"provide {e.service!r} at {e.region} (t = {e.t:.3f} s): {'; '.join(why)}"
+    return Check(CheckName.VALIDITY, agent.name, False, len(bad), e.t, last.t, detail)
 
 
 def _copies(n: int) -> str:
     return f"{n} full cop{'y' if n == 1 else 'ies'}"
 
 
-def _letters(services: Sequence[str]) -> list[frozenset[str]]:
-    return [frozenset({s}) for s in services]
-
-
 def _plan_lasso(plan: Plan) -> Lasso | None:
     """The plan's word: services of its prefix and suffix waypoints (None if the loop provides none)."""
     u = tuple(w.service for w in plan.prefix if w.service is not None)
     v = tuple(w.service for w in plan.suffix if w.service is not None)
-    return (u, v) if v else None
+    return LassoWord(u, v) if v else None
 
 
 def ltl_verdict(agent: Agent, word: Sequence[str], times: Sequence[float], lasso: Lasso | None,
@@ -435,31 +335,31 @@ def ltl_verdict(agent: Agent, word: Sequence[str], times: Sequence[float], lasso
     """Judge `word` against the agent's goal: violated if a bad prefix, certified if it is a prefix
     of `lasso` with ≥ min_cycles loop copies and the lasso satisfies the goal, else inconclusive
     (`missing` says why there is no lasso when it is None)."""
-    goal = parse(agent.goal)
+    goal = agent.goal
     word = tuple(word)
     aut = translate(goal, exclusive=True, atoms=sorted(agent.service_names | goal.atoms()))
     k = bad_prefix(aut, word)
-    base = AgentVerdict(agent.name, agent.goal, word, "violated", "", lasso, source)
+    base = AgentVerdict(agent.name, agent.goal_text, word, Verdict.VIOLATED, "", lasso, source)
     if k == 0:
         return dataclasses.replace(base, reason="the goal is unsatisfiable: no word satisfies it")
     if k is not None:
         return dataclasses.replace(base, reason=f"bad prefix: no continuation of the first {k} services "
                                    f"satisfies the goal (service {k}: {word[k - 1]!r} at t = {times[k - 1]:.3f} s)")
     if lasso is None:
-        return dataclasses.replace(base, verdict="inconclusive", reason=missing)
-    cycles = copies(word, lasso)
-    base = dataclasses.replace(base, verdict="inconclusive", cycles=cycles)
-    i = departure(word, lasso)
+        return dataclasses.replace(base, verdict=Verdict.INCONCLUSIVE, reason=missing)
+    cycles = lasso.copies(word)
+    base = dataclasses.replace(base, verdict=Verdict.INCONCLUSIVE, cycles=cycles)
+    i = lasso.departure(word)
     if i is not None:
         return dataclasses.replace(base, cycles=0, reason=f"the word leaves the {source} lasso at service "
                                    f"{i + 1}: {word[i]!r} at t = {times[i]:.3f} s, the lasso has "
-                                   f"{lasso_letter(lasso, i)!r}")
+                                   f"{lasso.letter(i)!r}")
     if cycles < min_cycles:
         return dataclasses.replace(base, reason=f"{_copies(cycles)} of the loop observed, "
                                    f"{min_cycles} required (--min-cycles)")
-    if not holds(goal, _letters(lasso[0]), _letters(lasso[1])):
+    if not holds(goal, *letters(lasso)):
         return dataclasses.replace(base, reason=f"the {source} lasso does not satisfy the goal")
-    return dataclasses.replace(base, verdict="certified",
+    return dataclasses.replace(base, verdict=Verdict.CERTIFIED,
                                reason=f"{_copies(cycles)} of the loop observed (>= {min_cycles}); "
                                "the lasso satisfies the goal")
 
@@ -468,25 +368,16 @@ def ltl_verdict(agent: Agent, word: Sequence[str], times: Sequence[float], lasso
 # The whole trace
 # ------------------------------------------------------------------------------------------------
 
-def _check_events(events: Sequence[Mapping[str, Any]], names: set[str]) -> None:
-    for n, e in enumerate(events, 1):
-        if not isinstance(e.get("agent"), str) or e["agent"] not in names:
-            raise TraceError(f"event {n} ({e['event']} at t = {e['t']}) names agent {e.get('agent')!r}, "
-                             f"not one of the mission's {sorted(names)}")
-        if e["event"] == "provide" and not (isinstance(e.get("region"), str) and isinstance(e.get("service"), str)):
-            raise TraceError(f"event {n} (provide at t = {e['t']}) lacks a 'region' or 'service' string")
-
-
-def _judge_agent(mission: Mission, agent: Agent, c: Columns, events: Sequence[Mapping[str, Any]],
+def _judge_agent(mission: Mission, agent: Agent, c: Columns, events: Sequence[Event],
                  plan: Plan | None, min_cycles: int, infer: bool) -> tuple[list[Check], AgentVerdict]:
     """One agent's validity and plan checks, and its LTL verdict on the plan's or inferred lasso."""
-    provides = [e for e in events if e["event"] == "provide" and e["agent"] == agent.name]
+    provides = [e for e in events if isinstance(e, Provide) and e.agent == agent.name]
     checks = [validity_check(mission, agent, c, provides)]
     if plan is not None:
-        checks.append(_plan_check(plan, agent, mission))
+        checks.append(_plan_check(plan, agent))
     plan_ok = plan is not None and checks[-1].ok
-    word = [e["service"] for e in provides]
-    times = [e["t"] for e in provides]
+    word = [e.service for e in provides]
+    times = [e.t for e in provides]
     if infer:
         lasso, source = infer_lasso(word, min_cycles), "inferred"
         missing = f"no lasso explains the word with {min_cycles} full copies of its loop"
@@ -498,49 +389,33 @@ def _judge_agent(mission: Mission, agent: Agent, c: Columns, events: Sequence[Ma
     return checks, ltl_verdict(agent, word, times, lasso, source, missing, min_cycles)
 
 
-def verify_trace(trace_path: str | os.PathLike[str], mission: Mission | None = None, *,
+def verify_trace(trace: str | os.PathLike[str] | Trace, mission: Mission | None = None, *,
                  min_cycles: int = 2, infer: bool = False) -> VerifyResult:
-    """Verify a trace file against its own mission or, if given, `mission` (which must match it).
+    """Verify a trace (a path, or a `Trace` already read) against its own mission or, if given,
+    `mission` (which must match it).
 
     With `infer`, each agent is judged on the shortest lasso that explains its word instead of the
     plan recorded in the header. Raises TraceError / SpecError on bad input.
     """
-    path = Path(trace_path)
-    return verify_columnar(read_columnar(path), path, mission, min_cycles=min_cycles, infer=infer)
-
-
-def verify_columnar(trace: ColumnarTrace, path: Path, mission: Mission | None = None, *,
-                    min_cycles: int = 2, infer: bool = False) -> VerifyResult:
-    """`verify_trace` on a trace already read from `path` (for callers that also need its events)."""
     if min_cycles < 1:
         raise ValueError("min_cycles must be at least 1")
-    try:
-        recorded = mission_from_header(trace.header)
-        if mission is not None:
-            require_same_mission(recorded, mission, str(path))
-        else:
-            mission = recorded
-        names = {a.name for a in mission.agents}
-        c = trace.columns
-        if not len(c):
-            raise TraceError("the trace holds no samples")
-        if set(c.agents) != names:
-            raise TraceError(f"samples record agents {sorted(c.agents)}, the mission has {sorted(names)}")
-        _check_events(trace.events, names)
-        plans = _header_plans(trace.header, mission)
-    except TraceError as err:  # the checks above see records, not the file: name it here
-        raise TraceError(f"{path}: {err}") from None
-    for agent in mission.agents:  # a bad goal is bad input, reported before anything parses it
-        parse(agent.goal, source=f"{path} (goal of agent {agent.name})")
-
+    if not isinstance(trace, Trace):
+        trace = read_trace(trace)
+    path = trace.path
+    recorded = trace.header.mission
+    if mission is not None:
+        require_same_mission(recorded, mission, str(path))
+    else:
+        mission = recorded
+    c = trace.columns
     checks: list[Check] = []
     verdicts: list[AgentVerdict] = []
     for agent in mission.agents:
-        agent_checks, verdict = _judge_agent(mission, agent, c, trace.events, plans.get(agent.name),
+        agent_checks, verdict = _judge_agent(mission, agent, c, trace.events, trace.header.plans.get(agent.name),
                                              min_cycles, infer)
         checks += agent_checks
         verdicts.append(verdict)
     checks += contact_checks(mission, c, trace.events)
     checks += protocol_checks(mission, c, trace.events)
     return VerifyResult(str(path), mission.name, len(c), len(trace.events), (float(c.t[0]), float(c.t[-1])),
-                        str(trace.end.get("reason", "")), min_cycles, infer, tuple(verdicts), tuple(checks))
+                        str(trace.end.reason), min_cycles, infer, tuple(verdicts), tuple(checks))

@@ -34,7 +34,7 @@ def test_json_and_out_file_agree(tmp_path: Path, capsys: pytest.CaptureFixture[s
     mission = load_mission(PAPER)
     expected = synthesize(mission)
     for name, entry in printed["agents"].items():
-        assert plan_from_json(entry, name) == expected[name]
+        assert plan_from_json(entry, name, mission=mission) == expected[name]
         assert entry["certified"] is True
         assert entry["automaton"]["states"] >= 1 and entry["automaton"]["edges"] >= 1
         assert set(entry["cost"]) == {"prefix", "suffix", "total"}

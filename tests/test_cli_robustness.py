@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 
 import ltlcraft.commands.schema
+from ltlcraft.mission.codec import mission_to_json
 from ltlcraft.cli import main
 from ltlcraft.mission.spec import load_mission
 from ltlcraft.trace import TraceWriter
@@ -222,7 +223,7 @@ def agent_sample(x: float, y: float, mode: str) -> dict:
 
 def write_trace(path: Path) -> list[str]:
     """A short, well-formed trace of the `until` mission (no plans); returns its lines."""
-    header = {"mission": json.loads(json.dumps(dataclasses.asdict(MISSION))), "seed": 1, "dt": 0.01,
+    header = {"mission": json.loads(json.dumps(mission_to_json(MISSION))), "seed": 1, "dt": 0.01,
               "sample_rate": 10}
     with TraceWriter(path, header) as w:
         w.event(0.0, "lead", "A", region="U1")

@@ -16,7 +16,7 @@ from ltlcraft.sim.agent import WAIT, Agent, Observation, criterion_cap, stall_ho
 from ltlcraft.sim.faults import Bias, Burst, Delay, Saturation
 from ltlcraft.sweep.engine import Task, run_task, run_tasks
 from ltlcraft.sweep.params import Range, parse_vary, run_seed
-from ltlcraft.trace import MODES, read_columnar, read_trace
+from ltlcraft.trace import MODES, Claim, SyncDetected, Yield, read_trace
 
 SPEC = Path(__file__).resolve().parents[1] / "specs" / "paper.yaml"
 
@@ -36,7 +36,7 @@ def fixed(key: str, value: float) -> Range:
 
 def wait_drift(trace: Path) -> list[float]:
     """For every stretch where both robots wait: the largest displacement of either robot (m)."""
-    c = read_columnar(trace).columns
+    c = read_trace(trace).columns
     both = (c.mode == MODES.index("wait")).all(axis=1)
     x, y = c.per_agent("x"), c.per_agent("y")
     edges = np.flatnonzero(np.diff(np.concatenate(([0], both.astype(int), [0]))))
@@ -56,12 +56,12 @@ def test_a_missed_claim_is_obeyed_through_the_moved_rule(paper: Mission, tmp_pat
     trace = tmp_path / "deaf.jsonl"
     rec = run_task(Task(short(paper, 40.0), 0, run_seed(0, 0), deaf, trace=str(trace)))
     events = read_trace(trace).events
-    claims = [e for e in events if e["event"] == "claim"]
-    yields = [e for e in events if e["event"] == "yield"]
-    assert [e["agent"] for e in claims] == ["A"]  # G never claims as well
-    assert [(e["agent"], e["cause"]) for e in yields] == [("G", "moved")]
-    g_slot = next(e for e in events if e["event"] == "sync_detected" and e["agent"] == "G")["claim_at"]
-    assert claims[0]["t"] < g_slot and yields[0]["t"] == pytest.approx(g_slot, abs=0.002)  # at its own slot
+    claims = [e for e in events if isinstance(e, Claim)]
+    yields = [e for e in events if isinstance(e, Yield)]
+    assert [e.agent for e in claims] == ["A"]  # G never claims as well
+    assert [(e.agent, e.cause) for e in yields] == [("G", "moved")]
+    g_slot = next(e for e in events if isinstance(e, SyncDetected) and e.agent == "G").claim_at
+    assert claims[0].t < g_slot and yields[0].t == pytest.approx(g_slot, abs=0.002)  # at its own slot
     assert rec.outcome == "timeout" and "protocol.one_leader" not in rec.checks_failed
     assert rec.claims_missed == 1 and rec.recoveries == 1
 

@@ -39,7 +39,7 @@ def wp(text: str) -> Waypoint:
 def brute_optimum(mission: Mission, agent: str, max_prefix: int = 2, max_cycle: int = 4) -> float:
     """Cheapest lasso over the agent's (region, service) steps, checked by lasso semantics."""
     a = mission.agent(agent)
-    goal = parse(a.goal)
+    goal = a.goal
     where = {r.name: r.center for r in mission.regions}
     steps = [(r, s) for r, ss in a.services for s in ss]
     beta = mission.planner.suffix_weight
@@ -99,16 +99,18 @@ def test_json_round_trip_and_malformed_json() -> None:
     mission = load_mission(SPECS / "sequencing.yaml")
     plans = synthesize(mission)
     for plan in plans.values():
-        assert plan_from_json(plan_to_json(plan)) == plan
+        assert plan_from_json(plan_to_json(plan), mission=mission) == plan
     doc = plans_to_json(mission.name, plans)
-    assert doc["spec"] == "sequencing" and plans_from_json(doc) == plans
+    assert doc["spec"] == "sequencing" and plans_from_json(doc, mission) == plans
     assert doc["agents"]["A"]["prefix"] == [{"region": "Q1", "service": "pick"}, {"region": "Q2", "service": "drop"}]
     broken = plan_to_json(plans["A"])
     del broken["suffix"]
     with pytest.raises(SpecError, match="malformed plan JSON"):
-        plan_from_json(broken)
+        plan_from_json(broken, mission=mission)
     with pytest.raises(SpecError, match="malformed plan JSON"):
-        plans_from_json({"agents": 3})
+        plans_from_json({"agents": 3}, mission)
+    forged = {**plan_to_json(plans["A"]), "cost": {"prefix": 0.0, "suffix": 0.0, "total": 0.0}}
+    assert not plan_from_json(forged, mission=mission).certified  # "certified": true is not trusted
 
 
 def test_render_shows_prefix_suffix_and_cost() -> None:

@@ -18,6 +18,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
+from ltlcraft.mission.codec import mission_to_json
 from ltlcraft.cli import build_parser, main
 from ltlcraft.errors import TraceError
 from ltlcraft.mission.model import Agent, Mission, ObjectParams, Region, Workspace
@@ -164,7 +165,7 @@ def write_trace(path: Path, *, script: tuple[tuple[str, str], ...] = SCRIPT, rat
     plans = {a: {"agent": a, "prefix": [], "suffix": [{"region": g, "service": services[a][g][0]} for g in gs],
                  "cost": {"prefix": 0.0, "suffix": 1.0, "total": 10.0}, "certified": True}
              for a, gs in goals.items()}
-    header = {"mission": dataclasses.asdict(mission), "plans": plans, "seed": 0, "dt": 0.001,
+    header = {"mission": mission_to_json(mission), "plans": plans, "seed": 0, "dt": 0.001,
               "sample_rate": rate, "backend": "synthetic"}
     led = {a.name: int(a.leader) for a in mission.agents}
     with TraceWriter(path, header) as writer:
@@ -286,7 +287,7 @@ def test_an_unfinished_run_still_reports_its_last_leg(tmp_path: Path) -> None:
     trace = write_trace(tmp_path / "cut.jsonl", rate=5.0, lose_contact_at=8.0)
     run = load_run(trace)
     last = run.legs[-1]
-    assert [leg.leader for leg in run.legs] == ["A", "A"] and run.end["reason"] == "contact_lost"
+    assert [leg.leader for leg in run.legs] == ["A", "A"] and run.end.reason == "contact_lost"
     assert last.goal == "P3" and last.arrival is None and last.service is None and not last.criteria
     rows = leg_rows(parse_page(build_report(trace, tmp_path / "out", verify_result=STAND_IN)))
     assert rows[-1][1:6] == ["A", f"{last.start:.2f}", "P3", "–", "–"]
@@ -377,7 +378,7 @@ def test_a_missing_field_is_a_clear_trace_error(tmp_path: Path, capsys: pytest.C
     with pytest.raises(TraceError, match=r"sample 5.*'leader'"):
         load_run(no_leader)
     no_regions = _rewrite(good, tmp_path / "no_regions.jsonl", lambda ls: ls[0]["mission"].pop("regions"))
-    with pytest.raises(TraceError, match=r"header\.mission: missing field 'regions'"):
+    with pytest.raises(TraceError, match=r"header mission: missing field 'regions'"):
         load_run(no_regions)
     out = tmp_path / "out"
     assert main(["report", str(no_x), "--out", str(out)]) == 2

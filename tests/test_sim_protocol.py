@@ -11,12 +11,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from ltlcraft.errors import SpecError
+from ltlcraft.mission.codec import mission_to_json
 from ltlcraft.mission.model import Agent, Mission, ObjectParams, Region, Simulation, Workspace
 from ltlcraft.mission.product import synthesize
 from ltlcraft.mission.spec import load_mission
 from ltlcraft.sim.backend import RunOptions, execute, run
 from ltlcraft.sim.faults import Bias, Saturation
-from ltlcraft.trace import read_trace
+from ltlcraft.trace import MODES, iter_records, read_trace
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER_ORDER = ["A:P1", "A:P4", "G:P2", "G:P3", "A:P5"]
@@ -39,11 +41,11 @@ def paper_traces(paper, tmp_path_factory):
 
 
 def _kind(trace, kind):
-    return [e for e in trace.events if e["event"] == kind]
+    return [e for e in trace.events if e.kind == kind]
 
 
 def _word(trace, agent):
-    return [e["service"] for e in _kind(trace, "provide") if e["agent"] == agent]
+    return [e.service for e in _kind(trace, "provide") if e.agent == agent]
 
 
 def _plan_word(plan, n):
@@ -54,8 +56,8 @@ def _plan_word(plan, n):
 def test_paper_order_and_fair_alternation(paper, paper_traces, seed):
     _, plans = paper
     tr = paper_traces[seed]
-    assert tr.end["reason"] == "cycles_done"
-    order = [f"{e['agent']}:{e['region']}" for e in _kind(tr, "arrive")]
+    assert tr.end.reason == "cycles_done"
+    order = [f"{e.agent}:{e.region}" for e in _kind(tr, "arrive")]
     assert order[:5] == PAPER_ORDER
     leaders = [o.split(":")[0] for o in order]
     assert max(len(list(g)) for _, g in itertools.groupby(leaders)) <= 2
@@ -70,13 +72,15 @@ def test_object_held_and_follower_in_its_funnel(paper, paper_traces, seed):
     mission, _ = paper
     tr = paper_traces[seed]
     assert not _kind(tr, "contact_lost")
-    assert tr.samples[-1]["violations"] == 0
+    last = [rec for _, rec in iter_records(tr.path) if "agents" in rec][-1]
+    assert last["violations"] == 0
     f_d = mission.controllers.f_d
-    for s in tr.samples:
-        assert 0.0 < s["F"] - f_d < s["rho_f"], s["t"]
-        assert abs(s["phi_f"]) < math.pi / 2, s["t"]
-        assert abs(s["T_f"]) < s["rho_tau"], s["t"]
-        assert s["L"] < mission.object.length
+    c = tr.columns
+    for i in range(len(c)):
+        assert 0.0 < c.value("F")[i] - f_d < c.value("rho_f")[i], c.t[i]
+        assert abs(c.value("phi_f")[i]) < math.pi / 2, c.t[i]
+        assert abs(c.value("T_f")[i]) < c.value("rho_tau")[i], c.t[i]
+        assert c.value("L")[i] < mission.object.length
 
 
 @pytest.mark.parametrize("seed", SEEDS)
@@ -85,22 +89,22 @@ def test_sync_estimate_and_claims(paper_traces, seed):
     syncs = _kind(tr, "sync_detected")
     assert len(syncs) == len(_kind(tr, "spin_end")) >= 10
     for e in syncs:
-        assert abs(e["estimate"] - e["true_end"]) < 0.1
+        assert abs(e.estimate - e.true_end) < 0.1
     # Elections: between one spin end and the next, exactly one claim, felt by the other agent
     # after it was made and before that agent's own claim time.
-    ends = [e["t"] for e in _kind(tr, "spin_end")] + [math.inf]
+    ends = [e.t for e in _kind(tr, "spin_end")] + [math.inf]
     for start, stop in zip(ends, ends[1:]):
-        window = [e for e in tr.events if start <= e["t"] < stop]
-        claims = [e for e in window if e["event"] == "claim"]
-        yields = [e for e in window if e["event"] == "yield"]
+        window = [e for e in tr.events if start <= e.t < stop]
+        claims = [e for e in window if e.kind == "claim"]
+        yields = [e for e in window if e.kind == "yield"]
         if stop == math.inf and not claims:
             continue                                   # the run ended inside this election
         assert len(claims) == 1 and len(yields) == 1
         (c,), (y,) = claims, yields
-        assert y["agent"] != c["agent"] and c["t"] < y["t"]
-        loser = next(e for e in window if e["agent"] == y["agent"] and e["event"] in ("spin_end", "sync_detected"))
-        assert y["t"] < loser["claim_at"]
-        assert c["claim_at"] < loser["claim_at"]
+        assert y.agent != c.agent and c.t < y.t
+        loser = next(e for e in window if e.agent == y.agent and e.kind in ("spin_end", "sync_detected"))
+        assert y.t < loser.claim_at
+        assert c.claim_at < loser.claim_at
 
 
 def _second_mission() -> Mission:
@@ -122,14 +126,15 @@ def test_second_mission_completes_with_both_goals_progressing(tmp_path):
     plans = synthesize(mission)
     result = run(mission, plans, RunOptions(tmp_path / "t.jsonl", cycles=1, duration=400))
     tr = read_trace(tmp_path / "t.jsonl")
-    assert result.reason == tr.end["reason"] == "cycles_done"
-    assert {e["agent"] for e in _kind(tr, "arrive")} == {"A", "G"}
+    assert result.reason == tr.end.reason == "cycles_done"
+    assert {e.agent for e in _kind(tr, "arrive")} == {"A", "G"}
     for agent, plan in plans.items():
         word = _word(tr, agent)
         assert word == _plan_word(plan, len(word))
         assert len(word) >= len(plan.prefix) + len(plan.suffix)
-    assert all(0.0 < s["F"] - mission.controllers.f_d < s["rho_f"] for s in tr.samples)
-    assert all(abs(e["estimate"] - e["true_end"]) < 0.1 for e in _kind(tr, "sync_detected"))
+    c = tr.columns
+    assert all(0.0 < c.value("F") - mission.controllers.f_d) and all(c.value("F") - mission.controllers.f_d < c.value("rho_f"))
+    assert all(abs(e.estimate - e.true_end) < 0.1 for e in _kind(tr, "sync_detected"))
 
 
 def test_same_seed_gives_a_byte_identical_trace(paper, tmp_path):
@@ -144,13 +149,14 @@ def test_same_seed_gives_a_byte_identical_trace(paper, tmp_path):
 def test_header_holds_mission_plans_and_run_settings(paper, tmp_path):
     mission, plans = paper
     tr = read_trace(execute(mission, plans, RunOptions(tmp_path / "t.jsonl", seed=4, duration=1)))
-    h = tr.header
+    h = next(iter_records(tr.path))[1]
     assert h["format"] == "ltlcraft-trace" and h["backend"] == "cosim" and h["seed"] == 4
-    assert h["mission"] == json.loads(json.dumps(dataclasses.asdict(mission)))
+    assert h["mission"] == json.loads(json.dumps(mission_to_json(mission)))
     assert set(h["plans"]) == {"A", "G"} and h["dt"] == mission.simulation.dt
-    assert tr.end["reason"] == "duration"
-    assert len(tr.samples) == round(1 / mission.simulation.dt) // round(1 / (mission.simulation.sample_rate * mission.simulation.dt)) + 1
-    modes = {s["agents"]["A"]["mode"] for s in tr.samples} | {s["agents"]["G"]["mode"] for s in tr.samples}
+    assert tr.header.mission == mission and tr.header.plans == plans
+    assert tr.end.reason == "duration"
+    assert len(tr.columns) == round(1 / mission.simulation.dt) // round(1 / (mission.simulation.sample_rate * mission.simulation.dt)) + 1
+    modes = {MODES[m] for m in np.unique(tr.columns.mode)}
     assert modes == {"lead", "follow"}
 
 
@@ -158,10 +164,14 @@ def test_lost_contact_ends_the_run_with_its_reason(paper, tmp_path):
     mission, plans = paper
     a, g = mission.agents
     apart = dataclasses.replace(mission, agents=(a, dataclasses.replace(g, start=(0.5, 3.06, 0.5))))
-    result = run(apart, plans, RunOptions(tmp_path / "t.jsonl", duration=5))
+    with pytest.raises(SpecError, match="agents.G.start: the start poses do not hold the object"):
+        run(apart, plans, RunOptions(tmp_path / "apart.jsonl", duration=5))   # refused, as compile refuses it
+    assert not (tmp_path / "apart.jsonl").exists()
+    slow = dataclasses.replace(mission, controllers=dataclasses.replace(mission.controllers, uf_max=0.05))
+    result = run(slow, plans, RunOptions(tmp_path / "t.jsonl", duration=30))   # the follower cannot keep up
     tr = read_trace(tmp_path / "t.jsonl")
-    assert result.reason == tr.end["reason"] == "contact_lost"
-    assert _kind(tr, "contact_lost")[0]["reason"] == "contact_lost"
+    assert result.reason == tr.end.reason == "contact_lost"
+    assert _kind(tr, "contact_lost")[0].reason == "contact_lost"
 
 
 def test_faults_corrupt_only_the_faulted_robot(paper, tmp_path):
@@ -170,17 +180,17 @@ def test_faults_corrupt_only_the_faulted_robot(paper, tmp_path):
     faulty = read_trace(execute(mission, plans, RunOptions(
         tmp_path / "f.jsonl", seed=1, duration=6,
         faults=(Bias(agent="G", force=0.3), Saturation(agent="A", scale=0.1, u_limit=0.6, r_limit=1.5)))))
-    assert [f["kind"] for f in faulty.header["faults"]] == ["bias", "saturation"]
-    assert "faults" not in nominal.header
+    assert [f["kind"] for f in faulty.header.faults] == ["bias", "saturation"]
+    assert "faults" not in next(iter_records(nominal.path))[1]
 
     def offset(tr):
-        return float(np.mean([s["agents"]["G"]["F"] - s["agents"]["A"]["F"] for s in tr.samples]))
+        return float(np.mean(tr.columns.of("F", "G") - tr.columns.of("F", "A")))
 
     assert offset(nominal) == pytest.approx(0.0, abs=0.03)
     assert offset(faulty) == pytest.approx(0.3, abs=0.03)
 
     def turn(tr):                                   # A's largest heading change between samples
-        th = np.unwrap([s["agents"]["A"]["theta"] for s in tr.samples])
+        th = np.unwrap(tr.columns.of("theta", "A"))
         return float(np.abs(np.diff(th)).max())
 
     assert turn(faulty) <= 0.1 * 1.5 / mission.simulation.sample_rate + 1e-6 < turn(nominal)

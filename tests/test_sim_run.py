@@ -6,6 +6,7 @@ from pathlib import Path
 
 from ltlcraft.cli import main
 from ltlcraft.mission.plan import plans_from_json
+from ltlcraft.mission.spec import load_mission
 from ltlcraft.trace import read_trace
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -15,16 +16,16 @@ PAPER = ROOT / "specs" / "paper.yaml"
 def test_run_writes_trace_and_plans_and_prints_the_legs(tmp_path, capsys):
     assert main(["run", str(PAPER), "--out", str(tmp_path), "--duration", "30", "--seed", "3", "--no-report"]) == 0
     out = capsys.readouterr().out
-    plans = plans_from_json(json.loads((tmp_path / "plan.json").read_text()))
+    plans = plans_from_json(json.loads((tmp_path / "plan.json").read_text()), load_mission(PAPER))
     assert [w.region for w in plans["A"].suffix] == ["P1", "P4", "P5"]
     tr = read_trace(tmp_path / "trace.jsonl")
-    assert tr.header["seed"] == 3 and tr.end["reason"] == "duration"
+    assert tr.header.seed == 3 and tr.end.reason == "duration"
     lines = out.splitlines()
     assert lines[0].split()[:4] == ["leg", "leader", "waypoint", "service"]
     first = lines[1].split()
     assert first[:4] == ["1", "A", "P1", "pA1"] and first[-1] == "A"   # A wins the first election
-    arrive = next(e for e in tr.events if e["event"] == "arrive")
-    assert float(first[4]) == round(arrive["t"], 2)
+    arrive = next(e for e in tr.events if e.kind == "arrive")
+    assert float(first[4]) == round(arrive.t, 2)
     assert lines[-1].startswith("end: duration at t = 30.00 s")
     assert not list(tmp_path.glob("*.html"))
 
@@ -36,7 +37,7 @@ def test_run_with_lost_contact_exits_1_and_says_why(tmp_path, capsys):
     spec.write_text(text)
     assert main(["run", str(spec), "--out", str(tmp_path / "o"), "--duration", "30", "--no-report"]) == 1
     assert "contact lost" in capsys.readouterr().err
-    assert read_trace(tmp_path / "o" / "trace.jsonl").end["reason"] == "contact_lost"
+    assert read_trace(tmp_path / "o" / "trace.jsonl").end.reason == "contact_lost"
 
 
 def test_run_rejects_bad_arguments_with_exit_2(tmp_path, capsys):

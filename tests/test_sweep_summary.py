@@ -8,6 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from ltlcraft.trace import EVENT_TYPES, Event
+from ltlcraft.vocab import EventKind
 from ltlcraft.sweep.measure import protocol_figures
 from ltlcraft.sweep.params import parse_vary
 from ltlcraft.sweep.plot import binned_rate, plot_success
@@ -94,8 +96,8 @@ def test_plot_written_only_when_something_varied(tmp_path: Path) -> None:
     assert plot_success(recs, [], tmp_path / "none.png") is None and not (tmp_path / "none.png").exists()
 
 
-def ev(t: float, kind: str, agent: str, **data: object) -> dict[str, object]:
-    return {"t": t, "event": kind, "agent": agent, **data}
+def ev(t: float, kind: str, agent: str, **data: object) -> Event:
+    return EVENT_TYPES[EventKind(kind)](float(t), agent, **data)
 
 
 def test_protocol_figures_on_a_clean_exchange() -> None:

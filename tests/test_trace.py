@@ -10,9 +10,11 @@ import numpy as np
 import pytest
 
 from ltlcraft.errors import TraceError
-from ltlcraft.trace import AGENT_FIELDS, MODES, RUN_FIELDS, TraceWriter, read_columnar, read_trace
+from ltlcraft.mission.spec import load_mission
+from ltlcraft.trace import AGENT_FIELDS, MODES, RUN_FIELDS, TraceHeader, TraceWriter, read_trace
 
-HEADER = {"mission": {"name": "m"}, "plans": {}, "seed": 3, "dt": 0.001, "sample_rate": 10.0, "backend": "test"}
+MISSION = load_mission(Path(__file__).parents[1] / "specs" / "paper.yaml")
+HEADER = TraceHeader(MISSION, {}, 3, 0.001, 10.0, "test")
 
 
 def sample(t: float, leader: str = "A", **run: float | None) -> dict:
@@ -29,7 +31,7 @@ def write(path: Path, n: int = 4) -> Path:
     with TraceWriter(path, HEADER) as w:
         for k in range(n):
             w.sample(sample(0.1 * k))
-            w.event(0.1 * k, "provide", "A", region="P1", service="a")
+            w.event(0.1 * k, "provide", "A", region="P1", service="pA1")
         w.close("cycles_done")
     return path
 
@@ -39,18 +41,21 @@ def lines(path: Path) -> list[str]:
 
 
 def test_round_trip_keeps_header_records_and_end(tmp_path: Path) -> None:
-    tr = read_trace(write(tmp_path / "t.jsonl"))
-    assert tr.header["format"] == "ltlcraft-trace" and tr.header["version"] == 1 and tr.header["seed"] == 3
-    assert [s["t"] for s in tr.samples] == pytest.approx([0.0, 0.1, 0.2, 0.3])
-    assert [e["service"] for e in tr.events] == ["a"] * 4
-    assert tr.end == {"end": True, "reason": "cycles_done", "samples": 4, "events": 4}
+    path = write(tmp_path / "t.jsonl")
+    first = json.loads(lines(path)[0])
+    assert first["format"] == "ltlcraft-trace" and first["version"] == 1 and first["seed"] == 3
+    tr = read_trace(path)
+    assert tr.header == HEADER
+    assert list(tr.columns.t) == pytest.approx([0.0, 0.1, 0.2, 0.3])
+    assert [e.service for e in tr.events] == ["pA1"] * 4
+    assert (tr.end.reason, tr.end.samples, tr.end.events) == ("cycles_done", 4, 4)
 
 
 def test_gzip_round_trip(tmp_path: Path) -> None:
     path = write(tmp_path / "t.jsonl.gz")
     with gzip.open(path, "rt") as fh:
         assert json.loads(fh.readline())["format"] == "ltlcraft-trace"
-    assert len(read_columnar(path).columns) == 4
+    assert len(read_trace(path).columns) == 4
 
 
 def test_writer_leaves_no_file_until_closed_and_none_on_error(tmp_path: Path) -> None:
@@ -85,19 +90,18 @@ def test_writer_rejects_unknown_event_kind(tmp_path: Path) -> None:
 def test_structural_errors_name_the_line(tmp_path: Path, edit, fragment: str) -> None:
     path = write(tmp_path / "t.jsonl")
     path.write_text("".join(edit(lines(path))))
-    for reader in (read_trace, read_columnar):
-        with pytest.raises(TraceError) as err:
-            reader(path)
-        assert fragment in str(err.value)
+    with pytest.raises(TraceError) as err:
+        read_trace(path)
+    assert fragment in str(err.value)
 
 
 def test_missing_file_is_a_trace_error(tmp_path: Path) -> None:
     with pytest.raises(TraceError, match="no such trace file"):
-        read_columnar(tmp_path / "absent.jsonl")
+        read_trace(tmp_path / "absent.jsonl")
 
 
 def test_columns_hold_every_field_of_every_sample(tmp_path: Path) -> None:
-    tr = read_columnar(write(tmp_path / "t.jsonl"))
+    tr = read_trace(write(tmp_path / "t.jsonl"))
     c = tr.columns
     assert c.agents == ("A", "G") and len(c) == 4
     t = np.array([0.0, 0.1, 0.2, 0.3])
@@ -108,7 +112,7 @@ def test_columns_hold_every_field_of_every_sample(tmp_path: Path) -> None:
         np.testing.assert_allclose(c.per_agent(f), np.stack([t + 0.01 * j, t + 0.01 * j + 0.1], axis=1))
     assert (c.leader == 0).all()
     assert (c.mode == [[MODES.index("lead"), MODES.index("follow")]] * 4).all()
-    assert len(tr.events) == 4 and tr.end["samples"] == 4
+    assert len(tr.events) == 4 and tr.end.samples == 4
 
 
 def test_columns_read_null_as_nan_and_unknown_names_as_minus_one(tmp_path: Path) -> None:
@@ -117,14 +121,14 @@ def test_columns_read_null_as_nan_and_unknown_names_as_minus_one(tmp_path: Path)
         w.sample(sample(0.0, rho_f=None))
         w.sample(sample(0.1, leader="Z"))
         w.close("duration")
-    c = read_columnar(path).columns
+    c = read_trace(path).columns
     assert math.isnan(c.value("rho_f")[0]) and c.value("rho_f")[1] == pytest.approx(106.1)
     assert list(c.leader) == [0, -1]
 
 
 @pytest.mark.parametrize(("change", "fragment"), [
-    (lambda s: s.pop("rho_tau"), "t.jsonl:3: sample lacks field 'rho_tau'"),
-    (lambda s: s["agents"]["G"].pop("lateral"), "t.jsonl:3: sample lacks field 'lateral'"),
+    (lambda s: s.pop("rho_tau"), "t.jsonl:3: sample 2 lacks field 'rho_tau'"),
+    (lambda s: s["agents"]["G"].pop("lateral"), "t.jsonl:3: sample 2 lacks field 'agents.G.lateral'"),
     (lambda s: s["agents"].pop("G"), "t.jsonl:3: sample has agents ['A'], the first had ['A', 'G']"),
     (lambda s: s.update(F="strong"), "t.jsonl:3: sample field has a non-numeric value 'strong'"),
     (lambda s: s["agents"].update(G=[1, 2]), "t.jsonl:3: sample is not shaped as"),
@@ -138,5 +142,5 @@ def test_columns_reject_malformed_samples_naming_the_line(tmp_path: Path, change
         w.sample(bad)
         w.close("duration")
     with pytest.raises(TraceError) as err:
-        read_columnar(path)
+        read_trace(path)
     assert fragment in str(err.value)

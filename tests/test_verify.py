@@ -12,16 +12,17 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ltlcraft.errors import SpecError, TraceError
+from ltlcraft.errors import SpecError
 from ltlcraft.logic.lasso import holds
 from ltlcraft.logic.parse import parse
 from ltlcraft.logic.translate import translate
+from ltlcraft.logic.words import LassoWord, bad_prefix, infer_lasso
+from ltlcraft.mission.codec import mission_from_json, mission_to_json
 from ltlcraft.mission.model import Agent, Region
 from ltlcraft.mission.spec import load_mission
-from ltlcraft.trace import AGENT_FIELDS, MODES, RUN_FIELDS, Columns
+from ltlcraft.trace import AGENT_FIELDS, MODES, RUN_FIELDS, Columns, ContactLost, Lead, Provide, SyncDetected
 from ltlcraft.verify import (
-    bad_prefix, contact_checks, copies, departure, fairness_bound, infer_lasso, ltl_verdict,
-    mission_from_header, protocol_checks, require_same_mission, validity_check,
+    contact_checks, fairness_bound, ltl_verdict, protocol_checks, require_same_mission, validity_check,
 )
 from strategies import formulas
 
@@ -29,7 +30,11 @@ PAPER = load_mission(Path(__file__).parents[1] / "specs" / "paper.yaml")
 
 
 def header_of(mission) -> dict:
-    return {"mission": json.loads(json.dumps(dataclasses.asdict(mission)))}
+    return {"mission": json.loads(json.dumps(mission_to_json(mission)))}
+
+
+def mission_from_header(header: dict):
+    return mission_from_json(header["mission"], "header mission")
 
 
 # -- the mission in the header ----------------------------------------------------------------------
@@ -48,7 +53,7 @@ def test_header_mission_round_trips() -> None:
 def test_header_mission_errors_name_the_field(edit, fragment: str) -> None:
     h = header_of(PAPER)
     edit(h["mission"])
-    with pytest.raises(TraceError) as err:
+    with pytest.raises(SpecError) as err:
         mission_from_header(h)
     assert fragment in str(err.value)
 
@@ -129,17 +134,17 @@ def test_bad_prefix_is_tight_for_a_satisfiable_continuation() -> None:
 
 
 def test_departure_and_copies() -> None:
-    lasso = (("x",), ("a", "b"))
-    assert departure("x a b a".split(), lasso) is None
-    assert departure("x a a".split(), lasso) == 2
-    assert copies("x a b a b a".split(), lasso) == 2
-    assert copies("x".split(), lasso) == 0
+    lasso = LassoWord(("x",), ("a", "b"))
+    assert lasso.departure("x a b a".split()) is None
+    assert lasso.departure("x a a".split()) == 2
+    assert lasso.copies("x a b a b a".split()) == 2
+    assert lasso.copies("x".split()) == 0
 
 
 @pytest.mark.parametrize(("word", "k", "expected"), [
-    ("a b a b", 2, ((), ("a", "b"))),
-    ("c a b a b a", 2, (("c",), ("a", "b"))),
-    ("a a b a b", 2, (("a",), ("a", "b"))),
+    ("a b a b", 2, LassoWord((), ("a", "b"))),
+    ("c a b a b a", 2, LassoWord(("c",), ("a", "b"))),
+    ("a a b a b", 2, LassoWord(("a",), ("a", "b"))),
     ("a b c", 2, None),
     ("a b c a b c", 3, None),
     ("", 1, None),
@@ -152,14 +157,14 @@ def test_infer_lasso_examples(word: str, k: int, expected) -> None:
 def test_infer_lasso_is_the_shortest_explanation(word, k) -> None:
     """Brute force: every (u, v) with v inside the word that it is a prefix of, K copies of v seen."""
     w = tuple(word)
-    explaining = [(w[:p], w[p:p + q]) for p in range(len(w)) for q in range(1, len(w) - p + 1)]
-    explaining = [lasso for lasso in explaining if departure(w, lasso) is None and copies(w, lasso) >= k]
+    explaining = [LassoWord(w[:p], w[p:p + q]) for p in range(len(w)) for q in range(1, len(w) - p + 1)]
+    explaining = [lasso for lasso in explaining if lasso.departure(w) is None and lasso.copies(w) >= k]
     found = infer_lasso(word, k)
     if found is None:
         assert explaining == []
     else:
         assert found in explaining
-        assert len(found[0]) + len(found[1]) == min(len(u) + len(v) for u, v in explaining)
+        assert len(found.prefix) + len(found.loop) == min(len(u) + len(v) for u, v in explaining)
 
 
 AGENT = Agent("A", (0.0, 0.0, 0.0), True, (("P1", ("a",)), ("P2", ("b",)), ("P3", ("c",))), "GF a & GF b & G !c")
@@ -167,15 +172,15 @@ AGENT = Agent("A", (0.0, 0.0, 0.0), True, (("P1", ("a",)), ("P2", ("b",)), ("P3"
 
 def test_verdicts_violated_certified_inconclusive() -> None:
     times = [float(i) for i in range(9)]
-    v = ltl_verdict(AGENT, "a b a b c".split(), times, ((), ("a", "b")), "plan", "", 2)
+    v = ltl_verdict(AGENT, "a b a b c".split(), times, LassoWord((), ("a", "b")), "plan", "", 2)
     assert v.verdict == "violated" and "first 5 services" in v.reason and "'c' at t = 4.000 s" in v.reason
-    v = ltl_verdict(AGENT, "a b a b a".split(), times, ((), ("a", "b")), "plan", "", 2)
+    v = ltl_verdict(AGENT, "a b a b a".split(), times, LassoWord((), ("a", "b")), "plan", "", 2)
     assert (v.verdict, v.cycles) == ("certified", 2)
-    v = ltl_verdict(AGENT, "a b a".split(), times, ((), ("a", "b")), "plan", "", 2)
+    v = ltl_verdict(AGENT, "a b a".split(), times, LassoWord((), ("a", "b")), "plan", "", 2)
     assert v.verdict == "inconclusive" and "1 full copy of the loop observed, 2 required" in v.reason
-    v = ltl_verdict(AGENT, "a a b".split(), times, ((), ("a", "b")), "plan", "", 2)
+    v = ltl_verdict(AGENT, "a a b".split(), times, LassoWord((), ("a", "b")), "plan", "", 2)
     assert v.verdict == "inconclusive" and "leaves the plan lasso at service 2: 'a'" in v.reason
-    v = ltl_verdict(AGENT, "a a a a".split(), times, ((), ("a",)), "inferred", "", 2)
+    v = ltl_verdict(AGENT, "a a a a".split(), times, LassoWord((), ("a",)), "inferred", "", 2)
     assert v.verdict == "inconclusive" and "inferred lasso does not satisfy the goal" in v.reason
     v = ltl_verdict(AGENT, ["a"], times, None, "plan", "no plan here", 2)
     assert (v.verdict, v.reason) == ("inconclusive", "no plan here")
@@ -229,7 +234,7 @@ def test_funnel_applies_only_where_some_agent_follows() -> None:
 
 
 def test_contact_lost_event_fails_the_run() -> None:
-    lost = [{"t": 0.3, "event": "contact_lost", "agent": "A", "reason": "stretched"}]
+    lost = [ContactLost(0.3, "A", reason="stretched")]
     c = failing(contact_checks(PAPER, columns(), lost))["contact.kept"]
     assert c.first == 0.3 and "stretched" in c.detail
 
@@ -249,7 +254,7 @@ def test_two_leaders_and_unsynced_changes_are_protocol_violations() -> None:
 def test_a_change_after_a_sync_is_fine_but_each_sync_serves_once() -> None:
     modes = [["lead", "follow"], ["spin", "follow"], ["wait", "wait"], ["follow", "lead"], ["follow", "lead"],
              ["lead", "follow"]]
-    sync = [{"t": 0.15, "event": "sync_detected", "agent": "G"}]
+    sync = [SyncDetected(0.15, "G")]
     checks = failing(protocol_checks(PAPER, columns(leader=[0, 0, 0, 1, 1, 0], modes=modes), sync))
     assert set(checks) == {"protocol.sync_before_change"}
     assert checks["protocol.sync_before_change"].count == 1
@@ -264,7 +269,7 @@ def test_first_leader_must_be_the_missions() -> None:
 
 def test_fairness_bound_counts_consecutive_legs() -> None:
     assert fairness_bound(PAPER) == 5  # floor(2 * 4*sqrt(2) / 2.4) + 1
-    leads = [{"t": float(i), "event": "lead", "agent": a} for i, a in enumerate("AAGAAAAAAG")]
+    leads = [Lead(float(i), a) for i, a in enumerate("AAGAAAAAAG")]
     c = failing(protocol_checks(PAPER, columns(), leads))["protocol.fairness"]
     assert (c.count, c.first) == (1, 8.0)
     assert failing(protocol_checks(PAPER, columns(), leads[:8])) == {}
@@ -273,11 +278,11 @@ def test_fairness_bound_counts_consecutive_legs() -> None:
 def test_validity_counts_each_invalid_provide_once() -> None:
     c = columns(leader=[0, 0, 0, 1, 1, 1], modes=[["lead", "follow"]] * 3 + [["follow", "lead"]] * 3)
     c.agent[:, 0, AGENT_FIELDS.index("x")], c.agent[:, 0, AGENT_FIELDS.index("y")] = 1.30, 3.47  # A in P1
-    events = [{"t": 0.1, "region": "P1", "service": "pA1"},   # valid
-              {"t": 0.2, "region": "P9", "service": "pA1"},   # no such region
-              {"t": 0.2, "region": "P1", "service": "pA4"},   # not offered at P1
-              {"t": 0.25, "region": "P4", "service": "pA4"},  # A is 1.3 m away from P4
-              {"t": 0.4, "region": "P1", "service": "pA1"}]   # G leads by then
+    events = [Provide(0.1, "A", "P1", "pA1"),   # valid
+              Provide(0.2, "A", "P9", "pA1"),   # no such region
+              Provide(0.2, "A", "P1", "pA4"),   # not offered at P1
+              Provide(0.25, "A", "P4", "pA4"),  # A is 1.3 m away from P4
+              Provide(0.4, "A", "P1", "pA1")]   # G leads by then
     check = validity_check(PAPER, PAPER.agents[0], c, events)
     assert (check.ok, check.count, check.first, check.last) == (False, 4, 0.2, 0.4)
     assert check.detail == "provide 'pA1' at P9 (t = 0.200 s): the mission has no region 'P9'"

@@ -13,7 +13,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from ltlcraft.mission.codec import mission_to_json
 from ltlcraft.cli import main
+from ltlcraft.logic.words import LassoWord
 from ltlcraft.mission.plan import plan_to_json
 from ltlcraft.mission.product import synthesize
 from ltlcraft.mission.spec import load_mission
@@ -91,7 +93,8 @@ def test_too_few_cycles_is_inconclusive_and_fails_only_strict(trace: Path, capsy
 def test_infer_finds_the_plans_loops(trace: Path) -> None:
     r = verify_trace(trace, min_cycles=1, infer=True)
     assert [(a.verdict, a.lasso, a.lasso_source) for a in r.agents] == [
-        ("certified", ((), ("pA1", "pA4", "pA5")), "inferred"), ("certified", ((), ("pG2", "pG3")), "inferred")]
+        ("certified", LassoWord((), ("pA1", "pA4", "pA5")), "inferred"),
+        ("certified", LassoWord((), ("pG2", "pG3")), "inferred")]
 
 
 def test_spec_that_matches_is_accepted_and_result_is_deterministic(trace: Path, tmp_path: Path) -> None:
@@ -258,7 +261,7 @@ def violated_trace(tmp_path_factory: pytest.TempPathFactory) -> Path:
     a = dataclasses.replace(paper.agents[0], goal=SAFE_GOAL)
     mission = dataclasses.replace(paper, agents=(a, paper.agents[1]))
     plans = synthesize(mission)
-    header = {"mission": dataclasses.asdict(mission), "plans": {n: plan_to_json(p) for n, p in plans.items()},
+    header = {"mission": mission_to_json(mission), "plans": {n: plan_to_json(p) for n, p in plans.items()},
               "seed": 0, "dt": 0.001, "sample_rate": 1.0, "backend": "synthetic"}
     path = tmp_path_factory.mktemp("synthetic") / "violated.jsonl"
     with TraceWriter(path, header) as w:
@@ -310,7 +313,7 @@ def test_random_provide_edits_never_certify_a_violated_word(violated_trace: Path
     (lambda rs: rs[provides(rs, "A")[0]].pop("service"), "(provide at t = 1.0) lacks a 'region' or 'service' string"),
     (lambda rs: rs[0]["plans"]["A"].pop("suffix"), "header plans.A: malformed plan JSON"),
     (lambda rs: rs[0]["plans"].update(Z=rs[0]["plans"]["A"]), "header plans.Z: no such agent in the mission"),
-    (lambda rs: rs[0]["mission"]["agents"][0].update(goal="G (pA1"), "t.jsonl (goal of agent A):1:3: missing closing parenthesis"),
+    (lambda rs: rs[0]["mission"]["agents"][0].update(goal="G (pA1"), "t.jsonl: header mission.agents[0].goal: 'G (pA1' is not LTL: missing closing parenthesis"),
     (lambda rs: rs[0]["mission"].pop("agents"), "header mission: missing field 'agents'"),
     (lambda rs: [r["agents"].pop("G") for r in rs if "agents" in r], "samples record agents ['A'], the mission has ['A', 'G']"),
 ])

@@ -25,8 +25,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
 def run(args: argparse.Namespace) -> int:
     """Write the report into `--out` (default: where `ltlcraft run` writes) and print the page's path."""
     from ltlcraft.commands.run import default_out_dir  # the folder `ltlcraft run` writes to
-    from ltlcraft.report.build import build_report, mission_name
+    from ltlcraft.report.build import build_report
+    from ltlcraft.report.data import load_run
 
-    out = check_folder(args.out if args.out is not None else default_out_dir(mission_name(args.trace)))
-    print(build_report(args.trace, out, gif=args.gif))
+    run = load_run(args.trace)
+    out = check_folder(args.out if args.out is not None else default_out_dir(run.name))
+    print(build_report(args.trace, out, gif=args.gif, run=run))
     return 0

@@ -14,11 +14,13 @@ from ltlcraft.mission.plan import plans_to_json
 from ltlcraft.mission.product import synthesize
 from ltlcraft.mission.spec import DEFAULT_SPEC, load_mission
 from ltlcraft.report.data import RunData, load_run
-from ltlcraft.sim.backend import BACKENDS, RunOptions, RunResult
+from ltlcraft.sim.backend import BACKENDS, RunOptions
 from ltlcraft.sim.backend import run as run_backend
+from ltlcraft.sim.outcome import Outcome
+from ltlcraft.vocab import EndReason
 
 TRACE, PLANS = "trace.jsonl", "plan.json"
-FAILED = {"contact_lost": "the object fell: contact lost", "crushed": "the object was crushed"}
+FAILED = {EndReason.CONTACT_LOST: "the object fell: contact lost", EndReason.CRUSHED: "the object was crushed"}
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -135,7 +137,7 @@ def _num(value: float | None, spec: str) -> str:
     return "-" if value is None else format(value, spec)
 
 
-def print_legs(data: RunData, result: RunResult, stream: TextIO) -> None:
+def print_legs(data: RunData, result: Outcome, stream: TextIO) -> None:
     """One line per leg: leader, waypoint, service, arrival, sync error and each agent's C_i."""
     agents = sorted(data.agents)
     head = f"{'leg':>3}  {'leader':<6}  {'waypoint':<8}  {'service':<8}  {'arrival/s':>9}  {'sync err/ms':>11}"

@@ -7,6 +7,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from ltlcraft.logic.formula import Formula
+
 
 @dataclass(frozen=True, slots=True)
 class Region:
@@ -45,13 +47,29 @@ class ObjectParams:
 @dataclass(frozen=True, slots=True)
 class Agent:
     """One robot: start pose (x, y, θ), whether it leads first, its labelling L_i (region -> the
-    services it can provide there) and its LTL goal over those services."""
+    services it can provide there) and its LTL goal over those services.
+
+    `goal` is the parsed formula; `goal_text` the goal as written (what files and traces show;
+    defaults to the formula's own text). Built from Python, `goal` may be given as a string: it is
+    parsed here (a syntax error raises FormulaSyntaxError) and is its own `goal_text`.
+    """
 
     name: str
     start: tuple[float, float, float]
     leader: bool
     services: tuple[tuple[str, tuple[str, ...]], ...]
-    goal: str
+    goal: Formula
+    goal_text: str = field(default="", compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        goal: object = self.goal
+        if isinstance(goal, str):
+            from ltlcraft.logic.parse import parse
+
+            object.__setattr__(self, "goal_text", goal)
+            object.__setattr__(self, "goal", parse(goal))
+        elif not self.goal_text:
+            object.__setattr__(self, "goal_text", str(goal))
 
     @property
     def labelling(self) -> dict[str, tuple[str, ...]]:

@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from ltlcraft.errors import SpecError
 from ltlcraft.logic.formula import Formula
 from ltlcraft.logic.lasso import holds
-from ltlcraft.logic.parse import parse
 from ltlcraft.mission.model import Mission
 
 
@@ -107,7 +106,7 @@ def certify(plan: Plan, mission: Mission) -> bool:
     except KeyError:
         return False
     where = {r.name: r.center for r in mission.regions}
-    return check_lasso(plan, parse(agent.goal), agent.start[:2], where, agent.labelling,
+    return check_lasso(plan, agent.goal, agent.start[:2], where, agent.labelling,
                        mission.planner.suffix_weight)
 
 
@@ -125,8 +124,9 @@ def plan_to_json(plan: Plan) -> dict[str, Any]:
     }
 
 
-def plan_from_json(d: Mapping[str, Any], agent: str | None = None) -> Plan:
-    """Inverse of `plan_to_json`; `agent` names the plan when `d` has no "agent" entry.
+def plan_from_json(d: Mapping[str, Any], agent: str | None = None, *, mission: Mission) -> Plan:
+    """Inverse of `plan_to_json`; `agent` names the plan when `d` has no "agent" entry. The JSON's
+    "certified" is not trusted: the plan is certified afresh against `mission` (`certify`).
     Malformed input raises SpecError naming the plan and, in words, what is wrong."""
     where = f"plan of {agent}" if agent is not None else "plan"
     if not isinstance(d, Mapping):
@@ -148,7 +148,7 @@ def plan_from_json(d: Mapping[str, Any], agent: str | None = None) -> Plan:
             agent=str(d["agent"] if agent is None else agent),
             prefix=wps(d["prefix"]), suffix=wps(d["suffix"]),
             cost=Cost(float(cost["prefix"]), float(cost["suffix"]), float(cost["total"])),
-            certified=bool(d["certified"]),
+            certified=False,
             automaton_states=int(auto.get("states", 0)), automaton_edges=int(auto.get("edges", 0)),
         )
     except KeyError as err:
@@ -157,7 +157,7 @@ def plan_from_json(d: Mapping[str, Any], agent: str | None = None) -> Plan:
         raise SpecError(f"malformed plan JSON: {where}: {err}") from None
     if not plan.suffix:
         raise SpecError(f"malformed plan JSON: {where}: the suffix is empty")
-    return plan
+    return replace(plan, certified=certify(plan, mission))
 
 
 def plans_to_json(spec: str, plans: Mapping[str, Plan]) -> dict[str, Any]:
@@ -165,12 +165,12 @@ def plans_to_json(spec: str, plans: Mapping[str, Plan]) -> dict[str, Any]:
     return {"spec": spec, "agents": {name: plan_to_json(p) for name, p in plans.items()}}
 
 
-def plans_from_json(doc: Mapping[str, Any]) -> dict[str, Plan]:
-    """Inverse of `plans_to_json` (the spec name is not kept)."""
+def plans_from_json(doc: Mapping[str, Any], mission: Mission) -> dict[str, Plan]:
+    """Inverse of `plans_to_json` (the spec name is not kept), each plan certified against `mission`."""
     agents = doc.get("agents") if isinstance(doc, Mapping) else None
     if not isinstance(agents, Mapping):
         raise SpecError('malformed plan JSON: expected {"spec": ..., "agents": {...}}')
-    return {name: plan_from_json(d, name) for name, d in agents.items()}
+    return {name: plan_from_json(d, name, mission=mission) for name, d in agents.items()}
 
 
 def render(plan: Plan, weight: float) -> str:

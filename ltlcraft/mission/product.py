@@ -36,7 +36,15 @@ from ltlcraft.logic.lasso import holds
 from ltlcraft.logic.parse import parse
 from ltlcraft.logic.translate import translate
 from ltlcraft.mission.model import Mission
-from ltlcraft.mission.plan import Plan, Waypoint, canonical, certify, check_lasso, lasso_cost, word
+from ltlcraft.mission.plan import (
+    Plan,
+    Waypoint,
+    canonical,
+    certify,
+    check_lasso,
+    lasso_cost,
+    word,
+)
 
 _NEAREST_FIRST = 64  # slots of the first, bound-giving solve (then 4× more each round)
 _SLACK = 1e-9  # relative slack on geometric prunings, so round-off never drops the optimum
@@ -352,7 +360,7 @@ def synthesize(mission: Mission) -> dict[str, Plan]:
     plans = {}
     for agent in mission.agents:
         slots = [_Slot(region, s, where[region]) for region, services in agent.services for s in services]
-        plan = _plan(agent.name, parse(agent.goal), agent.start[:2], slots, sorted(agent.service_names),
+        plan = _plan(agent.name, agent.goal, agent.start[:2], slots, sorted(agent.service_names),
                      mission.planner.suffix_weight)
         if not certify(plan, mission):
             raise InternalError(f"the plan for agent {agent.name} failed certification: {plan}")

@@ -3,6 +3,8 @@
 The YAML is composed with PyYAML (`yaml.compose`) so every node keeps its line/column; a small
 walker checks each node and raises `SpecError("file:line:col: yaml.path: what was expected")`.
 Sections other than `regions` and `agents` default to the model's values and may be partial.
+The walker checks shape (types, keys, lengths, formula syntax); the rules on values are
+`ltlcraft.mission.validate`'s, located here through the node each dotted path was read from.
 """
 from __future__ import annotations
 
@@ -17,15 +19,22 @@ from typing import Any, NoReturn
 import yaml
 
 from ltlcraft.errors import FormulaSyntaxError, SpecError
+from ltlcraft.logic.formula import Formula
 from ltlcraft.logic.parse import parse
 from ltlcraft.mission.model import (
-    Agent, Gains, Mission, ObjectParams, Planner, Protocol, Region, Simulation, Workspace,
+    Agent,
+    Gains,
+    Mission,
+    ObjectParams,
+    Planner,
+    Protocol,
+    Region,
+    Simulation,
+    Workspace,
 )
-from ltlcraft.mission.schema import BOUNDS
+from ltlcraft.mission.validate import VERSION, bound_text, problems
 
 DEFAULT_SPEC = "specs/paper.yaml"
-VERSION = 1
-N_AGENTS = 2
 
 _INT = "tag:yaml.org,2002:int"
 _FLOAT = "tag:yaml.org,2002:float"
@@ -76,12 +85,19 @@ class _Reader:
         self.source = source
         self.text = text
         self.warnings: list[str] = []
+        self.nodes: dict[str, yaml.Node] = {}  # dotted path -> the node its value was read from
 
     # -- errors -------------------------------------------------------------------------------
     def where(self, node: yaml.Node | None) -> str:
         if node is None:
             return f"{self.source}"
         return f"{self.source}:{node.start_mark.line + 1}:{node.start_mark.column + 1}"
+
+    def locate(self, path: str) -> yaml.Node | None:
+        """The node of `path`, or of the nearest enclosing path that was read."""
+        while path not in self.nodes and path:
+            path = path.rsplit("[", 1)[0] if path.endswith("]") else path.rpartition(".")[0]
+        return self.nodes.get(path)
 
     def fail(self, node: yaml.Node | None, path: str, message: str) -> NoReturn:
         prefix = f"{path}: " if path else ""
@@ -114,6 +130,8 @@ class _Reader:
             out[key] = (knode, vnode)
         for key, entry in merged.items():
             out.setdefault(key, entry)
+        for key, (_, vnode) in out.items():
+            self.nodes.setdefault(f"{path}.{key}" if path else key, vnode)
         for key in required:
             if key not in out:
                 self.fail(node, path, f"missing required key '{key}'")
@@ -188,12 +206,8 @@ class _Reader:
                 values[key] = self.fields(vnode, sub, type(current))
                 continue
             integer = isinstance(current, int)
-            op, bound = BOUNDS[cls].get(key, ("", 0))
-            what = f"{'an integer' if integer else 'a number'}{f' {op} {bound:g}' if op else ''}"
-            value = self.number(vnode, sub, integer=integer, what=what)
-            if op and not (value > bound if op == ">" else value >= bound):
-                self.fail(vnode, sub, f"expected {what}, got {vnode.value}")
-            values[key] = value
+            what, _, _ = bound_text(cls, key, integer)
+            values[key] = self.number(vnode, sub, integer=integer, what=what)
         return dataclasses.replace(default, **values)
 
     # -- the mission --------------------------------------------------------------------------
@@ -217,14 +231,12 @@ class _Reader:
             raise SpecError(f"{self.source}: empty file; a mission needs at least 'regions' and 'agents'")
         top = self.mapping(root, "", _TOP_KEYS, required=("regions", "agents"),
                            what="a mission (a mapping with 'regions' and 'agents')")
-        version = self.number(top["version"][1], "version", integer=True) if "version" in top else VERSION
-        if version != VERSION:
-            self.fail(top["version"][1], "version", f"unsupported format version {version}; this ltlcraft reads version {VERSION}")
+        version = int(self.number(top["version"][1], "version", integer=True)) if "version" in top else VERSION
         name = self.string(top["name"][1], "name") if "name" in top else Path(self.source).stem
         workspace = self.workspace(top["workspace"][1]) if "workspace" in top else Workspace()
-        regions = self.regions(top["regions"][1], workspace)
+        regions = self.regions(top["regions"][1])
         obj = self.section(top, "object", ObjectParams)
-        agents = self.agents(top["agents"][1], regions, workspace, obj)
+        agents = self.agents(top["agents"][1])
         mission = Mission(
             name=name, workspace=workspace, regions=tuple(regions.values()), object=obj,
             agents=agents, protocol=self.section(top, "protocol", Protocol),
@@ -233,6 +245,8 @@ class _Reader:
             controllers=self.section(top, "controllers", Gains),
             version=version, source=self.source,
         )
+        for problem in problems(mission):
+            self.fail(self.locate(problem.path), problem.path, problem.message)
         return LoadedSpec(mission, tuple(self.warnings))
 
     def workspace(self, node: yaml.Node) -> Workspace:
@@ -245,27 +259,16 @@ class _Reader:
             self.fail(bnode, "workspace.bounds", f"expected {what}, got {self.describe(bnode)}")
         lo = self.numbers(bnode.value[0], "workspace.bounds[0]", 2, "[xmin, ymin]")
         hi = self.numbers(bnode.value[1], "workspace.bounds[1]", 2, "[xmax, ymax]")
-        if not (lo[0] < hi[0] and lo[1] < hi[1]):
-            self.fail(bnode, "workspace.bounds", f"expected xmin < xmax and ymin < ymax, got {list(lo)}, {list(hi)}")
         return Workspace(((lo[0], lo[1]), (hi[0], hi[1])))
 
-    def regions(self, node: yaml.Node, workspace: Workspace) -> dict[str, Region]:
+    def regions(self, node: yaml.Node) -> dict[str, Region]:
         entries = self.mapping(node, "regions", None, what="a mapping of region names to {center, radius}")
-        if not entries:
-            self.fail(node, "regions", "expected at least one region")
-        (x0, y0), (x1, y1) = workspace.bounds
         out: dict[str, Region] = {}
         for name, (_, rnode) in entries.items():
             path = f"regions.{name}"
             fields = self.mapping(rnode, path, ("center", "radius"), required=("center", "radius"))
             cx, cy = self.numbers(fields["center"][1], f"{path}.center", 2, "[x, y]")
             radius = self.number(fields["radius"][1], f"{path}.radius")
-            if radius <= 0:
-                self.fail(fields["radius"][1], f"{path}.radius", f"expected a number > 0, got {fields['radius'][1].value}")
-            if not (x0 + radius <= cx <= x1 - radius and y0 + radius <= cy <= y1 - radius):
-                self.fail(fields["center"][1], f"{path}.center",
-                          f"region ({cx}, {cy}) radius {radius} is not inside the workspace bounds "
-                          f"[{x0}, {y0}]..[{x1}, {y1}]")
             for other in out.values():
                 gap = math.dist(other.center, (cx, cy))
                 if gap < other.radius + radius:
@@ -276,78 +279,42 @@ class _Reader:
             out[name] = Region(name, (cx, cy), radius)
         return out
 
-    def agents(self, node: yaml.Node, regions: dict[str, Region], workspace: Workspace,
-               obj: ObjectParams) -> tuple[Agent, ...]:
+    def agents(self, node: yaml.Node) -> tuple[Agent, ...]:
         entries = self.mapping(node, "agents", None, what="a mapping of agent names to their settings")
-        if len(entries) != N_AGENTS:
-            self.fail(node, "agents", f"expected exactly {N_AGENTS} agents (the method is for two robots "
-                      f"carrying one object), got {len(entries)}")
-        agents: list[Agent] = []
-        owner: dict[str, str] = {}
-        for name, (_, anode) in entries.items():
-            agents.append(self.agent(name, anode, regions, workspace, owner))
-        for agent in agents:  # after all services are known, so a foreign service is named as such
-            goal_node = self.mapping(entries[agent.name][1], f"agents.{agent.name}", _AGENT_KEYS)["goal"][1]
-            self.check_goal(agent.goal, goal_node, f"agents.{agent.name}.goal", agent.name, agent.services, owner)
-        leaders = [a.name for a in agents if a.leader]
-        if len(leaders) != 1:
-            got = "none" if not leaders else " and ".join(leaders)
-            self.fail(node, "agents", f"exactly one agent must start as leader ('leader: true'), got {got}")
-        self.check_grip(agents, entries, obj)
-        return tuple(agents)
+        return tuple(self.agent(name, anode) for name, (_, anode) in entries.items())
 
-    def agent(self, name: str, node: yaml.Node, regions: dict[str, Region], workspace: Workspace,
-              owner: dict[str, str]) -> Agent:
+    def agent(self, name: str, node: yaml.Node) -> Agent:
         path = f"agents.{name}"
         fields = self.mapping(node, path, _AGENT_KEYS, required=("start", "services", "goal"))
-        snode = fields["start"][1]
-        start = self.numbers(snode, f"{path}.start", 3, "[x, y, theta]")
-        (x0, y0), (x1, y1) = workspace.bounds
-        if not (x0 <= start[0] <= x1 and y0 <= start[1] <= y1):
-            self.fail(snode, f"{path}.start", f"start ({start[0]}, {start[1]}) is outside the workspace bounds")
+        start = self.numbers(fields["start"][1], f"{path}.start", 3, "[x, y, theta]")
         leader = self.boolean(fields["leader"][1], f"{path}.leader") if "leader" in fields else False
-        services = self.services(fields["services"][1], f"{path}.services", name, regions, owner)
+        services = self.services(fields["services"][1], f"{path}.services")
         goal_node = fields["goal"][1]
-        goal = self.string(goal_node, f"{path}.goal", "an LTL formula (a string)")
-        return Agent(name, (start[0], start[1], start[2]), leader, services, goal)
+        text = self.string(goal_node, f"{path}.goal", "an LTL formula (a string)")
+        return Agent(name, (start[0], start[1], start[2]), leader, services,
+                     self.formula(text, goal_node, f"{path}.goal"), text)
 
-    def services(self, node: yaml.Node, path: str, agent: str, regions: dict[str, Region],
-                 owner: dict[str, str]) -> tuple[tuple[str, tuple[str, ...]], ...]:
-        """The labelling region -> services; a service belongs to one agent only (Π₁ ∩ Π₂ = ∅)."""
+    def services(self, node: yaml.Node, path: str) -> tuple[tuple[str, tuple[str, ...]], ...]:
+        """The labelling region -> services (a single name stands for a list of one)."""
         entries = self.mapping(node, path, None, what="a mapping of region names to lists of services")
         if not entries:
             self.fail(node, path, "expected at least one region with a service")
         out = []
-        for region, (knode, vnode) in entries.items():
+        for region, (_, vnode) in entries.items():
             sub = f"{path}.{region}"
-            if region not in regions:
-                close = difflib.get_close_matches(region, list(regions), n=1, cutoff=0.6)
-                hint = f"; did you mean '{close[0]}'?" if close else f"; known regions: {', '.join(regions)}"
-                self.fail(knode, sub, f"unknown region '{region}'{hint}")
             items = [vnode] if isinstance(vnode, yaml.ScalarNode) else vnode.value if isinstance(vnode, yaml.SequenceNode) else None
             if not items:
                 self.fail(vnode, sub, f"expected a list of service names, got {self.describe(vnode)}")
             names: list[str] = []
             for i, item in enumerate(items):
-                where = f"{sub}[{i}]" if isinstance(vnode, yaml.SequenceNode) else sub
-                service = self.string(item, where, "a service name")
-                if '"' in service:
-                    self.fail(item, where, f"service name {service!r} contains a double quote, "
-                              "so no goal could name it")
-                if owner.get(service, agent) != agent:
-                    self.fail(item, where, f"service '{service}' is already offered by agent {owner[service]}; "
-                              "the two agents' services must be disjoint")
-                if service in names:
-                    self.fail(item, where, f"service '{service}' listed twice")
-                owner[service] = agent
-                names.append(service)
+                where = f"{sub}[{i}]"
+                self.nodes[where] = item
+                names.append(self.string(item, where if isinstance(vnode, yaml.SequenceNode) else sub, "a service name"))
             out.append((region, tuple(names)))
         return tuple(out)
 
-    def check_goal(self, goal: str, node: yaml.Node, path: str, agent: str,
-                   services: tuple[tuple[str, tuple[str, ...]], ...], owner: dict[str, str]) -> None:
-        """The goal parses (errors point into the YAML file: exact on the scalar's first line) and
-        names only this agent's services."""
+    def formula(self, goal: str, node: yaml.Node, path: str) -> Formula:
+        """The goal parsed; a syntax error points into the YAML file (exact on the scalar's first line)."""
         line, col = node.start_mark.line, node.start_mark.column
         if node.style in ('"', "'"):
             col += 1  # after the opening quote
@@ -356,7 +323,7 @@ class _Reader:
             following = self.text.splitlines()[line] if line < len(self.text.splitlines()) else ""
             col = len(following) - len(following.lstrip(" "))
         try:
-            formula = parse(goal, source=self.source, line_offset=line, col_offset=col)
+            return parse(goal, source=self.source, line_offset=line, col_offset=col)
         except FormulaSyntaxError as err:
             lines = self.text.splitlines()
             shown = lines[err.line - 1] if 0 < err.line <= len(lines) else goal
@@ -366,24 +333,3 @@ class _Reader:
                         f"{node.end_mark.line + 1}: is its closing quote missing?)")
             raise SpecError(f"{self.source}:{err.line}:{err.column}: {path}: {err.message}{hint}\n"
                             f">>> {shown}\n    {' ' * (err.column - 1)}^") from None
-        offered = sorted({s for _, ss in services for s in ss})
-        for atom in sorted(formula.atoms()):
-            if atom not in offered:
-                if atom in owner:
-                    why = f"it is a service of agent {owner[atom]}"
-                else:
-                    why = f"{agent} offers {', '.join(offered)}"
-                self.fail(node, path, f"the goal names service '{atom}', which {agent} offers at no region ({why})")
-
-    def check_grip(self, agents: list[Agent], entries: dict[str, tuple[yaml.Node, yaml.Node]],
-                   obj: ObjectParams) -> None:
-        """The starts must hold the object: compressed, L0 - F̄/k_s < d < L0 (beyond F̄/k_s the
-        spring force saturates at F̄ and the grip is lost)."""
-        a, b = agents
-        d = math.dist(a.start[:2], b.start[:2])
-        lo, hi = obj.length - obj.max_force / obj.stiffness, obj.length
-        if not lo < d < hi:
-            node = self.mapping(entries[b.name][1], f"agents.{b.name}", _AGENT_KEYS)["start"][1]
-            self.fail(node, f"agents.{b.name}.start",
-                      f"the start poses do not hold the object: {a.name} and {b.name} start {d:.3f} m apart, "
-                      f"need L0 - F̄/k_s < d < L0, i.e. {lo:.3f} < d < {hi:.3f}")

@@ -7,29 +7,16 @@ from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
-from ltlcraft.errors import LtlcraftError, TraceError
+from ltlcraft.errors import LtlcraftError
 from ltlcraft.fsutil import write_atomic
 from ltlcraft.report.animate import write_gif
 from ltlcraft.report.data import RunData, load_run
 from ltlcraft.report.figures import render_figures
 from ltlcraft.report.html import Verification, render_html
-from ltlcraft.trace import iter_records
+from ltlcraft.vocab import Verdict
 
 PAGE = "report.html"
 GIF = "animation.gif"
-
-
-def mission_name(trace_path: str | os.PathLike[str]) -> str:
-    """The mission name in the trace's header line (read without loading the whole trace)."""
-    for _, header in iter_records(trace_path):
-        mission = header.get("mission")
-        name = mission.get("name") if isinstance(mission, Mapping) else None
-        if not isinstance(name, str) or not name:
-            msg = f"{trace_path}:1: trace header has no mission name"
-            raise TraceError(msg)
-        return name
-    msg = f"{trace_path}: empty trace"
-    raise TraceError(msg)
 
 
 def _verdicts(obj: Any, owner: str = "") -> Iterator[tuple[str, str]]:
@@ -46,23 +33,23 @@ def _verdicts(obj: Any, owner: str = "") -> Iterator[tuple[str, str]]:
             yield from _verdicts(v, owner)
 
 
-def verification_of(trace_path: Path, result: Any) -> Verification:
-    """The verifier's answer as JSON: `result` if given, else `verify_trace(trace_path)` when the
-    verifier is importable; 'not verified' (with the reason) otherwise."""
+def verification_of(run: RunData, result: Any) -> Verification:
+    """The verifier's answer as JSON: `result` if given, else `verify_trace` of the run's trace
+    (the same `Trace` the report draws); 'not verified' (with the reason) when it fails."""
     if result is None:
         try:
             from ltlcraft.verify import verify_trace
         except ImportError:
             return Verification(None, "not verified: the verifier (ltlcraft.verify) is not available")
         try:
-            result = verify_trace(trace_path)
+            result = verify_trace(run.trace)
         except LtlcraftError as err:
             return Verification(None, f"not verified: {err}")
     data = result.to_json() if hasattr(result, "to_json") else result
     data = json.loads(data) if isinstance(data, str) else json.loads(json.dumps(data))  # tuples -> lists
     found = ", ".join(f"{who}: {v}" if who else v for who, v in _verdicts(data))
-    overall = ("certified" if data.get("certified") else "violated" if data.get("violated") else "inconclusive"
-               ) if isinstance(data, Mapping) and "certified" in data else "verified"
+    overall = (Verdict.CERTIFIED if data.get("certified") else Verdict.VIOLATED if data.get("violated")
+               else Verdict.INCONCLUSIVE) if isinstance(data, Mapping) and "certified" in data else "verified"
     failed = [c.get("name") for c in data.get("checks", ()) if isinstance(c, Mapping) and c.get("ok") is False
               ] if isinstance(data, Mapping) else []
     status = overall + (f" ({found})" if found else "") + (f"; failed checks: {', '.join(map(str, failed))}"
@@ -75,10 +62,9 @@ def build_report(trace_path: str | os.PathLike[str], out_dir: str | os.PathLike[
     """Draw the figures of the trace at `trace_path` and write them and `report.html` (written last)
     into `out_dir`; `verify_result` is a VerifyResult (or its JSON) to show instead of verifying
     here, `run` the trace's data if the caller has already loaded it. Returns the HTML path."""
-    trace = Path(trace_path)
-    run = load_run(trace) if run is None else run
+    run = load_run(trace_path) if run is None else run
     figures = render_figures(run)
-    verification = verification_of(trace, verify_result)
+    verification = verification_of(run, verify_result)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     for fig in figures:

@@ -1,25 +1,31 @@
 """A trace turned into what the figures plot: numpy columns per field and the leadership legs.
 
-Everything the report shows is derived here once, so the figures and the HTML page agree on
-what a leg, an election and a sync error are.
+Everything the report shows is derived here once, from the typed `Trace` of `read_trace` (the
+reader the verifier and sweeps use too), so the figures and the HTML page agree on what a leg,
+an election and a sync error are.
 """
 from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from ltlcraft.errors import TraceError
+from ltlcraft.mission.model import Mission
+from ltlcraft.mission.plan import Plan
 from ltlcraft.sim.sync import detector_threshold as tone_threshold
-from ltlcraft.trace import MODES, Trace, read_trace
+from ltlcraft.trace import (
+    MODES, Arrive, Event, Lead, Provide, Race, SpinEnd, SyncDetected, Trace, TraceEnd, TraceHeader, read_trace,
+)
+from ltlcraft.vocab import EventKind, Mode
 
 NO_LEADER = -1
-# The follower's detector averages blocks of this many simulation steps (sim-notes §4).
+
+
 @dataclass(frozen=True, slots=True)
 class RegionInfo:
     """A region of the mission and, per agent, the services it can provide there."""
@@ -68,16 +74,14 @@ class Leg:
 
 @dataclass(frozen=True, slots=True, eq=False)
 class RunData:
-    """A trace as columns: one entry per sample in `t`; NaN where an optional value is absent."""
+    """A trace as the figures use it: one entry per sample in `t`, per-agent columns by name."""
 
-    source: Path
-    header: Mapping[str, Any]
-    end: Mapping[str, Any]
+    trace: Trace
     name: str
     agents: tuple[str, ...]
     bounds: tuple[tuple[float, float], tuple[float, float]]
     regions: tuple[RegionInfo, ...]
-    modes: tuple[str, ...]
+    modes: tuple[Mode, ...]
     t: np.ndarray
     x: Mapping[str, np.ndarray]
     y: Mapping[str, np.ndarray]
@@ -91,212 +95,127 @@ class RunData:
     rho_f: np.ndarray
     rho_tau: np.ndarray
     c_ml: np.ndarray
-    events: tuple[Mapping[str, Any], ...]
     legs: tuple[Leg, ...]
-    threshold: float | None
+    threshold: float
 
     @property
-    def mission(self) -> Mapping[str, Any]:
-        """The mission as recorded in the trace header."""
-        return self.header["mission"]
+    def source(self) -> Path:
+        """The trace file."""
+        return self.trace.path
 
     @property
-    def plans(self) -> Mapping[str, Any]:
+    def header(self) -> TraceHeader:
+        """The trace's header."""
+        return self.trace.header
+
+    @property
+    def end(self) -> TraceEnd:
+        """The trace's end record."""
+        return self.trace.end
+
+    @property
+    def events(self) -> tuple[Event, ...]:
+        """The trace's events, in order."""
+        return self.trace.events
+
+    @property
+    def mission(self) -> Mission:
+        """The mission recorded in the trace header."""
+        return self.trace.header.mission
+
+    @property
+    def plans(self) -> Mapping[str, Plan]:
         """The plans recorded in the trace header (empty when absent)."""
-        return self.header.get("plans") or {}
+        return self.trace.header.plans
 
-    def events_of(self, *kinds: str) -> list[Mapping[str, Any]]:
+    def events_of(self, *kinds: EventKind) -> list[Event]:
         """The events of the given kinds, in trace order."""
-        return [e for e in self.events if e["event"] in kinds]
+        return self.trace.events_of(*kinds)
 
 
 def load_run(path: str | os.PathLike[str]) -> RunData:
-    """Read the trace at `path` and derive the report's data (TraceError on a missing field)."""
-    p = Path(path)
-    return run_data(read_trace(p), p)
+    """Read the trace at `path` and derive the report's data."""
+    return run_data(read_trace(path))
 
 
-def _need(obj: Any, key: str, where: str) -> Any:
-    if not isinstance(obj, Mapping) or key not in obj:
-        msg = f"{where}: missing field {key!r}"
-        raise TraceError(msg)
-    return obj[key]
-
-
-def _mission_parts(header: Mapping[str, Any], src: Path) -> tuple[
-        str, tuple[str, ...], tuple[tuple[float, float], tuple[float, float]], tuple[RegionInfo, ...]]:
-    where = f"{src}: header"
-    mission = _need(header, "mission", where)
-    where += ".mission"
-    agents = _need(mission, "agents", where)
-    names = tuple(str(_need(a, "name", f"{where}.agents[{i}]")) for i, a in enumerate(agents))
-    if not names:
-        msg = f"{where}.agents: no agents"
-        raise TraceError(msg)
-    try:
-        (x0, y0), (x1, y1) = _need(_need(mission, "workspace", where), "bounds", f"{where}.workspace")
-        bounds = ((float(x0), float(y0)), (float(x1), float(y1)))
-    except (TypeError, ValueError):
-        msg = f"{where}.workspace.bounds: expected [[xmin, ymin], [xmax, ymax]]"
-        raise TraceError(msg) from None
+def _regions(mission: Mission) -> tuple[RegionInfo, ...]:
+    """Each region with the services every agent offers there."""
     offered: dict[str, list[tuple[str, tuple[str, ...]]]] = {}
-    for name, agent in zip(names, agents):
-        for region, services in agent.get("services") or ():
+    for agent in mission.agents:
+        for region, services in agent.services:
             if services:
-                offered.setdefault(str(region), []).append((name, tuple(map(str, services))))
-    regions = []
-    for i, r in enumerate(_need(mission, "regions", where)):
-        rw = f"{where}.regions[{i}]"
-        rname = str(_need(r, "name", rw))
-        cx, cy = _need(r, "center", rw)
-        regions.append(RegionInfo(rname, (float(cx), float(cy)), float(_need(r, "radius", rw)),
-                                  tuple(offered.get(rname, ()))))
-    return str(mission.get("name", src.stem)), names, bounds, tuple(regions)
+                offered.setdefault(region, []).append((agent.name, services))
+    return tuple(RegionInfo(r.name, r.center, r.radius, tuple(offered.get(r.name, ()))) for r in mission.regions)
 
 
-def _bad_sample(samples: Sequence[Mapping[str, Any]], check: Callable[[Mapping[str, Any]], Any],
-                field: str, src: Path) -> TraceError:
-    """The error naming the first sample for which `check` fails (a missing or non-numeric field)."""
-    for i, s in enumerate(samples):
-        try:
-            check(s)
-        except (KeyError, TypeError, ValueError):
-            return TraceError(f"{src}: sample {i + 1} (t={s.get('t')}): missing or non-numeric field {field!r}")
-    return TraceError(f"{src}: field {field!r} is not numeric in every sample")
-
-
-def _column(samples: Sequence[Mapping[str, Any]], get: Callable[[Mapping[str, Any]], Any],
-            field: str, src: Path) -> np.ndarray:
-    """One float column; None becomes NaN; a missing key or a non-number is a TraceError."""
-    try:
-        return np.array([get(s) for s in samples], dtype=float)
-    except (KeyError, TypeError, ValueError):
-        raise _bad_sample(samples, lambda s: get(s) is None or float(get(s)), field, src) from None
-
-
-def _codes(values: Sequence[Any], vocab: list[str]) -> np.ndarray:
-    """Integer codes of string values, growing `vocab` with values seen for the first time."""
-    index = {v: i for i, v in enumerate(vocab)}
-    out = np.empty(len(values), dtype=np.int16)
-    for k, v in enumerate(values):
-        if v is None:
-            out[k] = NO_LEADER
-            continue
-        code = index.get(v)
-        if code is None:
-            code = index[v] = len(vocab)
-            vocab.append(v)
-        out[k] = code
-    return out
-
-
-def _agent_field(samples: Sequence[Mapping[str, Any]], agent: str, key: str, src: Path) -> list[Any]:
-    try:
-        return [s["agents"][agent][key] for s in samples]
-    except (KeyError, TypeError):
-        raise _bad_sample(samples, lambda s: s["agents"][agent][key], f"agents.{agent}.{key}", src) from None
-
-
-def detector_threshold(header: Mapping[str, Any]) -> float | None:
+def detector_threshold(header: TraceHeader) -> float:
     """The detector's C_ML threshold N a_min²/8 (sim-notes §4), N = T_syn · f_s, from the header."""
-    mission = header.get("mission") or {}
-    t_syn = (mission.get("protocol") or {}).get("t_syn")
-    a_min = (mission.get("controllers") or {}).get("detect_a_min")
-    dt = header.get("dt")
-    if not all(isinstance(v, (int, float)) and v > 0 for v in (t_syn, a_min, dt)):
-        return None
-    return tone_threshold(t_syn, dt, a_min)
+    m = header.mission
+    return tone_threshold(m.protocol.t_syn, header.dt, m.controllers.detect_a_min)
 
 
-def run_data(trace: Trace, src: Path) -> RunData:
-    """Columns, legs and the detector threshold of `trace` (read from `src`)."""
-    name, agents, bounds, regions = _mission_parts(trace.header, src)
-    samples = trace.samples
-    if not samples:
-        msg = f"{src}: trace holds no samples"
+def run_data(trace: Trace) -> RunData:
+    """Columns, legs and the detector threshold of `trace`."""
+    c, mission = trace.columns, trace.header.mission
+    if (c.leader == NO_LEADER).any():
+        i = int(np.flatnonzero(c.leader == NO_LEADER)[0])
+        msg = f"{trace.path}: sample {i + 1} (t={c.t[i]:g}) names a leader that is not an agent of the mission"
         raise TraceError(msg)
-    modes = list(MODES)
-    cols = {key: {a: _column(samples, lambda s, a=a, key=key: s["agents"][a][key], f"agents.{a}.{key}", src)
-                  for a in agents}
-            for key in ("x", "y", "theta")}
-    mode = {a: _codes(_agent_field(samples, a, "mode", src), modes) for a in agents}
-    lateral = {a: _column(samples, lambda s, a=a: s["agents"][a].get("lateral"), f"agents.{a}.lateral", src)
-               for a in agents}
-    leaders = list(agents)
-    leader = _codes([_need(s, "leader", f"{src}: sample {i + 1}") for i, s in enumerate(samples)], leaders)
-    if len(leaders) > len(agents):
-        msg = f"{src}: samples name leader {leaders[len(agents)]!r}, not an agent of the mission"
-        raise TraceError(msg)
-    run = {key: _column(samples, lambda s, key=key: s.get(key), key, src)
-           for key in ("F", "T_f", "F_d", "rho_f", "rho_tau", "c_ml")}
-    t = _column(samples, lambda s: s["t"], "t", src)
-    for i, e in enumerate(trace.events):
-        _need(e, "agent", f"{src}: event {i + 1} ({e.get('event')})")
-    flagged = [a.get("name") for a in trace.header["mission"]["agents"] if a.get("leader")]
-    first = agents[int(leader[0])] if leader[0] != NO_LEADER else (flagged or agents)[0]
-    legs = extract_legs(trace.events, t, str(first))
+    agents = c.agents
+    per = {key: {a: c.of(key, a) for a in agents} for key in ("x", "y", "theta", "lateral")}
+    legs = extract_legs(trace.events, c.t, agents[int(c.leader[0])])
     return RunData(
-        source=src, header=trace.header, end=trace.end, name=name, agents=agents, bounds=bounds,
-        regions=regions, modes=tuple(modes), t=t, x=cols["x"], y=cols["y"], theta=cols["theta"],
-        mode=mode, lateral=lateral, leader=leader, **run, events=trace.events, legs=legs,
-        threshold=detector_threshold(trace.header))
+        trace=trace, name=mission.name, agents=agents, bounds=mission.workspace.bounds,
+        regions=_regions(mission), modes=MODES, t=c.t, x=per["x"], y=per["y"], theta=per["theta"],
+        mode={a: c.mode[:, i] for i, a in enumerate(agents)}, lateral=per["lateral"], leader=c.leader,
+        F=c.value("F"), T_f=c.value("T_f"), F_d=c.value("F_d"), rho_f=c.value("rho_f"),
+        rho_tau=c.value("rho_tau"), c_ml=c.value("c_ml"), legs=legs, threshold=detector_threshold(trace.header))
 
 
-def _number(e: Mapping[str, Any], *keys: str) -> float | None:
-    for k in keys:
-        v = e.get(k)
-        if isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v):
-            return float(v)
-    return None
-
-
-def _criterion(e: Mapping[str, Any]) -> Criterion | None:
-    value = _number(e, "criterion", "C")
-    if value is None:
+def _criterion(e: Event) -> Criterion | None:
+    if not isinstance(e, Race) or e.criterion is None:
         return None
-    n = _number(e, "n_led", "N", "n")
-    return Criterion(value, None if n is None else int(n), _number(e, "distance", "d"))
+    return Criterion(e.criterion, e.n_led, e.distance)
 
 
-def extract_legs(events: Sequence[Mapping[str, Any]], t: np.ndarray, first_leader: str) -> tuple[Leg, ...]:
+def extract_legs(events: Sequence[Event], t: np.ndarray, first_leader: str) -> tuple[Leg, ...]:
     """Cut the run into legs at `lead` events (an initial leg led by `first_leader` from the first
     sample when no `lead` event precedes the first arrival) and attach each leg's arrival, service,
     sync and election."""
-    leads = [(float(e["t"]), str(e["agent"]), e.get("region")) for e in events if e["event"] == "lead"]
-    first_arrival = next((float(e["t"]) for e in events if e["event"] == "arrive"), math.inf)
+    leads = [(e.t, e.agent, e.region) for e in events if isinstance(e, Lead)]
+    first_arrival = next((e.t for e in events if isinstance(e, Arrive)), math.inf)
     t0, t_end = float(t[0]), float(t[-1])
     if not leads or leads[0][0] > first_arrival:
         leads.insert(0, (t0, first_leader, None))
     legs = []
     for k, (start, leader, heading) in enumerate(leads):
         stop = leads[k + 1][0] if k + 1 < len(leads) else math.inf
-        window = [e for e in events if start <= e["t"] <= stop]
-        arrive = next((e for e in window if e["event"] == "arrive" and e["agent"] == leader), None)
-        arrival = None if arrive is None else float(arrive["t"])
-        after = [e for e in window if arrival is not None and e["t"] >= arrival]
-        provide = next((e for e in after if e["event"] == "provide" and e["agent"] == leader), None)
-        spin_end = next((e for e in after if e["event"] == "spin_end"), None)
-        detect = next((e for e in after if e["event"] == "sync_detected"), None)
-        true_end = None if spin_end is None else float(spin_end["t"])
-        recorded = None if detect is None else _number(detect, "true_end", "true", "true_spin_end", "spin_end")
-        true_end = recorded if recorded is not None else true_end
+        window = [e for e in events if start <= e.t <= stop]
+        arrive = next((e for e in window if isinstance(e, Arrive) and e.agent == leader), None)
+        arrival = None if arrive is None else arrive.t
+        after = [e for e in window if arrival is not None and e.t >= arrival]
+        provide = next((e for e in after if isinstance(e, Provide) and e.agent == leader), None)
+        spin_end = next((e for e in after if isinstance(e, SpinEnd)), None)
+        detect = next((e for e in after if isinstance(e, SyncDetected)), None)
+        true_end = None if spin_end is None else spin_end.t
+        if detect is not None and detect.true_end is not None:
+            true_end = detect.true_end
         criteria: dict[str, Criterion] = {}
         for e in after:
             c = _criterion(e)
             if c is not None:
-                criteria[str(e["agent"])] = c
-        claim = next((e for e in after if e["event"] == "claim"), None)
-        winner = (str(claim["agent"]) if claim is not None
+                criteria[e.agent] = c
+        claim = next((e for e in after if e.kind is EventKind.CLAIM), None)
+        winner = (claim.agent if claim is not None
                   else leads[k + 1][1] if k + 1 < len(leads) else None)
         end = arrival if arrival is not None else min(stop, t_end)
-        goal = heading if arrive is None or arrive.get("region") is None else arrive["region"]
+        goal = heading if arrive is None or arrive.region is None else arrive.region
         legs.append(Leg(
             index=k + 1, leader=leader, start=start, end=end,
             end_sample=max(0, int(np.searchsorted(t, end, side="right")) - 1),
-            goal=None if goal is None else str(goal),
-            service=None if provide is None else provide.get("service"),
+            goal=goal, service=None if provide is None else provide.service,
             arrival=arrival, spin_end=true_end,
-            detected=None if detect is None else _number(detect, "estimate", "t_sync", "t"),
+            detected=None if detect is None else detect.estimate,
             criteria=criteria, winner=winner))
     return tuple(legs)
 
@@ -316,15 +235,12 @@ def goal_of(run: RunData, leg: Leg) -> str | None:
     if leg.goal is not None:
         return leg.goal
     plan = run.plans.get(leg.leader)
-    if not plan:
+    if plan is None:
         return None
-    done = sum(1 for e in run.events if e["event"] == "provide" and e["agent"] == leg.leader and e["t"] <= leg.start)
-    prefix, suffix = list(plan.get("prefix") or ()), list(plan.get("suffix") or ())
-    if done < len(prefix):
-        return prefix[done].get("region")
-    if suffix:
-        return suffix[(done - len(prefix)) % len(suffix)].get("region")
-    return None
+    done = sum(1 for e in run.events if isinstance(e, Provide) and e.agent == leg.leader and e.t <= leg.start)
+    if done < len(plan.prefix):
+        return plan.prefix[done].region
+    return plan.suffix[(done - len(plan.prefix)) % len(plan.suffix)].region
 
 
 def decimate(n: int, limit: int) -> np.ndarray:

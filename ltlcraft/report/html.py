@@ -13,9 +13,12 @@ from typing import Any
 import yaml
 
 from ltlcraft import __version__
+from ltlcraft.mission.codec import mission_to_json
+from ltlcraft.mission.plan import Waypoint
 from ltlcraft.report.data import RunData, goal_of
 from ltlcraft.report.draw import agent_color
 from ltlcraft.report.figures import RenderedFigure
+from ltlcraft.vocab import Verdict
 
 CSS = """
 body{font-family:system-ui,-apple-system,"Segoe UI",sans-serif;margin:1.5em auto;max-width:1100px;
@@ -31,9 +34,10 @@ figcaption{font-size:.9em;color:#444}pre{background:#f7f7f7;padding:.7em;overflo
 .swatch{display:inline-block;width:.8em;height:.8em;border-radius:.2em;margin-right:.3em;vertical-align:-.05em}
 code{font-size:.92em}
 """
-GOOD = frozenset({"certified", "ok", "valid", "pass", "passed", "satisfied", "true"})
-BAD = frozenset({"violated", "invalid", "fail", "failed", "error", "false"})
-VERDICT_KEYS = frozenset({"verdict", "status", "ok"})
+# How a verdict word or check result is coloured: the verifier's words, and its checks' `ok`.
+GOOD = frozenset({Verdict.CERTIFIED, "True"})
+BAD = frozenset({Verdict.VIOLATED, "False"})
+VERDICT_KEYS = frozenset({"verdict", "ok"})
 
 
 @dataclass(frozen=True, slots=True)
@@ -68,8 +72,8 @@ def _table(head: Sequence[str] | None, rows: Iterable[Sequence[str]], numeric: f
 
 def badge(value: object) -> str:
     """A verdict word, coloured: green for certified/ok, red for violated/failed, amber otherwise."""
-    low = str(value).lower()
-    cls = "ok" if low in GOOD else "bad" if low in BAD else "meh"
+    word = str(value)
+    cls = "ok" if word in GOOD else "bad" if word in BAD else "meh"
     return f'<span class="verdict {cls}">{esc(value)}</span>'
 
 
@@ -102,15 +106,15 @@ def _swatch(color: str) -> str:
 
 
 def _summary(run: RunData, verification: Verification) -> str:
-    h, m = run.header, run.mission
+    h = run.header
     leads = {a: sum(1 for leg in run.legs if leg.leader == a) for a in run.agents}
     rows = [
-        ("mission", esc(run.name)), ("spec file", esc(m.get("source") or "–")),
-        ("trace", esc(run.source)), ("backend", esc(h.get("backend", "–"))), ("seed", esc(h.get("seed", "–"))),
-        ("step dt / sample rate", esc(f"{h.get('dt', '–')} s / {h.get('sample_rate', '–')} Hz")),
+        ("mission", esc(run.name)), ("spec file", esc(run.mission.source or "–")),
+        ("trace", esc(run.source)), ("backend", esc(h.backend or "–")), ("seed", esc(h.seed)),
+        ("step dt / sample rate", esc(f"{h.dt} s / {h.sample_rate} Hz")),
         ("simulated time", esc(f"{run.t[-1] - run.t[0]:.2f} s")),
         ("samples / events", esc(f"{len(run.t)} / {len(run.events)}")),
-        ("end of run", esc(run.end.get("reason", "–"))),
+        ("end of run", esc(run.end.reason)),
         ("legs led", esc(", ".join(f"{a}: {n}" for a, n in leads.items()))),
         ("verification", esc(verification.status)),
     ]
@@ -133,8 +137,8 @@ def _legs(run: RunData) -> str:
     return _table(head, rows, numeric=frozenset({0, 2, 5, 6, *range(7, 7 + len(run.agents))}))
 
 
-def _waypoints(steps: Iterable[Mapping[str, Any]]) -> str:
-    return esc(" → ".join(f"{w.get('region')}/{w.get('service') or '–'}" for w in steps)) or "–"
+def _waypoints(steps: Iterable[Waypoint]) -> str:
+    return esc(" → ".join(f"{w.region}/{w.service or '–'}" for w in steps)) or "–"
 
 
 def _plans(run: RunData) -> str:
@@ -142,10 +146,10 @@ def _plans(run: RunData) -> str:
         return "<p>The trace header holds no plans.</p>"
     rows = []
     for agent, plan in run.plans.items():
-        cost = plan.get("cost") or {}
-        rows.append([esc(agent), _waypoints(plan.get("prefix") or ()), _waypoints(plan.get("suffix") or ()),
-                     esc(", ".join(f"{k} {v:.3g}" if isinstance(v, float) else f"{k} {v}" for k, v in cost.items())),
-                     esc(plan.get("certified", "–"))])
+        c = plan.cost
+        rows.append([esc(agent), _waypoints(plan.prefix), _waypoints(plan.suffix),
+                     esc(f"prefix {c.prefix:.3g}, suffix {c.suffix:.3g}, total {c.total:.3g}"),
+                     esc(plan.certified)])
     return _table(("agent", "prefix", "suffix (repeated)", "cost (m)", "certified"), rows)
 
 
@@ -155,9 +159,9 @@ def _spec(run: RunData, colors: Mapping[str, str]) -> str:
          "; ".join(f"{_swatch(colors[a])}{esc(a)}: {esc(', '.join(ss))}" for a, ss in r.services) or "–"]
         for r in run.regions))
     agents = _table(("agent", "start (x, y, θ)", "leads first", "goal (LTL)"), (
-        [_swatch(colors[a.get("name")]) + esc(a.get("name")), esc(a.get("start")), esc(a.get("leader")),
-         f"<code>{esc(a.get('goal'))}</code>"] for a in run.mission.get("agents", ())))
-    text = yaml.safe_dump(dict(run.mission), sort_keys=False, default_flow_style=None, allow_unicode=True)
+        [_swatch(colors[a.name]) + esc(a.name), esc(list(a.start)), esc(a.leader),
+         f"<code>{esc(a.goal_text)}</code>"] for a in run.mission.agents))
+    text = yaml.safe_dump(mission_to_json(run.mission), sort_keys=False, default_flow_style=None, allow_unicode=True)
     return (f"<h3>Regions</h3>{regions}<h3>Agents</h3>{agents}"
             f"<h3>Whole mission (as recorded in the trace header)</h3><pre>{esc(text)}</pre>")
 

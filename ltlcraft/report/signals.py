@@ -7,6 +7,8 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from ltlcraft.report.data import NO_LEADER, RunData, decimate
+from ltlcraft.trace import Provide
+from ltlcraft.vocab import EventKind
 from ltlcraft.report.draw import (
     AGENT_STYLES,
     agent_color,
@@ -76,10 +78,10 @@ def forces_figure(run: RunData) -> Figure:
         no_data(ax_n, "lateral force")
     ax_n.set_ylabel("lateral force (N)")
     ax_n.set_xlabel("time (s)")
-    for e in run.events_of("contact_lost"):
+    for e in run.events_of(EventKind.CONTACT_LOST):
         for ax in (ax_f, ax_t, ax_n):
-            ax.axvline(e["t"], color="#d62728", lw=1.5)
-        ax_n.annotate(f"contact lost ({e.get('reason', '?')})", (e["t"], 0.0), xycoords=("data", "axes fraction"),
+            ax.axvline(e.t, color="#d62728", lw=1.5)
+        ax_n.annotate(f"contact lost ({getattr(e, 'reason', '') or '?'})", (e.t, 0.0), xycoords=("data", "axes fraction"),
                       xytext=(-4, 4), textcoords="offset points", ha="right", va="bottom", color="#d62728",
                       fontsize=8)
     ax_f.set_title("Contact forces and the follower's prescribed-performance funnels (background: who leads)")
@@ -97,12 +99,10 @@ def sync_figure(run: RunData) -> Figure:
         ax.semilogy(run.t[idx], c, color="k", lw=0.8, label="C_ML (follower's detector; gaps: not running)")
     else:
         no_data(ax, "detector statistic c_ml")
-    if run.threshold is not None:
-        ax.axhline(run.threshold, color="#d62728", ls="--", lw=1.0,
-                   label=f"threshold N a_min²/8 = {run.threshold:.2f} N²")
-    for e in run.events_of("spin_start"):
-        ends = [s for s in run.events_of("spin_end") if s["agent"] == e["agent"] and s["t"] >= e["t"]]
-        ax.axvspan(e["t"], ends[0]["t"] if ends else run.t[-1], color=agent_color(run, e["agent"]), alpha=0.15, lw=0)
+    ax.axhline(run.threshold, color="#d62728", ls="--", lw=1.0, label=f"threshold N a_min²/8 = {run.threshold:.2f} N²")
+    for e in run.events_of(EventKind.SPIN_START):
+        ends = [s for s in run.events_of(EventKind.SPIN_END) if s.agent == e.agent and s.t >= e.t]
+        ax.axvspan(e.t, ends[0].t if ends else run.t[-1], color=agent_color(run, e.agent), alpha=0.15, lw=0)
     for leg in run.legs:
         if leg.spin_end is not None:
             ax.axvline(leg.spin_end, color=agent_color(run, leg.leader), lw=1.2)
@@ -141,10 +141,10 @@ def timeline_figure(run: RunData) -> Figure:
         for start, stop, code in spans(run.t, run.mode[a]):
             if code != NO_LEADER:  # a sample without a mode
                 ax.broken_barh([(start, stop - start)], (y - 0.35, 0.7), color=mode_color(run.modes[code]))
-        provides = [e for e in run.events_of("provide") if e["agent"] == a]
+        provides = [e for e in run.events if isinstance(e, Provide) and e.agent == a]
         for j, e in enumerate(provides):
-            ax.plot(e["t"], y + 0.42, "v", color="k", ms=6, zorder=4)
-            ax.annotate(str(e.get("service", "?")), (e["t"], y + 0.42), xytext=(2, 4 + 8 * (j % 2)),
+            ax.plot(e.t, y + 0.42, "v", color="k", ms=6, zorder=4)
+            ax.annotate(e.service, (e.t, y + 0.42), xytext=(2, 4 + 8 * (j % 2)),
                         textcoords="offset points", fontsize=7, rotation=20)
     ax.set_yticks(range(len(rows)), rows[::-1])
     ax.set_ylim(-0.6, len(rows) - 0.4)

@@ -6,7 +6,6 @@ trace format (`ltlcraft.trace`).
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -14,12 +13,13 @@ from pathlib import Path
 from typing import Protocol
 
 from ltlcraft.errors import SpecError
-from ltlcraft.mission import plan as plan_module
+from ltlcraft.mission import validate
 from ltlcraft.mission.model import Mission
 from ltlcraft.mission.plan import Plan
 from ltlcraft.sim.faults import Fault, describe
+from ltlcraft.sim.outcome import Outcome
 from ltlcraft.sim.world import simulate
-from ltlcraft.trace import TraceWriter
+from ltlcraft.trace import TraceHeader, TraceWriter
 
 
 @dataclass(frozen=True, slots=True)
@@ -37,36 +37,16 @@ class RunOptions:
     faults: tuple[Fault, ...] = ()
 
 
-@dataclass(frozen=True, slots=True)
-class RunResult:
-    """What a backend reports besides the trace: end reason, end time, legs completed, and
-    funnel violations (follower samples with |ξ| ≥ 1)."""
-
-    reason: str
-    t: float
-    legs: int
-    violations: int = 0
-
-
 class Backend(Protocol):
     """An executor of two agents' plans that records a trace at `options.out`."""
 
-    def __call__(self, mission: Mission, plans: Mapping[str, Plan], options: RunOptions) -> RunResult: ...
+    def __call__(self, mission: Mission, plans: Mapping[str, Plan], options: RunOptions) -> Outcome: ...
 
 
 def check_mission(mission: Mission, plans: Mapping[str, Plan]) -> None:
-    """What the co-simulation needs beyond a valid spec: two agents, one leader, whole spin cycles."""
-    if len(mission.agents) != 2:
-        msg = f"{mission.source or mission.name}: the co-simulation needs exactly 2 agents, got {len(mission.agents)}"
-        raise SpecError(msg)
-    if sum(a.leader for a in mission.agents) != 1:
-        msg = f"{mission.source or mission.name}: exactly one agent must start as leader"
-        raise SpecError(msg)
-    cyc = mission.protocol.f_syn * mission.protocol.t_syn
-    if abs(cyc - round(cyc)) > 1e-9 or cyc < 2:
-        msg = (f"{mission.source or mission.name}: protocol: t_syn * f_syn must be a whole number of "
-               f"spin cycles (>= 2), got {cyc:g}")
-        raise SpecError(msg)
+    """What any backend needs: a mission that holds to every rule (`ltlcraft.mission.validate`,
+    the same rules `compile` applies to a file) and a plan for each agent."""
+    validate.check(mission)
     for a in mission.agents:
         if a.name not in plans:
             msg = f"no plan for agent {a.name}"
@@ -74,20 +54,13 @@ def check_mission(mission: Mission, plans: Mapping[str, Plan]) -> None:
 
 
 def header(mission: Mission, plans: Mapping[str, Plan], seed: int, backend: str,
-           faults: Sequence[Fault] = ()) -> dict[str, object]:
-    """The trace header: the full mission and plans as plain JSON, seed, step, sample rate,
-    backend, and the injected faults when there are any."""
-    head: dict[str, object] = {
-        "mission": dataclasses.asdict(mission),
-        "plans": {name: plan_module.plan_to_json(p) for name, p in plans.items()},
-        "seed": seed, "dt": mission.simulation.dt, "sample_rate": mission.simulation.sample_rate,
-        "backend": backend}
-    if faults:
-        head["faults"] = [describe(f) for f in faults]
-    return head
+           faults: Sequence[Fault] = ()) -> TraceHeader:
+    """The trace header of a run: the mission and plans, seed, step, sample rate, backend, faults."""
+    return TraceHeader(mission, dict(plans), seed, mission.simulation.dt, mission.simulation.sample_rate,
+                       backend, tuple(describe(f) for f in faults))
 
 
-def cosim(mission: Mission, plans: Mapping[str, Plan], options: RunOptions) -> RunResult:
+def cosim(mission: Mission, plans: Mapping[str, Plan], options: RunOptions) -> Outcome:
     """The built-in backend: the two-unicycle co-simulation of `ltlcraft.sim.world`."""
     check_mission(mission, plans)
     sim = mission.simulation
@@ -98,17 +71,17 @@ def cosim(mission: Mission, plans: Mapping[str, Plan], options: RunOptions) -> R
         msg = f"duration must be a positive number of seconds, got {duration}"
         raise SpecError(msg)
     with TraceWriter(options.out, header(mission, plans, seed, "cosim", options.faults)) as writer:
-        out = simulate(mission, plans, writer, seed=seed, cycles=cycles, duration=duration,
-                       progress=options.progress, faults=options.faults)
-        writer.close(out.reason)
-    return RunResult(out.reason, out.t, out.legs, out.violations)
+        outcome = simulate(mission, plans, writer, seed=seed, cycles=cycles, duration=duration,
+                           progress=options.progress, faults=options.faults)
+        writer.close(outcome.reason)
+    return outcome
 
 
 #: Registered executors by name; `RunOptions.backend` picks one.
 BACKENDS: dict[str, Backend] = {"cosim": cosim}
 
 
-def run(mission: Mission, plans: Mapping[str, Plan], options: RunOptions) -> RunResult:
+def run(mission: Mission, plans: Mapping[str, Plan], options: RunOptions) -> Outcome:
     """Execute with the backend named in `options` and report how the run ended."""
     try:
         backend = BACKENDS[options.backend]

@@ -18,12 +18,8 @@ Trace records written here (floats rounded to 6 decimals):
 """
 from __future__ import annotations
 
-import json
 import math
-import re
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
@@ -31,26 +27,13 @@ from ltlcraft.mission.model import Mission, Noise
 from ltlcraft.mission.plan import Plan
 from ltlcraft.sim.agent import FOLLOW, SPIN, Agent, Command, Observation
 from ltlcraft.sim.faults import Fault, Injector
+from ltlcraft.sim.outcome import Outcome
 from ltlcraft.sim.physics import TWO_PI, ContactLost, NoiseSource, Plant, State
-from ltlcraft.trace import TraceWriter
+from ltlcraft.trace.write import SampleEncoder, TraceWriter
+from ltlcraft.vocab import EndReason, EventKind
 
 Progress = Callable[[float, int], None]
 Observer = Callable[[str, Observation, Command], None]
-
-
-def _rounded(data: Mapping[str, Any]) -> dict[str, Any]:
-    return {k: round(v, 6) if isinstance(v, float) else v for k, v in data.items()}
-
-
-@dataclass(frozen=True, slots=True)
-class Outcome:
-    """How a run ended: reason (cycles_done | duration | contact_lost | crushed), end time, legs
-    arrived, and PPC steps with |ξ| ≥ 1 (funnel violations: the guarantee was lost there)."""
-
-    reason: str
-    t: float
-    legs: int
-    violations: int
 
 
 def build_agents(mission: Mission, plans: Mapping[str, Plan], betas: tuple[float, float]) -> tuple[Agent, Agent]:
@@ -77,7 +60,7 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
 
     The tick runs ~10⁵ times per simulated minute, so it is written for CPython: methods bound
     to locals, the plant's state unpacked once, noise taken from an iterator, commands unpacked,
-    and samples formatted by `_Samples` instead of dicts through `json.dumps`."""
+    and samples formatted by `SampleEncoder` instead of dicts through `json.dumps`."""
     sim = mission.simulation
     dt = sim.dt
     plant = Plant(mission.object, (mission.agents[0].start, mission.agents[1].start), dt)
@@ -90,9 +73,9 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
     per_second = max(1, round(1.0 / dt))
     n_steps = math.floor(duration / dt + 1e-9)
     inj = _injectors(faults, names, dt, duration, sim.noise, seed)
-    out = _Samples(writer, names, mission.controllers.f_d)   # holds samples back: write events via `out` too
+    out = SampleEncoder(writer, names, mission.controllers.f_d)   # holds samples back: write events via `out` too
     step0, step1 = agents[0].step, agents[1].step
-    read, advance, sample = plant.read, plant.advance, out.sample
+    read, advance = plant.read, plant.advance
     spin_end = math.nan
     legs = 0
     for k, (n0f, n0t, n0l, n1f, n1t, n1l) in zip(range(n_steps + 1), noise):
@@ -100,8 +83,8 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
         try:
             st = read()
         except ContactLost as err:
-            out.event(t, "contact_lost", names[leader], {"reason": err.reason, "L": err.length, "F": err.force})
-            return Outcome(err.reason, t, legs, _violations(agents))
+            out.event(t, EventKind.CONTACT_LOST, names[leader], {"reason": err.reason, "L": err.length, "F": err.force})
+            return Outcome(EndReason(err.reason), t, legs, _violations(agents))
         x0, y0, th0, x1, y1, th1, _, force, _, _, tq0, tq1, fn = st
         if inj is None:
             o0 = _obs(Observation, (t, x0, y0, th0, force + n0f, tq0 + n0t, fn + n0l))
@@ -131,11 +114,11 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
                         legs += 1
                     out.event(t, kind, names[i], data)
             if min(agents[0].cycles_done(), agents[1].cycles_done()) >= cycles:
-                sample(agents, o0, o1, c0, c1, st, leader)
+                _sample(out, agents, o0, o1, c0, c1, st, leader)
                 out.flush()
-                return Outcome("cycles_done", t, legs, _violations(agents))
+                return Outcome(EndReason.CYCLES_DONE, t, legs, _violations(agents))
         if k % every == 0:
-            sample(agents, o0, o1, c0, c1, st, leader)
+            _sample(out, agents, o0, o1, c0, c1, st, leader)
             if progress is not None and k % per_second == 0:
                 progress(t, legs)
         if inj is None:
@@ -143,7 +126,7 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
         else:
             advance(*inj[0].act((u0, r0)), *inj[1].act((u1, r1)))
     out.flush()
-    return Outcome("duration", n_steps * dt, legs, _violations(agents))
+    return Outcome(EndReason.DURATION, n_steps * dt, legs, _violations(agents))
 
 
 def _injectors(faults: Sequence[Fault], names: tuple[str, str], dt: float, duration: float, noise: Noise,
@@ -165,115 +148,20 @@ _obs = tuple.__new__
 _PI = math.pi
 
 
-#: A sample's layout: JSON texts (agent names, modes, leader, F_d, the violation count) at STR,
-#: floats at NUM.
-_AGENT = '{"x":NUM,"y":NUM,"theta":NUM,"u":NUM,"r":NUM,"mode":STR,"F":NUM,"T":NUM,"lateral":NUM}'
-_LAYOUT = (f'{{"t":NUM,"agents":{{STR:{_AGENT},STR:{_AGENT}}},"leader":STR,"L":NUM,"F":NUM,"T_f":NUM,'
-           f'"phi_f":NUM,"phi_l":NUM,"F_d":STR,"rho_f":NUM,"rho_tau":NUM,"c_ml":NUM,"violations":STR}}')
-#: '%f|' (= '%.6f|') text to repr's: drop trailing zeros (runs of 5 to 2, then a single one unless
-#: it is the zero of "x.0"), then the end marks "|".
-_STRIP = (("00000|", "|"), ("0000|", "|"), ("000|", "|"), ("00|", "|"), (".0|", ".0"), ("0|", ""), ("|", ""))
-#: 0 < |x| < 1e-4 prints with an exponent in repr (1e-05): the 6-decimal texts that need it.
-_SMALL = re.compile(r":-?0\.0000\d+")
-_SMALL_REPR = {f"{sign}{v:.6f}".rstrip("0"): f"{sign}{v!r}"
-               for sign in (":", ":-") for v in (i / 1e6 for i in range(1, 100))}
-_FLOATS = {float}
-#: Samples formatted before they are written in one go; templates kept per (leader, modes, violations).
-_BATCH = 50
-_MAX_TEMPLATES = 1024
-
-
-def _small_repr(m: re.Match[str]) -> str:
-    return _SMALL_REPR[m[0]]
-
-
-def _json_number(v: float) -> str:
-    """What the sample dict's `json.dumps` printed for v (it refuses inf and nan with a ValueError)."""
-    return json.dumps(round(v, 6), allow_nan=False)
-
-
-def _template(num: str, strings: Sequence[str]) -> str:
-    """_LAYOUT with the JSON texts in place (their % escaped) and each NUM a `num` conversion."""
-    parts = [p.replace("NUM", num) for p in _LAYOUT.split("STR")]
-    return parts[0] + "".join(s.replace("%", "%%") + p for s, p in zip(strings, parts[1:], strict=True))
-
-
-class _Samples:
-    """The trace's samples, byte for byte what `TraceWriter.sample` writes for the sample dict
-    (same keys, same order; floats as `json.dumps` prints round(x, 6), i.e. repr), at a third
-    of the cost: round() and repr() cost ~1 µs a float, and a sample has 25.
-
-    Fast path: the floats through one '%.6f' format ('%f') into a template that already holds the
-    sample's strings (cached per leader, modes and violation count, which rarely change): the
-    same correctly rounded decimal that round(x, 6) converts back to a float. Batches of lines
-    then get their trailing zeros stripped and 0 < |x| < 1e-4 given repr's exponent form. For
-    1e-4 ≤ |x| < 1e9 the stripped text has ≤ 15 significant digits, so it is the shortest that
-    reads back as round(x, 6): repr's text. Anything else (an int, |x| ≥ 1e9, inf, nan, or a
-    name holding "|" or ":", which the stripping could touch) takes the exact path, json itself.
-    Events go through `event`, which writes the pending samples first, so the order is kept.
-    """
-
-    __slots__ = ("_writer", "_names", "_f_d", "_templates", "_pending")
-
-    def __init__(self, writer: TraceWriter, names: tuple[str, str], f_d: float) -> None:
-        self._writer = writer
-        self._names = (json.dumps(names[0]), json.dumps(names[1]))
-        self._f_d = json.dumps(f_d, allow_nan=False)
-        self._templates: dict[tuple[int, str, str, int], tuple[str, str | None]] = {}
-        self._pending: list[str] = []
-
-    def _new_templates(self, key: tuple[int, str, str, int]) -> tuple[str, str | None]:
-        """(exact template, fast template or None) for (leader, mode 0, mode 1, violations)."""
-        leader, m0, m1, violations = key
-        n0, n1 = self._names
-        strings = (n0, json.dumps(m0), n1, json.dumps(m1), self._names[leader], self._f_d, json.dumps(violations))
-        plain = not any("|" in s or ":" in s for s in strings)
-        if len(self._templates) >= _MAX_TEMPLATES:
-            self._templates.clear()
-        fast = _template("%f|", strings) if plain else None     # %f is %.6f, and parses faster
-        pair = self._templates[key] = (_template("%s", strings), fast)
-        return pair
-
-    def sample(self, agents: tuple[Agent, Agent], o0: Observation, o1: Observation, c0: Command, c1: Command,
-               st: State, leader: int) -> None:
-        """One trace sample: sensed per-agent values, true run-level values of the current pair."""
-        a0, a1 = agents
-        t, x0, y0, th0, f0, tq0, l0 = o0
-        _, x1, y1, th1, f1, tq1, l1 = o1
-        fa = agents[1 - leader]
-        ppc = fa.ppc
-        if leader:
-            tq_f, psi_f, psi_l = st.tq0, st.psi0, st.psi1
-        else:
-            tq_f, psi_f, psi_l = st.tq1, st.psi1, st.psi0
-        values = (t, x0, y0, (th0 + _PI) % TWO_PI - _PI, c0[0], c0[1], f0, tq0, l0,     # θ wrapped as `wrap` does
-                  x1, y1, (th1 + _PI) % TWO_PI - _PI, c1[0], c1[1], f1, tq1, l1,
-                  st.length, st.force, tq_f, psi_f, -psi_l, ppc.rho_f, ppc.rho_tau,
-                  fa.tone.c if fa.mode == FOLLOW else 0.0)
-        key = (leader, a0.mode, a1.mode, a0.ppc.violations + a1.ppc.violations)
-        exact, fast = self._templates.get(key) or self._new_templates(key)
-        if (fast is not None and {*map(type, values)} == _FLOATS and -1e9 < min(values) and max(values) < 1e9
-                and "n|" not in (text := fast % values)):           # "nan|": min and max may miss a nan
-            self._pending.append(text)
-            if len(self._pending) >= _BATCH:
-                self.flush()
-        else:
-            line = exact % tuple(map(_json_number, values))
-            self.flush()
-            self._writer.sample_lines(line + "\n", 1)
-
-    def flush(self) -> None:
-        """Finish and write the pending fast-path lines."""
-        pending = self._pending
-        if pending:
-            text = "\n".join(pending) + "\n"
-            for old, new in _STRIP:
-                text = text.replace(old, new)
-            text = _SMALL.sub(_small_repr, text)     # (most batches hold one: no `in` test first)
-            self._writer.sample_lines(text, len(pending))
-            pending.clear()
-
-    def event(self, t: float, kind: str, agent: str, data: Mapping[str, Any]) -> None:
-        """An event record (t and floats rounded to 6 decimals), after the samples before it."""
-        self.flush()
-        self._writer.event(round(t, 6), kind, agent, **_rounded(data))
+def _sample(out: SampleEncoder, agents: tuple[Agent, Agent], o0: Observation, o1: Observation, c0: Command,
+            c1: Command, st: State, leader: int) -> None:
+    """One trace sample: sensed per-agent values, true run-level values of the current pair."""
+    a0, a1 = agents
+    t, x0, y0, th0, f0, tq0, l0 = o0
+    _, x1, y1, th1, f1, tq1, l1 = o1
+    fa = agents[1 - leader]
+    ppc = fa.ppc
+    if leader:
+        tq_f, psi_f, psi_l = st.tq0, st.psi0, st.psi1
+    else:
+        tq_f, psi_f, psi_l = st.tq1, st.psi1, st.psi0
+    out.sample((t, x0, y0, (th0 + _PI) % TWO_PI - _PI, c0[0], c0[1], f0, tq0, l0,     # θ wrapped as `wrap` does
+                x1, y1, (th1 + _PI) % TWO_PI - _PI, c1[0], c1[1], f1, tq1, l1,
+                st.length, st.force, tq_f, psi_f, -psi_l, ppc.rho_f, ppc.rho_tau,
+                fa.tone.c if fa.mode == FOLLOW else 0.0),
+               leader, a0.mode, a1.mode, a0.ppc.violations + a1.ppc.violations)

@@ -72,8 +72,8 @@ def run_task(task: Task) -> RunRecord:
     the simulation) becomes an "error" record with the message, so one bad run cannot sink a
     thousand; `ltlcraft sweep --replay i --debug` shows its traceback."""
     from ltlcraft.sim.backend import RunOptions, run
-    from ltlcraft.trace import read_columnar
-    from ltlcraft.verify import verify_columnar
+    from ltlcraft.trace import read_trace
+    from ltlcraft.verify import verify_trace
 
     base: dict = {"index": task.index, "seed": task.seed, "overrides": {}, "faults": []}
     with tempfile.TemporaryDirectory(prefix="ltlcraft-sweep-") as tmp:
@@ -85,8 +85,8 @@ def run_task(task: Task) -> RunRecord:
             result = run(mission, plans_for(mission, task.mission),
                          RunOptions(out=path, seed=task.seed, cycles=sim.cycles, duration=sim.duration,
                                     faults=faults))
-            trace = read_columnar(path)  # read once: the verdict and the protocol figures share it
-            verdict = verify_columnar(trace, path, mission, min_cycles=sim.cycles)
+            trace = read_trace(path)  # read once: the verdict and the protocol figures share it
+            verdict = verify_trace(trace, mission, min_cycles=sim.cycles)
             events = trace.events
         except Exception as err:
             if task.raise_errors:
@@ -94,7 +94,7 @@ def run_task(task: Task) -> RunRecord:
             return RunRecord(**base, outcome="error", mission_time=0.0, error=f"{type(err).__name__}: {err}")
     names = [a.name for a in mission.agents]
     fig = protocol_figures(events, names, result.t)
-    outcome = OUTCOME_OF_REASON.get(result.reason, "error")
+    outcome = OUTCOME_OF_REASON[result.reason]
     failed = {c.name: c.count for c in verdict.checks if not c.ok}
     return RunRecord(
         **base, outcome=outcome, mission_time=round(result.t, 6),

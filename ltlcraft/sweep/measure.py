@@ -7,22 +7,24 @@ recomputed from those, so a stored trace gives the same figures as the live run.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from itertools import pairwise
-from typing import Any
+
+from ltlcraft.trace import Claim, Event, Provide, SpinEnd, SyncDetected, Yield
+from ltlcraft.vocab import EndReason, EventKind
 
 # A detection or a reaction more than this long after its cause does not count as one (s).
 REACTION = 1.0
 # A sync estimate further than this from the true spin end is a false detection (s).
 SYNC_TOLERANCE = 0.5
 # How the world names the end of a run, and what a sweep calls it.
-OUTCOME_OF_REASON = {"cycles_done": "completed", "duration": "timeout", "contact_lost": "contact_lost",
-                     "crushed": "crushed"}
+OUTCOME_OF_REASON = {EndReason.CYCLES_DONE: "completed", EndReason.DURATION: "timeout",
+                     EndReason.CONTACT_LOST: "contact_lost", EndReason.CRUSHED: "crushed"}
 
 
 @dataclass(frozen=True, slots=True)
-class Protocol:
+class ProtocolFigures:
     """Event-level figures of one run."""
 
     sync_missed: int
@@ -39,20 +41,20 @@ def _partner(agents: Sequence[str], a: str) -> str:
     return next(b for b in agents if b != a)
 
 
-def _sync_figures(events: Sequence[Mapping[str, Any]]) -> tuple[int, int]:
+def _sync_figures(events: Sequence[Event]) -> tuple[int, int]:
     """(missed, false): a spin end no partner detected within REACTION s (detections of the same
     spin are matched by the recorded true spin end), and detections far from any spin end."""
-    ends = [(e["t"], e["agent"]) for e in events if e["event"] == "spin_end"]
+    ends = [(e.t, e.agent) for e in events if isinstance(e, SpinEnd)]
     found: set[tuple[float, str]] = set()
     false = 0
     for e in events:
-        if e["event"] != "sync_detected" or e.get("fallback"):
+        if not isinstance(e, SyncDetected) or e.fallback:
             continue
-        true_end, estimate = e.get("true_end"), e.get("estimate")
-        ok = (isinstance(true_end, (int, float)) and isinstance(estimate, (int, float))
+        true_end, estimate = e.true_end, e.estimate
+        ok = (true_end is not None and estimate is not None
               and math.isfinite(true_end) and abs(estimate - true_end) <= SYNC_TOLERANCE
-              and e["t"] - true_end <= REACTION)
-        match = [(t, a) for t, a in ends if ok and a != e["agent"] and abs(t - true_end) < 1e-6]
+              and e.t - true_end <= REACTION)
+        match = [(t, a) for t, a in ends if ok and a != e.agent and abs(t - true_end) < 1e-6]
         if match:
             found.add(match[0])
         else:
@@ -60,7 +62,7 @@ def _sync_figures(events: Sequence[Mapping[str, Any]]) -> tuple[int, int]:
     return len(ends) - len(found), false
 
 
-def _claim_figures(events: Sequence[Mapping[str, Any]], agents: Sequence[str]) -> tuple[int, int]:
+def _claim_figures(events: Sequence[Event], agents: Sequence[str]) -> tuple[int, int]:
     """(missed, false): a claim the waiting partner did not yield to within REACTION s, or yielded
     to only because it was moved (the fallback rule), and a yield with no claim by the partner in
     the REACTION s before it."""
@@ -69,14 +71,14 @@ def _claim_figures(events: Sequence[Mapping[str, Any]], agents: Sequence[str]) -
     claims: list[tuple[float, str]] = []
     yields: list[tuple[float, str, bool]] = []
     for e in events:
-        kind, a = e["event"], e["agent"]
-        if kind in ("spin_end", "sync_detected"):
+        a = e.agent
+        if isinstance(e, (SpinEnd, SyncDetected)):
             waiting[a] = True
-        elif kind in ("claim", "yield"):
-            if kind == "claim" and waiting[_partner(agents, a)]:
-                claims.append((e["t"], a))
-            if kind == "yield":
-                yields.append((e["t"], a, e.get("cause", "felt") == "felt"))
+        elif isinstance(e, (Claim, Yield)):
+            if isinstance(e, Claim) and waiting[_partner(agents, a)]:
+                claims.append((e.t, a))
+            if isinstance(e, Yield):
+                yields.append((e.t, a, e.cause == "felt"))
             waiting[a] = False
     for t, a in claims:
         b = _partner(agents, a)
@@ -88,24 +90,23 @@ def _claim_figures(events: Sequence[Mapping[str, Any]], agents: Sequence[str]) -
     return missed, false
 
 
-def _is_recovery(e: Mapping[str, Any]) -> bool:
+def _is_recovery(e: Event) -> bool:
     """A fallback rule fired: a stalled follower re-ran the election, or a waiting robot yielded
     because it was moved rather than because it felt the claim (`ltlcraft.sim.agent.Agent`)."""
-    return (e["event"] == "sync_detected" and bool(e.get("fallback"))) or (
-        e["event"] == "yield" and e.get("cause") == "moved")
+    return (isinstance(e, SyncDetected) and bool(e.fallback)) or (isinstance(e, Yield) and e.cause == "moved")
 
 
-def protocol_figures(events: Sequence[Mapping[str, Any]], agents: Sequence[str], end_t: float) -> Protocol:
+def protocol_figures(events: Sequence[Event], agents: Sequence[str], end_t: float) -> ProtocolFigures:
     """All event-level figures of a run that ended at `end_t`."""
     sync_missed, sync_false = _sync_figures(events)
     claims_missed, claims_false = _claim_figures(events, agents)
-    provides = [e["t"] for e in events if e["event"] == "provide"]
+    provides = [e.t for e in events if isinstance(e, Provide)]
     marks = [0.0, *provides, end_t]
-    return Protocol(
+    return ProtocolFigures(
         sync_missed=sync_missed, sync_false=sync_false,
         claims_missed=claims_missed, claims_false=claims_false,
         recoveries=sum(map(_is_recovery, events)),
-        provides={a: sum(e["event"] == "provide" and e["agent"] == a for e in events) for a in agents},
-        leads={a: sum(e["event"] == "lead" and e["agent"] == a for e in events) for a in agents},
+        provides={a: sum(e.kind is EventKind.PROVIDE and e.agent == a for e in events) for a in agents},
+        leads={a: sum(e.kind is EventKind.LEAD and e.agent == a for e in events) for a in agents},
         max_gap=max(b - a for a, b in pairwise(marks)),
     )

@@ -1,11 +1,9 @@
-"""The trace format (JSON Lines, gzip when the name ends in `.gz`), written by every backend.
+"""Reading a trace: one function, `read_trace`, gives the typed `Trace` every consumer uses.
 
-Line 1 is a header `{"format": "ltlcraft-trace", "version": 1, "mission": ..., "plans": ...,
-"seed": s, "dt": ..., "sample_rate": ...}`; then samples (`{"t": ..., "agents": {...}, ...}`) and
-events (`{"t": ..., "event": KIND, "agent": ID, ...}`) in time order; the last line is
-`{"end": true, "reason": ..., "samples": n, "events": m}`. A trace is written to a temporary file
-and renamed into place on success, so no partial trace is ever left behind. `read_trace` gives the
-records; `read_columnar` (same checks) gives the samples as numpy columns for vectorised checks.
+The report, the verifier and sweeps all read through `read_trace`: the header as a
+`TraceHeader` (mission validated, plans certified afresh), the samples as numpy `Columns`, the
+events as typed payloads, and the end record. Every structural problem is a TraceError naming
+the file and, where there is one, the line.
 """
 from __future__ import annotations
 
@@ -22,97 +20,28 @@ from typing import IO, Any
 
 import numpy as np
 
-from ltlcraft.errors import LtlcraftError, TraceError
+from ltlcraft.errors import TraceError
+from ltlcraft.trace.model import (
+    AGENT_FIELDS,
+    FORMAT,
+    RUN_FIELDS,
+    VERSION,
+    Event,
+    TraceEnd,
+    TraceHeader,
+    event_from_json,
+)
+from ltlcraft.vocab import EndReason, EventKind, Mode
 
-FORMAT = "ltlcraft-trace"
-VERSION = 1
-EVENT_KINDS = frozenset({
-    "lead", "arrive", "provide", "spin_start", "spin_end", "sync_detected",
-    "claim", "yield", "contact_lost",
-})
-
-
-@dataclass(frozen=True, slots=True)
-class Trace:
-    """A whole trace in memory: header, samples and events in file order, and the end record."""
-
-    header: Mapping[str, Any]
-    samples: tuple[Mapping[str, Any], ...]
-    events: tuple[Mapping[str, Any], ...]
-    end: Mapping[str, Any]
+_KINDS = frozenset(EventKind)
+MODES: tuple[Mode, ...] = tuple(Mode)
 
 
-def _open(path: Path, mode: str) -> IO[str]:
+def open_text(path: Path, mode: str) -> IO[str]:
+    """A trace file as text, gzip-compressed when its name ends in `.gz`."""
     if path.suffix == ".gz":
         return gzip.open(path, mode + "t", encoding="utf-8", compresslevel=6)  # type: ignore[return-value]
     return path.open(mode, encoding="utf-8")
-
-
-def _dumps(obj: Mapping[str, Any]) -> str:
-    return json.dumps(obj, separators=(",", ":"), allow_nan=False)
-
-
-class TraceWriter:
-    """Streams a trace to `path` atomically: use as a context manager; `close(reason)` commits."""
-
-    def __init__(self, path: str | os.PathLike[str], header: Mapping[str, Any]) -> None:
-        self.path = Path(path)
-        # The temporary keeps the real suffix so gzip is chosen the same way.
-        self._tmp = self.path.with_name(f".{self.path.name}.partial{self.path.suffix}")
-        try:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._fh = _open(self._tmp, "w")
-        except OSError as err:
-            raise LtlcraftError(f"{self.path}: cannot write the trace ({err.strerror or err})") from None
-        self._fh.write(_dumps({"format": FORMAT, "version": VERSION, **header}) + "\n")
-        self.n_samples = 0
-        self.n_events = 0
-        self._closed = False
-
-    def sample(self, record: Mapping[str, Any]) -> None:
-        """Append one sample record (compact JSON, one line)."""
-        self._fh.write(_dumps(record) + "\n")
-        self.n_samples += 1
-
-    def sample_lines(self, text: str, count: int) -> None:
-        """Write `count` samples the caller already serialised: one compact JSON object without NaN
-        or Infinity per line, each ending in a newline (what `sample` writes): the simulator's fast path."""
-        self._fh.write(text)
-        self.n_samples += count
-
-    def event(self, t: float, kind: str, agent: str, **data: Any) -> None:
-        """Append one event at time `t`; `kind` must be one of EVENT_KINDS, so a typo fails at once."""
-        if kind not in EVENT_KINDS:
-            msg = f"unknown trace event kind {kind!r}"
-            raise ValueError(msg)
-        self._fh.write(_dumps({"t": t, "event": kind, "agent": agent, **data}) + "\n")
-        self.n_events += 1
-
-    def close(self, reason: str) -> None:
-        """Write the end record and move the file into place."""
-        end = {"end": True, "reason": reason, "samples": self.n_samples, "events": self.n_events}
-        self._fh.write(_dumps(end) + "\n")
-        self._fh.close()
-        self._closed = True
-        try:
-            os.replace(self._tmp, self.path)
-        except OSError as err:
-            self._tmp.unlink(missing_ok=True)
-            raise LtlcraftError(f"{self.path}: cannot write the trace ({err.strerror or err})") from None
-
-    def abort(self) -> None:
-        """Drop the partial file (on an exception)."""
-        if not self._closed:
-            self._fh.close()
-            self._tmp.unlink(missing_ok=True)
-            self._closed = True
-
-    def __enter__(self) -> TraceWriter:
-        return self
-
-    def __exit__(self, exc_type: object, *_: object) -> None:
-        if exc_type is not None or not self._closed:
-            self.abort()
 
 
 class _BadValue(ValueError):
@@ -132,7 +61,7 @@ def iter_records(path: str | os.PathLike[str]) -> Iterator[tuple[int, dict[str, 
     """(line number, record) for every line, raising TraceError on a malformed line."""
     p = Path(path)
     try:
-        with _open(p, "r") as fh:
+        with open_text(p, "r") as fh:
             for lineno, line in enumerate(fh, 1):
                 if not line.strip():
                     continue  # a blank line (an editor's trailing newline) holds no record
@@ -182,8 +111,8 @@ def _is_gzip(p: Path) -> bool:
 
 
 def _checked_records(p: Path) -> Iterator[tuple[int, str, dict[str, Any]]]:
-    """(line, kind, record) with kind "header" | "sample" | "event", in file order, after the
-    structural checks of `read_trace`; the end record is checked (counts included), not yielded."""
+    """(line, kind, record) with kind "header" | "sample" | "event" | "end", in file order, after
+    the structural checks (header format and version, time order, end record and its counts)."""
     header_seen = False
     end: dict[str, Any] | None = None
     n_samples = n_events = 0
@@ -214,7 +143,7 @@ def _checked_records(p: Path) -> Iterator[tuple[int, str, dict[str, Any]]]:
             raise TraceError(msg)
         last_t = t
         if "event" in rec:
-            if rec["event"] not in EVENT_KINDS:
+            if rec["event"] not in _KINDS:
                 msg = f"{p}:{lineno}: unknown event kind {rec['event']!r}"
                 raise TraceError(msg)
             n_events += 1
@@ -241,23 +170,9 @@ def _checked_records(p: Path) -> Iterator[tuple[int, str, dict[str, Any]]]:
     yield 0, "end", end
 
 
-def read_trace(path: str | os.PathLike[str]) -> Trace:
-    """Read and structurally check a whole trace (header, time order, end record and counts)."""
-    parts: dict[str, list[dict[str, Any]]] = {"header": [], "sample": [], "event": [], "end": []}
-    for _, kind, rec in _checked_records(Path(path)):
-        parts[kind].append(rec)
-    return Trace(parts["header"][0], tuple(parts["sample"]), tuple(parts["event"]), parts["end"][0])
-
-
-# Sample fields: run-level true values, and each agent's own pose, command, mode and sensed values.
-RUN_FIELDS = ("L", "F", "T_f", "phi_f", "phi_l", "F_d", "rho_f", "rho_tau", "c_ml")
-AGENT_FIELDS = ("x", "y", "theta", "u", "r", "F", "T", "lateral")
-MODES = ("lead", "align", "spin", "wait", "follow")
-
-
 @dataclass(frozen=True, slots=True)
 class Columns:
-    """All samples as numpy arrays (row i = sample i), for vectorised checks.
+    """All samples as numpy arrays (row i = sample i), for vectorised checks and plots.
 
     `leader[i]` and `mode[i, a]` are indices into `agents` and `MODES` (-1: absent or unknown);
     a JSON null in a numeric field reads as NaN.
@@ -281,15 +196,24 @@ class Columns:
         """A per-agent column (one of AGENT_FIELDS), shape (n, len(agents))."""
         return self.agent[:, :, AGENT_FIELDS.index(name)]
 
+    def of(self, name: str, agent: str) -> np.ndarray:
+        """One agent's column of a per-agent field, shape (n,)."""
+        return self.agent[:, self.agents.index(agent), AGENT_FIELDS.index(name)]
 
-@dataclass(frozen=True, slots=True)
-class ColumnarTrace:
-    """A trace with its samples as `Columns` instead of records (a fraction of the memory)."""
 
-    header: Mapping[str, Any]
+@dataclass(frozen=True, slots=True, eq=False)
+class Trace:
+    """A whole trace: where it was read from, its header, samples as columns, events, end record."""
+
+    path: Path
+    header: TraceHeader
     columns: Columns
-    events: tuple[Mapping[str, Any], ...]
-    end: Mapping[str, Any]
+    events: tuple[Event, ...]
+    end: TraceEnd
+
+    def events_of(self, *kinds: EventKind) -> list[Event]:
+        """The events of the given kinds, in trace order."""
+        return [e for e in self.events if e.kind in kinds]
 
 
 def _tuple_getter(keys: tuple[str, ...]) -> Callable[[Mapping[str, Any]], tuple[Any, ...]]:
@@ -326,16 +250,27 @@ def _floats(p: Path, rows: list[tuple[Any, ...]], lines: list[int], per_line: in
     return out
 
 
-def read_columnar(path: str | os.PathLike[str]) -> ColumnarTrace:
-    """Read a trace as `read_trace` does (same checks), keeping the samples as `Columns`.
+def _missing(rec: Mapping[str, Any], agents: tuple[str, ...]) -> str:
+    """The dotted name of the first field of the sample layout that `rec` lacks."""
+    for name in (*RUN_FIELDS, "leader"):
+        if name not in rec:
+            return name
+    for a in agents:
+        for name in (*AGENT_FIELDS, "mode"):
+            if name not in rec["agents"][a]:
+                return f"agents.{a}.{name}"
+    return "?"
 
-    The agents are those of the first sample, in its order; every sample must have the same ones
-    and every field of RUN_FIELDS, AGENT_FIELDS, `leader` and `mode`.
-    """
+
+def read_trace(path: str | os.PathLike[str]) -> Trace:
+    """Read and check a whole trace: its structure (header, time order, end record and counts), the
+    header's mission and plans, every sample's fields (agents: the mission's, in the first sample's
+    order) and every event's agent and payload."""
     p = Path(path)
-    header: Mapping[str, Any] = {}
-    end: Mapping[str, Any] = {}
-    events: list[dict[str, Any]] = []
+    header: TraceHeader | None = None
+    end: TraceEnd | None = None
+    names: set[str] = set()
+    events: list[Event] = []
     agents: tuple[str, ...] = ()
     t: list[float] = []
     leaders: list[Any] = []
@@ -352,8 +287,8 @@ def read_columnar(path: str | os.PathLike[str]) -> ColumnarTrace:
                 per_agent = rec["agents"]
                 if not agents:
                     agents = tuple(per_agent)
-                    if not agents:
-                        msg = f"{p}:{lineno}: sample has no agents"
+                    if set(agents) != names:
+                        msg = f"{p}:{lineno}: samples record agents {sorted(agents)}, the mission has {sorted(names)}"
                         raise TraceError(msg)
                     agents_get = _tuple_getter(agents)
                 if len(per_agent) != len(agents):
@@ -364,8 +299,8 @@ def read_columnar(path: str | os.PathLike[str]) -> ColumnarTrace:
                 for a in agents_get(per_agent):
                     agent_rows.append(agent_get(a))
                     modes.append(a["mode"])
-            except KeyError as err:
-                msg = f"{p}:{lineno}: sample lacks field {err.args[0]!r}"
+            except KeyError:
+                msg = f"{p}:{lineno}: sample {len(t) + 1} lacks field {_missing(rec, agents)!r}"
                 raise TraceError(msg) from None
             except TypeError:
                 msg = f"{p}:{lineno}: sample is not shaped as {{'agents': {{ID: {{...}}}}, ...}}"
@@ -373,18 +308,40 @@ def read_columnar(path: str | os.PathLike[str]) -> ColumnarTrace:
             t.append(rec["t"])
             lines.append(lineno)
         elif kind == "event":
-            events.append(rec)
+            where = f"event {len(events) + 1} ({rec['event']} at t = {rec['t']})"
+            if not isinstance(rec.get("agent"), str) or rec["agent"] not in names:
+                msg = f"{p}: {where} names agent {rec.get('agent')!r}, not one of the mission's {sorted(names)}"
+                raise TraceError(msg)
+            try:
+                events.append(event_from_json(rec))
+            except ValueError as err:
+                raise TraceError(f"{p}:{lineno}: {where} {err}") from None
         elif kind == "header":
-            header = rec
+            header = _header(p, rec)
+            names = {a.name for a in header.mission.agents}
         else:
-            end = rec
-    n, m = len(t), max(len(agents), 1)
+            try:
+                end = TraceEnd(EndReason(rec["reason"]), rec["samples"], rec["events"])
+            except ValueError:
+                raise TraceError(f"{p}: the end record's reason {rec['reason']!r} is not one of "
+                                 f"{', '.join(EndReason)}") from None
+    assert header is not None and end is not None  # _checked_records guarantees both
+    if not t:
+        raise TraceError(f"{p}: the trace holds no samples")
+    n, m = len(t), len(agents)
     columns = Columns(
         agents=agents,
         t=np.asarray(t, dtype=float),
         leader=_codes(leaders, agents),
-        mode=_codes(modes, MODES).reshape(n, len(agents)),
+        mode=_codes(modes, MODES).reshape(n, m),
         run=_floats(p, run_rows, lines, 1, len(RUN_FIELDS)),
-        agent=_floats(p, agent_rows, lines, m, len(AGENT_FIELDS)).reshape(n, len(agents), len(AGENT_FIELDS)),
+        agent=_floats(p, agent_rows, lines, m, len(AGENT_FIELDS)).reshape(n, m, len(AGENT_FIELDS)),
     )
-    return ColumnarTrace(header, columns, tuple(events), end)
+    return Trace(p, header, columns, tuple(events), end)
+
+
+def _header(p: Path, rec: Mapping[str, Any]) -> TraceHeader:
+    try:
+        return TraceHeader.from_json(rec)
+    except TraceError as err:
+        raise TraceError(f"{p}: {err}") from None

@@ -1,0 +1,151 @@
+"""Every rule a mission must satisfy, in one place, for every way a mission is built.
+
+`problems(mission)` yields each broken rule as a `Problem(path, message)`, `path` being the
+dotted key of the mission file (`agents.G.start`, `protocol.t_syn`). The YAML loader maps the
+path to its node (so the error names file:line:col), the trace reader prefixes `header mission`,
+and `check` (used by the executors) names the mission's source. The loader checks only the
+shape of what it reads (types, known keys, list lengths, formula syntax); what the values must
+satisfy is here, so a mission the co-simulation would refuse is refused by `compile` too.
+"""
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Any
+
+from ltlcraft.errors import SpecError
+from ltlcraft.mission.model import Mission
+from ltlcraft.mission.schema import BOUNDS, SECTIONS
+
+VERSION = 1
+N_AGENTS = 2
+#: The follower's detector needs whole spin cycles, at least two (sim-notes §4).
+MIN_SPIN_CYCLES = 2
+
+
+@dataclass(frozen=True, slots=True)
+class Problem:
+    """One broken rule: where (a dotted mission-file path) and what was expected."""
+
+    path: str
+    message: str
+
+
+def bound_text(cls: type, name: str, integer: bool) -> tuple[str, str, float]:
+    """(what the field takes in words, the bound's operator or "", the bound) for field `name`."""
+    op, bound = BOUNDS[cls].get(name, ("", 0))
+    what = f"{'an integer' if integer else 'a number'}{f' {op} {bound:g}' if op else ''}"
+    return what, op, bound
+
+
+def _sections(obj: Any, path: str) -> Iterator[Problem]:
+    """The lower bounds of every numeric field of a defaulted section (and its sub-sections)."""
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        sub = f"{path}.{f.name}"
+        if dataclasses.is_dataclass(value):
+            yield from _sections(value, sub)
+            continue
+        what, op, bound = bound_text(type(obj), f.name, isinstance(value, int))
+        if op and not (value > bound if op == ">" else value >= bound):
+            yield Problem(sub, f"expected {what}, got {value:g}")
+
+
+def _close(word: str, known: list[str], what: str) -> str:
+    close = difflib.get_close_matches(word, known, n=1, cutoff=0.6)
+    return f"; did you mean '{close[0]}'?" if close else f"; known {what}: {', '.join(known)}"
+
+
+def problems(mission: Mission) -> Iterator[Problem]:
+    """Every broken rule of `mission`, in the order of the mission file's sections."""
+    if mission.version != VERSION:
+        yield Problem("version", f"unsupported format version {mission.version}; this ltlcraft reads version {VERSION}")
+    (x0, y0), (x1, y1) = mission.workspace.bounds
+    if not (x0 < x1 and y0 < y1):
+        yield Problem("workspace.bounds",
+                      f"expected xmin < xmax and ymin < ymax, got {[x0, y0]}, {[x1, y1]}")
+    if not mission.regions:
+        yield Problem("regions", "expected at least one region")
+    for r in mission.regions:
+        path = f"regions.{r.name}"
+        (cx, cy), radius = r.center, r.radius
+        if not radius > 0:
+            yield Problem(f"{path}.radius", f"expected a number > 0, got {radius:g}")
+        elif not (x0 + radius <= cx <= x1 - radius and y0 + radius <= cy <= y1 - radius):
+            yield Problem(f"{path}.center", f"region ({cx}, {cy}) radius {radius} is not inside the workspace "
+                          f"bounds [{x0}, {y0}]..[{x1}, {y1}]")
+    for key, cls in SECTIONS.items():
+        section = getattr(mission, key)
+        if type(section) is cls:
+            yield from _sections(section, key)
+    yield from _agents(mission)
+    yield from _protocol(mission)
+
+
+def _agents(mission: Mission) -> Iterator[Problem]:
+    agents = mission.agents
+    if len(agents) != N_AGENTS:
+        yield Problem("agents", f"expected exactly {N_AGENTS} agents (the method is for two robots carrying "
+                      f"one object), got {len(agents)}")
+        return
+    (x0, y0), (x1, y1) = mission.workspace.bounds
+    regions = [r.name for r in mission.regions]
+    owner: dict[str, str] = {}
+    for a in agents:
+        path = f"agents.{a.name}"
+        if not (x0 <= a.start[0] <= x1 and y0 <= a.start[1] <= y1):
+            yield Problem(f"{path}.start", f"start ({a.start[0]}, {a.start[1]}) is outside the workspace bounds")
+        if not a.services:
+            yield Problem(f"{path}.services", "expected at least one region with a service")
+        for region, services in a.services:
+            sub = f"{path}.services.{region}"
+            if region not in regions:
+                yield Problem(sub, f"unknown region '{region}'{_close(region, regions, 'regions')}")
+            if not services:
+                yield Problem(sub, "expected a list of service names")
+            for i, service in enumerate(services):
+                where = f"{sub}[{i}]"
+                if '"' in service:
+                    yield Problem(where, f"service name {service!r} contains a double quote, so no goal could name it")
+                elif owner.get(service, a.name) != a.name:
+                    yield Problem(where, f"service '{service}' is already offered by agent {owner[service]}; "
+                                  "the two agents' services must be disjoint")
+                elif service in services[:i]:
+                    yield Problem(where, f"service '{service}' listed twice")
+                owner[service] = a.name
+    for a in agents:  # after all services are known, so a foreign service is named as such
+        offered = sorted(a.service_names)
+        for atom in sorted(a.goal.atoms()):
+            if atom not in offered:
+                why = f"it is a service of agent {owner[atom]}" if atom in owner else f"{a.name} offers {', '.join(offered)}"
+                yield Problem(f"agents.{a.name}.goal",
+                              f"the goal names service '{atom}', which {a.name} offers at no region ({why})")
+    leaders = [a.name for a in agents if a.leader]
+    if len(leaders) != 1:
+        got = "none" if not leaders else " and ".join(leaders)
+        yield Problem("agents", f"exactly one agent must start as leader ('leader: true'), got {got}")
+    a, b = agents
+    obj = mission.object
+    d = math.dist(a.start[:2], b.start[:2])
+    lo, hi = obj.length - obj.max_force / obj.stiffness, obj.length
+    if not lo < d < hi:
+        yield Problem(f"agents.{b.name}.start",
+                      f"the start poses do not hold the object: {a.name} and {b.name} start {d:.3f} m apart, "
+                      f"need L0 - F̄/k_s < d < L0, i.e. {lo:.3f} < d < {hi:.3f}")
+
+
+def _protocol(mission: Mission) -> Iterator[Problem]:
+    p = mission.protocol
+    cycles = p.f_syn * p.t_syn
+    if abs(cycles - round(cycles)) > 1e-9 or cycles < MIN_SPIN_CYCLES:
+        yield Problem("protocol.t_syn", f"t_syn * f_syn must be a whole number of spin cycles "
+                      f"(>= {MIN_SPIN_CYCLES}), got {p.t_syn:g} * {p.f_syn:g} = {cycles:g}")
+
+
+def check(mission: Mission) -> None:
+    """Raise SpecError naming the mission's source and the first broken rule, if any."""
+    for problem in problems(mission):
+        raise SpecError(f"{mission.source or mission.name}: {problem.path}: {problem.message}")
