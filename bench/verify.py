@@ -18,8 +18,8 @@ import numpy as np
 from ltlcraft.mission.product import synthesize
 from ltlcraft.mission.spec import load_mission
 from ltlcraft.sim.backend import RunOptions, execute
-from ltlcraft.trace import Columns, read_columnar
-from ltlcraft.verify import contact_checks, mission_from_header, protocol_checks, validity_check, verify_trace
+from ltlcraft.trace import Columns, Provide, read_trace
+from ltlcraft.verify import contact_checks, protocol_checks, validity_check, verify_trace
 
 SPEC = Path(__file__).resolve().parents[1] / "specs" / "paper.yaml"
 
@@ -56,7 +56,7 @@ def numeric(mission, c: Columns, events) -> None:
     contact_checks(mission, c, events)
     protocol_checks(mission, c, events)
     for agent in mission.agents:
-        validity_check(mission, agent, c, [e for e in events if e["event"] == "provide" and e["agent"] == agent.name])
+        validity_check(mission, agent, c, [e for e in events if isinstance(e, Provide) and e.agent == agent.name])
 
 
 def tiled_columns(c: Columns, n: int) -> Columns:
@@ -75,9 +75,9 @@ def main(n_file: int = 200_000, n_memory: int = 1_000_000) -> None:
         long = Path(tmp) / "long.jsonl"
         tile(run, long, n_file)
         size = long.stat().st_size
-        t_read = best(lambda: read_columnar(long), 2)
-        trace = read_columnar(long)
-        m = mission_from_header(trace.header)
+        t_read = best(lambda: read_trace(long), 2)
+        trace = read_trace(long)
+        m = trace.header.mission
         c, events = trace.columns, trace.events
         t_num = best(lambda: numeric(m, c, events))
         t_all = best(lambda: verify_trace(long, min_cycles=1), 1)

@@ -98,6 +98,8 @@ CASES = [
     ("  G:\n", "  H:\n    start: [1, 1, 0]\n    services: {P2: [h]}\n    goal: GF h\n  G:\n",
      "agents: expected exactly 2 agents (the method is for two robots"),
     ("version: 1\n", "version: 1\nsimulation: {seed: -1}\n", "simulation.seed: expected an integer >= 0"),
+    ("version: 1\n", "version: 1\nprotocol: {t_syn: 2.5}\n", ":2:19: protocol.t_syn: t_syn * f_syn must be a whole number "
+     "of spin cycles (>= 2), got 2.5 * 1 = 2.5"),
     ("version: 1\n", "version: 1\nsimulation: {dt: '1e-3'}\n", ":2:18: simulation.dt: expected a number > 0, got the string '1e-3'"),
     ("version: 1\n", "version: 1\nsimulation: {cycles: 1.5}\n", "simulation.cycles: expected an integer >= 1"),
     ("version: 1\n", "version: 1\ncontrollers: {gama: 1}\n", "controllers.gama: unknown key 'gama'; did you mean 'gamma'?"),
