@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ltlcraft.fsutil import check_output, write_atomic
+from ltlcraft.vocab import Verdict
 
 if TYPE_CHECKING:  # the verifier (numpy, the translator) is imported only when the command runs
     from ltlcraft.verify import AgentVerdict, Check, Lasso, VerifyResult
@@ -93,7 +94,7 @@ def lasso_text(lasso: Lasso | None) -> str:
     """`u (v)^ω`, or `-` when there is no lasso."""
     if lasso is None:
         return "-"
-    u, v = lasso
+    u, v = lasso.prefix, lasso.loop
     return f"{_shorten(u, WORD_WIDTH // 2) + ' ' if u else ''}({_shorten(v, WORD_WIDTH // 2)})^ω"
 
 
@@ -125,7 +126,7 @@ def render(result: VerifyResult, strict: bool = False) -> str:
     agents = _table(["agent", "verdict", "word", lasso, "evidence"], [_agent_row(a) for a in result.agents])
     checks = _table(["check", "scope", "result", "count", "first s", "last s", "detail"],
                     [_check_row(c) for c in result.checks])
-    n_cert = sum(a.verdict == "certified" for a in result.agents)
+    n_cert = sum(a.verdict is Verdict.CERTIFIED for a in result.agents)
     failed = [c for c in result.checks if not c.ok]
     code = result.exit_code(strict)
     summary = (f"{n_cert} of {len(result.agents)} agents certified (min cycles {result.min_cycles}), "
@@ -152,11 +153,11 @@ def junit_tree(result: VerifyResult, strict: bool = False) -> ET.ElementTree:
         if verdict is not None:
             case = ET.SubElement(suite, "testcase", classname=classname, name="ltl", time="0")
             text = f"word: {' '.join(verdict.word) or 'ε'}\nlasso: {lasso_text(verdict.lasso)}\n{verdict.reason}"
-            if verdict.verdict == "violated" or (strict and verdict.verdict == "inconclusive"):
+            if verdict.verdict is Verdict.VIOLATED or (strict and verdict.verdict is Verdict.INCONCLUSIVE):
                 failures += 1
                 ET.SubElement(case, "failure", message=f"{verdict.verdict}: {verdict.reason}",
                               type=verdict.verdict).text = text
-            elif verdict.verdict == "inconclusive":
+            elif verdict.verdict is Verdict.INCONCLUSIVE:
                 skipped += 1
                 ET.SubElement(case, "skipped", message=f"inconclusive: {verdict.reason}")
             else:

@@ -22,12 +22,13 @@ from matplotlib.patches import Circle, Polygon, Rectangle  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from ltlcraft.report.data import NO_LEADER, RunData, decimate  # noqa: E402
+from ltlcraft.vocab import Mode  # noqa: E402
 
 # The paper's colours first (green for Agent-A, blue for Agent-G), then matplotlib's cycle.
 AGENT_COLORS = ("#2ca02c", "#1f77b4", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2")
 AGENT_STYLES = ("-", "--", ":", "-.")
-MODE_COLORS = {"lead": "#d62728", "align": "#ff7f0e", "spin": "#9467bd", "wait": "#bcbd22",
-               "follow": "#17becf"}
+MODE_COLORS = {Mode.LEAD: "#d62728", Mode.ALIGN: "#ff7f0e", Mode.SPIN: "#9467bd", Mode.WAIT: "#bcbd22",
+               Mode.FOLLOW: "#17becf"}
 PATH_POINTS = 1500
 
 
@@ -36,9 +37,9 @@ def agent_color(run: RunData, agent: str) -> str:
     return AGENT_COLORS[run.agents.index(agent) % len(AGENT_COLORS)]
 
 
-def mode_color(mode: str) -> str:
-    """The colour of an agent mode (grey for an unknown one)."""
-    return MODE_COLORS.get(mode, "#7f7f7f")
+def mode_color(mode: Mode) -> str:
+    """The colour of an agent mode."""
+    return MODE_COLORS[mode]
 
 
 def new_figure(width: float, height: float) -> Figure:

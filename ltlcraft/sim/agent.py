@@ -19,8 +19,9 @@ from ltlcraft.sim.follower import PPC
 from ltlcraft.sim.leader import Steering
 from ltlcraft.sim.racing import ClaimDetector, claim_time, criterion
 from ltlcraft.sim.sync import ToneDetector, spin_heading
+from ltlcraft.vocab import EventKind, Mode
 
-LEAD, ALIGN, SPIN, WAIT, FOLLOW = "lead", "align", "spin", "wait", "follow"
+LEAD, ALIGN, SPIN, WAIT, FOLLOW = Mode.LEAD, Mode.ALIGN, Mode.SPIN, Mode.WAIT, Mode.FOLLOW
 # Deviations from the paper that make the protocol survive faults (see `Agent`):
 WAIT_DEADBAND = 0.3   # |ξ| below which a waiting robot holds still: a sensor bias cannot walk the pair
 WAIT_MOVED = 0.01     # m: own displacement within WAIT_WINDOW during a wait: the partner is leading
@@ -42,7 +43,7 @@ class Observation(NamedTuple):
     lateral: float  # lateral force at own contact (N)
 
 
-Event = tuple[str, dict[str, Any]]
+Event = tuple[EventKind, dict[str, Any]]
 _new = tuple.__new__   # builds a Command without the NamedTuple constructor's Python-level call
 
 
@@ -174,9 +175,9 @@ class Agent:
                 self._anchor = (obs.x, obs.y, obs.t)
             elif obs.t - at > self._stall_after:
                 race = self._enter_wait(obs, obs.t)
-                return self._ppc(obs, (("sync_detected", {"estimate": obs.t, "fallback": "stalled", **race}),))
+                return self._ppc(obs, ((EventKind.SYNC_DETECTED, {"estimate": obs.t, "fallback": "stalled", **race}),))
             return self._ppc(obs)
-        return self._ppc(obs, (("sync_detected", {"estimate": t_hat, **self._enter_wait(obs, t_hat)}),))
+        return self._ppc(obs, ((EventKind.SYNC_DETECTED, {"estimate": t_hat, **self._enter_wait(obs, t_hat)}),))
 
     def _lead(self, obs: Observation, events: tuple[Event, ...] = ()) -> Command:
         gx, gy = self._goal
@@ -188,9 +189,9 @@ class Agent:
         self._enter(ALIGN)
         self._tq = obs.T
         self._hold_until = math.inf
-        done: list[Event] = [("arrive", {"region": wp.region})]
+        done: list[Event] = [(EventKind.ARRIVE, {"region": wp.region})]
         if wp.service is not None:
-            done.append(("provide", {"region": wp.region, "service": wp.service}))
+            done.append((EventKind.PROVIDE, {"region": wp.region, "service": wp.service}))
         return Command(0.0, 0.0, events + tuple(done))
 
     def _align(self, obs: Observation) -> Command:
@@ -205,7 +206,7 @@ class Agent:
             return Command(0.0, 0.0)
         self._enter(SPIN)
         self._spin_t0, self._spin_th0 = obs.t, obs.theta
-        return self._spin(obs, (("spin_start", {}),))
+        return self._spin(obs, ((EventKind.SPIN_START, {}),))
 
     def _spin(self, obs: Observation, events: tuple[Event, ...] = ()) -> Command:
         """θ follows θ0 + A sin(2πF_syn τ): the profile's exact one-step increment plus SPIN_GAIN
@@ -220,7 +221,7 @@ class Agent:
             return Command(0.0, step / dt + SPIN_GAIN * (now - obs.theta), events)
         sync = self._enter_wait(obs, obs.t)
         self.ppc.warm_start(obs.F, obs.T)
-        return self._ppc(obs, events + (("spin_end", sync),))
+        return self._ppc(obs, events + ((EventKind.SPIN_END, sync),))
 
     def _enter_wait(self, obs: Observation, t_sync: float) -> dict[str, Any]:
         """Compute C_i from own data at the own sync instant and schedule the claim."""
@@ -253,7 +254,7 @@ class Agent:
             return _new(Command, (self._dir * u, r, ()))
         if self._moved or math.hypot(obs.x - ax, obs.y - ay) > WAIT_MOVED:
             return self._yield(obs, "moved")       # pulled by a claim it did not feel: no second leader
-        claim = ("claim", self._race)
+        claim = (EventKind.CLAIM, self._race)
         self.n_led += 1
         self._enter(LEAD)
         return self._lead(obs, (claim, self._lead_event()))
@@ -264,13 +265,13 @@ class Agent:
         self._enter(FOLLOW)
         self.tone.reset()
         self._anchor = (obs.x, obs.y, obs.t)
-        return self._ppc(obs, (("yield", {"cause": cause}),))
+        return self._ppc(obs, ((EventKind.YIELD, {"cause": cause}),))
 
     def _lead_event(self) -> Event:
         """Announce a leg towards the next waypoint (and aim the steering at it)."""
         region = self.waypoint().region
         self._goal = self._centers[region]
-        return ("lead", {"region": region})
+        return (EventKind.LEAD, {"region": region})
 
 
 def criterion_cap(diameter: float, protocol: Protocol) -> float:

@@ -104,13 +104,13 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
         if ev0 or ev1:
             for i, events in ((0, ev0), (1, ev1)):
                 for kind, data in events:
-                    if kind == "spin_end":
+                    if kind is EventKind.SPIN_END:
                         spin_end = t
-                    elif kind == "sync_detected":
+                    elif kind is EventKind.SYNC_DETECTED:
                         data = {**data, "true_end": spin_end}
-                    elif kind == "claim":
+                    elif kind is EventKind.CLAIM:
                         leader = i
-                    elif kind == "arrive":
+                    elif kind is EventKind.ARRIVE:
                         legs += 1
                     out.event(t, kind, names[i], data)
             if min(agents[0].cycles_done(), agents[1].cycles_done()) >= cycles:

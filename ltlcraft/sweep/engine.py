@@ -21,6 +21,7 @@ from ltlcraft.sim.faults import Fault, describe, resolve
 from ltlcraft.sweep.measure import OUTCOME_OF_REASON, protocol_figures
 from ltlcraft.sweep.params import Range, SweepError, apply_overrides, draw
 from ltlcraft.sweep.summary import RunRecord
+from ltlcraft.vocab import CheckName
 
 OnResult = Callable[[RunRecord], None]
 
@@ -100,7 +101,7 @@ def run_task(task: Task) -> RunRecord:
         **base, outcome=outcome, mission_time=round(result.t, 6),
         verdicts={a.agent: a.verdict for a in verdict.agents},
         provides=fig.provides, leads=fig.leads,
-        funnel_violations=failed.get("contact.funnel_force", 0) + failed.get("contact.funnel_torque", 0),
+        funnel_violations=failed.get(CheckName.CONTACT_FUNNEL_FORCE, 0) + failed.get(CheckName.CONTACT_FUNNEL_TORQUE, 0),
         sync_missed=fig.sync_missed, sync_false=fig.sync_false,
         claims_missed=fig.claims_missed, claims_false=fig.claims_false, recoveries=fig.recoveries,
         max_gap=round(fig.max_gap, 6),

@@ -15,8 +15,9 @@ from typing import Any
 import numpy as np
 
 from ltlcraft.fsutil import write_atomic
+from ltlcraft.vocab import Verdict
 
-VERDICTS = ("certified", "inconclusive", "violated")
+VERDICTS = tuple(Verdict)
 # How a run ended; "completed" means the requested suffix cycles were all observed.
 OUTCOMES = ("completed", "timeout", "contact_lost", "crushed", "error")
 QUANTILES = (0.1, 0.5, 0.9, 1.0)
@@ -51,15 +52,15 @@ class RunRecord:
     def success(self) -> bool:
         """Every goal certified, the object kept, no deadlock."""
         return (self.outcome in ("completed", "timeout") and not self.deadlock and bool(self.verdicts)
-                and all(v == "certified" for v in self.verdicts.values()))
+                and all(v == Verdict.CERTIFIED for v in self.verdicts.values()))
 
     def badness(self) -> tuple[float, ...]:
         """Sort key, worst first when sorted descending: violated goals, a lost object, deadlock,
         uncertified goals, protocol faults, then the mission time."""
         lost = self.outcome in ("contact_lost", "crushed", "error")
         verdicts = list(self.verdicts.values())
-        return (verdicts.count("violated"), float(lost), float(self.deadlock),
-                sum(v != "certified" for v in verdicts) + (not verdicts),
+        return (verdicts.count(Verdict.VIOLATED), float(lost), float(self.deadlock),
+                sum(v != Verdict.CERTIFIED for v in verdicts) + (not verdicts),
                 self.funnel_violations + self.sync_missed + self.sync_false + self.claims_missed
                 + self.claims_false, self.mission_time)
 
