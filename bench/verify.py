@@ -71,7 +71,7 @@ def tiled_columns(c: Columns, n: int) -> Columns:
 def main(n_file: int = 200_000, n_memory: int = 1_000_000) -> None:
     mission = load_mission(SPEC)
     with tempfile.TemporaryDirectory() as tmp:
-        run = execute(mission, synthesize(mission), RunOptions(out=Path(tmp) / "run.jsonl", cycles=1))
+        run = execute(mission, synthesize(mission), RunOptions(out=Path(tmp) / "run.jsonl", cycles=1)).trace
         long = Path(tmp) / "long.jsonl"
         tile(run, long, n_file)
         size = long.stat().st_size

@@ -190,7 +190,10 @@ def contact_checks(mission: Mission, c: Columns, events: Sequence[Event]) -> lis
     torque, rho_tau = c.value("T_f"), c.value("rho_tau")
     follower = (c.mode == MODES.index(Mode.FOLLOW)).any(axis=1)
     lost = [e for e in events if e.kind is EventKind.CONTACT_LOST]
-    at = lambda i: f"at t = {t[i]:.3f} s"
+
+    def at(i: int) -> str:
+        return f"at t = {t[i]:.3f} s"
+
     return [
         _over_samples(CheckName.CONTACT_FORCE, t, ~((force > 0) & (force < f_max)),
                       lambda i: f"F = {force[i]:.4g} N {at(i)}, outside (0, {f_max:g})"),

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -40,3 +41,22 @@ def test_unknown_command_is_a_usage_error(capsys: pytest.CaptureFixture[str]) ->
         main(["frobnicate"])
     assert exc.value.code == 2
     assert "invalid choice" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv", [
+    ["compile", "specs/paper.yaml"],
+    ["run", "specs/paper.yaml", "--duration", "1", "--no-report", "--out", "{tmp}/run"],
+    ["verify", "{trace}", "--min-cycles", "1"],
+])
+def test_commands_without_figures_import_no_matplotlib(argv: list[str], tmp_path) -> None:
+    """`compile`, `run --no-report` and `verify` never import matplotlib (2 s of imports)."""
+    root = Path(__file__).resolve().parents[1]
+    trace = tmp_path / "run" / "trace.jsonl"
+    if "{trace}" in argv:
+        assert main(["run", str(root / "specs/paper.yaml"), "--duration", "1", "--no-report",
+                     "--out", str(tmp_path / "run")]) == 0
+    args = [a.replace("{tmp}", str(tmp_path)).replace("{trace}", str(trace)) for a in argv]
+    code = ("import sys; from ltlcraft.cli import main; code = main(sys.argv[1:]); "
+            "sys.exit(10 + code if 'matplotlib' in sys.modules else code)")
+    done = subprocess.run([sys.executable, "-c", code, *args], cwd=root, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr

@@ -428,7 +428,7 @@ def paper_report(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
     d = tmp_path_factory.mktemp("paper")
     mission = load_mission(PAPER)
-    trace = execute(mission, synthesize(mission), RunOptions(out=d / "paper.jsonl", cycles=1))
+    trace = execute(mission, synthesize(mission), RunOptions(out=d / "paper.jsonl", cycles=1)).trace
     return build_report(trace, d / "report")
 
 

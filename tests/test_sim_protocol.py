@@ -36,7 +36,7 @@ def paper_traces(paper, tmp_path_factory):
     """Each seed until both agents completed 2 suffix cycles (~215 s simulated)."""
     mission, plans = paper
     out = tmp_path_factory.mktemp("paper")
-    return {s: read_trace(execute(mission, plans, RunOptions(out / f"s{s}.jsonl", seed=s, cycles=2, duration=400)))
+    return {s: read_trace(execute(mission, plans, RunOptions(out / f"s{s}.jsonl", seed=s, cycles=2, duration=400)).trace)
             for s in SEEDS}
 
 
@@ -139,7 +139,7 @@ def test_second_mission_completes_with_both_goals_progressing(tmp_path):
 
 def test_same_seed_gives_a_byte_identical_trace(paper, tmp_path):
     mission, plans = paper
-    paths = [execute(mission, plans, RunOptions(tmp_path / f"{k}.jsonl", seed=s, duration=20))
+    paths = [execute(mission, plans, RunOptions(tmp_path / f"{k}.jsonl", seed=s, duration=20)).trace
              for k, s in enumerate((7, 7, 8))]
     a, b, c = (p.read_bytes() for p in paths)
     assert a == b
@@ -148,7 +148,7 @@ def test_same_seed_gives_a_byte_identical_trace(paper, tmp_path):
 
 def test_header_holds_mission_plans_and_run_settings(paper, tmp_path):
     mission, plans = paper
-    tr = read_trace(execute(mission, plans, RunOptions(tmp_path / "t.jsonl", seed=4, duration=1)))
+    tr = read_trace(execute(mission, plans, RunOptions(tmp_path / "t.jsonl", seed=4, duration=1)).trace)
     h = next(iter_records(tr.path))[1]
     assert h["format"] == "ltlcraft-trace" and h["backend"] == "cosim" and h["seed"] == 4
     assert h["mission"] == json.loads(json.dumps(mission_to_json(mission)))
@@ -176,10 +176,10 @@ def test_lost_contact_ends_the_run_with_its_reason(paper, tmp_path):
 
 def test_faults_corrupt_only_the_faulted_robot(paper, tmp_path):
     mission, plans = paper
-    nominal = read_trace(execute(mission, plans, RunOptions(tmp_path / "n.jsonl", seed=1, duration=6)))
+    nominal = read_trace(execute(mission, plans, RunOptions(tmp_path / "n.jsonl", seed=1, duration=6)).trace)
     faulty = read_trace(execute(mission, plans, RunOptions(
         tmp_path / "f.jsonl", seed=1, duration=6,
-        faults=(Bias(agent="G", force=0.3), Saturation(agent="A", scale=0.1, u_limit=0.6, r_limit=1.5)))))
+        faults=(Bias(agent="G", force=0.3), Saturation(agent="A", scale=0.1, u_limit=0.6, r_limit=1.5)))).trace)
     assert [f["kind"] for f in faulty.header.faults] == ["bias", "saturation"]
     assert "faults" not in next(iter_records(nominal.path))[1]
 

@@ -76,12 +76,25 @@ def test_replayed_run_equals_its_sweep_record(tmp_path: Path, tasks: list[Task],
 @pytest.mark.parametrize(("argv", "fragment"), [
     (["--vary", "object.stifness=1:2"], "did you mean 'object.stiffness'"),
     (["--fault", "bias:agent=B"], "unknown agent 'B'"),
-    (["--runs", "0"], "--runs must be at least 1"),
     (["--out", str(SPEC)], "exists and is not a folder"),
 ])
 def test_bad_requests_exit_2(argv: list[str], fragment: str, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["sweep", str(SPEC), *argv]) == 2
     assert fragment in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("argv", "fragment"), [
+    (["--runs", "0"], "argument --runs: expected a positive integer, got '0'"),
+    (["--seed", "-1"], "argument --seed: expected a non-negative integer, got '-1'"),
+    (["--workers", "0"], "argument --workers: expected a positive integer"),
+    (["--replay", "-1"], "argument --replay: expected a non-negative integer"),
+    (["--duration", "nan"], "argument --duration: expected a positive number of seconds"),
+])
+def test_bad_numbers_exit_2_before_anything_runs(argv: list[str], fragment: str,
+                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as stop:
+        main(["sweep", str(SPEC), *argv])
+    assert stop.value.code == 2 and fragment in capsys.readouterr().err
 
 
 def test_scheduler_without_dask_exits_2(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str],

@@ -13,7 +13,7 @@ from ltlcraft.mission.product import synthesize
 from ltlcraft.mission.spec import DEFAULT_SPEC, load_spec
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction) -> None:
     """Add the `compile` subcommand."""
     p = sub.add_parser(
         "compile",

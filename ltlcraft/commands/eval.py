@@ -7,7 +7,7 @@ from ltlcraft.logic.lasso import holds
 from ltlcraft.logic.parse import parse, parse_word
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction) -> None:
     """Add the `eval` subcommand."""
     p = sub.add_parser(
         "eval",

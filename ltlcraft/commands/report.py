@@ -7,7 +7,7 @@ from pathlib import Path
 from ltlcraft.fsutil import check_folder
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the `report` subcommand."""
     p = subparsers.add_parser(
         "report", help="draw a trace's figures and its self-contained HTML report",

@@ -3,12 +3,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import re
 import sys
 from pathlib import Path
 from typing import TextIO
 
+from ltlcraft.commands.args import non_negative_int, positive_int, positive_seconds
 from ltlcraft.fsutil import check_folder, write_atomic
 from ltlcraft.mission.plan import plans_to_json
 from ltlcraft.mission.product import synthesize
@@ -23,7 +23,7 @@ TRACE, PLANS = "trace.jsonl", "plan.json"
 FAILED = {EndReason.CONTACT_LOST: "the object fell: contact lost", EndReason.CRUSHED: "the object was crushed"}
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction) -> None:
     """Add the `run` subcommand."""
     p = sub.add_parser(
         "run", help="compile the plans and co-simulate the mission",
@@ -36,44 +36,15 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
                    help=f"mission file (default: {DEFAULT_SPEC})")
     p.add_argument("-o", "--out", type=Path, metavar="DIR",
                    help="output folder (default: reports/<mission name>/)")
-    p.add_argument("--seed", type=_seed, help="noise seed, a non-negative integer (default: simulation.seed)")
-    p.add_argument("--cycles", type=_positive_int, metavar="K",
+    p.add_argument("--seed", type=non_negative_int,
+                   help="noise seed, a non-negative integer (default: simulation.seed)")
+    p.add_argument("--cycles", type=positive_int, metavar="K",
                    help="suffix cycles each agent must complete (default: simulation.cycles)")
-    p.add_argument("--duration", type=_positive_float, metavar="T",
+    p.add_argument("--duration", type=positive_seconds, metavar="T",
                    help="simulated horizon in seconds (default: simulation.duration)")
     p.add_argument("--backend", default="cosim", choices=sorted(BACKENDS), help="executor (default: cosim)")
     p.add_argument("--no-report", action="store_true", help="do not build the HTML report")
     p.set_defaults(func=run)
-
-
-def _int_at_least(text: str, low: int, what: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        value = low - 1
-    if value < low:
-        msg = f"expected {what}, got {text!r}"
-        raise argparse.ArgumentTypeError(msg)
-    return value
-
-
-def _positive_int(text: str) -> int:
-    return _int_at_least(text, 1, "a positive integer")
-
-
-def _seed(text: str) -> int:
-    return _int_at_least(text, 0, "a non-negative integer")
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not (math.isfinite(value) and value > 0):
-        msg = f"expected a positive number of seconds, got {text!r}"
-        raise argparse.ArgumentTypeError(msg)
-    return value
 
 
 def run(args: argparse.Namespace) -> int:

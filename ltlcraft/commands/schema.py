@@ -7,7 +7,7 @@ import json
 from ltlcraft.mission.schema import mission_schema
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction) -> None:
     """Add the `schema` subcommand."""
     p = sub.add_parser("schema", help="print the JSON Schema of mission files",
                        description="Print the JSON Schema (draft 2020-12) of the mission file format, version 1, "

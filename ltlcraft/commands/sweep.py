@@ -9,6 +9,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from ltlcraft.commands.args import non_negative_int, positive_int, positive_seconds
 from ltlcraft.commands.run import default_out_dir
 from ltlcraft.mission.model import Mission
 from ltlcraft.mission.spec import DEFAULT_SPEC, load_mission
@@ -37,7 +38,7 @@ DEADLOCK_AFTER = 60.0
 CHECKPOINT = 60.0  # s between rewrites of summary.json while a sweep runs
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction) -> None:
     """Add the `sweep` subcommand."""
     p = sub.add_parser(
         "sweep",
@@ -49,9 +50,10 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         epilog="Exit codes: 0 the sweep ran (with --strict: and every run succeeded), "
         "1 a run failed under --strict or no plan exists, 2 bad input.",
     )
-    p.add_argument("spec", nargs="?", default=DEFAULT_SPEC, metavar="SPEC", help=f"mission file (default {DEFAULT_SPEC})")
-    p.add_argument("--runs", type=int, default=20, metavar="N", help="number of runs (default 20)")
-    p.add_argument("--seed", type=int, default=None, metavar="S",
+    p.add_argument("spec", nargs="?", default=DEFAULT_SPEC, metavar="SPEC",
+                   help=f"mission file (default {DEFAULT_SPEC})")
+    p.add_argument("--runs", type=positive_int, default=20, metavar="N", help="number of runs (default 20)")
+    p.add_argument("--seed", type=non_negative_int, default=None, metavar="S",
                    help="sweep seed (default: the spec's simulation.seed)")
     p.add_argument("--vary", action="append", default=[], metavar="KEY=LOW:HIGH",
                    help="draw KEY uniformly from [LOW, HIGH] per run, e.g. simulation.noise.scale=1:3, "
@@ -59,17 +61,18 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--fault", action="append", default=[], metavar="KIND[:P=V,...]",
                    help=f"inject a fault in every run: {', '.join(KINDS)}, e.g. bias:force=0.3 or "
                    "delay:agent=G,delay=0.02 (repeatable)")
-    p.add_argument("--workers", type=int, default=None, metavar="W",
+    p.add_argument("--workers", type=positive_int, default=None, metavar="W",
                    help="local worker processes (default: the number of cores)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="run on a Dask cluster, e.g. tcp://host:8786 (pip install 'ltlcraft[dask]')")
     p.add_argument("--out", type=Path, metavar="DIR",
                    help="output folder (default reports/<mission name>/sweep)")
-    p.add_argument("--duration", type=float, metavar="T", help="simulated horizon per run, s (default: spec)")
-    p.add_argument("--cycles", type=int, metavar="K", help="suffix cycles to complete per run (default: spec)")
-    p.add_argument("--deadlock-after", type=float, default=DEADLOCK_AFTER, metavar="T",
+    p.add_argument("--duration", type=positive_seconds, metavar="T",
+                   help="simulated horizon per run, s (default: spec)")
+    p.add_argument("--cycles", type=positive_int, metavar="K", help="suffix cycles to complete per run (default: spec)")
+    p.add_argument("--deadlock-after", type=positive_seconds, default=DEADLOCK_AFTER, metavar="T",
                    help=f"a run with no provide event for T s is a deadlock (default {DEADLOCK_AFTER:g})")
-    p.add_argument("--replay", type=int, metavar="I",
+    p.add_argument("--replay", type=non_negative_int, metavar="I",
                    help="run only run I of this sweep (same other options), keep its trace in DIR")
     p.add_argument("--strict", action="store_true", help="exit 1 unless every run succeeded")
     p.add_argument("--list-keys", action="store_true", help="print the keys --vary accepts and exit")
@@ -80,12 +83,8 @@ def _base_mission(args: argparse.Namespace) -> Mission:
     mission = load_mission(args.spec)
     sim = mission.simulation
     if args.duration is not None:
-        if not args.duration > 0:
-            raise SweepError(f"--duration must be positive, got {args.duration:g}")
         sim = replace(sim, duration=args.duration)
     if args.cycles is not None:
-        if args.cycles < 1:
-            raise SweepError(f"--cycles must be at least 1, got {args.cycles}")
         sim = replace(sim, cycles=args.cycles)
     return replace(mission, simulation=sim)
 
@@ -123,12 +122,6 @@ def run(args: argparse.Namespace) -> int:
         for key, tp in tunable_keys().items():
             print(f"{key:<34} {scaled.get(key, tp.__name__)}")
         return 0
-    if args.runs < 1:
-        raise SweepError(f"--runs must be at least 1, got {args.runs}")
-    if args.workers is not None and args.workers < 1:
-        raise SweepError(f"--workers must be at least 1, got {args.workers}")
-    if args.deadlock_after <= 0:
-        raise SweepError(f"--deadlock-after must be positive, got {args.deadlock_after:g}")
     ranges = tuple(parse_vary(v) for v in args.vary)
     check_unique(ranges)
     faults = tuple(parse_fault(f) for f in args.fault)
@@ -211,8 +204,6 @@ def _request(args: argparse.Namespace, seed: int, ranges: tuple[Range, ...], wor
 def _replay(mission: Mission, seed: int, ranges: tuple[Range, ...], faults: tuple[Fault, ...],
             args: argparse.Namespace, out: Path) -> int:
     i = args.replay
-    if i < 0:
-        raise SweepError(f"--replay must be a run index >= 0, got {i}")
     trace = out / f"run-{i}.jsonl.gz"
     out.mkdir(parents=True, exist_ok=True)
     rec = run_task(Task(mission, i, run_seed(seed, i), ranges, faults, args.deadlock_after,

@@ -24,7 +24,7 @@ class InputError(LtlcraftError):
     """No formula was given, or the formula file cannot be read."""
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction) -> None:
     """Add the `translate` subcommand."""
     p = sub.add_parser(
         "translate",

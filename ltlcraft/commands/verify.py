@@ -9,6 +9,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from ltlcraft.commands.args import positive_int
 from ltlcraft.fsutil import check_output, write_atomic
 from ltlcraft.vocab import Verdict
 
@@ -18,7 +19,7 @@ if TYPE_CHECKING:  # the verifier (numpy, the translator) is imported only when 
 WORD_WIDTH = 36
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction) -> None:
     """Add the `verify` subcommand."""
     p = sub.add_parser(
         "verify",
@@ -34,7 +35,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     )
     p.add_argument("trace", metavar="TRACE", help="trace file written by `ltlcraft run` (.jsonl or .jsonl.gz)")
     p.add_argument("--spec", metavar="SPEC", help="mission file that must match the trace's own mission")
-    p.add_argument("--min-cycles", type=_positive, default=2, metavar="K",
+    p.add_argument("--min-cycles", type=positive_int, default=2, metavar="K",
                    help="full loop copies to observe before certifying (default 2)")
     p.add_argument("--infer", action="store_true",
                    help="judge each word on the shortest lasso that explains it, not on the recorded plan")
@@ -43,16 +44,6 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--junit", metavar="FILE", help="also write a JUnit XML report (one case per agent per "
                    "check; atomically, missing folders are created)")
     p.set_defaults(func=run)
-
-
-def _positive(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        value = 0
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
-    return value
 
 
 def run(args: argparse.Namespace) -> int:
@@ -101,7 +92,7 @@ def lasso_text(lasso: Lasso | None) -> str:
 def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
     """Left-aligned columns; the last column is not padded."""
     widths = [max(len(r[i]) for r in (header, *rows)) for i in range(len(header) - 1)]
-    return "\n".join("  ".join([*(c.ljust(w) for c, w in zip(r, widths)), r[-1]]).rstrip()
+    return "\n".join("  ".join([*(c.ljust(w) for c, w in zip(r, widths, strict=False)), r[-1]]).rstrip()
                      for r in (header, *rows))
 
 

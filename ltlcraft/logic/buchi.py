@@ -301,7 +301,7 @@ def accepting_lasso(
     cur, need = target, aut.all_marks
     in_comp = lambda s: comp_of[s] == comp  # noqa: E731 - a one-line predicate
     while need:
-        step = _bfs_path(aut, cur, in_comp, lambda e: bool(e.marks & need))
+        step = _bfs_path(aut, cur, in_comp, lambda e: bool(e.marks & need))  # noqa: B023 - called within this iteration
         for e in step:
             need &= ~e.marks
         loop += step

@@ -53,7 +53,7 @@ def degeneralize(aut: Buchi) -> Buchi:
     state(aut.initial, entry_level(aut.initial) if n else 0)
     edges: list[tuple[Edge, ...]] = []
     for q, level in states:
-        out = []
+        row: list[Edge] = []
         for e in aut.edges[q]:
             if not n:
                 dst = state(e.dst, 0)
@@ -63,8 +63,8 @@ def degeneralize(aut: Buchi) -> Buchi:
                 dst = first_copy[e.dst]
             else:
                 dst = state(e.dst, entry_level(e.dst))
-            out.append(Edge(dst, e.pos, e.neg, 0))
-        edges.append(tuple(out))
+            row.append(Edge(dst, e.pos, e.neg, 0))
+        edges.append(tuple(row))
     accepting = [not n or level == n for _, level in states]
     marked = tuple(tuple(Edge(e.dst, e.pos, e.neg, 1 if accepting[k] else 0) for e in out)
                    for k, out in enumerate(edges))

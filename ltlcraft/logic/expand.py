@@ -265,9 +265,9 @@ def expand(f: Formula, alphabet: Alphabet) -> Buchi:
     edges = []
     for out in raw:
         groups: dict[tuple[int, int], set[tuple[int, int]]] = {}
-        for dst, pos, neg, prom in out:
+        for target, pos, neg, prom in out:
             marks = full & ~sum(bit[g] for g in prom)
-            groups.setdefault((dst, marks), set()).add((pos, neg))
-        edges.append(tuple(Edge(dst, p, n, marks) for (dst, marks), cubes in groups.items()
+            groups.setdefault((target, marks), set()).add((pos, neg))
+        edges.append(tuple(Edge(target, p, n, marks) for (target, marks), cubes in groups.items()
                            for p, n in _merge_cubes(cubes)))
     return normalize(Buchi(alphabet.atoms, tuple(edges), len(events), False, str(f), 0))

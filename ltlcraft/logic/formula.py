@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import enum
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import ClassVar
 
@@ -308,7 +309,7 @@ def M(f: Formula, g: Formula) -> Formula:  # noqa: N802
     return _make(Op.M, (f, g))
 
 
-CONSTRUCTORS = {
+CONSTRUCTORS: dict[Op, Callable[..., Formula]] = {
     Op.NOT: Not, Op.X: X, Op.F: F, Op.G: G, Op.AND: And, Op.OR: Or, Op.XOR: Xor,
     Op.IMPLIES: Implies, Op.EQUIV: Equiv, Op.U: U, Op.R: R, Op.W: W, Op.M: M,
 }

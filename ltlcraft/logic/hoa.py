@@ -358,7 +358,8 @@ class _HoaReader:
             while self.peek().kind == "STRING":
                 names.append(_unquote(self.next().value))
             if len(names) != count:
-                raise self.sc.error(f"'AP: {count}' announces {count} propositions but {len(names)} are listed", count_tok)
+                raise self.sc.error(f"'AP: {count}' announces {count} propositions but {len(names)} are listed",
+                                    count_tok)
             if len(set(names)) != count:
                 raise self.sc.error("atomic propositions must be distinct", count_tok)
             self.atoms = tuple(names)
@@ -399,7 +400,8 @@ class _HoaReader:
             )
         for index, index_tok in terms:
             if index >= self.n_sets:
-                raise self.sc.error(f"acceptance set {index} is not declared (Acceptance: {self.n_sets} ...)", index_tok)
+                raise self.sc.error(f"acceptance set {index} is not declared (Acceptance: {self.n_sets} ...)",
+                                    index_tok)
         self.inf_sets = sorted({index for index, _ in terms})
 
     def acc_or(self) -> Expr:
@@ -443,7 +445,8 @@ class _HoaReader:
             return self.aliases[tok.value]
         if tok.value in ("t", "f") and tok.kind == "IDENT":
             return (tok.value,)
-        raise self.sc.error(f"expected a label (proposition number, @alias, t, f, '!' or '('), got {describe(tok)}", tok)
+        raise self.sc.error(f"expected a label (proposition number, @alias, t, f, '!' or '('), got {describe(tok)}",
+                            tok)
 
     def bracket_label(self) -> Expr:
         self.sc.expect_value("[")
@@ -516,7 +519,8 @@ class _HoaReader:
         def acc(marks: int) -> int:
             return sum(1 << i for s, i in position.items() if marks >> s & 1)
 
-        size = max([*self.states, *self.starts, *(e.dst for st in self.states.values() for e in st.edges)], default=-1) + 1
+        targets = (e.dst for st in self.states.values() for e in st.edges)
+        size = max([*self.states, *self.starts, *targets], default=-1) + 1
         table: list[list[Edge]] = [[] for _ in range(size)]
         for number, st in self.states.items():
             table[number] = self.state_edges(st, acc)
@@ -545,7 +549,7 @@ class _HoaReader:
                 f"state with implicit labels needs {1 << n} edges (one per letter), found {len(st.edges)}", st.token
             )
         full = (1 << n) - 1
-        out = []
+        out: list[Edge] = []
         for i, e in enumerate(st.edges):
             label = st.label if st.label is not None else e.label
             cubes = [(i, full & ~i)] if label is None else to_cubes(label, self.ap_index)

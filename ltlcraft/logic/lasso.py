@@ -4,7 +4,8 @@ Positions 0..n-1 (n = |u|+|v|) stand for the whole infinite word, since position
 by |u|, the loop start. Each subformula gets a truth vector, a Python int with bit i set when it
 holds at position i, computed bottom-up; every until-like operator is reduced to `U` by duality,
 and `U` is solved bit-parallel on the word unrolled once more around the loop. Total work is
-|φ| · O(log n) operations on n-bit integers, i.e. linear in |φ|·n for the word sizes used here. This module shares no code with the translator on purpose.
+|φ| · O(log n) operations on n-bit integers, i.e. linear in |φ|·n for the word sizes used here.
+This module shares no code with the translator on purpose.
 """
 from __future__ import annotations
 

@@ -7,14 +7,14 @@ inclusion of labels single integer operations; `cubes` turns one back into edge 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from functools import lru_cache
+from functools import cache
 
 from ltlcraft.logic.buchi import Buchi, Edge
 
 MAX_ATOMS = 12  # truth tables over 2^12 letters at most
 
 
-@lru_cache(maxsize=None)
+@cache
 def _var_tables(k: int) -> tuple[int, ...]:
     """Truth table of each of k variables over the 2^k letters (bit ℓ set iff ℓ has var j)."""
     return tuple(sum(1 << letter for letter in range(1 << k) if letter >> j & 1)

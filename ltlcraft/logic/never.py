@@ -175,7 +175,8 @@ class _NeverReader:
         raise self.sc.error(f"expected a proposition, true, false, 1, 0, '!' or '(', got {describe(tok)}", tok)
 
     def automaton(self, name: str) -> Buchi:
-        atoms = tuple(sorted({leaf[1] for opts in self.options for g, _ in opts or () for leaf in _leaves(g)}))  # type: ignore[misc]
+        names: set[str] = {leaf[1] for opts in self.options for g, _ in opts or () for leaf in _leaves(g)}  # type: ignore[misc]
+        atoms = tuple(sorted(names))
         bit = {a: i for i, a in enumerate(atoms)}
         sink = len(self.options)
         table: list[list[Edge]] = []

@@ -13,6 +13,7 @@ import functools
 import re
 from collections.abc import Callable, Iterator
 from types import SimpleNamespace
+from typing import Any
 
 from lark import Lark, Token
 from lark.exceptions import UnexpectedInput, UnexpectedToken
@@ -20,7 +21,24 @@ from lark.lexer import Lexer
 
 from ltlcraft.errors import FormulaSyntaxError
 from ltlcraft.logic.formula import (
-    FALSE, TRUE, And, Equiv, F, Formula, G, Implies, M, Not, Op, Or, R, U, W, X, Xor, ap,
+    FALSE,
+    TRUE,
+    And,
+    Equiv,
+    F,
+    Formula,
+    G,
+    Implies,
+    M,
+    Not,
+    Op,
+    Or,
+    R,
+    U,
+    W,
+    X,
+    Xor,
+    ap,
 )
 from ltlcraft.logic.lasso import truth_vector
 
@@ -87,7 +105,8 @@ def _atom_length(text: str, pos: int, after_operand: bool) -> int:
             return 0
         if pos + 1 >= n or text[pos + 1] not in _NOT_FGX:
             return 1
-    elif c not in _AP_START and not (c in "FGX" and pos + 1 < n and text[pos + 1].isdigit() and text[pos + 1].isascii()):
+    elif c not in _AP_START and not (c in "FGX" and pos + 1 < n and text[pos + 1].isdigit()
+                                     and text[pos + 1].isascii()):
         return 0
     end = pos + 1
     while end < n and text[end] in _AP_CHARS:
@@ -296,15 +315,19 @@ def _nested(
 # Inline callbacks of the grammar's rule aliases: each builds its formula from the rule's children
 # (`_` terminals already dropped) when the LALR parser reduces, so no tree is built and nothing
 # recurses: nesting depth is bounded by memory only.
-_OPERATORS = {
+_OPERATORS: dict[str, Callable[..., Formula]] = {
     "implies": Implies, "equiv": Equiv, "or_": Or, "xor": Xor, "and_": And,
     "until": U, "release": R, "weak": W, "strong": M, "not_": Not, "next_": X, "eventually": F, "always": G,
 }
-_CALLBACKS: dict[str, Callable[[list], Formula]] = {
-    **{name: (lambda kids, op=op: op(*kids)) for name, op in _OPERATORS.items()},
-    "next_range": lambda kids: _nested(*kids, Or, F),  # X[n]: low == high, so no join happens
-    "eventually_range": lambda kids: _nested(*kids, Or, F),
-    "always_range": lambda kids: _nested(*kids, And, G),
+def _apply(op: Callable[..., Formula]) -> Callable[[list[Any]], Formula]:
+    return lambda kids: op(*kids)
+
+
+_CALLBACKS: dict[str, Callable[[list[Any]], Formula]] = {
+    **{name: _apply(op) for name, op in _OPERATORS.items()},
+    "next_range": lambda kids: _nested(kids[0], kids[1], Or, F),  # X[n]: low == high, so no join happens
+    "eventually_range": lambda kids: _nested(kids[0], kids[1], Or, F),
+    "always_range": lambda kids: _nested(kids[0], kids[1], And, G),
     "atom": lambda kids: ap(str(kids[0])),
     "negated_atom": lambda kids: Not(ap(str(kids[0]))),
     "true": lambda kids: TRUE,
@@ -332,6 +355,11 @@ def _parser() -> Lark:
     )
 
 
+def _at(token: Token) -> int:
+    """A token's character offset (the scanner gives every token one)."""
+    return token.start_pos if token.start_pos is not None else 0
+
+
 def _describe(text: str, before: list[Token], bad: Token) -> tuple[str, int]:
     """Turn the LALR failure at token `bad` (read after the tokens `before`) into (message,
     character offset) in Spot's words."""
@@ -340,13 +368,13 @@ def _describe(text: str, before: list[Token], bad: Token) -> tuple[str, int]:
         return "empty formula", 0
     prev = before[-1] if before else None
     prev_kind = prev.type if prev else None
-    prev_text = f'"{text[prev.start_pos:prev.end_pos]}"' if prev is not None else ""
+    prev_text = f'"{text[_at(prev):prev.end_pos]}"' if prev is not None else ""
     if bad.type in ("_POST_NEG", "_POST_POS"):
-        return f'"{bad}" may only follow an atomic proposition', bad.start_pos
+        return f'"{bad}" may only follow an atomic proposition', _at(bad)
     if prev is not None and prev_kind in _UNARY:
-        return f"missing operand for {prev_text}", prev.start_pos
+        return f"missing operand for {prev_text}", _at(prev)
     if prev is not None and prev_kind not in _OPERAND_END and prev_kind != "_LPAR":
-        return f"missing right operand for {prev_text}", prev.start_pos
+        return f"missing right operand for {prev_text}", _at(prev)
     if bad.type == "$END" or bad.type == "_RPAR":
         opens: list[Token] = []
         for t in before:
@@ -355,13 +383,13 @@ def _describe(text: str, before: list[Token], bad: Token) -> tuple[str, int]:
             elif t.type == "_RPAR" and opens:
                 opens.pop()
         if bad.type == "_RPAR" and prev_kind == "_LPAR":
-            return "empty parentheses", prev.start_pos if prev else bad.start_pos
+            return "empty parentheses", _at(prev) if prev else _at(bad)
         if bad.type == "_RPAR":
-            return 'unexpected ")" without matching "("', bad.start_pos
-        return "missing closing parenthesis", opens[-1].start_pos if opens else end
+            return 'unexpected ")" without matching "("', _at(bad)
+        return "missing closing parenthesis", _at(opens[-1]) if opens else end
     if bad.type in _OPERAND_START:
-        return f'missing operator before "{bad}"', bad.start_pos
-    return f'missing left operand for "{bad}"', bad.start_pos
+        return f'missing operator before "{bad}"', _at(bad)
+    return f'missing left operand for "{bad}"', _at(bad)
 
 
 def _tokens_before(text: str, bad: Token) -> list[Token]:
@@ -369,7 +397,7 @@ def _tokens_before(text: str, bad: Token) -> list[Token]:
     deterministic and lazy, so stopping at `bad` never meets a lexical error beyond it."""
     before: list[Token] = []
     for token in _tokens(text):
-        if bad.type != "$END" and token.start_pos >= bad.start_pos:
+        if bad.type != "$END" and _at(token) >= _at(bad):
             break
         before.append(token)
     return before
@@ -380,7 +408,8 @@ def _parse_raw(text: str) -> Formula:
     if not text.strip():
         raise _Failure("empty formula", 0)
     try:
-        return _parser().parse(text)
+        formula: Formula = _parser().parse(text)  # type: ignore[assignment]  # the callbacks build Formulas
+        return formula
     except UnexpectedInput as err:  # LALR raises UnexpectedToken, at the end with a `$END` token
         bad = err.token if isinstance(err, UnexpectedToken) else Token("$END", "")
         message, pos = _describe(text, _tokens_before(text, bad), bad)
@@ -393,7 +422,8 @@ def _parse_cached(text: str) -> Formula:
     return _parse_raw(text)
 
 
-def _error(message: str, text: str, pos: int, source: str | None, line_offset: int, col_offset: int) -> FormulaSyntaxError:
+def _error(message: str, text: str, pos: int, source: str | None, line_offset: int,
+           col_offset: int) -> FormulaSyntaxError:
     """Locate offset `pos` of `text` as a 1-based line/column, shifted into an enclosing file."""
     line = text.count("\n", 0, pos) + 1
     column = pos - (text.rfind("\n", 0, pos) + 1) + 1

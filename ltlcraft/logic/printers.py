@@ -81,6 +81,7 @@ def to_lbt(f: Formula) -> str:
         elif g.op is Op.FALSE:
             out.append("f")
         elif g.op is Op.AP:
+            assert g.name is not None  # an atom has a name
             out.append(f"p{index[g.name]}")
         else:
             # Unary: one symbol; binary: one; n-ary &/| as nested binary ones: `& & a b c`.

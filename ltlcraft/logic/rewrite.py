@@ -10,11 +10,27 @@ import functools
 from collections.abc import Callable
 
 from ltlcraft.logic.formula import (
-    FALSE, TEMPORAL_BINARY, TRUE, And, F, Formula, G, M, Not, Op, Or, R, U, W, X, rebuild,
+    FALSE,
+    TEMPORAL_BINARY,
+    TRUE,
+    And,
+    F,
+    Formula,
+    G,
+    M,
+    Not,
+    Op,
+    Or,
+    R,
+    U,
+    W,
+    X,
+    rebuild,
 )
 
 _LEAVES = frozenset({Op.TRUE, Op.FALSE, Op.AP})
-_DUAL = {Op.AND: Or, Op.OR: And, Op.X: X, Op.F: G, Op.G: F, Op.U: R, Op.R: U, Op.W: M, Op.M: W}
+_DUAL: dict[Op, Callable[..., Formula]] = {
+    Op.AND: Or, Op.OR: And, Op.X: X, Op.F: G, Op.G: F, Op.U: R, Op.R: U, Op.W: M, Op.M: W}
 
 
 @functools.lru_cache(maxsize=1 << 16)

@@ -29,7 +29,7 @@ def _subsets(aut: Buchi, letters: Letters) -> list[list[tuple[int, int]]] | None
     delta: list[list[tuple[int, int]]] = []
     for subset in subsets:
         members = sorted(subset)
-        flat = [(tt, e.dst) for s in members for tt, e in zip(tables[s], aut.edges[s])]
+        flat = [(tt, e.dst) for s in members for tt, e in zip(tables[s], aut.edges[s], strict=True)]
         out = []
         parts = regions([tt for tt, _ in flat])
         missing = letters.full & ~functools.reduce(operator.or_, (r for r, _ in parts), 0)

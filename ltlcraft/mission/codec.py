@@ -56,8 +56,9 @@ def _build(tp: Any, value: Any, path: str) -> Any:
             if required and name not in value:
                 raise _fail(path, f"missing field {name!r}")
         kwargs = {k: _build(hints[k], v, f"{path}.{k}") for k, v in value.items()}
+        build: Any = tp
         try:
-            return tp(**kwargs)
+            return build(**kwargs)
         except FormulaSyntaxError as err:
             raise _fail(f"{path}.goal", f"{kwargs['goal']!r} is not LTL: {err.message}") from None
     origin, args = get_origin(tp), get_args(tp)

@@ -5,11 +5,13 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
+from itertools import pairwise
 from typing import Any
 
 from ltlcraft.errors import SpecError
 from ltlcraft.logic.formula import Formula
 from ltlcraft.logic.lasso import holds
+from ltlcraft.logic.words import LassoWord
 from ltlcraft.mission.model import Mission
 
 
@@ -54,12 +56,13 @@ def lasso_cost(start: Point, where: Mapping[str, Point], prefix: Sequence[Waypoi
     pts = [where[w.region] for w in prefix]
     cyc = [where[w.region] for w in suffix]
     route = [start, *pts, cyc[0]]
-    pre = sum(math.dist(a, b) for a, b in zip(route, route[1:]))
-    suf = sum(math.dist(a, b) for a, b in zip(cyc, cyc[1:] + cyc[:1]))
+    pre = sum(math.dist(a, b) for a, b in pairwise(route))
+    suf = sum(math.dist(a, b) for a, b in zip(cyc, cyc[1:] + cyc[:1], strict=True))
     return Cost(pre, suf, pre + weight * suf)
 
 
-def canonical(prefix: Sequence[Waypoint], suffix: Sequence[Waypoint]) -> tuple[tuple[Waypoint, ...], tuple[Waypoint, ...]]:
+def canonical(prefix: Sequence[Waypoint],
+              suffix: Sequence[Waypoint]) -> tuple[tuple[Waypoint, ...], tuple[Waypoint, ...]]:
     """The same infinite route written once: the suffix reduced to its primitive root and the
     prefix's tail folded into it while it repeats the suffix's end (never costs more)."""
     cyc = list(suffix)
@@ -75,11 +78,11 @@ def canonical(prefix: Sequence[Waypoint], suffix: Sequence[Waypoint]) -> tuple[t
     return tuple(pre), tuple(cyc)
 
 
-def word(prefix: Sequence[Waypoint], suffix: Sequence[Waypoint]) -> tuple[tuple[frozenset[str], ...], tuple[frozenset[str], ...]]:
+def word(prefix: Sequence[Waypoint], suffix: Sequence[Waypoint]) -> LassoWord[frozenset[str]]:
     """A lasso's word: one letter per waypoint, the service provided there (∅ for none)."""
     def letter(w: Waypoint) -> frozenset[str]:
         return frozenset() if w.service is None else frozenset({w.service})
-    return tuple(map(letter, prefix)), tuple(map(letter, suffix))
+    return LassoWord(tuple(prefix), tuple(suffix)).map(letter)
 
 
 def check_lasso(plan: Plan, goal: Formula, start: Point, where: Mapping[str, Point],
@@ -96,7 +99,8 @@ def check_lasso(plan: Plan, goal: Formula, start: Point, where: Mapping[str, Poi
         return False
     cost = lasso_cost(start, where, plan.prefix, plan.suffix, weight)
     return all(math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-9) for a, b in
-               zip((cost.prefix, cost.suffix, cost.total), (plan.cost.prefix, plan.cost.suffix, plan.cost.total)))
+               zip((cost.prefix, cost.suffix, cost.total), (plan.cost.prefix, plan.cost.suffix, plan.cost.total),
+                   strict=True))
 
 
 def certify(plan: Plan, mission: Mission) -> bool:

@@ -27,7 +27,6 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ltlcraft.errors import InternalError, UnsatisfiableError
 from ltlcraft.logic.buchi import Buchi, Edge, accepting_lasso, is_empty, scc_map
@@ -135,6 +134,21 @@ def optimal_lasso(aut: Buchi, start: tuple[float, float], xy: np.ndarray, letter
         size *= 4
 
 
+#: Up to this many point pairs the nearest-target distances are computed directly (the same
+#: sqrt(dx² + dy²) a k-d tree returns), which spares small missions the import of scipy.spatial.
+_DIRECT_PAIRS = 1 << 20
+
+
+def _nearest(points: np.ndarray, targets: np.ndarray) -> np.ndarray:
+    """The distance from each point to its nearest target."""
+    if len(points) * len(targets) <= _DIRECT_PAIRS:
+        return np.sqrt(((points[:, None, :] - targets[None, :, :]) ** 2).sum(axis=-1)).min(axis=1)
+    from scipy.spatial import cKDTree
+
+    near, _ = cKDTree(targets).query(points)
+    return np.asarray(near)
+
+
 def _solve(aut: Buchi, p0: np.ndarray, xy_all: np.ndarray, edges_all: _Edges, sub: np.ndarray,
            beta: float, incumbent: Lasso | None) -> Lasso | None:
     """Exact optimum over the slots `sub` (global indices in and out), beating `incumbent`."""
@@ -148,8 +162,7 @@ def _solve(aut: Buchi, p0: np.ndarray, xy_all: np.ndarray, edges_all: _Edges, su
     # Lower bound of a cycle through slot i: out to the nearest target of each mark and back.
     reach = np.zeros(len(sub))
     for t in targets:
-        near, _ = cKDTree(xy[t]).query(xy)
-        reach = np.maximum(reach, 2.0 * near)
+        reach = np.maximum(reach, 2.0 * _nearest(xy, xy[t]))
     # From slot i, a plan still has to pay at least togo[i] = min_j |i j| + β·reach[j] over the
     # entries j that could still beat the incumbent.
     togo = _cost_to_go(xy, beta * reach, _row(xy, p0), best)

@@ -245,8 +245,8 @@ class _Reader:
             controllers=self.section(top, "controllers", Gains),
             version=version, source=self.source,
         )
-        for problem in problems(mission):
-            self.fail(self.locate(problem.path), problem.path, problem.message)
+        for broken in problems(mission):
+            self.fail(self.locate(broken.path), broken.path, broken.message)
         return LoadedSpec(mission, tuple(self.warnings))
 
     def workspace(self, node: yaml.Node) -> Workspace:
@@ -302,23 +302,25 @@ class _Reader:
         out = []
         for region, (_, vnode) in entries.items():
             sub = f"{path}.{region}"
-            items = [vnode] if isinstance(vnode, yaml.ScalarNode) else vnode.value if isinstance(vnode, yaml.SequenceNode) else None
+            listed = isinstance(vnode, yaml.SequenceNode)
+            items = [vnode] if isinstance(vnode, yaml.ScalarNode) else vnode.value if listed else None
             if not items:
                 self.fail(vnode, sub, f"expected a list of service names, got {self.describe(vnode)}")
             names: list[str] = []
             for i, item in enumerate(items):
                 where = f"{sub}[{i}]"
                 self.nodes[where] = item
-                names.append(self.string(item, where if isinstance(vnode, yaml.SequenceNode) else sub, "a service name"))
+                names.append(self.string(item, where if listed else sub, "a service name"))
             out.append((region, tuple(names)))
         return tuple(out)
 
     def formula(self, goal: str, node: yaml.Node, path: str) -> Formula:
         """The goal parsed; a syntax error points into the YAML file (exact on the scalar's first line)."""
         line, col = node.start_mark.line, node.start_mark.column
-        if node.style in ('"', "'"):
+        style = node.style if isinstance(node, yaml.ScalarNode) else None
+        if style in ('"', "'"):
             col += 1  # after the opening quote
-        elif node.style in ("|", ">"):  # block scalar: the text starts on the next line, indented
+        elif style in ("|", ">"):  # block scalar: the text starts on the next line, indented
             line += 1
             following = self.text.splitlines()[line] if line < len(self.text.splitlines()) else ""
             col = len(following) - len(following.lstrip(" "))
@@ -328,7 +330,7 @@ class _Reader:
             lines = self.text.splitlines()
             shown = lines[err.line - 1] if 0 < err.line <= len(lines) else goal
             hint = ""
-            if node.style in ('"', "'") and node.end_mark.line > node.start_mark.line:
+            if style in ('"', "'") and node.end_mark.line > node.start_mark.line:
                 hint = (f" (the quoted goal runs from line {node.start_mark.line + 1} to line "
                         f"{node.end_mark.line + 1}: is its closing quote missing?)")
             raise SpecError(f"{self.source}:{err.line}:{err.column}: {path}: {err.message}{hint}\n"

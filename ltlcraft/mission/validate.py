@@ -120,7 +120,8 @@ def _agents(mission: Mission) -> Iterator[Problem]:
         offered = sorted(a.service_names)
         for atom in sorted(a.goal.atoms()):
             if atom not in offered:
-                why = f"it is a service of agent {owner[atom]}" if atom in owner else f"{a.name} offers {', '.join(offered)}"
+                why = (f"it is a service of agent {owner[atom]}" if atom in owner
+                       else f"{a.name} offers {', '.join(offered)}")
                 yield Problem(f"agents.{a.name}.goal",
                               f"the goal names service '{atom}', which {a.name} offers at no region ({why})")
     leaders = [a.name for a in agents if a.leader]

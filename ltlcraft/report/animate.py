@@ -7,6 +7,7 @@ import io
 from pathlib import Path
 
 import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Polygon
 from matplotlib.text import Text
@@ -40,8 +41,9 @@ def write_gif(run: RunData, path: Path, *, max_frames: int = MAX_FRAMES, fps: in
     discs = draw_workspace(ax, run, services=True)
     trails = path_lines(ax, run, idx, path_pieces(run, idx))
     (rod,) = ax.plot([], [], color="0.15", lw=3.0, solid_capstyle="round", zorder=6)
-    robots = {a: ax.add_patch(Polygon(np.zeros((3, 2)), closed=True, fc=agent_color(run, a), ec="k", zorder=7))
-              for a in run.agents}
+    robots = {a: Polygon(np.zeros((3, 2)), closed=True, fc=agent_color(run, a), ec="k", zorder=7) for a in run.agents}
+    for robot in robots.values():
+        ax.add_patch(robot)
     ax.legend(handles=pair_legend_handles(run), loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7,
               frameon=False)
     title = ax.set_title("")
@@ -52,6 +54,7 @@ def write_gif(run: RunData, path: Path, *, max_frames: int = MAX_FRAMES, fps: in
         artist.set_animated(True)
     _pose_frame(run, int(frames[0]), 0, idx, trails, rod, robots, discs, title)  # lay out a full title
     canvas = fig.canvas
+    assert isinstance(canvas, FigureCanvasAgg)  # `new_figure` draws on Agg
     canvas.draw()
     fig.set_layout_engine("none")  # keep the layout of the first draw for every frame
     background = canvas.copy_from_bbox(fig.bbox)

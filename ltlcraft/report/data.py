@@ -19,7 +19,18 @@ from ltlcraft.mission.model import Mission
 from ltlcraft.mission.plan import Plan
 from ltlcraft.sim.sync import detector_threshold as tone_threshold
 from ltlcraft.trace import (
-    MODES, Arrive, Event, Lead, Provide, Race, SpinEnd, SyncDetected, Trace, TraceEnd, TraceHeader, read_trace,
+    MODES,
+    Arrive,
+    Event,
+    Lead,
+    Provide,
+    Race,
+    SpinEnd,
+    SyncDetected,
+    Trace,
+    TraceEnd,
+    TraceHeader,
+    read_trace,
 )
 from ltlcraft.vocab import EventKind, Mode
 

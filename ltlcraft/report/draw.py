@@ -1,7 +1,8 @@
 """Shared drawing: agent colours, the workspace with its regions, robot glyphs, paths, PNG output.
 
-Figures are plain `matplotlib.figure.Figure` objects on an Agg canvas: no pyplot, no display, and
-no global figure registry to leak between reports.
+Figures are plain `matplotlib.figure.Figure` objects on their own Agg canvas: no pyplot, no display,
+no global figure registry to leak between reports, and no `matplotlib.use`, so importing the report
+never changes a library user's backend.
 """
 from __future__ import annotations
 
@@ -9,20 +10,16 @@ import io
 import math
 from collections.abc import Iterable
 
-import matplotlib
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Circle, Polygon, Rectangle
+from matplotlib.ticker import MaxNLocator
 
-matplotlib.use("Agg")  # no display: the report is rendered off-screen
-
-import numpy as np  # noqa: E402
-from matplotlib.axes import Axes  # noqa: E402
-from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
-from matplotlib.patches import Circle, Polygon, Rectangle  # noqa: E402
-from matplotlib.ticker import MaxNLocator  # noqa: E402
-
-from ltlcraft.report.data import NO_LEADER, RunData, decimate  # noqa: E402
-from ltlcraft.vocab import Mode  # noqa: E402
+from ltlcraft.report.data import NO_LEADER, RunData, decimate
+from ltlcraft.vocab import Mode
 
 # The paper's colours first (green for Agent-A, blue for Agent-G), then matplotlib's cycle.
 AGENT_COLORS = ("#2ca02c", "#1f77b4", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2")
@@ -82,7 +79,7 @@ def _label_place(center: tuple[float, float], radius: float, bounds: tuple[tuple
         return inside[0][:4]
     a, b = np.asarray(avoid[0], float), np.asarray(avoid[1], float)
     clear = [_segment_distance(np.asarray(s[4]), a, b) for s in inside]
-    good = [s for s, c in zip(inside, clear) if c > 0.3 * scale]
+    good = [s for s, c in zip(inside, clear, strict=True) if c > 0.3 * scale]
     return (good[0] if good else inside[int(np.argmax(clear))])[:4]
 
 
@@ -104,9 +101,10 @@ def draw_workspace(ax: Axes, run: RunData, *, goal: str | None = None, goal_colo
     discs = {}
     for r in run.regions:
         is_goal = r.name == goal
-        discs[r.name] = ax.add_patch(Circle(r.center, r.radius, fc=goal_color if is_goal else "0.85",
-                                            alpha=0.6 if is_goal else 1.0, ec=goal_color if is_goal else "0.4",
-                                            lw=2.0 if is_goal else 0.8, zorder=1))
+        disc = discs[r.name] = Circle(r.center, r.radius, fc=goal_color if is_goal else "0.85",
+                                      alpha=0.6 if is_goal else 1.0, ec=goal_color if is_goal else "0.4",
+                                      lw=2.0 if is_goal else 0.8, zorder=1)
+        ax.add_patch(disc)
         label = r.name
         if services and r.services:
             label += "\n" + "; ".join(",".join(ss) for _, ss in r.services)
@@ -160,7 +158,7 @@ def path_pieces(run: RunData, idx: np.ndarray, cut: int | None = None) -> list[t
     if cut is not None and 0 < (k := int(np.searchsorted(idx, cut))) < len(idx):
         starts.add(k)
     ordered = sorted(starts)
-    pieces = [(a, b, int(codes[a])) for a, b in zip(ordered, [*ordered[1:], len(idx) - 1]) if b > a]
+    pieces = [(a, b, int(codes[a])) for a, b in zip(ordered, [*ordered[1:], len(idx) - 1], strict=True) if b > a]
     return pieces or [(0, 0, int(codes[0]))]
 
 
@@ -207,7 +205,7 @@ def spans(t: np.ndarray, codes: np.ndarray) -> Iterable[tuple[float, float, int]
     cut = np.flatnonzero(np.diff(codes)) + 1
     starts = np.concatenate([[0], cut])
     stops = np.concatenate([cut, [len(codes) - 1]])
-    return [(float(t[a]), float(t[b]), int(codes[a])) for a, b in zip(starts, stops)]
+    return [(float(t[a]), float(t[b]), int(codes[a])) for a, b in zip(starts, stops, strict=True)]
 
 
 def no_data(ax: Axes, what: str) -> None:

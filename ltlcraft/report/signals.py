@@ -2,13 +2,12 @@
 from __future__ import annotations
 
 import numpy as np
+from matplotlib.artist import Artist
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from ltlcraft.report.data import NO_LEADER, RunData, decimate
-from ltlcraft.trace import Provide
-from ltlcraft.vocab import EventKind
 from ltlcraft.report.draw import (
     AGENT_STYLES,
     agent_color,
@@ -20,6 +19,8 @@ from ltlcraft.report.draw import (
     spans,
     stride,
 )
+from ltlcraft.trace import Provide
+from ltlcraft.vocab import EventKind
 
 MAX_MARKERS = 400
 
@@ -81,7 +82,8 @@ def forces_figure(run: RunData) -> Figure:
     for e in run.events_of(EventKind.CONTACT_LOST):
         for ax in (ax_f, ax_t, ax_n):
             ax.axvline(e.t, color="#d62728", lw=1.5)
-        ax_n.annotate(f"contact lost ({getattr(e, 'reason', '') or '?'})", (e.t, 0.0), xycoords=("data", "axes fraction"),
+        ax_n.annotate(f"contact lost ({getattr(e, 'reason', '') or '?'})", (e.t, 0.0),
+                      xycoords=("data", "axes fraction"),
                       xytext=(-4, 4), textcoords="offset points", ha="right", va="bottom", color="#d62728",
                       fontsize=8)
     ax_f.set_title("Contact forces and the follower's prescribed-performance funnels (background: who leads)")
@@ -150,7 +152,7 @@ def timeline_figure(run: RunData) -> Figure:
     ax.set_ylim(-0.6, len(rows) - 0.4)
     used = sorted({run.modes[c] for a in run.agents for c in np.unique(run.mode[a]) if c != NO_LEADER},
                   key=run.modes.index)
-    handles = [Patch(color=mode_color(m), label=m) for m in used]
+    handles: list[Artist] = [Patch(color=mode_color(m), label=m) for m in used]
     handles += [Patch(color=agent_color(run, a), label=f"{a} leads") for a in run.agents]
     handles.append(Line2D([], [], marker="v", ls="", color="k", label="service provided"))
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, frameon=False)
@@ -180,7 +182,7 @@ def _criteria(ax, run: RunData) -> None:
                 ax.plot(x, c.value, "*", color="k", ms=9)
             drawn = True
     if drawn:
-        handles = [Patch(color=agent_color(run, a), label=f"C of {a}") for a in run.agents]
+        handles: list[Artist] = [Patch(color=agent_color(run, a), label=f"C of {a}") for a in run.agents]
         handles.append(Line2D([], [], marker="*", ls="", color="k", label="won the election"))
         ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, frameon=False)
     else:

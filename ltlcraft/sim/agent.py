@@ -148,7 +148,7 @@ class Agent:
         """Map one observation to a command; mode switches take effect from the next step."""
         return self._act(obs)
 
-    def _enter(self, mode: str) -> None:
+    def _enter(self, mode: Mode) -> None:
         self.mode = mode
         self._act = self._modes[mode]
 

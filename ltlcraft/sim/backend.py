@@ -7,10 +7,11 @@ trace format (`ltlcraft.trace`).
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 from ltlcraft.errors import SpecError
 from ltlcraft.mission import validate
@@ -20,6 +21,10 @@ from ltlcraft.sim.faults import Fault, describe
 from ltlcraft.sim.outcome import Outcome
 from ltlcraft.sim.world import simulate
 from ltlcraft.trace import TraceHeader, TraceWriter
+from ltlcraft.vocab import EndReason
+
+if TYPE_CHECKING:
+    from ltlcraft.verify import VerifyResult
 
 
 @dataclass(frozen=True, slots=True)
@@ -91,7 +96,41 @@ def run(mission: Mission, plans: Mapping[str, Plan], options: RunOptions) -> Out
     return backend(mission, plans, options)
 
 
-def execute(mission: Mission, plans: Mapping[str, Plan], options: RunOptions) -> Path:
-    """Execute and return the trace path (the agreed entry point; `run` also gives the end reason)."""
-    run(mission, plans, options)
-    return options.out
+@dataclass(frozen=True, slots=True)
+class Execution:
+    """A finished run: its trace file and how it ended; `verify()` and `report(out)` use the trace."""
+
+    trace: Path
+    outcome: Outcome
+
+    @property
+    def reason(self) -> EndReason:
+        """How the run ended."""
+        return self.outcome.reason
+
+    @property
+    def legs(self) -> int:
+        """Legs arrived."""
+        return self.outcome.legs
+
+    @property
+    def violations(self) -> int:
+        """PPC steps with |ξ| ≥ 1."""
+        return self.outcome.violations
+
+    def verify(self, mission: Mission | None = None, *, min_cycles: int = 2, infer: bool = False) -> VerifyResult:
+        """`ltlcraft.verify.verify_trace` of this run's trace."""
+        from ltlcraft.verify import verify_trace
+
+        return verify_trace(self.trace, mission, min_cycles=min_cycles, infer=infer)
+
+    def report(self, out: str | os.PathLike[str], *, gif: bool = False) -> Path:
+        """Write the figures and report.html of this run into `out`; the page's path."""
+        from ltlcraft.report.build import build_report
+
+        return build_report(self.trace, out, gif=gif)
+
+
+def execute(mission: Mission, plans: Mapping[str, Plan], options: RunOptions) -> Execution:
+    """Execute with the backend named in `options`: the trace written and how the run ended."""
+    return Execution(options.out, run(mission, plans, options))

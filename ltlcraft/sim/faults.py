@@ -48,7 +48,6 @@ class Bias:
     """Constant offset on one robot's F (N), T (N·m) and f_n (N) readings."""
 
     kind: ClassVar[str] = "bias"
-    side: ClassVar[str] = "sensor"
     agent: str | None = None
     force: float = 0.3
     torque: float = 0.0
@@ -65,7 +64,6 @@ class Dropout:
     holds its last delivered value meanwhile. `seed` fixes the windows (drawn per run)."""
 
     kind: ClassVar[str] = "dropout"
-    side: ClassVar[str] = "sensor"
     agent: str | None = None
     rate: float = 0.5
     length: float = 0.1
@@ -88,7 +86,6 @@ class Burst:
     noise of σ·sqrt(factor² − 1), so the total has σ·factor."""
 
     kind: ClassVar[str] = "burst"
-    side: ClassVar[str] = "sensor"
     agent: str | None = None
     factor: float = 3.0
 
@@ -104,7 +101,6 @@ class Saturation:
     """One robot's wheels saturate at `scale` × the nominal actuator limits (u ≤ uf_max, r ≤ rf_max)."""
 
     kind: ClassVar[str] = "saturation"
-    side: ClassVar[str] = "actuator"
     agent: str | None = None
     scale: float = 0.5
     u_limit: float = 0.6
@@ -121,7 +117,6 @@ class Delay:
     """One robot's commands reach its wheels `delay` seconds late (zero command before that)."""
 
     kind: ClassVar[str] = "delay"
-    side: ClassVar[str] = "actuator"
     agent: str | None = None
     delay: float = 0.01
 
@@ -130,6 +125,8 @@ class Delay:
 
 
 Fault = Bias | Dropout | Burst | Saturation | Delay
+SensorFault = Bias | Dropout | Burst
+ActuatorFault = Saturation | Delay
 KINDS: dict[str, type] = {c.kind: c for c in (Bias, Dropout, Burst, Saturation, Delay)}
 # Sensor faults apply in this order: a held sample holds the biased, noisy value it last delivered.
 _SENSOR_ORDER = ("bias", "burst", "dropout")
@@ -213,9 +210,11 @@ class Injector:
     def __init__(self, faults: Sequence[Fault], agent: str, *, dt: float, duration: float,
                  noise: Reading, seed: int, index: int) -> None:
         mine = [f for f in faults if f.agent in (None, agent)]
-        self.sensor = sorted((f for f in mine if f.side == "sensor"), key=lambda f: _SENSOR_ORDER.index(f.kind))
+        self.sensor: list[SensorFault] = sorted((f for f in mine if isinstance(f, (Bias, Dropout, Burst))),
+                                                key=lambda f: _SENSOR_ORDER.index(f.kind))
         # A delayed command is what then saturates: delay first.
-        self.actuator = sorted((f for f in mine if f.side == "actuator"), key=lambda f: f.kind != "delay")
+        self.actuator: list[ActuatorFault] = sorted((f for f in mine if isinstance(f, (Saturation, Delay))),
+                                                    key=lambda f: f.kind != "delay")
         self.active = bool(mine)
         self._noise = noise
         self._rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(FAULT_STREAM, index + 1)))
@@ -231,7 +230,7 @@ class Injector:
 
     def _missing(self, t: float) -> bool:
         for starts, ends in self._windows:
-            i = bisect.bisect_right(starts, t) - 1  # type: ignore[arg-type]
+            i = bisect.bisect_right(starts, t) - 1
             if i >= 0 and t < ends[i]:
                 return True
         return False

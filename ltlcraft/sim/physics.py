@@ -120,7 +120,8 @@ class NoiseSource:
     def _blocks(self) -> Iterator[tuple[float, ...]]:
         while True:
             z = np.concatenate([rng.standard_normal((NOISE_BLOCK, 3)) for rng in self._rngs], axis=1).T
-            yield from zip(*(z * self._sigma + self._bias).tolist())   # one tuple of Python floats per tick
+            # one tuple of Python floats per tick
+            yield from zip(*(z * self._sigma + self._bias).tolist(), strict=True)
 
     def __iter__(self) -> Iterator[tuple[float, ...]]:
         return self._stream

@@ -78,7 +78,7 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
     read, advance = plant.read, plant.advance
     spin_end = math.nan
     legs = 0
-    for k, (n0f, n0t, n0l, n1f, n1t, n1l) in zip(range(n_steps + 1), noise):
+    for k, (n0f, n0t, n0l, n1f, n1t, n1l) in zip(range(n_steps + 1), noise, strict=False):  # noise is endless
         t = k * dt
         try:
             st = read()

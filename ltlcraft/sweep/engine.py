@@ -96,12 +96,13 @@ def run_task(task: Task) -> RunRecord:
     names = [a.name for a in mission.agents]
     fig = protocol_figures(events, names, result.t)
     outcome = OUTCOME_OF_REASON[result.reason]
-    failed = {c.name: c.count for c in verdict.checks if not c.ok}
+    failed = {c.name.value: c.count for c in verdict.checks if not c.ok}
     return RunRecord(
         **base, outcome=outcome, mission_time=round(result.t, 6),
         verdicts={a.agent: a.verdict for a in verdict.agents},
         provides=fig.provides, leads=fig.leads,
-        funnel_violations=failed.get(CheckName.CONTACT_FUNNEL_FORCE, 0) + failed.get(CheckName.CONTACT_FUNNEL_TORQUE, 0),
+        funnel_violations=(failed.get(CheckName.CONTACT_FUNNEL_FORCE, 0)
+                           + failed.get(CheckName.CONTACT_FUNNEL_TORQUE, 0)),
         sync_missed=fig.sync_missed, sync_false=fig.sync_false,
         claims_missed=fig.claims_missed, claims_false=fig.claims_false, recoveries=fig.recoveries,
         max_gap=round(fig.max_gap, 6),

@@ -51,10 +51,10 @@ def _sync_figures(events: Sequence[Event]) -> tuple[int, int]:
         if not isinstance(e, SyncDetected) or e.fallback:
             continue
         true_end, estimate = e.true_end, e.estimate
-        ok = (true_end is not None and estimate is not None
-              and math.isfinite(true_end) and abs(estimate - true_end) <= SYNC_TOLERANCE
-              and e.t - true_end <= REACTION)
-        match = [(t, a) for t, a in ends if ok and a != e.agent and abs(t - true_end) < 1e-6]
+        match: list[tuple[float, str]] = []
+        if (true_end is not None and estimate is not None and math.isfinite(true_end)
+                and abs(estimate - true_end) <= SYNC_TOLERANCE and e.t - true_end <= REACTION):
+            match = [(t, a) for t, a in ends if a != e.agent and abs(t - true_end) < 1e-6]
         if match:
             found.add(match[0])
         else:

@@ -1,0 +1,40 @@
+"""The argument types every command shares, so a bad number is refused the same way everywhere:
+argparse prints `ltlcraft CMD: error: argument --seed: expected a non-negative integer, got '-1'`
+and exits 2, before anything runs."""
+from __future__ import annotations
+
+import argparse
+import math
+
+
+def _int_at_least(text: str, low: int, what: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = low - 1
+    if value < low:
+        msg = f"expected {what}, got {text!r}"
+        raise argparse.ArgumentTypeError(msg)
+    return value
+
+
+def positive_int(text: str) -> int:
+    """An integer >= 1 (counts: --runs, --cycles, --workers, --min-cycles)."""
+    return _int_at_least(text, 1, "a positive integer")
+
+
+def non_negative_int(text: str) -> int:
+    """An integer >= 0 (seeds, run indices)."""
+    return _int_at_least(text, 0, "a non-negative integer")
+
+
+def positive_seconds(text: str) -> float:
+    """A finite number of seconds > 0 (--duration, --deadlock-after)."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        msg = f"expected a positive number of seconds, got {text!r}"
+        raise argparse.ArgumentTypeError(msg)
+    return value
