@@ -21,6 +21,7 @@ COMMANDS: dict[str, str] = {
     "compile": "plan each agent's cost-optimal lasso for a mission file",
     "run": "compile the plans and co-simulate the mission",
     "verify": "verify a recorded trace: validity, contact, protocol, LTL verdict per agent",
+    "monitor": "monitor each agent's goal online from provide events (JSON Lines on stdin)",
     "report": "draw a trace's figures and its self-contained HTML report",
     "sweep": "Monte Carlo runs over noise, parameters and faults, each verified",
     "translate": "translate LTL formulas to Büchi automata",
