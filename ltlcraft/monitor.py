@@ -8,9 +8,9 @@ so the state set is empty exactly when no continuation of the word read so far c
 goal, the bad-prefix semantics of the offline verifier. A run completes a *lap* when it has
 visited every acceptance set; it then starts collecting again from none.
 
-Each deterministic state is built once, on first reach, with its `Verdict`; its successors are
+Each deterministic state is built once, on first reach, with its `MonitorVerdict`; its successors are
 cached per service in a dict, so after warm-up a step is two dict look-ups and returns a shared
-`Verdict` (no allocation): constant work per step for a given automaton. The table lives in a
+`MonitorVerdict` (no allocation): constant work per step for a given automaton. The table lives in a
 `MonitorTable` shared by every monitor of the same goal and alphabet.
 """
 from __future__ import annotations
@@ -23,9 +23,8 @@ from ltlcraft.logic.buchi import Buchi, letter_mask, nonempty_states
 from ltlcraft.logic.formula import Formula
 from ltlcraft.logic.parse import parse
 from ltlcraft.logic.translate import translate
+from ltlcraft.vocab import Verdict
 
-VIOLATED = "violated"
-INCONCLUSIVE = "inconclusive"
 # The letter standing for "a service the goal does not name" in an open alphabet; no service
 # name can equal it (it holds a NUL, which the LTL lexer never produces in an atom).
 OTHER = "\0other"
@@ -35,23 +34,24 @@ _Key = tuple[frozenset[tuple[int, int]], bool]
 
 
 @dataclass(frozen=True, slots=True)
-class Verdict:
+class MonitorVerdict:
     """The monitor's verdict after a step.
 
-    `status` is `violated` (no continuation satisfies the goal; final) or `inconclusive`.
+    `status` is `Verdict.VIOLATED` (no continuation satisfies the goal; final) or
+    `Verdict.INCONCLUSIVE` (an online monitor never certifies: that needs the lasso).
     `progress`: the acceptance sets (indices into 0..n_acc-1) some live run has visited since its
     last lap; `lap`: this step completed a lap of some run (it visited every set). A goal whose
     automaton has no acceptance set (every infinite run accepts) never reports progress.
     """
 
-    status: str
+    status: Verdict
     progress: frozenset[int]
     lap: bool
 
     @property
     def violated(self) -> bool:
         """No continuation of the word read so far satisfies the goal."""
-        return self.status == VIOLATED
+        return self.status is Verdict.VIOLATED
 
 
 class MonitorTable:
@@ -68,7 +68,7 @@ class MonitorTable:
         self._full = aut.all_marks
         self._ids: dict[_Key, int] = {}
         self.keys: list[_Key] = []
-        self.verdicts: list[Verdict] = []
+        self.verdicts: list[MonitorVerdict] = []
         self.rows: list[dict[str, int]] = []
         start = frozenset({(aut.initial, 0)}) if aut.initial in self._live else frozenset()
         self._state((start, False))
@@ -84,7 +84,7 @@ class MonitorTable:
             self.keys.append(key)
             runs, lap = key
             progress = frozenset(i for i in range(self.aut.n_acc) if any(m >> i & 1 for _, m in runs))
-            self.verdicts.append(Verdict(INCONCLUSIVE if runs else VIOLATED,
+            self.verdicts.append(MonitorVerdict(Verdict.INCONCLUSIVE if runs else Verdict.VIOLATED,
                                          frozenset(range(self.aut.n_acc)) if lap else progress, lap))
             self.rows.append({})
         return sid
@@ -151,11 +151,11 @@ class Monitor:
         return self._state
 
     @property
-    def verdict(self) -> Verdict:
+    def verdict(self) -> MonitorVerdict:
         """The verdict on the services read so far."""
         return self._verdicts[self._state]
 
-    def step(self, service: str) -> Verdict:
+    def step(self, service: str) -> MonitorVerdict:
         """Read one provided service and return the verdict on the word so far."""
         nxt = self._rows[self._state].get(service)
         if nxt is None:
@@ -163,11 +163,11 @@ class Monitor:
         self._state = nxt
         self.steps += 1
         verdict = self._verdicts[nxt]
-        if verdict.status == VIOLATED and self.violated_at is None:
+        if verdict.status is Verdict.VIOLATED and self.violated_at is None:
             self.violated_at = self.steps
         return verdict
 
-    def run(self, services: Iterable[str]) -> Verdict:
+    def run(self, services: Iterable[str]) -> MonitorVerdict:
         """`step` through every service; the last verdict (the current one if there are none)."""
         for service in services:
             self.step(service)

@@ -12,7 +12,7 @@ import dataclasses
 import json
 import math
 import os
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Collection, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -20,11 +20,11 @@ import numpy as np
 
 from ltlcraft.errors import SpecError
 from ltlcraft.logic.lasso import holds
-from ltlcraft.logic.translate import translate
-from ltlcraft.logic.words import LassoWord, bad_prefix, infer_lasso, letters
+from ltlcraft.logic.words import LassoWord, infer_lasso, letters
 from ltlcraft.mission.codec import mission_to_json
 from ltlcraft.mission.model import Agent, Mission
 from ltlcraft.mission.plan import Plan
+from ltlcraft.monitor import Monitor
 from ltlcraft.trace import MODES, Columns, Event, Provide, Trace, read_trace
 from ltlcraft.vocab import CheckName, EventKind, Mode, Verdict
 
@@ -37,15 +37,33 @@ POSITION_TOL = 1e-5
 
 Lasso = LassoWord[str]  # a lasso of provided services
 
+# What each check reads beyond the mission: run-level fields (trace.RUN_FIELDS), "AGENT.FIELD" for
+# per-agent ones, "leader"/"mode" (who leads, each agent's mode) and "events". A source that does
+# not record some of it (a robot log: no controller internals, maybe no wrench or no lead events)
+# lists it in its header's `unrecorded`; a check needing it is then `not checked` (ok None).
+# Validity needs "events", "AGENT.x", "AGENT.y" and "leader" (see `validity_check`).
+NEEDS: dict[CheckName, tuple[str, ...]] = {
+    CheckName.CONTACT_FORCE: ("F",),
+    CheckName.CONTACT_PHI_F: ("phi_f",),
+    CheckName.CONTACT_FUNNEL_FORCE: ("F", "F_d", "rho_f", "mode"),
+    CheckName.CONTACT_FUNNEL_TORQUE: ("T_f", "rho_tau", "mode"),
+    CheckName.CONTACT_KEPT: ("events",),
+    CheckName.PROTOCOL_ONE_LEADER: ("leader", "mode"),
+    CheckName.PROTOCOL_FIRST_LEADER: ("leader",),
+    CheckName.PROTOCOL_SYNC_BEFORE_CHANGE: ("leader", "events"),
+    CheckName.PROTOCOL_FAIRNESS: ("leader", "events"),
+}
+
 
 @dataclass(frozen=True, slots=True)
 class Check:
-    """One check over the run (`agent` None) or one agent: whether it holds, how many samples or
-    events break it, the first and last time they do, and a line on the first failure."""
+    """One check over the run (`agent` None) or one agent: whether it holds (None: not checked,
+    its data is not recorded), how many samples or events break it, the first and last time they
+    do, and a line on the first failure (or on what is missing)."""
 
     name: CheckName
     agent: str | None
-    ok: bool
+    ok: bool | None
     count: int = 0
     first: float | None = None
     last: float | None = None
@@ -83,17 +101,24 @@ class VerifyResult:
 
     @property
     def violated(self) -> bool:
-        """Some agent's word is a bad prefix, or some check fails."""
-        return any(a.verdict is Verdict.VIOLATED for a in self.agents) or not all(c.ok for c in self.checks)
+        """Some agent's word is a bad prefix, or some check fails (one not checked does not)."""
+        return any(a.verdict is Verdict.VIOLATED for a in self.agents) or any(c.ok is False for c in self.checks)
 
     @property
     def certified(self) -> bool:
-        """Every agent is certified and every check holds."""
-        return all(a.verdict is Verdict.CERTIFIED for a in self.agents) and all(c.ok for c in self.checks)
+        """Every agent is certified and every check holds (one not checked does not hold)."""
+        return self.certified_allowing(())
 
-    def exit_code(self, strict: bool = False) -> int:
-        """0 when nothing is violated (strict: when everything is certified), else 1."""
-        return 0 if (self.certified if strict else not self.violated) else 1
+    def certified_allowing(self, unchecked: Collection[str]) -> bool:
+        """`certified`, except that the checks named in `unchecked` (or under a prefix there,
+        `contact` for `contact.*`) may be not checked."""
+        return all(a.verdict is Verdict.CERTIFIED for a in self.agents) and all(
+            c.ok or (c.ok is None and allowed(c.name, unchecked)) for c in self.checks)
+
+    def exit_code(self, strict: bool = False, unchecked: Collection[str] = ()) -> int:
+        """0 when nothing is violated (strict: when everything is certified, the checks named in
+        `unchecked` may be not checked), else 1."""
+        return 0 if (self.certified_allowing(unchecked) if strict else not self.violated) else 1
 
     def to_json(self) -> dict[str, Any]:
         """The whole result as JSON-ready data (lassos as {"prefix", "loop"})."""
@@ -106,6 +131,19 @@ class VerifyResult:
         out["violated"] = self.violated
         out["certified"] = self.certified
         return out
+
+
+def allowed(name: str, unchecked: Collection[str]) -> bool:
+    """Is check `name` one of `unchecked`, or under one of them (`contact` covers `contact.kept`)?"""
+    return any(name == u or name.startswith(u + ".") for u in unchecked)
+
+
+def _not_checked(check: Check, unrecorded: frozenset[str]) -> Check:
+    """`check`, or `not checked` when it needs data the source does not record (see NEEDS)."""
+    missing = [n for n in NEEDS.get(check.name, ()) if n in unrecorded]
+    if not missing:
+        return check
+    return Check(check.name, check.agent, None, detail=f"not recorded: {', '.join(missing)}")
 
 
 # ------------------------------------------------------------------------------------------------
@@ -274,24 +312,27 @@ def protocol_checks(mission: Mission, c: Columns, events: Sequence[Event]) -> li
 # ------------------------------------------------------------------------------------------------
 
 def _outside(c: Columns, col: int, t: float, center: tuple[float, float], radius: float,
-             speed: float) -> str | None:
+             speed: float, tol: float = 0.0) -> str | None:
     """Why agent `col` cannot have been inside the disc at time t, or None if it can: the samples
     just before and after t must each lie within the radius plus what the agent can drive
-    (at `speed`) between that sample and t."""
+    (at `speed`) between that sample and t, plus `tol` (how far a recorded position may be off)."""
     i = int(np.searchsorted(c.t, t, "right"))
     for k in (i - 1, i):
         if 0 <= k < len(c):
             x, y = float(c.per_agent("x")[k, col]), float(c.per_agent("y")[k, col])
             d = math.hypot(x - center[0], y - center[1])
             slack = speed * abs(t - float(c.t[k]))
-            if not d <= radius + slack + POSITION_TOL:
+            if not d <= radius + slack + tol + POSITION_TOL:
                 return (f"at t = {c.t[k]:.3f} s it is at ({x:.3f}, {y:.3f}), {d:.3f} m from the centre: "
-                        f"outside the radius {radius:g}" + (f" + {slack:.4f} m it can drive by then" if slack else ""))
+                        f"outside the radius {radius:g}" + (f" + {slack:.4f} m it can drive by then" if slack else "")
+                        + (f" + {tol:.4f} m position tolerance" if tol else ""))
     return None
 
 
-def _provide_problems(mission: Mission, agent: Agent, c: Columns, e: Provide) -> list[str]:
-    """What is wrong with one `provide` event of `agent` (nothing: a valid step of its behaviour)."""
+def _provide_problems(mission: Mission, agent: Agent, c: Columns, e: Provide, leadership: bool,
+                      tol: float) -> list[str]:
+    """What is wrong with one `provide` event of `agent` (nothing: a valid step of its behaviour);
+    without `leadership` (not recorded) whether it leads is not judged."""
     region, service, t = e.region, e.service, e.t
     if region not in {r.name for r in mission.regions}:
         return [f"the mission has no region {region!r}"]
@@ -301,20 +342,30 @@ def _provide_problems(mission: Mission, agent: Agent, c: Columns, e: Provide) ->
         problems.append(f"not offered there ({agent.name} is offered {', '.join(offered) or 'nothing'} at {region})")
     col = c.agents.index(agent.name)
     reg = mission.region(region)
-    why = _outside(c, col, t, reg.center, reg.radius, mission.controllers.u_max)
+    why = _outside(c, col, t, reg.center, reg.radius, mission.controllers.u_max, tol)
     if why is not None:
         problems.append(f"{agent.name} is not in {region}: {why}")
     at = int(np.searchsorted(c.t, t, "right")) - 1
-    if at >= 0 and c.leader[at] != col:
+    if leadership and at >= 0 and c.leader[at] != col:
         problems.append(f"{agent.name} is not the leader")
     return problems
 
 
-def validity_check(mission: Mission, agent: Agent, c: Columns, provides: Sequence[Provide]) -> Check:
+def validity_check(mission: Mission, agent: Agent, c: Columns, provides: Sequence[Provide],
+                   unrecorded: frozenset[str] = frozenset(), position_tol: float = 0.0) -> Check:
     """Each `provide` names a service the agent's labelling offers at that region, the agent lies
-    in the region then (judged from the samples around it, see `_outside`), and it is the leader at
-    the last sample at or before it. Counts the invalid events; details the first."""
-    bad = [(e, why) for e in provides if (why := _provide_problems(mission, agent, c, e))]
+    in the region then (judged from the samples around it, see `_outside`, within `position_tol`),
+    and it is the leader at the last sample at or before it. Counts the invalid events; details
+    the first. Not checked without events or the agent's position (`unrecorded`); without
+    leadership, failed on the other conditions and otherwise not checked."""
+    missing = [n for n in ("events", f"{agent.name}.x", f"{agent.name}.y") if n in unrecorded]
+    if missing:
+        return Check(CheckName.VALIDITY, agent.name, None, detail=f"not recorded: {', '.join(missing)}")
+    leadership = "leader" not in unrecorded
+    bad = [(e, why) for e in provides if (why := _provide_problems(mission, agent, c, e, leadership, position_tol))]
+    if not bad and not leadership:
+        return Check(CheckName.VALIDITY, agent.name, None, detail=f"{len(provides)} provide events offered "
+                     "and inside their regions; not recorded: leader")
     if not bad:
         return Check(CheckName.VALIDITY, agent.name, True, detail=f"{len(provides)} provide events valid")
     (e, why), last = bad[0], bad[-1][0]
@@ -340,8 +391,9 @@ def ltl_verdict(agent: Agent, word: Sequence[str], times: Sequence[float], lasso
     (`missing` says why there is no lasso when it is None)."""
     goal = agent.goal
     word = tuple(word)
-    aut = translate(goal, exclusive=True, atoms=sorted(agent.service_names | goal.atoms()))
-    k = bad_prefix(aut, word)
+    monitor = Monitor(goal, agent.service_names)  # the online monitor's verdict, on the whole word
+    monitor.run(word)
+    k = monitor.violated_at
     base = AgentVerdict(agent.name, agent.goal_text, word, Verdict.VIOLATED, "", lasso, source)
     if k == 0:
         return dataclasses.replace(base, reason="the goal is unsatisfiable: no word satisfies it")
@@ -371,17 +423,20 @@ def ltl_verdict(agent: Agent, word: Sequence[str], times: Sequence[float], lasso
 # The whole trace
 # ------------------------------------------------------------------------------------------------
 
-def _judge_agent(mission: Mission, agent: Agent, c: Columns, events: Sequence[Event],
-                 plan: Plan | None, min_cycles: int, infer: bool) -> tuple[list[Check], AgentVerdict]:
+def _judge_agent(mission: Mission, agent: Agent, trace: Trace, min_cycles: int,
+                 infer: bool) -> tuple[list[Check], AgentVerdict]:
     """One agent's validity and plan checks, and its LTL verdict on the plan's or inferred lasso."""
-    provides = [e for e in events if isinstance(e, Provide) and e.agent == agent.name]
-    checks = [validity_check(mission, agent, c, provides)]
+    c, header, plan = trace.columns, trace.header, trace.header.plans.get(agent.name)
+    provides = [e for e in trace.events if isinstance(e, Provide) and e.agent == agent.name]
+    checks = [validity_check(mission, agent, c, provides, header.unrecorded, header.position_tolerance)]
     if plan is not None:
         checks.append(_plan_check(plan, agent))
     plan_ok = plan is not None and checks[-1].ok
     word = [e.service for e in provides]
     times = [e.t for e in provides]
-    if infer:
+    if "events" in header.unrecorded:
+        lasso, source, missing = None, "plan", "not recorded: events (no provided services to judge)"
+    elif infer:
         lasso, source = infer_lasso(word, min_cycles), "inferred"
         missing = f"no lasso explains the word with {min_cycles} full copies of its loop"
     else:
@@ -414,11 +469,11 @@ def verify_trace(trace: str | os.PathLike[str] | Trace, mission: Mission | None 
     checks: list[Check] = []
     verdicts: list[AgentVerdict] = []
     for agent in mission.agents:
-        agent_checks, verdict = _judge_agent(mission, agent, c, trace.events, trace.header.plans.get(agent.name),
-                                             min_cycles, infer)
+        agent_checks, verdict = _judge_agent(mission, agent, trace, min_cycles, infer)
         checks += agent_checks
         verdicts.append(verdict)
-    checks += contact_checks(mission, c, trace.events)
-    checks += protocol_checks(mission, c, trace.events)
+    unrecorded = trace.header.unrecorded
+    checks += [_not_checked(k, unrecorded) for k in (*contact_checks(mission, c, trace.events),
+                                                     *protocol_checks(mission, c, trace.events))]
     return VerifyResult(str(path), mission.name, len(c), len(trace.events), (float(c.t[0]), float(c.t[-1])),
                         str(trace.end.reason), min_cycles, infer, tuple(verdicts), tuple(checks))

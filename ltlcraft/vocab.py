@@ -45,6 +45,7 @@ class EndReason(StrEnum):
     DURATION = "duration"
     CONTACT_LOST = "contact_lost"
     CRUSHED = "crushed"
+    LOG_END = "end of log"  # a trace built from a robot log: the log ends, for no reason it records
 
     @property
     def failed(self) -> bool:

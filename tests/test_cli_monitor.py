@@ -9,12 +9,11 @@ import sys
 from pathlib import Path
 
 import pytest
+from oracles import bad_prefix
 
 from ltlcraft.cli import main
-from ltlcraft.logic.parse import parse
 from ltlcraft.logic.translate import translate
 from ltlcraft.mission.spec import load_mission
-from ltlcraft.verify import bad_prefix
 
 ROOT = Path(__file__).parents[1]
 SPEC = str(ROOT / "specs" / "until.yaml")
@@ -34,7 +33,7 @@ def _monitor(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 
 def _oracle(agent: str, word: list[str]) -> int | None:
     a = next(x for x in MISSION.agents if x.name == agent)
-    goal = parse(a.goal)
+    goal = a.goal
     return bad_prefix(translate(goal, exclusive=True, atoms=sorted(a.service_names | goal.atoms())), word)
 
 

@@ -7,20 +7,21 @@ import random
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from oracles import bad_prefix
 from strategies import formulas, random_formula
 
 from ltlcraft.logic.lasso import holds
 from ltlcraft.logic.parse import parse
 from ltlcraft.logic.translate import translate
-from ltlcraft.monitor import INCONCLUSIVE, VIOLATED, Monitor
-from ltlcraft.verify import bad_prefix
+from ltlcraft.monitor import Monitor
+from ltlcraft.vocab import Verdict
 
 ATOMS = ("a", "b", "c")
 
 
 def _expected(k: int | None, n: int) -> list[str]:
     """Per step 1..n, the status a bad prefix of length k implies."""
-    return [VIOLATED if k is not None and i >= k else INCONCLUSIVE for i in range(1, n + 1)]
+    return [Verdict.VIOLATED if k is not None and i >= k else Verdict.INCONCLUSIVE for i in range(1, n + 1)]
 
 
 def test_monitor_equals_bad_prefix_on_thousands_of_random_formulas_and_words() -> None:

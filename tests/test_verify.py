@@ -16,7 +16,7 @@ from ltlcraft.errors import SpecError
 from ltlcraft.logic.lasso import holds
 from ltlcraft.logic.parse import parse
 from ltlcraft.logic.translate import translate
-from ltlcraft.logic.words import LassoWord, bad_prefix, infer_lasso
+from ltlcraft.logic.words import LassoWord, infer_lasso
 from ltlcraft.mission.codec import mission_from_json, mission_to_json
 from ltlcraft.mission.model import Agent, Region
 from ltlcraft.mission.spec import load_mission
@@ -24,6 +24,7 @@ from ltlcraft.trace import AGENT_FIELDS, MODES, RUN_FIELDS, Columns, ContactLost
 from ltlcraft.verify import (
     contact_checks, fairness_bound, ltl_verdict, protocol_checks, require_same_mission, validity_check,
 )
+from oracles import bad_prefix
 from strategies import formulas
 
 PAPER = load_mission(Path(__file__).parents[1] / "specs" / "paper.yaml")

@@ -6,9 +6,12 @@ import json
 import math
 import sys
 from collections.abc import Iterable
-from typing import IO, Any
+from typing import IO, TYPE_CHECKING, Any
 
 from ltlcraft.errors import TraceError
+
+if TYPE_CHECKING:
+    from ltlcraft.logic.formula import Formula
 
 SOURCE = "<stdin>"
 
@@ -41,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
     return monitor_stream({a.name: (a.goal, a.service_names) for a in mission.agents}, sys.stdin, sys.stdout)
 
 
-def monitor_stream(goals: dict[str, tuple[str, Iterable[str]]], lines: Iterable[str], out: IO[str]) -> int:
+def monitor_stream(goals: dict[str, tuple[str | Formula, Iterable[str]]], lines: Iterable[str], out: IO[str]) -> int:
     """Monitor each agent (name -> (goal, services)) over the provide events in `lines`, writing a
     JSON line to `out` per verdict change; 1 if some agent ends violated, else 0."""
     from ltlcraft.monitor import Monitor

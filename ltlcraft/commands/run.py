@@ -19,7 +19,7 @@ from ltlcraft.sim.backend import run as run_backend
 from ltlcraft.sim.outcome import Outcome
 from ltlcraft.vocab import EndReason
 
-TRACE, PLANS = "trace.jsonl", "plan.json"
+TRACE, PLANS, MCAP = "trace.jsonl", "plan.json", "trace.mcap"
 FAILED = {EndReason.CONTACT_LOST: "the object fell: contact lost", EndReason.CRUSHED: "the object was crushed"}
 
 
@@ -44,12 +44,18 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="simulated horizon in seconds (default: simulation.duration)")
     p.add_argument("--backend", default="cosim", choices=sorted(BACKENDS), help="executor (default: cosim)")
     p.add_argument("--no-report", action="store_true", help="do not build the HTML report")
+    p.add_argument("--mcap", action="store_true", help="also write the run as trace.mcap (and its topic map "
+                   "trace.topics.yaml) for Foxglove and ROS 2 tools (see `ltlcraft export`; needs ltlcraft[ros])")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Exit 0 on a normal end (cycles done or horizon), 1 when the contact failed."""
     spec = Path(args.spec)
+    if args.mcap:
+        from ltlcraft.ros import require_rosbags
+
+        require_rosbags()  # before the run, not after it
     mission = load_mission(spec)
     plans = synthesize(mission)
     out = check_folder(args.out if args.out is not None else default_out_dir(mission.name))
@@ -67,6 +73,10 @@ def run(args: argparse.Namespace) -> int:
     print_legs(data, result, sys.stdout)
     if not args.no_report:
         make_report(data, out)
+    if args.mcap:
+        from ltlcraft.ros.export import export_run
+
+        print("wrote {} and its topic map {}".format(*export_run(data.trace, out / MCAP)))
     if result.reason in FAILED:
         print(f"ltlcraft run: {FAILED[result.reason]} at t = {result.t:.3f} s", file=sys.stderr)
         return 1

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ltlcraft.commands.args import positive_int
+from ltlcraft.errors import LtlcraftError
 from ltlcraft.fsutil import check_output, write_atomic
 from ltlcraft.vocab import Verdict
 
@@ -30,16 +31,24 @@ def register(sub: argparse._SubParsersAction) -> None:
         "satisfies the goal), `certified` (a prefix of a lasso satisfying the goal, with at least "
         "--min-cycles copies of its loop seen) or `inconclusive`.",
         epilog="Exit codes: 0 nothing violated (--strict: everything certified), 1 otherwise, "
-        "2 bad input (truncated or corrupt trace, wrong version, spec not matching the trace, "
-        "unwritable --junit).",
+        "2 bad input (truncated or corrupt trace or log, wrong version, spec not matching the trace, "
+        "a log's topic missing or of the wrong type, unwritable --junit).",
     )
-    p.add_argument("trace", metavar="TRACE", help="trace file written by `ltlcraft run` (.jsonl or .jsonl.gz)")
-    p.add_argument("--spec", metavar="SPEC", help="mission file that must match the trace's own mission")
+    p.add_argument("trace", metavar="TRACE", help="trace file written by `ltlcraft run` (.jsonl or .jsonl.gz), "
+                   "or with --topics a robot log: a rosbag2 folder, a .mcap file or a ROS 1 .bag")
+    p.add_argument("--spec", metavar="SPEC", help="mission file that must match the trace's own mission "
+                   "(required for a robot log, which holds no mission)")
+    p.add_argument("--topics", metavar="MAP", help="topic map (YAML) of a robot log: which topics hold the "
+                   "poses, wrenches and events (needs the extra ltlcraft[ros])")
     p.add_argument("--min-cycles", type=positive_int, default=2, metavar="K",
                    help="full loop copies to observe before certifying (default 2)")
     p.add_argument("--infer", action="store_true",
                    help="judge each word on the shortest lasso that explains it, not on the recorded plan")
-    p.add_argument("--strict", action="store_true", help="exit 1 unless every agent is certified")
+    p.add_argument("--strict", action="store_true", help="exit 1 unless every agent is certified and every "
+                   "check passed (a check whose data is not recorded is `not checked`, a failure here)")
+    p.add_argument("--allow-unchecked", action="append", default=[], metavar="CHECK",
+                   help="with --strict, let CHECK (a check name, or a prefix such as `contact`) be not "
+                   "checked; repeatable")
     p.add_argument("--json", action="store_true", help="print the full result as JSON instead of tables")
     p.add_argument("--junit", metavar="FILE", help="also write a JUnit XML report (one case per agent per "
                    "check; atomically, missing folders are created)")
@@ -49,19 +58,32 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Verify, print, optionally write JUnit; the exit code is the verdict."""
     from ltlcraft.mission.spec import load_mission
-    from ltlcraft.verify import verify_trace
+    from ltlcraft.verify import allowed, verify_trace
+    from ltlcraft.vocab import CheckName
 
     if args.junit:
-        check_output(args.junit, [args.trace, args.spec])
+        check_output(args.junit, [args.trace, args.spec, args.topics])
+    for name in args.allow_unchecked:  # before any work: a typo must not pass silently
+        if not any(allowed(c, [name]) for c in CheckName):
+            raise LtlcraftError(f"--allow-unchecked {name}: no such check; the checks are {', '.join(CheckName)}")
+    if args.topics and not args.spec:
+        raise LtlcraftError("a robot log holds no mission: give the mission file with --spec SPEC")
     mission = load_mission(args.spec) if args.spec else None
-    result = verify_trace(args.trace, mission, min_cycles=args.min_cycles, infer=args.infer)
+    if args.topics and mission is not None:
+        from ltlcraft.ros.log import log_trace
+        from ltlcraft.ros.topics import load_topic_map
+
+        trace = log_trace(args.trace, load_topic_map(args.topics, mission), mission)
+        result = verify_trace(trace, mission, min_cycles=args.min_cycles, infer=args.infer)
+    else:
+        result = verify_trace(args.trace, mission, min_cycles=args.min_cycles, infer=args.infer)
     if args.junit:
-        write_junit(result, Path(args.junit), strict=args.strict)
+        write_junit(result, Path(args.junit), strict=args.strict, unchecked=args.allow_unchecked)
     if args.json:
         print(json.dumps(result.to_json(), indent=2))
     else:
-        print(render(result, strict=args.strict))
-    return result.exit_code(args.strict)
+        print(render(result, strict=args.strict, unchecked=args.allow_unchecked))
+    return result.exit_code(args.strict, args.allow_unchecked)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -105,11 +127,13 @@ def _agent_row(a: AgentVerdict) -> list[str]:
 
 
 def _check_row(c: Check) -> list[str]:
-    return [c.name, c.agent or "run", "ok" if c.ok else "FAIL", str(c.count), _time(c.first), _time(c.last), c.detail]
+    result = "not checked" if c.ok is None else "ok" if c.ok else "FAIL"
+    return [c.name, c.agent or "run", result, str(c.count), _time(c.first), _time(c.last), c.detail]
 
 
-def render(result: VerifyResult, strict: bool = False) -> str:
-    """The human report: a line on the trace, the agents' verdicts, the checks, the outcome."""
+def render(result: VerifyResult, strict: bool = False, unchecked: Sequence[str] = ()) -> str:
+    """The human report: a line on the trace, the agents' verdicts, the checks, the outcome
+    (`unchecked`: the checks --strict lets be not checked)."""
     t0, t1 = result.span
     head = (f"trace {result.trace}: mission {result.mission}, {result.samples} samples, {result.events} events, "
             f"t = {t0:.3f}–{t1:.3f} s, ended: {result.end_reason or '?'}")
@@ -118,10 +142,12 @@ def render(result: VerifyResult, strict: bool = False) -> str:
     checks = _table(["check", "scope", "result", "count", "first s", "last s", "detail"],
                     [_check_row(c) for c in result.checks])
     n_cert = sum(a.verdict is Verdict.CERTIFIED for a in result.agents)
-    failed = [c for c in result.checks if not c.ok]
-    code = result.exit_code(strict)
+    failed = [c for c in result.checks if c.ok is False]
+    n_unchecked = sum(c.ok is None for c in result.checks)
+    code = result.exit_code(strict, unchecked)
     summary = (f"{n_cert} of {len(result.agents)} agents certified (min cycles {result.min_cycles}), "
                f"{len(failed)} of {len(result.checks)} checks failed"
+               f"{f', {n_unchecked} not checked' if n_unchecked else ''}"
                f"{' (strict)' if strict else ''}: {'PASS' if code == 0 else 'FAIL'}")
     return f"{head}\n\n{agents}\n\n{checks}\n\n{summary}"
 
@@ -130,9 +156,12 @@ def render(result: VerifyResult, strict: bool = False) -> str:
 # JUnit XML
 # ------------------------------------------------------------------------------------------------
 
-def junit_tree(result: VerifyResult, strict: bool = False) -> ET.ElementTree:
+def junit_tree(result: VerifyResult, strict: bool = False, unchecked: Sequence[str] = ()) -> ET.ElementTree:
     """One <testcase> per agent per check (classname MISSION.AGENT, run-level checks under
-    MISSION.run) plus an `ltl` case per agent; inconclusive is skipped, or a failure with strict."""
+    MISSION.run) plus an `ltl` case per agent; inconclusive and not checked are skipped, or a
+    failure with strict (not checked: unless `unchecked` allows it)."""
+    from ltlcraft.verify import allowed
+
     suite = ET.Element("testsuite", name=f"ltlcraft verify {result.mission}")
     props = ET.SubElement(suite, "properties")
     for key in ("trace", "min_cycles", "infer"):
@@ -157,7 +186,14 @@ def junit_tree(result: VerifyResult, strict: bool = False) -> ET.ElementTree:
             if c.agent != scope:
                 continue
             case = ET.SubElement(suite, "testcase", classname=classname, name=c.name, time="0")
-            if not c.ok:
+            if c.ok is None and (not strict or allowed(c.name, unchecked)):
+                skipped += 1
+                ET.SubElement(case, "skipped", message=f"not checked: {c.detail}")
+            elif c.ok is None:
+                failures += 1
+                ET.SubElement(case, "failure", message=f"not checked (--strict): {c.detail}",
+                              type="not_checked").text = c.detail
+            elif not c.ok:
                 failures += 1
                 where = f"{c.count} violation(s), t = {_time(c.first)}–{_time(c.last)} s"
                 ET.SubElement(case, "failure", message=c.detail, type="check").text = f"{where}\n{c.detail}"
@@ -172,8 +208,8 @@ def junit_tree(result: VerifyResult, strict: bool = False) -> ET.ElementTree:
     return ET.ElementTree(root)
 
 
-def write_junit(result: VerifyResult, path: Path, strict: bool = False) -> None:
+def write_junit(result: VerifyResult, path: Path, strict: bool = False, unchecked: Sequence[str] = ()) -> None:
     """Write the JUnit report atomically: complete or absent, never partial."""
     buf = io.BytesIO()
-    junit_tree(result, strict).write(buf, encoding="utf-8", xml_declaration=True)
+    junit_tree(result, strict, unchecked).write(buf, encoding="utf-8", xml_declaration=True)
     write_atomic(path, buf.getvalue())

@@ -1,4 +1,4 @@
-"""Lasso words u·v^ω and the algorithms on finite words that look at them through an automaton.
+"""Lasso words u·v^ω, and the shortest lasso that explains a finite word (`infer_lasso`).
 
 `LassoWord` is the one representation of an ultimately periodic word: a plan's word, the lasso a
 verdict is judged on, and the argument of `holds` / `accepts` (it unpacks as `prefix, loop`:
@@ -10,8 +10,6 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Generic, TypeVar
-
-from ltlcraft.logic.buchi import Buchi, letter_mask, nonempty_states
 
 L = TypeVar("L")
 M = TypeVar("M")
@@ -54,22 +52,6 @@ class LassoWord(Generic[L]):
 def letters(word: LassoWord[str]) -> LassoWord[frozenset[str]]:
     """A word of single names (one service per step) as a word of letters (sets of true atoms)."""
     return word.map(lambda s: frozenset({s}))
-
-
-def bad_prefix(aut: Buchi, word: Sequence[str]) -> int | None:
-    """The length of the shortest prefix of `word` (one true atom per letter) after which no state
-    of `aut` has a non-empty language (0: none at the start), or None when every prefix can still
-    be continued."""
-    live = nonempty_states(aut)
-    current = {aut.initial} & live
-    if not current:
-        return 0
-    for k, atom in enumerate(word, 1):
-        mask = letter_mask(aut, (atom,))
-        current = {e.dst for q in current for e in aut.edges[q] if e.dst in live and e.matches(mask)}
-        if not current:
-            return k
-    return None
 
 
 def infer_lasso(word: Sequence[L], min_cycles: int) -> LassoWord[L] | None:

@@ -28,6 +28,7 @@ from ltlcraft.trace.model import (
     TraceHeader,
     Yield,
     event_from_json,
+    event_record,
 )
 from ltlcraft.trace.read import (
     MODES,
@@ -42,5 +43,5 @@ __all__ = [
     "AGENT_FIELDS", "AGENT_LAYOUT", "EVENT_TYPES", "FORMAT", "MODES", "RUN_FIELDS", "RUN_LAYOUT", "VERSION",
     "Arrive", "Claim", "Columns", "ContactLost", "Event", "Lead", "Provide", "Race", "SampleEncoder",
     "SpinEnd", "SpinStart", "SyncDetected", "Trace", "TraceEnd", "TraceHeader", "TraceWriter", "Yield",
-    "event_from_json", "iter_records", "read_trace", "sample_record",
+    "event_from_json", "event_record", "iter_records", "read_trace", "sample_record",
 ]

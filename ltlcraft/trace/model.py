@@ -47,7 +47,12 @@ RUN_FIELDS = tuple(name for name, _ in RUN_LAYOUT if name != "violations")
 class TraceHeader:
     """What a trace was recorded for: the mission, each agent's plan (certified afresh when read),
     the noise seed, the simulation step and sample rate, the backend, and the injected faults
-    (each as `ltlcraft.sim.faults.describe` writes it)."""
+    (each as `ltlcraft.sim.faults.describe` writes it).
+
+    A trace built from a robot log (`ltlcraft.ros.log`) also says what its source does not record
+    (`unrecorded`: column names, "AGENT.FIELD", "leader", "mode", "events"; the checks needing
+    them are not checked) and how far (m) a recorded position may be off (`position_tolerance`);
+    a simulated trace records everything exactly, and writes neither."""
 
     mission: Mission
     plans: Mapping[str, Plan]
@@ -56,6 +61,8 @@ class TraceHeader:
     sample_rate: float
     backend: str = ""
     faults: tuple[Mapping[str, Any], ...] = ()
+    unrecorded: frozenset[str] = frozenset()
+    position_tolerance: float = 0.0
 
     def to_json(self) -> dict[str, Any]:
         """The header record without `format`/`version` (the writer puts those first)."""
@@ -65,6 +72,10 @@ class TraceHeader:
             "seed": self.seed, "dt": self.dt, "sample_rate": self.sample_rate, "backend": self.backend}
         if self.faults:
             head["faults"] = [dict(f) for f in self.faults]
+        if self.unrecorded:
+            head["unrecorded"] = sorted(self.unrecorded)
+        if self.position_tolerance:
+            head["position_tolerance"] = self.position_tolerance
         return head
 
     @classmethod
@@ -98,7 +109,13 @@ class TraceHeader:
         faults = rec.get("faults", [])
         if not isinstance(backend, str) or not (isinstance(faults, list) and all(isinstance(f, dict) for f in faults)):
             raise TraceError("header 'backend' must be a string and 'faults' a list of objects")
-        return cls(mission, out, seed, float(dt), float(rate), backend, tuple(faults))  # type: ignore[arg-type]
+        unrecorded, tol = rec.get("unrecorded", []), rec.get("position_tolerance", 0.0)
+        if not (isinstance(unrecorded, list) and all(isinstance(x, str) for x in unrecorded)):
+            raise TraceError("header 'unrecorded' must be a list of names")
+        if not isinstance(tol, (int, float)) or isinstance(tol, bool) or not 0 <= tol < float("inf"):
+            raise TraceError(f"header position_tolerance: expected a number >= 0, got {tol!r}")
+        return cls(mission, out, seed, float(dt), float(rate), backend, tuple(faults),  # type: ignore[arg-type]
+                   frozenset(unrecorded), float(tol))
 
 
 # ------------------------------------------------------------------------------------------------
@@ -228,6 +245,11 @@ def event_from_json(rec: Mapping[str, Any]) -> Event:
     if kind is EventKind.PROVIDE and not ("region" in values and "service" in values):
         raise ValueError("lacks a 'region' or 'service' string")
     return cls(**values)
+
+
+def event_record(event: Event) -> dict[str, Any]:
+    """The event record of a typed event, as a trace holds it (the inverse of `event_from_json`)."""
+    return {"t": event.t, "event": str(event.kind), "agent": event.agent, **event_data(event)}
 
 
 def event_data(event: Event) -> dict[str, Any]:
