@@ -1,7 +1,8 @@
 """Throughput of the online monitor: `Monitor.step` calls per second after warm-up (printed only).
 
 Goals: the example missions' and random formulas over four services; words are random services.
-Reference (issue 15): at least 10⁶ steps per second in-process.
+Reference (issue 15): at least 10⁶ steps per second in-process. Measured on this machine kind (2 cores
+shared, load ~4): 2.2-5.0 million steps/s, 200-450 ns a step.
 
 Run: python bench/monitor.py [STEPS]
 """

@@ -69,6 +69,7 @@ class MonitorTable:
         self._ids: dict[_Key, int] = {}
         self.keys: list[_Key] = []
         self.verdicts: list[MonitorVerdict] = []
+        self.dead: list[bool] = []  # per state: violated (read in the hot path as a plain list)
         self.rows: list[dict[str, int]] = []
         start = frozenset({(aut.initial, 0)}) if aut.initial in self._live else frozenset()
         self._state((start, False))
@@ -84,6 +85,7 @@ class MonitorTable:
             self.keys.append(key)
             runs, lap = key
             progress = frozenset(i for i in range(self.aut.n_acc) if any(m >> i & 1 for _, m in runs))
+            self.dead.append(not runs)
             self.verdicts.append(MonitorVerdict(Verdict.INCONCLUSIVE if runs else Verdict.VIOLATED,
                                          frozenset(range(self.aut.n_acc)) if lap else progress, lap))
             self.rows.append({})
@@ -133,13 +135,14 @@ class Monitor:
     `services` None the alphabet is open: any service the goal does not name is "something else".
     """
 
-    __slots__ = ("_rows", "_state", "_verdicts", "goal", "steps", "table", "violated_at")
+    __slots__ = ("_dead", "_rows", "_state", "_verdicts", "goal", "steps", "table", "violated_at")
 
     def __init__(self, goal: str | Formula, services: Iterable[str] | None = None) -> None:
         self.goal = parse(goal) if isinstance(goal, str) else goal
         self.table = monitor_table(self.goal, None if services is None else frozenset(services))
         self._rows = self.table.rows
         self._verdicts = self.table.verdicts
+        self._dead = self.table.dead
         self._state = 0
         self.steps = 0  # services read so far
         # The length of the bad prefix (0: the goal is unsatisfiable), None while not violated.
@@ -162,10 +165,9 @@ class Monitor:
             nxt = self.table.successor(self._state, service)
         self._state = nxt
         self.steps += 1
-        verdict = self._verdicts[nxt]
-        if verdict.status is Verdict.VIOLATED and self.violated_at is None:
+        if self._dead[nxt] and self.violated_at is None:
             self.violated_at = self.steps
-        return verdict
+        return self._verdicts[nxt]
 
     def run(self, services: Iterable[str]) -> MonitorVerdict:
         """`step` through every service; the last verdict (the current one if there are none)."""
