@@ -106,8 +106,8 @@ class _Messages:
             mesh_use_embedded_materials=False)
 
 
-def _scene(msgs: _Messages, mission: Mission, t: float, poses: list[tuple[float, float, float]]) -> Any:
-    """The whole scene at time t: arena, regions with their services, robots, rod."""
+def _static_scene(msgs: _Messages, mission: Mission, t: float) -> list[Any]:
+    """The markers that never move: the arena and the regions labelled with their services."""
     (x0, y0), (x1, y1) = mission.workspace.bounds
     corners = [msgs.point(x, y) for x, y in ((x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0))]
     markers = [msgs.marker(t, "arena", 0, "LINE_STRIP", scale=(0.02, 0.0, 0.0), points=tuple(corners))]
@@ -122,6 +122,13 @@ def _scene(msgs: _Messages, mission: Mission, t: float, poses: list[tuple[float,
         label = f"{r.name}: {', '.join(services.get(r.name, ())) or '-'}"
         markers.append(msgs.marker(t, "labels", i, "TEXT_VIEW_FACING", pose=msgs.pose(cx, cy + r.radius + 0.1, 0.0),
                                    scale=(0.0, 0.0, 0.12), text=label))
+    return markers
+
+
+def _scene(msgs: _Messages, mission: Mission, static: list[Any], t: float,
+           poses: list[tuple[float, float, float]]) -> Any:
+    """The whole scene at time t: the static markers, then both robots and the rod."""
+    markers = list(static)
     for j, (a, (x, y, th)) in enumerate(zip(mission.agents, poses)):
         rgb = AGENT_COLOURS[j % len(AGENT_COLOURS)]
         markers.append(msgs.marker(t, "robots", j, "CUBE", pose=msgs.pose(x, y, th, ROBOT_SIZE[2] / 2),
@@ -141,6 +148,7 @@ def _stream(trace: Trace, mission: Mission, msgs: _Messages) -> Iterator[tuple[s
     col = {name: AGENT_FIELDS.index(name) for name in AGENT_FIELDS}
     every = max(1, round(len(c) / max(1e-9, (c.t[-1] - c.t[0])) / SCENE_RATE)) if len(c) > 1 else 1
     events = [event_record(e) for e in trace.events]  # in time order, as the trace holds them
+    static = _static_scene(msgs, mission, float(c.t[0]))
     k = 0
     for i, t in enumerate(c.t.tolist()):
         while k < len(events) and events[k]["t"] <= t:
@@ -155,7 +163,7 @@ def _stream(trace: Trace, mission: Mission, msgs: _Messages) -> Iterator[tuple[s
         if i % every == 0:
             by_name = dict(zip(c.agents, poses))
             yield SCENE_TOPIC, "visualization_msgs/msg/MarkerArray", t, _scene(
-                msgs, mission, t, [by_name[a.name] for a in mission.agents])
+                msgs, mission, static, t, [by_name[a.name] for a in mission.agents])
     for e in events[k:]:
         yield EVENTS_TOPIC, "std_msgs/msg/String", e["t"], msgs.string(json.dumps(e))
 
