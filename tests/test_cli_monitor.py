@@ -24,7 +24,8 @@ def _events(*items: tuple[float, str, str]) -> str:
     return "".join(json.dumps({"t": t, "agent": a, "service": s}) + "\n" for t, a, s in items)
 
 
-def _monitor(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], text: str) -> tuple[int, list[dict], str]:
+def _monitor(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str],
+             text: str) -> tuple[int, list[dict], str]:
     monkeypatch.setattr(sys, "stdin", io.StringIO(text))
     code = main(["monitor", SPEC])
     out, err = capsys.readouterr()

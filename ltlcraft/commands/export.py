@@ -7,7 +7,7 @@ from ltlcraft.errors import LtlcraftError
 from ltlcraft.fsutil import check_output
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction) -> None:
     """Add the `export` subcommand."""
     p = sub.add_parser(
         "export",

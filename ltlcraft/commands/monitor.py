@@ -16,7 +16,7 @@ if TYPE_CHECKING:
 SOURCE = "<stdin>"
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction) -> None:
     """Add the `monitor` subcommand."""
     p = sub.add_parser(
         "monitor",

@@ -129,7 +129,7 @@ def _scene(msgs: _Messages, mission: Mission, static: list[Any], t: float,
            poses: list[tuple[float, float, float]]) -> Any:
     """The whole scene at time t: the static markers, then both robots and the rod."""
     markers = list(static)
-    for j, (a, (x, y, th)) in enumerate(zip(mission.agents, poses)):
+    for j, (a, (x, y, th)) in enumerate(zip(mission.agents, poses, strict=True)):
         rgb = AGENT_COLOURS[j % len(AGENT_COLOURS)]
         markers.append(msgs.marker(t, "robots", j, "CUBE", pose=msgs.pose(x, y, th, ROBOT_SIZE[2] / 2),
                                    scale=ROBOT_SIZE, rgb=rgb))
@@ -156,12 +156,12 @@ def _stream(trace: Trace, mission: Mission, msgs: _Messages) -> Iterator[tuple[s
             k += 1
         row = c.agent[i].tolist()
         poses = [(r[col["x"]], r[col["y"]], r[col["theta"]]) for r in row]
-        for a, r, p in zip(c.agents, row, poses):
+        for a, r, p in zip(c.agents, row, poses, strict=True):
             yield pose_topic(a), "geometry_msgs/msg/PoseStamped", t, msgs.pose_stamped(t, *p)
             yield (wrench_topic(a), "geometry_msgs/msg/WrenchStamped", t,
                    msgs.wrench(t, r[col["F"]], r[col["lateral"]], r[col["T"]]))
         if i % every == 0:
-            by_name = dict(zip(c.agents, poses))
+            by_name = dict(zip(c.agents, poses, strict=True))
             yield SCENE_TOPIC, "visualization_msgs/msg/MarkerArray", t, _scene(
                 msgs, mission, static, t, [by_name[a.name] for a in mission.agents])
     for e in events[k:]:
