@@ -359,3 +359,18 @@ def test_the_grid_spans_only_where_every_topic_has_data() -> None:
         grid([a, late], 10.0, "log")
 
 
+
+
+@needs_rosbags
+def test_junit_reports_not_checked_as_skipped_or_with_strict_as_failed(tmp_path: Path, capsys) -> None:
+    import xml.etree.ElementTree as ET
+
+    no_wrench = "agents:\n  A: {pose: /A/pose}\n  G: {pose: /G/pose}\nevents: /mission/events\n"
+    bag = write_bag(tmp_path / "bag", _case(wrench=False))
+    args = [str(bag), "--topics", _write_map(tmp_path, no_wrench), "--spec", str(SPEC)]
+    cases = (([], "skipped"), (["--strict"], "failure"), (["--strict", "--allow-unchecked", "contact"], "skipped"))
+    for extra, tag in cases:
+        main(["verify", *args, "--junit", str(tmp_path / "j.xml"), *extra])
+        capsys.readouterr()
+        case = next(c for c in ET.parse(tmp_path / "j.xml").iter("testcase") if c.get("name") == "contact.force")
+        assert [child.tag for child in case] == [tag], extra
