@@ -10,9 +10,11 @@ import pytest
 from strategies import random_word
 
 from ltlcraft.logic.buchi import Buchi, Edge, accepts, normalize
-from ltlcraft.logic.hoa import AutomatonSyntaxError, is_complete, is_deterministic, parse_hoa, to_hoa
+from ltlcraft.logic.hoa import parse_hoa, to_hoa
 from ltlcraft.logic.lasso import holds
 from ltlcraft.logic.parse import parse
+from ltlcraft.logic.properties import is_complete, is_deterministic
+from ltlcraft.logic.scanner import AutomatonSyntaxError
 from ltlcraft.logic.translate import translate
 
 GOLDEN = Path(__file__).parent / "golden"

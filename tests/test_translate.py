@@ -11,6 +11,7 @@ import pytest
 from hypothesis import given, settings
 from strategies import exclusive_lasso_words, formulas, random_formula, random_word
 
+from ltlcraft.errors import FormulaSyntaxError
 from ltlcraft.logic.buchi import accepting_lasso, accepts, intersect, is_empty
 from ltlcraft.logic.formula import FALSE, TRUE, And, F, G, Not, Or, X, ap
 from ltlcraft.logic.lasso import holds
@@ -170,3 +171,12 @@ def test_output_does_not_depend_on_hash_seeds() -> None:
         for seed in ("1", "2")
     }
     assert len(outs) == 1 and next(iter(outs)).count("Buchi(") == 120
+
+
+def test_entry_points_accept_formula_text() -> None:
+    """`translate("GF a")` is `translate(parse("GF a"))`; malformed text is a located syntax error."""
+    for text in ("GF a", "a U (b & X c)", "G(a -> F b)"):
+        assert translate(text) == translate(parse(text))
+        assert translate(text, form="ba", exclusive=True) == translate(parse(text), form="ba", exclusive=True)
+    with pytest.raises(FormulaSyntaxError):
+        translate("a U")

@@ -1,181 +1,21 @@
 """HOA v1 (Hanoi Omega-Automata, adl/hoaf) writer and reader for `Buchi` automata.
 
 `to_hoa` prints what Spot's `autfilt` reads; `parse_hoa` reads what Spot's `ltl2tgba -H` and
-LTL3BA's `-H` print. The scanner and the Boolean label trees with their DNF conversion are shared with the
+LTL3BA's `-H` print. The tokenizer (`scanner`) and the label cubes (`cubes`) are shared with the
 never-claim reader (`ltlcraft.logic.never`); both readers return `buchi.normalize`d automata.
 """
 from __future__ import annotations
 
-import bisect
 import re
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 from ltlcraft import __version__
-from ltlcraft.errors import FormulaSyntaxError
 from ltlcraft.logic.buchi import Buchi, Edge, normalize
+from ltlcraft.logic.cubes import Expr, to_cubes
+from ltlcraft.logic.properties import is_complete, is_deterministic
+from ltlcraft.logic.scanner import Scanner, Token, describe
 from ltlcraft.logic.sccfilter import empty_automaton
-
-Cube = tuple[int, int]  # (pos, neg) bitmasks, as in `Edge`
-# A Boolean label tree: ("t",), ("f",), ("ap", key, token), ("not", e), ("and", a, b), ("or", a, b).
-Expr = tuple[object, ...]
-
-
-class AutomatonSyntaxError(FormulaSyntaxError):
-    """An automaton text (HOA or never claim) that is malformed or uses an unsupported feature.
-
-    A `FormulaSyntaxError` subclass so it renders the same way: `source:line:column: message`
-    over the offending line and a caret.
-    """
-
-
-@dataclass(frozen=True, slots=True)
-class Token:
-    """One lexeme with its 1-based position."""
-
-    kind: str
-    value: str
-    line: int
-    column: int
-
-
-class Scanner:
-    """Splits `text` into tokens of a named-group regex, skipping blanks and `/* */` comments.
-
-    HOA comments nest (`/*a/*b*/c*/` is one comment); Promela's do not, and `nested=False`
-    reads them the C way.
-    """
-
-    def __init__(self, text: str, pattern: re.Pattern[str], source: str | None, *, nested: bool) -> None:
-        self.text = text
-        self.source = source
-        self._line_starts = [0] + [m.end() for m in re.finditer("\n", text)]
-        self.tokens = self._scan(pattern, nested)
-        self.index = 0
-
-    def error(self, message: str, offset_or_token: int | Token) -> AutomatonSyntaxError:
-        """A syntax error at a token or text offset, with its line and column, for the caller to raise."""
-        if isinstance(offset_or_token, Token):
-            line, column = offset_or_token.line, offset_or_token.column
-        else:
-            line, column = self._position(offset_or_token)
-        return AutomatonSyntaxError(message, self.text, line, column, self.source)
-
-    def _position(self, offset: int) -> tuple[int, int]:
-        line = bisect.bisect_right(self._line_starts, offset)
-        return line, offset - self._line_starts[line - 1] + 1
-
-    def _scan(self, pattern: re.Pattern[str], nested: bool) -> list[Token]:
-        text, pos, out = self.text, 0, []
-        blank = re.compile(r"[ \t\r\n\f]+")
-        while pos < len(text):
-            m = blank.match(text, pos)
-            if m:
-                pos = m.end()
-                continue
-            if text.startswith("/*", pos):
-                pos = self._skip_comment(pos, nested)
-                continue
-            m = pattern.match(text, pos)
-            if not m or m.lastgroup is None:
-                raise self.error(f"unexpected character {text[pos]!r}", pos)
-            out.append(Token(m.lastgroup, m.group(), *self._position(pos)))
-            pos = m.end()
-        out.append(Token("EOF", "", *self._position(pos)))
-        return out
-
-    def _skip_comment(self, start: int, nested: bool) -> int:
-        depth, pos = 0, start
-        while pos < len(self.text):
-            if self.text.startswith("/*", pos) and (nested or depth == 0):
-                depth, pos = depth + 1, pos + 2
-            elif self.text.startswith("*/", pos):
-                depth, pos = depth - 1, pos + 2
-                if depth == 0:
-                    return pos
-            else:
-                pos += 1
-        raise self.error("unterminated comment", start)
-
-    # --- cursor -------------------------------------------------------------------------------
-    def peek(self) -> Token:
-        """The current token, not consumed."""
-        return self.tokens[self.index]
-
-    def next(self) -> Token:
-        """Consume and return the current token (EOF is never consumed)."""
-        tok = self.tokens[self.index]
-        if tok.kind != "EOF":
-            self.index += 1
-        return tok
-
-    def chain(self, symbol: str, node: str, operand: Callable[[], Expr]) -> Expr:
-        """`operand (symbol operand)*`, folded left into `(node, left, right)` trees."""
-        left = operand()
-        while self.peek().value == symbol:
-            self.next()
-            left = (node, left, operand())
-        return left
-
-    def expect(self, kind: str, what: str) -> Token:
-        """Consume a token of `kind`, or fail naming `what` was expected."""
-        tok = self.next()
-        if tok.kind != kind:
-            raise self.error(f"expected {what}, got {describe(tok)}", tok)
-        return tok
-
-    def expect_value(self, value: str) -> Token:
-        """Consume the token `value`, or fail naming it."""
-        tok = self.next()
-        if tok.value != value or tok.kind == "STRING":
-            raise self.error(f"expected '{value}', got {describe(tok)}", tok)
-        return tok
-
-
-def describe(tok: Token) -> str:
-    """How an error message names a token."""
-    return "end of input" if tok.kind == "EOF" else f"'{tok.value}'"
-
-
-# --- Boolean labels -----------------------------------------------------------------------------
-def to_cubes(e: Expr, index: Callable[[Expr], int], negate: bool = False) -> list[Cube]:
-    """An irredundant DNF of `e` (negated if asked) as (pos, neg) cubes; `index` maps an ("ap", ...) leaf to its bit."""
-    op = e[0]
-    if op in ("t", "f"):
-        return [(0, 0)] if (op == "t") != negate else []
-    if op == "ap":
-        bit = 1 << index(e)
-        return [(0, bit)] if negate else [(bit, 0)]
-    if op == "not":
-        return to_cubes(e[1], index, not negate)  # type: ignore[arg-type]
-    left = to_cubes(e[1], index, negate)  # type: ignore[arg-type]
-    right = to_cubes(e[2], index, negate)  # type: ignore[arg-type]
-    if (op == "and") != negate:
-        return _irredundant([(p1 | p2, n1 | n2) for p1, n1 in left for p2, n2 in right])
-    return _irredundant(left + right)
-
-
-def _irredundant(cubes: list[Cube]) -> list[Cube]:
-    """Drop contradictory, duplicate and subsumed cubes, keeping first-occurrence order."""
-    live = [c for c in dict.fromkeys(cubes) if not c[0] & c[1]]
-
-    def subsumed(c: Cube) -> bool:
-        return any(d != c and d[0] & c[0] == d[0] and d[1] & c[1] == d[1] for d in live)
-
-    return [c for c in live if not subsumed(c)]
-
-
-def covers(cubes: Sequence[Cube]) -> bool:
-    """Does the union of the cubes contain every letter? (Shannon expansion on one variable at a time.)"""
-    if any(p == 0 and n == 0 for p, n in cubes):
-        return True
-    if not cubes:
-        return False
-    p, n = cubes[0]
-    bit = (p | n) & -(p | n)
-    hi = [(q & ~bit, m & ~bit) for q, m in cubes if not m & bit]
-    lo = [(q & ~bit, m & ~bit) for q, m in cubes if not q & bit]
-    return covers(hi) and covers(lo)
 
 
 # --- writer -------------------------------------------------------------------------------------
@@ -228,7 +68,7 @@ def quote(text: str) -> str:
 
 
 def _unquote(token: str) -> str:
-    return re.sub(r"\\(.)", r"\1", token[1:-1], flags=re.S)
+    return re.sub(r"\\(.)", r"\1", token[1:-1], flags=re.DOTALL)
 
 
 def _marks(marks: int) -> str:
@@ -245,22 +85,6 @@ def _label(e: Edge) -> str:
     return "&".join(lits) or "t"
 
 
-def is_deterministic(aut: Buchi) -> bool:
-    """Are the cubes leaving each state pairwise disjoint? (Conservative: overlapping edges to one target count.)"""
-    return all(
-        a.pos & b.neg or a.neg & b.pos
-        for out in aut.edges
-        for i, a in enumerate(out)
-        for b in out[i + 1:]
-    )
-
-
-def is_complete(aut: Buchi) -> bool:
-    """Does every state read every letter (and is there a state)?"""
-    return aut.n_states > 0 and all(covers([(e.pos, e.neg) for e in out]) for out in aut.edges)
-
-
-# --- reader -------------------------------------------------------------------------------------
 _HOA_TOKEN = re.compile(
     r"(?P<END>--END--)|(?P<BODY>--BODY--)|(?P<ABORT>--ABORT--)"
     r"|(?P<HEADER>[A-Za-z_][0-9A-Za-z_-]*:)"

@@ -9,7 +9,8 @@ from __future__ import annotations
 import re
 
 from ltlcraft.logic.buchi import Buchi, Edge, normalize
-from ltlcraft.logic.hoa import Expr, Scanner, Token, covers, describe, to_cubes
+from ltlcraft.logic.cubes import Expr, covers, to_cubes
+from ltlcraft.logic.scanner import Scanner, Token, describe
 
 
 def to_never(aut: Buchi) -> str:
@@ -184,7 +185,7 @@ class _NeverReader:
             out = [Edge(len(table), 0, 0)] if opts is None else []
             for guard, target in opts or ():
                 dst = sink if target is None else self.target(target)
-                out.extend(Edge(dst, p, n) for p, n in to_cubes(guard, lambda leaf: bit[leaf[1]]))  # type: ignore[index]
+                out.extend(Edge(dst, p, n) for p, n in to_cubes(guard, lambda leaf: bit[str(leaf[1])]))
             table.append([Edge(e.dst, e.pos, e.neg, int(acc)) for e in out])
         table.append([Edge(sink, 0, 0, 1)])
         return normalize(Buchi(atoms, tuple(map(tuple, table)), 1, True, name))
@@ -211,5 +212,5 @@ def parse_never(text: str, *, source: str | None = None) -> Buchi:
     """
     reader = _NeverReader(text, source)
     reader.claim()
-    m = re.search(r"never\s*\{\s*/\*(.*?)\*/", text, re.S)
+    m = re.search(r"never\s*\{\s*/\*(.*?)\*/", text, re.DOTALL)
     return reader.automaton(m.group(1).strip() if m else "")

@@ -442,6 +442,11 @@ def parse(text: str, *, source: str | None = None, line_offset: int = 0, col_off
         raise _error(err.message, text, err.pos, source, line_offset, col_offset) from None
 
 
+def as_formula(f: Formula | str) -> Formula:
+    """`f` itself, or the formula the text `f` denotes (`parse`): what API entry points accept."""
+    return parse(f) if isinstance(f, str) else f
+
+
 Letter = frozenset[str]
 
 _CYCLE = re.compile(r"cycle[ \t\n\r]*\{")

@@ -10,6 +10,7 @@ import functools
 import re
 
 from ltlcraft.logic.formula import Formula, Op
+from ltlcraft.logic.parse import as_formula
 
 _SPIN_BINARY = {Op.AND: "&&", Op.OR: "||", Op.IMPLIES: "->", Op.EQUIV: "<->", Op.U: "U", Op.R: "V"}
 _SPIN_UNARY = {Op.NOT: "!", Op.X: "X", Op.F: "<>", Op.G: "[]"}
@@ -50,13 +51,14 @@ def _spin_node(f: Formula, text: dict[Formula, str]) -> str:
 
 
 @functools.lru_cache(maxsize=4096)
-def to_spin(f: Formula) -> str:
+def to_spin(f: Formula | str) -> str:
     """`f` in Spin's LTL syntax (`[] <> U V X ! && || -> <->`), fully parenthesised.
 
     Rewrites `a W b` to `[]a || (a U b)`, `a M b` to `b U (a && b)` and `a xor b` to `!(a <-> b)`.
     Atoms must be lowercase identifiers (Spin's rule); others raise ValueError. Iterative over
-    the subformulas, children first, so deep formulas are fine.
+    the subformulas, children first, so deep formulas are fine. A string `f` is parsed first.
     """
+    f = as_formula(f)
     text: dict[Formula, str] = {}
     for sub in f.subformulas():
         text[sub] = _spin_node(sub, text)
@@ -69,8 +71,10 @@ _LBT = {
 }
 
 
-def to_lbt(f: Formula) -> str:
-    """`f` in LBT prefix syntax, atoms renamed `p0 p1 ...` by sorted name: `G i p0 V p1 ! p2`."""
+def to_lbt(f: Formula | str) -> str:
+    """`f` in LBT prefix syntax, atoms renamed `p0 p1 ...` by sorted name: `G i p0 V p1 ! p2`
+    (a string `f` is parsed first)."""
+    f = as_formula(f)
     index = {name: i for i, name in enumerate(sorted(f.atoms()))}
     out: list[str] = []
     stack = [f]  # pre-order walk with an explicit stack (deep formulas are fine)

@@ -27,6 +27,7 @@ from ltlcraft.logic.formula import (
     X,
     rebuild,
 )
+from ltlcraft.logic.parse import as_formula
 
 _LEAVES = frozenset({Op.TRUE, Op.FALSE, Op.AP})
 _DUAL: dict[Op, Callable[..., Formula]] = {
@@ -233,8 +234,10 @@ def _prepare(f: Formula) -> None:
         _nnf(h, True)
 
 
-def simplify(f: Formula) -> Formula:
-    """An equivalent formula in NNF, never larger than nnf(f), after the size-reducing rules."""
+def simplify(f: Formula | str) -> Formula:
+    """An equivalent formula in NNF, never larger than nnf(f), after the size-reducing rules
+    (a string `f` is parsed first)."""
+    f = as_formula(f)
     n = nnf(f)
     _bottom_up(n, _prepare)
     return _simplify(n)

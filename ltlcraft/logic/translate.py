@@ -1,7 +1,7 @@
 """LTL → Büchi automata: simplify, expand to a TGBA, prune, reduce by simulation, degeneralise.
 
 The pipeline is `rewrite.simplify` (NNF) with `suspend`'s G F / F G rules → `expand`
-(Couvreur-style tableau, dominated transitions pruned) → `scc_filter` and `simulation.reduce`
+(Couvreur-style tableau, dominated transitions pruned) → `scc_filter` and `simreduce.reduce_direct_sim`
 (direct-simulation quotient) until stable → the minimal weak DBA instead when it exists and is
 no larger (`wdba`) → for `form="ba"`, `degeneralize` and the same reductions again. Every step
 keeps the language; results are memoised per (formula, form, exclusive, atoms).
@@ -15,9 +15,10 @@ from ltlcraft.logic.buchi import Buchi, Edge, normalize
 from ltlcraft.logic.degen import degeneralize
 from ltlcraft.logic.expand import Alphabet, expand
 from ltlcraft.logic.formula import Formula, Not
+from ltlcraft.logic.parse import as_formula
 from ltlcraft.logic.rewrite import simplify
 from ltlcraft.logic.sccfilter import scc_filter
-from ltlcraft.logic.simulation import reduce
+from ltlcraft.logic.simreduce import reduce_direct_sim
 from ltlcraft.logic.suspend import suspend
 from ltlcraft.logic.wdba import is_obligation, minimal_wdba
 
@@ -44,7 +45,7 @@ def _reduced(aut: Buchi, exclusive: bool) -> Buchi:
     """Alternate SCC pruning and simulation reduction while either still shrinks the automaton."""
     aut = scc_filter(aut)
     while True:
-        reduced = reduce(aut, exclusive)
+        reduced = reduce_direct_sim(aut, exclusive)
         if _size(reduced) >= _size(aut):
             return aut
         aut = scc_filter(reduced)
@@ -101,15 +102,17 @@ def _translate(f: Formula, form: str, exclusive: bool, atoms: tuple[str, ...]) -
 
 
 def translate(
-    f: Formula, *, form: str = "tgba", exclusive: bool = False,
+    f: Formula | str, *, form: str = "tgba", exclusive: bool = False,
     atoms: Sequence[str] | None = None,
 ) -> Buchi:
     """The automaton of `f`: a TGBA (`form="tgba"`) or a state-based Büchi automaton ("ba").
 
     `atoms` fixes the automaton's atom list and order (default: the sorted atoms of `f`; extra
     atoms are unconstrained). With `exclusive`, only letters holding exactly one atom of `atoms`
-    exist (a robot provides one service per step), and every edge reads one atom.
+    exist (a robot provides one service per step), and every edge reads one atom. A string `f`
+    is parsed first (Spot syntax; `FormulaSyntaxError` when it is malformed).
     """
+    f = as_formula(f)
     if form not in FORMS:
         msg = f"unknown automaton form {form!r} (expected one of {', '.join(FORMS)})"
         raise ValueError(msg)

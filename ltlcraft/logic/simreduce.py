@@ -82,7 +82,7 @@ def _order(sigs: Sequence[Signature], old_of: Sequence[int],
     return result
 
 
-def reduce(aut: Buchi, exclusive: bool = False) -> Buchi:
+def reduce_direct_sim(aut: Buchi, exclusive: bool = False) -> Buchi:
     """The quotient of `aut` by direct-simulation equivalence, without dominated edges."""
     letters = Letters(aut, exclusive)
     if not letters.feasible or not 0 < aut.n_edges <= MAX_EDGES or aut.n_states > MAX_STATES:
