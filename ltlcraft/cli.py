@@ -26,6 +26,7 @@ COMMANDS: dict[str, str] = {
     "report": "draw a trace's figures and its self-contained HTML report",
     "sweep": "Monte Carlo runs over noise, parameters and faults, each verified",
     "translate": "translate LTL formulas to Büchi automata",
+    "cross": "cross-check ltlcraft's automata against other LTL translators",
     "eval": "evaluate an LTL formula on an ultimately periodic word",
     "schema": "print the JSON Schema of mission files",
 }

@@ -59,7 +59,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Print one automaton (or statistics line) per formula, in input order."""
-    formulas = _formulas(args.formula, args.file)
+    formulas = read_formulas(args.formula, args.file)
     form = "ba" if args.format == "never" else args.form
     chunks = []
     for f in formulas:
@@ -76,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _formulas(formula: str | None, file: str | None) -> list[Formula]:
+def read_formulas(formula: str | None, file: str | None) -> list[Formula]:
     """FORMULA first, then the formulas of FILE; all parsed before any is translated."""
     if formula is None and file is None:
         raise InputError("no formula: give FORMULA or -F FILE")

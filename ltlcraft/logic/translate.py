@@ -11,8 +11,9 @@ from __future__ import annotations
 import functools
 from collections.abc import Sequence
 
-from ltlcraft.logic.buchi import Buchi, Edge, normalize
+from ltlcraft.logic.buchi import Buchi
 from ltlcraft.logic.degen import degeneralize
+from ltlcraft.logic.exclusive import one_atom_edges, restrict
 from ltlcraft.logic.expand import Alphabet, expand
 from ltlcraft.logic.formula import Formula, Not
 from ltlcraft.logic.parse import as_formula
@@ -27,20 +28,6 @@ MAX_WDBA_INPUT = 200  # larger tableaux are not determinised,
 MAX_WDBA_EDGES_PER_STATE = 6  # nor tableaux with more edges per state
 
 
-def _one_atom_edges(aut: Buchi) -> Buchi:
-    """Under exclusivity, one edge per satisfying atom (`pos` = that atom): labels are letters."""
-    n = len(aut.atoms)
-    edges = []
-    for out in aut.edges:
-        new = []
-        for e in out:
-            choices = [e.pos] if e.pos else [1 << i for i in range(n) if not e.neg >> i & 1]
-            new += [Edge(e.dst, bit, 0, e.marks) for bit in choices]
-        edges.append(tuple(new))
-    return normalize(Buchi(aut.atoms, tuple(edges), aut.n_acc, aut.state_acc, aut.name,
-                           aut.initial))
-
-
 def _reduced(aut: Buchi, exclusive: bool) -> Buchi:
     """Alternate SCC pruning and simulation reduction while either still shrinks the automaton."""
     aut = scc_filter(aut)
@@ -51,15 +38,6 @@ def _reduced(aut: Buchi, exclusive: bool) -> Buchi:
         aut = scc_filter(reduced)
         if _size(aut) == _size(reduced):
             return aut
-
-
-def _restrict(aut: Buchi) -> Buchi:
-    """The automaton restricted to letters holding exactly one atom."""
-    alphabet = Alphabet(aut.atoms, exclusive=True)
-    edges = tuple(tuple(Edge(e.dst, *cube, e.marks) for e in out
-                        if (cube := alphabet.cube(e.pos, e.neg)) is not None)
-                  for out in aut.edges)
-    return Buchi(aut.atoms, edges, aut.n_acc, aut.state_acc, aut.name, aut.initial)
 
 
 def _size(aut: Buchi) -> tuple[int, int]:
@@ -96,8 +74,8 @@ def _translate(f: Formula, form: str, exclusive: bool, atoms: tuple[str, ...]) -
     if exclusive:
         # Pruning letters early usually wins; restricting the general automaton never loses
         # states, so keep whichever is smaller: exclusivity never makes an automaton larger.
-        restricted = _reduced(_restrict(_translate(f, form, False, atoms)), True)
-        best = _one_atom_edges(min(best, restricted, key=_size))
+        restricted = _reduced(restrict(_translate(f, form, False, atoms)), True)
+        best = one_atom_edges(min(best, restricted, key=_size))
     return Buchi(best.atoms, best.edges, best.n_acc, best.state_acc, str(f), 0)
 
 
