@@ -3,8 +3,14 @@
 Prints, per set, state counts of our BA and TGBA, paired size ratios against LTL2BA, LTL3BA,
 Spot (BA) and Spot (TGBA) from `reference_sizes.csv`, and translation times; writes one row per
 formula to `reports/bench/translate.csv`. Usage: `python bench/translate.py [--quick]
-[--limit-seconds S] [--sets dac,eh,...]`. Times are wall-clock, cold caches, the best of three
-runs for formulas that take under 0.1 s (other load on the machine inflates single runs).
+[--limit-seconds S] [--sets dac,eh,...] [--random N [--seed S]]`. Times are wall-clock, cold
+caches, the best of three runs for formulas that take under 0.1 s (other load on the machine
+inflates single runs).
+
+`--random N` checks N fresh formulas shaped like Spot's `randltl` (4 atoms, tree sizes 5-30,
+`ltlcraft.logic.randltl`) instead: no tool's reference sizes exist for them, so the baseline is
+our own unreduced tableau (the LTL2BA-style automaton `expand` builds before any reduction,
+degeneralised for the BA column), plus any formula that happens to be in `bench/data/`.
 """
 from __future__ import annotations
 
@@ -12,15 +18,23 @@ import argparse
 import csv
 import signal
 import statistics
+import sys
 import time
 from pathlib import Path
 
-from ltlcraft.logic.parse import parse
-from ltlcraft.logic.translate import clear_caches, translate
-
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))  # measure this checkout, not whichever ltlcraft is installed
+
+from ltlcraft.logic.degen import degeneralize  # noqa: E402
+from ltlcraft.logic.expand import Alphabet, expand  # noqa: E402
+from ltlcraft.logic.parse import parse  # noqa: E402
+from ltlcraft.logic.randltl import random_formulas  # noqa: E402
+from ltlcraft.logic.rewrite import simplify  # noqa: E402
+from ltlcraft.logic.translate import clear_caches, translate  # noqa: E402
+
 SHARED = Path(__file__).resolve().parent / "data"
 REFS = ("ltl2ba", "ltl3ba", "spot", "spot-tgba")
+TABLEAU = ("tableau", "tableau-tgba")  # our unreduced tableau (BA, TGBA): the --random baseline
 REPEAT_BELOW = 0.1  # seconds: faster formulas are timed three times, keeping the best
 
 
@@ -37,6 +51,30 @@ def _load(quick: bool, sets: set[str] | None) -> list[dict[str, str]]:
     if sets:
         rows = [r for r in rows if r["set"] in sets]
     return [r for i, r in enumerate(rows) if not quick or i % 8 == 0]
+
+
+def _load_random(count: int, seed: int) -> list[dict[str, str]]:
+    """Random rows; reference sizes copied from `reference_sizes.csv` for formulas found there."""
+    known = {parse(r["formula"].replace("X[!]", "X")): r for r in csv.DictReader((SHARED / "reference_sizes.csv").open())}
+    rows = []
+    for i, f in enumerate(random_formulas(count, seed), start=1):
+        ref = known.get(f, {})
+        rows.append({"set": "random", "idx": str(i), "formula": str(f),
+                     **{f"{t}_states": ref.get(f"{t}_states", "") for t in REFS}})
+    return rows
+
+
+def _tableau(text: str, limit: float) -> tuple[int | None, int | None]:
+    """(BA, TGBA) states of the unreduced tableau of the simplified formula, None on timeout."""
+    f = simplify(parse(text))
+    signal.setitimer(signal.ITIMER_REAL, limit)
+    try:
+        tgba = expand(f, Alphabet(tuple(sorted(f.atoms())), exclusive=False))
+        return degeneralize(tgba).n_states, tgba.n_states
+    except _Timeout:
+        return None, None
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
 
 
 def _run(text: str, limit: float) -> tuple[int | None, int | None, float | None]:
@@ -63,7 +101,7 @@ def _run(text: str, limit: float) -> tuple[int | None, int | None, float | None]
 
 
 def _ref(row: dict[str, str], tool: str) -> int | None:
-    cell = row[f"{tool}_states"]
+    cell = row.get(f"{tool}_states", "")
     return int(cell) if cell.strip().isdigit() else None
 
 
@@ -79,11 +117,20 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="every 8th formula only")
     ap.add_argument("--limit-seconds", type=float, default=10.0)
     ap.add_argument("--sets", default="", help="comma-separated set names (default: all)")
+    ap.add_argument("--random", type=int, default=0, metavar="N",
+                    help="N randltl-shaped random formulas instead of the benchmark sets")
+    ap.add_argument("--seed", type=int, default=0, help="seed of --random (0)")
     args = ap.parse_args()
     signal.signal(signal.SIGALRM, _expire)
-    rows = _load(args.quick, set(filter(None, args.sets.split(","))))
+    if args.random:
+        rows = _load_random(args.random, args.seed)
+    else:
+        rows = _load(args.quick, set(filter(None, args.sets.split(","))))
     results = []
     for row in rows:
+        if args.random:
+            base_ba, base_tgba = _tableau(row["formula"], args.limit_seconds)
+            row = {**row, "tableau_states": str(base_ba or ""), "tableau-tgba_states": str(base_tgba or "")}
         ba, tgba, took = _run(row["formula"], args.limit_seconds)
         results.append((row, ba, tgba, took))
     out = ROOT / "reports" / "bench" / "translate.csv"
@@ -91,12 +138,13 @@ def main() -> None:
     with out.open("w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["set", "idx", "formula", "ba_states", "tgba_states", "seconds",
-                    *(f"{t}_states" for t in REFS)])
+                    *(f"{t}_states" for t in (*REFS, *TABLEAU))])
         for row, ba, tgba, took in results:
             w.writerow([row["set"], row["idx"], row["formula"], ba, tgba,
-                        "" if took is None else f"{took:.5f}", *(_ref(row, t) for t in REFS)])
+                        "" if took is None else f"{took:.5f}", *(_ref(row, t) for t in (*REFS, *TABLEAU))])
     head = (f"{'set':<11}{'n':>4}{'t/o':>4}{'BA med':>7}{'BA tot':>7}{'TG med':>7}{'TG tot':>7}"
-            f"{'/l2ba':>7}{'/l3ba':>7}{'/spotB':>7}{'/spotT':>7}{'<=l2ba':>8}{'<=spotB':>8}"
+            f"{'/l2ba':>7}{'/l3ba':>7}{'/spotB':>7}{'/spotT':>7}{'/tabB':>7}{'/tabT':>7}"
+            f"{'<=l2ba':>8}{'<=spotB':>8}{'<=spotT':>8}"
             f"{'ms med':>8}{'ms p99':>8}{'ms max':>8}")
     print(head)
     groups: dict[str, list] = {}
@@ -109,16 +157,18 @@ def main() -> None:
         times = sorted(r[3] * 1000 for r in res if r[3] is not None)
         done_ba = [b for b in ba if b is not None]
         done_tg = [t for t in tg if t is not None]
-        ref = {t: [_ref(r[0], t) for r in res] for t in REFS}
+        ref = {t: [_ref(r[0], t) for r in res] for t in (*REFS, *TABLEAU)}
         le_l2 = [b <= l for b, l in zip(ba, ref["ltl2ba"]) if b is not None and l is not None]
         le_sp = [b <= s for b, s in zip(ba, ref["spot"]) if b is not None and s is not None]
+        le_st = [t <= s for t, s in zip(tg, ref["spot-tgba"]) if t is not None and s is not None]
         p99 = times[min(len(times) - 1, int(0.99 * len(times)))] if times else 0.0
         print(f"{name:<11}{len(res):>4}{len(res) - len(done_ba):>4}"
               f"{statistics.median(done_ba) if done_ba else 0:>7g}{sum(done_ba):>7}"
               f"{statistics.median(done_tg) if done_tg else 0:>7g}{sum(done_tg):>7}"
               f"{_ratio(ba, ref['ltl2ba']):>7}{_ratio(ba, ref['ltl3ba']):>7}"
               f"{_ratio(ba, ref['spot']):>7}{_ratio(tg, ref['spot-tgba']):>7}"
-              f"{f'{sum(le_l2)}/{len(le_l2)}':>8}{f'{sum(le_sp)}/{len(le_sp)}':>8}"
+              f"{_ratio(ba, ref['tableau']):>7}{_ratio(tg, ref['tableau-tgba']):>7}"
+              f"{f'{sum(le_l2)}/{len(le_l2)}':>8}{f'{sum(le_sp)}/{len(le_sp)}':>8}{f'{sum(le_st)}/{len(le_st)}':>8}"
               f"{statistics.median(times) if times else 0:>8.2f}{p99:>8.1f}"
               f"{times[-1] if times else 0:>8.1f}")
     print(f"times: wall ms per formula (TGBA + BA); limit {args.limit_seconds:g} s; "

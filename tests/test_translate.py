@@ -13,9 +13,14 @@ from strategies import exclusive_lasso_words, formulas, random_formula, random_w
 
 from ltlcraft.errors import FormulaSyntaxError
 from ltlcraft.logic.buchi import accepting_lasso, accepts, intersect, is_empty
+from ltlcraft.logic.degen import degeneralize
+from ltlcraft.logic.expand import Alphabet, expand
 from ltlcraft.logic.formula import FALSE, TRUE, And, F, G, Not, Or, X, ap
 from ltlcraft.logic.lasso import holds
 from ltlcraft.logic.parse import parse
+from ltlcraft.logic.randltl import random_formulas
+from ltlcraft.logic.rewrite import simplify
+from ltlcraft.logic.simreduce import reduce_direct_cosim, reduce_direct_sim
 from ltlcraft.logic.translate import clear_caches, translate
 
 ATOMS = ("a", "b", "c")
@@ -180,3 +185,33 @@ def test_entry_points_accept_formula_text() -> None:
         assert translate(text, form="ba", exclusive=True) == translate(parse(text), form="ba", exclusive=True)
     with pytest.raises(FormulaSyntaxError):
         translate("a U")
+
+
+def test_randltl_shaped_formulas_match_lasso_semantics() -> None:
+    """Formulas shaped like Spot's randltl (4 atoms, sizes 5-30), each as BA and TGBA with and
+    without exclusivity, on 12 random words each."""
+    atoms = ("p0", "p1", "p2", "p3")
+    rng = random.Random(17)
+    for f in random_formulas(120, seed=17):
+        for exclusive in (False, True):
+            auts = [translate(f, form=form, exclusive=exclusive, atoms=atoms) for form in ("tgba", "ba")]
+            for _ in range(12):
+                word = random_word(rng, atoms, exclusive=exclusive)
+                truth = holds(f, *word)
+                assert all(accepts(aut, *word) == truth for aut in auts), (str(f), exclusive, word)
+
+
+def test_each_simulation_reduction_keeps_the_language_and_never_grows() -> None:
+    """Direct simulation and co-simulation, alone, on unreduced tableaux (TGBA) and their
+    degeneralisations (state-based BA), compared on random words."""
+    rng = random.Random(23)
+    for _ in range(150):
+        f = random_formula(rng, ATOMS, size=rng.randint(3, 14))
+        tableau = expand(simplify(f), Alphabet(ATOMS, exclusive=False))
+        for aut in (tableau, degeneralize(tableau)):
+            for reduce in (reduce_direct_sim, reduce_direct_cosim):
+                smaller = reduce(aut)
+                assert smaller.n_states <= aut.n_states and smaller.state_acc == aut.state_acc
+                for _ in range(10):
+                    word = random_word(rng, ATOMS)
+                    assert accepts(smaller, *word) == holds(f, *word), (str(f), reduce.__name__, word)

@@ -57,20 +57,45 @@ def _dominates(a: Term, b: Term) -> bool:
             and a[2] <= b[2] and a[3] <= b[3])
 
 
-def _prune(terms: list[Term]) -> tuple[Term, ...]:
+def _prune(terms: list[Term], width: int) -> tuple[Term, ...]:
     """Drop duplicate and dominated terms (LTL2BA's transition simplification), keeping order.
 
     A dominator has strictly fewer obligations and promises, or as many and fewer literals, so
-    after a stable sort on those counts it always comes first.
+    after a stable sort on those counts it always comes first. Each term is packed into one
+    integer (literals, then obligations and promises as bits), where domination is inclusion:
+    one integer operation per pair. `width` is the number of atoms.
     """
     order = sorted(dict.fromkeys(terms), key=lambda t: (len(t[2]) + len(t[3]),
                                                         (t[0] | t[1]).bit_count()))
+    if len(order) < 2:
+        return tuple(order)
     kept: list[Term] = []
+    packed: list[int] = []
     for t in order:
-        p, n, x, r = t
-        if not any(k[0] & ~p == 0 and k[1] & ~n == 0 and k[2] <= x and k[3] <= r for k in kept):
+        key = t[0] | t[1] << width | (_bits(t[2]) | _bits(t[3]) << 1) << 2 * width
+        if not any(k & ~key == 0 for k in packed):
             kept.append(t)
+            packed.append(key)
     return tuple(kept)
+
+
+_INDEX: dict[Formula, int] = {}  # formula -> its bit (pairs of bits: obligation, promise)
+_SET_BITS: dict[frozenset[Formula], int] = {}
+
+
+def _bits(fs: frozenset[Formula]) -> int:
+    """The set as a bitmask, two bits per formula so that obligations and promises interleave."""
+    got = _SET_BITS.get(fs)
+    if got is None:
+        got = 0
+        for g in fs:
+            i = _INDEX.get(g)
+            if i is None:
+                i = _INDEX[g] = len(_INDEX)
+            got |= 1 << 2 * i
+        if len(_SET_BITS) < 1 << 20:
+            _SET_BITS[fs] = got
+    return got
 
 
 def _conjuncts(f: Formula) -> frozenset[Formula]:
@@ -85,6 +110,7 @@ class Expander:
 
     def __init__(self, alphabet: Alphabet) -> None:
         self.alphabet = alphabet
+        self.width = len(alphabet.atoms)
         self.bit = {name: 1 << i for i, name in enumerate(alphabet.atoms)}
         self.memo: dict[Formula, tuple[Term, ...]] = {}
         self.cover_memo: dict[tuple[Formula, Formula], bool] = {}
@@ -99,7 +125,7 @@ class Expander:
                 c = cube(p1 | p2, n1 | n2)
                 if c is not None:
                     out.append((c[0], c[1], x1 | x2, r1 | r2))
-        return _prune(out)
+        return _prune(out, self.width)
 
     def terms(self, f: Formula) -> tuple[Term, ...]:
         """The terms of `f`: a disjunction equivalent to it, one disjunct per transition."""
@@ -154,7 +180,7 @@ class Expander:
             again = X(again)
         wait = (0, 0, frozenset((f,)), frozenset((g,)))
         meet = self.product(self.terms(g), ((0, 0, frozenset((again,)), _EMPTY),))
-        return _prune([*meet, wait])
+        return _prune([*meet, wait], self.width)
 
     def _expand(self, f: Formula) -> tuple[Term, ...]:  # noqa: PLR0911 - one case per operator
         op, args = f.op, f.args
@@ -167,18 +193,15 @@ class Expander:
             return self._literal(f.name, True)
         if op is Op.NOT and args[0].op is Op.AP:
             return self._literal(args[0].name, False)
-        if op is Op.AND:
-            acc = self.terms(args[0])
-            for a in args[1:]:
-                acc = self.product(acc, self.terms(a))
-            return acc
+        if op is Op.AND:  # through the memoised prefix conjunction: states share prefixes
+            return self.product(self.terms(And(*args[:-1])), self.terms(args[-1]))
         if op is Op.OR:
-            return _prune([t for a in args for t in self.terms(a)])
+            return _prune([t for a in args for t in self.terms(a)], self.width)
         if op is Op.X:
             return ((0, 0, _conjuncts(args[0]), _EMPTY),)
         stay = (0, 0, frozenset((f,)), _EMPTY)
         if op is Op.F:
-            return _prune([*self.terms(args[0]), (0, 0, frozenset((f,)), frozenset(args))])
+            return _prune([*self.terms(args[0]), (0, 0, frozenset((f,)), frozenset(args))], self.width)
         if op is Op.G and args[0].op is Op.F:
             return self._recurrence(f, args[0].args[0])
         if op is Op.G:
@@ -186,16 +209,16 @@ class Expander:
         a, b = args
         if op is Op.U:
             wait = (0, 0, frozenset((f,)), frozenset((b,)))
-            return _prune([*self.terms(b), *self.product(self.terms(a), (wait,))])
+            return _prune([*self.terms(b), *self.product(self.terms(a), (wait,))], self.width)
         if op is Op.W:
-            return _prune([*self.terms(b), *self.product(self.terms(a), (stay,))])
+            return _prune([*self.terms(b), *self.product(self.terms(a), (stay,))], self.width)
         if op is Op.R:
             both = self.product(self.terms(a), self.terms(b))
-            return _prune([*both, *self.product(self.terms(b), (stay,))])
+            return _prune([*both, *self.product(self.terms(b), (stay,))], self.width)
         if op is Op.M:
             wait = (0, 0, frozenset((f,)), frozenset((And(a, b),)))
             both = self.product(self.terms(a), self.terms(b))
-            return _prune([*both, *self.product(self.terms(b), (wait,))])
+            return _prune([*both, *self.product(self.terms(b), (wait,))], self.width)
         msg = f"expand: formula not in negation normal form: {f}"
         raise InternalError(msg)
 

@@ -6,6 +6,8 @@ inclusion of labels single integer operations; `cubes` turns one back into edge 
 """
 from __future__ import annotations
 
+import functools
+import operator
 from collections.abc import Sequence
 from functools import cache
 
@@ -107,19 +109,59 @@ class Letters:
         return cubes, (r0 & ~var) | (r1 & var) | rs
 
 
+def merge_edges(aut: Buchi) -> Buchi:
+    """The same automaton with the edges sharing a source, target and marks written as one
+    irredundant cover of their labels' union (degeneralisation copies edges per level)."""
+    letters = Letters(aut, exclusive=False)
+    if not letters.feasible:
+        return aut
+    edges = []
+    for out in aut.edges:
+        groups: dict[tuple[int, int], list[Edge]] = {}
+        for e in out:
+            groups.setdefault((e.dst, e.marks), []).append(e)
+        new: list[Edge] = []
+        for (dst, marks), same in groups.items():
+            if len(same) == 1:
+                new += same
+                continue
+            tt = functools.reduce(operator.or_, map(letters.table, same))
+            new += [Edge(dst, p, n, marks) for p, n in letters.cubes(tt)]
+        edges.append(tuple(new))
+    return Buchi(aut.atoms, tuple(edges), aut.n_acc, aut.state_acc, aut.name, aut.initial)
+
+
 def regions(tables: Sequence[int]) -> list[tuple[int, list[int]]]:
-    """Split the letters read by some edge into regions read by the same subset of edges."""
-    same: dict[int, list[int]] = {}
+    """Split the letters read by some edge into regions read by the same subset of edges.
+
+    Two ways, whichever costs less: refine a partition table by table (cheap for few tables),
+    or give each letter the set of edges reading it and group letters by that set (cheap when
+    tables are small: many edges with narrow labels). Members are bitmasks of edge indices
+    until the end, so splitting copies no lists.
+    """
+    same: dict[int, int] = {}
     for i, tt in enumerate(tables):
-        same.setdefault(tt, []).append(i)
-    parts: list[tuple[int, list[int]]] = []
+        same[tt] = same.get(tt, 0) | 1 << i
+    by_letter = sum(tt.bit_count() for tt in same)
+    parts = _by_letters(same) if by_letter < len(same) ** 2 else _by_refinement(same)
+    return [(region, _indices(members)) for region, members in parts]
+
+
+def _by_refinement(same: dict[int, int]) -> list[tuple[int, int]]:
+    parts: list[tuple[int, int]] = []
+    covered = 0  # the union of the parts: a table disjoint from it is a part as it is
     for tt, indices in same.items():
+        if not tt & covered:
+            parts.append((tt, indices))
+            covered |= tt
+            continue
+        covered |= tt
         new = []
         rest = tt
         for region, members in parts:
             inside = region & tt
             if inside:
-                new.append((inside, members + indices))
+                new.append((inside, members | indices))
                 rest &= ~inside
                 if inside != region:
                     new.append((region & ~tt, members))
@@ -129,3 +171,27 @@ def regions(tables: Sequence[int]) -> list[tuple[int, list[int]]]:
             new.append((rest, indices))
         parts = new
     return parts
+
+
+def _by_letters(same: dict[int, int]) -> list[tuple[int, int]]:
+    readers: dict[int, int] = {}  # letter -> edges reading it
+    for tt, indices in same.items():
+        for letter in _indices(tt):
+            readers[letter] = readers.get(letter, 0) | indices
+    grouped: dict[int, int] = {}  # edges -> letters read by exactly those
+    for letter, members in readers.items():
+        grouped[members] = grouped.get(members, 0) | 1 << letter
+    return [(region, members) for members, region in grouped.items()]
+
+
+def _indices(mask: int) -> list[int]:
+    """The positions of the set bits of `mask`, in increasing order (sparse masks bit by bit,
+    dense ones through their binary text)."""
+    if mask.bit_count() * 16 > mask.bit_length():
+        return [i for i, bit in enumerate(reversed(bin(mask))) if bit == "1"]
+    out = []
+    while mask:
+        low = mask & -mask
+        out.append(low.bit_length() - 1)
+        mask ^= low
+    return out

@@ -138,6 +138,19 @@ def _merge_twice(args: list[Formula], outer: Op, inner: Op, join: Callable[..., 
     return [x for x in args if x not in hits] + [joined]
 
 
+def _merge_eventual(args: list[Formula]) -> list[Formula]:
+    """Pull eventual disjuncts into an `F` one: F a | e = F(a | e) when e ≡ F e (e.g. FGa | GFb =
+    F(Ga | GFb)). The tableau then waits in one state for either, instead of one per disjunct."""
+    if not any(x.op is Op.F for x in args):
+        return args
+    inner = [x.args[0] if x.op is Op.F else x for x in args if x.op is Op.F or _pure(x, "eventual")]
+    if len(inner) < 2:
+        return args
+    rest = [x for x in args if not (x.op is Op.F or _pure(x, "eventual"))]
+    merged = [*rest, F(Or(*inner))]
+    return merged if Or(*merged).size <= Or(*args).size else args  # never larger
+
+
 def _junction(f: Formula) -> Formula:
     """Rules for n-ary & and |."""
     conj = f.op is Op.AND
@@ -164,7 +177,7 @@ def _junction(f: Formula) -> Formula:
         args = _group(args, Op.R, 0, And)  # (a R b) & (a R c) = a R (b & c)
         args = _group(args, Op.M, 0, And)  # (a M b) & (a M c) = a M (b & c)
     else:
-        args = _merge_unary(args, Op.F, Or)
+        args = _merge_eventual(_merge_unary(args, Op.F, Or))
         args = _merge_twice(args, Op.G, Op.F, Or)
         args = _group(args, Op.U, 0, Or)  # (a U b) | (a U c) = a U (b | c)
         args = _group(args, Op.W, 0, Or)  # (a W b) | (a W c) = a W (b | c)

@@ -82,14 +82,11 @@ def _order(sigs: Sequence[Signature], old_of: Sequence[int],
     return result
 
 
-def reduce_direct_sim(aut: Buchi, exclusive: bool = False) -> Buchi:
-    """The quotient of `aut` by direct-simulation equivalence, without dominated edges."""
-    letters = Letters(aut, exclusive)
-    if not letters.feasible or not 0 < aut.n_edges <= MAX_EDGES or aut.n_states > MAX_STATES:
-        return aut
-    n = aut.n_states
+def _refine(aut: Buchi, letters: Letters) -> tuple[list[int], list[Signature]]:
+    """The simulation fixpoint: each state's class and each class's signature (with `up`, the
+    classes simulating each class, folded into the signatures' antichains)."""
     parts = [regions([letters.table(e) for e in out]) for out in aut.edges]
-    cls = [0] * n
+    cls = [0] * aut.n_states
     up: list[frozenset[int]] = [frozenset((0,))]
     while True:
         sigs_of_state = []
@@ -108,8 +105,20 @@ def reduce_direct_sim(aut: Buchi, exclusive: bool = False) -> Buchi:
         new_up = _order(sigs, old_of, up)
         # Stable: the signatures' class numbers and order are those they were computed with.
         if new_cls == cls and new_up == up:
-            break
+            return cls, sigs
         cls, up = new_cls, new_up
+
+
+def _too_big(aut: Buchi, letters: Letters) -> bool:
+    return not letters.feasible or not 0 < aut.n_edges <= MAX_EDGES or aut.n_states > MAX_STATES
+
+
+def reduce_direct_sim(aut: Buchi, exclusive: bool = False) -> Buchi:
+    """The quotient of `aut` by direct-simulation equivalence, without dominated edges."""
+    letters = Letters(aut, exclusive)
+    if _too_big(aut, letters):
+        return aut
+    cls, sigs = _refine(aut, letters)
     edges = []
     for sig in sigs:
         groups: dict[Element, int] = {}
@@ -120,3 +129,45 @@ def reduce_direct_sim(aut: Buchi, exclusive: bool = False) -> Buchi:
                            for p, q in letters.cubes(tt)))
     return normalize(Buchi(aut.atoms, tuple(edges), aut.n_acc, aut.state_acc, aut.name,
                            cls[aut.initial]))
+
+
+def _reversed(aut: Buchi) -> Buchi:
+    """Edges turned around, and the initial state given an edge (carrying a fresh mark) to a
+    fresh state with a self-loop: a state co-simulates the initial one only if it is initial.
+
+    A turned edge keeps its marks; in a state-based automaton it carries its old target's
+    marks instead, so that co-simulation also compares whether the states themselves accept.
+    """
+    n, fresh = aut.n_states, 1 << aut.n_acc
+
+    def marks(e: Edge) -> int:
+        return aut.state_marks(e.dst) if aut.state_acc else e.marks
+
+    incoming: list[list[Edge]] = [[] for _ in range(n + 1)]
+    for s, out in enumerate(aut.edges):
+        for e in out:
+            incoming[e.dst].append(Edge(s, e.pos, e.neg, marks(e)))
+    start = aut.state_marks(aut.initial) if aut.state_acc else 0
+    incoming[aut.initial].append(Edge(n, 0, 0, fresh | start))
+    incoming[n].append(Edge(n, 0, 0, 0))
+    return Buchi(aut.atoms, tuple(map(tuple, incoming)), aut.n_acc + 1, False, aut.name, n)
+
+
+def reduce_direct_cosim(aut: Buchi, exclusive: bool = False) -> Buchi:
+    """The quotient of `aut` by co-simulation (reverse simulation) equivalence.
+
+    r co-simulates q when every edge into q (letter, marks m, from p) is matched by an edge
+    into r (same letter, marks ⊇ m, from a state co-simulating p), and r is initial if q is;
+    merging co-simulation-equivalent states keeps the language (Spot's `reduce_direct_cosim`).
+    In a state-based automaton, r must also accept if q does, so merged states agree on it.
+    """
+    back = _reversed(aut)
+    letters = Letters(back, exclusive)
+    if _too_big(back, letters):
+        return aut
+    cls, _ = _refine(back, letters)
+    edges: list[set[Edge]] = [set() for _ in range(max(cls[:aut.n_states], default=-1) + 1)]
+    for s, out in enumerate(aut.edges):
+        edges[cls[s]].update(Edge(cls[e.dst], e.pos, e.neg, e.marks) for e in out)
+    return normalize(Buchi(aut.atoms, tuple(tuple(out) for out in edges), aut.n_acc,
+                           aut.state_acc, aut.name, cls[aut.initial]))

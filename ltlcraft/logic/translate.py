@@ -16,10 +16,11 @@ from ltlcraft.logic.degen import degeneralize
 from ltlcraft.logic.exclusive import one_atom_edges, restrict
 from ltlcraft.logic.expand import Alphabet, expand
 from ltlcraft.logic.formula import Formula, Not
+from ltlcraft.logic.letters import merge_edges
 from ltlcraft.logic.parse import as_formula
 from ltlcraft.logic.rewrite import simplify
 from ltlcraft.logic.sccfilter import scc_filter
-from ltlcraft.logic.simreduce import reduce_direct_sim
+from ltlcraft.logic.simreduce import reduce_direct_cosim, reduce_direct_sim
 from ltlcraft.logic.suspend import suspend
 from ltlcraft.logic.wdba import is_obligation, minimal_wdba
 
@@ -29,14 +30,16 @@ MAX_WDBA_EDGES_PER_STATE = 6  # nor tableaux with more edges per state
 
 
 def _reduced(aut: Buchi, exclusive: bool) -> Buchi:
-    """Alternate SCC pruning and simulation reduction while either still shrinks the automaton."""
+    """Spot's iterated simulations: SCC pruning, direct simulation and co-simulation in turn,
+    until a whole round leaves the size unchanged."""
     aut = scc_filter(aut)
     while True:
-        reduced = reduce_direct_sim(aut, exclusive)
-        if _size(reduced) >= _size(aut):
-            return aut
-        aut = scc_filter(reduced)
-        if _size(aut) == _size(reduced):
+        before = _size(aut)
+        for step in (reduce_direct_sim, reduce_direct_cosim):
+            reduced = step(aut, exclusive)
+            if _size(reduced) < _size(aut):
+                aut = scc_filter(reduced)
+        if _size(aut) >= before:
             return aut
 
 
@@ -59,7 +62,7 @@ def _tableau(f: Formula, exclusive: bool, atoms: tuple[str, ...]) -> Buchi:
 def _translate(f: Formula, form: str, exclusive: bool, atoms: tuple[str, ...]) -> Buchi:
     if form == "ba":
         tgba = _translate(f, "tgba", exclusive, atoms)
-        best = tgba if tgba.state_acc and tgba.n_acc == 1 else degeneralize(tgba)
+        best = tgba if tgba.state_acc and tgba.n_acc == 1 else merge_edges(degeneralize(tgba))
         if best.n_states > tgba.n_states:  # else it is the reduced TGBA, state-based already
             best = _reduced(best, exclusive)
     else:
