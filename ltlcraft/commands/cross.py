@@ -35,6 +35,7 @@ from ltlcraft.logic.never import parse_never
 from ltlcraft.logic.printers import to_lbt, to_spin
 from ltlcraft.logic.randltl import random_formulas
 from ltlcraft.logic.translate import translate
+from ltlcraft.logic.words import LassoWord
 
 BUILTIN = {"ltlcraft:tgba": "tgba", "ltlcraft:ba": "ba"}
 _ESCAPE = re.compile(r"%(.)", re.DOTALL)
@@ -271,7 +272,7 @@ def _words(rng: random.Random, f: Formula, count: int, exclusive: bool) -> list[
             return frozenset({rng.choice(atoms)})
         return frozenset(a for a in atoms if rng.random() < 0.5)
 
-    return [(tuple(letter() for _ in range(rng.randint(0, 4))), tuple(letter() for _ in range(rng.randint(1, 4))))
+    return [LassoWord(tuple(letter() for _ in range(rng.randint(0, 4))), tuple(letter() for _ in range(rng.randint(1, 4))))
             for _ in range(count)]
 
 

@@ -16,9 +16,10 @@ from ltlcraft.logic.buchi import Buchi, accepting_lasso, accepts, intersect
 from ltlcraft.logic.exclusive import on_atoms, one_atom_edges, restrict
 from ltlcraft.logic.formula import Formula, ap
 from ltlcraft.logic.lasso import holds
+from ltlcraft.logic.words import LassoWord
 
 Letter = frozenset[str]
-Word = tuple[tuple[Letter, ...], tuple[Letter, ...]]
+Word = LassoWord[Letter]
 
 
 @dataclass(frozen=True, slots=True)
@@ -58,7 +59,8 @@ def _prepared(aut: Buchi, atoms: tuple[str, ...], exclusive: bool) -> Buchi:
 
 def _product_word(a: Buchi, b: Buchi, exclusive: bool) -> Word | None:
     both = intersect(a, b)
-    return accepting_lasso(one_atom_edges(restrict(both)) if exclusive else both)
+    found = accepting_lasso(one_atom_edges(restrict(both)) if exclusive else both)
+    return None if found is None else LassoWord(*found)
 
 
 def cross_check(f: Formula, translations: Sequence[Translation], words: Sequence[Word], *,
@@ -100,5 +102,5 @@ def word_text(word: Word, atoms: Sequence[str]) -> str:
     def letter(x: Letter) -> str:
         return " & ".join(("" if a in x else "!") + str(ap(a)) for a in atoms) or "1"
 
-    prefix, loop = word
+    prefix, loop = word.prefix, word.loop
     return "".join(f"{letter(x)}; " for x in prefix) + "cycle{" + "; ".join(map(letter, loop)) + "}"
