@@ -11,7 +11,7 @@ import operator
 from collections.abc import Sequence
 from functools import cache
 
-from ltlcraft.logic.buchi import Buchi, Edge
+from ltlcraft.logic.buchi import Buchi, Edge, normalize
 
 MAX_ATOMS = 12  # truth tables over 2^12 letters at most
 
@@ -111,7 +111,8 @@ class Letters:
 
 def merge_edges(aut: Buchi) -> Buchi:
     """The same automaton with the edges sharing a source, target and marks written as one
-    irredundant cover of their labels' union (degeneralisation copies edges per level)."""
+    irredundant cover of their labels' union (degeneralisation copies edges per level);
+    `normalize`d."""
     letters = Letters(aut, exclusive=False)
     if not letters.feasible:
         return aut
@@ -128,7 +129,7 @@ def merge_edges(aut: Buchi) -> Buchi:
             tt = functools.reduce(operator.or_, map(letters.table, same))
             new += [Edge(dst, p, n, marks) for p, n in letters.cubes(tt)]
         edges.append(tuple(new))
-    return Buchi(aut.atoms, tuple(edges), aut.n_acc, aut.state_acc, aut.name, aut.initial)
+    return normalize(Buchi(aut.atoms, tuple(edges), aut.n_acc, aut.state_acc, aut.name, aut.initial))
 
 
 def regions(tables: Sequence[int]) -> list[tuple[int, list[int]]]:
