@@ -161,6 +161,8 @@ def reduce_direct_cosim(aut: Buchi, exclusive: bool = False) -> Buchi:
     merging co-simulation-equivalent states keeps the language (Spot's `reduce_direct_cosim`).
     In a state-based automaton, r must also accept if q does, so merged states agree on it.
     """
+    if aut.n_states < 2:
+        return aut  # nothing to merge
     back = _reversed(aut)
     letters = Letters(back, exclusive)
     if _too_big(back, letters):

@@ -30,17 +30,19 @@ MAX_WDBA_EDGES_PER_STATE = 6  # nor tableaux with more edges per state
 
 
 def _reduced(aut: Buchi, exclusive: bool) -> Buchi:
-    """Spot's iterated simulations: SCC pruning, direct simulation and co-simulation in turn,
-    until a whole round leaves the size unchanged."""
+    """Spot's iterated simulations: SCC pruning, then direct simulation and co-simulation in
+    turn until neither shrinks the automaton any more (each step after a change of the other)."""
     aut = scc_filter(aut)
-    while True:
-        before = _size(aut)
-        for step in (reduce_direct_sim, reduce_direct_cosim):
-            reduced = step(aut, exclusive)
-            if _size(reduced) < _size(aut):
-                aut = scc_filter(reduced)
-        if _size(aut) >= before:
-            return aut
+    steps = (reduce_direct_sim, reduce_direct_cosim)
+    fruitless = i = 0
+    while fruitless < len(steps):
+        reduced = steps[i % len(steps)](aut, exclusive)
+        i += 1
+        if _size(reduced) < _size(aut):
+            aut, fruitless = scc_filter(reduced), 0
+        else:
+            fruitless += 1
+    return aut
 
 
 def _size(aut: Buchi) -> tuple[int, int]:
