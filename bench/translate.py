@@ -55,7 +55,8 @@ def _load(quick: bool, sets: set[str] | None) -> list[dict[str, str]]:
 
 def _load_random(count: int, seed: int) -> list[dict[str, str]]:
     """Random rows; reference sizes copied from `reference_sizes.csv` for formulas found there."""
-    known = {parse(r["formula"].replace("X[!]", "X")): r for r in csv.DictReader((SHARED / "reference_sizes.csv").open())}
+    refs = csv.DictReader((SHARED / "reference_sizes.csv").open())
+    known = {parse(r["formula"].replace("X[!]", "X")): r for r in refs}
     rows = []
     for i, f in enumerate(random_formulas(count, seed), start=1):
         ref = known.get(f, {})

@@ -14,7 +14,7 @@ from ltlcraft.logic.buchi import Buchi
 from ltlcraft.logic.buchi import accepts as _accepts
 from ltlcraft.logic.formula import Formula
 from ltlcraft.logic.lasso import holds as _holds
-from ltlcraft.logic.parse import parse
+from ltlcraft.logic.parse import as_formula, parse
 from ltlcraft.logic.translate import translate as _translate
 from ltlcraft.logic.words import LassoWord
 from ltlcraft.mission.product import synthesize
@@ -25,7 +25,7 @@ from ltlcraft.verify import VerifyResult, verify_trace
 
 def formula(f: str | Formula) -> Formula:
     """`f` parsed when it is text (FormulaSyntaxError on bad syntax), else `f` itself."""
-    return parse(f) if isinstance(f, str) else f
+    return as_formula(f)
 
 
 def translate(f: str | Formula, *, form: str = "tgba", exclusive: bool = False,

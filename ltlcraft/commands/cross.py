@@ -24,6 +24,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from ltlcraft.commands.args import non_negative_int, positive_seconds
 from ltlcraft.commands.translate import InputError, read_formulas
 from ltlcraft.errors import LtlcraftError
 from ltlcraft.fsutil import check_output, write_atomic
@@ -68,7 +69,7 @@ class Outcome:
     reason: str = ""
 
 
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def register(sub: argparse._SubParsersAction) -> None:
     """Add the `cross` subcommand."""
     p = sub.add_parser(
         "cross",
@@ -87,9 +88,9 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("formula", nargs="?", metavar="FORMULA", help="LTL formula, e.g. 'G(a -> F b)'")
     p.add_argument("-F", "--file", metavar="FILE",
                    help="check each line of FILE ('-' for standard input); blank and '#' lines are skipped")
-    p.add_argument("--random", type=_count, metavar="N",
+    p.add_argument("--random", type=non_negative_int, metavar="N",
                    help="also check N random formulas shaped like Spot's randltl (4 atoms, sizes 5-30)")
-    p.add_argument("--seed", type=_count, default=0, help="seed of --random formulas and random words (0)")
+    p.add_argument("--seed", type=non_negative_int, default=0, help="seed of --random formulas and random words (0)")
     p.add_argument("--tool", "-t", action="append", default=[], metavar="CMD",
                    help="a translator to compare, e.g. '{spin}spin -f %%s > %%O' or 'ltlcraft:ba'; repeatable")
     form = p.add_mutually_exclusive_group()
@@ -101,32 +102,12 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--exclusive", action="store_true",
                    help="letters hold exactly one atom: ltlcraft translates so, other tools' automata are "
                    "restricted to such letters, and random words have one atom per letter")
-    p.add_argument("--words", type=_count, default=20, metavar="K",
+    p.add_argument("--words", type=non_negative_int, default=20, metavar="K",
                    help="random lasso words per formula checked against the LTL semantics (20)")
-    p.add_argument("--timeout", type=_seconds, default=30.0, metavar="S",
+    p.add_argument("--timeout", type=positive_seconds, default=30.0, metavar="S",
                    help="seconds per tool run; a run that exceeds it is reported as a timeout (30)")
     p.add_argument("--csv", metavar="FILE", help="write the CSV to FILE (atomically) instead of standard output")
     p.set_defaults(func=run)
-
-
-def _count(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        value = -1
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a non-negative integer, got {text!r}")
-    return value
-
-
-def _seconds(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = -1.0
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
-    return value
 
 
 def parse_tool(spec: str) -> Tool:
@@ -272,8 +253,10 @@ def _words(rng: random.Random, f: Formula, count: int, exclusive: bool) -> list[
             return frozenset({rng.choice(atoms)})
         return frozenset(a for a in atoms if rng.random() < 0.5)
 
-    return [LassoWord(tuple(letter() for _ in range(rng.randint(0, 4))), tuple(letter() for _ in range(rng.randint(1, 4))))
-            for _ in range(count)]
+    def letters(low: int) -> tuple[frozenset[str], ...]:
+        return tuple(letter() for _ in range(rng.randint(low, 4)))
+
+    return [LassoWord(letters(0), letters(1)) for _ in range(count)]
 
 
 def _describe(f: Formula, finding: Finding) -> str:
