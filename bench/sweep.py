@@ -11,7 +11,8 @@ import argparse
 import time
 from dataclasses import replace
 
-from ltlcraft.mission.spec import DEFAULT_SPEC, load_mission
+from ltlcraft.mission.examples import DEFAULT_SPEC
+from ltlcraft.mission.spec import load_mission
 from ltlcraft.sim.faults import parse_fault
 from ltlcraft.sweep.engine import Task, run_tasks
 from ltlcraft.sweep.params import parse_vary, run_seed

@@ -29,6 +29,7 @@ COMMANDS: dict[str, str] = {
     "cross": "cross-check ltlcraft's automata against other LTL translators",
     "eval": "evaluate an LTL formula on an ultimately periodic word",
     "schema": "print the JSON Schema of mission files",
+    "example": "list the example missions shipped with ltlcraft, or copy one",
 }
 
 

@@ -48,6 +48,16 @@ def check_folder(path: str | os.PathLike[str]) -> Path:
     return target
 
 
+def check_writable(path: str | os.PathLike[str]) -> Path:
+    """Make sure files can be written into the folder `path` (created if missing) before long work
+    whose results go there: write and remove a probe file; LtlcraftError naming the folder if not."""
+    folder = check_folder(path)
+    probe = folder / ".ltlcraft-write-check"
+    write_atomic(probe, b"")
+    probe.unlink()
+    return folder
+
+
 def _same_file(a: Path, b: Path) -> bool:
     try:
         return a.samefile(b)

@@ -6,11 +6,11 @@ import json
 import sys
 from pathlib import Path
 
-from ltlcraft.errors import SpecError
 from ltlcraft.fsutil import check_output, write_atomic
+from ltlcraft.mission.examples import DEFAULT_SPEC, mission_file
 from ltlcraft.mission.plan import plans_to_json, render
 from ltlcraft.mission.product import synthesize
-from ltlcraft.mission.spec import DEFAULT_SPEC, load_spec
+from ltlcraft.mission.spec import load_spec
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -23,7 +23,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "prefix cost + suffix_weight × suffix cost; every plan is certified against its goal.",
         epilog="Exit codes: 0 plans found, 1 some goal has no plan, 2 bad mission file or unwritable --out.",
     )
-    p.add_argument("spec", nargs="?", default=DEFAULT_SPEC, metavar="SPEC",
+    p.add_argument("spec", nargs="?", metavar="SPEC",
                    help=f"mission file (default: {DEFAULT_SPEC}, relative to the current directory)")
     p.add_argument("--json", action="store_true", help="print the plans as JSON instead of text")
     p.add_argument("--out", "-o", type=Path, metavar="PLAN.json",
@@ -33,10 +33,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Plan every agent; print text or JSON; write `--out` atomically."""
-    path = Path(args.spec)
-    if args.spec == DEFAULT_SPEC and not path.exists():
-        raise SpecError(f"{path}: no such file; the default mission is looked up relative to the "
-                        f"current directory ({Path.cwd()}): run from the project root or pass SPEC")
+    path = mission_file(args.spec, "compile", fallback=False)
     if args.out is not None:
         check_output(args.out, [path])
     loaded = load_spec(path)

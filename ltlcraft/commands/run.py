@@ -5,18 +5,25 @@ import argparse
 import json
 import re
 import sys
+from collections.abc import Mapping
 from pathlib import Path
 from typing import TextIO
 
+import numpy as np
+
 from ltlcraft.commands.args import non_negative_int, positive_int, positive_seconds
 from ltlcraft.fsutil import check_folder, write_atomic
-from ltlcraft.mission.plan import plans_to_json
+from ltlcraft.mission.examples import DEFAULT_SPEC, mission_file
+from ltlcraft.mission.model import Mission
+from ltlcraft.mission.plan import Plan, plans_to_json
 from ltlcraft.mission.product import synthesize
-from ltlcraft.mission.spec import DEFAULT_SPEC, load_mission
-from ltlcraft.report.data import RunData, load_run
+from ltlcraft.mission.spec import load_mission
+from ltlcraft.report.data import Leg, RunData, extract_legs, load_run, violation_count
 from ltlcraft.sim.backend import BACKENDS, RunOptions
 from ltlcraft.sim.backend import run as run_backend
 from ltlcraft.sim.outcome import Outcome
+from ltlcraft.sweep.measure import DEADLOCK_AFTER
+from ltlcraft.trace import Event, Lead, Provide
 from ltlcraft.vocab import EndReason
 
 TRACE, PLANS, MCAP = "trace.jsonl", "plan.json", "trace.mcap"
@@ -32,8 +39,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "until each agent completed K suffix cycles or the horizon ends; writes trace.jsonl and "
         "plan.json to DIR, prints one line per leadership leg, then builds the report.",
         epilog="Exit codes: 0 the run ended normally, 1 no plan or the object was lost/crushed, 2 bad input.")
-    p.add_argument("spec", nargs="?", default=DEFAULT_SPEC, metavar="SPEC",
-                   help=f"mission file (default: {DEFAULT_SPEC})")
+    p.add_argument("spec", nargs="?", metavar="SPEC",
+                   help=f"mission file (default: {DEFAULT_SPEC} here, else the packaged paper example)")
     p.add_argument("-o", "--out", type=Path, metavar="DIR",
                    help="output folder (default: reports/<mission name>/)")
     p.add_argument("--seed", type=non_negative_int,
@@ -51,28 +58,34 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Exit 0 on a normal end (cycles done or horizon), 1 when the contact failed."""
-    spec = Path(args.spec)
     if args.mcap:
         from ltlcraft.ros import require_rosbags
 
         require_rosbags()  # before the run, not after it
+    spec = mission_file(args.spec, "run", fallback=True)
     mission = load_mission(spec)
     plans = synthesize(mission)
     out = check_folder(args.out if args.out is not None else default_out_dir(mission.name))
     write_atomic(out / PLANS, json.dumps(plans_to_json(str(spec), plans), indent=2) + "\n")
     duration = args.duration if args.duration is not None else mission.simulation.duration
-    bar = ProgressBar(sys.stderr, duration) if sys.stderr.isatty() else None
+    cycles = args.cycles if args.cycles is not None else mission.simulation.cycles
+    tty = sys.stderr.isatty()
+    bar = ProgressBar(sys.stderr, duration, legs_needed(plans, cycles)) if tty else None
+    live = LiveLegs(mission, sys.stdout, bar)
     options = RunOptions(out / TRACE, seed=args.seed, cycles=args.cycles, duration=args.duration,
-                         progress=bar, backend=args.backend)
+                         progress=bar, backend=args.backend, on_event=live)
     try:
         result = run_backend(mission, plans, options)
     finally:
         if bar is not None:
-            bar.done()
+            bar.clear()
     data = load_run(options.out)  # read the trace once, for the legs and the report
-    print_legs(data, result, sys.stdout)
+    live.finish(data, result)
+    stalled = stall_note(data, result)
+    if stalled:
+        print(f"ltlcraft run: {stalled}", file=sys.stderr)
     if not args.no_report:
-        make_report(data, out)
+        make_report(data, out, FigureProgress(sys.stderr) if tty else None)
     if args.mcap:
         from ltlcraft.ros.export import export_run
 
@@ -88,45 +101,138 @@ def default_out_dir(name: str) -> Path:
     return Path("reports") / (re.sub(r"[^\w.-]+", "_", name).strip("._") or "mission")
 
 
-def make_report(data: RunData, out: Path) -> None:
-    """The report hook: figures and report.html next to the trace."""
+def make_report(data: RunData, out: Path, progress: FigureProgress | None = None) -> None:
+    """The report hook: figures and report.html next to the trace, with a line per figure drawn."""
     from ltlcraft.report.build import build_report
 
-    print(build_report(data.source, out, run=data))
+    try:
+        page = build_report(data.source, out, run=data, progress=progress)
+    finally:
+        if progress is not None:
+            progress.clear()
+    print(page)
+
+
+def legs_needed(plans: Mapping[str, Plan], cycles: int) -> int:
+    """Arrivals until every agent has done its prefix and `cycles` suffix cycles: each arrival
+    provides one waypoint of one plan, so this is the run's real end when nothing goes wrong."""
+    return sum(len(p.prefix) + cycles * len(p.suffix) for p in plans.values())
 
 
 class ProgressBar:
-    """`[#####-----]  t = 123.4 / 900 s  legs 7` on one terminal line, redrawn in place."""
+    """`[#####-----]  leg 7/25  t = 123.4 s (horizon 900 s)` on one terminal line, redrawn in place:
+    the bar fills toward whichever end comes first, the legs the cycles need or the horizon."""
 
-    def __init__(self, stream: TextIO, duration: float, width: int = 30) -> None:
-        self.stream, self.duration, self.width = stream, duration, width
+    def __init__(self, stream: TextIO, duration: float, legs: int, width: int = 30) -> None:
+        self.stream, self.duration, self.legs, self.width = stream, duration, max(1, legs), width
+        self.line = ""
 
     def __call__(self, t: float, legs: int) -> None:
-        """Redraw the bar for simulated time `t` and `legs` legs so far."""
-        filled = min(self.width, int(self.width * t / self.duration))
-        bar = "#" * filled + "-" * (self.width - filled)
-        self.stream.write(f"\r[{bar}]  t = {t:7.1f} / {self.duration:g} s  legs {legs}")
+        """Redraw the bar for simulated time `t` and `legs` arrivals so far."""
+        done = min(1.0, max(t / self.duration, legs / self.legs))
+        filled = int(self.width * done)
+        self.line = (f"[{'#' * filled}{'-' * (self.width - filled)}] {100 * done:3.0f} %  leg {legs}/{self.legs}  "
+                     f"t = {t:6.1f} s (horizon {self.duration:g} s)")
+        self.redraw()
+
+    def redraw(self) -> None:
+        """Show the current line again (after something else was printed)."""
+        if self.line:
+            self.stream.write("\r\033[K" + self.line)
+            self.stream.flush()
+
+    def clear(self) -> None:
+        """Erase the bar, so the terminal shows only what was printed."""
+        self.stream.write("\r\033[K")
         self.stream.flush()
 
-    def done(self) -> None:
-        """End the bar's line, so what is printed next starts on a fresh one."""
-        self.stream.write("\n")
+
+class FigureProgress:
+    """`drawing sync.png (3/5) …` on one terminal line while the report is drawn, then erased."""
+
+    def __init__(self, stream: TextIO) -> None:
+        self.stream = stream
+
+    def __call__(self, file: str, done: int, total: int) -> None:
+        """Say which figure is being drawn."""
+        self.stream.write(f"\r\033[Kdrawing the report: {file} ({done + 1}/{total}) …")
         self.stream.flush()
+
+    def clear(self) -> None:
+        """Erase the line."""
+        self.stream.write("\r\033[K")
+        self.stream.flush()
+
+
+class LiveLegs:
+    """Prints each leg's line as soon as the leg is over (the next leader's `lead` event), from the
+    events the backend reports as they happen, cut into legs by the report's own `extract_legs`;
+    `finish` prints the rest from the trace and the end line."""
+
+    def __init__(self, mission: Mission, stream: TextIO, bar: ProgressBar | None) -> None:
+        self.agents = sorted(a.name for a in mission.agents)
+        self.first = next(a.name for a in mission.agents if a.leader)
+        self.stream, self.bar = stream, bar
+        self.events: list[Event] = []
+        self.printed = 0
+
+    def __call__(self, event: Event) -> None:
+        """Hear one event; a `lead` ends the leg before it, whose line is printed now."""
+        self.events.append(event)
+        if isinstance(event, Lead):
+            legs = extract_legs(self.events, np.array([0.0, event.t]), self.first)
+            self._print(legs[:-1])
+
+    def _print(self, legs: tuple[Leg, ...]) -> None:
+        fresh = legs[self.printed:]
+        if not fresh:
+            return
+        if self.bar is not None:
+            self.bar.clear()
+        if self.printed == 0:
+            print(leg_header(self.agents), file=self.stream)
+        for leg in fresh:
+            print(leg_line(leg, self.agents), file=self.stream, flush=True)
+        self.printed += len(fresh)
+        if self.bar is not None:
+            self.bar.redraw()
+
+    def finish(self, data: RunData, result: Outcome) -> None:
+        """The legs not printed yet (as the trace has them) and how the run ended."""
+        self._print(data.legs)
+        print(f"end: {result.reason} at t = {result.t:.2f} s, {result.legs} legs, "
+              f"{violation_count(data)} funnel violations (trace samples; as `ltlcraft verify` counts them)",
+              file=self.stream)
+
+
+def stall_note(data: RunData, result: Outcome) -> str | None:
+    """When the horizon ended a run in which nothing was provided for DEADLOCK_AFTER s or more,
+    the sentence that says so (None otherwise)."""
+    if result.reason is not EndReason.DURATION:
+        return None
+    provides = [e.t for e in data.events if isinstance(e, Provide)]
+    since = provides[-1] if provides else float(data.t[0])
+    gap = result.t - since
+    if gap < DEADLOCK_AFTER:
+        return None
+    what = f"since t = {since:.1f} s" if provides else "in the whole run"
+    return (f"the horizon ({result.t:g} s) ended the run before the cycles were done, and no service was "
+            f"provided {what} ({gap:.0f} s): the robots look stuck (see the report's timeline)")
 
 
 def _num(value: float | None, spec: str) -> str:
     return "-" if value is None else format(value, spec)
 
 
-def print_legs(data: RunData, result: Outcome, stream: TextIO) -> None:
-    """One line per leg: leader, waypoint, service, arrival, sync error and each agent's C_i."""
-    agents = sorted(data.agents)
+def leg_header(agents: list[str]) -> str:
+    """The column heads of the legs table."""
     head = f"{'leg':>3}  {'leader':<6}  {'waypoint':<8}  {'service':<8}  {'arrival/s':>9}  {'sync err/ms':>11}"
-    print(head + "".join(f"  {'C_' + a + '/s':>7}" for a in agents) + "  next", file=stream)
-    for leg in data.legs:
-        err = None if leg.sync_error is None else 1000.0 * leg.sync_error
-        cs = "".join(f"  {_num(leg.criteria[a].value if a in leg.criteria else None, '7.2f'):>7}" for a in agents)
-        print(f"{leg.index:>3}  {leg.leader:<6}  {leg.goal or '-':<8}  {leg.service or '-':<8}  "
-              f"{_num(leg.arrival, '9.2f'):>9}  {_num(err, '+11.0f'):>11}{cs}  {leg.winner or '-'}", file=stream)
-    print(f"end: {result.reason} at t = {result.t:.2f} s, {result.legs} legs, "
-          f"{result.violations} funnel violations", file=stream)
+    return head + "".join(f"  {'C_' + a + '/s':>7}" for a in agents) + "  next"
+
+
+def leg_line(leg: Leg, agents: list[str]) -> str:
+    """One leg: leader, waypoint, service, arrival, sync error and each agent's C_i."""
+    err = None if leg.sync_error is None else 1000.0 * leg.sync_error
+    cs = "".join(f"  {_num(leg.criteria[a].value if a in leg.criteria else None, '7.2f'):>7}" for a in agents)
+    return (f"{leg.index:>3}  {leg.leader:<6}  {leg.goal or '-':<8}  {leg.service or '-':<8}  "
+            f"{_num(leg.arrival, '9.2f'):>9}  {_num(err, '+11.0f'):>11}{cs}  {leg.winner or '-'}")

@@ -11,8 +11,10 @@ from typing import Any
 
 from ltlcraft.commands.args import non_negative_int, positive_int, positive_seconds
 from ltlcraft.commands.run import default_out_dir
+from ltlcraft.fsutil import check_writable
+from ltlcraft.mission.examples import DEFAULT_SPEC, mission_file
 from ltlcraft.mission.model import Mission
-from ltlcraft.mission.spec import DEFAULT_SPEC, load_mission
+from ltlcraft.mission.spec import load_mission
 from ltlcraft.sim.faults import KINDS, Fault, parse_fault
 from ltlcraft.sweep.engine import (
     Task,
@@ -22,6 +24,7 @@ from ltlcraft.sweep.engine import (
     run_task,
     run_tasks,
 )
+from ltlcraft.sweep.measure import DEADLOCK_AFTER
 from ltlcraft.sweep.params import (
     SCALES,
     Range,
@@ -34,7 +37,6 @@ from ltlcraft.sweep.params import (
 from ltlcraft.sweep.progress import Progress
 from ltlcraft.sweep.summary import RunRecord, format_table, summarize, write_json
 
-DEADLOCK_AFTER = 60.0
 CHECKPOINT = 60.0  # s between rewrites of summary.json while a sweep runs
 
 
@@ -50,8 +52,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         epilog="Exit codes: 0 the sweep ran (with --strict: and every run succeeded), "
         "1 a run failed under --strict or no plan exists, 2 bad input.",
     )
-    p.add_argument("spec", nargs="?", default=DEFAULT_SPEC, metavar="SPEC",
-                   help=f"mission file (default {DEFAULT_SPEC})")
+    p.add_argument("spec", nargs="?", metavar="SPEC",
+                   help=f"mission file (default: {DEFAULT_SPEC} here, else the packaged paper example)")
     p.add_argument("--runs", type=positive_int, default=20, metavar="N", help="number of runs (default 20)")
     p.add_argument("--seed", type=non_negative_int, default=None, metavar="S",
                    help="sweep seed (default: the spec's simulation.seed)")
@@ -122,14 +124,16 @@ def run(args: argparse.Namespace) -> int:
         for key, tp in tunable_keys().items():
             print(f"{key:<34} {scaled.get(key, tp.__name__)}")
         return 0
+    if args.replay is not None and args.replay >= args.runs:
+        raise SweepError(f"--replay {args.replay}: this sweep has runs 0-{args.runs - 1} (--runs {args.runs})")
     ranges = tuple(parse_vary(v) for v in args.vary)
     check_unique(ranges)
     faults = tuple(parse_fault(f) for f in args.fault)
+    args.spec = str(mission_file(args.spec, "sweep", fallback=True))  # the replay lines name the file used
     mission = _base_mission(args)
     seed = mission.simulation.seed if args.seed is None else args.seed
     out = args.out if args.out is not None else default_out_dir(mission.name) / "sweep"
-    if out.exists() and not out.is_dir():
-        raise SweepError(f"--out {out}: exists and is not a folder")
+    check_writable(out)  # before any run, not after an hour of them
     plans_for(mission, mission)  # fail fast on an unsatisfiable goal (exit 1) before any run starts
     # Check the requests against this mission once (unknown fault agent, bad override) with run 0.
     run_mission(Task(mission, 0, run_seed(seed, 0), ranges, faults))
@@ -150,14 +154,15 @@ def run(args: argparse.Namespace) -> int:
         raise
     finally:
         sink.progress.close()
-    summary = sink.write(complete=True, records=records)
+    summary = sink.summary(complete=True, records=records)
+    print(format_table(summary))  # first: the table is the result, even if the files cannot be saved
     elapsed = summary["timing"]["elapsed_s"]
+    print(f"\n{len(records)} runs in {elapsed:.1f} s ({60 * len(records) / elapsed:.1f} runs/min)")
+    write_json(sink.path, summary)
     from ltlcraft.sweep.plot import plot_success  # matplotlib only when a sweep has run
 
     plot = plot_success(records, ranges, out / "success.png")
-    print(format_table(summary))
-    print(f"\n{len(records)} runs in {elapsed:.1f} s ({60 * len(records) / elapsed:.1f} runs/min); "
-          f"wrote {out / 'summary.json'}" + (f" and {plot}" if plot else ""))
+    print(f"wrote {sink.path}" + (f" and {plot}" if plot else ""))
     return 1 if args.strict and summary["success"] < len(records) else 0
 
 
@@ -178,17 +183,18 @@ class _Sink:
         if time.monotonic() - self.saved >= CHECKPOINT:
             self.write(complete=False)
 
-    def write(self, *, complete: bool, records: list[RunRecord] | None = None) -> dict[str, Any]:
-        """Summarise `records` (default: those received so far) and write the JSON atomically."""
+    def summary(self, *, complete: bool, records: list[RunRecord] | None = None) -> dict[str, Any]:
+        """The summary of `records` (default: those received so far), with the wall-clock timing."""
         records = self.records if records is None else records
         elapsed = max(time.monotonic() - self.start, 1e-9)
-        summary = {"sweep": self.request, "complete": complete,
-                   **summarize(records, agents=self.agents, replay=self.replay, rerun=self.rerun),
-                   "timing": {"elapsed_s": round(elapsed, 3),
-                              "runs_per_minute": round(60 * len(records) / elapsed, 3)}}
-        write_json(self.path, summary)
+        return {"sweep": self.request, "complete": complete,
+                **summarize(records, agents=self.agents, replay=self.replay, rerun=self.rerun),
+                "timing": {"elapsed_s": round(elapsed, 3), "runs_per_minute": round(60 * len(records) / elapsed, 3)}}
+
+    def write(self, *, complete: bool) -> None:
+        """Write the summary of the runs received so far, atomically."""
+        write_json(self.path, self.summary(complete=complete))
         self.saved = time.monotonic()
-        return summary
 
 
 def _request(args: argparse.Namespace, seed: int, ranges: tuple[Range, ...], workers: int) -> dict[str, Any]:
@@ -220,10 +226,11 @@ def _describe(rec: RunRecord) -> str:
     if rec.overrides:
         lines.append("  parameters: " + ", ".join(f"{k}={v:.6g}" for k, v in rec.overrides.items()))
     for f in rec.faults:
-        lines.append("  fault: " + ", ".join(f"{k}={v}" for k, v in f.items()))
+        lines.append("  fault: " + ", ".join(f"{k} {_value(v)}" for k, v in f.items()))
     if rec.verdicts:
         lines.append("  verdicts: " + ", ".join(f"{a} {v}" for a, v in rec.verdicts.items()))
-    lines.append(f"  provides {rec.provides}, leads {rec.leads}, longest gap without a provide {rec.max_gap:.1f} s")
+    lines.append(f"  provides {_per_agent(rec.provides)}; leads {_per_agent(rec.leads)}; "
+                 f"longest gap without a provide {rec.max_gap:.1f} s")
     lines.append(f"  sync missed/false {rec.sync_missed}/{rec.sync_false}, claims missed/false "
                  f"{rec.claims_missed}/{rec.claims_false}, fallback rules fired {rec.recoveries}, "
                  f"funnel violations {rec.funnel_violations}")
@@ -233,3 +240,19 @@ def _describe(rec: RunRecord) -> str:
         lines.append(f"  error: {rec.error}")
     return "\n".join(lines)
 
+
+
+def _per_agent(counts: dict[str, int]) -> str:
+    """`A 3, G 2` (not a dict's repr)."""
+    return ", ".join(f"{a} {n}" for a, n in counts.items()) or "none"
+
+
+def _value(v: Any) -> str:
+    """A fault parameter as text: numbers to 6 significant digits, lists spaced, never a repr."""
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(map(_value, v)) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{k} {_value(x)}" for k, x in v.items()) + "}"
+    return str(v)

@@ -83,3 +83,19 @@ def mission_from_json(data: Mapping[str, Any] | Any, where: str = "mission") -> 
     for problem in problems(mission):
         raise _fail(f"{where}.{problem.path}", problem.message)
     return mission
+
+
+def mission_to_spec(mission: Mission) -> dict[str, Any]:
+    """The mission as a mission file's data (`ltlcraft compile` reads it back to an equal mission):
+    the JSON form with regions and agents keyed by name, each agent's services as a mapping, and
+    every section written out in full; `source` (where it was read from) is left out."""
+    data = {k: v for k, v in mission_to_json(mission).items() if k != "source"}
+    data["regions"] = {r.pop("name"): r for r in data["regions"]}
+    agents = {}
+    for agent in data["agents"]:
+        name = agent.pop("name")
+        agent["services"] = {region: services for region, services in agent["services"]}
+        agents[name] = agent
+    data["agents"] = agents
+    order = ("version", "name", "workspace", "regions", "object", "agents")
+    return {**{k: data[k] for k in order}, **{k: v for k, v in data.items() if k not in order}}

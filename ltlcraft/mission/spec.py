@@ -34,8 +34,6 @@ from ltlcraft.mission.model import (
 from ltlcraft.mission.validate import VERSION, bound_text, problems
 from ltlcraft.yamlnodes import NodeReader, read_text
 
-DEFAULT_SPEC = "specs/paper.yaml"
-
 _TOP_KEYS = ("version", "name", "workspace", "regions", "object", "agents", "protocol", "planner",
              "simulation", "controllers")
 _AGENT_KEYS = ("start", "leader", "services", "goal")

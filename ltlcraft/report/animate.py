@@ -26,6 +26,7 @@ from ltlcraft.report.draw import (
     path_pieces,
     robot_outline,
 )
+from ltlcraft.report.labels import LabelPlacer
 
 MAX_FRAMES = 200
 FPS = 10
@@ -38,13 +39,14 @@ def write_gif(run: RunData, path: Path, *, max_frames: int = MAX_FRAMES, fps: in
     fig = new_figure(6.4, 6.0)
     fig.set_dpi(80)
     ax = fig.subplots()
-    discs = draw_workspace(ax, run, services=True)
+    placer = LabelPlacer()
+    discs = draw_workspace(ax, run, placer, services=True)
     trails = path_lines(ax, run, idx, path_pieces(run, idx))
     (rod,) = ax.plot([], [], color="0.15", lw=3.0, solid_capstyle="round", zorder=6)
     robots = {a: Polygon(np.zeros((3, 2)), closed=True, fc=agent_color(run, a), ec="k", zorder=7) for a in run.agents}
     for robot in robots.values():
         ax.add_patch(robot)
-    ax.legend(handles=pair_legend_handles(run), loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7,
+    ax.legend(handles=pair_legend_handles(run), loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
               frameon=False)
     title = ax.set_title("")
 
@@ -53,6 +55,7 @@ def write_gif(run: RunData, path: Path, *, max_frames: int = MAX_FRAMES, fps: in
     for artist in moving:
         artist.set_animated(True)
     _pose_frame(run, int(frames[0]), 0, idx, trails, rod, robots, discs, title)  # lay out a full title
+    placer.settle(fig)
     canvas = fig.canvas
     assert isinstance(canvas, FigureCanvasAgg)  # `new_figure` draws on Agg
     canvas.draw()

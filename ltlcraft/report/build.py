@@ -1,41 +1,26 @@
-"""`build_report`: a trace in, `snapshots.png` … `timeline.png` and a self-contained `report.html` out."""
+"""`build_report`: a trace in, its figures (PNG, PDF or SVG) and a self-contained `report.html` out."""
 from __future__ import annotations
 
-import json
 import os
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
 from ltlcraft.errors import LtlcraftError
 from ltlcraft.fsutil import write_atomic
 from ltlcraft.report.animate import write_gif
 from ltlcraft.report.data import RunData, load_run
-from ltlcraft.report.figures import render_figures
-from ltlcraft.report.html import Verification, render_html
-from ltlcraft.vocab import Verdict
+from ltlcraft.report.figures import FIGURES, render_figure
+from ltlcraft.report.html import Verification, render_html, status_of
+from ltlcraft.report.style import FigureStyle, ImageFormat
+from ltlcraft.verify import VerifyResult
 
 PAGE = "report.html"
 GIF = "animation.gif"
 
 
-def _verdicts(obj: Any, owner: str = "") -> Iterator[tuple[str, str]]:
-    """(whose, verdict) for every `verdict` field in the verifier's JSON."""
-    if isinstance(obj, Mapping):
-        who = str(obj.get("agent", owner))
-        for k, v in obj.items():
-            if k == "verdict" and not isinstance(v, (Mapping, list)):
-                yield who, str(v)
-            else:
-                yield from _verdicts(v, str(k) if isinstance(v, Mapping) and k != "verdict" else who)
-    elif isinstance(obj, list):
-        for v in obj:
-            yield from _verdicts(v, owner)
-
-
-def verification_of(run: RunData, result: Any) -> Verification:
-    """The verifier's answer as JSON: `result` if given, else `verify_trace` of the run's trace
-    (the same `Trace` the report draws); 'not verified' (with the reason) when it fails."""
+def verification_of(run: RunData, result: VerifyResult | None) -> Verification:
+    """`result` if given, else `verify_trace` of the run's trace (the same `Trace` the report
+    draws); 'not verified' (with the reason) when the verifier refuses the trace."""
     if result is None:
         try:
             from ltlcraft.verify import verify_trace
@@ -45,30 +30,29 @@ def verification_of(run: RunData, result: Any) -> Verification:
             result = verify_trace(run.trace)
         except LtlcraftError as err:
             return Verification(None, f"not verified: {err}")
-    data = result.to_json() if hasattr(result, "to_json") else result
-    data = json.loads(data) if isinstance(data, str) else json.loads(json.dumps(data))  # tuples -> lists
-    found = ", ".join(f"{who}: {v}" if who else v for who, v in _verdicts(data))
-    overall = (Verdict.CERTIFIED if data.get("certified") else Verdict.VIOLATED if data.get("violated")
-               else Verdict.INCONCLUSIVE) if isinstance(data, Mapping) and "certified" in data else "verified"
-    failed = [c.get("name") for c in data.get("checks", ()) if isinstance(c, Mapping) and c.get("ok") is False
-              ] if isinstance(data, Mapping) else []
-    status = overall + (f" ({found})" if found else "") + (f"; failed checks: {', '.join(map(str, failed))}"
-                                                             if failed else "")
-    return Verification(data, status)
+    return Verification(result, status_of(result))
 
 
 def build_report(trace_path: str | os.PathLike[str], out_dir: str | os.PathLike[str], *,
-                 verify_result: Any = None, gif: bool = False, run: RunData | None = None) -> Path:
-    """Draw the figures of the trace at `trace_path` and write them and `report.html` (written last)
-    into `out_dir`; `verify_result` is a VerifyResult (or its JSON) to show instead of verifying
-    here, `run` the trace's data if the caller has already loaded it. Returns the HTML path."""
+                 verify_result: VerifyResult | None = None, gif: bool = False, run: RunData | None = None,
+                 style: FigureStyle | None = None, fmt: ImageFormat = ImageFormat.PNG,
+                 progress: Callable[[str, int, int], None] | None = None) -> Path:
+    """Draw the figures of the trace at `trace_path` in format `fmt` at the sizes of `style`, and
+    write them and `report.html` (written last) into `out_dir`; `verify_result` is shown instead
+    of verifying here, `run` is the trace's data if the caller has already loaded it, and
+    `progress(file, done, total)` hears of each figure before it is drawn. Returns the page's path."""
     run = load_run(trace_path) if run is None else run
-    figures = render_figures(run)
-    verification = verification_of(run, verify_result)
+    style = FigureStyle() if style is None else style
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    figures = []
+    for k, spec in enumerate(FIGURES):
+        if progress is not None:
+            progress(spec.file(fmt), k, len(FIGURES))
+        figures.append(render_figure(spec, run, style, fmt))
+    verification = verification_of(run, verify_result)
     for fig in figures:
-        write_atomic(out / fig.spec.file, fig.png)
+        write_atomic(out / fig.file, fig.data)
     if gif:
         write_gif(run, out / GIF)
     page = out / PAGE

@@ -26,6 +26,7 @@ from ltlcraft.trace import (
     Provide,
     Race,
     SpinEnd,
+    SpinStart,
     SyncDetected,
     Trace,
     TraceEnd,
@@ -59,8 +60,8 @@ class Criterion:
 @dataclass(frozen=True, slots=True)
 class Leg:
     """One leadership leg: `leader` drives from `start` to its `goal` region, arrives, provides
-    `service`, spins; the partner detects the spin (`detected`, versus the true `spin_end`) and
-    both race for the next leg (`criteria`, won by `winner`)."""
+    `service`, spins from `spin_start`; the partner detects the spin (`detected`, versus the true
+    `spin_end`) and both race for the next leg (`criteria`, won by `winner`)."""
 
     index: int
     leader: str
@@ -70,6 +71,7 @@ class Leg:
     goal: str | None
     service: str | None
     arrival: float | None
+    spin_start: float | None
     spin_end: float | None
     detected: float | None
     criteria: Mapping[str, Criterion]
@@ -206,6 +208,7 @@ def extract_legs(events: Sequence[Event], t: np.ndarray, first_leader: str) -> t
         arrival = None if arrive is None else arrive.t
         after = [e for e in window if arrival is not None and e.t >= arrival]
         provide = next((e for e in after if isinstance(e, Provide) and e.agent == leader), None)
+        spin_start = next((e for e in after if isinstance(e, SpinStart)), None)
         spin_end = next((e for e in after if isinstance(e, SpinEnd)), None)
         detect = next((e for e in after if isinstance(e, SyncDetected)), None)
         true_end = None if spin_end is None else spin_end.t
@@ -225,7 +228,7 @@ def extract_legs(events: Sequence[Event], t: np.ndarray, first_leader: str) -> t
             index=k + 1, leader=leader, start=start, end=end,
             end_sample=max(0, int(np.searchsorted(t, end, side="right")) - 1),
             goal=goal, service=None if provide is None else provide.service,
-            arrival=arrival, spin_end=true_end,
+            arrival=arrival, spin_start=None if spin_start is None else spin_start.t, spin_end=true_end,
             detected=None if detect is None else detect.estimate,
             criteria=criteria, winner=winner))
     return tuple(legs)
@@ -252,6 +255,23 @@ def goal_of(run: RunData, leg: Leg) -> str | None:
     if done < len(plan.prefix):
         return plan.prefix[done].region
     return plan.suffix[(done - len(plan.prefix)) % len(plan.suffix)].region
+
+
+def funnel_violations(run: RunData) -> tuple[np.ndarray, np.ndarray]:
+    """Sample indices where some agent follows and the true F leaves (F_d, F_d + ρ_f), and where
+    it follows and |T_f| reaches ρ_τ: the verifier's `contact.funnel_*` rule, so the run's line,
+    the report and `ltlcraft verify` count the same samples (a test holds them together)."""
+    following = (run.trace.columns.mode == MODES.index(Mode.FOLLOW)).any(axis=1)
+    with np.errstate(invalid="ignore"):
+        f_bad = ~((run.F - run.F_d > 0) & (run.F - run.F_d < run.rho_f))
+        t_bad = ~(np.abs(run.T_f) < run.rho_tau)
+    return np.flatnonzero(f_bad & following), np.flatnonzero(t_bad & following)
+
+
+def violation_count(run: RunData) -> int:
+    """Samples outside a funnel (force and torque counted apart, as the verifier's two checks)."""
+    f_bad, t_bad = funnel_violations(run)
+    return len(f_bad) + len(t_bad)
 
 
 def decimate(n: int, limit: int) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""Shared drawing: agent colours, the workspace with its regions, robot glyphs, paths, PNG output.
+"""Shared drawing: agent and mode colours, the workspace with its regions, robot glyphs, paths.
 
 Figures are plain `matplotlib.figure.Figure` objects on their own Agg canvas: no pyplot, no display,
 no global figure registry to leak between reports, and no `matplotlib.use`, so importing the report
@@ -6,27 +6,32 @@ never changes a library user's backend.
 """
 from __future__ import annotations
 
-import io
 import math
 from collections.abc import Iterable
 
 import numpy as np
+from matplotlib.artist import Artist
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
-from matplotlib.patches import Circle, Polygon, Rectangle
+from matplotlib.patches import Circle, Patch, Polygon, Rectangle
+from matplotlib.patheffects import withStroke
 from matplotlib.ticker import MaxNLocator
 
 from ltlcraft.report.data import NO_LEADER, RunData, decimate
+from ltlcraft.report.labels import LabelPlacer, around_disc
 from ltlcraft.vocab import Mode
 
-# The paper's colours first (green for Agent-A, blue for Agent-G), then matplotlib's cycle.
-AGENT_COLORS = ("#2ca02c", "#1f77b4", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2")
-AGENT_STYLES = ("-", "--", ":", "-.")
-MODE_COLORS = {Mode.LEAD: "#d62728", Mode.ALIGN: "#ff7f0e", Mode.SPIN: "#9467bd", Mode.WAIT: "#bcbd22",
-               Mode.FOLLOW: "#17becf"}
+# The paper's colours (green for Agent-A, blue for Agent-G); a mission has exactly two agents.
+AGENT_COLORS = ("#2ca02c", "#1f77b4")
+AGENT_STYLES = ("-", "--")
+# Mode colours stay clear of the agents' green and blue (a test keeps them apart), so a mode bar
+# never reads as "this agent leads": warm hues, a grey and a brown.
+MODE_COLORS = {Mode.LEAD: "#d62728", Mode.ALIGN: "#ff9f1c", Mode.SPIN: "#c51b8a", Mode.WAIT: "#bdbdbd",
+               Mode.FOLLOW: "#8c6d31"}
 PATH_POINTS = 1500
+HALO = [withStroke(linewidth=2.0, foreground="white")]  # keeps a label readable over a path
 
 
 def agent_color(run: RunData, agent: str) -> str:
@@ -46,56 +51,20 @@ def new_figure(width: float, height: float) -> Figure:
     return fig
 
 
-def png_bytes(fig: Figure) -> bytes:
-    """The figure as PNG (no timestamp metadata, so the same run gives the same bytes)."""
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", metadata={"Software": None})
-    return buf.getvalue()
-
-
-def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
-    ab = b - a
-    k = 0.0 if not ab.any() else float(np.clip((p - a) @ ab / (ab @ ab), 0.0, 1.0))
-    return float(np.linalg.norm(p - (a + k * ab)))
-
-
-def _label_place(center: tuple[float, float], radius: float, bounds: tuple[tuple[float, float], tuple[float, float]],
-                 avoid: tuple[tuple[float, float], tuple[float, float]] | None) -> tuple[float, float, str, str]:
-    """Where a region's label goes: above, else below, left or right of its disc; the first side
-    that stays in the arena and clear of the `avoid` segment (the object), else the clearest one."""
-    (x0, y0), (x1, y1) = bounds
-    scale = max(x1 - x0, y1 - y0) / 4.0
-    cx, cy = center
-    gap = 1.3 * radius
-    sides = [  # anchor x, y, ha, va, label centre
-        (cx, cy + gap, "center", "bottom", (cx, cy + gap + 0.12 * scale)),
-        (cx, cy - gap, "center", "top", (cx, cy - gap - 0.12 * scale)),
-        (cx - gap, cy, "right", "center", (cx - gap - 0.2 * scale, cy)),
-        (cx + gap, cy, "left", "center", (cx + gap + 0.2 * scale, cy)),
-    ]
-    inside = [s for s in sides if x0 + 0.2 * scale <= s[4][0] <= x1 - 0.2 * scale
-              and y0 + 0.12 * scale <= s[4][1] <= y1 - 0.12 * scale] or sides
-    if avoid is None:
-        return inside[0][:4]
-    a, b = np.asarray(avoid[0], float), np.asarray(avoid[1], float)
-    clear = [_segment_distance(np.asarray(s[4]), a, b) for s in inside]
-    good = [s for s, c in zip(inside, clear, strict=True) if c > 0.3 * scale]
-    return (good[0] if good else inside[int(np.argmax(clear))])[:4]
-
-
-def draw_workspace(ax: Axes, run: RunData, *, goal: str | None = None, goal_color: str = "k",
-                   services: bool = True, fontsize: float = 8.0,
-                   avoid: tuple[tuple[float, float], tuple[float, float]] | None = None) -> dict[str, Circle]:
-    """Arena box and regions to scale, each labelled with its name (and services) clear of the
-    `avoid` segment; `goal` filled. Returns the region discs by name (the animation recolours them)."""
+def draw_workspace(ax: Axes, run: RunData, placer: LabelPlacer, *, goal: str | None = None,
+                   goal_color: str = "k", services: bool = True,
+                   keep_clear: np.ndarray | None = None) -> dict[str, Circle]:
+    """Arena box and regions to scale, each labelled with its name (and services) by `placer`,
+    clear of the other labels and of the points `keep_clear`; `goal` filled. Returns the region
+    discs by name (the animation recolours them)."""
     (x0, y0), (x1, y1) = run.bounds
-    ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, lw=1.2, ec="0.3"))
+    ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, lw=1.0, ec="0.3"))
     pad = 0.04 * max(x1 - x0, y1 - y0)
     ax.set_xlim(x0 - pad, x1 + pad)
     ax.set_ylim(y0 - pad, y1 + pad)
     ax.set_aspect("equal")
     for axis in (ax.xaxis, ax.yaxis):
-        axis.set_major_locator(MaxNLocator(nbins=5, steps=[1, 2, 5, 10]))
+        axis.set_major_locator(MaxNLocator(nbins=4, steps=[1, 2, 5, 10]))
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     discs = {}
@@ -103,21 +72,22 @@ def draw_workspace(ax: Axes, run: RunData, *, goal: str | None = None, goal_colo
         is_goal = r.name == goal
         disc = discs[r.name] = Circle(r.center, r.radius, fc=goal_color if is_goal else "0.85",
                                       alpha=0.6 if is_goal else 1.0, ec=goal_color if is_goal else "0.4",
-                                      lw=2.0 if is_goal else 0.8, zorder=1)
+                                      lw=1.6 if is_goal else 0.6, zorder=1)
         ax.add_patch(disc)
         label = r.name
         if services and r.services:
-            label += "\n" + "; ".join(",".join(ss) for _, ss in r.services)
-        x, y, ha, va = _label_place(r.center, r.radius, run.bounds, avoid)
-        ax.text(x, y, label, ha=ha, va=va, fontsize=fontsize, zorder=5, linespacing=1.0,
-                multialignment="center", fontweight="bold" if is_goal else "normal")
+            label += " " + "; ".join(",".join(ss) for _, ss in r.services)
+        placer.add(ax, label, around_disc(r.center, r.radius), keep_clear=keep_clear, zorder=5,
+                   fontweight="bold" if is_goal else "normal", path_effects=HALO)
     return discs
 
 
-def pair_segment(run: RunData, i: int) -> tuple[tuple[float, float], tuple[float, float]]:
-    """The object at sample `i`: the segment between the first two robots."""
+def pair_points(run: RunData, i: int, n: int = 12) -> np.ndarray:
+    """Points along the object at sample `i` (between the two robots): what region labels avoid."""
     a, b = run.agents[0], run.agents[-1]
-    return (float(run.x[a][i]), float(run.y[a][i])), (float(run.x[b][i]), float(run.y[b][i]))
+    k = np.linspace(0.0, 1.0, n)[:, None]
+    p, q = np.array([run.x[a][i], run.y[a][i]]), np.array([run.x[b][i], run.y[b][i]])
+    return p + k * (q - p)
 
 
 def robot_outline(x: float, y: float, theta: float, size: float) -> np.ndarray:
@@ -191,11 +161,20 @@ def pair_legend_handles(run: RunData) -> list[Line2D]:
     return handles
 
 
+LEADER_SHADE = 0.09  # opacity of the background that shows who leads
+
+
 def shade_leaders(ax: Axes, run: RunData) -> None:
-    """Shade the time axis by who led (the agents' colours, faint)."""
+    """Shade the time axis by who led (the agents' colours, faint; `leader_handles` is its legend)."""
     for start, stop, code in spans(run.t, run.leader):
         if code != NO_LEADER:
-            ax.axvspan(start, stop, color=AGENT_COLORS[code % len(AGENT_COLORS)], alpha=0.08, lw=0)
+            ax.axvspan(start, stop, color=leader_color(code), alpha=LEADER_SHADE, lw=0)
+
+
+def leader_handles(run: RunData) -> list[Artist]:
+    """Legend entries for `shade_leaders`."""
+    return [Patch(color=agent_color(run, a), alpha=2 * LEADER_SHADE, label=f"background: {a} leads")
+            for a in run.agents]
 
 
 def spans(t: np.ndarray, codes: np.ndarray) -> Iterable[tuple[float, float, int]]:

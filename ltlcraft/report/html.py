@@ -8,16 +8,16 @@ import base64
 import html
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import yaml
 
 from ltlcraft import __version__
-from ltlcraft.mission.codec import mission_to_json
+from ltlcraft.mission.codec import mission_to_spec
 from ltlcraft.mission.plan import Waypoint
-from ltlcraft.report.data import RunData, goal_of
+from ltlcraft.report.data import RunData, goal_of, violation_count
 from ltlcraft.report.draw import agent_color
 from ltlcraft.report.figures import RenderedFigure
+from ltlcraft.verify import Check, VerifyResult
 from ltlcraft.vocab import Verdict
 
 CSS = """
@@ -32,19 +32,20 @@ figcaption{font-size:.9em;color:#444}pre{background:#f7f7f7;padding:.7em;overflo
 .verdict{font-weight:bold;padding:.05em .45em;border-radius:.3em}
 .ok{background:#d9f2d9}.bad{background:#f8d7d7}.meh{background:#fff3cd}
 .swatch{display:inline-block;width:.8em;height:.8em;border-radius:.2em;margin-right:.3em;vertical-align:-.05em}
-code{font-size:.92em}
+code{font-size:.92em}nav ol{columns:2;margin:.3em 0}
 """
-# How a verdict word or check result is coloured: the verifier's words, and its checks' `ok`.
-GOOD = frozenset({Verdict.CERTIFIED, "True"})
-BAD = frozenset({Verdict.VIOLATED, "False"})
-VERDICT_KEYS = frozenset({"verdict", "ok"})
+# How a verdict word or a check's result is coloured.
+GOOD = frozenset({Verdict.CERTIFIED, "ok"})
+BAD = frozenset({Verdict.VIOLATED, "failed"})
+SECTIONS = (("summary", "Summary"), ("verification", "Verification"), ("legs", "Leadership legs"),
+            ("figures", "Figures"), ("sources", "Data sources"), ("plans", "Plans"), ("mission", "Mission"))
 
 
 @dataclass(frozen=True, slots=True)
 class Verification:
-    """What the verifier said: its JSON (None when not verified) and a one-line status."""
+    """What the verifier said (None when the trace was not verified) and a one-line status."""
 
-    result: Any
+    result: VerifyResult | None
     status: str
 
 
@@ -77,28 +78,12 @@ def badge(value: object) -> str:
     return f'<span class="verdict {cls}">{esc(value)}</span>'
 
 
-def _cell(key: str, value: Any) -> str:
-    if key in VERDICT_KEYS and not isinstance(value, (Mapping, list)):
-        return badge(value)
-    return json_html(value)
-
-
-def json_html(obj: Any) -> str:
-    """A JSON value (lists, not tuples) as nested tables; a list of objects becomes one table."""
-    if isinstance(obj, Mapping):
-        rows = [(f"<code>{esc(k)}</code>", _cell(str(k), v)) for k, v in obj.items()]
-        return _table(None, rows) if rows else "{}"
-    if isinstance(obj, list):
-        if obj and all(isinstance(o, Mapping) for o in obj):
-            keys = list(dict.fromkeys(str(k) for o in obj for k in o))
-            return _table([f"<code>{esc(k)}</code>" for k in keys],
-                          ([_cell(k, o.get(k, "")) for k in keys] for o in obj))
-        if all(not isinstance(o, (Mapping, list)) for o in obj):
-            return esc(" ".join(map(str, obj))) if obj else "[]"
-        return "<ol>" + "".join(f"<li>{json_html(o)}</li>" for o in obj) + "</ol>"
-    if obj is None:
-        return "–"
-    return esc(obj)
+def _word(services: Sequence[str], shown: int = 12) -> str:
+    """A provided word: its length and its first services."""
+    if not services:
+        return "(nothing provided)"
+    more = f" … ({len(services)} in all)" if len(services) > shown else ""
+    return " ".join(services[:shown]) + more
 
 
 def _swatch(color: str) -> str:
@@ -115,6 +100,7 @@ def _summary(run: RunData, verification: Verification) -> str:
         ("simulated time", esc(f"{run.t[-1] - run.t[0]:.2f} s")),
         ("samples / events", esc(f"{len(run.t)} / {len(run.events)}")),
         ("end of run", esc(run.end.reason)),
+        ("funnel violations", esc(f"{violation_count(run)} samples (where an agent follows)")),
         ("legs led", esc(", ".join(f"{a}: {n}" for a, n in leads.items()))),
         ("verification", esc(verification.status)),
     ]
@@ -149,34 +135,88 @@ def _plans(run: RunData) -> str:
         c = plan.cost
         rows.append([esc(agent), _waypoints(plan.prefix), _waypoints(plan.suffix),
                      esc(f"prefix {c.prefix:.3g}, suffix {c.suffix:.3g}, total {c.total:.3g}"),
-                     esc(plan.certified)])
+                     "yes" if plan.certified else "no"])
     return _table(("agent", "prefix", "suffix (repeated)", "cost (m)", "certified"), rows)
+
+
+def _pose(start: Sequence[float]) -> str:
+    return "(" + ", ".join(f"{v:g}" for v in start) + ")"
+
+
+def spec_text(run: RunData) -> str:
+    """The mission of the trace header as a mission file `ltlcraft compile` reads back (a test
+    holds it to that)."""
+    head = f"# The mission recorded in {run.source.name}, written out in full (every default made explicit).\n"
+    return head + yaml.safe_dump(mission_to_spec(run.mission), sort_keys=False, default_flow_style=None,
+                                 allow_unicode=True, width=100)
 
 
 def _spec(run: RunData, colors: Mapping[str, str]) -> str:
     regions = _table(("region", "centre (m)", "radius (m)", "services"), (
-        [esc(r.name), esc(f"({r.center[0]:g}, {r.center[1]:g})"), esc(f"{r.radius:g}"),
+        [esc(r.name), esc(_pose(r.center)), esc(f"{r.radius:g}"),
          "; ".join(f"{_swatch(colors[a])}{esc(a)}: {esc(', '.join(ss))}" for a, ss in r.services) or "–"]
         for r in run.regions))
     agents = _table(("agent", "start (x, y, θ)", "leads first", "goal (LTL)"), (
-        [_swatch(colors[a.name]) + esc(a.name), esc(list(a.start)), esc(a.leader),
+        [_swatch(colors[a.name]) + esc(a.name), esc(_pose(a.start)), "yes" if a.leader else "no",
          f"<code>{esc(a.goal_text)}</code>"] for a in run.mission.agents))
-    text = yaml.safe_dump(mission_to_json(run.mission), sort_keys=False, default_flow_style=None, allow_unicode=True)
     return (f"<h3>Regions</h3>{regions}<h3>Agents</h3>{agents}"
-            f"<h3>Whole mission (as recorded in the trace header)</h3><pre>{esc(text)}</pre>")
+            "<h3>Mission file</h3><p>Save this as <code>mission.yaml</code> and <code>ltlcraft compile "
+            "mission.yaml</code> plans it again; <code>ltlcraft run mission.yaml</code> repeats the run.</p>"
+            f'<pre id="mission-file">{esc(spec_text(run))}</pre>')
 
 
 def _figure(fig: RenderedFigure) -> str:
-    data = base64.b64encode(fig.png).decode("ascii")
+    data = base64.b64encode(fig.embed).decode("ascii")
     s = fig.spec
-    return (f'<figure id="{esc(s.file)}"><img src="data:image/png;base64,{data}" alt="{esc(s.title)}">'
-            f"<figcaption><b>{esc(s.title)}</b> ({esc(s.file)}). {esc(s.caption)}</figcaption></figure>")
+    return (f'<figure id="{esc(fig.file)}"><img src="data:{fig.mime};base64,{data}" alt="{esc(s.title)}">'
+            f"<figcaption><b>{esc(s.title)}</b> ({esc(fig.file)}). {esc(s.caption)}</figcaption></figure>")
+
+
+def _when(check: Check) -> str:
+    if check.first is None:
+        return "–"
+    if check.last is None or check.last == check.first:
+        return f"{check.first:.3f}"
+    return f"{check.first:.3f} – {check.last:.3f}"
 
 
 def _verification(verification: Verification) -> str:
-    if verification.result is None:
+    result = verification.result
+    if result is None:
         return f"<p>{badge('not verified')} {esc(verification.status)}</p>"
-    return f"<p>{esc(verification.status)}</p>{json_html(verification.result)}"
+    verdicts = _table(("agent", "goal (LTL)", "verdict", "why", "services provided", "judged on the lasso"), (
+        [esc(a.agent), f"<code>{esc(a.goal)}</code>", badge(a.verdict), esc(a.reason), esc(_word(a.word)),
+         esc("–" if a.lasso is None else f"{' '.join(a.lasso.prefix) or 'ε'} · ({' '.join(a.lasso.loop)})^ω"
+             + (f", {a.cycles} loop copies seen" if a.cycles else ""))]
+        for a in result.agents))
+    checks = _table(("check", "agent", "result", "samples or events failing", "first – last failure (s)",
+                     "first failure"), (
+        [f"<code>{esc(c.name)}</code>", esc(c.agent or "whole run"), badge("ok" if c.ok else "failed"),
+         str(c.count), esc(_when(c)), esc(c.detail or "–")]
+        for c in result.checks), numeric=frozenset({3}))
+    span = f"{result.span[0]:.2f} – {result.span[1]:.2f} s"
+    return (f"<p>{esc(verification.status)}. Checked {result.samples} samples and {result.events} events "
+            f"({esc(span)}); certified needs {result.min_cycles} loop copies"
+            f"{' (lasso inferred from the word)' if result.infer else ''}.</p>"
+            f"<h3>LTL verdict per agent</h3>{verdicts}<h3>Checks</h3>{checks}")
+
+
+def status_of(result: VerifyResult) -> str:
+    """`violated: A certified, G inconclusive; failed checks: contact.force` in one line."""
+    overall = (Verdict.CERTIFIED if result.certified else Verdict.VIOLATED if result.violated
+               else Verdict.INCONCLUSIVE)
+    agents = ", ".join(f"{a.agent} {a.verdict}" for a in result.agents)
+    failed = [c.name for c in result.checks if not c.ok]
+    return f"{overall}: {agents}" + (f"; failed checks: {', '.join(failed)}" if failed else "")
+
+
+def _contents() -> str:
+    items = "".join(f'<li><a href="#{k}">{esc(v)}</a></li>' for k, v in SECTIONS)
+    return f"<nav><b>Contents</b><ol>{items}</ol></nav>"
+
+
+def _section(key: str) -> str:
+    return f'<h2 id="{key}">{esc(dict(SECTIONS)[key])}</h2>'
 
 
 def render_html(run: RunData, figures: Sequence[RenderedFigure], verification: Verification, *,
@@ -184,7 +224,7 @@ def render_html(run: RunData, figures: Sequence[RenderedFigure], verification: V
     """The whole page as one string (`gif`: the animation's file name beside it, if any)."""
     colors = {a: agent_color(run, a) for a in run.agents}
     sources = _table(("figure", "trace fields plotted"), (
-        [esc(f.spec.file), "<br>".join(f"<code>{esc(s)}</code>" for s in f.spec.sources)] for f in figures))
+        [esc(f.file), "<br>".join(f"<code>{esc(s)}</code>" for s in f.spec.sources)] for f in figures))
     legend = " ".join(f"{_swatch(colors[a])}{esc(a)}" for a in run.agents)
     animation = (f'<p>An animation of the run is beside this page: <a href="{esc(gif)}">{esc(gif)}</a>.</p>'
                  if gif else "")
@@ -193,17 +233,18 @@ def render_html(run: RunData, figures: Sequence[RenderedFigure], verification: V
         f"<title>ltlcraft run report: {esc(run.name)}</title>", f"<style>{CSS}</style></head><body>",
         f"<h1>Run report: {esc(run.name)}</h1>",
         f"<p>Agents: {legend}. Generated by ltlcraft {esc(__version__)} from <code>{esc(run.source.name)}</code>.</p>",
-        _summary(run, verification),
-        "<h2>Verification</h2>", _verification(verification),
-        "<h2>Leadership legs</h2>",
+        _contents(),
+        _section("summary"), _summary(run, verification),
+        _section("verification"), _verification(verification),
+        _section("legs"),
         "<p>Each leg runs from a claim of leadership to the leader's arrival at its waypoint; the sync "
         "error is the follower's detected spin end minus the true one; C is each agent's racing criterion "
         "at the election that follows (N consecutive leads, d distance to its next waypoint).</p>",
         _legs(run),
-        "<h2>Figures</h2>", *(_figure(f) for f in figures), animation,
-        "<h2>Data sources</h2>", sources,
-        "<h2>Plans</h2>", _plans(run),
-        "<h2>Mission</h2>", _spec(run, colors),
+        _section("figures"), *(_figure(f) for f in figures), animation,
+        _section("sources"), sources,
+        _section("plans"), _plans(run),
+        _section("mission"), _spec(run, colors),
         "</body></html>",
     ]
     return "\n".join(parts) + "\n"

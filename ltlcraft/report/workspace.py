@@ -4,9 +4,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from matplotlib.artist import Artist
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
-from matplotlib.patches import Polygon
+from matplotlib.patches import Patch, Polygon
 
 from ltlcraft.report.data import Leg, RunData, goal_of
 from ltlcraft.report.draw import (
@@ -17,11 +18,11 @@ from ltlcraft.report.draw import (
     glyph_size,
     new_figure,
     pair_legend_handles,
-    pair_segment,
+    pair_points,
     robot_outline,
 )
-
-PANEL_INCHES = 3.4
+from ltlcraft.report.labels import LabelPlacer
+from ltlcraft.report.style import FigureStyle, panel_label
 
 
 @dataclass(frozen=True, slots=True)
@@ -34,58 +35,76 @@ class _Panel:
     title: str
 
 
-def _panels(run: RunData) -> list[_Panel]:
-    """The start (the paper's Fig. 1(a)), then each leg at its end."""
+def _panels(run: RunData, style: FigureStyle) -> list[_Panel]:
+    """The start (the paper's Fig. 1(a)) unless legs were chosen, then each chosen leg at its end."""
     first = run.legs[0]
-    panels = [_Panel(0, 0, first, f"start: {first.leader} leads to {goal_of(run, first) or '?'}\nt = {run.t[0]:.1f} s")]
+    panels = []
+    if style.legs is None:
+        title = f"start: {first.leader} → {goal_of(run, first) or '?'}\nt = {run.t[0]:.1f} s"
+        panels.append(_Panel(0, 0, first, title))
     for leg in run.legs:
-        service = f", {leg.service}" if leg.service else ""
+        if not style.shows(leg.index):
+            continue
+        service = f" ({leg.service})" if leg.service else ""
         status = f"arrived t = {leg.arrival:.1f} s" if leg.arrival is not None else f"no arrival (t = {leg.end:.1f} s)"
         panels.append(_Panel(leg.end_sample, int(run.t.searchsorted(leg.start)), leg,
-                             f"leg {leg.index}: {leg.leader} leads to {goal_of(run, leg) or '?'}{service}\n{status}"))
+                             f"leg {leg.index}: {leg.leader} → {goal_of(run, leg) or '?'}{service}\n{status}"))
     return panels
 
 
-def snapshots_figure(run: RunData) -> Figure:
-    """The start and one panel per leg at the leg's end: paths so far coloured by leader, robots,
-    object, the leader's goal highlighted."""
-    panels = _panels(run)
+def region_legend_handles(run: RunData) -> list[Artist]:
+    """Legend entries for the discs: a region, and the leader's goal filled in the leader's colour."""
+    handles: list[Artist] = [Patch(fc="0.85", ec="0.4", lw=0.6, label="region")]
+    handles += [Patch(fc=agent_color(run, a), alpha=0.6, ec=agent_color(run, a), label=f"goal of {a}")
+                for a in run.agents]
+    return handles
+
+
+def snapshots_figure(run: RunData, style: FigureStyle) -> Figure:
+    """The start and one panel per chosen leg at the leg's end: paths so far coloured by leader,
+    robots, object, the leader's goal filled; panels lettered (a), (b), … (z), (aa), …"""
+    panels = _panels(run, style)
+    if not panels:
+        msg = f"none of the chosen legs is in this run (it has legs 1-{len(run.legs)})"
+        raise ValueError(msg)
     n = len(panels)
-    cols = min(n, 3 if n <= 9 else 4)
+    cols = style.columns(n, 3)
     rows = math.ceil(n / cols)
-    fig = new_figure(PANEL_INCHES * cols, PANEL_INCHES * rows + 0.5)
+    side = style.width / cols
+    fig = new_figure(style.width, side * 1.1 * rows + 0.45)
     axes = fig.subplots(rows, cols, squeeze=False)
+    placer = LabelPlacer()
     for k, ax in enumerate(axes.flat):
         if k >= n:
             ax.set_axis_off()
             continue
         p = panels[k]
         color = agent_color(run, p.leg.leader)
-        draw_workspace(ax, run, goal=goal_of(run, p.leg), goal_color=color, fontsize=6.5,
-                       avoid=pair_segment(run, p.sample))
+        draw_workspace(ax, run, placer, goal=goal_of(run, p.leg), goal_color=color, services=False,
+                       keep_clear=pair_points(run, p.sample))
         if p.sample > 0:
             draw_paths(ax, run, p.sample, fade_before=p.fade_before)
         draw_pair(ax, run, p.sample, leader=p.leg.leader)
-        letter = chr(ord("a") + k) if k < 26 else str(k + 1)
-        ax.set_title(f"({letter}) {p.title}", fontsize=8.5, color=color)
+        ax.set_title(f"({panel_label(k)}) {p.title}", color=color, fontsize=8, loc="left")
         inner_x, inner_y = k + cols < n, k % cols > 0  # another panel below / to the left
-        ax.tick_params(labelsize=7, labelbottom=not inner_x, labelleft=not inner_y)
+        ax.tick_params(labelbottom=not inner_x, labelleft=not inner_y)
         if inner_x:
             ax.set_xlabel("")
         if inner_y:
             ax.set_ylabel("")
-    fig.suptitle(f"{run.name}: the run leg by leg (faint: earlier legs; bold outline: leader)", fontsize=10)
-    fig.legend(handles=pair_legend_handles(run), loc="outside lower center", ncols=2 * len(run.agents),
-               fontsize=8)
+    handles = pair_legend_handles(run) + region_legend_handles(run)
+    fig.legend(handles=handles, loc="outside lower center", ncols=min(len(handles), 4 if cols > 2 else 3))
+    placer.settle(fig)
     return fig
 
 
-def trajectory_figure(run: RunData) -> Figure:
+def trajectory_figure(run: RunData, style: FigureStyle) -> Figure:
     """The whole run on one workspace plot: paths by leader, start and end poses, arrivals."""
-    fig = new_figure(7.5, 7.0)
+    fig = new_figure(style.width, 0.8 * style.width)
     ax = fig.subplots()
     last = len(run.t) - 1
-    draw_workspace(ax, run, services=True, avoid=pair_segment(run, last))
+    placer = LabelPlacer()
+    draw_workspace(ax, run, placer, services=True, keep_clear=pair_points(run, last))
     draw_paths(ax, run, last)
     size = glyph_size(run)
     for a in run.agents:
@@ -101,6 +120,7 @@ def trajectory_figure(run: RunData) -> Figure:
         Line2D([], [], marker="^", ls="", color="0.3", label="end pose"),
         Line2D([], [], marker="X", ls="", color="0.3", mec="k", label="leader's arrival"),
     ]
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
+    fig.legend(handles=handles, loc="outside lower center", ncols=3 if style.width < 5 else 4)
     ax.set_title(f"{run.name}: whole run, {run.t[-1] - run.t[0]:.1f} s, {len(run.legs)} legs")
+    placer.settle(fig)
     return fig

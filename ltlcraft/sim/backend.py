@@ -20,7 +20,7 @@ from ltlcraft.mission.plan import Plan
 from ltlcraft.sim.faults import Fault, describe
 from ltlcraft.sim.outcome import Outcome
 from ltlcraft.sim.world import simulate
-from ltlcraft.trace import TraceHeader, TraceWriter
+from ltlcraft.trace import Event, TraceHeader, TraceWriter
 from ltlcraft.vocab import EndReason
 
 if TYPE_CHECKING:
@@ -30,7 +30,8 @@ if TYPE_CHECKING:
 @dataclass(frozen=True, slots=True)
 class RunOptions:
     """Where and how long to run: trace path, seed, suffix cycles and horizon (None: the mission's
-    `simulation` values), an optional progress callback `(simulated seconds, legs done)`, the
+    `simulation` values), an optional progress callback `(simulated seconds, legs done)` and one
+    that hears each event as it happens (a backend may call it or not; the trace has them all), the
     backend's name, and resolved faults to inject (`ltlcraft.sim.faults.resolve`)."""
 
     out: Path
@@ -38,6 +39,7 @@ class RunOptions:
     cycles: int | None = None
     duration: float | None = None
     progress: Callable[[float, int], None] | None = None
+    on_event: Callable[[Event], None] | None = None
     backend: str = "cosim"
     faults: tuple[Fault, ...] = ()
 
@@ -77,7 +79,7 @@ def cosim(mission: Mission, plans: Mapping[str, Plan], options: RunOptions) -> O
         raise SpecError(msg)
     with TraceWriter(options.out, header(mission, plans, seed, "cosim", options.faults)) as writer:
         outcome = simulate(mission, plans, writer, seed=seed, cycles=cycles, duration=duration,
-                           progress=options.progress, faults=options.faults)
+                           progress=options.progress, faults=options.faults, on_event=options.on_event)
         writer.close(outcome.reason)
     return outcome
 

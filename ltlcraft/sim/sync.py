@@ -23,6 +23,7 @@ def spin_heading(theta0: float, amplitude: float, f_syn: float, tau: float) -> f
 
 
 BLOCK_PERIOD = 0.01  # f_n is averaged over blocks of this length: f_s = 100 Hz (sim-notes §4)
+PEAK_DROP = 0.05  # a peak is confirmed once C has fallen this fraction below it (and `confirm` s passed)
 
 
 def detector_window(t_syn: float, dt: float, block_period: float = BLOCK_PERIOD) -> tuple[int, float, int]:
@@ -49,7 +50,7 @@ class ToneDetector:
                  "share")
 
     def __init__(self, f_syn: float, t_syn: float, dt: float, a_min: float, ratio: float, confirm: float,
-                 block_period: float = BLOCK_PERIOD, drop: float = 0.05) -> None:
+                 block_period: float = BLOCK_PERIOD, drop: float = PEAK_DROP) -> None:
         self.block, self.rate, self.n = detector_window(t_syn, dt, block_period)
         omega = 2.0 * math.pi * f_syn / self.rate
         self._rot = cmath.exp(-1j * omega)                  # e^{−iω}: one block further

@@ -29,11 +29,13 @@ from ltlcraft.sim.agent import FOLLOW, SPIN, Agent, Command, Observation
 from ltlcraft.sim.faults import Fault, Injector
 from ltlcraft.sim.outcome import Outcome
 from ltlcraft.sim.physics import TWO_PI, ContactLost, NoiseSource, Plant, State
+from ltlcraft.trace.model import Event, event_from_json
 from ltlcraft.trace.write import SampleEncoder, TraceWriter
 from ltlcraft.vocab import EndReason, EventKind
 
 Progress = Callable[[float, int], None]
 Observer = Callable[[str, Observation, Command], None]
+EventHook = Callable[[Event], None]
 
 
 def build_agents(mission: Mission, plans: Mapping[str, Plan], betas: tuple[float, float]) -> tuple[Agent, Agent]:
@@ -52,9 +54,10 @@ def build_agents(mission: Mission, plans: Mapping[str, Plan], betas: tuple[float
 
 def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *, seed: int, cycles: int,
              duration: float, progress: Progress | None = None, observer: Observer | None = None,
-             faults: Sequence[Fault] = ()) -> Outcome:
+             faults: Sequence[Fault] = (), on_event: EventHook | None = None) -> Outcome:
     """Run the co-simulation until both agents completed `cycles` suffix cycles, `duration` passed
-    or the contact failed; samples and events go to `writer` (the caller closes it). `faults`
+    or the contact failed; samples and events go to `writer` (the caller closes it), and each event
+    also to `on_event` as it happens (`ltlcraft run` prints the legs live from them). `faults`
     (`ltlcraft.sim.faults`) corrupt a robot's readings before its agent sees them and its
     commands before its wheels execute them; the trace records what the agents saw and asked.
 
@@ -113,6 +116,8 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
                     elif kind is EventKind.ARRIVE:
                         legs += 1
                     out.event(t, kind, names[i], data)
+                    if on_event is not None:
+                        on_event(event_from_json({"t": t, "event": kind, "agent": names[i], **data}))
             if min(agents[0].cycles_done(), agents[1].cycles_done()) >= cycles:
                 _sample(out, agents, o0, o1, c0, c1, st, leader)
                 out.flush()

@@ -18,6 +18,8 @@ from ltlcraft.vocab import EndReason, EventKind
 REACTION = 1.0
 # A sync estimate further than this from the true spin end is a false detection (s).
 SYNC_TOLERANCE = 0.5
+# A run with no provide event for this long is stuck (a deadlock in a sweep; `ltlcraft run` says so) (s).
+DEADLOCK_AFTER = 60.0
 # How the world names the end of a run, and what a sweep calls it.
 OUTCOME_OF_REASON = {EndReason.CYCLES_DONE: "completed", EndReason.DURATION: "timeout",
                      EndReason.CONTACT_LOST: "contact_lost", EndReason.CRUSHED: "crushed"}

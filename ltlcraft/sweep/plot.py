@@ -1,4 +1,5 @@
-"""`success.png`: the success rate of a sweep against each varied parameter, binned."""
+"""`success.png`: the success rate of a sweep against each varied parameter, binned, with 95 %
+Wilson confidence intervals and the number of runs in each bin."""
 from __future__ import annotations
 
 import math
@@ -8,21 +9,39 @@ from pathlib import Path
 import numpy as np
 
 from ltlcraft.fsutil import write_atomic
-from ltlcraft.report.draw import new_figure, png_bytes
+from ltlcraft.report.draw import new_figure
+from ltlcraft.report.style import MIN_FONT, FigureStyle, ImageFormat, PaperSize, figure_bytes, paper_style
 from ltlcraft.sweep.params import Range
 from ltlcraft.sweep.summary import RunRecord
 
+Z95 = 1.959964  # the standard normal quantile of a two-sided 95 % interval
+
 
 def binned_rate(values: Sequence[float], success: Sequence[bool], lo: float, hi: float,
-                bins: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(bin centres, success rate per bin, runs per bin); an empty bin has rate NaN."""
+                bins: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(bin centres, successes per bin, runs per bin, success rate per bin; NaN when empty)."""
     edges = np.linspace(lo, hi, bins + 1)
     which = np.clip(np.searchsorted(edges, values, side="right") - 1, 0, bins - 1)
     counts = np.bincount(which, minlength=bins)
     wins = np.bincount(which, weights=np.asarray(success, dtype=float), minlength=bins)
     with np.errstate(invalid="ignore", divide="ignore"):
         rate = np.where(counts > 0, wins / np.maximum(counts, 1), np.nan)
-    return (edges[:-1] + edges[1:]) / 2, rate, counts
+    return (edges[:-1] + edges[1:]) / 2, wins, counts, rate
+
+
+def wilson(successes: np.ndarray, runs: np.ndarray, z: float = Z95) -> tuple[np.ndarray, np.ndarray]:
+    """The Wilson score interval (low, high) of a binomial rate: it stays inside [0, 1] and is
+    sensible at 0 or n successes and for a handful of runs, where the normal one is not. NaN
+    where there are no runs."""
+    n = np.asarray(runs, dtype=float)
+    k = np.asarray(successes, dtype=float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        p = k / n
+        centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+        half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    low, high = np.clip(centre - half, 0.0, 1.0), np.clip(centre + half, 0.0, 1.0)
+    empty = n == 0
+    return np.where(empty, np.nan, low), np.where(empty, np.nan, high)
 
 
 def plot_success(records: Sequence[RunRecord], ranges: Sequence[Range], path: Path) -> Path | None:
@@ -32,17 +51,32 @@ def plot_success(records: Sequence[RunRecord], ranges: Sequence[Range], path: Pa
         return None
     bins = max(2, min(10, int(math.sqrt(len(records)))))
     success = [r.success for r in records]
-    fig = new_figure(4.2 * len(varied), 3.4)
-    for ax, rng in zip(fig.subplots(1, len(varied), squeeze=False)[0], varied, strict=True):
-        values = [r.overrides[rng.key] for r in records]
-        centres, rate, counts = binned_rate(values, success, rng.low, rng.high, bins)
-        width = (rng.high - rng.low) / bins
-        ax.bar(centres, np.nan_to_num(rate), width=0.9 * width, color="tab:green", edgecolor="black")
-        for c, k in zip(centres, counts, strict=True):
-            ax.annotate(str(k), (c, 1.0), ha="center", va="bottom", fontsize=7, color="grey")
-        ax.set_xlabel(rng.key)
-        ax.set_ylim(0, 1.1)
-        ax.set_ylabel("success rate")
-    fig.suptitle(f"{len(records)} runs (number above each bar: runs in the bin)", fontsize=9)
-    write_atomic(path, png_bytes(fig))
+    style = FigureStyle(size=PaperSize.COLUMN if len(varied) == 1 else PaperSize.PAGE)
+    cols = style.columns(len(varied), 3)
+    rows = math.ceil(len(varied) / cols)
+    with paper_style():
+        fig = new_figure(style.width, 2.3 * rows + 0.3)
+        axes = fig.subplots(rows, cols, squeeze=False).flat
+        for ax, rng in zip(axes, varied, strict=False):
+            values = [r.overrides[rng.key] for r in records]
+            centres, wins, counts, rate = binned_rate(values, success, rng.low, rng.high, bins)
+            low, high = wilson(wins, counts)
+            width = (rng.high - rng.low) / bins
+            ax.bar(centres, np.nan_to_num(rate), width=0.9 * width, color="#a1d99b", edgecolor="0.2", lw=0.6,
+                   label="success rate")
+            ok = counts > 0
+            ax.errorbar(centres[ok], rate[ok], yerr=[rate[ok] - low[ok], high[ok] - rate[ok]], fmt="none",
+                        ecolor="k", elinewidth=0.8, capsize=2.0, label="95 % Wilson interval")
+            for c, k in zip(centres, counts, strict=True):
+                ax.annotate(f"{k}", (c, 1.0), xytext=(0, 2), textcoords="offset points", ha="center", va="bottom",
+                            fontsize=MIN_FONT)
+            ax.set_xlabel(rng.key)
+            ax.set_ylim(0, 1.16)
+            ax.set_yticks([0, 0.25, 0.5, 0.75, 1.0])
+            ax.set_ylabel("success rate")
+        for ax in list(axes):
+            ax.set_axis_off()
+        fig.suptitle(f"{len(records)} runs; the number over each bar is the runs in its bin")
+        data = figure_bytes(fig, ImageFormat.PNG, style.dpi)
+    write_atomic(path, data)
     return path
