@@ -143,7 +143,8 @@ def test_merge_key_entries_are_overridden_by_explicit_ones(tmp_path: Path) -> No
 def test_missing_or_directory_spec(here: Path, capsys, make: Callable[[Path], None], fragment: str) -> None:
     make(here / "m.yaml")
     before = files(here)
-    assert cli(capsys, "compile", "m.yaml")[::2] == (2, f"ltlcraft compile: {fragment}\n")
+    code, _, err = cli(capsys, "compile", "m.yaml")
+    assert code == 2 and err.startswith(f"ltlcraft compile: {fragment}") and err.count("\n") == 1
     assert files(here) == before
 
 
@@ -345,7 +346,9 @@ def test_console_script_end_to_end(tmp_path: Path) -> None:
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     bad = subprocess.run([*script, "compile", "absent.yaml"], cwd=tmp_path, capture_output=True, text=True, env=env,
                          check=False)
-    assert (bad.returncode, bad.stdout, bad.stderr) == (2, "", "ltlcraft compile: absent.yaml: no such file\n")
+    assert (bad.returncode, bad.stdout) == (2, "")
+    assert bad.stderr.startswith("ltlcraft compile: absent.yaml: no such file (looked up relative to ")
+    assert "`ltlcraft example`" in bad.stderr and bad.stderr.count("\n") == 1
     version = subprocess.run([sys.executable, "-m", "ltlcraft", "--version"], capture_output=True, text=True,
                              env=env, check=False)
     assert version.returncode == 0 and version.stdout.startswith("ltlcraft ")

@@ -18,15 +18,16 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from ltlcraft.mission.codec import mission_to_json
 from ltlcraft.cli import build_parser, main
 from ltlcraft.errors import TraceError
+from ltlcraft.mission.codec import mission_to_json
 from ltlcraft.mission.model import Agent, Mission, ObjectParams, Region, Workspace
 from ltlcraft.report import build_report
-from ltlcraft.report.data import load_run
+from ltlcraft.report.data import funnel_violations, load_run
 from ltlcraft.report.figures import FIGURES
-from ltlcraft.report.signals import funnel_violations
 from ltlcraft.trace import TraceWriter
+from ltlcraft.verify import AgentVerdict, Check, VerifyResult
+from ltlcraft.vocab import CheckName, Verdict
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 SPEED, ROD, SPIN_AMPLITUDE = 0.3, 0.97, 0.25
@@ -236,19 +237,15 @@ def leg_rows(page: _Page) -> list[list[str]]:
     return out
 
 
-@dataclass(frozen=True)
-class StandInResult:
-    """The shape of ltlcraft.verify.VerifyResult.to_json(), with chosen verdicts."""
-
-    verdicts: tuple[tuple[str, str], ...]
-
-    def to_json(self) -> dict[str, Any]:
-        return {"agents": [{"agent": a, "verdict": v, "reason": f"because of {a}"} for a, v in self.verdicts],
-                "checks": [{"name": "contact.force", "agent": None, "ok": False, "count": 3}],
-                "violated": True, "certified": False}
+def stand_in(verdicts: tuple[tuple[str, Verdict], ...]) -> VerifyResult:
+    """A verifier result with chosen verdicts and one failed check, shown instead of verifying."""
+    agents = tuple(AgentVerdict(a, "GF p", ("p", "p"), v, f"because of {a}") for a, v in verdicts)
+    checks = (Check(CheckName.CONTACT_FORCE, None, False, 3, 1.5, 2.25, "F = 31 N at t = 1.500 s"),
+              Check(CheckName.PROTOCOL_ONE_LEADER, None, True))
+    return VerifyResult("run.jsonl", "synthetic", 10, 5, (0.0, 9.0), "cycles_done", 2, False, agents, checks)
 
 
-STAND_IN = StandInResult((("A", "certified"), ("G", "inconclusive")))
+STAND_IN = stand_in((("A", Verdict.CERTIFIED), ("G", Verdict.INCONCLUSIVE)))
 
 
 @pytest.fixture(autouse=True)
@@ -306,9 +303,9 @@ def test_every_file_is_written_and_every_figure_is_a_real_png(synthetic: tuple[P
     _, page = synthetic
     out = page.parent
     names = sorted(p.name for p in out.iterdir())
-    assert names == sorted([*(f.file for f in FIGURES), "report.html"])  # no temporary left behind
+    assert names == sorted([*(f.file() for f in FIGURES), "report.html"])  # no temporary left behind
     for f in FIGURES:
-        assert_png((out / f.file).read_bytes(), tmp_path)
+        assert_png((out / f.file()).read_bytes(), tmp_path)
 
 
 def test_the_page_is_self_contained_and_embeds_every_figure(synthetic: tuple[Path, Path], tmp_path: Path) -> None:
@@ -342,7 +339,10 @@ def test_the_page_names_every_agent_verdict_and_leg(synthetic: tuple[Path, Path]
     for agent in ("A", "G"):
         assert f"because of {agent}" in text
     assert "certified" in text and "inconclusive" in text and "contact.force" in text
-    assert "violated (A: certified, G: inconclusive); failed checks: contact.force" in text
+    assert "violated: A certified, G inconclusive; failed checks: contact.force" in text
+    checks = {r[0]: r for r in page.rows if r and r[0] in {c.value for c in CheckName}}
+    assert checks["contact.force"][1:5] == ["whole run", "failed", "3", "1.500 – 2.250"]
+    assert checks["protocol.one_leader"][2] == "ok"
     rows = leg_rows(page)
     assert [(r[1], r[3], r[4]) for r in rows] == [("A", "P1", "pA1"), ("A", "P3", "pA3"), ("G", "P2", "pG2")]
     run = load_run(trace)
@@ -351,13 +351,13 @@ def test_the_page_names_every_agent_verdict_and_leg(synthetic: tuple[Path, Path]
         assert float(row[6]) == pytest.approx(1000 * SYNC_ERROR, abs=0.1)
         assert row[7].startswith(f"{leg.criteria['A'].value:.2f}") and row[8].startswith(f"{leg.criteria['G'].value:.2f}")
     for f in FIGURES:
-        assert f.file in text and all(s in text for s in f.sources)
+        assert f.file() in text and all(s in text for s in f.sources)
 
 
 def test_the_same_trace_gives_the_same_files(synthetic: tuple[Path, Path], tmp_path: Path) -> None:
     trace, first = synthetic
     again = build_report(trace, tmp_path / "again", verify_result=STAND_IN)
-    for f in ["report.html", *(s.file for s in FIGURES)]:
+    for f in ["report.html", *(s.file() for s in FIGURES)]:
         assert (first.parent / f).read_bytes() == (again.parent / f).read_bytes(), f
 
 
@@ -421,15 +421,20 @@ PAPER = Path(__file__).resolve().parents[1] / "specs" / "paper.yaml"
 
 
 @pytest.fixture(scope="module")
-def paper_report(tmp_path_factory: pytest.TempPathFactory) -> Path:
+def paper_trace(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """One co-simulated run of the paper's mission (one cycle), shared by every test that needs it."""
     from ltlcraft.mission.product import synthesize
     from ltlcraft.mission.spec import load_mission
     from ltlcraft.sim.backend import RunOptions, execute
 
     d = tmp_path_factory.mktemp("paper")
     mission = load_mission(PAPER)
-    trace = execute(mission, synthesize(mission), RunOptions(out=d / "paper.jsonl", cycles=1)).trace
-    return build_report(trace, d / "report")
+    return execute(mission, synthesize(mission), RunOptions(out=d / "paper.jsonl", cycles=1)).trace
+
+
+@pytest.fixture(scope="module")
+def paper_report(paper_trace: Path) -> Path:
+    return build_report(paper_trace, paper_trace.parent / "report")
 
 
 def test_the_paper_run_reports_the_papers_leadership_order(paper_report: Path, tmp_path: Path) -> None:
@@ -455,3 +460,220 @@ def test_chromium_renders_the_page(paper_report: Path, tmp_path: Path) -> None:
     assert pixels.shape[:2] == (1600, 1200)
     ink = (pixels < 0.9).any(axis=-1).mean()
     assert 0.01 < ink < 0.9, f"screenshot looks blank (ink {ink:.3f})"
+
+
+# --- paper quality: sizes, fonts, overlaps, formats ------------------------------------------------
+
+def _boxes(fig):
+    from ltlcraft.report.labels import visible_texts
+
+    fig.draw_without_rendering()
+    renderer = fig.canvas.get_renderer()
+    return [(t, t.get_window_extent(renderer)) for t in visible_texts(fig)]
+
+
+def overlapping_texts(fig) -> list[tuple[str, str]]:
+    """Pairs of drawn texts whose boxes overlap by more than a pixel each way."""
+    boxes = _boxes(fig)
+    bad = []
+    for i, (a, ba) in enumerate(boxes):
+        for b, bb in boxes[i + 1:]:
+            w = min(ba.x1, bb.x1) - max(ba.x0, bb.x0)
+            h = min(ba.y1, bb.y1) - max(ba.y0, bb.y0)
+            if w > 1.0 and h > 1.0:
+                bad.append((a.get_text(), b.get_text()))
+    return bad
+
+
+def check_figure_text(fig, width: float) -> None:
+    from ltlcraft.report.style import MIN_FONT
+
+    assert fig.get_figwidth() == pytest.approx(width)
+    texts = _boxes(fig)
+    assert texts, "a figure with no text"
+    small = [(t.get_text(), t.get_fontsize()) for t, _ in texts if t.get_fontsize() < MIN_FONT - 1e-9]
+    assert not small, f"text below {MIN_FONT} pt: {small}"
+    assert not overlapping_texts(fig)
+    outside = [t.get_text() for t, b in texts if b.x0 < -1 or b.x1 > fig.bbox.x1 + 1 or b.y0 < -1
+               or b.y1 > fig.bbox.y1 + 1]
+    assert not outside, f"text cut off at the figure's edge: {outside}"
+
+
+def test_the_paper_runs_figures_have_readable_text_that_never_overlaps(paper_trace: Path) -> None:
+    from ltlcraft.report.figures import draw_figure
+    from ltlcraft.report.style import FigureStyle
+
+    run = load_run(paper_trace)
+    style = FigureStyle()
+    for spec in FIGURES:
+        check_figure_text(draw_figure(spec, run, style), 7.0)
+
+
+def test_column_width_figures_are_readable_too(synthetic: tuple[Path, Path]) -> None:
+    from ltlcraft.report.figures import draw_figure
+    from ltlcraft.report.style import FigureStyle, PaperSize
+
+    run = load_run(synthetic[0])
+    for spec in FIGURES:
+        check_figure_text(draw_figure(spec, run, FigureStyle(PaperSize.COLUMN)), 3.5)
+
+
+def test_a_label_placed_on_another_is_moved_off_it() -> None:
+    from ltlcraft.report.draw import new_figure
+    from ltlcraft.report.labels import LabelPlacer, around_disc
+    from ltlcraft.report.style import paper_style
+
+    with paper_style():
+        fig = new_figure(3.5, 3.5)
+        ax = fig.subplots()
+        ax.set_xlim(0, 4)
+        ax.set_ylim(0, 4)
+        placer = LabelPlacer()
+        for k in range(4):  # four discs close together: their first choices all collide
+            placer.add(ax, f"region {k}", around_disc((2.0 + 0.05 * k, 2.0), 0.1))
+        assert overlapping_texts(fig)
+        placer.settle(fig)
+    assert not overlapping_texts(fig)
+
+
+def test_panel_labels_continue_past_z() -> None:
+    from ltlcraft.report.style import panel_label
+
+    assert [panel_label(k) for k in (0, 1, 25, 26, 27, 51, 52, 701, 702)] == [
+        "a", "b", "z", "aa", "ab", "az", "ba", "zz", "aaa"]
+    assert len({panel_label(k) for k in range(2000)}) == 2000
+
+
+def test_legs_lists_are_parsed_and_bad_ones_refused() -> None:
+    from ltlcraft.report.style import parse_legs
+
+    assert parse_legs("1-5,8") == {1, 2, 3, 4, 5, 8}
+    assert parse_legs(" 3 , 2-2 ") == {2, 3}
+    for bad in ("", "0", "5-3", "x", "1,,2", "-2"):
+        with pytest.raises(ValueError):
+            parse_legs(bad)
+
+
+def test_chosen_legs_are_the_snapshot_panels_and_the_sync_zooms(synthetic: tuple[Path, Path]) -> None:
+    from ltlcraft.report.signals import sync_figure
+    from ltlcraft.report.style import FigureStyle
+    from ltlcraft.report.workspace import snapshots_figure
+
+    run = load_run(synthetic[0])
+    style = FigureStyle(legs=frozenset({2, 3}))
+    titles = [ax.get_title(loc="left") for ax in snapshots_figure(run, style).axes if ax.get_title(loc="left")]
+    assert [t.split(":")[0] for t in titles] == ["(a) leg 2", "(b) leg 3"]
+    zooms = [ax.get_title(loc="left") for ax in sync_figure(run, style).axes[1:]]
+    assert [t.split(":")[0] for t in zooms] == ["(a) leg 2", "(b) leg 3"]
+    every = [ax.get_title(loc="left") for ax in sync_figure(run, FigureStyle()).axes[1:]]
+    assert len(every) == len(run.legs)  # one zoom per synchronisation
+    sync = sync_figure(run, FigureStyle())
+    rule = sync.get_supxlabel().replace("\n", " ")
+    assert "Decision rule" in rule and f"{run.threshold:.3g} N²" in rule
+
+
+def test_mode_colours_are_far_from_the_agents_colours() -> None:
+    from matplotlib.colors import to_rgb
+
+    from ltlcraft.report.draw import AGENT_COLORS, MODE_COLORS
+
+    for mode, mc in MODE_COLORS.items():
+        for ac in AGENT_COLORS:
+            gap = float(np.linalg.norm(np.subtract(to_rgb(mc), to_rgb(ac))))
+            assert gap > 0.35, (mode, mc, ac, gap)
+
+
+def test_vector_formats_are_valid_files_and_the_page_embeds_what_browsers_show(
+        synthetic: tuple[Path, Path], tmp_path: Path) -> None:
+    import xml.etree.ElementTree as ET
+
+    trace = synthetic[0]
+    assert main(["report", str(trace), "--out", str(tmp_path / "pdf"), "--format", "pdf", "--size", "column",
+                 "--legs", "1-2"]) == 0
+    for f in FIGURES:
+        data = (tmp_path / "pdf" / f.file(_fmt("pdf"))).read_bytes()
+        assert data.startswith(b"%PDF-1.") and data.rstrip().endswith(b"%%EOF")
+        xref = int(data[data.rindex(b"startxref") + 9:].split()[0])
+        assert data[xref:xref + 4] == b"xref"  # the cross-reference table is where the trailer says
+        assert b"/FontFile2" in data  # TrueType fonts embedded (Type 42), as journals require
+    page = parse_page(tmp_path / "pdf" / "report.html")
+    assert all((attrs["src"] or "").startswith("data:image/png;base64,") for tag, attrs in page.tags if tag == "img")
+    assert main(["report", str(trace), "--out", str(tmp_path / "svg"), "--format", "svg"]) == 0
+    for f in FIGURES:
+        root = ET.parse(tmp_path / "svg" / f.file(_fmt("svg"))).getroot()
+        assert root.tag.endswith("svg")
+    srcs = [attrs["src"] or "" for tag, attrs in parse_page(tmp_path / "svg" / "report.html").tags if tag == "img"]
+    assert len(srcs) == len(FIGURES) and all(s.startswith("data:image/svg+xml;base64,") for s in srcs)
+
+
+def _fmt(name: str):
+    from ltlcraft.report.style import ImageFormat
+
+    return ImageFormat(name)
+
+
+def test_report_options_are_validated(synthetic: tuple[Path, Path], tmp_path: Path,
+                                      capsys: pytest.CaptureFixture[str]) -> None:
+    trace = str(synthetic[0])
+    for bad in (["--legs", "3-1"], ["--dpi", "0"], ["--format", "jpg"], ["--size", "a4"]):
+        with pytest.raises(SystemExit) as exc:
+            main(["report", trace, "--out", str(tmp_path), *bad])
+        assert exc.value.code == 2
+    capsys.readouterr()
+    assert main(["report", trace, "--out", str(tmp_path / "x"), "--legs", "9"]) == 2
+    assert "none of the chosen legs" in capsys.readouterr().err and not (tmp_path / "x").exists()
+
+
+def _mission_file(page_path: Path) -> str:
+    raw = page_path.read_text(encoding="utf-8")
+    start = raw.index('<pre id="mission-file">') + len('<pre id="mission-file">')
+    import html as _html
+
+    return _html.unescape(raw[start:raw.index("</pre>", start)])
+
+
+def test_the_page_shows_the_mission_as_a_spec_file_compile_accepts(paper_report: Path, tmp_path: Path,
+                                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    from ltlcraft.mission.spec import load_mission
+
+    spec = tmp_path / "mission.yaml"
+    spec.write_text(_mission_file(paper_report), encoding="utf-8")
+    assert main(["compile", str(spec)]) == 0
+    assert capsys.readouterr().out.startswith("A  prefix")
+    recorded = load_run(paper_report.parent.parent / "paper.jsonl").mission
+    assert dataclasses.replace(load_mission(spec), source="") == dataclasses.replace(recorded, source="")
+
+
+def test_the_page_has_contents_tables_and_no_json_or_python_reprs(paper_report: Path) -> None:
+    import re
+
+    page = parse_page(paper_report)
+    ids = {attrs.get("id") for _, attrs in page.tags}
+    links = [attrs["href"] for tag, attrs in page.tags if tag == "a" and (attrs.get("href") or "").startswith("#")]
+    assert len(links) >= 6 and all(href[1:] in ids for href in links)
+    raw = paper_report.read_text(encoding="utf-8")
+    body = re.sub(r'<pre id="mission-file">.*?</pre>', "", raw, flags=re.S)  # the YAML file is meant as text
+    body = re.sub(r"<style>.*?</style>", "", body, flags=re.S)
+    text = " ".join(_Page_text(body))
+    for repr_mark in ("{'", '{"', "['", '["', "True", "False", "None", "Verdict.", "CheckName.", "Mode.",
+                      "(1.53, 3.63, 0.5)" if False else "((", "Mission(", "Agent("):
+        assert repr_mark not in text, repr_mark
+    heads = [r for r in page.rows if r[:3] == ["check", "agent", "result"]]
+    assert heads, "no table of checks"
+    assert any(r[:1] == ["agent"] and "verdict" in r for r in page.rows)
+
+
+def _Page_text(raw: str) -> list[str]:
+    page = _Page()
+    page.feed(raw)
+    return page.text
+
+
+def test_the_report_and_the_verifier_count_the_same_funnel_violations(tmp_path: Path) -> None:
+    from ltlcraft.report.data import violation_count
+    from ltlcraft.verify import verify_trace
+
+    run = load_run(write_trace(tmp_path / "bad.jsonl", violate=(2.0, 2.5)))
+    checks = {c.name: c.count for c in verify_trace(run.trace, min_cycles=1).checks}
+    counted = checks[CheckName.CONTACT_FUNNEL_FORCE] + checks[CheckName.CONTACT_FUNNEL_TORQUE]
+    assert counted > 0 and violation_count(run) == counted

@@ -57,10 +57,11 @@ def test_progress_bar_redraws_one_line():
     from ltlcraft.commands.run import ProgressBar
 
     buf = io.StringIO()
-    bar = ProgressBar(buf, 100.0, width=10)
-    bar(50.0, 3)
-    bar(100.0, 7)
-    bar.done()
-    first, second = buf.getvalue().split("\r")[1:]
-    assert first.startswith("[#####-----]") and "t =    50.0 / 100 s" in first and first.endswith("legs 3")
-    assert second.startswith("[##########]") and second.endswith("legs 7\n")
+    bar = ProgressBar(buf, 100.0, legs=10, width=10)
+    bar(20.0, 5)    # half the legs the cycles need: half way, although only 20 % of the horizon
+    bar(30.0, 10)   # every leg done: full, long before the horizon
+    bar.clear()
+    first, second, last = buf.getvalue().split("\r")[1:]
+    assert first.startswith("\033[K[#####-----]  50 %  leg 5/10") and "t =   20.0 s (horizon 100 s)" in first
+    assert second.startswith("\033[K[##########] 100 %  leg 10/10")
+    assert last == "\033[K"  # the bar is erased when the run is over

@@ -82,11 +82,26 @@ def test_json_is_written_whole(tmp_path: Path) -> None:
 
 
 def test_binned_rate() -> None:
-    centres, rate, counts = binned_rate([0.1, 0.2, 0.9, 1.0, 0.55], [True, False, True, True, False], 0.0, 1.0, 2)
-    assert np.allclose(centres, [0.25, 0.75])
+    centres, wins, counts, rate = binned_rate([0.1, 0.2, 0.9, 1.0, 0.55], [True, False, True, True, False],
+                                              0.0, 1.0, 2)
+    assert np.allclose(centres, [0.25, 0.75]) and wins.tolist() == [1, 2]
     assert counts.tolist() == [2, 3] and np.allclose(rate, [0.5, 2 / 3])
-    _, rate, counts = binned_rate([0.1], [True], 0.0, 1.0, 2)
+    _, _, counts, rate = binned_rate([0.1], [True], 0.0, 1.0, 2)
     assert counts.tolist() == [1, 0] and np.isnan(rate[1])
+
+
+def test_wilson_intervals_hold_the_rate_stay_in_0_1_and_shrink_with_more_runs() -> None:
+    from ltlcraft.sweep.plot import wilson
+
+    k, n = np.array([0, 3, 10, 30, 0]), np.array([10, 10, 10, 100, 0])
+    low, high = wilson(k, n)
+    p = k[:4] / n[:4]
+    assert np.all(low[:4] <= p) and np.all(p <= high[:4]) and np.all(low[:4] >= 0) and np.all(high[:4] <= 1)
+    assert low[0] == pytest.approx(0.0) and high[2] == pytest.approx(1.0) and np.isnan(low[4]) and np.isnan(high[4])
+    assert low[1] == pytest.approx(0.1078, abs=1e-3) and high[1] == pytest.approx(0.6032, abs=1e-3)  # 3 of 10
+    wide = wilson(np.array([3]), np.array([10]))
+    narrow = wilson(np.array([30]), np.array([100]))
+    assert narrow[1][0] - narrow[0][0] < wide[1][0] - wide[0][0]
 
 
 def test_plot_written_only_when_something_varied(tmp_path: Path) -> None:

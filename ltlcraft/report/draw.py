@@ -7,7 +7,7 @@ never changes a library user's backend.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 from matplotlib.artist import Artist
@@ -21,6 +21,7 @@ from matplotlib.ticker import MaxNLocator
 
 from ltlcraft.report.data import NO_LEADER, RunData, decimate
 from ltlcraft.report.labels import LabelPlacer, around_disc
+from ltlcraft.report.style import MIN_FONT, FigureStyle
 from ltlcraft.vocab import Mode
 
 # The paper's colours (green for Agent-A, blue for Agent-G); a mission has exactly two agents.
@@ -113,6 +114,13 @@ def draw_pair(ax: Axes, run: RunData, i: int, *, leader: str | None = None) -> N
         ax.add_patch(Polygon(robot_outline(float(run.x[a][i]), float(run.y[a][i]), float(run.theta[a][i]), size),
                              closed=True, fc=agent_color(run, a), ec="k", lw=2.0 if a == leader else 0.8,
                              zorder=7))
+
+
+def legend_columns(handles: Sequence[Artist], style: FigureStyle, most: int = 4) -> int:
+    """How many legend columns fit across the figure: entries are about 0.55 em per character
+    plus the handle and the gaps (~30 pt), at the legend's 8 pt."""
+    longest = max((len(str(h.get_label())) for h in handles), default=1)
+    return max(1, min(most, len(handles), int(style.width * 72 / (0.55 * MIN_FONT * longest + 30))))
 
 
 def leader_color(code: int) -> str:

@@ -10,7 +10,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
-from matplotlib.ticker import MaxNLocator
+from matplotlib.ticker import LogLocator, MaxNLocator, NullFormatter
 
 from ltlcraft.report.data import NO_LEADER, Leg, RunData, decimate, funnel_violations
 from ltlcraft.report.draw import (
@@ -18,6 +18,7 @@ from ltlcraft.report.draw import (
     agent_color,
     has_data,
     leader_handles,
+    legend_columns,
     mode_color,
     new_figure,
     no_data,
@@ -32,6 +33,7 @@ from ltlcraft.trace import Provide
 from ltlcraft.vocab import EventKind
 
 MAX_MARKERS = 400
+DECADES_BELOW = 1e-3  # the detector plots show C_ML down to this fraction of the threshold
 
 
 def _mark(ax: Axes, t: np.ndarray, v: np.ndarray, bad: np.ndarray, label: str) -> None:
@@ -50,7 +52,7 @@ def _legend_below(fig: Figure, axes: list[Axes], extra: list[Artist], style: Fig
                 seen.add(label)
                 handles.append(h)
     handles += extra
-    fig.legend(handles=handles, loc="outside lower center", ncols=3 if style.width > 5 else 2)
+    fig.legend(handles=handles, loc="outside lower center", ncols=legend_columns(handles, style))
 
 
 def forces_figure(run: RunData, style: FigureStyle) -> Figure:
@@ -109,12 +111,16 @@ def _detector(ax: Axes, run: RunData, lo: float, hi: float, lw: float) -> None:
     """C_ML (log scale, zero where the detector is off) and its threshold over [lo, hi]."""
     a, b = int(np.searchsorted(run.t, lo)), int(np.searchsorted(run.t, hi, side="right"))
     idx = np.arange(a, b)[decimate(b - a, 6000)] if b > a else np.arange(0)
-    c = np.where(run.c_ml[idx] > 0, run.c_ml[idx], np.nan)
+    floor = DECADES_BELOW * run.threshold  # what lies far below the threshold is "no tone" alike
+    c = np.where(run.c_ml[idx] > 0, np.maximum(run.c_ml[idx], floor), np.nan)
     if has_data(c):
         ax.semilogy(run.t[idx], c, color="k", lw=lw, label="C_ML, the follower's detector index")
+        ax.set_ylim(bottom=0.5 * floor)
     else:
         no_data(ax, "detector index c_ml")
     ax.axhline(run.threshold, color="#d62728", ls="--", lw=0.9, label="threshold N a_min²/8")
+    ax.yaxis.set_major_locator(LogLocator(numticks=4))
+    ax.yaxis.set_minor_formatter(NullFormatter())
     ax.set_xlim(lo, hi)
 
 
@@ -179,7 +185,7 @@ def sync_figure(run: RunData, style: FigureStyle) -> Figure:
     handles += [Line2D([], [], color="0.3", lw=1.2, label="true spin end (colour: spinner)"),
                 Line2D([], [], color="k", lw=1.0, ls=":", label="detected spin end t̂")]
     handles += leader_handles(run)
-    fig.legend(handles=handles, loc="outside upper center", ncols=3 if style.width > 5 else 2)
+    fig.legend(handles=handles, loc="outside upper center", ncols=legend_columns(handles, style))
     chars = int(style.width * 72 / (0.56 * MIN_FONT))  # a character is about 0.5 em wide
     fig.supxlabel(textwrap.fill(decision_rule(run), chars), fontsize=MIN_FONT, ha="left", x=0.01,
                   multialignment="left")
@@ -216,7 +222,7 @@ def timeline_figure(run: RunData, style: FigureStyle) -> Figure:
     _criteria(ax_c, run)
     handles += [Patch(color=agent_color(run, a), alpha=0.8, label=f"C of {a}") for a in run.agents]
     handles.append(Line2D([], [], marker="*", ls="", color="k", label="won the election"))
-    fig.legend(handles=handles, loc="outside lower center", ncols=4 if style.width > 5 else 3)
+    fig.legend(handles=handles, loc="outside lower center", ncols=legend_columns(handles, style))
     ax_c.set_xlabel("time (s)")
     ax_c.set_xlim(run.t[0], run.t[-1] + 0.04 * (run.t[-1] - run.t[0]))  # room for the last label
     placer.settle(fig)

@@ -16,6 +16,7 @@ from ltlcraft.report.draw import (
     draw_paths,
     draw_workspace,
     glyph_size,
+    legend_columns,
     new_figure,
     pair_legend_handles,
     pair_points,
@@ -93,7 +94,7 @@ def snapshots_figure(run: RunData, style: FigureStyle) -> Figure:
         if inner_y:
             ax.set_ylabel("")
     handles = pair_legend_handles(run) + region_legend_handles(run)
-    fig.legend(handles=handles, loc="outside lower center", ncols=min(len(handles), 4 if cols > 2 else 3))
+    fig.legend(handles=handles, loc="outside lower center", ncols=legend_columns(handles, style))
     placer.settle(fig)
     return fig
 
@@ -120,7 +121,7 @@ def trajectory_figure(run: RunData, style: FigureStyle) -> Figure:
         Line2D([], [], marker="^", ls="", color="0.3", label="end pose"),
         Line2D([], [], marker="X", ls="", color="0.3", mec="k", label="leader's arrival"),
     ]
-    fig.legend(handles=handles, loc="outside lower center", ncols=3 if style.width < 5 else 4)
+    fig.legend(handles=handles, loc="outside lower center", ncols=legend_columns(handles, style))
     ax.set_title(f"{run.name}: whole run, {run.t[-1] - run.t[0]:.1f} s, {len(run.legs)} legs")
     placer.settle(fig)
     return fig
