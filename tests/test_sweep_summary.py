@@ -97,7 +97,7 @@ def test_wilson_intervals_hold_the_rate_stay_in_0_1_and_shrink_with_more_runs() 
     low, high = wilson(k, n)
     p = k[:4] / n[:4]
     assert np.all(low[:4] <= p) and np.all(p <= high[:4]) and np.all(low[:4] >= 0) and np.all(high[:4] <= 1)
-    assert low[0] == pytest.approx(0.0) and high[2] == pytest.approx(1.0) and np.isnan(low[4]) and np.isnan(high[4])
+    assert low[0] == 0.0 and high[2] == 1.0 and np.isnan(low[4]) and np.isnan(high[4])
     assert low[1] == pytest.approx(0.1078, abs=1e-3) and high[1] == pytest.approx(0.6032, abs=1e-3)  # 3 of 10
     wide = wilson(np.array([3]), np.array([10]))
     narrow = wilson(np.array([30]), np.array([100]))

@@ -40,6 +40,7 @@ def wilson(successes: np.ndarray, runs: np.ndarray, z: float = Z95) -> tuple[np.
         centre = (p + z * z / (2 * n)) / (1 + z * z / n)
         half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
     low, high = np.clip(centre - half, 0.0, 1.0), np.clip(centre + half, 0.0, 1.0)
+    low, high = np.where(k == 0, 0.0, low), np.where(k == n, 1.0, high)  # exact there, not 1 - 1e-16
     empty = n == 0
     return np.where(empty, np.nan, low), np.where(empty, np.nan, high)
 
