@@ -66,8 +66,9 @@ def plot_success(records: Sequence[RunRecord], ranges: Sequence[Range], path: Pa
             ax.bar(centres, np.nan_to_num(rate), width=0.9 * width, color="#a1d99b", edgecolor="0.2", lw=0.6,
                    label="success rate")
             ok = counts > 0
-            ax.errorbar(centres[ok], rate[ok], yerr=np.maximum(0.0, [rate[ok] - low[ok], high[ok] - rate[ok]]), fmt="none",
-                        ecolor="k", elinewidth=0.8, capsize=2.0, label="95 % Wilson interval")
+            spread = np.maximum(0.0, [rate[ok] - low[ok], high[ok] - rate[ok]])
+            ax.errorbar(centres[ok], rate[ok], yerr=spread, fmt="none", ecolor="k", elinewidth=0.8, capsize=2.0,
+                        label="95 % Wilson interval")
             for c, k in zip(centres, counts, strict=True):
                 ax.annotate(f"{k}", (c, 1.0), xytext=(0, 2), textcoords="offset points", ha="center", va="bottom",
                             fontsize=MIN_FONT)
