@@ -15,10 +15,10 @@ from ltlcraft.logic.buchi import accepts as _accepts
 from ltlcraft.logic.formula import Formula
 from ltlcraft.logic.lasso import holds as _holds
 from ltlcraft.logic.parse import as_formula, parse
-from ltlcraft.logic.translate import translate as _translate
 from ltlcraft.logic.words import LassoWord
-from ltlcraft.mission.product import synthesize
 from ltlcraft.mission.spec import load_mission
+from ltlcraft.nesting import synthesized as synthesize
+from ltlcraft.nesting import translated
 from ltlcraft.sim.backend import Execution, RunOptions, execute
 from ltlcraft.verify import VerifyResult, verify_trace
 
@@ -32,7 +32,7 @@ def translate(f: str | Formula, *, form: str = "tgba", exclusive: bool = False,
               atoms: Sequence[str] | None = None) -> Buchi:
     """The TGBA (`form="tgba"`) or Büchi automaton (`"ba"`) of an LTL formula
     (`ltlcraft.logic.translate.translate`)."""
-    return _translate(formula(f), form=form, exclusive=exclusive, atoms=atoms)
+    return translated(formula(f), "formula", form=form, exclusive=exclusive, atoms=atoms)
 
 
 def holds(f: str | Formula, word: LassoWord[frozenset[str]]) -> bool:

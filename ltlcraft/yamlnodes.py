@@ -149,8 +149,12 @@ class NodeReader:
         return int(value) if integer else float(value)
 
     def string(self, node: yaml.Node, path: str, what: str = "a string") -> str:
-        if not isinstance(node, yaml.ScalarNode) or node.tag != _STR or not str(node.value).strip():
+        """A non-blank string scalar; an empty or blank one is refused as such."""
+        if not isinstance(node, yaml.ScalarNode) or node.tag != _STR:
             self.fail(node, path, f"expected {what}, got {self.describe(node)}")
+        if not str(node.value).strip():
+            blank = "an empty string" if not node.value else "a blank string (only spaces; empty)"
+            self.fail(node, path, f"expected {what}, got {blank}")
         return str(node.value)
 
     def boolean(self, node: yaml.Node, path: str) -> bool:

@@ -9,8 +9,8 @@ from pathlib import Path
 from ltlcraft.fsutil import check_output, write_atomic
 from ltlcraft.mission.examples import DEFAULT_SPEC, mission_file
 from ltlcraft.mission.plan import plans_to_json, render
-from ltlcraft.mission.product import synthesize
 from ltlcraft.mission.spec import load_spec
+from ltlcraft.nesting import synthesized
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -40,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
     for warning in loaded.warnings:
         print(f"ltlcraft compile: warning: {warning}", file=sys.stderr)
     mission = loaded.mission
-    plans = synthesize(mission)
+    plans = synthesized(mission)
     doc = plans_to_json(mission.name, plans)
     if args.out is not None:
         write_atomic(args.out, json.dumps(doc, indent=2) + "\n")

@@ -16,8 +16,8 @@ from ltlcraft.fsutil import check_folder, write_atomic
 from ltlcraft.mission.examples import DEFAULT_SPEC, mission_file
 from ltlcraft.mission.model import Mission
 from ltlcraft.mission.plan import Plan, plans_to_json
-from ltlcraft.mission.product import synthesize
 from ltlcraft.mission.spec import load_mission
+from ltlcraft.nesting import synthesized
 from ltlcraft.report.data import Leg, RunData, extract_legs, load_run, violation_count
 from ltlcraft.sim.backend import BACKENDS, RunOptions
 from ltlcraft.sim.backend import run as run_backend
@@ -64,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
         require_rosbags()  # before the run, not after it
     spec = mission_file(args.spec, "run", fallback=True)
     mission = load_mission(spec)
-    plans = synthesize(mission)
+    plans = synthesized(mission)
     out = check_folder(args.out if args.out is not None else default_out_dir(mission.name))
     write_atomic(out / PLANS, json.dumps(plans_to_json(str(spec), plans), indent=2) + "\n")
     duration = args.duration if args.duration is not None else mission.simulation.duration

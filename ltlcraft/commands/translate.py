@@ -15,7 +15,7 @@ from ltlcraft.logic.formula import Formula
 from ltlcraft.logic.hoa import to_hoa
 from ltlcraft.logic.never import to_never
 from ltlcraft.logic.parse import parse
-from ltlcraft.logic.translate import translate
+from ltlcraft.nesting import translated
 
 _WRITERS: dict[str, Callable[[Buchi], str]] = {"hoa": to_hoa, "never": to_never, "dot": to_dot}
 
@@ -59,12 +59,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Print one automaton (or statistics line) per formula, in input order."""
-    formulas = read_formulas(args.formula, args.file)
+    formulas = read_located(args.formula, args.file)
     form = "ba" if args.format == "never" else args.form
     chunks = []
-    for f in formulas:
+    for where, f in formulas:
         start = time.perf_counter()
-        aut = translate(f, form=form, exclusive=args.exclusive)
+        aut = translated(f, where, form=form, exclusive=args.exclusive)
         elapsed_ms = (time.perf_counter() - start) * 1000
         if args.format == "stats":
             stats = {"formula": str(f), "states": aut.n_states, "edges": aut.n_edges,
@@ -78,14 +78,19 @@ def run(args: argparse.Namespace) -> int:
 
 def read_formulas(formula: str | None, file: str | None) -> list[Formula]:
     """FORMULA first, then the formulas of FILE; all parsed before any is translated."""
+    return [f for _, f in read_located(formula, file)]
+
+
+def read_located(formula: str | None, file: str | None) -> list[tuple[str, Formula]]:
+    """`read_formulas`, each with where it came from: FORMULA, or FILE:line."""
     if formula is None and file is None:
         raise InputError("no formula: give FORMULA or -F FILE")
-    out = [] if formula is None else [parse(formula)]
+    out = [] if formula is None else [("FORMULA", parse(formula))]
     if file is not None:
         text = _read(file)
         for number, line in enumerate(text.splitlines(), start=1):
             if line.strip() and not line.lstrip().startswith("#"):
-                out.append(parse(line, source=file, line_offset=number - 1))
+                out.append((f"{file}:{number}", parse(line, source=file, line_offset=number - 1)))
     return out
 
 

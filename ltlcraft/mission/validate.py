@@ -63,6 +63,7 @@ def problems(mission: Mission) -> Iterator[Problem]:
     """Every broken rule of `mission`, in the order of the mission file's sections."""
     if mission.version != VERSION:
         yield Problem("version", f"unsupported format version {mission.version}; this ltlcraft reads version {VERSION}")
+    yield from _names(mission)
     (x0, y0), (x1, y1) = mission.workspace.bounds
     if not (x0 < x1 and y0 < y1):
         yield Problem("workspace.bounds",
@@ -83,6 +84,19 @@ def problems(mission: Mission) -> Iterator[Problem]:
             yield from _sections(section, key)
     yield from _agents(mission)
     yield from _protocol(mission)
+
+
+def _names(mission: Mission) -> Iterator[Problem]:
+    """The mission's, each region's, agent's and service's name: none may be empty or blank."""
+    named = [("name", mission.name)]
+    named += [(f"regions.{r.name}", r.name) for r in mission.regions]
+    for a in mission.agents:
+        named.append((f"agents.{a.name}", a.name))
+        named += [(f"agents.{a.name}.services.{region}", s) for region, ss in a.services for s in ss]
+    for path, name in named:
+        if not name.strip():
+            yield Problem(path, "expected a name, got an empty one" if not name else
+                          f"expected a name, got {name!r} (blank: empty but for spaces)")
 
 
 def _agents(mission: Mission) -> Iterator[Problem]:
