@@ -10,11 +10,14 @@ words, derived from the token Lark stopped at; no Lark exception gets out.
 from __future__ import annotations
 
 import functools
+import os
 import re
 from collections.abc import Callable, Iterator
+from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
 
+import lark
 from lark import Lark, Token
 from lark.exceptions import UnexpectedInput, UnexpectedToken
 from lark.lexer import Lexer
@@ -346,12 +349,25 @@ class _SpotLexer(Lexer):
         return _tokens(data)
 
 
+def _cache_file() -> str | bool:
+    """Where Lark keeps the analysed grammar between processes: the user's own cache folder
+    (`$XDG_CACHE_HOME/ltlcraft`, else ~/.cache/ltlcraft; not a shared temporary folder, since Lark
+    unpickles it), or False (no cache) when that folder cannot be made. Lark stores the grammar's
+    hash in the file and rebuilds it when the grammar or Lark changes; it saves ~60 ms per process."""
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "ltlcraft"
+    try:
+        base.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return False
+    return str(base / f"ltl-lark-{lark.__version__}.cache")
+
+
 @functools.cache
 def _parser() -> Lark:
     """The LALR(1) parser of `ltl.lark` (package data next to this module), built once per process."""
     return Lark.open_from_package(
         __package__, "ltl.lark", parser="lalr", lexer=_SpotLexer,
-        transformer=SimpleNamespace(**_CALLBACKS),
+        transformer=SimpleNamespace(**_CALLBACKS), cache=_cache_file(),
     )
 
 
