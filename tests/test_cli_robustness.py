@@ -186,7 +186,7 @@ def test_compile_out_creates_missing_folders(here: Path, capsys) -> None:
     (["translate"], 2, "no formula: give FORMULA or -F FILE"),
     (["translate", "F (a"], 2, "missing closing parenthesis"),
     (["translate", "F a", "--format", "xml"], 2, "invalid choice: 'xml'"),
-    (["translate", "X" * 3000 + "a"], 2, "input nested too deeply"),
+    (["translate", "X" * 3000 + "a"], 2, "FORMULA: formula nested 3000 levels deep; the translator handles"),
     (["translate", "-F", "absent.ltl"], 2, "cannot read absent.ltl: No such file"),
     (["frob"], 2, "invalid choice: 'frob'"),
     (["compile", "--frob"], 2, "unrecognized arguments: --frob"),

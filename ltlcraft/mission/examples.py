@@ -31,11 +31,13 @@ def example(name: str) -> Path:
 
 
 def summary(path: Path) -> str:
-    """An example's first comment line (what it shows), without the '#'."""
+    """What an example shows: the comment lines it opens with, joined, without the '#'."""
+    words = []
     for line in path.read_text(encoding="utf-8").splitlines():
-        if line.startswith("#"):
-            return line.lstrip("# ").strip()
-    return ""
+        if not line.startswith("#"):
+            break
+        words.append(line.lstrip("# ").strip())
+    return " ".join(words)
 
 
 def mission_file(spec: str | None, command: str, *, fallback: bool) -> Path:
