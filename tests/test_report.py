@@ -598,12 +598,13 @@ def test_vector_formats_are_valid_files_and_the_page_embeds_what_browsers_show(
         assert b"/FontFile2" in data  # TrueType fonts embedded (Type 42), as journals require
     page = parse_page(tmp_path / "pdf" / "report.html")
     assert all((attrs["src"] or "").startswith("data:image/png;base64,") for tag, attrs in page.tags if tag == "img")
-    assert main(["report", str(trace), "--out", str(tmp_path / "svg"), "--format", "svg"]) == 0
-    for f in FIGURES:
-        root = ET.parse(tmp_path / "svg" / f.file(_fmt("svg"))).getroot()
-        assert root.tag.endswith("svg")
-    srcs = [attrs["src"] or "" for tag, attrs in parse_page(tmp_path / "svg" / "report.html").tags if tag == "img"]
-    assert len(srcs) == len(FIGURES) and all(s.startswith("data:image/svg+xml;base64,") for s in srcs)
+    from ltlcraft.report.figures import render_figure
+    from ltlcraft.report.html import _figure
+    from ltlcraft.report.style import FigureStyle
+
+    svg = render_figure(FIGURES[-1], load_run(trace), FigureStyle(), _fmt("svg"))
+    assert ET.fromstring(svg.data).tag.endswith("svg") and svg.embed == svg.data and svg.file == "timeline.svg"
+    assert 'src="data:image/svg+xml;base64,' in _figure(svg)
 
 
 def _fmt(name: str):

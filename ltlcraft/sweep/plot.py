@@ -63,12 +63,10 @@ def plot_success(records: Sequence[RunRecord], ranges: Sequence[Range], path: Pa
             centres, wins, counts, rate = binned_rate(values, success, rng.low, rng.high, bins)
             low, high = wilson(wins, counts)
             width = (rng.high - rng.low) / bins
-            ax.bar(centres, np.nan_to_num(rate), width=0.9 * width, color="#a1d99b", edgecolor="0.2", lw=0.6,
-                   label="success rate")
+            ax.bar(centres, np.nan_to_num(rate), width=0.9 * width, color="#a1d99b", edgecolor="0.2", lw=0.6)
             ok = counts > 0
             spread = np.maximum(0.0, [rate[ok] - low[ok], high[ok] - rate[ok]])
-            ax.errorbar(centres[ok], rate[ok], yerr=spread, fmt="none", ecolor="k", elinewidth=0.8, capsize=2.0,
-                        label="95 % Wilson interval")
+            ax.errorbar(centres[ok], rate[ok], yerr=spread, fmt="none", ecolor="k", elinewidth=0.8, capsize=2.0)
             for c, k in zip(centres, counts, strict=True):
                 ax.annotate(f"{k}", (c, 1.0), xytext=(0, 2), textcoords="offset points", ha="center", va="bottom",
                             fontsize=MIN_FONT)
@@ -78,7 +76,8 @@ def plot_success(records: Sequence[RunRecord], ranges: Sequence[Range], path: Pa
             ax.set_ylabel("success rate")
         for ax in list(axes):
             ax.set_axis_off()
-        fig.suptitle(f"{len(records)} runs; the number over each bar is the runs in its bin")
+        fig.suptitle(f"{len(records)} runs. Bars: success rate; whiskers: its 95 % Wilson interval; "
+                     "number over a bar: the runs in its bin", wrap=True)
         data = figure_bytes(fig, ImageFormat.PNG, style.dpi)
     write_atomic(path, data)
     return path
