@@ -1,11 +1,19 @@
-"""Co-simulation speed: simulated seconds per wall second for the paper mission, and peak memory.
+"""Co-simulation speed and physical limits: the paper mission's speed and memory, and per seed
+the limits each run kept (re-derived from the recorded poses and velocities).
 
-    python bench/sim.py [--duration 120] [--repeat 3] [--profile]
+    python bench/sim.py [--duration 120] [--repeat 3] [--profile] [--seeds 5] [--no-speed]
 
 Prints a table, one row per configuration (dt, trace sample rate): simulated span, CPU and wall
 time (best of --repeat), × real time on CPU time (the machine may be shared) and on wall time,
 µs per step, peak traced memory of a 30 s run, and trace bytes per simulated second. The row
-"1.0 ms, 1 Hz" shows the cost of the loop alone, without writing samples. Never asserted by tests.
+"1.0 ms, 1 Hz" shows the cost of the loop alone, without writing samples.
+
+The second table runs the mission's own cycles (two for the paper) once per seed and prints max
+|φ_l| and |φ_f| (the leader's and the follower's joint, degrees), the largest lateral force, the
+largest |r| in each mode, the largest |du/dt| and |dr/dt| of the actual velocities, the closest
+approach of a footprint to a wall, the mission time and the simulated seconds per CPU second,
+then the limits they are held to. Reference (this machine kind, shared, issue 12): paper seeds
+0-4 all within the limits, mission time 214 s, ~60-90x real time. Never asserted by tests.
 """
 from __future__ import annotations
 
@@ -19,9 +27,13 @@ import time
 import tracemalloc
 from pathlib import Path
 
+import numpy as np
+
 from ltlcraft.mission.product import synthesize
 from ltlcraft.mission.spec import load_mission
 from ltlcraft.sim.backend import RunOptions, run
+from ltlcraft.sim.envelope import trace_envelope
+from ltlcraft.trace import MODES, read_trace
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -39,9 +51,50 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--duration", type=float, default=120.0)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--profile", action="store_true", help="print the top functions of one run")
+    ap.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 of the limits table (0: none)")
+    ap.add_argument("--no-speed", action="store_true", help="only the limits table")
     args = ap.parse_args(argv)
     base = load_mission(args.spec)
     plans = synthesize(base)
+    if not args.no_speed:
+        _speed(base, plans, args)
+    if args.seeds:
+        _limits(base, plans, args.seeds)
+    return 0
+
+
+def _limits(mission, plans, seeds: int) -> None:
+    """One full run per seed; the physical envelope of each, then the limits."""
+    head = (f"{'seed':>4} {'phi_l':>6} {'phi_f':>6} {'lat N':>6} "
+            + " ".join(f"{'r ' + m:>9}" for m in MODES)
+            + f" {'du/dt':>6} {'dr/dt':>6} {'wall m':>7} {'time s':>7} {'x real':>7} {'end':>12}")
+    print(head)
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "trace.jsonl"
+        for seed in range(seeds):
+            c0 = time.process_time()
+            res = run(mission, plans, RunOptions(out, seed=seed))
+            cpu = time.process_time() - c0
+            trace = read_trace(out)
+            env = trace_envelope(mission, trace.columns)
+            cols = [trace.columns.agents.index(a) for a in env.agents]
+            lead = trace.columns.leader
+            is_leader = np.stack([lead == c for c in cols], axis=1)
+            modes = trace.columns.mode[:, cols]
+            joint = np.degrees(np.abs(env.joint))
+            r_by_mode = [np.abs(env.r[modes == k]).max(initial=0.0) for k in range(len(MODES))]
+            print(f"{seed:4d} {joint[is_leader].max():6.1f} {joint[~is_leader].max():6.1f} "
+                  f"{np.abs(env.lateral).max():6.2f} " + " ".join(f"{v:9.2f}" for v in r_by_mode)
+                  + f" {np.abs(env.du).max():6.2f} {np.abs(env.dr).max():6.2f} {env.wall.min():7.3f} "
+                  f"{res.t:7.1f} {res.t / cpu:7.1f} {res.reason:>12}")
+    lim = mission.agents[0].robot
+    print(f"limits: joint {np.degrees(lim.joint_limit):.0f} deg, lateral {env.lateral_bound(mission):.2f} N, "
+          f"r {lim.max_turn_rate:g} rad/s, du/dt {lim.max_accel:g} m/s², dr/dt {lim.max_turn_accel:g} rad/s², "
+          f"wall >= 0 m, mission time <= 300 s")
+
+
+def _speed(base, plans, args) -> None:
+    """The speed table: one row per (dt, sample rate)."""
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "trace.jsonl"
@@ -65,7 +118,6 @@ def main(argv: list[str] | None = None) -> int:
     for dt, rate, span, cpu, wall, us, mib, kib in rows:
         print(f"{dt * 1e3:8.1f} {rate:12g} {span:14.1f} {cpu:8.2f} {wall:9.2f} {span / cpu:13.1f} "
               f"{span / wall:14.1f} {us:8.2f} {mib:9.2f} {kib:12.1f}")
-    return 0
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 # The paper's experiment: two robots carry one object in a 4 x 4 m arena (layout of sim-notes §5).
 version: 1
 name: paper-experiment
-workspace: {bounds: [[0, 0], [4, 4]]}
+workspace: {bounds: [[0, 0], [4.6, 4]]}
 regions:
   P1: {center: [1.30, 3.47], radius: 0.15}
   P2: {center: [3.48, 1.78], radius: 0.15}

@@ -218,7 +218,7 @@ def test_formula_file_with_bom_and_crlf_translates(here: Path, capsys) -> None:
 # -- traces ---------------------------------------------------------------------------------------
 
 def agent_sample(x: float, y: float, mode: str) -> dict:
-    return {"x": x, "y": y, "theta": 2.4, "u": 0.0, "r": 0.0, "mode": mode, "F": 6.0, "T": 0.0, "lateral": 0.0}
+    return {"x": x, "y": y, "theta": 2.4, "u": 0.0, "r": 0.0, "u_cmd": 0.0, "r_cmd": 0.0, "mode": mode, "F": 6.0, "T": 0.0, "lateral": 0.0}
 
 
 def write_trace(path: Path) -> list[str]:

@@ -54,7 +54,7 @@ def test_a_03_newton_bias_does_not_walk_the_pair_during_waits(paper: Mission, tm
 def test_a_missed_claim_is_obeyed_through_the_moved_rule(paper: Mission, tmp_path: Path) -> None:
     deaf = tuple(fixed(f"controllers.claim_{k}", 1000.0) for k in ("force", "torque", "lateral"))
     trace = tmp_path / "deaf.jsonl"
-    rec = run_task(Task(short(paper, 40.0), 0, run_seed(0, 0), deaf, trace=str(trace)))
+    rec = run_task(Task(short(paper, 25.0), 0, run_seed(0, 0), deaf, trace=str(trace)))   # the first election
     events = read_trace(trace).events
     claims = [e for e in events if isinstance(e, Claim)]
     yields = [e for e in events if isinstance(e, Yield)]
@@ -77,7 +77,8 @@ def test_a_follower_left_standing_re_runs_the_election(paper: Mission) -> None:
     centers = {wp.region: paper.region(wp.region).center for wp in plans["G"].suffix}
     diameter = paper.workspace.diameter
     g, p, dt = paper.controllers, paper.protocol, paper.simulation.dt
-    agent = Agent("G", plans["G"], centers, 0.0, False, p, g, dt, diameter)
+    agent = Agent("G", plans["G"], centers, 0.0, False, p, g, dt, paper.workspace.bounds, paper.object,
+                  paper.agent("G").robot, paper.agent("A").robot.radius)
     horizon = stall_horizon(criterion_cap(diameter, p), p, g)
     pose = paper.agent("G").start
     events: list[tuple[float, str]] = []
@@ -111,7 +112,8 @@ def test_a_held_sample_is_no_claim_but_a_fresh_deviation_is(paper: Mission) -> N
     pose = paper.agent("G").start
 
     def waiting_agent() -> tuple[Agent, float]:
-        agent = Agent("G", plans["G"], centers, 0.0, False, p, g, dt, diameter)
+        agent = Agent("G", plans["G"], centers, 0.0, False, p, g, dt, paper.workspace.bounds, paper.object,
+                      paper.agent("G").robot, paper.agent("A").robot.radius)
         t = 0.0
         while agent.mode != WAIT:  # the stall rule brings a still follower into WAIT
             agent.step(Observation(t, *pose, 6.5, 0.0, 0.0))

@@ -84,7 +84,7 @@ class _Sim:
             force = 4.0
         lateral = 0.05 * math.sin(3 * self.t) + 0.5 * spin
         agents = {a: {"x": round(float(p[0]), 6), "y": round(float(p[1]), 6), "theta": round(self.th[a], 6),
-                      "u": 0.0, "r": 0.0, "mode": modes[a], "F": force, "T": 0.0, "lateral": lateral,
+                      "u": 0.0, "r": 0.0, "u_cmd": 0.0, "r_cmd": 0.0, "mode": modes[a], "F": force, "T": 0.0, "lateral": lateral,
                       "extra_field": 1} for a, p in self.pos.items()}
         self.writer.sample({"t": round(self.t, 6), "agents": agents, "leader": self.leader, "L": ROD,
                             "F": force, "T_f": 0.1 * math.sin(0.7 * self.t), "phi_f": 0.0, "phi_l": 0.0,

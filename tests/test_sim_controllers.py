@@ -1,15 +1,16 @@
 """Leader steering, follower PPC, tone detector and claim detector, each on its own."""
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from ltlcraft.mission.model import Gains
+from ltlcraft.mission.model import Gains, ObjectParams
 from ltlcraft.sim.follower import PPC
-from ltlcraft.sim.leader import Steering
-from ltlcraft.sim.physics import unicycle_step, wrap
+from ltlcraft.sim.leader import JointBarrier, joint_angle, rod_length
+from ltlcraft.sim.physics import axial_force, joint_torque
 from ltlcraft.sim.racing import ClaimDetector, claim_time, criterion
 from ltlcraft.sim.sync import ToneDetector
 
@@ -17,34 +18,28 @@ G = Gains()
 DT = 1e-3
 
 
-def _lyapunov(st: Steering, x, y, th, gx, gy):
-    e = math.hypot(gx - x, gy - y)
-    vt = math.atan2(gy - y, gx - x)
-    a = wrap(vt - th)
-    return 0.5 * (e * e + a * a + st.h * vt * vt)   # λ = 1
+@pytest.mark.parametrize("phi", [-1.4, -0.6, -1e-3, 0.0, 0.2, 1.0, 1.5])
+def test_own_sensor_estimates_invert_the_spring_models(phi):
+    obj = ObjectParams()
+    assert joint_angle(obj, joint_torque(obj, phi)) == pytest.approx(phi, abs=1e-12)
+    for length in (0.9, 0.97, 0.999):
+        assert rod_length(obj, axial_force(obj, length)) == pytest.approx(length, abs=1e-12)
 
 
-@pytest.mark.parametrize("start", [(0.0, 0.0, 0.0), (2.0, 1.0, 2.5), (-1.0, 2.0, -1.0), (0.5, -1.5, 0.5)])
-def test_steering_arrives_with_near_zero_heading_and_v_decreases(start):
-    st = Steering.from_gains(G)
-    gx, gy = 1.0, 0.5
-    x, y, th = start
-    v_prev = math.inf
-    for _ in range(60000):
-        cmd = st.command(x, y, th, gx, gy)
-        if cmd is None:
-            break
-        u, r = cmd
-        assert abs(u) <= G.u_max + 1e-12 and abs(r) <= G.r_max + 1e-12
-        v = _lyapunov(st, x, y, th, gx, gy)
-        if abs(math.atan2(gy - y, gx - x)) < 3.0:        # away from the ±π cut of ϑ
-            assert v <= v_prev + 1e-4
-        v_prev = v
-        x, y, th = unicycle_step(x, y, th, u, r, DT)
-    else:
-        pytest.fail("did not arrive within 60 s")
-    assert math.hypot(gx - x, gy - y) <= G.arrive_radius
-    assert abs(wrap(th)) <= math.radians(G.arrive_heading_deg)
+@pytest.mark.parametrize("ue", [-0.3, 0.0, 0.3])
+def test_joint_barrier_holds_the_joint_against_any_turn_command(ue):
+    """φ̇ = r − ue sin φ / L under adversarial r (bang-bang towards the limit): |φ| never passes the bound."""
+    barrier = JointBarrier(0.9, 3.0)
+    rng = np.random.default_rng(1)
+    phi, length = 0.0, 0.97
+    worst = 0.0
+    for k in range(20000):
+        want = 5.0 * (1 if (k // 3000) % 2 == 0 else -1) + rng.normal()
+        r = barrier.clip(want, ue, phi, length)
+        phi += (r - ue * math.sin(phi) / length) * DT
+        worst = max(worst, abs(phi))
+    assert worst <= 0.9 + 1e-9
+    assert worst > 0.85                                       # and it does let the joint use its range
 
 
 def test_ppc_is_eq9_and_its_funnel_decays_exponentially():
@@ -76,9 +71,11 @@ def test_ppc_counts_violations_and_keeps_outputs_bounded():
 
 def test_warm_start_fits_the_error_and_never_shrinks_the_funnel():
     ppc = PPC(G, DT)
-    ppc.warm_start(G.f_d + 4.0, -0.4)
+    g = dataclasses.replace(G, rho_f_inf=3.0, rho_tau_inf=0.2)   # funnels narrow enough to be widened
+    ppc = PPC(g, DT)
+    ppc.warm_start(g.f_d + 4.0, -0.4)
     assert ppc.rho_f == pytest.approx(5.0) and ppc.rho_tau == pytest.approx(0.5)
-    ppc.warm_start(G.f_d + 0.5, 0.01)
+    ppc.warm_start(g.f_d + 0.5, 0.01)
     assert ppc.rho_f == pytest.approx(5.0) and ppc.rho_tau == pytest.approx(0.5)
 
 

@@ -54,11 +54,11 @@ def test_minimal_file_gets_model_defaults_and_file_stem_name(tmp_path: Path) -> 
 
 
 def test_partial_sections_override_single_fields(tmp_path: Path) -> None:
-    text = BASE + "simulation: {seed: 3, dt: 2e-3, noise: {force: 0.5}}\ncontrollers: {k: 4}\nplanner: {suffix_weight: 2}\n"
+    text = BASE + "simulation: {seed: 3, dt: 2e-3, noise: {force: 0.5}}\ncontrollers: {steer_gain: 4}\nplanner: {suffix_weight: 2}\n"
     m = load_mission(write(tmp_path, text))
     assert m.simulation.seed == 3 and m.simulation.noise.force == 0.5 and m.simulation.dt == 0.002
     assert m.simulation.duration == Simulation().duration and m.simulation.noise.torque == Simulation().noise.torque
-    assert m.controllers.k == 4.0 and m.controllers.gamma == Gains().gamma
+    assert m.controllers.steer_gain == 4.0 and m.controllers.track_lateral == Gains().track_lateral
     assert m.planner.suffix_weight == 2.0
 
 
@@ -102,7 +102,8 @@ CASES = [
      "of spin cycles (>= 2), got 2.5 * 1 = 2.5"),
     ("version: 1\n", "version: 1\nsimulation: {dt: '1e-3'}\n", ":2:18: simulation.dt: expected a number > 0, got the string '1e-3'"),
     ("version: 1\n", "version: 1\nsimulation: {cycles: 1.5}\n", "simulation.cycles: expected an integer >= 1"),
-    ("version: 1\n", "version: 1\ncontrollers: {gama: 1}\n", "controllers.gama: unknown key 'gama'; did you mean 'gamma'?"),
+    ("version: 1\n", "version: 1\ncontrollers: {steer_gian: 1}\n",
+     "controllers.steer_gian: unknown key 'steer_gian'; did you mean 'steer_gain'?"),
     ("version: 1\n", "version: 1\nplanner: {suffix_weight: 0}\n", "planner.suffix_weight: expected a number > 0"),
     ("version: 1\n", "version: 1\nworkspace: {bounds: [[0, 0], [0, 4]]}\n", "workspace.bounds: expected xmin < xmax"),
     ("agents:\n", "agents:\n  A: 3\n  B: 4\nzz:\n", "unknown key 'zz'"),

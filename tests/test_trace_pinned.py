@@ -13,10 +13,11 @@ from ltlcraft.cli import main
 ROOT = Path(__file__).resolve().parents[1]
 # sha256 of trace.jsonl; the header records the spec path as given, so the run uses the relative
 # "specs/paper.yaml" from the repository root (the digest does not depend on where the clone is).
+# Re-pinned for issue 12 (physics): actuators, the joint-aware leader, u_cmd/r_cmd, robot limits.
 DIGESTS = {
-    0: "d8331dad073779d5b3efc13494845b5ab564c4f7f85b334aea9eaebd18e24eb1",
-    1: "f96b4b865dcae22a2da213e062ae9ae4eac74c3a1677f37f156d16e3395b9c2e",
-    2: "b8713d596a14bf1b2e35034d422362a3933a17825df5ad3afd1651791a27c089",
+    0: "20b9574b747762b38c85b101f0015a7f5853c363781185263724d7ac323a09ed",
+    1: "98962d6f1fd2ceb9a61b92348557799714cc71a234f0621d5e1f998a16dd425b",
+    2: "846201b98c1e32f9d17e41e1b6f23c6c4de51e4ffd4e6ff6b64cbfdb4ab55087",
 }
 
 

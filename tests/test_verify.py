@@ -269,11 +269,11 @@ def test_first_leader_must_be_the_missions() -> None:
 
 
 def test_fairness_bound_counts_consecutive_legs() -> None:
-    assert fairness_bound(PAPER) == 5  # floor(2 * 4*sqrt(2) / 2.4) + 1
-    leads = [Lead(float(i), a) for i, a in enumerate("AAGAAAAAAG")]
+    assert fairness_bound(PAPER) == 6  # floor(2 * hypot(4.6, 4) / 2.4) + 1
+    leads = [Lead(float(i), a) for i, a in enumerate("AAGAAAAAAAG")]
     c = failing(protocol_checks(PAPER, columns(), leads))["protocol.fairness"]
-    assert (c.count, c.first) == (1, 8.0)
-    assert failing(protocol_checks(PAPER, columns(), leads[:8])) == {}
+    assert (c.count, c.first) == (1, 9.0)
+    assert failing(protocol_checks(PAPER, columns(), leads[:9])) == {}
 
 
 def test_validity_counts_each_invalid_provide_once() -> None:
@@ -289,6 +289,6 @@ def test_validity_counts_each_invalid_provide_once() -> None:
     assert check.detail == "provide 'pA1' at P9 (t = 0.200 s): the mission has no region 'P9'"
     problems = [validity_check(PAPER, PAPER.agents[0], c, [e]).detail for e in events[2:]]
     assert "not offered there (A is offered pA1 at P1)" in problems[0]
-    assert "A is not in P4" in problems[1] and "outside the radius 0.15 + 0.0150 m it can drive by then" in problems[1]
+    assert "A is not in P4" in problems[1] and f"outside the radius 0.15 + {0.05 * PAPER.controllers.u_max:.4f} m it can drive by then" in problems[1]
     assert problems[2].endswith("A is not the leader")
     assert validity_check(PAPER, PAPER.agents[0], c, events[:1]).ok

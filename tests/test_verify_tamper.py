@@ -200,16 +200,18 @@ def test_force_not_positive_on_one_sample(trace: Path, tmp_path: Path) -> None:
 
 
 def test_leader_changed_without_a_sync(trace: Path, tmp_path: Path, capsys) -> None:
-    def usurp(rs: Records) -> None:
-        k = next(i for i, r in enumerate(rs) if "agents" in r and r["t"] >= 5.0)  # A is on its first leg
-        assert rs[k]["agents"]["A"]["mode"] == "lead"
+    at: list[float] = []
+
+    def usurp(rs: Records) -> None:   # a sample on A's first leg, after the start
+        k = next(i for i, r in enumerate(rs) if "agents" in r and r["t"] >= 0.5 and r["agents"]["A"]["mode"] == "lead")
         rs[k]["leader"] = "G"
+        at.append(rs[k]["t"])
 
     code, out = verify(capsys, str(tamper(trace, tmp_path / "t.jsonl", usurp)), "--min-cycles", "1")
     assert code == 1
     assert "names leader G but A in lead" in check_line(out, "protocol.one_leader", "run")
     sync = check_line(out, "protocol.sync_before_change", "run")
-    assert sync.split()[2:4] == ["FAIL", "2"] and "passes A -> G at t = 5.000 s with no sync since the start" in sync
+    assert sync.split()[2:4] == ["FAIL", "2"] and f"passes A -> G at t = {at[0]:.3f} s with no sync since the start" in sync
 
 
 # -- output formats -------------------------------------------------------------------------------------
@@ -269,9 +271,9 @@ def violated_trace(tmp_path_factory: pytest.TempPathFactory) -> Path:
             x, y = mission.region(region).center
             for t, mode in ((2.0 * k, "lead"), (2.0 * k + 1, "align")):
                 w.sample({"t": t, "leader": "A",
-                          "agents": {"A": {"x": x, "y": y, "theta": 0, "u": 0, "r": 0, "mode": mode, "F": 7,
+                          "agents": {"A": {"x": x, "y": y, "theta": 0, "u": 0, "r": 0, "u_cmd": 0, "r_cmd": 0, "mode": mode, "F": 7,
                                            "T": 0, "lateral": 0},
-                                     "G": {"x": x - 0.97, "y": y, "theta": 0, "u": 0, "r": 0, "mode": "follow",
+                                     "G": {"x": x - 0.97, "y": y, "theta": 0, "u": 0, "r": 0, "u_cmd": 0, "r_cmd": 0, "mode": "follow",
                                            "F": 7, "T": 0, "lateral": 0}},
                           "L": 0.97, "F": 7.0, "T_f": 0.0, "phi_f": 0.0, "phi_l": 0.0, "F_d": 5.0, "rho_f": 3.0,
                           "rho_tau": 0.2, "c_ml": 0.0})

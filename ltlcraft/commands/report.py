@@ -12,7 +12,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "report", help="draw a trace's figures and its self-contained HTML report",
         description="Draw snapshots.png (one panel per leadership leg, as the paper's Fig. 1), "
-        "trajectory.png, forces.png, sync.png and timeline.png from a trace, and report.html, one "
+        "trajectory.png, forces.png, sync.png, timeline.png and limits.png from a trace, and report.html, one "
         "page with the figures embedded, the spec, the plans, the legs and the verifier's verdicts.",
         epilog="Exit codes: 0 report written, 2 bad input (unreadable or damaged trace, output not a folder).")
     p.add_argument("trace", type=Path, metavar="TRACE", help="a trace written by `ltlcraft run` (.jsonl or .jsonl.gz)")

@@ -45,9 +45,26 @@ class ObjectParams:
 
 
 @dataclass(frozen=True, slots=True)
+class RobotLimits:
+    """What one robot's hardware allows (SI units, radians; sim-notes §9): speed (m/s), turn rate
+    (rad/s), acceleration (m/s²), turn acceleration (rad/s²), the first-order lag of its wheel
+    velocity loop (s), the range ±`joint_limit` of its compliant joint (rad), and the radius of
+    its footprint (m), which must stay inside the workspace."""
+
+    max_speed: float = 0.6
+    max_turn_rate: float = 1.6
+    max_accel: float = 1.0
+    max_turn_accel: float = 10.0
+    lag: float = 0.05
+    joint_limit: float = 1.0472
+    radius: float = 0.2
+
+
+@dataclass(frozen=True, slots=True)
 class Agent:
     """One robot: start pose (x, y, θ), whether it leads first, its labelling L_i (region -> the
-    services it can provide there) and its LTL goal over those services.
+    services it can provide there), its LTL goal over those services, and its hardware limits
+    (the spec's `robot:` section overridden by `agents.ID.robot`).
 
     `goal` is the parsed formula; `goal_text` the goal as written (what files and traces show;
     defaults to the formula's own text). Built from Python, `goal` may be given as a string: it is
@@ -60,6 +77,7 @@ class Agent:
     services: tuple[tuple[str, tuple[str, ...]], ...]
     goal: Formula
     goal_text: str = field(default="", compare=False, repr=False)
+    robot: RobotLimits = field(default_factory=RobotLimits)
 
     def __post_init__(self) -> None:
         goal: object = self.goal
@@ -126,22 +144,22 @@ class Simulation:
 class Gains:
     """Controller gains and limits (sim-notes §2–5); `controllers:` in a spec overrides any field."""
 
-    # Leader: Aicardi et al. steering law, saturation, arrival rule.
-    gamma: float = 1.0
-    k: float = 5.0
-    h: float = 6.0
-    u_max: float = 0.3
+    # Leader: speed caps (also below the robot's limits), arrival radius (position only, any
+    # heading), path feedback gains (lateral 1/m², heading 1/m) and the joint loop (1/s).
+    u_max: float = 0.25
     r_max: float = 0.8
     arrive_radius: float = 0.15
-    arrive_heading_deg: float = 10.0
+    track_lateral: float = 4.0
+    track_heading: float = 3.6
+    steer_gain: float = 4.0
     # Follower: prescribed-performance law, eq. (9).
     f_d: float = 5.0
-    rho_f0: float = 12.0
-    rho_f_inf: float = 3.0
+    rho_f0: float = 20.0
+    rho_f_inf: float = 18.0
     rho_tau0: float = 1.5
     rho_tau_inf: float = 0.2
     funnel_rate: float = 0.5
-    k_f: float = 0.25
+    k_f: float = 0.15
     k_tau: float = 0.4
     uf_max: float = 0.6
     rf_max: float = 1.5
@@ -168,7 +186,8 @@ class Gains:
 
 @dataclass(frozen=True, slots=True)
 class Mission:
-    """A whole mission file, validated. `source` is the file it came from (for messages)."""
+    """A whole mission file, validated. `source` is the file it came from (for messages); `robot`
+    is the file's `robot:` section, the defaults each agent's `robot` starts from."""
 
     name: str
     workspace: Workspace
@@ -179,6 +198,7 @@ class Mission:
     planner: Planner = field(default_factory=Planner)
     simulation: Simulation = field(default_factory=Simulation)
     controllers: Gains = field(default_factory=Gains)
+    robot: RobotLimits = field(default_factory=RobotLimits)
     version: int = 1
     source: str = ""
 

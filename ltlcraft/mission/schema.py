@@ -8,7 +8,7 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
-from ltlcraft.mission.model import Gains, Noise, ObjectParams, Planner, Protocol, Simulation
+from ltlcraft.mission.model import Gains, Noise, ObjectParams, Planner, Protocol, RobotLimits, Simulation
 
 # Lower bounds of numeric fields: (">", x) or (">=", x); fields not listed are any finite number.
 BOUNDS: dict[type, dict[str, tuple[str, float]]] = {
@@ -20,10 +20,12 @@ BOUNDS: dict[type, dict[str, tuple[str, float]]] = {
                  "seed": (">=", 0)},
     Noise: {"force": (">=", 0), "torque": (">=", 0), "lateral": (">=", 0)},
     Gains: {},
+    RobotLimits: {"max_speed": (">", 0), "max_turn_rate": (">", 0), "max_accel": (">", 0),
+                  "max_turn_accel": (">", 0), "lag": (">=", 0), "joint_limit": (">", 0), "radius": (">=", 0)},
 }
 # What each defaulted section is called in the file.
-SECTIONS: dict[str, type] = {"object": ObjectParams, "protocol": Protocol, "planner": Planner,
-                             "simulation": Simulation, "controllers": Gains}
+SECTIONS: dict[str, type] = {"object": ObjectParams, "robot": RobotLimits, "protocol": Protocol,
+                             "planner": Planner, "simulation": Simulation, "controllers": Gains}
 
 
 def _numbers(n: int, what: str) -> dict[str, Any]:
@@ -65,6 +67,8 @@ def mission_schema() -> dict[str, Any]:
                          "additionalProperties": {"oneOf": [name, {"type": "array", "items": name, "minItems": 1,
                                                                    "uniqueItems": True}]}},
             "goal": {"type": "string", "description": "LTL in Spot syntax over the agent's services"},
+            "robot": {**_section(RobotLimits), "description":
+                      "this robot's hardware limits: overrides of the top-level robot section"},
         },
     }
     props: dict[str, Any] = {

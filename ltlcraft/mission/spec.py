@@ -28,6 +28,7 @@ from ltlcraft.mission.model import (
     Planner,
     Protocol,
     Region,
+    RobotLimits,
     Simulation,
     Workspace,
 )
@@ -36,9 +37,9 @@ from ltlcraft.yamlnodes import NodeReader, read_text
 
 DEFAULT_SPEC = "specs/paper.yaml"
 
-_TOP_KEYS = ("version", "name", "workspace", "regions", "object", "agents", "protocol", "planner",
+_TOP_KEYS = ("version", "name", "workspace", "regions", "object", "robot", "agents", "protocol", "planner",
              "simulation", "controllers")
-_AGENT_KEYS = ("start", "leader", "services", "goal")
+_AGENT_KEYS = ("start", "leader", "services", "goal", "robot")
 
 
 @dataclass(frozen=True, slots=True)
@@ -74,11 +75,12 @@ class _Reader(NodeReader):
             return cls()
         return self.fields(entries[key][1], key, cls)
 
-    def fields(self, node: yaml.Node, path: str, cls: type) -> Any:
-        """Override the numeric fields of dataclass `cls` (int fields take integers only)."""
+    def fields(self, node: yaml.Node, path: str, cls: type, default: Any = None) -> Any:
+        """Override the numeric fields of dataclass `cls` (int fields take integers only), starting
+        from `default` (the class's defaults when None)."""
         names = tuple(f.name for f in dataclasses.fields(cls))
         values: dict[str, Any] = {}
-        default = cls()
+        default = cls() if default is None else default
         for key, (_, vnode) in self.mapping(node, path, names).items():
             sub = f"{path}.{key}"
             current = getattr(default, key)
@@ -102,17 +104,21 @@ class _Reader(NodeReader):
         workspace = self.workspace(top["workspace"][1]) if "workspace" in top else Workspace()
         regions = self.regions(top["regions"][1])
         obj = self.section(top, "object", ObjectParams)
-        agents = self.agents(top["agents"][1])
+        robot = self.section(top, "robot", RobotLimits)
+        agents = self.agents(top["agents"][1], robot)
         mission = Mission(
             name=name, workspace=workspace, regions=tuple(regions.values()), object=obj,
             agents=agents, protocol=self.section(top, "protocol", Protocol),
             planner=self.section(top, "planner", Planner),
             simulation=self.section(top, "simulation", Simulation),
-            controllers=self.section(top, "controllers", Gains),
+            controllers=self.section(top, "controllers", Gains), robot=robot,
             version=version, source=self.source,
         )
         for broken in problems(mission):
-            self.fail(self.locate(broken.path), broken.path, broken.message)
+            where = broken.path
+            if ".robot." in where and where not in self.nodes:   # not overridden: the robot section says it
+                where = "robot." + where.split(".robot.", 1)[1]
+            self.fail(self.locate(where), broken.path, broken.message)
         return LoadedSpec(mission, tuple(self.warnings))
 
     def workspace(self, node: yaml.Node) -> Workspace:
@@ -145,11 +151,11 @@ class _Reader(NodeReader):
             out[name] = Region(name, (cx, cy), radius)
         return out
 
-    def agents(self, node: yaml.Node) -> tuple[Agent, ...]:
+    def agents(self, node: yaml.Node, robot: RobotLimits) -> tuple[Agent, ...]:
         entries = self.mapping(node, "agents", None, what="a mapping of agent names to their settings")
-        return tuple(self.agent(name, anode) for name, (_, anode) in entries.items())
+        return tuple(self.agent(name, anode, robot) for name, (_, anode) in entries.items())
 
-    def agent(self, name: str, node: yaml.Node) -> Agent:
+    def agent(self, name: str, node: yaml.Node, robot: RobotLimits) -> Agent:
         path = f"agents.{name}"
         fields = self.mapping(node, path, _AGENT_KEYS, required=("start", "services", "goal"))
         start = self.numbers(fields["start"][1], f"{path}.start", 3, "[x, y, theta]")
@@ -157,8 +163,10 @@ class _Reader(NodeReader):
         services = self.services(fields["services"][1], f"{path}.services")
         goal_node = fields["goal"][1]
         text = self.string(goal_node, f"{path}.goal", "an LTL formula (a string)")
+        if "robot" in fields:
+            robot = self.fields(fields["robot"][1], f"{path}.robot", RobotLimits, robot)
         return Agent(name, (start[0], start[1], start[2]), leader, services,
-                     self.formula(text, goal_node, f"{path}.goal"), text)
+                     self.formula(text, goal_node, f"{path}.goal"), text, robot)
 
     def services(self, node: yaml.Node, path: str) -> tuple[tuple[str, tuple[str, ...]], ...]:
         """The labelling region -> services (a single name stands for a list of one)."""

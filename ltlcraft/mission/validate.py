@@ -5,7 +5,8 @@ dotted key of the mission file (`agents.G.start`, `protocol.t_syn`). The YAML lo
 path to its node (so the error names file:line:col), the trace reader prefixes `header mission`,
 and `check` (used by the executors) names the mission's source. The loader checks only the
 shape of what it reads (types, known keys, list lengths, formula syntax); what the values must
-satisfy is here, so a mission the co-simulation would refuse is refused by `compile` too.
+satisfy is here, so a mission the co-simulation would refuse is refused by `compile` too; on a
+well-formed mission that includes what the robots can physically do (`ltlcraft.sim.feasibility`).
 """
 from __future__ import annotations
 
@@ -81,8 +82,12 @@ def problems(mission: Mission) -> Iterator[Problem]:
         section = getattr(mission, key)
         if type(section) is cls:
             yield from _sections(section, key)
-    yield from _agents(mission)
-    yield from _protocol(mission)
+    structural = [*_agents(mission), *_protocol(mission)]
+    yield from structural
+    if not structural:   # what the robots can do, on a mission that is otherwise well formed
+        from ltlcraft.sim.feasibility import problems as physical
+
+        yield from physical(mission)
 
 
 def _agents(mission: Mission) -> Iterator[Problem]:
@@ -96,6 +101,7 @@ def _agents(mission: Mission) -> Iterator[Problem]:
     owner: dict[str, str] = {}
     for a in agents:
         path = f"agents.{a.name}"
+        yield from _sections(a.robot, f"{path}.robot")
         if not (x0 <= a.start[0] <= x1 and y0 <= a.start[1] <= y1):
             yield Problem(f"{path}.start", f"start ({a.start[0]}, {a.start[1]}) is outside the workspace bounds")
         if not a.services:
@@ -144,6 +150,10 @@ def _protocol(mission: Mission) -> Iterator[Problem]:
     if abs(cycles - round(cycles)) > 1e-9 or cycles < MIN_SPIN_CYCLES:
         yield Problem("protocol.t_syn", f"t_syn * f_syn must be a whole number of spin cycles "
                       f"(>= {MIN_SPIN_CYCLES}), got {p.t_syn:g} * {p.f_syn:g} = {cycles:g}")
+    sim = mission.simulation
+    if sim.sample_rate * sim.dt > 1.0 + 1e-9:
+        yield Problem("simulation.sample_rate", f"the trace sample rate {sim.sample_rate:g} Hz exceeds the "
+                      f"simulation rate 1/dt = {1.0 / sim.dt:g} Hz")
 
 
 def check(mission: Mission) -> None:

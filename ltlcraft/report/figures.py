@@ -8,6 +8,7 @@ from matplotlib.figure import Figure
 
 from ltlcraft.report.data import RunData
 from ltlcraft.report.draw import png_bytes
+from ltlcraft.report.limits import limits_figure
 from ltlcraft.report.signals import forces_figure, sync_figure, timeline_figure
 from ltlcraft.report.workspace import snapshots_figure, trajectory_figure
 
@@ -67,6 +68,14 @@ FIGURES: tuple[FigureSpec, ...] = (
                ("samples[].leader", "samples[].agents.<ID>.mode", "events: provide (service), "
                 "claim / yield (criterion, N, distance), lead"),
                timeline_figure),
+    FigureSpec("limits.png", "Physical limits",
+               "Re-derived from the recorded poses and velocities: both joint deflections with ±joint limit, the "
+               "lateral force their torques make with its bound 2T(joint limit)/(L0 − F̄/k_s), each robot's "
+               "actual (solid) and commanded (faint) speed u and turn rate r with ±limits, and each footprint's "
+               "clearance to the nearest wall (negative: outside the arena).",
+               (POSE, "samples[].agents.<ID>.{u, r, u_cmd, r_cmd}", "header.mission.{object, robot, agents[].robot, "
+                "workspace.bounds}"),
+               limits_figure),
 )
 
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Polygon
@@ -80,6 +82,20 @@ def snapshots_figure(run: RunData) -> Figure:
     return fig
 
 
+def _fit_paths(ax: Axes, run: RunData) -> None:
+    """Widen the view beyond the arena where a path leaves it: the whole arena and every path show."""
+    (x0, y0), (x1, y1) = run.bounds
+    xs = np.concatenate([run.x[a] for a in run.agents])
+    ys = np.concatenate([run.y[a] for a in run.agents])
+    xs, ys = xs[np.isfinite(xs)], ys[np.isfinite(ys)]
+    if len(xs):
+        pad = 0.04 * max(x1 - x0, y1 - y0)
+        lo_x, hi_x = ax.get_xlim()
+        lo_y, hi_y = ax.get_ylim()
+        ax.set_xlim(min(lo_x, float(xs.min()) - pad), max(hi_x, float(xs.max()) + pad))
+        ax.set_ylim(min(lo_y, float(ys.min()) - pad), max(hi_y, float(ys.max()) + pad))
+
+
 def trajectory_figure(run: RunData) -> Figure:
     """The whole run on one workspace plot: paths by leader, start and end poses, arrivals."""
     fig = new_figure(7.5, 7.0)
@@ -87,6 +103,7 @@ def trajectory_figure(run: RunData) -> Figure:
     last = len(run.t) - 1
     draw_workspace(ax, run, services=True, avoid=pair_segment(run, last))
     draw_paths(ax, run, last)
+    _fit_paths(ax, run)
     size = glyph_size(run)
     for a in run.agents:
         ax.add_patch(Polygon(robot_outline(float(run.x[a][0]), float(run.y[a][0]), float(run.theta[a][0]), size),

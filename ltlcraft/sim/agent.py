@@ -13,12 +13,12 @@ import math
 from collections.abc import Mapping
 from typing import Any, NamedTuple
 
-from ltlcraft.mission.model import Gains, Protocol
+from ltlcraft.mission.model import Gains, ObjectParams, Protocol, RobotLimits
 from ltlcraft.mission.plan import Plan, Waypoint
 from ltlcraft.sim.follower import PPC
-from ltlcraft.sim.leader import Steering
+from ltlcraft.sim.leader import Driver
 from ltlcraft.sim.racing import ClaimDetector, claim_time, criterion
-from ltlcraft.sim.sync import ToneDetector, spin_heading
+from ltlcraft.sim.sync import ToneDetector, spin_delay, spin_heading
 from ltlcraft.vocab import EventKind, Mode
 
 LEAD, ALIGN, SPIN, WAIT, FOLLOW = Mode.LEAD, Mode.ALIGN, Mode.SPIN, Mode.WAIT, Mode.FOLLOW
@@ -28,7 +28,6 @@ WAIT_MOVED = 0.01     # m: own displacement within WAIT_WINDOW during a wait: th
 WAIT_WINDOW = 1.0     # s (a creep below 1 cm/s, e.g. from a biased follower, is no claim)
 STALL_MOVE = 0.03     # m: a follower that has not moved this far ...
 STALL_MARGIN = 10.0   # s: ... for the longest legitimate pause plus this margin re-runs the election
-SPIN_GAIN = 20.0      # 1/s: heading error feedback during the spin (stable for delays up to ~50 ms)
 
 
 class Observation(NamedTuple):
@@ -85,12 +84,16 @@ class Agent:
     - Fresh samples only: the claim detector skips a reading identical to the previous one (a
       noisy sensor never repeats itself: this is a dropout holding its last value, whose release
       would otherwise look like a claim); a steady noise-free reading carries no claim either.
-    - Spin by feedforward plus feedback (SPIN_GAIN) instead of dead-beat feedback, which goes
-      unstable under any actuator delay; on track both give the same turn rates.
+    - Spin by feed-forward of the profile's turn rate, declared ended when the wheels' lag lets
+      the tone end (`spin_delay`). Heading feedback would fight the lag and the rounded start the
+      acceleration limit gives the tone: in a prototype it biased the partner's estimate by
+      +0.1 to +0.25 s, feed-forward by −4 ± 5 ms.
     """
 
     def __init__(self, name: str, plan: Plan, centers: Mapping[str, tuple[float, float]], beta: float,
-                 leader: bool, protocol: Protocol, gains: Gains, dt: float, diameter: float) -> None:
+                 leader: bool, protocol: Protocol, gains: Gains, dt: float,
+                 bounds: tuple[tuple[float, float], tuple[float, float]], obj: ObjectParams, own: RobotLimits,
+                 partner_radius: float) -> None:
         if not plan.suffix:
             msg = f"agent {name}: plan has an empty suffix"
             raise ValueError(msg)
@@ -99,7 +102,9 @@ class Agent:
         self._centers = dict(centers)
         self._dir = math.cos(beta)               # body speed = cos β · speed towards the partner
         self._proto, self._g, self._dt = protocol, gains, dt
-        self._steer = Steering.from_gains(gains)
+        self._drive = Driver(gains, own, partner_radius, obj, beta, bounds, dt)
+        self._r_turn = min(gains.r_max, own.max_turn_rate)      # ALIGN's turn-rate cap
+        self._spin_for = protocol.t_syn + spin_delay(protocol.f_syn, own.lag)
         self.ppc = PPC(gains, dt)
         self.tone = ToneDetector(protocol.f_syn, protocol.t_syn, dt, gains.detect_a_min,
                                  gains.detect_ratio, gains.detect_confirm)
@@ -112,11 +117,9 @@ class Agent:
         self._act = self._first
         self._modes = {LEAD: self._lead, ALIGN: self._align, SPIN: self._spin, WAIT: self._wait,
                        FOLLOW: self._follow}
-        self._goal = (math.nan, math.nan)         # centre of the region being led to
         self._tq = 0.0                           # low-passed own torque (ALIGN)
         self._hold_until = math.inf
         self._spin_t0 = 0.0
-        self._spin_th0 = 0.0
         self._t_claim = math.inf
         self._race: dict[str, Any] = {}           # C_i, N_i, distance, claim time of the last sync
         self._u_band = 2.0 * gains.k_f * math.atanh(WAIT_DEADBAND)    # PPC command at the band's edge
@@ -124,7 +127,8 @@ class Agent:
         self._anchor = (0.0, 0.0, 0.0)           # pose and time of the stall / wait window start
         self._moved = False                      # the last whole wait window moved the robot
         self._last = (math.nan, math.nan, math.nan)   # the previous reading fed to the claim detector
-        self._c_cap = criterion_cap(diameter, protocol)
+        (x0, y0), (x1, y1) = bounds
+        self._c_cap = criterion_cap(math.hypot(x1 - x0, y1 - y0), protocol)
         self._stall_after = stall_horizon(self._c_cap, protocol, gains)
 
     # -- plan ---------------------------------------------------------------------------------
@@ -156,7 +160,7 @@ class Agent:
         """The first step: the initial leader announces its leg; the follower opens its funnels cold."""
         if self.mode == LEAD:
             self._enter(LEAD)
-            return self._lead(obs, (self._lead_event(),))
+            return self._lead(obs, (self._lead_event(obs),))
         g = self._g
         self.ppc.start(obs.F, obs.T, g.rho_f0, g.rho_tau0)
         self._anchor = (obs.x, obs.y, obs.t)
@@ -180,8 +184,7 @@ class Agent:
         return self._ppc(obs, ((EventKind.SYNC_DETECTED, {"estimate": t_hat, **self._enter_wait(obs, t_hat)}),))
 
     def _lead(self, obs: Observation, events: tuple[Event, ...] = ()) -> Command:
-        gx, gy = self._goal
-        cmd = self._steer.command(obs.x, obs.y, obs.theta, gx, gy)
+        cmd = self._drive.command(obs.t, obs.x, obs.y, obs.theta, obs.F, obs.T)
         if cmd is not None:
             return _new(Command, (cmd[0], cmd[1], events))
         wp = self.waypoint()
@@ -200,25 +203,26 @@ class Agent:
         tq = self._tq = self._tq + self._a * (obs.T - self._tq)
         if self._hold_until == math.inf:
             if abs(tq) >= g.align_torque:
-                return Command(0.0, g.align_gain * tq)
+                rm = self._r_turn
+                return Command(0.0, max(-rm, min(rm, g.align_gain * tq)))
             self._hold_until = obs.t + g.align_hold
         if obs.t < self._hold_until - 1e-9:
             return Command(0.0, 0.0)
         self._enter(SPIN)
-        self._spin_t0, self._spin_th0 = obs.t, obs.theta
+        self._spin_t0 = obs.t
         return self._spin(obs, ((EventKind.SPIN_START, {}),))
 
     def _spin(self, obs: Observation, events: tuple[Event, ...] = ()) -> Command:
-        """θ follows θ0 + A sin(2πF_syn τ): the profile's exact one-step increment plus SPIN_GAIN
-        times the heading error. On track this is the dead-beat turn rate (θ meets the profile at
-        every sample); unlike dead-beat feedback (gain 1/dt) it stays stable when the wheels act late."""
+        """θ follows θ0 + A sin(2πF_syn τ), τ < T_syn: the profile's exact one-step increment as
+        the turn rate; then still until the lagging wheels have ended the tone."""
         p, dt = self._proto, self._dt
         tau = obs.t - self._spin_t0
         if tau < p.t_syn - 1e-9:
-            a, th0 = self._g.spin_amplitude, self._spin_th0
-            now = spin_heading(th0, a, p.f_syn, tau)
-            step = spin_heading(th0, a, p.f_syn, tau + dt) - now
-            return Command(0.0, step / dt + SPIN_GAIN * (now - obs.theta), events)
+            a = self._g.spin_amplitude
+            step = spin_heading(0.0, a, p.f_syn, tau + dt) - spin_heading(0.0, a, p.f_syn, tau)
+            return Command(0.0, step / dt, events)
+        if tau < self._spin_for - 1e-9:
+            return Command(0.0, 0.0, events)
         sync = self._enter_wait(obs, obs.t)
         self.ppc.warm_start(obs.F, obs.T)
         return self._ppc(obs, events + ((EventKind.SPIN_END, sync),))
@@ -257,7 +261,7 @@ class Agent:
         claim = (EventKind.CLAIM, self._race)
         self.n_led += 1
         self._enter(LEAD)
-        return self._lead(obs, (claim, self._lead_event()))
+        return self._lead(obs, (claim, self._lead_event(obs)))
 
     def _yield(self, obs: Observation, cause: str) -> Command:
         """Give the lead to the partner (its claim was felt, or the pull of its leading was)."""
@@ -267,10 +271,10 @@ class Agent:
         self._anchor = (obs.x, obs.y, obs.t)
         return self._ppc(obs, ((EventKind.YIELD, {"cause": cause}),))
 
-    def _lead_event(self) -> Event:
-        """Announce a leg towards the next waypoint (and aim the steering at it)."""
+    def _lead_event(self, obs: Observation) -> Event:
+        """Announce a leg towards the next waypoint (and plan the manoeuvre to it)."""
         region = self.waypoint().region
-        self._goal = self._centers[region]
+        self._drive.begin(obs.t, obs.x, obs.y, obs.theta, obs.F, obs.T, self._centers[region])
         return (EventKind.LEAD, {"region": region})
 
 

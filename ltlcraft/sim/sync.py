@@ -1,6 +1,7 @@
 """Synchronisation by a tone in the lateral force: the leader's spin and the follower's detector.
 
-The leader, after ALIGN, swings its heading θ* + A sin(2π F_syn τ) for τ ∈ [0, T_syn] in place.
+The leader, after ALIGN, swings its heading θ* + A sin(2π F_syn τ) for τ ∈ [0, T_syn] in place,
+by feed-forward of the profile's turn rate (its wheels' lag delays the tone by `spin_delay`).
 The follower averages its lateral force over blocks (100 Hz) and evaluates the Kenefic–Nuttall
 ML tone index C_ML(ω_syn) on a sliding window of T_syn. With whole cycles a12 = 0 and
 a11 = a22 = N/2, so C_ML = (2/N)(I² + Q²) = (2/N)|Z|², Z = Σ f_j e^{−iωj}: an O(1) sliding DFT
@@ -20,6 +21,22 @@ REFRESH_WINDOWS = 8
 def spin_heading(theta0: float, amplitude: float, f_syn: float, tau: float) -> float:
     """θ*(τ) = θ0 + A sin(2π F_syn τ): starts and ends at θ0 with zero mean over whole cycles."""
     return theta0 + amplitude * math.sin(2.0 * math.pi * f_syn * tau)
+
+
+def spin_delay(f_syn: float, lag: float) -> float:
+    """How much later than commanded wheels with a first-order `lag` turn a tone of F_syn: the
+    lag's phase delay atan(ω lag)/ω (48 ms at 1 Hz and 50 ms). The spinner commands the tone for
+    T_syn and declares its end this much later, when the tone the partner feels ends."""
+    omega = 2.0 * math.pi * f_syn
+    return math.atan(omega * lag) / omega
+
+
+def spin_limit(f_syn: float, max_turn_rate: float, max_turn_accel: float) -> float:
+    """The largest spin amplitude a robot can command: A ω ≤ r̄ and A ω² ≤ ᾱ (ω = 2π F_syn), so
+    the tone passes the saturation and the acceleration limit untouched (only its start and end,
+    a step in turn rate, are rounded off by the acceleration limit, which shifts no timing)."""
+    omega = 2.0 * math.pi * f_syn
+    return min(max_turn_rate / omega, max_turn_accel / (omega * omega))
 
 
 BLOCK_PERIOD = 0.01  # f_n is averaged over blocks of this length: f_s = 100 Hz (sim-notes §4)

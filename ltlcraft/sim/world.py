@@ -6,9 +6,10 @@ anything of one agent to the other; it only reads the agents' declared events an
 (mode, funnel widths, detector index) to record them.
 
 Trace records written here (floats rounded to 6 decimals):
-- samples at `simulation.sample_rate`: `{"t", "agents": {ID: {"x","y","theta","u","r","mode","F","T",
-  "lateral"}}, "leader", "L", "F", "T_f", "phi_f", "phi_l", "F_d", "rho_f", "rho_tau", "c_ml",
-  "violations"}` — per-agent values as sensed, run-level values true (follower = the agent that is
+- samples at `simulation.sample_rate`: `{"t", "agents": {ID: {"x","y","theta","u","r","u_cmd","r_cmd",
+  "mode","F","T","lateral"}}, "leader", "L", "F", "T_f", "phi_f", "phi_l", "F_d", "rho_f", "rho_tau", "c_ml",
+  "violations"}` — per-agent `u`, `r` the actual velocities the wheels produced (`ltlcraft.sim.actuator`),
+  `u_cmd`, `r_cmd` what the agent asked for, the sensor values as sensed; run-level values true (follower = the agent that is
   not `leader`, `phi_l`/`phi_f` unwrapped), `violations` the PPC steps so far at which either
   agent's PPC had |ξ| ≥ 1;
 - events declared by the agents: `lead` (region), `arrive` (region), `provide` (region, service),
@@ -25,6 +26,7 @@ import numpy as np
 
 from ltlcraft.mission.model import Mission, Noise
 from ltlcraft.mission.plan import Plan
+from ltlcraft.sim.actuator import Actuator
 from ltlcraft.sim.agent import FOLLOW, SPIN, Agent, Command, Observation
 from ltlcraft.sim.faults import Fault, Injector
 from ltlcraft.sim.outcome import Outcome
@@ -38,15 +40,18 @@ Observer = Callable[[str, Observation, Command], None]
 
 def build_agents(mission: Mission, plans: Mapping[str, Plan], betas: tuple[float, float]) -> tuple[Agent, Agent]:
     """One `Agent` per robot, each given only its own plan, the centres of its own waypoints, its
-    mount angle and the shared constants (protocol, gains, step, the arena's diameter)."""
+    mount angle, its own hardware limits and the shared constants (protocol, gains, step, the
+    arena's bounds, the object, the partner's footprint radius)."""
     centers = {r.name: r.center for r in mission.regions}
 
     def own(plan: Plan) -> dict[str, tuple[float, float]]:
         return {wp.region: centers[wp.region] for wp in (*plan.prefix, *plan.suffix)}
 
+    robots = [ag.robot for ag in mission.agents]
     a, b = (Agent(ag.name, plans[ag.name], own(plans[ag.name]), beta, ag.leader, mission.protocol,
-                  mission.controllers, mission.simulation.dt, mission.workspace.diameter)
-            for ag, beta in zip(mission.agents, betas, strict=True))
+                  mission.controllers, mission.simulation.dt, mission.workspace.bounds, mission.object, ag.robot,
+                  robots[1 - i].radius)
+            for i, (ag, beta) in enumerate(zip(mission.agents, betas, strict=True)))
     return a, b
 
 
@@ -75,6 +80,8 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
     inj = _injectors(faults, names, dt, duration, sim.noise, seed)
     out = SampleEncoder(writer, names, mission.controllers.f_d)   # holds samples back: write events via `out` too
     step0, step1 = agents[0].step, agents[1].step
+    wheels0, wheels1 = (Actuator(ag.robot, dt) for ag in mission.agents)
+    act0, act1 = wheels0.step, wheels1.step
     read, advance = plant.read, plant.advance
     spin_end = math.nan
     legs = 0
@@ -114,17 +121,16 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
                         legs += 1
                     out.event(t, kind, names[i], data)
             if min(agents[0].cycles_done(), agents[1].cycles_done()) >= cycles:
-                _sample(out, agents, o0, o1, c0, c1, st, leader)
+                _sample(out, agents, o0, o1, c0, c1, wheels0, wheels1, st, leader)
                 out.flush()
                 return Outcome(EndReason.CYCLES_DONE, t, legs, _violations(agents))
         if k % every == 0:
-            _sample(out, agents, o0, o1, c0, c1, st, leader)
+            _sample(out, agents, o0, o1, c0, c1, wheels0, wheels1, st, leader)
             if progress is not None and k % per_second == 0:
                 progress(t, legs)
-        if inj is None:
-            advance(u0, r0, u1, r1)
-        else:
-            advance(*inj[0].act((u0, r0)), *inj[1].act((u1, r1)))
+        if inj is not None:
+            (u0, r0), (u1, r1) = inj[0].act((u0, r0)), inj[1].act((u1, r1))
+        advance(*act0(u0, r0), *act1(u1, r1))
     out.flush()
     return Outcome(EndReason.DURATION, n_steps * dt, legs, _violations(agents))
 
@@ -149,8 +155,9 @@ _PI = math.pi
 
 
 def _sample(out: SampleEncoder, agents: tuple[Agent, Agent], o0: Observation, o1: Observation, c0: Command,
-            c1: Command, st: State, leader: int) -> None:
-    """One trace sample: sensed per-agent values, true run-level values of the current pair."""
+            c1: Command, w0: Actuator, w1: Actuator, st: State, leader: int) -> None:
+    """One trace sample: actual velocities (the wheels' state after the last step), commands,
+    sensed per-agent values, true run-level values of the current pair."""
     a0, a1 = agents
     t, x0, y0, th0, f0, tq0, l0 = o0
     _, x1, y1, th1, f1, tq1, l1 = o1
@@ -160,8 +167,8 @@ def _sample(out: SampleEncoder, agents: tuple[Agent, Agent], o0: Observation, o1
         tq_f, psi_f, psi_l = st.tq0, st.psi0, st.psi1
     else:
         tq_f, psi_f, psi_l = st.tq1, st.psi1, st.psi0
-    out.sample((t, x0, y0, (th0 + _PI) % TWO_PI - _PI, c0[0], c0[1], f0, tq0, l0,     # θ wrapped as `wrap` does
-                x1, y1, (th1 + _PI) % TWO_PI - _PI, c1[0], c1[1], f1, tq1, l1,
+    out.sample((t, x0, y0, (th0 + _PI) % TWO_PI - _PI, w0.u, w0.r, c0[0], c0[1], f0, tq0, l0,  # θ wrapped as `wrap`
+                x1, y1, (th1 + _PI) % TWO_PI - _PI, w1.u, w1.r, c1[0], c1[1], f1, tq1, l1,
                 st.length, st.force, tq_f, psi_f, -psi_l, ppc.rho_f, ppc.rho_tau,
                 fa.tone.c if fa.mode == FOLLOW else 0.0),
                leader, a0.mode, a1.mode, a0.ppc.violations + a1.ppc.violations)

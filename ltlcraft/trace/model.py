@@ -28,11 +28,12 @@ VERSION = 1
 #: this order. "num": a float of this sample; "text": a name or a value fixed while the encoder's
 #: template is (the mode, the constant F_d, the violation count), written as its JSON text.
 AGENT_LAYOUT: tuple[tuple[str, str], ...] = (
-    ("x", "num"), ("y", "num"), ("theta", "num"), ("u", "num"), ("r", "num"), ("mode", "text"),
-    ("F", "num"), ("T", "num"), ("lateral", "num"))
+    ("x", "num"), ("y", "num"), ("theta", "num"), ("u", "num"), ("r", "num"), ("u_cmd", "num"), ("r_cmd", "num"),
+    ("mode", "text"), ("F", "num"), ("T", "num"), ("lateral", "num"))
 RUN_LAYOUT: tuple[tuple[str, str], ...] = (
     ("L", "num"), ("F", "num"), ("T_f", "num"), ("phi_f", "num"), ("phi_l", "num"), ("F_d", "text"),
     ("rho_f", "num"), ("rho_tau", "num"), ("c_ml", "num"), ("violations", "text"))
+#: `u`, `r` are the actual velocities the wheels produced, `u_cmd`, `r_cmd` what the agent commanded.
 #: The numeric fields the reader keeps as columns: each agent's sensed values and pose, the true
 #: run-level values (`violations`, a running count of PPC steps with |ξ| ≥ 1, is not a column).
 AGENT_FIELDS = tuple(name for name, _ in AGENT_LAYOUT if name != "mode")
