@@ -124,8 +124,9 @@ def test_every_example_spec_runs_within_the_limits(spec_runs, name: str) -> None
 def missions(draw: st.DrawFn) -> dict:
     w, h = draw(st.floats(3.0, 6.0)), draw(st.floats(3.0, 6.0))
     n = draw(st.integers(3, 4))
-    regions = {f"R{i}": {"center": [round(draw(st.floats(0.15, w - 0.15)), 3), round(draw(st.floats(0.15, h - 0.15)), 3)],
-                         "radius": 0.15} for i in range(n)}
+    regions = {f"R{i}": {"center": [round(draw(st.floats(0.15, w - 0.15)), 3),
+                                    round(draw(st.floats(0.15, h - 0.15)), 3)], "radius": 0.15}
+               for i in range(n)}
     x, y = draw(st.floats(1.2, w - 1.2)), draw(st.floats(1.2, h - 1.2))   # both footprints inside
     th = draw(st.floats(-math.pi, math.pi))
     names = list(regions)
@@ -193,8 +194,8 @@ def test_infeasible_missions_are_refused_at_compile_located(tmp_path: Path, edit
 
 def test_a_robot_override_applies_to_that_robot_only(tmp_path: Path) -> None:
     path = tmp_path / "m.yaml"
-    path.write_text(_paper_text().replace("    leader: true\n", "    leader: true\n    robot: {lag: 0.02, radius: 0.25}\n")
-                    + "robot: {max_speed: 0.5}\n")
+    override = "    leader: true\n    robot: {lag: 0.02, radius: 0.25}\n"
+    path.write_text(_paper_text().replace("    leader: true\n", override) + "robot: {max_speed: 0.5}\n")
     m = load_mission(path)
     a, g = m.agents
     assert a.robot == RobotLimits(max_speed=0.5, lag=0.02, radius=0.25)
@@ -218,7 +219,8 @@ def test_a_commanded_spin_gives_the_detector_its_tone_through_the_actuator(lag: 
     for k in range(int(7.0 / dt)):
         t = k * dt
         tau = t - start
-        cmd = (spin_heading(0.0, amp, f_syn, tau + dt) - spin_heading(0.0, amp, f_syn, tau)) / dt if 0 <= tau < t_syn else 0.0
+        step = spin_heading(0.0, amp, f_syn, tau + dt) - spin_heading(0.0, amp, f_syn, tau)
+        cmd = step / dt if 0 <= tau < t_syn else 0.0
         _, r = wheels.step(0.0, cmd)
         rates.append(r)
         theta += r * dt

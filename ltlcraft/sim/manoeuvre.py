@@ -300,7 +300,8 @@ class Arena:
         fx, fy = x + rod * np.cos(theta), y + rod * np.sin(theta)
         worst = math.inf
         for (bx0, by0, bx1, by1), px, py in ((self.rear, x, y), (self.front, fx, fy)):
-            worst = min(worst, float(np.min(np.minimum(np.minimum(px - bx0, bx1 - px), np.minimum(py - by0, by1 - py)))))
+            inside = np.minimum(np.minimum(px - bx0, bx1 - px), np.minimum(py - by0, by1 - py))
+            worst = min(worst, float(np.min(inside)))
         return worst
 
 

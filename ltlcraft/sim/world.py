@@ -9,9 +9,9 @@ Trace records written here (floats rounded to 6 decimals):
 - samples at `simulation.sample_rate`: `{"t", "agents": {ID: {"x","y","theta","u","r","u_cmd","r_cmd",
   "mode","F","T","lateral"}}, "leader", "L", "F", "T_f", "phi_f", "phi_l", "F_d", "rho_f", "rho_tau", "c_ml",
   "violations"}` — per-agent `u`, `r` the actual velocities the wheels produced (`ltlcraft.sim.actuator`),
-  `u_cmd`, `r_cmd` what the agent asked for, the sensor values as sensed; run-level values true (follower = the agent that is
-  not `leader`, `phi_l`/`phi_f` unwrapped), `violations` the PPC steps so far at which either
-  agent's PPC had |ξ| ≥ 1;
+  `u_cmd`, `r_cmd` what the agent asked for, the sensor values as sensed; run-level values true
+  (follower = the agent that is not `leader`, `phi_l`/`phi_f` unwrapped), `violations` the PPC
+  steps so far at which either agent's PPC had |ξ| ≥ 1;
 - events declared by the agents: `lead` (region), `arrive` (region), `provide` (region, service),
   `spin_start`, `spin_end` (criterion, n_led, distance, claim_at), `sync_detected` (estimate,
   true_end, criterion, n_led, distance, claim_at), `claim` (criterion, n_led, distance, claim_at),
