@@ -233,3 +233,22 @@ def test_a_commanded_spin_gives_the_detector_its_tone_through_the_actuator(lag: 
     assert np.abs(np.diff(rates_a)).max() / dt <= limits.max_turn_accel + 1e-9
     assert swing >= 0.9 * amp
     assert found is not None and abs(found - (start + t_syn + spin_delay(f_syn, lag))) <= 0.02
+
+
+@settings(max_examples=30, deadline=None)
+@given(commands=st.lists(st.tuples(st.floats(-5, 5), st.floats(-50, 50)), min_size=1, max_size=60),
+       hold=st.integers(1, 400), lag=st.sampled_from([0.0, 0.02, 0.05, 0.2]))
+def test_the_wheels_keep_every_limit_whatever_they_are_asked(commands, hold: int, lag: float) -> None:
+    """Any command sequence (each held `hold` steps, then zero until rest): the actual velocities
+    never pass the speed and turn-rate limits nor change faster than the acceleration limits, and
+    a robot told to stop comes to rest exactly."""
+    lim, dt = RobotLimits(lag=lag), 1e-3
+    wheels = Actuator(lim, dt)
+    prev = (0.0, 0.0)
+    for cmd in [c for c in commands for _ in range(hold)] + [(0.0, 0.0)] * 40000:
+        u, r = wheels.step(*cmd)
+        assert abs(u) <= lim.max_speed and abs(r) <= lim.max_turn_rate
+        assert abs(u - prev[0]) <= lim.max_accel * dt * (1 + 1e-9) + 1e-15
+        assert abs(r - prev[1]) <= lim.max_turn_accel * dt * (1 + 1e-9) + 1e-15
+        prev = (u, r)
+    assert prev == (0.0, 0.0)

@@ -15,9 +15,9 @@ ROOT = Path(__file__).resolve().parents[1]
 # "specs/paper.yaml" from the repository root (the digest does not depend on where the clone is).
 # Re-pinned for issue 12 (physics): actuators, the joint-aware leader, u_cmd/r_cmd, robot limits.
 DIGESTS = {
-    0: "20b9574b747762b38c85b101f0015a7f5853c363781185263724d7ac323a09ed",
-    1: "98962d6f1fd2ceb9a61b92348557799714cc71a234f0621d5e1f998a16dd425b",
-    2: "846201b98c1e32f9d17e41e1b6f23c6c4de51e4ffd4e6ff6b64cbfdb4ab55087",
+    0: "1d55cecbe8d3c56236c3da42e3a319fe1aeb730e29564362c88fa6062a80ec55",
+    1: "3f6cffddfa7ab722125bbdc6b06fd72dd9c726418e4d7b55937846b75c6dc2d4",
+    2: "07ef7e44a0a45da1d510c0d7f22f7a0cadc714a5e1cb2f593e2eb6ad94c91eb5",
 }
 
 

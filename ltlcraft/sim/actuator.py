@@ -19,10 +19,15 @@ def lag_coefficient(lag: float, dt: float) -> float:
     return 1.0 if lag <= 0.0 else 1.0 - math.exp(-dt / lag)
 
 
+#: An actual velocity below this, with a zero set-point, is taken as rest (the lag's tail would
+#: otherwise decay geometrically for ever; the cut moves a robot by less than 1e-9 m).
+REST = 1e-9
+
+
 class Actuator:
     """One robot's two velocity loops; `step(u_cmd, r_cmd)` once per dt returns the actual (u, r)."""
 
-    __slots__ = ("_const", "_wr", "_wu", "r", "u")
+    __slots__ = ("_const", "_rest", "_wr", "_wu", "r", "u")
 
     def __init__(self, limits: RobotLimits, dt: float) -> None:
         # (speed limit, turn-rate limit, speed step, turn-rate step, lag coefficient): read once a step
@@ -30,9 +35,13 @@ class Actuator:
                        lag_coefficient(limits.lag, dt))
         self._wu = self._wr = 0.0
         self.u = self.r = 0.0
+        self._rest = True
 
     def step(self, u_cmd: float, r_cmd: float) -> tuple[float, float]:
-        """Advance both loops by one step under the held commands; the new actual velocities."""
+        """Advance both loops by one step under the held commands; the new actual velocities.
+        A robot at rest that is asked to stay there costs one test (waits are long)."""
+        if self._rest and u_cmd == 0.0 and r_cmd == 0.0:
+            return 0.0, 0.0
         um, rm, du, dr, a = self._const
         u_cmd = um if u_cmd > um else (-um if u_cmd < -um else u_cmd)
         r_cmd = rm if r_cmd > rm else (-rm if r_cmd < -rm else r_cmd)
@@ -41,6 +50,12 @@ class Actuator:
         wu = self._wu = wu + (du if d > du else (-du if d < -du else d))
         d = r_cmd - wr
         wr = self._wr = wr + (dr if d > dr else (-dr if d < -dr else d))
-        u = self.u = self.u + (wu - self.u) * a
-        r = self.r = self.r + (wr - self.r) * a
+        u = self.u + (wu - self.u) * a
+        r = self.r + (wr - self.r) * a
+        if wu == 0.0 and wr == 0.0 and -REST < u < REST and -REST < r < REST:
+            u = r = 0.0
+            self._rest = True
+        else:
+            self._rest = False
+        self.u, self.r = u, r
         return u, r

@@ -193,9 +193,9 @@ class Driver:
                 torque: float) -> tuple[float, float] | None:
         """(u, r) for this step, or None once the leader is within the arrival radius (both
         decided every CONTROL_PERIOD, held in between)."""
-        self.filter(force, torque)
         tick = self._tick
         self._tick = tick + 1
+        self.filter(force, torque)
         if tick % self._every:
             return self._held
         self._held = cmd = self._control(t, x, y, theta)
