@@ -114,7 +114,6 @@ class Driver:
         "_u_max",
         "_v",
         "barrier",
-        "plans",
     )
 
     def __init__(self, gains: Gains, own: RobotLimits, partner_radius: float, obj: ObjectParams, beta: float,
@@ -142,7 +141,6 @@ class Driver:
         self._i = 0
         self._retry = -math.inf
         self._k_e, self._k_th, self._k_phi = gains.track_lateral, gains.track_heading, gains.steer_gain
-        self.plans = 0                               # manoeuvres planned so far (telemetry)
 
     # -- own estimates ------------------------------------------------------------------------
     def filter(self, force: float, torque: float) -> None:
@@ -171,6 +169,7 @@ class Driver:
         object, and an unfelt claim makes two leaders."""
         self._goal = goal
         self._nudge = None
+        self._v = 0.0
         if math.hypot(goal[0] - x, goal[1] - y) <= self._gains.arrive_radius:
             h = theta + self._beta + _PI                 # effective heading: ue > 0 moves along it
             self._nudge = (x, y, 1.0 if math.cos(h) * (goal[0] - x) + math.sin(h) * (goal[1] - y) >= 0.0 else -1.0)
@@ -183,7 +182,6 @@ class Driver:
     def _plan(self, t: float, rear: tuple[float, float, float], length: float) -> None:
         reach = 0.5 * self._gains.arrive_radius
         paths = plan_leg(rear, self._goal, length, self._radius, self._arena, reach)
-        self.plans += 1
         self._retry = t + REPLAN_EVERY
         self._runs = [] if paths is None else [_lists(p.sample(SAMPLE_STEP)) for p in paths]
         self._run = 0
