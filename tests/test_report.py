@@ -85,7 +85,7 @@ class _Sim:
             force = 4.0
         lateral = 0.05 * math.sin(3 * self.t) + 0.5 * spin
         agents = {a: {"x": round(float(p[0]), 6), "y": round(float(p[1]), 6), "theta": round(self.th[a], 6),
-                      "u": 0.0, "r": 0.0, "mode": modes[a], "F": force, "T": 0.0, "lateral": lateral,
+                      "u": 0.0, "r": 0.0, "u_cmd": 0.0, "r_cmd": 0.0, "mode": modes[a], "F": force, "T": 0.0, "lateral": lateral,
                       "extra_field": 1} for a, p in self.pos.items()}
         self.writer.sample({"t": round(self.t, 6), "agents": agents, "leader": self.leader, "L": ROD,
                             "F": force, "T_f": 0.1 * math.sin(0.7 * self.t), "phi_f": 0.0, "phi_l": 0.0,
@@ -602,7 +602,7 @@ def test_vector_formats_are_valid_files_and_the_page_embeds_what_browsers_show(
     from ltlcraft.report.html import _figure
     from ltlcraft.report.style import FigureStyle
 
-    svg = render_figure(FIGURES[-1], load_run(trace), FigureStyle(), _fmt("svg"))
+    svg = render_figure(next(f for f in FIGURES if f.name == "timeline"), load_run(trace), FigureStyle(), _fmt("svg"))
     assert ET.fromstring(svg.data).tag.endswith("svg") and svg.embed == svg.data and svg.file == "timeline.svg"
     assert 'src="data:image/svg+xml;base64,' in _figure(svg)
 

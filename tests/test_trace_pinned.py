@@ -13,10 +13,11 @@ from ltlcraft.cli import main
 ROOT = Path(__file__).resolve().parents[1]
 # sha256 of trace.jsonl; the header records the spec path as given, so the run uses the relative
 # "specs/paper.yaml" from the repository root (the digest does not depend on where the clone is).
+# Re-pinned for issue 12 (physics): actuators, the joint-aware leader, u_cmd/r_cmd, robot limits.
 DIGESTS = {
-    0: "d8331dad073779d5b3efc13494845b5ab564c4f7f85b334aea9eaebd18e24eb1",
-    1: "f96b4b865dcae22a2da213e062ae9ae4eac74c3a1677f37f156d16e3395b9c2e",
-    2: "b8713d596a14bf1b2e35034d422362a3933a17825df5ad3afd1651791a27c089",
+    0: "1d55cecbe8d3c56236c3da42e3a319fe1aeb730e29564362c88fa6062a80ec55",
+    1: "3f6cffddfa7ab722125bbdc6b06fd72dd9c726418e4d7b55937846b75c6dc2d4",
+    2: "07ef7e44a0a45da1d510c0d7f22f7a0cadc714a5e1cb2f593e2eb6ad94c91eb5",
 }
 
 

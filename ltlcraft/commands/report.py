@@ -28,7 +28,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "report", help="draw a trace's figures and its self-contained HTML report",
         description="Draw snapshots (one panel per leadership leg, as the paper's Fig. 1), trajectory, "
-        "forces, sync and timeline from a trace, at the printed width of a paper's column or page with "
+        "forces, sync, timeline and limits from a trace, at the printed width of a paper's column or page with "
         "fonts of at least 8 pt, and report.html, one page with the figures embedded, the verification, "
         "the legs, the plans and the mission as a spec file.",
         epilog="Exit codes: 0 report written, 2 bad input (unreadable or damaged trace, output not a folder, "

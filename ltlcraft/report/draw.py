@@ -179,6 +179,19 @@ def shade_leaders(ax: Axes, run: RunData) -> None:
             ax.axvspan(start, stop, color=leader_color(code), alpha=LEADER_SHADE, lw=0)
 
 
+def legend_below(fig: Figure, axes: list[Axes], extra: list[Artist], style: FigureStyle) -> None:
+    """One legend under the figure for the labelled lines of `axes` and `extra` entries."""
+    handles: list[Artist] = []
+    seen: set[str] = set()
+    for ax in axes:
+        for h, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            if label not in seen:
+                seen.add(label)
+                handles.append(h)
+    handles += extra
+    fig.legend(handles=handles, loc="outside lower center", ncols=legend_columns(handles, style))
+
+
 def leader_handles(run: RunData) -> list[Artist]:
     """Legend entries for `shade_leaders`."""
     return [Patch(color=agent_color(run, a), alpha=2 * LEADER_SHADE, label=f"background: {a} leads")

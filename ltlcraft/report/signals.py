@@ -18,6 +18,7 @@ from ltlcraft.report.draw import (
     agent_color,
     has_data,
     leader_handles,
+    legend_below,
     legend_columns,
     mode_color,
     new_figure,
@@ -40,19 +41,6 @@ def _mark(ax: Axes, t: np.ndarray, v: np.ndarray, bad: np.ndarray, label: str) -
     if len(bad):
         keep = bad[decimate(len(bad), MAX_MARKERS)]
         ax.plot(t[keep], v[keep], "x", color="#d62728", ms=4, label=f"{label} ({len(bad)} samples)", zorder=5)
-
-
-def _legend_below(fig: Figure, axes: list[Axes], extra: list[Artist], style: FigureStyle) -> None:
-    """One legend under the figure for the labelled lines of `axes` and `extra` entries."""
-    handles: list[Artist] = []
-    seen: set[str] = set()
-    for ax in axes:
-        for h, label in zip(*ax.get_legend_handles_labels(), strict=True):
-            if label not in seen:
-                seen.add(label)
-                handles.append(h)
-    handles += extra
-    fig.legend(handles=handles, loc="outside lower center", ncols=legend_columns(handles, style))
 
 
 def forces_figure(run: RunData, style: FigureStyle) -> Figure:
@@ -97,7 +85,7 @@ def forces_figure(run: RunData, style: FigureStyle) -> Figure:
                       xytext=(-4, 4), textcoords="offset points", ha="right", va="bottom", color="#d62728")
     for ax in (ax_f, ax_t, ax_n):
         ax.yaxis.set_major_locator(MaxNLocator(nbins=4))
-    _legend_below(fig, [ax_f, ax_t, ax_n], leader_handles(run), style)
+    legend_below(fig, [ax_f, ax_t, ax_n], leader_handles(run), style)
     return fig
 
 
