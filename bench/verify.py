@@ -1,44 +1,51 @@
-"""Throughput of `ltlcraft verify`: samples per second for reading (JSON parsing into columns) and
-for the vectorised numeric checks, on a long trace made by tiling a real run (printed only).
+"""Throughput of `ltlcraft verify`: a 1-hour trace at 100 Hz (360,000 samples, a real run tiled in
+time), the whole `ltlcraft verify` process for each format, and its phases in process; printed
+beside the peers' figures (bench/data/verify_peers.csv). Printed only, never asserted.
 
-Run: python bench/verify.py [SAMPLES_IN_FILE] [SAMPLES_IN_MEMORY]   (defaults 200000, 1000000)
+Run from the repository root: PYTHONPATH=. python bench/verify.py [SAMPLES]   (default 360000)
 """
 from __future__ import annotations
 
-import dataclasses
+import csv
 import json
+import subprocess
 import sys
 import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
 
-import numpy as np
-
 from ltlcraft.mission.product import synthesize
 from ltlcraft.mission.spec import load_mission
 from ltlcraft.sim.backend import RunOptions, execute
-from ltlcraft.trace import Columns, Provide, read_trace
-from ltlcraft.verify import contact_checks, protocol_checks, validity_check, verify_trace
+from ltlcraft.trace import read_trace
+from ltlcraft.trace.convert import convert
+from ltlcraft.trace.read import read_exact
+from ltlcraft.verify import verify_trace
 
-SPEC = Path(__file__).resolve().parents[1] / "specs" / "paper.yaml"
+ROOT = Path(__file__).resolve().parents[1]
+SPEC = ROOT / "specs" / "paper.yaml"
+PEERS = ROOT / "bench" / "data" / "verify_peers.csv"
 
 
 def tile(src: Path, dst: Path, n_samples: int) -> None:
-    """Repeat the body of `src`, shifted in time, until `dst` holds at least `n_samples` samples."""
+    """Repeat the body of `src`, shifted in time by its span plus one sample period (so the time
+    stays on the sample grid), until `dst` holds at least `n_samples` samples."""
     lines = src.read_text().splitlines()
-    header, body = lines[0], [json.loads(line) for line in lines[1:-1]]
-    span = body[-1]["t"] + 1.0
-    per_copy = sum("agents" in r for r in body)
-    copies = -(-n_samples // per_copy)
+    header, body = json.loads(lines[0]), [json.loads(line) for line in lines[1:-1]]
+    period = 1.0 / header["sample_rate"]
+    samples = [r for r in body if "agents" in r]
+    span = samples[-1]["t"] - samples[0]["t"] + period
+    copies = -(-n_samples // len(samples))
     n_events = 0
     with dst.open("w") as fh:
-        fh.write(header + "\n")
+        fh.write(lines[0] + "\n")
         for k in range(copies):
             for r in body:
                 fh.write(json.dumps({**r, "t": round(r["t"] + k * span, 6)}, separators=(",", ":")) + "\n")
                 n_events += "event" in r
-        fh.write(json.dumps({"end": True, "reason": "duration", "samples": copies * per_copy, "events": n_events}) + "\n")
+        fh.write(json.dumps({"end": True, "reason": "duration", "samples": copies * len(samples),
+                             "events": n_events}) + "\n")
 
 
 def best(fn: Callable[[], object], repeat: int = 3) -> float:
@@ -51,50 +58,46 @@ def best(fn: Callable[[], object], repeat: int = 3) -> float:
     return min(times)
 
 
-def numeric(mission, c: Columns, events) -> None:
-    """Every check that reads the samples: contact, protocol and each agent's validity."""
-    contact_checks(mission, c, events)
-    protocol_checks(mission, c, events)
-    for agent in mission.agents:
-        validity_check(mission, agent, c, [e for e in events if isinstance(e, Provide) and e.agent == agent.name])
+def process(*args: str) -> None:
+    subprocess.run([sys.executable, *args], cwd=ROOT, check=False, capture_output=True)
 
 
-def tiled_columns(c: Columns, n: int) -> Columns:
-    """`c` repeated in memory to n samples (time shifted so it keeps increasing)."""
-    k = -(-n // len(c))
-    span = float(c.t[-1] - c.t[0]) + 1.0
-    t = (c.t[None, :] + span * np.arange(k)[:, None]).ravel()[:n]
-    rep = lambda a: np.concatenate([a] * k)[:n]  # noqa: E731
-    return dataclasses.replace(c, t=t, leader=rep(c.leader), mode=rep(c.mode), run=rep(c.run), agent=rep(c.agent))
+def peers() -> list[tuple[str, str, str]]:
+    with PEERS.open() as fh:
+        return [(r["tool"], r["samples_per_second"], r["source"]) for r in csv.DictReader(fh)]
 
 
-def main(n_file: int = 200_000, n_memory: int = 1_000_000) -> None:
+def main(n: int = 360_000) -> None:
     mission = load_mission(SPEC)
     with tempfile.TemporaryDirectory() as tmp:
-        run = execute(mission, synthesize(mission), RunOptions(out=Path(tmp) / "run.jsonl", cycles=1)).trace
-        long = Path(tmp) / "long.jsonl"
-        tile(run, long, n_file)
-        size = long.stat().st_size
-        t_read = best(lambda: read_trace(long), 2)
-        trace = read_trace(long)
-        m = trace.header.mission
-        c, events = trace.columns, trace.events
-        t_num = best(lambda: numeric(m, c, events))
-        t_all = best(lambda: verify_trace(long, min_cycles=1), 1)
-        big = tiled_columns(c, n_memory)
-        t_big = best(lambda: numeric(m, big, events))
-    n = len(c)
-    rows = [
-        (f"read + JSON parse into columns ({size / 1e6:.0f} MB)", n, t_read),
-        ("numeric checks (contact, protocol, validity)", n, t_num),
-        ("numeric checks, columns tiled in memory", len(big), t_big),
-        ("whole verify_trace (parse, checks, LTL verdicts)", n, t_all),
-    ]
-    print(f"trace: {n} samples, {len(events)} events (paper mission, one run tiled)")
-    print(f"{'phase':<52} {'samples':>10} {'seconds':>9} {'samples/s':>14}")
-    for name, count, dt in rows:
-        print(f"{name:<52} {count:>10,} {dt:>9.3f} {count / dt:>14,.0f}")
+        run = execute(mission, synthesize(mission), RunOptions(out=Path(tmp) / "run.jsonl", cycles=1))
+        jsonl, npz = Path(tmp) / "long.jsonl", Path(tmp) / "long.npz"
+        tile(run.trace, jsonl, n)
+        convert(jsonl, npz)
+        samples = len(read_trace(npz).columns)
+        start = best(lambda: process("-c", "pass"))
+        rows = []
+        for name, path in (("columnar .npz", npz), ("JSON Lines", jsonl)):
+            wall = best(lambda p=path: process("-m", "ltlcraft", "verify", str(p), "--min-cycles", "1"),
+                        3 if path is npz else 2)
+            rows.append((f"ltlcraft verify process, {name} ({path.stat().st_size / 1e6:.0f} MB)", wall, wall - start))
+        phases = [
+            ("  in process: read .npz", best(lambda: read_trace(npz))),
+            ("  in process: read JSON Lines, fast reader", best(lambda: read_trace(jsonl), 2)),
+            ("  in process: read JSON Lines, exact json path", best(lambda: read_exact(jsonl), 1)),
+            ("  in process: verify_trace of the trace in memory",
+             best(lambda t=read_trace(npz): verify_trace(t, min_cycles=1), 3)),
+        ]
+    print(f"trace: {samples:,} samples (paper mission, one run tiled; 100 Hz), interpreter start {start:.3f} s")
+    print(f"{'what':<62} {'seconds':>8} {'beyond start':>12} {'samples/s':>12}")
+    for what, wall, beyond in rows:
+        print(f"{what:<62} {wall:>8.3f} {beyond:>12.3f} {samples / wall:>12,.0f}")
+    for what, wall in phases:
+        print(f"{what:<62} {wall:>8.3f} {'':>12} {samples / wall:>12,.0f}")
+    print("peers (reference figures, bench/data/verify_peers.csv):")
+    for tool, rate, source in peers():
+        print(f"  {tool:<60} {'':>8} {'':>12} {rate:>12}  ({source})")
 
 
 if __name__ == "__main__":
-    main(*(int(a) for a in sys.argv[1:3]))
+    main(*(int(a) for a in sys.argv[1:2]))

@@ -23,6 +23,7 @@ COMMANDS: dict[str, str] = {
     "verify": "verify a recorded trace: validity, contact, protocol, LTL verdict per agent",
     "monitor": "monitor each agent's goal online from provide events (JSON Lines on stdin)",
     "export": "write a trace as a rosbag2-compatible MCAP file (Foxglove, ROS 2)",
+    "convert": "convert a trace between JSON Lines (.jsonl, .jsonl.gz) and columnar (.npz)",
     "report": "draw a trace's figures and its self-contained HTML report",
     "sweep": "Monte Carlo runs over noise, parameters and faults, each verified",
     "translate": "translate LTL formulas to Büchi automata",

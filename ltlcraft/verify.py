@@ -12,26 +12,32 @@ import dataclasses
 import json
 import math
 import os
-from collections.abc import Callable, Collection, Iterator, Sequence
+from collections.abc import Collection, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from ltlcraft.checks import Check, over_samples
 from ltlcraft.errors import SpecError
 from ltlcraft.logic.lasso import holds
 from ltlcraft.logic.words import LassoWord, infer_lasso, letters
 from ltlcraft.mission.codec import mission_to_json
-from ltlcraft.mission.model import Agent, Mission
+from ltlcraft.mission.model import Agent, Mission, Tolerances
 from ltlcraft.mission.plan import Plan
 from ltlcraft.monitor import Monitor
 from ltlcraft.trace import MODES, Columns, Event, Provide, Trace, read_trace
+from ltlcraft.verify_physics import Derived, derive, physical_checks
 from ltlcraft.vocab import CheckName, EventKind, Mode, Verdict
 
+__all__ = ["AgentVerdict", "Check", "VerifyResult", "contact_checks", "fairness_bound", "ltl_verdict",
+           "protocol_checks", "require_same_mission", "validity_check", "verify_trace"]
+
 SYNC_EVENTS = (EventKind.SYNC_DETECTED, EventKind.SPIN_END)
-# Mission fields a spec may legitimately differ in from the trace: where it was read from, and
-# run settings that `ltlcraft run` options (--cycles, --duration, --seed) override.
-NOT_COMPARED = ("source", "simulation")
+# Mission fields a spec may legitimately differ in from the trace: where it was read from, run
+# settings that `ltlcraft run` options (--cycles, --duration, --seed) override, and the verifier's
+# tolerances (the spec's, when given, are the ones applied).
+NOT_COMPARED = ("source", "simulation", "verify")
 # Rounding slack (m) on "the provider is inside the region": the trace rounds to 1e-6.
 POSITION_TOL = 1e-5
 
@@ -52,22 +58,8 @@ NEEDS: dict[CheckName, tuple[str, ...]] = {
     CheckName.PROTOCOL_FIRST_LEADER: ("leader",),
     CheckName.PROTOCOL_SYNC_BEFORE_CHANGE: ("leader", "events"),
     CheckName.PROTOCOL_FAIRNESS: ("leader", "events"),
+    CheckName.KINEMATICS_VELOCITY: ("AGENT.u", "AGENT.r"),
 }
-
-
-@dataclass(frozen=True, slots=True)
-class Check:
-    """One check over the run (`agent` None) or one agent: whether it holds (None: not checked,
-    its data is not recorded), how many samples or events break it, the first and last time they
-    do, and a line on the first failure (or on what is missing)."""
-
-    name: CheckName
-    agent: str | None
-    ok: bool | None
-    count: int = 0
-    first: float | None = None
-    last: float | None = None
-    detail: str = ""
 
 
 @dataclass(frozen=True, slots=True)
@@ -98,6 +90,7 @@ class VerifyResult:
     infer: bool
     agents: tuple[AgentVerdict, ...]
     checks: tuple[Check, ...]
+    tolerances: Tolerances = dataclasses.field(default_factory=Tolerances)
 
     @property
     def violated(self) -> bool:
@@ -140,7 +133,8 @@ def allowed(name: str, unchecked: Collection[str]) -> bool:
 
 def _not_checked(check: Check, unrecorded: frozenset[str]) -> Check:
     """`check`, or `not checked` when it needs data the source does not record (see NEEDS)."""
-    missing = [n for n in NEEDS.get(check.name, ()) if n in unrecorded]
+    needs = (n.replace("AGENT", check.agent or "") for n in NEEDS.get(check.name, ()))
+    missing = [n for n in needs if n in unrecorded]
     if not missing:
         return check
     return Check(check.name, check.agent, None, detail=f"not recorded: {', '.join(missing)}")
@@ -211,19 +205,19 @@ def _plan_check(plan: Plan, agent: Agent) -> Check:
 # Numeric checks over the samples (vectorised)
 # ------------------------------------------------------------------------------------------------
 
-def _over_samples(name: CheckName, t: np.ndarray, bad: np.ndarray, describe: Callable[[int], str]) -> Check:
-    """A sample check from its violation mask; `describe(i)` explains the first bad sample i."""
-    idx = np.flatnonzero(bad)
-    if not idx.size:
-        return Check(name, None, True)
-    return Check(name, None, False, int(idx.size), float(t[idx[0]]), float(t[idx[-1]]), describe(int(idx[0])))
-
-
-def contact_checks(mission: Mission, c: Columns, events: Sequence[Event]) -> list[Check]:
-    """F in (0, F̄) and |φ_f| < π/2 on every sample; the follower's funnel 0 < F − F_d < ρ_f,
-    |T_f| < ρ_τ on every sample where some agent is in mode `follow`; no contact_lost event."""
+def contact_checks(mission: Mission, c: Columns, events: Sequence[Event], derived: Derived | None = None,
+                   tolerances: Tolerances | None = None) -> list[Check]:
+    """F in (0, F̄), recorded and from the poses (the rod's L; within `tolerances.force` of 0), and
+    |φ_f| < π/2, recorded and from the poses, on every sample; the follower's funnel
+    0 < F − F_d < ρ_f, |T_f| < ρ_τ on every sample where some agent is in mode `follow`; no
+    contact_lost event. (`geometry.recorded` holds the recorded values to the poses'.)"""
+    g = derive(mission, c) if derived is None else derived
+    tol = mission.verify if tolerances is None else tolerances
     t, f_max = c.t, mission.object.max_force
     force, phi = c.value("F"), c.value("phi_f")
+    rows = np.arange(len(t))
+    leader = c.leader
+    phi_pose = g.psi[rows, np.where((leader == 0) | (leader == 1), 1 - leader, 0)]
     err, rho_f = force - c.value("F_d"), c.value("rho_f")
     torque, rho_tau = c.value("T_f"), c.value("rho_tau")
     follower = (c.mode == MODES.index(Mode.FOLLOW)).any(axis=1)
@@ -232,15 +226,25 @@ def contact_checks(mission: Mission, c: Columns, events: Sequence[Event]) -> lis
     def at(i: int) -> str:
         return f"at t = {t[i]:.3f} s"
 
+    bad_force = ~((force > 0) & (force < f_max) & (g.force > -tol.force) & (g.force < f_max))
+    bad_phi = ~((np.abs(phi) < math.pi / 2) & (np.abs(phi_pose) < math.pi / 2))
+
+    def force_text(i: int) -> str:
+        return (f"F = {force[i]:.4g} N {at(i)}, outside (0, {f_max:g})" if not 0 < force[i] < f_max else
+                f"F = {g.force[i]:.4g} N from the poses (L = {g.length[i]:.6g} m) {at(i)}, outside (0, {f_max:g})")
+
+    def phi_text(i: int) -> str:
+        value, source = (phi[i], "") if not abs(phi[i]) < math.pi / 2 else (phi_pose[i], " from the poses")
+        return f"|phi_f| = {abs(value):.4g} rad{source} {at(i)}, not below pi/2"
+
     return [
-        _over_samples(CheckName.CONTACT_FORCE, t, ~((force > 0) & (force < f_max)),
-                      lambda i: f"F = {force[i]:.4g} N {at(i)}, outside (0, {f_max:g})"),
-        _over_samples(CheckName.CONTACT_PHI_F, t, ~(np.abs(phi) < math.pi / 2),
-                      lambda i: f"|phi_f| = {abs(phi[i]):.4g} rad {at(i)}, not below pi/2"),
-        _over_samples(CheckName.CONTACT_FUNNEL_FORCE, t, follower & ~((err > 0) & (err < rho_f)),
-                      lambda i: f"F - F_d = {err[i]:.4g} N {at(i)}, outside (0, rho_f = {rho_f[i]:.4g})"),
-        _over_samples(CheckName.CONTACT_FUNNEL_TORQUE, t, follower & ~(np.abs(torque) < rho_tau),
-                      lambda i: f"|T_f| = {abs(torque[i]):.4g} N·m {at(i)}, not below rho_tau = {rho_tau[i]:.4g}"),
+        dataclasses.replace(over_samples(CheckName.CONTACT_FORCE, t, bad_force, force_text),
+                            tolerance=tol.force, unit="N"),
+        over_samples(CheckName.CONTACT_PHI_F, t, bad_phi, phi_text),
+        over_samples(CheckName.CONTACT_FUNNEL_FORCE, t, follower & ~((err > 0) & (err < rho_f)),
+                     lambda i: f"F - F_d = {err[i]:.4g} N {at(i)}, outside (0, rho_f = {rho_f[i]:.4g})"),
+        over_samples(CheckName.CONTACT_FUNNEL_TORQUE, t, follower & ~(np.abs(torque) < rho_tau),
+                     lambda i: f"|T_f| = {abs(torque[i]):.4g} N·m {at(i)}, not below rho_tau = {rho_tau[i]:.4g}"),
         Check(CheckName.CONTACT_KEPT, None, not lost, len(lost),
               lost[0].t if lost else None, lost[-1].t if lost else None,
               f"contact_lost event at t = {lost[0].t:.3f} s ({getattr(lost[0], 'reason', '') or 'no reason'})"
@@ -269,7 +273,7 @@ def protocol_checks(mission: Mission, c: Columns, events: Sequence[Event]) -> li
         modes = ", ".join(f"{names[a]} in {MODES[c.mode[i, a]]}" for a in np.flatnonzero(leading[i]))
         return f"at t = {t[i]:.3f} s the sample names leader {names[leader[i]]} but {modes}"
 
-    checks = [_over_samples(CheckName.PROTOCOL_ONE_LEADER, t, bad, one_leader)]
+    checks = [over_samples(CheckName.PROTOCOL_ONE_LEADER, t, bad, one_leader)]
 
     first = next((a.name for a in mission.agents if a.leader), None)
     if first is None or (leader[0] >= 0 and names[leader[0]] == first):
@@ -291,7 +295,7 @@ def protocol_checks(mission: Mission, c: Columns, events: Sequence[Event]) -> li
         return f"leadership passes {who_from} -> {who_to} at t = {tc[j]:.3f} s with no sync since " + (
             "the start" if j == 0 else f"the previous change at t = {tc[j - 1]:.3f} s")
 
-    checks.append(_over_samples(CheckName.PROTOCOL_SYNC_BEFORE_CHANGE, tc, unsynced, change))
+    checks.append(over_samples(CheckName.PROTOCOL_SYNC_BEFORE_CHANGE, tc, unsynced, change))
 
     bound = fairness_bound(mission)
     leads = [e for e in events if e.kind is EventKind.LEAD]
@@ -300,7 +304,7 @@ def protocol_checks(mission: Mission, c: Columns, events: Sequence[Event]) -> li
         runs.append(runs[-1] + 1 if k and e.agent == leads[k - 1].agent else 1)
     lead_t = np.array([e.t for e in leads], dtype=float)
     over = np.array(runs, dtype=np.int64) > (bound if bound is not None else math.inf)
-    checks.append(_over_samples(
+    checks.append(over_samples(
         CheckName.PROTOCOL_FAIRNESS, lead_t, over,
         lambda k: f"{leads[k].agent} starts its leg {runs[k]} in a row at t = {lead_t[k]:.3f} s; "
         f"the bound floor(W1*D/W2) + 1 is {bound}"))
@@ -448,12 +452,13 @@ def _judge_agent(mission: Mission, agent: Agent, trace: Trace, min_cycles: int,
 
 
 def verify_trace(trace: str | os.PathLike[str] | Trace, mission: Mission | None = None, *,
-                 min_cycles: int = 2, infer: bool = False) -> VerifyResult:
+                 min_cycles: int = 2, infer: bool = False, tolerances: Tolerances | None = None) -> VerifyResult:
     """Verify a trace (a path, or a `Trace` already read) against its own mission or, if given,
-    `mission` (which must match it).
+    `mission` (which must match it, except in its `verify` tolerances).
 
     With `infer`, each agent is judged on the shortest lasso that explains its word instead of the
-    plan recorded in the header. Raises TraceError / SpecError on bad input.
+    plan recorded in the header. The physical checks use `tolerances`, by default the mission's
+    (`verify:` of the spec, else of the trace's mission). Raises TraceError / SpecError on bad input.
     """
     if min_cycles < 1:
         raise ValueError("min_cycles must be at least 1")
@@ -473,7 +478,11 @@ def verify_trace(trace: str | os.PathLike[str] | Trace, mission: Mission | None 
         checks += agent_checks
         verdicts.append(verdict)
     unrecorded = trace.header.unrecorded
-    checks += [_not_checked(k, unrecorded) for k in (*contact_checks(mission, c, trace.events),
+    tol = mission.verify if tolerances is None else tolerances
+    derived = derive(mission, c)
+    checks += [_not_checked(k, unrecorded) for k in (*contact_checks(mission, c, trace.events, derived, tol),
                                                      *protocol_checks(mission, c, trace.events))]
+    checks += [_not_checked(k, unrecorded)
+               for k in physical_checks(mission, c, trace.header.sample_rate, tol, derived, unrecorded)]
     return VerifyResult(str(path), mission.name, len(c), len(trace.events), (float(c.t[0]), float(c.t[-1])),
-                        str(trace.end.reason), min_cycles, infer, tuple(verdicts), tuple(checks))
+                        str(trace.end.reason), min_cycles, infer, tuple(verdicts), tuple(checks), tol)

@@ -62,7 +62,8 @@ class Verdict(StrEnum):
 
 
 class CheckName(StrEnum):
-    """The verifier's checks (per agent: validity, plan; the rest over the run)."""
+    """The verifier's checks (per agent: validity, plan, geometry.joint, kinematics.*, workspace;
+    the rest over the run)."""
 
     VALIDITY = "validity"
     PLAN = "plan"
@@ -75,3 +76,16 @@ class CheckName(StrEnum):
     PROTOCOL_FIRST_LEADER = "protocol.first_leader"
     PROTOCOL_SYNC_BEFORE_CHANGE = "protocol.sync_before_change"
     PROTOCOL_FAIRNESS = "protocol.fairness"
+    GEOMETRY_RECORDED = "geometry.recorded"
+    GEOMETRY_JOINT = "geometry.joint"
+    GEOMETRY_LATERAL = "geometry.lateral"
+    KINEMATICS_SPEED = "kinematics.speed"
+    KINEMATICS_TURN_RATE = "kinematics.turn_rate"
+    KINEMATICS_ACCEL = "kinematics.accel"
+    KINEMATICS_TURN_ACCEL = "kinematics.turn_accel"
+    KINEMATICS_SIDEWAYS = "kinematics.sideways"
+    KINEMATICS_VELOCITY = "kinematics.velocity"
+    WORKSPACE = "workspace"
+    TIME_ORDER = "time.order"
+    TIME_RATE = "time.rate"
+    TIME_GAP = "time.gap"

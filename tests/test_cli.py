@@ -59,4 +59,4 @@ def test_commands_without_figures_import_no_matplotlib(argv: list[str], tmp_path
     code = ("import sys; from ltlcraft.cli import main; code = main(sys.argv[1:]); "
             "sys.exit(10 + code if 'matplotlib' in sys.modules else code)")
     done = subprocess.run([sys.executable, "-c", code, *args], cwd=root, capture_output=True, text=True)
-    assert done.returncode == 0, done.stderr
+    assert done.returncode in (0, 1), done.stderr   # (a 1 s run need not pass verification: 1)

@@ -26,7 +26,12 @@ def test_run_writes_trace_and_plans_and_prints_the_legs(tmp_path, capsys):
     assert first[:4] == ["1", "A", "P1", "pA1"] and first[-1] == "A"   # A wins the first election
     arrive = next(e for e in tr.events if e.kind == "arrive")
     assert float(first[4]) == round(arrive.t, 2)
-    assert lines[-1].startswith("end: duration at t = 30.00 s")
+    assert lines[-2].startswith("end: duration at t = 30.00 s")
+    # verified once, from the trace in memory: the same verdict as `ltlcraft verify` gives
+    from ltlcraft.commands.verify import summary
+    from ltlcraft.verify import verify_trace
+
+    assert lines[-1] == f"verify: {summary(verify_trace(tmp_path / 'trace.jsonl'), named=True)}"
     assert not list(tmp_path.glob("*.html"))
 
 

@@ -80,7 +80,7 @@ def test_writer_rejects_unknown_event_kind(tmp_path: Path) -> None:
     (lambda ls: ls[:3] + ls[4:], "end record counts 4 samples and 4 events, file holds 3 and 4"),
     (lambda ls: [ls[0].replace('"version":1', '"version":2')] + ls[1:], "unsupported trace version 2"),
     (lambda ls: [ls[0].replace("ltlcraft-trace", "other")] + ls[1:], "not an ltlcraft trace"),
-    (lambda ls: ls[:1] + [ls[3], ls[1], ls[2]] + ls[4:], "t.jsonl:3: time goes backwards (0.0 after 0.1)"),
+    (lambda ls: ls[:2] + [ls[4], ls[3], ls[2]] + ls[5:], "t.jsonl:5: event time goes backwards (0.0 after 0.1)"),
     (lambda ls: ls + [ls[1]], "t.jsonl:11: data after the end record"),
     (lambda ls: ls[:2] + [ls[2].replace("provide", "teleport")] + ls[3:], "t.jsonl:3: unknown event kind 'teleport'"),
     (lambda ls: ls[:1] + ['{"t": 0.0}\n'] + ls[1:], "t.jsonl:2: record is neither a sample nor an event"),

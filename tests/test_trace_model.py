@@ -24,6 +24,8 @@ N_FLOATS = 1 + 2 * sum(how == "num" for _, how in AGENT_LAYOUT) + sum(how == "nu
 class _Sink:
     """Stands in for TraceWriter: collects what the encoder writes."""
 
+    keep = columnar = False
+
     def __init__(self) -> None:
         self.text = ""
         self.count = 0
@@ -57,16 +59,16 @@ def test_fast_encoder_equals_the_exact_json_path(rows, agents, m0, m1, leader, v
 
 
 def test_report_verify_and_sweep_read_through_the_one_reader(tmp_path: Path, monkeypatch) -> None:
-    """Every structural read of a trace goes through `_checked_records` (behind `read_trace`);
+    """Every structural read of a trace goes through `checked_records` (behind `read_trace`);
     the report and its verification share one read, the sweep reads its run's trace once."""
     calls: list[Path] = []
-    inner = trace_read._checked_records
+    inner = trace_read.checked_records
 
     def counting(p: Path):
         calls.append(p)
         return inner(p)
 
-    monkeypatch.setattr(trace_read, "_checked_records", counting)
+    monkeypatch.setattr(trace_read, "checked_records", counting)
     mission = load_mission(Path(__file__).parents[1] / "specs" / "paper.yaml")
     trace = tmp_path / "run.jsonl"
     short = replace(mission, simulation=replace(mission.simulation, duration=12.0, cycles=1))

@@ -200,7 +200,16 @@ def columns(n: int = 6, leader=None, modes=None, **run) -> Columns:
         leader=np.array(leader if leader is not None else [0] * n),
         mode=np.vectorize(MODES.index)(mode),
         run=np.stack([np.broadcast_to(np.asarray(values[f], float), (n,)) for f in RUN_FIELDS], axis=1),
-        agent=np.zeros((n, 2, len(AGENT_FIELDS))))
+        agent=pair_at_rest(n))
+
+
+def pair_at_rest(n: int) -> np.ndarray:
+    """Per-agent columns of the pair standing still at the paper's start poses (0.97 m apart)."""
+    agent = np.zeros((n, 2, len(AGENT_FIELDS)))
+    for col, a in enumerate(PAPER.agents):
+        for field, value in zip(("x", "y", "theta"), a.start, strict=True):
+            agent[:, col, AGENT_FIELDS.index(field)] = value
+    return agent
 
 
 def failing(checks) -> dict:

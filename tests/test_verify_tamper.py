@@ -1,10 +1,12 @@
-"""`ltlcraft verify` end to end: a real `ltlcraft run` trace passes, and every kind of tampering
-with it fails the verifier for the right reason (exit code and message); JSON and JUnit output."""
+"""`ltlcraft verify` end to end: a real `ltlcraft run` trace passes (once the simulator respects the
+robot limits; until then the physically valid synthetic trace stands in), and every kind of
+tampering with it fails the verifier for the right reason (exit code and message); JSON and JUnit."""
 from __future__ import annotations
 
 import dataclasses
 import gzip
 import json
+import re
 import xml.etree.ElementTree as ET
 from collections.abc import Callable
 from pathlib import Path
@@ -12,10 +14,11 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from physical import SIMULATOR_RESPECTS_LIMITS
 
-from ltlcraft.mission.codec import mission_to_json
 from ltlcraft.cli import main
 from ltlcraft.logic.words import LassoWord
+from ltlcraft.mission.codec import mission_to_json
 from ltlcraft.mission.plan import plan_to_json
 from ltlcraft.mission.product import synthesize
 from ltlcraft.mission.spec import load_mission
@@ -71,23 +74,28 @@ def check_line(output: str, name: str, scope: str) -> str:
     return next(line for line in output.splitlines() if line.split()[:2] == [name, scope])
 
 
+needs_physical_sim = pytest.mark.skipif(not SIMULATOR_RESPECTS_LIMITS,
+                                        reason="today's simulator breaks the robot limits (issue 12)")
+
+
 # -- the untampered trace -------------------------------------------------------------------------------
 
+@needs_physical_sim
 def test_real_run_is_certified_with_one_cycle(trace: Path, capsys) -> None:
     code, out = verify(capsys, str(trace), "--min-cycles", "1", "--strict")
     assert code == 0, out
     assert agent_line(out, "A").split()[1] == agent_line(out, "G").split()[1] == "certified"
     assert "(pA1 pA4 pA5)^ω" in agent_line(out, "A") and "(pG2 pG3)^ω" in agent_line(out, "G")
-    assert "0 of 13 checks failed (strict): PASS" in out
+    assert re.search(r" 0 of \d+ checks failed \(strict\): PASS", out)
 
 
-def test_too_few_cycles_is_inconclusive_and_fails_only_strict(trace: Path, capsys) -> None:
-    code, out = verify(capsys, str(trace))
+def test_too_few_cycles_is_inconclusive_and_fails_only_strict(physical_trace_path: Path, capsys) -> None:
+    code, out = verify(capsys, str(physical_trace_path), "--min-cycles", "3")
     for agent in ("A", "G"):
         assert agent_line(out, agent).split()[1] == "inconclusive"
-        assert "1 full copy of the loop observed, 2 required (--min-cycles)" in agent_line(out, agent)
+        assert "2 full copies of the loop observed, 3 required (--min-cycles)" in agent_line(out, agent)
     assert code == 0
-    assert verify(capsys, str(trace), "--strict")[0] == 1
+    assert verify(capsys, str(physical_trace_path), "--min-cycles", "3", "--strict")[0] == 1
 
 
 def test_infer_finds_the_plans_loops(trace: Path) -> None:
@@ -97,6 +105,7 @@ def test_infer_finds_the_plans_loops(trace: Path) -> None:
         ("certified", LassoWord((), ("pG2", "pG3")), "inferred")]
 
 
+@needs_physical_sim
 def test_spec_that_matches_is_accepted_and_result_is_deterministic(trace: Path, tmp_path: Path) -> None:
     a = verify_trace(trace, load_mission(SPEC), min_cycles=1)
     assert a.certified and a.to_json() == verify_trace(trace, min_cycles=1).to_json()
@@ -104,6 +113,14 @@ def test_spec_that_matches_is_accepted_and_result_is_deterministic(trace: Path, 
     packed.write_bytes(gzip.compress(trace.read_bytes()))
     b = verify_trace(packed, min_cycles=1)
     assert dataclasses.replace(b, trace=a.trace) == a
+
+
+def test_result_is_deterministic_and_the_same_from_gzip(physical_trace_path: Path, tmp_path: Path) -> None:
+    a = verify_trace(physical_trace_path)
+    assert a.certified and a.to_json() == verify_trace(physical_trace_path).to_json()
+    packed = tmp_path / "trace.jsonl.gz"
+    packed.write_bytes(gzip.compress(physical_trace_path.read_bytes()))
+    assert dataclasses.replace(verify_trace(packed), trace=a.trace) == a
 
 
 # -- tampering: bad input (exit 2) ----------------------------------------------------------------------
@@ -216,34 +233,38 @@ def test_leader_changed_without_a_sync(trace: Path, tmp_path: Path, capsys) -> N
 
 # -- output formats -------------------------------------------------------------------------------------
 
-def test_json_output_is_the_full_result(trace: Path, capsys) -> None:
-    code, out = verify(capsys, str(trace), "--json", "--min-cycles", "1")
+def test_json_output_is_the_full_result(physical_trace_path: Path, capsys) -> None:
+    code, out = verify(capsys, str(physical_trace_path), "--json")
     doc = json.loads(out)
     assert code == 0 and doc["certified"] and not doc["violated"]
-    assert [a["lasso"] for a in doc["agents"]] == [{"prefix": [], "loop": ["pA1", "pA4", "pA5"]},
-                                                   {"prefix": [], "loop": ["pG2", "pG3"]}]
-    assert {c["name"] for c in doc["checks"]} >= {"validity", "plan", "contact.force", "protocol.fairness"}
+    assert [a["lasso"] for a in doc["agents"]] == [{"prefix": [], "loop": ["a1"]}, {"prefix": [], "loop": ["g2"]}]
+    assert {c["name"] for c in doc["checks"]} >= {"validity", "plan", "contact.force", "protocol.fairness",
+                                                  "kinematics.speed", "time.gap"}
+    assert doc["tolerances"]["speed"] == 1e-3
+    speed = next(c for c in doc["checks"] if c["name"] == "kinematics.speed")
+    assert (speed["limit"], speed["tolerance"], speed["unit"]) == (0.6, 1e-3, "m/s")
 
 
-def test_junit_has_a_case_per_agent_per_check_and_marks_failures(trace: Path, tmp_path: Path, capsys) -> None:
-    bad = tamper(trace, tmp_path / "t.jsonl", lambda rs: rs[provides(rs, "A")[1]].update(region="P5"))
+def test_junit_has_a_case_per_agent_per_check_and_marks_failures(physical_trace_path: Path, tmp_path: Path,
+                                                                capsys) -> None:
+    bad = tamper(physical_trace_path, tmp_path / "t.jsonl", lambda rs: rs[provides(rs, "A")[1]].update(region="R2"))
     report = tmp_path / "out" / "junit.xml"
-    code, _ = verify(capsys, str(bad), "--junit", str(report), "--strict")
+    code, _ = verify(capsys, str(bad), "--junit", str(report), "--strict", "--min-cycles", "3")
     assert code == 1 and [p.name for p in report.parent.iterdir()] == ["junit.xml"]
     suite = ET.parse(report).getroot().find("testsuite")
     cases = {(c.get("classname"), c.get("name")): c for c in suite.iter("testcase")}
     for agent in ("A", "G"):
-        assert {(f"paper-experiment.{agent}", n) for n in ("ltl", "validity", "plan")} <= set(cases)
-    assert ("paper-experiment.run", "contact.force") in cases
+        assert {(f"shuttle.{agent}", n) for n in ("ltl", "validity", "plan", "kinematics.speed")} <= set(cases)
+    assert {("shuttle.run", "contact.force"), ("shuttle.run", "time.gap")} <= set(cases)
     failed = {k for k, c in cases.items() if c.find("failure") is not None}
-    assert failed == {("paper-experiment.A", "validity"), ("paper-experiment.A", "ltl"), ("paper-experiment.G", "ltl")}
+    assert failed == {("shuttle.A", "validity"), ("shuttle.A", "ltl"), ("shuttle.G", "ltl")}
     assert suite.get("failures") == "3" and suite.get("tests") == str(len(cases))
-    assert "1 full copy" in cases[("paper-experiment.G", "ltl")].find("failure").get("message")
+    assert "2 full copies" in cases[("shuttle.G", "ltl")].find("failure").get("message")
 
 
-def test_junit_skips_inconclusive_when_not_strict(trace: Path, tmp_path: Path, capsys) -> None:
+def test_junit_skips_inconclusive_when_not_strict(physical_trace_path: Path, tmp_path: Path, capsys) -> None:
     report = tmp_path / "junit.xml"
-    assert verify(capsys, str(trace), "--junit", str(report))[0] == 0
+    assert verify(capsys, str(physical_trace_path), "--junit", str(report), "--min-cycles", "3")[0] == 0
     suite = ET.parse(report).getroot().find("testsuite")
     assert (suite.get("failures"), suite.get("skipped")) == ("0", "2")
 

@@ -12,21 +12,26 @@ from typing import TextIO
 import numpy as np
 
 from ltlcraft.commands.args import non_negative_int, positive_int, positive_seconds
+from ltlcraft.commands.verify import summary
 from ltlcraft.fsutil import check_folder, write_atomic
 from ltlcraft.mission.examples import DEFAULT_SPEC, mission_file
 from ltlcraft.mission.model import Mission
 from ltlcraft.mission.plan import Plan, plans_to_json
 from ltlcraft.mission.spec import load_mission
 from ltlcraft.nesting import synthesized
-from ltlcraft.report.data import Leg, RunData, extract_legs, load_run, violation_count
+from ltlcraft.report.data import Leg, RunData, extract_legs, run_data, violation_count
 from ltlcraft.sim.backend import BACKENDS, RunOptions
 from ltlcraft.sim.backend import run as run_backend
 from ltlcraft.sim.outcome import Outcome
 from ltlcraft.sweep.measure import DEADLOCK_AFTER
-from ltlcraft.trace import Event, Lead, Provide
+from ltlcraft.trace import Event, Lead, Provide, read_trace
+from ltlcraft.verify import VerifyResult, verify_trace
 from ltlcraft.vocab import EndReason
 
-TRACE, PLANS, MCAP = "trace.jsonl", "plan.json", "trace.mcap"
+PLANS, MCAP = "plan.json", "trace.mcap"
+#: The trace's file name in the output folder for each --trace-format.
+TRACES = {"jsonl": "trace.jsonl", "jsonl.gz": "trace.jsonl.gz", "npz": "trace.npz"}
+TRACE = TRACES["jsonl"]
 FAILED = {EndReason.CONTACT_LOST: "the object fell: contact lost", EndReason.CRUSHED: "the object was crushed"}
 
 
@@ -37,7 +42,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Synthesize both agents' plans, then execute them in the co-simulation of two "
         "unicycles carrying one compliant object, which talk only through the forces in it. Runs "
         "until each agent completed K suffix cycles or the horizon ends; writes trace.jsonl and "
-        "plan.json to DIR, prints one line per leadership leg, then builds the report.",
+        "plan.json to DIR, prints one line per leadership leg and the verifier's summary (verified from "
+        "the trace in memory, with the mission's verify: tolerances and K as --min-cycles), then builds "
+        "the report.",
         epilog="Exit codes: 0 the run ended normally, 1 no plan or the object was lost/crushed, 2 bad input.")
     p.add_argument("spec", nargs="?", metavar="SPEC",
                    help=f"mission file (default: {DEFAULT_SPEC} here, else the packaged paper example)")
@@ -50,6 +57,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--duration", type=positive_seconds, metavar="T",
                    help="simulated horizon in seconds (default: simulation.duration)")
     p.add_argument("--backend", default="cosim", choices=sorted(BACKENDS), help="executor (default: cosim)")
+    p.add_argument("--trace-format", choices=sorted(TRACES), default="jsonl",
+                   help="trace.jsonl (default, the interchange format), trace.jsonl.gz, or trace.npz "
+                   "(columnar: read many times faster; `ltlcraft convert` converts between them)")
     p.add_argument("--no-report", action="store_true", help="do not build the HTML report")
     p.add_argument("--mcap", action="store_true", help="also write the run as trace.mcap (and its topic map "
                    "trace.topics.yaml) for Foxglove and ROS 2 tools (see `ltlcraft export`; needs ltlcraft[ros])")
@@ -72,20 +82,24 @@ def run(args: argparse.Namespace) -> int:
     tty = sys.stderr.isatty()
     bar = ProgressBar(sys.stderr, duration, legs_needed(plans, cycles)) if tty else None
     live = LiveLegs(mission, sys.stdout, bar)
-    options = RunOptions(out / TRACE, seed=args.seed, cycles=args.cycles, duration=args.duration,
-                         progress=bar, backend=args.backend, on_event=live)
+    options = RunOptions(out / TRACES[args.trace_format], seed=args.seed, cycles=args.cycles,
+                         duration=args.duration, progress=bar, backend=args.backend, on_event=live, keep=True)
     try:
         result = run_backend(mission, plans, options)
     finally:
         if bar is not None:
             bar.clear()
-    data = load_run(options.out)  # read the trace once, for the legs and the report
+    # The trace as written, from memory: legs, verification and report share it (no reading back).
+    trace = result.trace if result.trace is not None else read_trace(options.out)
+    data = run_data(trace)
     live.finish(data, result)
     stalled = stall_note(data, result)
     if stalled:
         print(f"ltlcraft run: {stalled}", file=sys.stderr)
+    verdict = verify_trace(trace, min_cycles=cycles)
+    print(f"verify: {summary(verdict, named=True)}", file=sys.stdout)
     if not args.no_report:
-        make_report(data, out, FigureProgress(sys.stderr) if tty else None)
+        make_report(data, out, verdict, FigureProgress(sys.stderr) if tty else None)
     if args.mcap:
         from ltlcraft.ros.export import export_run
 
@@ -101,12 +115,14 @@ def default_out_dir(name: str) -> Path:
     return Path("reports") / (re.sub(r"[^\w.-]+", "_", name).strip("._") or "mission")
 
 
-def make_report(data: RunData, out: Path, progress: FigureProgress | None = None) -> None:
-    """The report hook: figures and report.html next to the trace, with a line per figure drawn."""
+def make_report(data: RunData, out: Path, verdict: VerifyResult | None = None,
+                progress: FigureProgress | None = None) -> None:
+    """The report hook: figures and report.html next to the trace (showing `verdict` if given),
+    with a line per figure drawn."""
     from ltlcraft.report.build import build_report
 
     try:
-        page = build_report(data.source, out, run=data, progress=progress)
+        page = build_report(data.source, out, run=data, verify_result=verdict, progress=progress)
     finally:
         if progress is not None:
             progress.clear()

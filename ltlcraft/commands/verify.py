@@ -2,8 +2,10 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import io
 import json
+import math
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from pathlib import Path
@@ -12,6 +14,7 @@ from typing import TYPE_CHECKING
 from ltlcraft.commands.args import positive_int
 from ltlcraft.errors import LtlcraftError
 from ltlcraft.fsutil import check_output, write_atomic
+from ltlcraft.mission.model import TOLERANCE_PROFILES, TOLERANCE_UNITS, Tolerances
 from ltlcraft.vocab import Verdict
 
 if TYPE_CHECKING:  # the verifier (numpy, the translator) is imported only when the command runs
@@ -34,7 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "2 bad input (truncated or corrupt trace or log, wrong version, spec not matching the trace, "
         "a log's topic missing or of the wrong type, unwritable --junit).",
     )
-    p.add_argument("trace", metavar="TRACE", help="trace file written by `ltlcraft run` (.jsonl or .jsonl.gz), "
+    p.add_argument("trace", metavar="TRACE", help="trace file written by `ltlcraft run` (.jsonl, .jsonl.gz or .npz), "
                    "or with --topics a robot log: a rosbag2 folder, a .mcap file or a ROS 1 .bag")
     p.add_argument("--spec", metavar="SPEC", help="mission file that must match the trace's own mission "
                    "(required for a robot log, which holds no mission)")
@@ -50,14 +53,42 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="with --strict, let CHECK (a check name, or a prefix such as `contact`) be not "
                    "checked; repeatable")
     p.add_argument("--json", action="store_true", help="print the full result as JSON instead of tables")
+    p.add_argument("--profile", choices=sorted(TOLERANCE_PROFILES),
+                   help="start from these tolerances instead of the mission's `verify:` section "
+                   "(real-log: localisation noise and timestamp jitter of robot logs)")
+    p.add_argument("--tolerance", action="append", type=_tolerance, default=[], metavar="KEY=VALUE",
+                   help="set one tolerance of the physical checks (repeatable); keys: "
+                   + ", ".join(f"{k} ({u})" if u else k for k, u in TOLERANCE_UNITS.items()))
     p.add_argument("--junit", metavar="FILE", help="also write a JUnit XML report (one case per agent per "
                    "check; atomically, missing folders are created)")
     p.set_defaults(func=run)
 
 
+def _tolerance(text: str) -> tuple[str, float]:
+    """`KEY=VALUE` with KEY a field of `Tolerances` and VALUE a finite number >= 0."""
+    key, sep, value = text.partition("=")
+    key = key.strip()
+    if not sep or key not in TOLERANCE_UNITS:
+        known = ", ".join(TOLERANCE_UNITS)
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE with KEY one of {known}, got {text!r}")
+    try:
+        number = float(value)
+    except ValueError:
+        number = math.nan
+    if not (math.isfinite(number) and number >= 0):
+        raise argparse.ArgumentTypeError(f"tolerance {key}: expected a number >= 0, got {value!r}")
+    return key, number
+
+
+def tolerances(base: Tolerances, profile: str | None, overrides: Sequence[tuple[str, float]]) -> Tolerances:
+    """The tolerances to apply: `base` (the mission's) or the named profile, then each override."""
+    start = TOLERANCE_PROFILES[profile] if profile else base
+    return dataclasses.replace(start, **dict(overrides))
+
+
 def run(args: argparse.Namespace) -> int:
     """Verify, print, optionally write JUnit; the exit code is the verdict."""
-    from ltlcraft.mission.spec import load_mission
+    from ltlcraft.trace import read_trace
     from ltlcraft.verify import allowed, verify_trace
     from ltlcraft.vocab import CheckName
 
@@ -68,15 +99,20 @@ def run(args: argparse.Namespace) -> int:
             raise LtlcraftError(f"--allow-unchecked {name}: no such check; the checks are {', '.join(CheckName)}")
     if args.topics and not args.spec:
         raise LtlcraftError("a robot log holds no mission: give the mission file with --spec SPEC")
-    mission = load_mission(args.spec) if args.spec else None
+    mission = None
+    if args.spec:   # (the YAML loader only when a spec is given: it is a tenth of a second of imports)
+        from ltlcraft.mission.spec import load_mission
+
+        mission = load_mission(args.spec)
     if args.topics and mission is not None:
         from ltlcraft.ros.log import log_trace
         from ltlcraft.ros.topics import load_topic_map
 
         trace = log_trace(args.trace, load_topic_map(args.topics, mission), mission)
-        result = verify_trace(trace, mission, min_cycles=args.min_cycles, infer=args.infer)
     else:
-        result = verify_trace(args.trace, mission, min_cycles=args.min_cycles, infer=args.infer)
+        trace = read_trace(args.trace)
+    tol = tolerances((mission or trace.header.mission).verify, args.profile, args.tolerance)
+    result = verify_trace(trace, mission, min_cycles=args.min_cycles, infer=args.infer, tolerances=tol)
     if args.junit:
         write_junit(result, Path(args.junit), strict=args.strict, unchecked=args.allow_unchecked)
     if args.json:
@@ -126,9 +162,20 @@ def _agent_row(a: AgentVerdict) -> list[str]:
     return [a.agent, a.verdict, _shorten(a.word), f"{lasso_text(a.lasso)}", a.reason]
 
 
+def _number(v: float | None, unit: str = "") -> str:
+    return "" if v is None else f"{v:.4g}{' ' + unit if unit else ''}"
+
+
 def _check_row(c: Check) -> list[str]:
     result = "not checked" if c.ok is None else "ok" if c.ok else "FAIL"
-    return [c.name, c.agent or "run", result, str(c.count), _time(c.first), _time(c.last), c.detail]
+    tol = "" if c.tolerance is None else f"+{c.tolerance:g}"
+    return [c.name, c.agent or "run", result, str(c.count), _time(c.first), _time(c.last),
+            _number(c.worst), _number(c.limit, c.unit), tol, c.detail]
+
+
+def tolerance_text(tol: Tolerances) -> str:
+    """`key=value unit` for every tolerance, in declaration order."""
+    return ", ".join(f"{f.name}={getattr(tol, f.name):g} {TOLERANCE_UNITS[f.name]}" for f in dataclasses.fields(tol))
 
 
 def render(result: VerifyResult, strict: bool = False, unchecked: Sequence[str] = ()) -> str:
@@ -139,17 +186,25 @@ def render(result: VerifyResult, strict: bool = False, unchecked: Sequence[str] 
             f"t = {t0:.3f}–{t1:.3f} s, ended: {result.end_reason or '?'}")
     lasso = "lasso (inferred)" if result.infer else "lasso (plan)"
     agents = _table(["agent", "verdict", "word", lasso, "evidence"], [_agent_row(a) for a in result.agents])
-    checks = _table(["check", "scope", "result", "count", "first s", "last s", "detail"],
+    checks = _table(["check", "scope", "result", "count", "first s", "last s", "worst", "limit", "tol", "detail"],
                     [_check_row(c) for c in result.checks])
+    tolerances = f"tolerances: {tolerance_text(result.tolerances)}"
+    return f"{head}\n\n{agents}\n\n{tolerances}\n{checks}\n\n{summary(result, strict, unchecked)}"
+
+
+def summary(result: VerifyResult, strict: bool = False, unchecked: Sequence[str] = (), named: bool = False) -> str:
+    """`n of m agents certified (min cycles k), f of c checks failed[, u not checked]: PASS|FAIL`
+    (`unchecked`: the checks --strict lets be not checked), with `named` the failed checks' names."""
     n_cert = sum(a.verdict is Verdict.CERTIFIED for a in result.agents)
     failed = [c for c in result.checks if c.ok is False]
     n_unchecked = sum(c.ok is None for c in result.checks)
     code = result.exit_code(strict, unchecked)
-    summary = (f"{n_cert} of {len(result.agents)} agents certified (min cycles {result.min_cycles}), "
-               f"{len(failed)} of {len(result.checks)} checks failed"
-               f"{f', {n_unchecked} not checked' if n_unchecked else ''}"
-               f"{' (strict)' if strict else ''}: {'PASS' if code == 0 else 'FAIL'}")
-    return f"{head}\n\n{agents}\n\n{checks}\n\n{summary}"
+    names = ", ".join(f"{c.name} ({c.agent or 'run'})" for c in failed)
+    return (f"{n_cert} of {len(result.agents)} agents certified (min cycles {result.min_cycles}), "
+            f"{len(failed)} of {len(result.checks)} checks failed"
+            f"{f', {n_unchecked} not checked' if n_unchecked else ''}"
+            f"{' (strict)' if strict else ''}: {'PASS' if code == 0 else 'FAIL'}"
+            f"{f' ({names})' if named and failed else ''}")
 
 
 # ------------------------------------------------------------------------------------------------

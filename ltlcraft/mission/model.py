@@ -185,9 +185,52 @@ class Gains:
 
 
 @dataclass(frozen=True, slots=True)
+class Tolerances:
+    """How far the verifier's physical checks let a trace stray from the model before a sample
+    counts as a violation (`verify:` in a spec, `ltlcraft verify --tolerance KEY=VALUE`).
+
+    Absolute slacks: `position` (m; footprints inside the bounds), `length` (m) and `force` (N;
+    the recorded L, F against the poses', and F > 0), `joint` (rad), `lateral` (N), `speed`
+    (m/s), `turn_rate` (rad/s), `accel` (m/s²), `turn_accel` (rad/s²), `sideways` (m/s; the
+    velocity across a robot's heading). `time` is relative: a sample interval may differ from
+    the header's period 1/sample_rate by this share of it. `window` (s): velocities are taken
+    from poses that far apart (0: consecutive samples), which averages localisation noise out.
+    The defaults fit simulated traces (values rounded to 1e-6); `REAL_LOG_TOLERANCES` fits logs.
+    """
+
+    position: float = 1e-5
+    length: float = 1e-5
+    force: float = 1e-3
+    joint: float = 1e-4
+    lateral: float = 1e-3
+    speed: float = 1e-3
+    turn_rate: float = 1e-3
+    accel: float = 0.05
+    turn_accel: float = 0.05
+    sideways: float = 1e-3
+    time: float = 1e-3
+    window: float = 0.0
+
+
+#: The real-log profile, for robot logs (e.g. rosbag/MCAP input): localisation noise of σ ≈ 1 cm and
+#: 1° per pose, velocities from poses 0.5 s apart (σ_v ≈ 0.03 m/s, σ_r ≈ 0.05 rad/s), slacks about
+#: five σ of what that noise gives each check, timestamps jittering up to half a period.
+REAL_LOG_TOLERANCES = Tolerances(position=0.05, length=0.05, force=10.0, joint=0.12, lateral=1.0, speed=0.15,
+                                 turn_rate=0.25, accel=0.5, turn_accel=1.0, sideways=0.15, time=0.5, window=0.5)
+#: The unit of each tolerance, for messages and the verifier's output.
+TOLERANCE_UNITS: dict[str, str] = {
+    "position": "m", "length": "m", "force": "N", "joint": "rad", "lateral": "N", "speed": "m/s",
+    "turn_rate": "rad/s", "accel": "m/s²", "turn_accel": "rad/s²", "sideways": "m/s", "time": "× period",
+    "window": "s"}
+#: Tolerance profiles by name (`ltlcraft verify --profile NAME`).
+TOLERANCE_PROFILES: dict[str, Tolerances] = {"sim": Tolerances(), "real-log": REAL_LOG_TOLERANCES}
+
+
+@dataclass(frozen=True, slots=True)
 class Mission:
     """A whole mission file, validated. `source` is the file it came from (for messages); `robot`
-    is the file's `robot:` section, the defaults each agent's `robot` starts from."""
+    is the file's `robot:` section, the defaults each agent's `robot` starts from; `verify` the
+    tolerances of the verifier's physical checks."""
 
     name: str
     workspace: Workspace
@@ -201,6 +244,7 @@ class Mission:
     robot: RobotLimits = field(default_factory=RobotLimits)
     version: int = 1
     source: str = ""
+    verify: Tolerances = field(default_factory=Tolerances)
 
     def region(self, name: str) -> Region:
         """The region called `name`."""

@@ -8,7 +8,16 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
-from ltlcraft.mission.model import Gains, Noise, ObjectParams, Planner, Protocol, RobotLimits, Simulation
+from ltlcraft.mission.model import (
+    Gains,
+    Noise,
+    ObjectParams,
+    Planner,
+    Protocol,
+    RobotLimits,
+    Simulation,
+    Tolerances,
+)
 
 # Lower bounds of numeric fields: (">", x) or (">=", x); fields not listed are any finite number.
 BOUNDS: dict[type, dict[str, tuple[str, float]]] = {
@@ -22,10 +31,12 @@ BOUNDS: dict[type, dict[str, tuple[str, float]]] = {
     Gains: {},
     RobotLimits: {"max_speed": (">", 0), "max_turn_rate": (">", 0), "max_accel": (">", 0),
                   "max_turn_accel": (">", 0), "lag": (">=", 0), "joint_limit": (">", 0), "radius": (">=", 0)},
+    Tolerances: {f.name: (">=", 0) for f in dataclasses.fields(Tolerances)},
 }
 # What each defaulted section is called in the file.
 SECTIONS: dict[str, type] = {"object": ObjectParams, "robot": RobotLimits, "protocol": Protocol,
-                             "planner": Planner, "simulation": Simulation, "controllers": Gains}
+                             "planner": Planner, "simulation": Simulation, "controllers": Gains,
+                             "verify": Tolerances}
 
 
 def _numbers(n: int, what: str) -> dict[str, Any]:

@@ -30,13 +30,14 @@ from ltlcraft.mission.model import (
     Region,
     RobotLimits,
     Simulation,
+    Tolerances,
     Workspace,
 )
 from ltlcraft.mission.validate import VERSION, bound_text, problems
 from ltlcraft.yamlnodes import NodeReader, read_text
 
 _TOP_KEYS = ("version", "name", "workspace", "regions", "object", "robot", "agents", "protocol", "planner",
-             "simulation", "controllers")
+             "simulation", "controllers", "verify")
 _AGENT_KEYS = ("start", "leader", "services", "goal", "robot")
 
 
@@ -110,7 +111,7 @@ class _Reader(NodeReader):
             planner=self.section(top, "planner", Planner),
             simulation=self.section(top, "simulation", Simulation),
             controllers=self.section(top, "controllers", Gains), robot=robot,
-            version=version, source=self.source,
+            version=version, source=self.source, verify=self.section(top, "verify", Tolerances),
         )
         for broken in problems(mission):
             where = broken.path

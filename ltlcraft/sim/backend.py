@@ -6,6 +6,7 @@ trace format (`ltlcraft.trace`).
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 from collections.abc import Callable, Mapping, Sequence
@@ -32,7 +33,9 @@ class RunOptions:
     """Where and how long to run: trace path, seed, suffix cycles and horizon (None: the mission's
     `simulation` values), an optional progress callback `(simulated seconds, legs done)` and one
     that hears each event as it happens (a backend may call it or not; the trace has them all), the
-    backend's name, and resolved faults to inject (`ltlcraft.sim.faults.resolve`)."""
+    backend's name, resolved faults to inject (`ltlcraft.sim.faults.resolve`), and whether to
+    keep the trace in memory as it is written (`Outcome.trace`: no reading it back). The trace's
+    format follows `out`'s name (`.jsonl`, `.jsonl.gz`, `.npz`)."""
 
     out: Path
     seed: int | None = None
@@ -42,6 +45,7 @@ class RunOptions:
     on_event: Callable[[Event], None] | None = None
     backend: str = "cosim"
     faults: tuple[Fault, ...] = ()
+    keep: bool = False
 
 
 class Backend(Protocol):
@@ -77,11 +81,11 @@ def cosim(mission: Mission, plans: Mapping[str, Plan], options: RunOptions) -> O
     if not math.isfinite(duration) or duration <= 0:
         msg = f"duration must be a positive number of seconds, got {duration}"
         raise SpecError(msg)
-    with TraceWriter(options.out, header(mission, plans, seed, "cosim", options.faults)) as writer:
+    with TraceWriter(options.out, header(mission, plans, seed, "cosim", options.faults), keep=options.keep) as writer:
         outcome = simulate(mission, plans, writer, seed=seed, cycles=cycles, duration=duration,
                            progress=options.progress, faults=options.faults, on_event=options.on_event)
         writer.close(outcome.reason)
-    return outcome
+    return dataclasses.replace(outcome, trace=writer.trace()) if options.keep else outcome
 
 
 #: Registered executors by name; `RunOptions.backend` picks one.

@@ -1,8 +1,10 @@
-"""The trace format (JSON Lines, gzip when the name ends in `.gz`), written by every backend.
+"""The trace format (JSON Lines, gzip when the name ends in `.gz`; or columnar `.npz`), written by
+every backend.
 
 `model` holds the typed model (header, events, end record, the field table of a sample),
-`read.read_trace` is the one reader (report, verifier and sweeps all use it), and `write` the
-atomic writer with the fast sample encoder.
+`read.read_trace` is the one reader of either format (report, verifier and sweeps all use it),
+`write` the atomic writer with the fast sample encoder, `columnar` the `.npz` layout and the
+in-memory columns, `convert` the conversion between the formats.
 """
 from __future__ import annotations
 

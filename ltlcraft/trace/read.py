@@ -21,6 +21,7 @@ from typing import IO, Any
 import numpy as np
 
 from ltlcraft.errors import TraceError
+from ltlcraft.trace.columnar import MODES, SUFFIX, Columns, Stored, read_npz
 from ltlcraft.trace.model import (
     AGENT_FIELDS,
     FORMAT,
@@ -31,10 +32,9 @@ from ltlcraft.trace.model import (
     TraceHeader,
     event_from_json,
 )
-from ltlcraft.vocab import EndReason, EventKind, Mode
+from ltlcraft.vocab import EndReason, EventKind
 
 _KINDS = frozenset(EventKind)
-MODES: tuple[Mode, ...] = tuple(Mode)
 
 
 def open_text(path: Path, mode: str) -> IO[str]:
@@ -54,7 +54,7 @@ def _no_constant(name: str) -> None:
     raise _BadValue(msg)
 
 
-_DECODER = json.JSONDecoder(parse_constant=_no_constant)  # one instance: `json.loads(kw=...)` builds one per call
+DECODER = json.JSONDecoder(parse_constant=_no_constant)  # one instance: `json.loads(kw=...)` builds one per call
 
 
 def iter_records(path: str | os.PathLike[str]) -> Iterator[tuple[int, dict[str, Any]]]:
@@ -69,7 +69,7 @@ def iter_records(path: str | os.PathLike[str]) -> Iterator[tuple[int, dict[str, 
                     msg = f"{p}:{lineno}: truncated line (no newline at end of file)"
                     raise TraceError(msg)
                 try:
-                    rec = _DECODER.decode(line)
+                    rec = DECODER.decode(line)
                 except json.JSONDecodeError as err:
                     msg = f"{p}:{lineno}:{err.colno}: not valid JSON: {err.msg}"
                     raise TraceError(msg) from None
@@ -110,9 +110,10 @@ def _is_gzip(p: Path) -> bool:
         return fh.read(2) == b"\x1f\x8b"
 
 
-def _checked_records(p: Path) -> Iterator[tuple[int, str, dict[str, Any]]]:
+def checked_records(p: Path) -> Iterator[tuple[int, str, dict[str, Any]]]:
     """(line, kind, record) with kind "header" | "sample" | "event" | "end", in file order, after
-    the structural checks (header format and version, time order, end record and its counts)."""
+    the structural checks (header format and version, events in time order, end record and its
+    counts). Sample times are left to the verifier, whose `time.order` check says where they fail."""
     header_seen = False
     end: dict[str, Any] | None = None
     n_samples = n_events = 0
@@ -138,11 +139,11 @@ def _checked_records(p: Path) -> Iterator[tuple[int, str, dict[str, Any]]]:
         if not isinstance(t, (int, float)) or isinstance(t, bool):
             msg = f"{p}:{lineno}: record has no numeric time 't'"
             raise TraceError(msg)
-        if t < last_t:
-            msg = f"{p}:{lineno}: time goes backwards ({t} after {last_t})"
-            raise TraceError(msg)
-        last_t = t
         if "event" in rec:
+            if t < last_t:
+                msg = f"{p}:{lineno}: event time goes backwards ({t} after {last_t})"
+                raise TraceError(msg)
+            last_t = t
             if rec["event"] not in _KINDS:
                 msg = f"{p}:{lineno}: unknown event kind {rec['event']!r}"
                 raise TraceError(msg)
@@ -168,37 +169,6 @@ def _checked_records(p: Path) -> Iterator[tuple[int, str, dict[str, Any]]]:
                f"file holds {n_samples} and {n_events}")
         raise TraceError(msg)
     yield 0, "end", end
-
-
-@dataclass(frozen=True, slots=True)
-class Columns:
-    """All samples as numpy arrays (row i = sample i), for vectorised checks and plots.
-
-    `leader[i]` and `mode[i, a]` are indices into `agents` and `MODES` (-1: absent or unknown);
-    a JSON null in a numeric field reads as NaN.
-    """
-
-    agents: tuple[str, ...]
-    t: np.ndarray
-    leader: np.ndarray
-    mode: np.ndarray
-    run: np.ndarray
-    agent: np.ndarray
-
-    def __len__(self) -> int:
-        return len(self.t)
-
-    def value(self, name: str) -> np.ndarray:
-        """A run-level column (one of RUN_FIELDS), shape (n,)."""
-        return self.run[:, RUN_FIELDS.index(name)]
-
-    def per_agent(self, name: str) -> np.ndarray:
-        """A per-agent column (one of AGENT_FIELDS), shape (n, len(agents))."""
-        return self.agent[:, :, AGENT_FIELDS.index(name)]
-
-    def of(self, name: str, agent: str) -> np.ndarray:
-        """One agent's column of a per-agent field, shape (n,)."""
-        return self.agent[:, self.agents.index(agent), AGENT_FIELDS.index(name)]
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -263,10 +233,32 @@ def _missing(rec: Mapping[str, Any], agents: tuple[str, ...]) -> str:
 
 
 def read_trace(path: str | os.PathLike[str]) -> Trace:
-    """Read and check a whole trace: its structure (header, time order, end record and counts), the
-    header's mission and plans, every sample's fields (agents: the mission's, in the first sample's
-    order) and every event's agent and payload."""
+    """Read and check a whole trace, JSON Lines (`.jsonl`, `.jsonl.gz`) or columnar (`.npz`): its
+    structure (header, events in time order, end record and counts), the header's mission and
+    plans, every sample's fields (agents: the mission's, in the first sample's order) and every
+    event's agent and payload."""
     p = Path(path)
+    if p.suffix == SUFFIX:
+        return trace_from_stored(p, read_npz(p))
+    return read_jsonl(p)
+
+
+def read_jsonl(p: Path) -> Trace:
+    """`read_trace` of a JSON Lines trace: the fast vectorised reader for the writer's own layout
+    (`ltlcraft.trace.fastjson`), the exact one (`json` on every line) for anything else."""
+    from ltlcraft.trace.fastjson import read_fast
+
+    fast = read_fast(p)
+    if fast is not None:
+        record, columns, events, end = fast
+        header = _header(p, record)
+        if set(columns.agents) == {a.name for a in header.mission.agents}:
+            return Trace(p, header, columns, events, end)
+    return read_exact(p)
+
+
+def read_exact(p: Path) -> Trace:
+    """`read_trace` of a JSON Lines trace through `json` on every line (every check, with line numbers)."""
     header: TraceHeader | None = None
     end: TraceEnd | None = None
     names: set[str] = set()
@@ -281,7 +273,7 @@ def read_trace(path: str | os.PathLike[str]) -> Trace:
     run_get = _tuple_getter(RUN_FIELDS)
     agent_get = _tuple_getter(AGENT_FIELDS)
     agents_get = _tuple_getter(("",))
-    for lineno, kind, rec in _checked_records(p):
+    for lineno, kind, rec in checked_records(p):
         if kind == "sample":
             try:
                 per_agent = rec["agents"]
@@ -325,7 +317,7 @@ def read_trace(path: str | os.PathLike[str]) -> Trace:
             except ValueError:
                 raise TraceError(f"{p}: the end record's reason {rec['reason']!r} is not one of "
                                  f"{', '.join(EndReason)}") from None
-    assert header is not None and end is not None  # _checked_records guarantees both
+    assert header is not None and end is not None  # checked_records guarantees both
     if not t:
         raise TraceError(f"{p}: the trace holds no samples")
     n, m = len(t), len(agents)
@@ -338,6 +330,55 @@ def read_trace(path: str | os.PathLike[str]) -> Trace:
         agent=_floats(p, agent_rows, lines, m, len(AGENT_FIELDS)).reshape(n, m, len(AGENT_FIELDS)),
     )
     return Trace(p, header, columns, tuple(events), end)
+
+
+def trace_from_stored(p: Path, stored: Stored, header: TraceHeader | None = None) -> Trace:
+    """The typed trace of a stored one (a columnar file, or a writer's memory), held to the rules
+    the JSON Lines reader applies; `header` skips re-reading a header the caller already has."""
+    if header is None:
+        if stored.header.get("format", FORMAT) != FORMAT or stored.header.get("version", VERSION) != VERSION:
+            raise TraceError(f"{p}: the stored header is not an ltlcraft trace header of version {VERSION}")
+        header = _header(p, stored.header)
+    names = {a.name for a in header.mission.agents}
+    agents = stored.columns.agents
+    if not len(stored.columns):
+        raise TraceError(f"{p}: the trace holds no samples")
+    if set(agents) != names or len(agents) != len(names):
+        raise TraceError(f"{p}: samples record agents {sorted(agents)}, the mission has {sorted(names)}")
+    events: list[Event] = []
+    last_t = float("-inf")
+    for k, line in enumerate(stored.events):
+        try:
+            rec = DECODER.decode(line)
+        except ValueError as err:
+            raise TraceError(f"{p}: event {k + 1} is not valid JSON ({err})") from None
+        if not isinstance(rec, dict) or rec.get("event") not in _KINDS:
+            raise TraceError(f"{p}: event {k + 1} is not an event record of a known kind")
+        t = rec.get("t")
+        if not isinstance(t, (int, float)) or isinstance(t, bool):
+            raise TraceError(f"{p}: event {k + 1} has no numeric time 't'")
+        if t < last_t:
+            raise TraceError(f"{p}: event {k + 1}: event time goes backwards ({t} after {last_t})")
+        last_t = t
+        where = f"event {k + 1} ({rec['event']} at t = {t})"
+        if not isinstance(rec.get("agent"), str) or rec["agent"] not in names:
+            raise TraceError(f"{p}: {where} names agent {rec.get('agent')!r}, not one of the mission's {sorted(names)}")
+        try:
+            events.append(event_from_json(rec))
+        except ValueError as err:
+            raise TraceError(f"{p}: {where} {err}") from None
+    end_rec = stored.end
+    try:
+        end = TraceEnd(EndReason(str(end_rec.get("reason"))), int(end_rec.get("samples", -1)),
+                       int(end_rec.get("events", -1)))
+    except (TypeError, ValueError):
+        raise TraceError(f"{p}: the end record's reason {end_rec.get('reason')!r} is not one of "
+                         f"{', '.join(EndReason)}") from None
+    n = len(stored.columns)
+    if (end.samples, end.events) != (n, len(events)):
+        raise TraceError(f"{p}: end record counts {end.samples} samples and {end.events} events, "
+                         f"file holds {n} and {len(events)}")
+    return Trace(p, header, stored.columns, tuple(events), end)
 
 
 def _header(p: Path, rec: Mapping[str, Any]) -> TraceHeader:

@@ -8,22 +8,28 @@ is ever left behind. `sample_record` is the exact form of a sample (a dict throu
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
+
+import numpy as np
 
 from ltlcraft.errors import LtlcraftError
+from ltlcraft.trace.columnar import MODES, SUFFIX, ColumnBuffer, Stored, codes, split_rows, write_npz
 from ltlcraft.trace.model import (
+    AGENT_FIELDS,
     AGENT_LAYOUT,
     FORMAT,
+    RUN_FIELDS,
     RUN_LAYOUT,
     VERSION,
     TraceEnd,
     TraceHeader,
 )
-from ltlcraft.trace.read import open_text
+from ltlcraft.trace.read import Trace, open_text, trace_from_stored
 from ltlcraft.vocab import EndReason, EventKind
 
 _KINDS = frozenset(EventKind)
@@ -34,53 +40,124 @@ def _dumps(obj: Mapping[str, Any]) -> str:
 
 
 class TraceWriter:
-    """Streams a trace to `path` atomically: use as a context manager; `close(reason)` commits."""
+    """Writes a trace to `path` atomically: use as a context manager; `close(reason)` commits.
 
-    def __init__(self, path: str | os.PathLike[str], header: TraceHeader | Mapping[str, Any]) -> None:
+    The format follows the name: `.npz` is the columnar trace (`ltlcraft.trace.columnar`, kept in
+    memory and written at `close`), anything else JSON Lines (gzip when it ends in `.gz`),
+    streamed. With `keep` (always for `.npz`) the samples and events are also kept in memory as
+    columns, so `trace()` gives the written trace without reading the file back.
+    """
+
+    def __init__(self, path: str | os.PathLike[str], header: TraceHeader | Mapping[str, Any], *,
+                 keep: bool = False) -> None:
         self.path = Path(path)
+        self.columnar = self.path.suffix == SUFFIX
         # The temporary keeps the real suffix so gzip is chosen the same way.
         self._tmp = self.path.with_name(f".{self.path.name}.partial{self.path.suffix}")
+        self._header = header if isinstance(header, TraceHeader) else None
+        self._record = dict(header.to_json() if isinstance(header, TraceHeader) else header)
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._fh = open_text(self._tmp, "w")
+            self._fh: IO[str] | IO[bytes] = self._tmp.open("wb") if self.columnar else open_text(self._tmp, "w")
         except OSError as err:
             raise LtlcraftError(f"{self.path}: cannot write the trace ({err.strerror or err})") from None
-        record = header.to_json() if isinstance(header, TraceHeader) else header
-        self._fh.write(_dumps({"format": FORMAT, "version": VERSION, **record}) + "\n")
+        if not self.columnar:
+            self._text().write(_dumps({"format": FORMAT, "version": VERSION, **self._record}) + "\n")
+        self.keep = keep or self.columnar
+        self.buffer: ColumnBuffer | None = None
+        self._events: list[tuple[int, str]] = []
+        self._end: TraceEnd | None = None
         self.n_samples = 0
         self.n_events = 0
         self._closed = False
 
+    def _text(self) -> IO[str]:
+        return self._fh  # type: ignore[return-value]
+
+    def _buffer(self, agents: tuple[str, ...]) -> ColumnBuffer:
+        if self.buffer is None:
+            self.buffer = ColumnBuffer(agents)
+        return self.buffer
+
     def sample(self, record: Mapping[str, Any]) -> None:
         """Append one sample record (compact JSON, one line)."""
-        self._fh.write(_dumps(record) + "\n")
+        if not self.columnar:
+            self._text().write(_dumps(record) + "\n")
+        if self.keep:
+            agents = tuple(record["agents"])
+            buf = self._buffer(agents)
+            per = [record["agents"][a] for a in buf.agents]
+            nums = [record["t"], *(a.get(f) for a in per for f in AGENT_FIELDS), *(record.get(f) for f in RUN_FIELDS)]
+            violations = record.get("violations")
+            buf.add((*(math.nan if v is None else float(v) for v in nums), *codes([record.get("leader")], buf.agents),
+                     *codes([a.get("mode") for a in per], MODES), violations if type(violations) is int else -1),
+                    rounded=False)
         self.n_samples += 1
 
     def sample_lines(self, text: str, count: int) -> None:
         """Write `count` samples the caller already serialised: one compact JSON object without NaN
         or Infinity per line, each ending in a newline (what `sample` writes): the simulator's fast path."""
-        self._fh.write(text)
+        self._text().write(text)
         self.n_samples += count
+
+    def keep_row(self, agents: tuple[str, ...], row: tuple[Any, ...]) -> None:
+        """Keep one sample the caller writes itself (`SampleEncoder`): its floats (to be rounded to
+        6 decimals, as written), leader index, mode codes and violation count."""
+        self._buffer(agents).add(row, rounded=True)
+
+    def count_kept(self) -> None:
+        """Count one sample given only to `keep_row` (no text is written: the columnar format)."""
+        self.n_samples += 1
 
     def event(self, t: float, kind: str, agent: str, **data: Any) -> None:
         """Append one event at time `t`; `kind` must be an EventKind, so a typo fails at once."""
         if kind not in _KINDS:
             msg = f"unknown trace event kind {kind!r}"
             raise ValueError(msg)
-        self._fh.write(_dumps({"t": t, "event": kind, "agent": agent, **data}) + "\n")
+        self.event_line(_dumps({"t": t, "event": kind, "agent": agent, **data}))
+
+    def event_line(self, line: str) -> None:
+        """Append one event record already serialised as compact JSON (no newline): conversion."""
+        if not self.columnar:
+            self._text().write(line + "\n")
+        if self.keep:
+            self._events.append((self.n_samples, line))
         self.n_events += 1
+
+    def stored(self) -> Stored:
+        """What has been written, as the columnar file stores it (needs `keep`)."""
+        if self.buffer is None:
+            buf = ColumnBuffer(())
+        else:
+            buf = self.buffer
+        columns, violations = split_rows(buf.agents, *buf.arrays())
+        end = self._end or TraceEnd(EndReason.DURATION, self.n_samples, self.n_events)
+        return Stored(self._record, columns, violations, tuple(line for _, line in self._events),
+                      np.array([at for at, _ in self._events], dtype=np.int64), end.to_json())
 
     def close(self, reason: EndReason) -> None:
         """Write the end record and move the file into place."""
-        end = TraceEnd(EndReason(reason), self.n_samples, self.n_events)
-        self._fh.write(_dumps(end.to_json()) + "\n")
-        self._fh.close()
-        self._closed = True
+        self._end = TraceEnd(EndReason(reason), self.n_samples, self.n_events)
         try:
+            if self.columnar:
+                write_npz(self._fh, self.stored())  # type: ignore[arg-type]
+            else:
+                self._text().write(_dumps(self._end.to_json()) + "\n")
+            self._fh.close()
+            self._closed = True
             os.replace(self._tmp, self.path)
         except OSError as err:
+            self._fh.close()
+            self._closed = True
             self._tmp.unlink(missing_ok=True)
             raise LtlcraftError(f"{self.path}: cannot write the trace ({err.strerror or err})") from None
+
+    def trace(self) -> Trace:
+        """The trace written, from memory (needs `keep` and `close`): what `read_trace` would give."""
+        if not (self.keep and self._end is not None):
+            msg = "TraceWriter.trace() needs keep=True and a closed writer"
+            raise ValueError(msg)
+        return trace_from_stored(self.path, self.stored(), self._header)
 
     def abort(self) -> None:
         """Drop the partial file (on an exception)."""
@@ -166,13 +243,16 @@ class SampleEncoder:
     Events go through `event`, which writes the pending samples first, so the order is kept.
     """
 
-    __slots__ = ("_f_d", "_names", "_pending", "_templates", "_writer")
+    __slots__ = ("_agents", "_f_d", "_f_d_value", "_modes", "_names", "_pending", "_templates", "_writer")
 
     def __init__(self, writer: TraceWriter, names: tuple[str, str], f_d: float) -> None:
         """Samples of agents `names` into `writer`; `f_d` is the run's constant desired force."""
         self._writer = writer
+        self._agents = names
         self._names = (json.dumps(names[0]), json.dumps(names[1]))
         self._f_d = json.dumps(f_d, allow_nan=False)
+        self._f_d_value = f_d
+        self._modes: dict[str, int] = {str(m): i for i, m in enumerate(MODES)}
         self._templates: dict[tuple[int, str, str, int], tuple[str, str | None]] = {}
         self._pending: list[str] = []
 
@@ -191,6 +271,14 @@ class SampleEncoder:
     def sample(self, values: tuple[float, ...], leader: int, mode0: str, mode1: str, violations: int) -> None:
         """One sample: the field table's floats in order (t, each agent's, the run's), the leader's
         index, both agents' modes and the violation count."""
+        writer = self._writer
+        if writer.keep:   # the columns in memory: the run-level F_d goes after phi_l
+            modes = self._modes
+            writer.keep_row(self._agents, (*values[:22], self._f_d_value, *values[22:], leader,
+                                           modes.get(mode0, -1), modes.get(mode1, -1), violations))
+            if writer.columnar:
+                writer.count_kept()
+                return
         key = (leader, mode0, mode1, violations)
         exact, fast = self._templates.get(key) or self._new_templates(key)
         if (fast is not None and {*map(type, values)} == _FLOATS and -1e9 < min(values) and max(values) < 1e9

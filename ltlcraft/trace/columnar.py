@@ -1,0 +1,238 @@
+"""The columnar trace (`.npz`): the same trace as JSON Lines, stored as NumPy arrays, read in
+milliseconds.
+
+Why `.npz` (uncompressed `numpy.savez`) and not Arrow/Parquet: NumPy is already a dependency,
+the columns are NumPy arrays in memory anyway, and an uncompressed member is read by one `read`
+into its final array with no decoding at all, which is what makes a 360,000-sample hour of trace
+load in well under 0.1 s. Parquet would add pyarrow (≈ 100 MB) for compression this job does not
+need (the file is already ~2× smaller than the JSON Lines).
+
+Members (`allow_pickle=False`; every array has a fixed dtype and shape):
+- `meta`: UTF-8 JSON {"format": "ltlcraft-trace", "version": 1, "layout": "columns", "agents",
+  "modes", "agent_fields", "run_fields", "header" (the JSON Lines header record without format
+  and version), "end" (the end record)};
+- `t` (n,), `run` (n, len(RUN_FIELDS)), `agent` (n, m, len(AGENT_FIELDS)) float64;
+  `leader` (n,), `mode` (n, m), `violations` (n,) int64 (-1: no agent / unknown mode);
+- `events`: the event records as UTF-8 JSON Lines, `event_at` (k,) int64: how many samples come
+  before each event in the JSON Lines order (so `ltlcraft convert` round-trips byte for byte).
+Float values are those of the JSON Lines (rounded to 6 decimals by the simulator's writer:
+`round6` is Python's `round(x, 6)`, vectorised and exact).
+"""
+from __future__ import annotations
+
+import json
+import zipfile
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+
+from ltlcraft.errors import TraceError
+from ltlcraft.trace.model import AGENT_FIELDS, FORMAT, RUN_FIELDS, VERSION
+from ltlcraft.vocab import Mode
+
+SUFFIX = ".npz"
+LAYOUT = "columns"
+MODES: tuple[Mode, ...] = tuple(Mode)
+#: Rows gathered as tuples before they become one array chunk (bounded memory per row).
+CHUNK = 4096
+_ARRAYS = {"t": (1, np.float64), "run": (2, np.float64), "agent": (3, np.float64), "leader": (1, np.int64),
+           "mode": (2, np.int64), "violations": (1, np.int64), "events": (1, np.uint8), "event_at": (1, np.int64),
+           "meta": (1, np.uint8)}
+
+
+def round6(values: np.ndarray) -> np.ndarray:
+    """`round(x, 6)` of every element, exactly (the float the JSON text of round(x, 6) reads back as).
+
+    n = rint(x·10⁶) is the right integer unless x·10⁶ lies within its rounding error of a
+    half-integer; then n/10⁶ is the correctly rounded quotient, i.e. the float nearest to the
+    6-decimal number. The few elements near a tie (and |x| ≥ 10⁹, NaN, inf) take Python's round.
+    """
+    a = np.asarray(values, dtype=np.float64)
+    with np.errstate(over="ignore", invalid="ignore"):
+        scaled = a * 1e6
+        n = np.rint(scaled)
+        out = n / 1e6
+        frac = scaled - np.floor(scaled)
+        risky = ~(np.abs(a) < 1e9) | (np.abs(frac - 0.5) <= np.abs(scaled) * 2.3e-16 + 1e-300)
+    if risky.any():
+        idx = np.flatnonzero(risky)
+        flat = out.reshape(-1)
+        flat[idx] = [round(float(v), 6) for v in a.reshape(-1)[idx]]
+    return out
+
+
+class ColumnBuffer:
+    """Samples gathered in memory as the writer receives them, in chunks of arrays: each row the
+    floats of RUN/AGENT fields in the table's order (`t`, agent 0's, agent 1's, the run's) with
+    its leader, modes and violation count. `rounded` rows (the simulator's encoder) are rounded
+    to 6 decimals, as written; rows given as records are kept as they are (JSON writes repr)."""
+
+    __slots__ = ("_chunks", "_pending", "_pending_rounded", "agents", "n")
+
+    def __init__(self, agents: tuple[str, ...]) -> None:
+        self.agents = agents
+        self._chunks: list[tuple[np.ndarray, np.ndarray]] = []
+        self._pending: list[tuple[Any, ...]] = []
+        self._pending_rounded = False
+        self.n = 0
+
+    def add(self, row: tuple[Any, ...], rounded: bool) -> None:
+        """One sample: (floats..., leader index, mode code 0, mode code 1, violations)."""
+        if rounded is not self._pending_rounded and self._pending:
+            self._flush()
+        self._pending_rounded = rounded
+        self._pending.append(row)
+        self.n += 1
+        if len(self._pending) >= CHUNK:
+            self._flush()
+
+    def _flush(self) -> None:
+        rows = np.array(self._pending, dtype=np.float64)
+        floats, codes = rows[:, :-4], rows[:, -4:].astype(np.int64)
+        if self._pending_rounded:   # F_d is written as given (a constant's JSON text), the rest rounded
+            f_d = 1 + len(self.agents) * len(AGENT_FIELDS) + RUN_FIELDS.index("F_d")
+            given = floats[:, f_d].copy()
+            floats = round6(floats)
+            floats[:, f_d] = given
+        self._chunks.append((floats, codes))
+        self._pending.clear()
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """(floats (n, 1 + m·len(AGENT_FIELDS) + len(RUN_FIELDS)), codes (n, 4))."""
+        if self._pending:
+            self._flush()
+        m = len(self.agents)
+        width = 1 + m * len(AGENT_FIELDS) + len(RUN_FIELDS)
+        if not self._chunks:
+            return np.empty((0, width)), np.empty((0, 4), dtype=np.int64)
+        return (np.concatenate([f for f, _ in self._chunks]), np.concatenate([c for _, c in self._chunks]))
+
+
+@dataclass(frozen=True, slots=True)
+class Columns:
+    """All samples as numpy arrays (row i = sample i), for vectorised checks and plots.
+
+    `leader[i]` and `mode[i, a]` are indices into `agents` and `MODES` (-1: absent or unknown);
+    a JSON null in a numeric field reads as NaN.
+    """
+
+    agents: tuple[str, ...]
+    t: np.ndarray
+    leader: np.ndarray
+    mode: np.ndarray
+    run: np.ndarray
+    agent: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def value(self, name: str) -> np.ndarray:
+        """A run-level column (one of RUN_FIELDS), shape (n,)."""
+        return self.run[:, RUN_FIELDS.index(name)]
+
+    def per_agent(self, name: str) -> np.ndarray:
+        """A per-agent column (one of AGENT_FIELDS), shape (n, len(agents))."""
+        return self.agent[:, :, AGENT_FIELDS.index(name)]
+
+    def of(self, name: str, agent: str) -> np.ndarray:
+        """One agent's column of a per-agent field, shape (n,)."""
+        return self.agent[:, self.agents.index(agent), AGENT_FIELDS.index(name)]
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Stored:
+    """A trace as stored: header record, sample columns with each sample's violation count, event
+    records (compact JSON) with how many samples come before each, end record. What the columnar
+    file holds and what `ltlcraft convert` moves between formats."""
+
+    header: Mapping[str, Any]
+    columns: Columns
+    violations: np.ndarray
+    events: tuple[str, ...]
+    event_at: np.ndarray
+    end: Mapping[str, Any]
+
+
+def split_rows(agents: tuple[str, ...], floats: np.ndarray, codes: np.ndarray) -> tuple[Columns, np.ndarray]:
+    """`ColumnBuffer.arrays` as columns and the violation counts."""
+    n, m, k = len(floats), len(agents), len(AGENT_FIELDS)
+    columns = Columns(agents, floats[:, 0].copy(), codes[:, 0].copy(), codes[:, 1:1 + m].copy(),
+                      floats[:, 1 + m * k:].copy(), floats[:, 1:1 + m * k].reshape(n, m, k).copy())
+    return columns, codes[:, 3].copy()
+
+
+def write_npz(fh: IO[bytes], stored: Stored) -> None:
+    """Write `stored` as an uncompressed .npz to an open binary file."""
+    c = stored.columns
+    meta = {"format": FORMAT, "version": VERSION, "layout": LAYOUT, "agents": list(c.agents),
+            "modes": [str(m) for m in MODES], "agent_fields": list(AGENT_FIELDS), "run_fields": list(RUN_FIELDS),
+            "header": stored.header, "end": stored.end}
+    text = "".join(line + "\n" for line in stored.events).encode("utf-8")
+    np.savez(fh, meta=np.frombuffer(json.dumps(meta, separators=(",", ":")).encode("utf-8"), dtype=np.uint8),
+             t=c.t, run=c.run, agent=c.agent, leader=c.leader, mode=c.mode, violations=stored.violations,
+             events=np.frombuffer(text, dtype=np.uint8), event_at=stored.event_at)
+
+
+def read_npz(p: Path) -> Stored:
+    """The stored trace of a .npz file; TraceError names what is wrong (never a NumPy traceback)."""
+    try:
+        with p.open("rb") as fh:
+            if fh.read(4) != b"PK\x03\x04":
+                raise TraceError(f"{p}: not a valid .npz trace (not a zip archive)")
+            fh.seek(0)
+            with np.load(fh, allow_pickle=False) as z:
+                missing = sorted(set(_ARRAYS) - set(z.files))
+                if missing:
+                    raise TraceError(f"{p}: not an ltlcraft columnar trace (no member {', '.join(missing)})")
+                arrays = {name: z[name] for name in _ARRAYS}
+    except FileNotFoundError:
+        raise TraceError(f"{p}: no such trace file") from None
+    except IsADirectoryError:
+        raise TraceError(f"{p}: is a directory, not a trace file") from None
+    except (zipfile.BadZipFile, EOFError, OSError, ValueError) as err:
+        raise TraceError(f"{p}: not a valid .npz trace ({err})") from None
+    for name, (ndim, dtype) in _ARRAYS.items():
+        a = arrays[name]
+        if a.ndim != ndim or a.dtype != dtype:
+            raise TraceError(f"{p}: member {name!r} is {a.dtype}[{a.ndim}-d], expected {np.dtype(dtype)}[{ndim}-d]")
+    try:
+        meta = json.loads(arrays["meta"].tobytes().decode("utf-8"))
+        events = tuple(arrays["events"].tobytes().decode("utf-8").splitlines())
+    except (UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise TraceError(f"{p}: member 'meta' or 'events' is not UTF-8 JSON ({err})") from None
+    if not isinstance(meta, dict) or meta.get("format") != FORMAT or meta.get("layout") != LAYOUT:
+        raise TraceError(f"{p}: not an ltlcraft columnar trace (meta format {_get(meta, 'format')!r})")
+    if meta.get("version") != VERSION:
+        raise TraceError(f"{p}: unsupported trace version {meta.get('version')!r} (this ltlcraft reads {VERSION})")
+    if (meta.get("modes"), meta.get("agent_fields"), meta.get("run_fields")) != (
+            [str(m) for m in MODES], list(AGENT_FIELDS), list(RUN_FIELDS)):
+        raise TraceError(f"{p}: the columns' layout (modes, fields) is not this ltlcraft's")
+    agents = meta.get("agents")
+    header, end = meta.get("header"), meta.get("end")
+    if not (isinstance(agents, list) and all(isinstance(a, str) for a in agents) and isinstance(header, dict)
+            and isinstance(end, dict)):
+        raise TraceError(f"{p}: meta lacks the agents list, the header or the end record")
+    n, m = len(arrays["t"]), len(agents)
+    shapes = {"run": (n, len(RUN_FIELDS)), "agent": (n, m, len(AGENT_FIELDS)), "leader": (n,), "mode": (n, m),
+              "violations": (n,), "event_at": (len(events),)}
+    for name, shape in shapes.items():
+        if arrays[name].shape != shape:
+            raise TraceError(f"{p}: member {name!r} has shape {arrays[name].shape}, expected {shape}")
+    at = arrays["event_at"]
+    if at.size and (at.min() < 0 or at.max() > n or (np.diff(at) < 0).any()):
+        raise TraceError(f"{p}: member 'event_at' is not a non-decreasing list of sample positions")
+    columns = Columns(tuple(agents), arrays["t"], arrays["leader"], arrays["mode"], arrays["run"], arrays["agent"])
+    return Stored(header, columns, arrays["violations"], events, at, end)
+
+
+def _get(meta: Any, key: str) -> Any:
+    return meta.get(key) if isinstance(meta, dict) else None
+
+
+def codes(values: Sequence[Any], names: Sequence[str]) -> list[int]:
+    """Index of each value in `names` (-1: absent, not a string, or unknown)."""
+    index = {n: i for i, n in enumerate(names)}
+    return [index.get(v, -1) if isinstance(v, str) else -1 for v in values]

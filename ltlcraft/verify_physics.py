@@ -1,0 +1,330 @@
+"""The verifier's physical checks, re-derived from poses, times and the mission only.
+
+Nothing the trace says about its own physics is trusted: the rod length, force, joint angles and
+lateral force come from the two recorded poses and the mount convention (sim-notes §1: each
+robot's mount angle from the start poses, ψ_i = atan2(p_j − p_i) − θ_i − β_i, unwrapped over
+time), velocities and accelerations from pose differences, and the recorded values are checked
+against them. The limits are each agent's `RobotLimits` (sim-notes §9); the slacks are the
+mission's `Tolerances` (or the caller's). Everything is vectorised over the columns.
+
+Checks: `geometry.recorded` (the recorded L, F, T_f, φ_f, φ_l agree with the poses), per agent
+`geometry.joint` (|ψ_i| ≤ joint_limit), `geometry.lateral` (|T(ψ_0) + T(ψ_1)|/L ≤
+(T(φ̄_0) + T(φ̄_1))/L_min, L_min = L0 − F̄/k_s), per agent `kinematics.*` (speed, turn rate,
+accelerations, no sideways motion, recorded (u, r) agree with the poses) and `workspace` (the
+footprint inside the bounds), and `time.*` (strictly increasing, at the header's sample rate,
+no gaps).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ltlcraft.checks import Check, bounded, over_samples
+from ltlcraft.mission.model import Mission, ObjectParams, Tolerances
+from ltlcraft.sim.physics import mount_angle
+from ltlcraft.trace import Columns
+from ltlcraft.vocab import CheckName
+
+#: Rounding of the recorded values (the trace writes 6 decimals): slack on value comparisons.
+ROUNDING = 1e-6
+#: Gaps listed by place in a failing `time.gap` line (the count says how many there are).
+GAPS_SHOWN = 3
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def torque(obj: ObjectParams, phi: np.ndarray | float) -> np.ndarray:
+    """T(φ) = k_θ φ (1 + κ φ²), elementwise."""
+    phi = np.asarray(phi, dtype=float)
+    return obj.torsion * phi * (1.0 + obj.kappa * phi * phi)
+
+
+@dataclass(frozen=True, slots=True)
+class Derived:
+    """The pair's true state from the poses alone, one row per sample, agent columns in the
+    order of `Columns.agents`: rod length L (m), axial force F (N), joint deflections ψ (rad,
+    unwrapped from the first sample) and their torques (N·m), lateral force (N)."""
+
+    length: np.ndarray
+    force: np.ndarray
+    psi: np.ndarray
+    torque: np.ndarray
+    lateral: np.ndarray
+
+
+def derive(mission: Mission, c: Columns) -> Derived:
+    """L, F, ψ, T(ψ) and the lateral force of every sample, from the poses and the mission."""
+    obj = mission.object
+    x, y, th = c.per_agent("x"), c.per_agent("y"), c.per_agent("theta")
+    dx, dy = x[:, 1] - x[:, 0], y[:, 1] - y[:, 0]
+    length = np.hypot(dx, dy)
+    bearing = np.arctan2(dy, dx)   # from agent column 0 to column 1
+    starts = [mission.agent(name).start for name in c.agents]
+    betas = np.array([mount_angle(starts[0], starts[1]), mount_angle(starts[1], starts[0])])
+    toward = np.stack([bearing, bearing + math.pi], axis=1)
+    psi = np.unwrap(_wrap(toward - th - betas), axis=0)
+    tq = torque(obj, psi)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lateral = tq.sum(axis=1) / length
+    force = obj.max_force * np.tanh(obj.stiffness * (obj.length - length) / obj.max_force)
+    return Derived(length, force, psi, tq, lateral)
+
+
+def min_length(obj: ObjectParams) -> float:
+    """L_min = L0 − F̄/k_s: the shortest rod the force bound allows in the linear spring's terms."""
+    return obj.length - obj.max_force / obj.stiffness
+
+
+def lateral_bound(mission: Mission) -> float:
+    """(T(φ̄_0) + T(φ̄_1))/L_min: the most lateral force joints within their limits give
+    (2T(φ̄)/L_min for equal limits, sim-notes §9); infinite when L_min ≤ 0."""
+    obj = mission.object
+    lmin = min_length(obj)
+    if lmin <= 0:
+        return math.inf
+    return float(sum(torque(obj, a.robot.joint_limit) for a in mission.agents)) / lmin
+
+
+# ------------------------------------------------------------------------------------------------
+# Geometry
+# ------------------------------------------------------------------------------------------------
+
+def geometry_checks(mission: Mission, c: Columns, g: Derived, tol: Tolerances,
+                    unrecorded: frozenset[str] = frozenset()) -> list[Check]:
+    """The recorded run-level values against the poses (those the source records: `unrecorded`
+    names the others); each joint within its limit; the lateral force within what the joint
+    limits allow."""
+    t, obj = c.t, mission.object
+    leader = c.leader
+    known = (leader == 0) | (leader == 1)
+    rows = np.arange(len(t))
+    f_col = np.where(known, 1 - leader, 0)
+    l_col = np.where(known, leader, 0)
+    psi_f, psi_l = g.psi[rows, f_col], g.psi[rows, l_col]
+    slope = obj.torsion * (1.0 + 3.0 * obj.kappa * psi_f * psi_f)
+    k_s = obj.stiffness
+    recorded = [  # (field, recorded, derived, allowed difference, unit, wrapped)
+        ("L", c.value("L"), g.length, tol.length + ROUNDING, "m", False),
+        ("F", c.value("F"), g.force, tol.force + k_s * tol.length + ROUNDING, "N", False),
+        ("phi_f", c.value("phi_f"), psi_f, tol.joint + ROUNDING, "rad", True),
+        ("phi_l", c.value("phi_l"), -psi_l, tol.joint + ROUNDING, "rad", True),
+        ("T_f", c.value("T_f"), torque(obj, psi_f), slope * tol.joint + ROUNDING, "N·m", False),
+    ]
+    roles = "leader" not in unrecorded
+    recorded = [r for r in recorded if r[0] not in unrecorded and (roles or r[0] == "L")]
+    bad = np.zeros(len(t), dtype=bool)
+    diffs = []
+    for name, rec, der, allowed, _, wrapped in recorded:
+        diff = np.abs(_wrap(rec - der) if wrapped else rec - der)
+        off = ~(diff <= allowed)
+        if name != "L":
+            off &= known   # role-based values: only where the sample names a leader of the mission
+        diffs.append(off)
+        bad |= off
+
+    def describe(i: int) -> str:
+        name, rec, der, _, unit, _ = next(r for r, off in zip(recorded, diffs, strict=True) if off[i])
+        return (f"recorded {name} = {rec[i]:.6g} {unit} at t = {t[i]:.3f} s, the poses give {der[i]:.6g} {unit}")
+
+    checks = [replace(over_samples(CheckName.GEOMETRY_RECORDED, t, bad, describe), tolerance=tol.length, unit="m")
+              if recorded else Check(CheckName.GEOMETRY_RECORDED, None, None,
+                                     detail="not recorded: L, F, T_f, phi_f, phi_l")]
+    for col, name in enumerate(c.agents):
+        limit = mission.agent(name).robot.joint_limit
+        checks.append(bounded(CheckName.GEOMETRY_JOINT, name, t, np.abs(g.psi[:, col]), limit, tol.joint, "rad",
+                              f"|psi_{name}| (joint from the poses)"))
+    checks.append(bounded(CheckName.GEOMETRY_LATERAL, None, t, np.abs(g.lateral), lateral_bound(mission),
+                          tol.lateral, "N", "|lateral| = |T(psi_0) + T(psi_1)|/L"))
+    return checks
+
+
+# ------------------------------------------------------------------------------------------------
+# Kinematics
+# ------------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True, slots=True)
+class Motion:
+    """One agent's motion between samples i and i + k (k from `Tolerances.window`), from its
+    poses: start time, interval, forward speed along the mean heading (arc-corrected), turn rate,
+    sideways speed, and the recorded (u, r) averaged over the interval (trapezoid)."""
+
+    t: np.ndarray
+    dt: np.ndarray
+    u: np.ndarray
+    r: np.ndarray
+    side: np.ndarray
+    u_rec: np.ndarray
+    r_rec: np.ndarray
+
+
+def stride(sample_rate: float, tol: Tolerances) -> int:
+    """Samples between the two poses a velocity is taken from: window · rate, at least 1."""
+    return max(1, round(tol.window * sample_rate))
+
+
+def _mean(v: np.ndarray, t: np.ndarray, k: int) -> np.ndarray:
+    """The trapezoid mean of v over [t_i, t_{i+k}] for every i."""
+    area = np.concatenate(([0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(t))))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return (area[k:] - area[:-k]) / (t[k:] - t[:-k])
+
+
+def motion(c: Columns, col: int, k: int) -> Motion:
+    """The motion of agent column `col` over every stride of k samples."""
+    t = c.t
+    x, y, th = c.agent[:, col, 0], c.agent[:, col, 1], c.agent[:, col, 2]
+    u_rec, r_rec = c.agent[:, col, 3], c.agent[:, col, 4]
+    dt = t[k:] - t[:-k]
+    dx, dy = x[k:] - x[:-k], y[k:] - y[:-k]
+    dth = _wrap(th[k:] - th[:-k])
+    mid = th[:-k] + 0.5 * dth
+    cos, sin = np.cos(mid), np.sin(mid)
+    half = 0.5 * dth
+    arc = np.where(np.abs(half) > 1e-12, half / np.where(half == 0, 1.0, np.sin(half)), 1.0)  # arc / chord
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = (dx * cos + dy * sin) * arc / dt
+        side = (dy * cos - dx * sin) / dt
+        r = dth / dt
+    return Motion(t[:-k], dt, u, r, side, _mean(u_rec, t, k), _mean(r_rec, t, k))
+
+
+def kinematics_checks(mission: Mission, c: Columns, sample_rate: float, tol: Tolerances,
+                      unrecorded: frozenset[str] = frozenset()) -> list[Check]:
+    """Per agent: speed and turn rate within the limits (from the poses and as recorded), the
+    accelerations within theirs (from the recorded actual velocities and from the poses), no
+    sideways velocity, and the recorded (u, r) agreeing with the pose differences (up to what the
+    acceleration limits let a velocity change inside one interval: a·Δt/2). Velocities a source
+    does not record (`unrecorded`: "AGENT.u", "AGENT.r") are left out; the poses still count."""
+    k = stride(sample_rate, tol)
+    t = c.t
+    checks: list[Check] = []
+    if len(t) <= k:
+        return checks
+    for col, name in enumerate(c.agents):
+        lim = mission.agent(name).robot
+        m = motion(c, col, k)
+        ok = m.dt > 0          # a non-increasing time is `time.order`'s failure, not a speed
+        nan = np.full(len(t), np.nan)
+        u_rec = nan if f"{name}.u" in unrecorded else c.agent[:, col, 3]
+        r_rec = nan if f"{name}.r" in unrecorded else c.agent[:, col, 4]
+        checks.append(bounded(CheckName.KINEMATICS_SPEED, name, m.t, _peak(ok, m.u, u_rec, k), lim.max_speed, tol.speed,
+                              "m/s", "|u| (from the poses and as recorded)"))
+        checks.append(bounded(CheckName.KINEMATICS_TURN_RATE, name, m.t, _peak(ok, m.r, r_rec, k), lim.max_turn_rate,
+                              tol.turn_rate, "rad/s", "|r| (from the poses and as recorded)"))
+        for check, pose, rec, limit, slack, unit in (
+                (CheckName.KINEMATICS_ACCEL, m.u, u_rec, lim.max_accel, tol.accel, "m/s²"),
+                (CheckName.KINEMATICS_TURN_ACCEL, m.r, r_rec, lim.max_turn_accel, tol.turn_accel, "rad/s²")):
+            with np.errstate(divide="ignore", invalid="ignore"):
+                recorded = np.abs(rec[k:] - rec[:-k]) / m.dt          # the recorded actual velocities
+                centres = 0.5 * (m.dt[k:] + m.dt[:-k])                # means over adjacent intervals
+                posed = np.abs(pose[k:] - pose[:-k]) / centres
+            both = np.where(ok, recorded, 0.0) if rec is not nan else np.zeros_like(m.dt)
+            both[:-k] = np.fmax(both[:-k], np.where(ok[k:] & ok[:-k], posed, 0.0))
+            checks.append(bounded(check, name, m.t, both, limit, slack, unit,
+                                  "the acceleration (of the recorded velocities and of the poses')"))
+        checks.append(bounded(CheckName.KINEMATICS_SIDEWAYS, name, m.t, np.where(ok, np.abs(m.side), 0.0), 0.0,
+                              tol.sideways, "m/s", "the velocity across the heading"))
+        du = np.where(ok, np.abs(m.u - m.u_rec), 0.0)
+        dr = np.where(ok, np.abs(m.r - m.r_rec), 0.0)
+        allow_u, allow_r = 0.5 * lim.max_accel * m.dt, 0.5 * lim.max_turn_accel * m.dt
+        over_u = du - allow_u - tol.speed
+        over_r = dr - allow_r - tol.turn_rate
+        checks.append(_agreement(name, m, du, dr, over_u, over_r, tol))
+    return checks
+
+
+def _peak(ok: np.ndarray, pose: np.ndarray, rec: np.ndarray, k: int) -> np.ndarray:
+    """Per interval the largest |velocity|: from the poses, or recorded at either end (0 where not `ok`)."""
+    return np.where(ok, np.fmax(np.abs(pose), np.fmax(np.abs(rec[:-k]), np.abs(rec[k:]))), 0.0)
+
+
+def _agreement(name: str, m: Motion, du: np.ndarray, dr: np.ndarray, over_u: np.ndarray, over_r: np.ndarray,
+               tol: Tolerances) -> Check:
+    """`kinematics.velocity`: the recorded (u, r) against the pose differences."""
+    bad = ~(over_u <= 0) | ~(over_r <= 0)
+    idx = np.flatnonzero(bad)
+    worst = float(np.nanmax(du)) if du.size else None
+    base = Check(CheckName.KINEMATICS_VELOCITY, name, True, worst=worst, limit=0.0, tolerance=tol.speed, unit="m/s")
+    if not idx.size:
+        return base
+    i = int(idx[0])
+    which = "u" if not over_u[i] <= 0 else "r"
+    pose, rec, unit = (m.u, m.u_rec, "m/s") if which == "u" else (m.r, m.r_rec, "rad/s")
+    detail = (f"at t = {m.t[i]:.3f} s the poses move at {which} = {pose[i]:.4g} {unit}, the recorded {which} "
+              f"averages {rec[i]:.4g} {unit} over the {m.dt[i]:.3g} s interval (allowed: a·dt/2 + "
+              f"{tol.speed if which == 'u' else tol.turn_rate:g})")
+    return Check(CheckName.KINEMATICS_VELOCITY, name, False, int(idx.size), float(m.t[i]), float(m.t[idx[-1]]), detail,
+                 float(np.nanmax(np.where(bad, du, 0.0))), 0.0, tol.speed, "m/s")
+
+
+# ------------------------------------------------------------------------------------------------
+# Workspace and time
+# ------------------------------------------------------------------------------------------------
+
+def workspace_checks(mission: Mission, c: Columns, tol: Tolerances) -> list[Check]:
+    """Per agent: the footprint (a disc of the robot's radius round its pose) inside the bounds."""
+    (x0, y0), (x1, y1) = mission.workspace.bounds
+    checks = []
+    for col, name in enumerate(c.agents):
+        radius = mission.agent(name).robot.radius
+        x, y = c.agent[:, col, 0], c.agent[:, col, 1]
+        outside = np.fmax.reduce([x0 - (x - radius), (x + radius) - x1, y0 - (y - radius), (y + radius) - y1])
+        beyond = np.where(np.isnan(outside), np.nan, np.maximum(outside, 0.0))
+        checks.append(bounded(CheckName.WORKSPACE, name, c.t, beyond, 0.0, tol.position, "m",
+                              f"the footprint (radius {radius:g} m) outside the bounds by"))
+    return checks
+
+
+def time_checks(c: Columns, sample_rate: float, tol: Tolerances) -> list[Check]:
+    """Sample times strictly increasing (`time.order`), no interval longer than the period
+    1/sample_rate by more than `time`·period (`time.gap`, each place given), and none shorter
+    (`time.rate`; the last may be: a run ends between two sample times)."""
+    t = c.t
+    period = 1.0 / sample_rate
+    dts = np.diff(t)
+    repeat = ~(dts > 0)   # NaN too
+    idx = np.flatnonzero(repeat)
+    if idx.size:
+        i = int(idx[0])
+        order = Check(CheckName.TIME_ORDER, None, False, int(idx.size), float(t[i + 1]), float(t[idx[-1] + 1]),
+                      f"sample {i + 2} at t = {t[i + 1]:.6f} s follows t = {t[i]:.6f} s: times must increase strictly",
+                      float(np.nanmin(dts)), 0.0, 0.0, "s")
+    else:
+        order = Check(CheckName.TIME_ORDER, None, True, worst=float(dts.min()) if dts.size else None, limit=0.0,
+                      tolerance=0.0, unit="s")
+    slack = tol.time * period
+    gaps = np.flatnonzero(~(dts <= period + slack) & (dts > 0))
+    worst = float(np.nanmax(dts)) if dts.size else None
+    if gaps.size:
+        where = ", ".join(f"{t[i]:.3f}–{t[i + 1]:.3f} s" for i in gaps[:GAPS_SHOWN])
+        more = f" and {gaps.size - GAPS_SHOWN} more" if gaps.size > GAPS_SHOWN else ""
+        gap = Check(CheckName.TIME_GAP, None, False, int(gaps.size), float(t[gaps[0]]), float(t[gaps[-1]]),
+                    f"{gaps.size} gap(s) longer than the period {period:g} s: {where}{more}", worst, period, slack, "s")
+    else:
+        gap = Check(CheckName.TIME_GAP, None, True, worst=worst, limit=period, tolerance=slack, unit="s")
+    short = (dts < period - slack) & (dts > 0)
+    short[-1:] = False
+    idx = np.flatnonzero(short)
+    if idx.size:
+        i = int(idx[0])
+        rate = Check(CheckName.TIME_RATE, None, False, int(idx.size), float(t[i + 1]), float(t[idx[-1] + 1]),
+                     f"sample at t = {t[i + 1]:.6f} s comes {dts[i]:.6g} s after the previous one; the header's "
+                     f"sample rate {sample_rate:g} Hz gives {period:g} s", float(dts[idx].min()), period, slack, "s")
+    else:
+        rate = Check(CheckName.TIME_RATE, None, True, worst=float(dts.min()) if dts.size else None, limit=period,
+                     tolerance=slack, unit="s")
+    return [order, rate, gap]
+
+
+def physical_checks(mission: Mission, c: Columns, sample_rate: float, tol: Tolerances,
+                    g: Derived | None = None, unrecorded: frozenset[str] = frozenset()) -> list[Check]:
+    """Every physical check: geometry, kinematics, workspace, time (`unrecorded`: what the source
+    does not record, as in `TraceHeader.unrecorded`)."""
+    g = derive(mission, c) if g is None else g
+    return [*geometry_checks(mission, c, g, tol, unrecorded),
+            *kinematics_checks(mission, c, sample_rate, tol, unrecorded),
+            *workspace_checks(mission, c, tol), *time_checks(c, sample_rate, tol)]
