@@ -247,7 +247,8 @@ def _agreement(name: str, m: Motion, du: np.ndarray, dr: np.ndarray, over_u: np.
     """`kinematics.velocity`: the recorded (u, r) against the pose differences."""
     bad = ~(over_u <= 0) | ~(over_r <= 0)
     idx = np.flatnonzero(bad)
-    worst = float(np.nanmax(du)) if du.size else None
+    finite = du[np.isfinite(du)]
+    worst = float(finite.max()) if finite.size else None
     base = Check(CheckName.KINEMATICS_VELOCITY, name, True, worst=worst, limit=0.0, tolerance=tol.speed, unit="m/s")
     if not idx.size:
         return base
@@ -258,7 +259,7 @@ def _agreement(name: str, m: Motion, du: np.ndarray, dr: np.ndarray, over_u: np.
               f"averages {rec[i]:.4g} {unit} over the {m.dt[i]:.3g} s interval (allowed: a·dt/2 + "
               f"{tol.speed if which == 'u' else tol.turn_rate:g})")
     return Check(CheckName.KINEMATICS_VELOCITY, name, False, int(idx.size), float(m.t[i]), float(m.t[idx[-1]]), detail,
-                 float(np.nanmax(np.where(bad, du, 0.0))), 0.0, tol.speed, "m/s")
+                 float(np.max(np.where(bad & np.isfinite(du), du, 0.0))), 0.0, tol.speed, "m/s")
 
 
 # ------------------------------------------------------------------------------------------------
@@ -292,7 +293,7 @@ def time_checks(c: Columns, sample_rate: float, tol: Tolerances) -> list[Check]:
         i = int(idx[0])
         order = Check(CheckName.TIME_ORDER, None, False, int(idx.size), float(t[i + 1]), float(t[idx[-1] + 1]),
                       f"sample {i + 2} at t = {t[i + 1]:.6f} s follows t = {t[i]:.6f} s: times must increase strictly",
-                      float(np.nanmin(dts)), 0.0, 0.0, "s")
+                      float(np.min(np.where(np.isnan(dts), np.inf, dts))), 0.0, 0.0, "s")
     else:
         order = Check(CheckName.TIME_ORDER, None, True, worst=float(dts.min()) if dts.size else None, limit=0.0,
                       tolerance=0.0, unit="s")

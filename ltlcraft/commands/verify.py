@@ -55,7 +55,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print the full result as JSON instead of tables")
     p.add_argument("--profile", choices=sorted(TOLERANCE_PROFILES),
                    help="start from these tolerances instead of the mission's `verify:` section "
-                   "(real-log: localisation noise and timestamp jitter of robot logs)")
+                   "(real-log: localisation noise and timestamp jitter of robot logs; the default with --topics)")
     p.add_argument("--tolerance", action="append", type=_tolerance, default=[], metavar="KEY=VALUE",
                    help="set one tolerance of the physical checks (repeatable); keys: "
                    + ", ".join(f"{k} ({u})" if u else k for k, u in TOLERANCE_UNITS.items()))
@@ -111,7 +111,10 @@ def run(args: argparse.Namespace) -> int:
         trace = log_trace(args.trace, load_topic_map(args.topics, mission), mission)
     else:
         trace = read_trace(args.trace)
-    tol = tolerances((mission or trace.header.mission).verify, args.profile, args.tolerance)
+    # A robot log's values are measurements (noisy poses, a sensed wrench): it starts from the
+    # real-log profile; a trace from the mission's `verify:` tolerances.
+    profile = args.profile or ("real-log" if args.topics else None)
+    tol = tolerances((mission or trace.header.mission).verify, profile, args.tolerance)
     result = verify_trace(trace, mission, min_cycles=args.min_cycles, infer=args.infer, tolerances=tol)
     if args.junit:
         write_junit(result, Path(args.junit), strict=args.strict, unchecked=args.allow_unchecked)

@@ -9,9 +9,10 @@ or `}`); with the spans removed every line must be byte for byte the skeleton of
 (keys, order, punctuation, the first sample's agent names), so a line with a different key, order,
 spacing or escape falls back. The three string slots must be one of the known JSON texts (a mode,
 an agent name); every numeric slot must be a JSON number (digits, sign, one point with digits
-either side, exponent; no leading zero), and all of them are converted at once by NumPy's
-`fromstring` (correctly rounded, like `float()`); `-0` (a JSON integer, read as 0 by `json`) and
-non-finite results are handled as the exact path does. Header, events and the end record are
+either side, exponent; no leading zero), and all of them are converted at once, exactly: the
+digits as an int64 divided by 10^decimals, one correctly rounded division, which is what
+`float()` gives (an exponent or 16+ digits: `float()` itself); `-0` (a JSON integer, read as 0 by
+`json`), long integers and non-finite results are handled as the exact path does. Header, events and the end record are
 decoded by `json` itself.
 """
 from __future__ import annotations
@@ -209,9 +210,13 @@ def _numbers(buf: np.ndarray, numeric: np.ndarray, lo: np.ndarray, hi: np.ndarra
     values = n.astype(np.float64) / _FPOW10[np.minimum(dot, 22)]
     values = np.where(neg, -values, values)
     values[neg & (n == 0) & (dot == 0)] = 0.0           # the JSON integer -0 is int 0: +0.0
+    if (~ok_width & ~exponent & (dot == 0)).any():
+        raise _Unexpected   # a long JSON integer: `json` makes it an int, which may not convert
     slow = np.flatnonzero(exponent | ~ok_width | (dot > 22))
     for i in slow.tolist():
         values[i] = float(buf[lo[i]:hi[i]].tobytes())
+    if not np.isfinite(values).all():
+        raise _Unexpected
     return values
 
 
