@@ -59,16 +59,17 @@ def test_fast_encoder_equals_the_exact_json_path(rows, agents, m0, m1, leader, v
 
 
 def test_report_verify_and_sweep_read_through_the_one_reader(tmp_path: Path, monkeypatch) -> None:
-    """Every structural read of a trace goes through `checked_records` (behind `read_trace`);
-    the report and its verification share one read, the sweep reads its run's trace once."""
+    """Every read of a JSON Lines trace goes through `read_jsonl` (behind `read_trace`: the fast
+    reader, or `checked_records` when it falls back); the report and its verification share one
+    read, the sweep reads its run's trace once."""
     calls: list[Path] = []
-    inner = trace_read.checked_records
+    inner = trace_read.read_jsonl
 
     def counting(p: Path):
         calls.append(p)
         return inner(p)
 
-    monkeypatch.setattr(trace_read, "checked_records", counting)
+    monkeypatch.setattr(trace_read, "read_jsonl", counting)
     mission = load_mission(Path(__file__).parents[1] / "specs" / "paper.yaml")
     trace = tmp_path / "run.jsonl"
     short = replace(mission, simulation=replace(mission.simulation, duration=12.0, cycles=1))

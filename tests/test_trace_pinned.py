@@ -13,11 +13,12 @@ from ltlcraft.cli import main
 ROOT = Path(__file__).resolve().parents[1]
 # sha256 of trace.jsonl; the header records the spec path as given, so the run uses the relative
 # "specs/paper.yaml" from the repository root (the digest does not depend on where the clone is).
-# Re-pinned for issue 12 (physics): actuators, the joint-aware leader, u_cmd/r_cmd, robot limits.
+# Re-pinned for issue 12 (physics): actuators, the joint-aware leader, u_cmd/r_cmd, robot limits;
+# and for issue 13: the header records the verifier's tolerances (samples and events unchanged).
 DIGESTS = {
-    0: "1d55cecbe8d3c56236c3da42e3a319fe1aeb730e29564362c88fa6062a80ec55",
-    1: "3f6cffddfa7ab722125bbdc6b06fd72dd9c726418e4d7b55937846b75c6dc2d4",
-    2: "07ef7e44a0a45da1d510c0d7f22f7a0cadc714a5e1cb2f593e2eb6ad94c91eb5",
+    0: "6fc5f6428e7ad18cbaef76d714dedead11d4dcd2251f7839cbb342dcdc345ae6",
+    1: "ef4e4651340c6ad5ad205e8bf953ae83bac99ec65367ec7ef38ad9448460b461",
+    2: "50c095b137523fdf45a764b4d71020c6db9088e30a8c73dfb47e3786b889293e",
 }
 
 
