@@ -102,7 +102,7 @@ def physical_trace(path: Path) -> Path:
         per = []
         for i in (0, 1):
             x, y, th = pair.pose[i]
-            per += [x, y, wrap(th), *pair.vel[i], force, torques[i], lateral]
+            per += [x, y, wrap(th), *pair.vel[i], *pair.vel[i], force, torques[i], lateral]  # commanded = actual
         f = 1 - leader
         run = [length, force, torques[f], psi[f], -psi[leader], RHO_F, RHO_TAU, 0.0]
         samples.append((t, (t, *per, *run), leader, modes[0], modes[1]))
@@ -151,8 +151,9 @@ def physical_trace(path: Path) -> Path:
         events += [(k * H, "claim", names[other], {}), (k * H, "yield", who, {})]
     record(k * H)
 
-    xs = [s[1][j] for s in samples for j in (1, 9)]
-    ys = [s[1][j] for s in samples for j in (2, 10)]
+    width = len(AGENT_FIELDS)   # each agent's numbers follow t: x, y, ... in the field table's order
+    xs = [s[1][j] for s in samples for j in (1, 1 + width)]
+    ys = [s[1][j] for s in samples for j in (2, 2 + width)]
     bounds = ((math.floor(min(xs)) - 1.0, math.floor(min(ys)) - 1.0), (math.ceil(max(xs)) + 1.0, math.ceil(max(ys)) + 1.0))
     mission = _mission(regions, bounds)
     header = TraceHeader(mission, synthesize(mission), 0, H, RATE, "synthetic")

@@ -78,9 +78,10 @@ def _build(tp: Any, value: Any, path: str) -> Any:
 
 def mission_from_json(data: Mapping[str, Any] | Any, where: str = "mission") -> Mission:
     """The Mission of its JSON form, held to every rule of `ltlcraft.mission.validate`; SpecError
-    names `where` and the field (`header mission.agents[0].leader: expected bool, got "yes"`)."""
+    names `where` and the field (`header mission.agents[0].leader: expected bool, got "yes"`).
+    A recorded mission is not re-planned: what the robots did is the verifier's to judge."""
     mission: Mission = _build(Mission, data, where)
-    for problem in problems(mission):
+    for problem in problems(mission, executable=False):
         raise _fail(f"{where}.{problem.path}", problem.message)
     return mission
 

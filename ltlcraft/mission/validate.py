@@ -60,8 +60,11 @@ def _close(word: str, known: list[str], what: str) -> str:
     return f"; did you mean '{close[0]}'?" if close else f"; known {what}: {', '.join(known)}"
 
 
-def problems(mission: Mission) -> Iterator[Problem]:
-    """Every broken rule of `mission`, in the order of the mission file's sections."""
+def problems(mission: Mission, *, executable: bool = True) -> Iterator[Problem]:
+    """Every broken rule of `mission`, in the order of the mission file's sections. With
+    `executable` (a mission to compile or run), also what the robots cannot do on it
+    (`ltlcraft.sim.feasibility`); a recorded mission (a trace's or a log's header) is judged by
+    what happened, so it is held to the well-formedness rules only."""
     if mission.version != VERSION:
         yield Problem("version", f"unsupported format version {mission.version}; this ltlcraft reads version {VERSION}")
     yield from _names(mission)
@@ -85,7 +88,7 @@ def problems(mission: Mission) -> Iterator[Problem]:
             yield from _sections(section, key)
     structural = [*_agents(mission), *_protocol(mission)]
     yield from structural
-    if not structural:   # what the robots can do, on a mission that is otherwise well formed
+    if executable and not structural:   # what the robots can do, on a mission otherwise well formed
         from ltlcraft.sim.feasibility import problems as physical
 
         yield from physical(mission)

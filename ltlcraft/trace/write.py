@@ -228,6 +228,12 @@ def sample_record(names: tuple[str, str], values: Sequence[float], modes: tuple[
     return rec
 
 
+#: Where the run-level F_d (written as constant text, not passed among the floats) goes in a kept
+#: row: after t, both agents' numeric fields and the run's numeric fields before it.
+_F_D_AT = (1 + 2 * sum(kind == "num" for _, kind in AGENT_LAYOUT)
+           + [name for name, kind in RUN_LAYOUT if kind == "num" or name == "F_d"].index("F_d"))
+
+
 class SampleEncoder:
     """The trace's samples, byte for byte what `TraceWriter.sample` writes for `sample_record`
     (same keys, same order; floats as `json.dumps` prints round(x, 6), i.e. repr), at a third
@@ -274,7 +280,7 @@ class SampleEncoder:
         writer = self._writer
         if writer.keep:   # the columns in memory: the run-level F_d goes after phi_l
             modes = self._modes
-            writer.keep_row(self._agents, (*values[:22], self._f_d_value, *values[22:], leader,
+            writer.keep_row(self._agents, (*values[:_F_D_AT], self._f_d_value, *values[_F_D_AT:], leader,
                                            modes.get(mode0, -1), modes.get(mode1, -1), violations))
             if writer.columnar:
                 writer.count_kept()
