@@ -115,6 +115,7 @@ class Expander:
         self.memo: dict[Formula, tuple[Term, ...]] = {}
         self.cover_memo: dict[tuple[Formula, Formula], bool] = {}
         self.state_memo: dict[frozenset[Formula], Formula] = {}
+        self.meet_memo: dict[tuple[Formula, Formula], bool] = {}
 
     def product(self, xs: Sequence[Term], ys: Sequence[Term]) -> tuple[Term, ...]:
         """The conjunction of two term lists: every consistent pair joined, dominated terms pruned."""
@@ -154,8 +155,35 @@ class Expander:
             if not any(self.covers(c, d) for d in kept):
                 kept = [d for d in kept if not self.covers(d, c)]
                 kept.append(c)
-        got = self.state_memo[nxt] = And(*kept)
+        got = self.state_memo[nxt] = FALSE if self._unmeetable(kept) else And(*kept)
         return got
+
+    def _unmeetable(self, conjuncts: list[Formula]) -> bool:
+        """Some eventuality of the state can never hold together with its propositional
+        invariants (the Boolean conjuncts under its `G`s): then the state's language is empty.
+
+        Sound because `G p & F y` needs a position where p and y hold at once, and y's terms
+        are a disjunction equivalent to y whose cubes hold at that position. Such states are
+        otherwise explored (with every combination of their other obligations) only to be
+        found empty by the SCC filter: `Gc & G(!c | !d) & F(d & ...)`.
+        """
+        invariant = [p for c in conjuncts if c.op is Op.G
+                     for p in (c.args[0].args if c.args[0].op is Op.AND else c.args[0:1])
+                     if p.boolean]
+        if not invariant:
+            return False
+        inv = And(*invariant)
+        for c in conjuncts:
+            target = _eventuality(c)
+            if target is None:
+                continue
+            key = (inv, target)
+            got = self.meet_memo.get(key)
+            if got is None:
+                got = self.meet_memo[key] = not self.product(self.terms(inv), self.terms(target))
+            if got:
+                return True
+        return False
 
     def _literal(self, name: str | None, positive: bool) -> tuple[Term, ...]:
         b = self.bit[name or ""]
@@ -223,6 +251,17 @@ class Expander:
         raise InternalError(msg)
 
 
+def _eventuality(f: Formula) -> Formula | None:
+    """What `f` promises to meet some day (`F y`, `x U y`, `G F y`: y; `x M y`: x & y), if any."""
+    if f.op is Op.F or f.op is Op.U:
+        return f.args[-1]
+    if f.op is Op.M:
+        return And(*f.args)
+    if f.op is Op.G and f.args[0].op is Op.F:
+        return f.args[0].args[0]
+    return None
+
+
 def _horizon(f: Formula) -> int:
     """The deepest nesting of `X` in `f` through Boolean operators only (not under F, G, U...)."""
     if f.op is Op.X:
@@ -266,6 +305,14 @@ def expand(f: Formula, alphabet: Alphabet) -> Buchi:
 
     Acceptance sets are the eventualities met while exploring, ordered by `sort_key`.
     """
+    aut = expand_bounded(f, alphabet, None)
+    if aut is None:
+        raise InternalError("expand: unbounded exploration gave up")
+    return aut
+
+
+def expand_bounded(f: Formula, alphabet: Alphabet, max_states: int | None) -> Buchi | None:
+    """`expand(f, alphabet)`, or None as soon as it would have more than `max_states` states."""
     ex = Expander(alphabet)
     index = {f: 0}
     states = [f]
@@ -278,6 +325,8 @@ def expand(f: Formula, alphabet: Alphabet) -> Buchi:
                 continue
             k = index.get(dst)
             if k is None:
+                if max_states is not None and len(states) >= max_states:
+                    return None
                 k = index[dst] = len(states)
                 states.append(dst)
             out.append((k, pos, neg, prom))

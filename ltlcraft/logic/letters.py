@@ -71,42 +71,52 @@ class Letters:
         """Cubes (pos, neg) whose union is exactly the letters of `tt` (an irredundant cover)."""
         if self.exclusive:
             return [(b, 0) for i, b in enumerate(self.bits) if tt >> i & 1]
-        return [self._lift(c) for c in self._isop(tt, tt, len(self.bits))[0]]
+        return [self._lift(c) for c in _cover(len(self.bits), tt)]
 
     def _lift(self, cube: tuple[int, int]) -> tuple[int, int]:
         pos, neg = cube
         return (sum(b for j, b in enumerate(self.bits) if pos >> j & 1),
                 sum(b for j, b in enumerate(self.bits) if neg >> j & 1))
 
-    def _isop(self, lo: int, hi: int, k: int) -> tuple[list[tuple[int, int]], int]:
-        """Minato–Morreale irredundant sum of products of some f with lo ⊆ f ⊆ hi, and f."""
-        if lo == 0:
-            return [], 0
-        if hi == self.full:
-            return [(0, 0)], self.full
-        v = k - 1
-        while v >= 0:
-            var, shift = self.vars[v], 1 << v
-            if any(((t & var) >> shift) != (t & ~var & self.full) for t in (lo, hi)):
-                break
-            v -= 1
-        var, shift = self.vars[v], 1 << v
 
-        def cof(t: int, value: int) -> int:
-            if value:
-                half = t & var
-                return half | half >> shift
-            half = t & ~var & self.full
-            return half | half << shift
 
-        lo0, lo1, hi0, hi1 = cof(lo, 0), cof(lo, 1), cof(hi, 0), cof(hi, 1)
-        c0, r0 = self._isop(lo0 & ~hi1, hi0, v)
-        c1, r1 = self._isop(lo1 & ~hi0, hi1, v)
-        rest = (lo0 & ~r0) | (lo1 & ~r1)
-        cs, rs = self._isop(rest, hi0 & hi1, v)
-        bit = 1 << v
-        cubes = [(p, n | bit) for p, n in c0] + [(p | bit, n) for p, n in c1] + cs
-        return cubes, (r0 & ~var) | (r1 & var) | rs
+@functools.lru_cache(maxsize=1 << 16)
+def _cover(k: int, tt: int) -> tuple[tuple[int, int], ...]:
+    """The irredundant cover of truth table `tt` over k variables, as cubes over variable bits
+    (memoised: simulation and subset constructions ask for the same labels again and again)."""
+    return tuple(_isop(tt, tt, k, _var_tables(k), (1 << (1 << k)) - 1)[0])
+
+
+def _isop(lo: int, hi: int, k: int, tables: tuple[int, ...],
+          full: int) -> tuple[list[tuple[int, int]], int]:
+    """Minato–Morreale irredundant sum of products of some f with lo ⊆ f ⊆ hi, and f."""
+    if lo == 0:
+        return [], 0
+    if hi == full:
+        return [(0, 0)], full
+    v = k - 1
+    while v >= 0:
+        var, shift = tables[v], 1 << v
+        if any(((t & var) >> shift) != (t & ~var & full) for t in (lo, hi)):
+            break
+        v -= 1
+    var, shift = tables[v], 1 << v
+
+    def cof(t: int, value: int) -> int:
+        if value:
+            half = t & var
+            return half | half >> shift
+        half = t & ~var & full
+        return half | half << shift
+
+    lo0, lo1, hi0, hi1 = cof(lo, 0), cof(lo, 1), cof(hi, 0), cof(hi, 1)
+    c0, r0 = _isop(lo0 & ~hi1, hi0, v, tables, full)
+    c1, r1 = _isop(lo1 & ~hi0, hi1, v, tables, full)
+    rest = (lo0 & ~r0) | (lo1 & ~r1)
+    cs, rs = _isop(rest, hi0 & hi1, v, tables, full)
+    bit = 1 << v
+    cubes = [(p, n | bit) for p, n in c0] + [(p | bit, n) for p, n in c1] + cs
+    return cubes, (r0 & ~var) | (r1 & var) | rs
 
 
 def merge_edges(aut: Buchi) -> Buchi:

@@ -18,13 +18,14 @@ from ltlcraft.logic.letters import Letters, regions
 
 MAX_EDGES = 20000   # larger automata are left as they are
 MAX_STATES = 300
+MAX_WORK = 50000    # steps per refinement (see `_refine`): beyond, no reduction
 MAX_ORDERED = 300   # above this many classes, only equal signatures are related (no order)
 
 Element = tuple[int, int]               # (marks, target class)
 Signature = frozenset[tuple[frozenset[Element], int]]   # (antichain, letters) pairs
 
 
-def _antichain(elements: set[Element], up: Sequence[frozenset[int]]) -> frozenset[Element]:
+def _antichain(elements: frozenset[Element], up: Sequence[frozenset[int]]) -> frozenset[Element]:
     """Maximal elements: (m, c) ≤ (m', c') when m ⊆ m' and c' simulates c."""
     kept: list[Element] = []
     # Likely dominators first: many marks, targets simulated by few others.
@@ -82,18 +83,33 @@ def _order(sigs: Sequence[Signature], old_of: Sequence[int],
     return result
 
 
-def _refine(aut: Buchi, letters: Letters) -> tuple[list[int], list[Signature]]:
+def _refine(aut: Buchi, letters: Letters) -> tuple[list[int], list[Signature]] | None:
     """The simulation fixpoint: each state's class and each class's signature (with `up`, the
-    classes simulating each class, folded into the signatures' antichains)."""
+    classes simulating each class, folded into the signatures' antichains).
+
+    None when the refinement would take more than MAX_WORK steps (region signatures, and pairs
+    of classes times signature sizes for the order, summed over the rounds): the fixpoint
+    cannot be cut short soundly, so such automata are left as they are.
+    """
     parts = [regions([letters.table(e) for e in out]) for out in aut.edges]
+    per_round = sum(map(len, parts))
+    work = 0
     cls = [0] * aut.n_states
     up: list[frozenset[int]] = [frozenset((0,))]
     while True:
+        work += per_round
+        if work > MAX_WORK:
+            return None
+        chains: dict[frozenset[Element], frozenset[Element]] = {}  # same `up` within a round
         sigs_of_state = []
         for s, out in enumerate(aut.edges):
             merged: dict[frozenset[Element], int] = {}
+            targets = [(e.marks, cls[e.dst]) for e in out]
             for region, members in parts[s]:
-                chain = _antichain({(out[i].marks, cls[out[i].dst]) for i in members}, up)
+                elements = frozenset([targets[i] for i in members])
+                chain = chains.get(elements)
+                if chain is None:
+                    chain = chains[elements] = _antichain(elements, up)
                 merged[chain] = merged.get(chain, 0) | region
             sigs_of_state.append(frozenset(merged.items()))
         ids: dict[Signature, int] = {}
@@ -102,6 +118,7 @@ def _refine(aut: Buchi, letters: Letters) -> tuple[list[int], list[Signature]]:
         old_of = [0] * len(sigs)
         for s, c in enumerate(new_cls):
             old_of[c] = cls[s]
+        work += sum(len(up[old_of[x]]) * len(sig) for x, sig in enumerate(sigs))  # `_order`'s
         new_up = _order(sigs, old_of, up)
         # Stable: the signatures' class numbers and order are those they were computed with.
         if new_cls == cls and new_up == up:
@@ -118,7 +135,10 @@ def reduce_direct_sim(aut: Buchi, exclusive: bool = False) -> Buchi:
     letters = Letters(aut, exclusive)
     if _too_big(aut, letters):
         return aut
-    cls, sigs = _refine(aut, letters)
+    refined = _refine(aut, letters)
+    if refined is None:
+        return aut
+    cls, sigs = refined
     edges = []
     for sig in sigs:
         groups: dict[Element, int] = {}
@@ -167,7 +187,10 @@ def reduce_direct_cosim(aut: Buchi, exclusive: bool = False) -> Buchi:
     letters = Letters(back, exclusive)
     if _too_big(back, letters):
         return aut
-    cls, _ = _refine(back, letters)
+    refined = _refine(back, letters)
+    if refined is None:
+        return aut
+    cls = refined[0]
     edges: list[set[Edge]] = [set() for _ in range(max(cls[:aut.n_states], default=-1) + 1)]
     for s, out in enumerate(aut.edges):
         edges[cls[s]].update(Edge(cls[e.dst], e.pos, e.neg, e.marks) for e in out)

@@ -11,11 +11,11 @@ from __future__ import annotations
 import functools
 from collections.abc import Sequence
 
-from ltlcraft.logic.buchi import Buchi
+from ltlcraft.logic.buchi import Buchi, intersect
 from ltlcraft.logic.degen import degeneralize
 from ltlcraft.logic.exclusive import one_atom_edges, restrict
-from ltlcraft.logic.expand import Alphabet, expand
-from ltlcraft.logic.formula import Formula, Not
+from ltlcraft.logic.expand import Alphabet, expand, expand_bounded
+from ltlcraft.logic.formula import Formula, Not, Op
 from ltlcraft.logic.letters import merge_edges
 from ltlcraft.logic.parse import as_formula
 from ltlcraft.logic.rewrite import simplify
@@ -25,6 +25,7 @@ from ltlcraft.logic.suspend import suspend
 from ltlcraft.logic.wdba import is_obligation, minimal_wdba
 
 FORMS = ("tgba", "ba")
+MAX_TABLEAU = 400  # a conjunction with a larger tableau is translated conjunct by conjunct
 MAX_WDBA_INPUT = 200  # larger tableaux are not determinised,
 MAX_WDBA_EDGES_PER_STATE = 6  # nor tableaux with more edges per state
 
@@ -54,10 +55,46 @@ def _prepared(f: Formula) -> Formula:
     return simplify(suspend(simplify(f)))
 
 
+def _raw_tableau(f: Formula, exclusive: bool, atoms: tuple[str, ...]) -> Buchi:
+    """The tableau without its empty states, unreduced: enough for an emptiness check, where
+    a product with it costs less than simulation-reducing it first."""
+    return scc_filter(expand(_prepared(f), Alphabet(atoms, exclusive)))
+
+
 @functools.lru_cache(maxsize=4096)
 def _tableau(f: Formula, exclusive: bool, atoms: tuple[str, ...]) -> Buchi:
     """The reduced TGBA from the tableau, before any determinisation."""
-    return _reduced(expand(_prepared(f), Alphabet(atoms, exclusive)), exclusive)
+    aut = _bounded_tableau(_prepared(f), Alphabet(atoms, exclusive))
+    if aut is None:
+        aut = _reduced(expand(_prepared(f), Alphabet(atoms, exclusive)), exclusive)
+    return aut
+
+
+def _bounded_tableau(g: Formula, alphabet: Alphabet) -> Buchi | None:
+    """The reduced TGBA of the prepared `g` from tableaux of at most MAX_TABLEAU states each,
+    or None.
+
+    A conjunction whose tableau is larger is built compositionally: its conjuncts' reduced
+    automata intersected one by one, smallest first, each product reduced before the next.
+    The tableau's states are products of the conjuncts' unreduced states (3^6 for six
+    `F(Gb | GFa)`), most of which simulation would merge again at great cost.
+    """
+    whole = expand_bounded(g, alphabet, MAX_TABLEAU)
+    if whole is not None:
+        return _reduced(whole, alphabet.exclusive)
+    if g.op is not Op.AND:
+        return None
+    parts = []
+    for c in g.args:
+        part = _bounded_tableau(c, alphabet)
+        if part is None:
+            return None
+        parts.append(part)
+    parts.sort(key=_size)
+    aut = parts[0]
+    for other in parts[1:]:
+        aut = _reduced(intersect(aut, other), alphabet.exclusive)
+    return aut
 
 
 @functools.lru_cache(maxsize=4096)
@@ -72,9 +109,9 @@ def _translate(f: Formula, form: str, exclusive: bool, atoms: tuple[str, ...]) -
         if (best.n_states <= MAX_WDBA_INPUT
                 and best.n_edges <= MAX_WDBA_EDGES_PER_STATE * best.n_states):
             sure = is_obligation(_prepared(f))
-            negation = None if sure else functools.partial(_tableau, Not(f), exclusive, atoms)
-            weak = minimal_wdba(best, negation, exclusive)
-            if weak is not None and weak.n_states <= best.n_states:
+            negation = None if sure else functools.partial(_raw_tableau, Not(f), exclusive, atoms)
+            weak = minimal_wdba(best, negation, exclusive, at_most=best.n_states)
+            if weak is not None:
                 best = weak
     if exclusive:
         # Pruning letters early usually wins; restricting the general automaton never loses

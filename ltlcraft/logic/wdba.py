@@ -165,9 +165,10 @@ def is_obligation(f: Formula) -> bool:
 
 
 def minimal_wdba(aut: Buchi, negation: Callable[[], Buchi] | None,
-                 exclusive: bool) -> Buchi | None:
+                 exclusive: bool, at_most: int = MAX_SUBSETS) -> Buchi | None:
     """The minimal weak DBA equivalent to `aut`, or None when the subset construction is too
-    large or the language is no obligation.
+    large, the language is no obligation, or the DBA has more than `at_most` states (checked
+    before the costly language checks).
 
     Words of `aut` the DBA would miss are searched for directly; words it would accept wrongly
     are searched for with `negation()` (the automaton of the complement language), which may be
@@ -182,6 +183,8 @@ def minimal_wdba(aut: Buchi, negation: Callable[[], Buchi] | None,
     color = _colors(aut, delta, letters)
     cls, count = _minimize(delta, color)
     result = _build(aut, letters, delta, cls, count, color, flip=False)
+    if result.n_states > at_most:
+        return None
     complement = _build(aut, letters, delta, cls, count, color, flip=True)
     # Weak, deterministic and complete, so flipping acceptance complements exactly.
     if not is_empty(intersect(complement, aut)):
