@@ -215,3 +215,43 @@ def test_each_simulation_reduction_keeps_the_language_and_never_grows() -> None:
                 for _ in range(10):
                     word = random_word(rng, ATOMS)
                     assert accepts(smaller, *word) == holds(f, *word), (str(f), reduce.__name__, word)
+
+
+def test_conjunctions_built_conjunct_by_conjunct_keep_the_language(monkeypatch) -> None:  # noqa: ANN001
+    """With a tiny tableau bound, conjunctions go through the compositional products (counted,
+    so that the test keeps exercising them)."""
+    import ltlcraft.logic.translate as translator
+
+    products = []
+    monkeypatch.setattr(translator, "MAX_TABLEAU", 4)
+    monkeypatch.setattr(translator, "intersect", lambda a, b: products.append(f) or intersect(a, b))
+    clear_caches()
+    rng = random.Random(29)
+    for _ in range(300):
+        f = And(*(random_formula(rng, ATOMS, size=rng.randint(2, 6)) for _ in range(rng.randint(2, 4))))
+        for exclusive in (False, True):
+            auts = [translate(f, form=form, exclusive=exclusive, atoms=ATOMS) for form in ("tgba", "ba")]
+            for _ in range(8):
+                word = random_word(rng, ATOMS, exclusive=exclusive)
+                truth = holds(f, *word)
+                assert all(accepts(aut, *word) == truth for aut in auts), (str(f), exclusive, word)
+    clear_caches()
+    assert len(set(products)) >= 40
+
+
+def test_states_with_eventualities_against_their_invariants_keep_the_language() -> None:
+    """`G p & F y` (and `U`, `M`, `G F` targets) where y may contradict p: such tableau states
+    are dropped as empty, which must never lose an accepted word."""
+    rng = random.Random(31)
+    makers = (F, lambda y: G(F(y)), lambda y: parse(f"({random_formula(rng, ATOMS, 2)}) U ({y})"))
+    for _ in range(200):
+        inv = random_formula(rng, ATOMS, size=rng.randint(1, 4))
+        inv = inv if inv.boolean else ap("a")
+        y = And(random_formula(rng, ATOMS, size=rng.randint(1, 3)),
+                rng.choice([TRUE, F(ap("b")), X(ap("c"))]))
+        f = And(G(inv), rng.choice(makers)(y), random_formula(rng, ATOMS, size=rng.randint(1, 6)))
+        for form in ("tgba", "ba"):
+            aut = translate(f, form=form, atoms=ATOMS)
+            for _ in range(12):
+                word = random_word(rng, ATOMS)
+                assert accepts(aut, *word) == holds(f, *word), (str(f), form, word)
