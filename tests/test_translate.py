@@ -152,7 +152,7 @@ def test_translating_again_from_cold_caches_gives_equal_automata() -> None:
     first = [translate(f, form=form) for f in fs for form in ("tgba", "ba")]
     clear_caches()
     again = [translate(f, form=form) for f in fs for form in ("tgba", "ba")]
-    assert again == first and not any(a is b for a, b in zip(again, first))
+    assert again == first and not any(a is b for a, b in zip(again, first, strict=True))
 
 
 _DUMP = """

@@ -73,7 +73,11 @@ def _prune(terms: list[Term], width: int) -> tuple[Term, ...]:
     packed: list[int] = []
     for t in order:
         key = t[0] | t[1] << width | (_bits(t[2]) | _bits(t[3]) << 1) << 2 * width
-        if not any(k & ~key == 0 for k in packed):
+        outside = ~key
+        for k in packed:  # a plain loop: this is the translator's innermost one
+            if not k & outside:
+                break
+        else:
             kept.append(t)
             packed.append(key)
     return tuple(kept)
@@ -119,6 +123,9 @@ class Expander:
 
     def product(self, xs: Sequence[Term], ys: Sequence[Term]) -> tuple[Term, ...]:
         """The conjunction of two term lists: every consistent pair joined, dominated terms pruned."""
+        if not self.alphabet.exclusive:  # the cube is the union of literals, if consistent
+            return _prune([(p1 | p2, n1 | n2, x1 | x2, r1 | r2) for p1, n1, x1, r1 in xs
+                           for p2, n2, x2, r2 in ys if not (p1 | p2) & (n1 | n2)], self.width)
         out = []
         cube = self.alphabet.cube
         for p1, n1, x1, r1 in xs:

@@ -9,6 +9,7 @@ keeps the language; results are memoised per (formula, form, exclusive, atoms).
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Sequence
 
 from ltlcraft.logic.buchi import Buchi, intersect
@@ -64,24 +65,26 @@ def _raw_tableau(f: Formula, exclusive: bool, atoms: tuple[str, ...]) -> Buchi:
 @functools.lru_cache(maxsize=4096)
 def _tableau(f: Formula, exclusive: bool, atoms: tuple[str, ...]) -> Buchi:
     """The reduced TGBA from the tableau, before any determinisation."""
-    aut = _bounded_tableau(_prepared(f), Alphabet(atoms, exclusive))
-    if aut is None:
-        aut = _reduced(expand(_prepared(f), Alphabet(atoms, exclusive)), exclusive)
-    return aut
+    bounded = _bounded_tableau(_prepared(f), Alphabet(atoms, exclusive))
+    if bounded is None:
+        return _reduced(expand(_prepared(f), Alphabet(atoms, exclusive)), exclusive)
+    return bounded[0]
 
 
-def _bounded_tableau(g: Formula, alphabet: Alphabet) -> Buchi | None:
+def _bounded_tableau(g: Formula, alphabet: Alphabet) -> tuple[Buchi, int] | None:
     """The reduced TGBA of the prepared `g` from tableaux of at most MAX_TABLEAU states each,
-    or None.
+    and the states of the unreduced tableaux's product; or None.
 
-    A conjunction whose tableau is larger is built compositionally: its conjuncts' reduced
-    automata intersected one by one, smallest first, each product reduced before the next.
-    The tableau's states are products of the conjuncts' unreduced states (3^6 for six
-    `F(Gb | GFa)`), most of which simulation would merge again at great cost.
+    A conjunction whose tableau is larger is built compositionally when reduction pays: its
+    conjuncts' reduced automata intersected one by one, smallest first, each product reduced
+    before the next. The tableau's states are products of the conjuncts' unreduced states
+    (3^6 for six `F(Gb | GFa)`), most of which simulation would merge again at great cost.
+    When a (non-trivial) product does not shrink at all (`Fp1 & ... & Fp9`), or still exceeds
+    the bound, it gives up: the tableau then, whose states see across conjuncts.
     """
     whole = expand_bounded(g, alphabet, MAX_TABLEAU)
     if whole is not None:
-        return _reduced(whole, alphabet.exclusive)
+        return _reduced(whole, alphabet.exclusive), whole.n_states
     if g.op is not Op.AND:
         return None
     parts = []
@@ -90,11 +93,14 @@ def _bounded_tableau(g: Formula, alphabet: Alphabet) -> Buchi | None:
         if part is None:
             return None
         parts.append(part)
-    parts.sort(key=_size)
-    aut = parts[0]
-    for other in parts[1:]:
-        aut = _reduced(intersect(aut, other), alphabet.exclusive)
-    return aut
+    autos = sorted((a for a, _ in parts), key=_size)
+    aut = autos[0]
+    for other in autos[1:]:
+        product = intersect(aut, other)
+        aut = _reduced(product, alphabet.exclusive)
+        if aut.n_states > MAX_TABLEAU or aut.n_states == product.n_states > 2 * other.n_states:
+            return None
+    return aut, math.prod(n for _, n in parts)
 
 
 @functools.lru_cache(maxsize=4096)
