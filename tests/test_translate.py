@@ -240,16 +240,20 @@ def test_conjunctions_built_conjunct_by_conjunct_keep_the_language(monkeypatch) 
 
 
 def test_states_with_eventualities_against_their_invariants_keep_the_language() -> None:
-    """`G p & F y` (and `U`, `M`, `G F` targets) where y may contradict p: such tableau states
-    are dropped as empty, which must never lose an accepted word."""
+    """`X^k G p & F y` (and `U`, `G F` targets) where y may contradict p: such tableau states
+    are dropped as empty (k = 0) or their eventualities bounded to k steps, which must never
+    change the language."""
     rng = random.Random(31)
     makers = (F, lambda y: G(F(y)), lambda y: parse(f"({random_formula(rng, ATOMS, 2)}) U ({y})"))
-    for _ in range(200):
+    for _ in range(300):
         inv = random_formula(rng, ATOMS, size=rng.randint(1, 4))
         inv = inv if inv.boolean else ap("a")
         y = And(random_formula(rng, ATOMS, size=rng.randint(1, 3)),
                 rng.choice([TRUE, F(ap("b")), X(ap("c"))]))
-        f = And(G(inv), rng.choice(makers)(y), random_formula(rng, ATOMS, size=rng.randint(1, 6)))
+        always = G(inv)
+        for _ in range(rng.choice((0, 0, 1, 2))):  # from position k on: eventualities bounded
+            always = X(And(always, random_formula(rng, ATOMS, size=2)) if rng.random() < 0.3 else always)
+        f = And(always, rng.choice(makers)(y), random_formula(rng, ATOMS, size=rng.randint(1, 6)))
         for form in ("tgba", "ba"):
             aut = translate(f, form=form, atoms=ATOMS)
             for _ in range(12):

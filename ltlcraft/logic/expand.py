@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 from ltlcraft.errors import InternalError
 from ltlcraft.logic.buchi import Buchi, Edge, normalize
-from ltlcraft.logic.formula import FALSE, TRUE, And, Formula, Op, X
+from ltlcraft.logic.formula import FALSE, TRUE, And, Formula, Op, Or, X
 
 # A term: (pos, neg, next obligations, promised eventualities).
 Term = tuple[int, int, frozenset[Formula], frozenset[Formula]]
@@ -162,35 +162,57 @@ class Expander:
             if not any(self.covers(c, d) for d in kept):
                 kept = [d for d in kept if not self.covers(d, c)]
                 kept.append(c)
-        got = self.state_memo[nxt] = FALSE if self._unmeetable(kept) else And(*kept)
+        got = self.state_memo[nxt] = self._bounded(kept)
         return got
 
-    def _unmeetable(self, conjuncts: list[Formula]) -> bool:
-        """Some eventuality of the state can never hold together with its propositional
-        invariants (the Boolean conjuncts under its `G`s): then the state's language is empty.
+    def _bounded(self, conjuncts: list[Formula]) -> Formula:
+        """The state `And(*conjuncts)`, with eventualities its invariants forbid bounded.
 
-        Sound because `G p & F y` needs a position where p and y hold at once, and y's terms
-        are a disjunction equivalent to y whose cubes hold at that position. Such states are
-        otherwise explored (with every combination of their other obligations) only to be
-        found empty by the SCC filter: `Gc & G(!c | !d) & F(d & ...)`.
+        A Boolean conjunct p of a `G` found under k `X`s (through `&`) holds at every position
+        from k on. When an eventuality's target y cannot hold together with the invariants
+        from position k on (no term of y is consistent with them: y's terms are a disjunction
+        equivalent to y), y can only be met before k: `F y` becomes `y | X y | ... | X^(k-1) y`
+        (`x U y` likewise), and `G F y` or k = 0 make the state empty (FALSE). Such states
+        would otherwise be explored, with every combination of their other obligations, only
+        to be found empty by the SCC filter: `XGc & G(!c | !d) & F(d & Fa)`.
         """
-        invariant = [p for c in conjuncts if c.op is Op.G
-                     for p in (c.args[0].args if c.args[0].op is Op.AND else c.args[0:1])
-                     if p.boolean]
-        if not invariant:
-            return False
-        inv = And(*invariant)
+        layers: dict[int, list[Formula]] = {}
+        work = [(c, 0) for c in conjuncts]
+        for c, depth in work:
+            if c.op is Op.X:
+                inner = c.args[0]
+                work += [(x, depth + 1) for x in (inner.args if inner.op is Op.AND else (inner,))]
+            elif c.op is Op.G:
+                x = c.args[0]
+                layers.setdefault(depth, []).extend(
+                    p for p in (x.args if x.op is Op.AND else (x,)) if p.boolean)
+        if not any(layers.values()):
+            return And(*conjuncts)
+        invariants = []  # (k, conjunction of the invariants holding from position k on)
+        acc: list[Formula] = []
+        for k in sorted(layers):
+            acc += layers[k]
+            if acc:
+                invariants.append((k, And(*acc)))
+        out = []
         for c in conjuncts:
             target = _eventuality(c)
-            if target is None:
-                continue
-            key = (inv, target)
-            got = self.meet_memo.get(key)
-            if got is None:
-                got = self.meet_memo[key] = not self.product(self.terms(inv), self.terms(target))
-            if got:
-                return True
-        return False
+            bound = None if target is None else next(
+                (k for k, inv in invariants if self._contradicts(inv, target)), None)
+            if bound is None or target is None:
+                out.append(c)
+            elif bound == 0 or c.op in (Op.G, Op.M):
+                return FALSE
+            else:
+                out.append(_within(c, target, bound))
+        return And(*out)
+
+    def _contradicts(self, inv: Formula, target: Formula) -> bool:
+        key = (inv, target)
+        got = self.meet_memo.get(key)
+        if got is None:
+            got = self.meet_memo[key] = not self.product(self.terms(inv), self.terms(target))
+        return got
 
     def _literal(self, name: str | None, positive: bool) -> tuple[Term, ...]:
         b = self.bit[name or ""]
@@ -267,6 +289,15 @@ def _eventuality(f: Formula) -> Formula | None:
     if f.op is Op.G and f.args[0].op is Op.F:
         return f.args[0].args[0]
     return None
+
+
+def _within(f: Formula, target: Formula, k: int) -> Formula:
+    """`F y` or `x U y` (f) with its target y met within the next k positions (k >= 1)."""
+    keep = f.args[0] if f.op is Op.U else TRUE
+    got = target
+    for _ in range(k - 1):
+        got = Or(target, And(keep, X(got)))
+    return got
 
 
 def _horizon(f: Formula) -> int:
