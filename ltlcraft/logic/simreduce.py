@@ -18,7 +18,7 @@ from ltlcraft.logic.letters import Letters, regions
 
 MAX_EDGES = 20000   # larger automata are left as they are
 MAX_STATES = 300
-MAX_WORK = 50000    # steps per refinement (see `_refine`): beyond, no reduction
+MAX_WORK = 2000000  # steps per refinement (see `_refine`): beyond, no reduction
 MAX_ORDERED = 300   # above this many classes, only equal signatures are related (no order)
 
 Element = tuple[int, int]               # (marks, target class)
@@ -83,6 +83,19 @@ def _order(sigs: Sequence[Signature], old_of: Sequence[int],
     return result
 
 
+def _order_cost(sigs: Sequence[Signature], old_of: Sequence[int],
+                up: Sequence[frozenset[int]]) -> int:
+    """An estimate of `_order`'s steps: candidate pairs times the sizes of both signatures."""
+    if len(sigs) > MAX_ORDERED:
+        return 0
+    count: dict[int, int] = {}
+    for old in old_of:
+        count[old] = count.get(old, 0) + 1
+    mean = sum(map(len, sigs)) / max(1, len(sigs))
+    return int(mean * sum(len(sig) * sum(count.get(old, 0) for old in up[old_of[x]])
+                          for x, sig in enumerate(sigs)))
+
+
 def _refine(aut: Buchi, letters: Letters) -> tuple[list[int], list[Signature]] | None:
     """The simulation fixpoint: each state's class and each class's signature (with `up`, the
     classes simulating each class, folded into the signatures' antichains).
@@ -118,7 +131,9 @@ def _refine(aut: Buchi, letters: Letters) -> tuple[list[int], list[Signature]] |
         old_of = [0] * len(sigs)
         for s, c in enumerate(new_cls):
             old_of[c] = cls[s]
-        work += sum(len(up[old_of[x]]) * len(sig) for x, sig in enumerate(sigs))  # `_order`'s
+        work += _order_cost(sigs, old_of, up)
+        if work > MAX_WORK:
+            return None
         new_up = _order(sigs, old_of, up)
         # Stable: the signatures' class numbers and order are those they were computed with.
         if new_cls == cls and new_up == up:
