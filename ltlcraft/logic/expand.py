@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 from ltlcraft.errors import InternalError
 from ltlcraft.logic.buchi import Buchi, Edge, normalize
-from ltlcraft.logic.formula import FALSE, TRUE, And, Formula, Op, X
+from ltlcraft.logic.formula import FALSE, TRUE, And, Formula, Op, Or, X
 
 # A term: (pos, neg, next obligations, promised eventualities).
 Term = tuple[int, int, frozenset[Formula], frozenset[Formula]]
@@ -73,7 +73,11 @@ def _prune(terms: list[Term], width: int) -> tuple[Term, ...]:
     packed: list[int] = []
     for t in order:
         key = t[0] | t[1] << width | (_bits(t[2]) | _bits(t[3]) << 1) << 2 * width
-        if not any(k & ~key == 0 for k in packed):
+        outside = ~key
+        for k in packed:  # a plain loop: this is the translator's innermost one
+            if not k & outside:
+                break
+        else:
             kept.append(t)
             packed.append(key)
     return tuple(kept)
@@ -115,9 +119,13 @@ class Expander:
         self.memo: dict[Formula, tuple[Term, ...]] = {}
         self.cover_memo: dict[tuple[Formula, Formula], bool] = {}
         self.state_memo: dict[frozenset[Formula], Formula] = {}
+        self.meet_memo: dict[tuple[Formula, Formula], bool] = {}
 
     def product(self, xs: Sequence[Term], ys: Sequence[Term]) -> tuple[Term, ...]:
         """The conjunction of two term lists: every consistent pair joined, dominated terms pruned."""
+        if not self.alphabet.exclusive:  # the cube is the union of literals, if consistent
+            return _prune([(p1 | p2, n1 | n2, x1 | x2, r1 | r2) for p1, n1, x1, r1 in xs
+                           for p2, n2, x2, r2 in ys if not (p1 | p2) & (n1 | n2)], self.width)
         out = []
         cube = self.alphabet.cube
         for p1, n1, x1, r1 in xs:
@@ -154,7 +162,56 @@ class Expander:
             if not any(self.covers(c, d) for d in kept):
                 kept = [d for d in kept if not self.covers(d, c)]
                 kept.append(c)
-        got = self.state_memo[nxt] = And(*kept)
+        got = self.state_memo[nxt] = self._bounded(kept)
+        return got
+
+    def _bounded(self, conjuncts: list[Formula]) -> Formula:
+        """The state `And(*conjuncts)`, with eventualities its invariants forbid bounded.
+
+        A Boolean conjunct p of a `G` found under k `X`s (through `&`) holds at every position
+        from k on. When an eventuality's target y cannot hold together with the invariants
+        from position k on (no term of y is consistent with them: y's terms are a disjunction
+        equivalent to y), y can only be met before k: `F y` becomes `y | X y | ... | X^(k-1) y`
+        (`x U y` likewise), and `G F y` or k = 0 make the state empty (FALSE). Such states
+        would otherwise be explored, with every combination of their other obligations, only
+        to be found empty by the SCC filter: `XGc & G(!c | !d) & F(d & Fa)`.
+        """
+        layers: dict[int, list[Formula]] = {}
+        work = [(c, 0) for c in conjuncts]
+        for c, depth in work:
+            if c.op is Op.X:
+                inner = c.args[0]
+                work += [(x, depth + 1) for x in (inner.args if inner.op is Op.AND else (inner,))]
+            elif c.op is Op.G:
+                x = c.args[0]
+                layers.setdefault(depth, []).extend(
+                    p for p in (x.args if x.op is Op.AND else (x,)) if p.boolean)
+        if not any(layers.values()):
+            return And(*conjuncts)
+        invariants = []  # (k, conjunction of the invariants holding from position k on)
+        acc: list[Formula] = []
+        for k in sorted(layers):
+            acc += layers[k]
+            if acc:
+                invariants.append((k, And(*acc)))
+        out = []
+        for c in conjuncts:
+            target = _eventuality(c)
+            bound = None if target is None else next(
+                (k for k, inv in invariants if self._contradicts(inv, target)), None)
+            if bound is None or target is None:
+                out.append(c)
+            elif bound == 0 or c.op in (Op.G, Op.M):
+                return FALSE
+            else:
+                out.append(_within(c, target, bound))
+        return And(*out)
+
+    def _contradicts(self, inv: Formula, target: Formula) -> bool:
+        key = (inv, target)
+        got = self.meet_memo.get(key)
+        if got is None:
+            got = self.meet_memo[key] = not self.product(self.terms(inv), self.terms(target))
         return got
 
     def _literal(self, name: str | None, positive: bool) -> tuple[Term, ...]:
@@ -223,6 +280,26 @@ class Expander:
         raise InternalError(msg)
 
 
+def _eventuality(f: Formula) -> Formula | None:
+    """What `f` promises to meet some day (`F y`, `x U y`, `G F y`: y; `x M y`: x & y), if any."""
+    if f.op is Op.F or f.op is Op.U:
+        return f.args[-1]
+    if f.op is Op.M:
+        return And(*f.args)
+    if f.op is Op.G and f.args[0].op is Op.F:
+        return f.args[0].args[0]
+    return None
+
+
+def _within(f: Formula, target: Formula, k: int) -> Formula:
+    """`F y` or `x U y` (f) with its target y met within the next k positions (k >= 1)."""
+    keep = f.args[0] if f.op is Op.U else TRUE
+    got = target
+    for _ in range(k - 1):
+        got = Or(target, And(keep, X(got)))
+    return got
+
+
 def _horizon(f: Formula) -> int:
     """The deepest nesting of `X` in `f` through Boolean operators only (not under F, G, U...)."""
     if f.op is Op.X:
@@ -266,6 +343,14 @@ def expand(f: Formula, alphabet: Alphabet) -> Buchi:
 
     Acceptance sets are the eventualities met while exploring, ordered by `sort_key`.
     """
+    aut = expand_bounded(f, alphabet, None)
+    if aut is None:
+        raise InternalError("expand: unbounded exploration gave up")
+    return aut
+
+
+def expand_bounded(f: Formula, alphabet: Alphabet, max_states: int | None) -> Buchi | None:
+    """`expand(f, alphabet)`, or None as soon as it would have more than `max_states` states."""
     ex = Expander(alphabet)
     index = {f: 0}
     states = [f]
@@ -278,6 +363,8 @@ def expand(f: Formula, alphabet: Alphabet) -> Buchi:
                 continue
             k = index.get(dst)
             if k is None:
+                if max_states is not None and len(states) >= max_states:
+                    return None
                 k = index[dst] = len(states)
                 states.append(dst)
             out.append((k, pos, neg, prom))
