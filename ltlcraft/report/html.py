@@ -189,11 +189,12 @@ def _verification(verification: Verification) -> str:
          esc("–" if a.lasso is None else f"{' '.join(a.lasso.prefix) or 'ε'} · ({' '.join(a.lasso.loop)})^ω"
              + (f", {a.cycles} loop copies seen" if a.cycles else ""))]
         for a in result.agents))
-    checks = _table(("check", "agent", "result", "samples or events failing", "first – last failure (s)",
-                     "first failure"), (
-        [f"<code>{esc(c.name)}</code>", esc(c.agent or "whole run"), badge("ok" if c.ok else "failed"),
+    checks = _table(("check", "agent", "result", "worst value", "limit (+ tolerance)", "samples or events failing",
+                     "first – last failure (s)", "first failure"), (
+        [f"<code>{esc(c.name)}</code>", esc(c.agent or "whole run"), badge(_outcome(c)), esc(_amount(c.worst, c)),
+         esc(_amount(c.limit, c) + (f" (+ {c.tolerance:.3g})" if c.tolerance else "")),
          str(c.count), esc(_when(c)), esc(c.detail or "–")]
-        for c in result.checks), numeric=frozenset({3}))
+        for c in result.checks), numeric=frozenset({3, 4, 5}))
     span = f"{result.span[0]:.2f} – {result.span[1]:.2f} s"
     return (f"<p>{esc(verification.status)}. Checked {result.samples} samples and {result.events} events "
             f"({esc(span)}); certified needs {result.min_cycles} loop copies"
@@ -201,12 +202,22 @@ def _verification(verification: Verification) -> str:
             f"<h3>LTL verdict per agent</h3>{verdicts}<h3>Checks</h3>{checks}")
 
 
+def _outcome(check: Check) -> str:
+    """ok, failed, or not checked (the trace does not record what the check needs)."""
+    return "not checked" if check.ok is None else "ok" if check.ok else "failed"
+
+
+def _amount(value: float | None, check: Check) -> str:
+    """A check's number with its unit, or a dash where the check has none."""
+    return "–" if value is None else f"{value:.4g} {check.unit}".rstrip()
+
+
 def status_of(result: VerifyResult) -> str:
     """`violated: A certified, G inconclusive; failed checks: contact.force` in one line."""
     overall = (Verdict.CERTIFIED if result.certified else Verdict.VIOLATED if result.violated
                else Verdict.INCONCLUSIVE)
     agents = ", ".join(f"{a.agent} {a.verdict}" for a in result.agents)
-    failed = [c.name for c in result.checks if not c.ok]
+    failed = [c.name for c in result.checks if c.ok is False]   # not checked (None) is no failure
     return f"{overall}: {agents}" + (f"; failed checks: {', '.join(failed)}" if failed else "")
 
 
