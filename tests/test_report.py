@@ -240,7 +240,8 @@ def leg_rows(page: _Page) -> list[list[str]]:
 def stand_in(verdicts: tuple[tuple[str, Verdict], ...]) -> VerifyResult:
     """A verifier result with chosen verdicts and one failed check, shown instead of verifying."""
     agents = tuple(AgentVerdict(a, "GF p", ("p", "p"), v, f"because of {a}") for a, v in verdicts)
-    checks = (Check(CheckName.CONTACT_FORCE, None, False, 3, 1.5, 2.25, "F = 31 N at t = 1.500 s"),
+    checks = (Check(CheckName.CONTACT_FORCE, None, False, 3, 1.5, 2.25, "F = 31 N at t = 1.500 s",
+                    worst=31.0, limit=30.0, tolerance=0.001, unit="N"),
               Check(CheckName.PROTOCOL_ONE_LEADER, None, True))
     return VerifyResult("run.jsonl", "synthetic", 10, 5, (0.0, 9.0), "cycles_done", 2, False, agents, checks)
 
@@ -344,6 +345,7 @@ def test_the_page_names_every_agent_verdict_and_leg(synthetic: tuple[Path, Path]
     # check, agent, result, worst value, limit (+ tolerance), failing, first – last failure, first failure
     assert checks["contact.force"][1:3] + checks["contact.force"][5:7] == ["whole run", "failed", "3", "1.500 – 2.250"]
     kinematics = [r for name, r in checks.items() if name.startswith("kinematics.speed")]
+    print("ROWS", checks)
     assert kinematics and all(r[3] != "–" and r[4] != "–" for r in kinematics)   # worst value and limit shown
     assert checks["protocol.one_leader"][2] == "ok"
     rows = leg_rows(page)
