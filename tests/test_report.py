@@ -344,9 +344,8 @@ def test_the_page_names_every_agent_verdict_and_leg(synthetic: tuple[Path, Path]
     checks = {r[0]: r for r in page.rows if r and r[0] in {c.value for c in CheckName}}
     # check, agent, result, worst value, limit (+ tolerance), failing, first – last failure, first failure
     assert checks["contact.force"][1:3] + checks["contact.force"][5:7] == ["whole run", "failed", "3", "1.500 – 2.250"]
-    kinematics = [r for name, r in checks.items() if name.startswith("kinematics.speed")]
-    print("ROWS", checks)
-    assert kinematics and all(r[3] != "–" and r[4] != "–" for r in kinematics)   # worst value and limit shown
+    assert checks["contact.force"][3:5] == ["31 N", "30 N (+ 0.001)"]   # worst value, limit and tolerance
+    assert checks["protocol.one_leader"][3:5] == ["–", "–"]             # a check without a measure
     assert checks["protocol.one_leader"][2] == "ok"
     rows = leg_rows(page)
     assert [(r[1], r[3], r[4]) for r in rows] == [("A", "P1", "pA1"), ("A", "P3", "pA3"), ("G", "P2", "pG2")]
