@@ -105,15 +105,19 @@ def glyph_size(run: RunData) -> float:
 
 
 def draw_pair(ax: Axes, run: RunData, i: int, *, leader: str | None = None) -> None:
-    """Both robots at sample `i` as oriented triangles and the object as a bar between them."""
+    """Both robots at sample `i` to scale — the footprint disc (`robot.radius`) with a triangle
+    along the heading inside it — and the object as a bar between them."""
     xs = [float(run.x[a][i]) for a in run.agents]
     ys = [float(run.y[a][i]) for a in run.agents]
     ax.plot(xs, ys, color="0.15", lw=3.0, solid_capstyle="round", zorder=6)
-    size = glyph_size(run)
+    mission = run.header.mission
     for a in run.agents:
-        ax.add_patch(Polygon(robot_outline(float(run.x[a][i]), float(run.y[a][i]), float(run.theta[a][i]), size),
-                             closed=True, fc=agent_color(run, a), ec="k", lw=2.0 if a == leader else 0.8,
-                             zorder=7))
+        x, y, radius = float(run.x[a][i]), float(run.y[a][i]), mission.agent(a).robot.radius
+        color = agent_color(run, a)
+        ax.add_patch(Circle((x, y), radius, fc=color, alpha=0.25, ec=color, lw=0.8, zorder=5))
+        size = 0.9 * radius if radius > 0 else glyph_size(run)   # a point robot keeps a readable glyph
+        ax.add_patch(Polygon(robot_outline(x, y, float(run.theta[a][i]), size), closed=True, fc=color, ec="k",
+                             lw=2.0 if a == leader else 0.8, zorder=7))
 
 
 def legend_columns(handles: Sequence[Artist], style: FigureStyle, most: int = 4) -> int:
