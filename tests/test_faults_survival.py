@@ -84,7 +84,7 @@ def test_a_follower_left_standing_re_runs_the_election(paper: Mission) -> None:
     events: list[tuple[float, str]] = []
     t = 0.0
     while t < horizon + 30.0 and agent.mode != "lead":
-        cmd = agent.step(Observation(t, *pose, 6.5, 0.0, 0.0))
+        cmd = agent.step(Observation(t, *pose, 6.5, 0.0, 0.0, t))
         events += [(t, kind) for kind, _ in cmd.events]
         t += dt
     kinds = [k for _, k in events]
@@ -105,9 +105,11 @@ def test_both_goals_progress_in_a_sweep_under_faults(paper: Mission) -> None:
 
 
 def test_a_held_sample_is_no_claim_but_a_fresh_deviation_is(paper: Mission) -> None:
+    """Staleness comes from the reading's timestamp: a held sample (old stamp) is ignored however
+    far off it is; the same offset in fresh samples is a claim, and so is it when the fresh
+    samples repeat one value exactly (a quantised sensor), which the old equal-value rule missed."""
     plans = synthesize(paper)
     centers = {wp.region: paper.region(wp.region).center for wp in plans["G"].suffix}
-    diameter = paper.workspace.diameter
     g, p, dt = paper.controllers, paper.protocol, paper.simulation.dt
     pose = paper.agent("G").start
 
@@ -116,19 +118,24 @@ def test_a_held_sample_is_no_claim_but_a_fresh_deviation_is(paper: Mission) -> N
                       paper.agent("G").robot, paper.agent("A").robot.radius)
         t = 0.0
         while agent.mode != WAIT:  # the stall rule brings a still follower into WAIT
-            agent.step(Observation(t, *pose, 6.5, 0.0, 0.0))
+            agent.step(Observation(t, *pose, 6.5, 0.0, 0.0, t))
             t += dt
         return agent, t
 
-    def kinds(agent: Agent, t: float, lateral: list[float]) -> list[str]:
+    def kinds(agent: Agent, t: float, lateral: list[float], held: bool) -> list[str]:
         noise = np.random.default_rng(0).normal(0.0, 0.01, 2000 + len(lateral) + 1000)  # fresh samples
         values = np.concatenate((noise[:2000], lateral, noise[-1000:]))
         out = []
         for k, v in enumerate(values):
-            out += [kind for kind, _ in agent.step(Observation(t + k * dt, *pose, 6.5, 0.0, float(v))).events]
+            tk = t + k * dt
+            stale = held and 2000 <= k < 2000 + len(lateral)
+            stamp = t + 1999 * dt if stale else tk
+            out += [kind for kind, _ in agent.step(Observation(tk, *pose, 6.5, 0.0, float(v), stamp)).events]
         return out
 
-    held, t = waiting_agent()  # a dropout holding one sample 0.3 N off for 100 ms: no claim
-    assert kinds(held, t, [0.3] * 100) == []
-    fresh, t = waiting_agent()  # the same offset in samples that stay fresh: a claim is felt
-    assert kinds(fresh, t, list(0.3 + np.random.default_rng(1).normal(0.0, 0.01, 100))) == ["yield"]
+    agent, t = waiting_agent()  # a dropout holding one sample 0.3 N off for 100 ms: no claim
+    assert kinds(agent, t, [0.3] * 100, held=True) == []
+    agent, t = waiting_agent()  # the same offset in samples that stay fresh: a claim is felt
+    assert kinds(agent, t, list(0.3 + np.random.default_rng(1).normal(0.0, 0.01, 100)), held=False) == ["yield"]
+    agent, t = waiting_agent()  # fresh but quantised: one value repeated exactly is still a claim
+    assert kinds(agent, t, [0.3] * 100, held=False) == ["yield"]

@@ -102,7 +102,7 @@ def test_a_running_agent_holds_no_reference_to_the_partner_or_the_world(recorded
     betas = Plant(mission.object, (mission.agents[0].start, mission.agents[1].start), mission.simulation.dt).betas
     a, g = build_agents(mission, plans, betas)
     for ag in (a, g):
-        ag.step(Observation(0.0, *mission.agent(ag.name).start, 7.3, 0.0, 0.0))
+        ag.step(Observation(0.0, *mission.agent(ag.name).start, 7.3, 0.0, 0.0, 0.0))
     for ag, other in ((a, g), (g, a)):
         objs = list(_reachable(ag))
         assert not any(o is other for o in objs)

@@ -13,6 +13,7 @@ from ltlcraft.vocab import EventKind
 from ltlcraft.sweep.measure import protocol_figures
 from ltlcraft.sweep.params import parse_vary
 from ltlcraft.sweep.plot import binned_rate, plot_success
+from ltlcraft.sweep.stats import clopper_pearson
 from ltlcraft.sweep.summary import RunRecord, format_table, summarize, write_json
 
 AGENTS = ["A", "G"]
@@ -90,25 +91,24 @@ def test_binned_rate() -> None:
     assert counts.tolist() == [1, 0] and np.isnan(rate[1])
 
 
-def test_wilson_intervals_hold_the_rate_stay_in_0_1_and_shrink_with_more_runs() -> None:
-    from ltlcraft.sweep.plot import wilson
-
-    k, n = np.array([0, 3, 10, 30, 0]), np.array([10, 10, 10, 100, 0])
-    low, high = wilson(k, n)
-    p = k[:4] / n[:4]
-    assert np.all(low[:4] <= p) and np.all(p <= high[:4]) and np.all(low[:4] >= 0) and np.all(high[:4] <= 1)
-    assert low[0] == 0.0 and high[2] == 1.0 and np.isnan(low[4]) and np.isnan(high[4])
-    assert low[1] == pytest.approx(0.1078, abs=1e-3) and high[1] == pytest.approx(0.6032, abs=1e-3)  # 3 of 10
-    wide = wilson(np.array([3]), np.array([10]))
-    narrow = wilson(np.array([30]), np.array([100]))
-    assert narrow[1][0] - narrow[0][0] < wide[1][0] - wide[0][0]
-
-
-def test_plot_written_only_when_something_varied(tmp_path: Path) -> None:
+def test_plot_always_written(tmp_path: Path) -> None:
     recs = [replace(GOOD, index=i, overrides={"protocol.w2": 1 + i / 10}) for i in range(10)]
     assert plot_success(recs, [parse_vary("protocol.w2=1:2")], tmp_path / "s.png") == tmp_path / "s.png"
     assert (tmp_path / "s.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert plot_success(recs, [], tmp_path / "none.png") is None and not (tmp_path / "none.png").exists()
+    assert plot_success(recs, [], tmp_path / "all.png") == tmp_path / "all.png"  # nothing varied: one bar
+    assert (tmp_path / "all.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_clopper_pearson_is_exact_at_the_edges_and_covers() -> None:
+    low, high = clopper_pearson(0, 200)
+    assert low == 0.0 and 1 - (1 - high) ** 200 == pytest.approx(0.975)  # P(X = 0 | high) = 2.5 %
+    low, high = clopper_pearson(1000, 1000)
+    assert high == 1.0 and low ** 1000 == pytest.approx(0.025)
+    low, high = clopper_pearson(np.array([3, 0]), np.array([12, 0]))
+    assert 0 < low[0] < 0.25 < high[0] < 1 and np.isnan(low[1]) and np.isnan(high[1])
+    # the binomial tail at each bound is α/2: the exact interval's definition
+    from scipy.stats import binom
+    assert binom.sf(2, 12, low[0]) == pytest.approx(0.025) and binom.cdf(3, 12, high[0]) == pytest.approx(0.025)
 
 
 def ev(t: float, kind: str, agent: str, **data: object) -> Event:

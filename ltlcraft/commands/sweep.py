@@ -162,7 +162,7 @@ def run(args: argparse.Namespace) -> int:
     from ltlcraft.sweep.plot import plot_success  # matplotlib only when a sweep has run
 
     plot = plot_success(records, ranges, out / "success.png")
-    print(f"wrote {sink.path}" + (f" and {plot}" if plot else ""))
+    print(f"wrote {sink.path} and {plot}")
     return 1 if args.strict and summary["success"] < len(records) else 0
 
 

@@ -15,8 +15,8 @@ from typing import Any, NamedTuple
 
 from ltlcraft.mission.model import Gains, ObjectParams, Protocol, RobotLimits
 from ltlcraft.mission.plan import Plan, Waypoint
-from ltlcraft.sim.follower import PPC
-from ltlcraft.sim.leader import Driver
+from ltlcraft.sim.follower import PPC, stale_scale
+from ltlcraft.sim.leader import Driver, joint_angle, rod_length
 from ltlcraft.sim.racing import ClaimDetector, claim_time, criterion
 from ltlcraft.sim.sync import ToneDetector, spin_delay, spin_heading
 from ltlcraft.vocab import EventKind, Mode
@@ -27,7 +27,9 @@ WAIT_DEADBAND = 0.3   # |ξ| below which a waiting robot holds still: a sensor b
 WAIT_MOVED = 0.01     # m: own displacement within WAIT_WINDOW during a wait: the partner is leading
 WAIT_WINDOW = 1.0     # s (a creep below 1 cm/s, e.g. from a biased follower, is no claim)
 STALL_MOVE = 0.03     # m: a follower that has not moved this far ...
+STALL_TURN = 0.05     # rad: ... nor turned this far (a leader turning the rod is driving it) ...
 STALL_MARGIN = 10.0   # s: ... for the longest legitimate pause plus this margin re-runs the election
+SYNC_RETRIES = 2      # spins a leader at the fairness bound repeats before it stops claiming
 
 
 class Observation(NamedTuple):
@@ -40,6 +42,7 @@ class Observation(NamedTuple):
     F: float        # axial force (N), positive in compression
     T: float        # own joint torque (N·m)
     lateral: float  # lateral force at own contact (N)
+    stamp: float    # when the sensor took F, T, lateral (s): t for a fresh reading, earlier for a held one
 
 
 Event = tuple[EventKind, dict[str, Any]]
@@ -61,7 +64,7 @@ class Agent:
     leaves its front, π when it leaves its back), so the front robot reverses its body frame when
     it becomes the follower after a swap (sim-notes §8.2); leading, it steers its body frame.
 
-    Five rules go beyond the paper so that a missed or false detection, a sensor bias or a late
+    These rules go beyond the paper so that a missed or false detection, a sensor bias or a late
     actuator cannot deadlock the pair or tear the object; each uses only the robot's own pose,
     sensors and the constants agreed before start:
     - WAIT deadband: while waiting, both robots regulate the same force, so a relative sensor
@@ -81,9 +84,21 @@ class Agent:
       from its own clock (event `sync_detected` with fallback "stalled").
       A follower that merely missed the sync needs no rule: it keeps following, and the waiting
       ex-leader, feeling no claim, claims again at its own slot.
-    - Fresh samples only: the claim detector skips a reading identical to the previous one (a
-      noisy sensor never repeats itself: this is a dropout holding its last value, whose release
-      would otherwise look like a claim); a steady noise-free reading carries no claim either.
+    - Sensor health from timestamps: a reading whose `stamp` is older than the step is stale
+      (equal values say nothing: a quantised sensor repeats them). On stale data the PPC repeats
+      its last fresh command for a bounded time, then ramps to a stop (`PPC.coast`); the leader
+      does the same with its own driving command; the claim detector takes fresh samples only.
+    - Claims discount own motion: the claim detector sees F − k′·d, T + T′·Δθ and f_n + T′Δθ/L,
+      d and Δθ the robot's own displacement towards its partner and own turn since it began to
+      wait (from its own pose, so a lagging or delayed wheel cannot fake a claim), k′ and T′ the
+      spring slopes at that moment.
+    - Fairness bound, sync retry, liveness: with N_i ≥ n* = ⌊W1 D/W2⌋ + 1 a partner that synced
+      has the smaller criterion and claims first (sim-notes §5), so reaching the own slot unclaimed
+      at N_i ≥ n* means the partner missed the sync: the robot repeats its spin (at most
+      SYNC_RETRIES times), then stops claiming; the partner's stall rule then elects the partner,
+      and the abstainer yields as soon as it is moved. No robot leads more than n* legs in a row.
+    - Driven robots do not claim: the stall rule counts a turn of STALL_TURN as motion (a leader
+      turning in place drives the rod), and a stall election still ends in a yield when moved.
     - Spin by feed-forward of the profile's turn rate, declared ended when the wheels' lag lets
       the tone end (`spin_delay`). Heading feedback would fight the lag and the rounded start the
       acceleration limit gives the tone: in a prototype it biased the partner's estimate by
@@ -103,6 +118,8 @@ class Agent:
         self._dir = math.cos(beta)               # body speed = cos β · speed towards the partner
         self._proto, self._g, self._dt = protocol, gains, dt
         self._drive = Driver(gains, own, partner_radius, obj, beta, bounds, dt)
+        self._obj, self._beta = obj, beta
+        self._stale_after = 0.5 * dt             # a reading older than this is stale
         self._r_turn = min(gains.r_max, own.max_turn_rate)      # ALIGN's turn-rate cap
         self._spin_for = protocol.t_syn + spin_delay(protocol.f_syn, own.lag)
         self.ppc = PPC(gains, dt)
@@ -124,11 +141,15 @@ class Agent:
         self._race: dict[str, Any] = {}           # C_i, N_i, distance, claim time of the last sync
         self._u_band = 2.0 * gains.k_f * math.atanh(WAIT_DEADBAND)    # PPC command at the band's edge
         self._r_band = 2.0 * gains.k_tau * math.atanh(WAIT_DEADBAND)
-        self._anchor = (0.0, 0.0, 0.0)           # pose and time of the stall / wait window start
+        self._anchor = (0.0, 0.0, 0.0, 0.0)      # pose (x, y, θ) and time of the stall / wait window start
         self._moved = False                      # the last whole wait window moved the robot
-        self._last = (math.nan, math.nan, math.nan)   # the previous reading fed to the claim detector
+        self._last_stamp = math.nan              # the stamp of the last reading fed to the claim detector
+        self._ref = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)   # own-motion discount: x, y, θ, heading, k′, T′, L
+        self._retries = 0                        # spins repeated at the fairness bound this election
         (x0, y0), (x1, y1) = bounds
-        self._c_cap = criterion_cap(math.hypot(x1 - x0, y1 - y0), protocol)
+        diameter = math.hypot(x1 - x0, y1 - y0)
+        self._c_cap = criterion_cap(diameter, protocol)
+        self.fairness = fairness_bound(diameter, protocol)
         self._stall_after = stall_horizon(self._c_cap, protocol, gains)
 
     # -- plan ---------------------------------------------------------------------------------
@@ -163,20 +184,28 @@ class Agent:
             return self._lead(obs, (self._lead_event(obs),))
         g = self._g
         self.ppc.start(obs.F, obs.T, g.rho_f0, g.rho_tau0)
-        self._anchor = (obs.x, obs.y, obs.t)
+        self._anchor = (obs.x, obs.y, obs.theta, obs.t)
         self._enter(FOLLOW)
         return self._follow(obs)
 
+    def _law(self, obs: Observation) -> tuple[float, float]:
+        """The PPC's (u^e, r): on fresh data the law, on stale data the bounded coast."""
+        age = obs.t - obs.stamp
+        if age > self._stale_after:
+            return self.ppc.coast(age)
+        return self.ppc.command(obs.F, obs.T)
+
     def _ppc(self, obs: Observation, events: tuple[Event, ...] = ()) -> Command:
-        u, r = self.ppc.command(obs.F, obs.T)
+        u, r = self._law(obs)
         return _new(Command, (self._dir * u, r, events))
 
     def _follow(self, obs: Observation) -> Command:
         t_hat = self.tone.push(obs.t, obs.lateral)
         if t_hat is None:
-            ax, ay, at = self._anchor
-            if abs(obs.x - ax) > STALL_MOVE or abs(obs.y - ay) > STALL_MOVE:
-                self._anchor = (obs.x, obs.y, obs.t)
+            ax, ay, ath, at = self._anchor
+            if (abs(obs.x - ax) > STALL_MOVE or abs(obs.y - ay) > STALL_MOVE
+                    or abs(obs.theta - ath) > STALL_TURN):
+                self._anchor = (obs.x, obs.y, obs.theta, obs.t)
             elif obs.t - at > self._stall_after:
                 race = self._enter_wait(obs, obs.t)
                 return self._ppc(obs, ((EventKind.SYNC_DETECTED, {"estimate": obs.t, "fallback": "stalled", **race}),))
@@ -184,8 +213,13 @@ class Agent:
         return self._ppc(obs, ((EventKind.SYNC_DETECTED, {"estimate": t_hat, **self._enter_wait(obs, t_hat)}),))
 
     def _lead(self, obs: Observation, events: tuple[Event, ...] = ()) -> Command:
-        cmd = self._drive.command(obs.t, obs.x, obs.y, obs.theta, obs.F, obs.T)
+        age = obs.t - obs.stamp
+        stale = age > self._stale_after
+        cmd = self._drive.command(obs.t, obs.x, obs.y, obs.theta, obs.F, obs.T, stale)
         if cmd is not None:
+            if stale:                            # blind: the held command, ramped to a stop
+                k = stale_scale(age)
+                return _new(Command, (k * cmd[0], k * cmd[1], events))
             return _new(Command, (cmd[0], cmd[1], events))
         wp = self.waypoint()
         self.index += 1
@@ -235,40 +269,69 @@ class Agent:
         c = criterion(p.w1, p.w2, d, self.n_led)
         self._t_claim = claim_time(t_sync, min(c, self._c_cap), g.claim_c0, g.claim_slot, self.led_last)
         self._claim.reset(t_sync + g.claim_arm)
-        self._anchor = (obs.x, obs.y, obs.t)
+        self._anchor = (obs.x, obs.y, obs.theta, obs.t)
         self._moved = False
+        self._discount_from(obs)
         self._enter(WAIT)
         self._race = {"criterion": c, "n_led": self.n_led, "distance": d, "claim_at": self._t_claim}
         return self._race
 
+    def _discount_from(self, obs: Observation) -> None:
+        """Take the own pose and spring slopes now as the reference of the own-motion discount."""
+        o = self._obj
+        share = max(-0.99, min(0.99, obs.F / o.max_force))
+        psi = joint_angle(o, obs.T)
+        self._ref = (obs.x, obs.y, obs.theta, obs.theta + self._beta, o.stiffness * (1.0 - share * share),
+                     o.torsion * (1.0 + 3.0 * o.kappa * psi * psi), rod_length(o, obs.F))
+
     def _wait(self, obs: Observation) -> Command:
-        reading = (obs.F, obs.T, obs.lateral)
-        if reading != self._last and self._claim.push(obs.t, *reading):
-            return self._yield(obs, "felt")
-        self._last = reading
-        ax, ay, at = self._anchor
+        if obs.stamp != self._last_stamp:        # fresh samples only, own motion discounted
+            self._last_stamp = obs.stamp
+            x0, y0, th0, h, k_f, k_t, length = self._ref
+            d = (obs.x - x0) * math.cos(h) + (obs.y - y0) * math.sin(h)   # towards the partner
+            dt_q = k_t * (obs.theta - th0)
+            if self._claim.push(obs.t, obs.F - k_f * d, obs.T + dt_q, obs.lateral + dt_q / length):
+                return self._yield(obs, "felt")
+        ax, ay, _, at = self._anchor
         if obs.t < self._t_claim - 1e-9:
             if obs.t - at >= WAIT_WINDOW:        # remember whether the window just ended moved us
                 self._moved = math.hypot(obs.x - ax, obs.y - ay) > WAIT_MOVED
-                self._anchor = (obs.x, obs.y, obs.t)
-            u, r = self.ppc.command(obs.F, obs.T)
+                self._anchor = (obs.x, obs.y, obs.theta, obs.t)
+                if self._moved and self._t_claim == math.inf:
+                    return self._yield(obs, "moved")   # an abstaining leader is being led: follow
+            u, r = self._law(obs)
             ub, rb = self._u_band, self._r_band
             u = u - ub if u > ub else (u + ub if u < -ub else 0.0)
             r = r - rb if r > rb else (r + rb if r < -rb else 0.0)
             return _new(Command, (self._dir * u, r, ()))
         if self._moved or math.hypot(obs.x - ax, obs.y - ay) > WAIT_MOVED:
             return self._yield(obs, "moved")       # pulled by a claim it did not feel: no second leader
+        if self.n_led >= self.fairness:            # unclaimed at the bound: the partner missed the sync
+            if self._retries < SYNC_RETRIES:
+                self._retries += 1
+                return self._realign(obs)
+            self._t_claim = math.inf               # stop claiming: the partner's stall rule elects it
+            return Command(0.0, 0.0)
         claim = (EventKind.CLAIM, self._race)
+        self._retries = 0
         self.n_led += 1
         self._enter(LEAD)
         return self._lead(obs, (claim, self._lead_event(obs)))
 
+    def _realign(self, obs: Observation) -> Command:
+        """Repeat the synchronisation: ALIGN, then SPIN again (a sync retry)."""
+        self._enter(ALIGN)
+        self._tq = obs.T
+        self._hold_until = math.inf
+        return Command(0.0, 0.0)
+
     def _yield(self, obs: Observation, cause: str) -> Command:
         """Give the lead to the partner (its claim was felt, or the pull of its leading was)."""
         self.n_led = 0
+        self._retries = 0
         self._enter(FOLLOW)
         self.tone.reset()
-        self._anchor = (obs.x, obs.y, obs.t)
+        self._anchor = (obs.x, obs.y, obs.theta, obs.t)
         return self._ppc(obs, ((EventKind.YIELD, {"cause": cause}),))
 
     def _lead_event(self, obs: Observation) -> Event:
@@ -278,12 +341,18 @@ class Agent:
         return (EventKind.LEAD, {"region": region})
 
 
-def criterion_cap(diameter: float, protocol: Protocol) -> float:
-    """The largest criterion a fair race produces (s): W1·D + W2·n*, n* = ⌊W1·D/W2⌋ + 1 the
-    fairness bound (sim-notes §5), D the workspace diameter (the arena is known to both robots;
-    the partner's regions are not)."""
+def fairness_bound(diameter: float, protocol: Protocol) -> int:
+    """n* = ⌊W1·D/W2⌋ + 1: the most consecutive legs one robot leads in a fair race (sim-notes §5),
+    D the workspace diameter (the arena is known to both robots; the partner's regions are not).
+    Without W2 no lead count enters the race: unbounded."""
     w1, w2 = protocol.w1, protocol.w2
-    return w1 * diameter + (w2 * (math.floor(w1 * diameter / w2) + 1) if w2 > 0 else 0.0)
+    return math.floor(w1 * diameter / w2) + 1 if w2 > 0 else 1 << 30
+
+
+def criterion_cap(diameter: float, protocol: Protocol) -> float:
+    """The largest criterion a fair race produces (s): W1·D + W2·n*, n* the fairness bound."""
+    w1, w2 = protocol.w1, protocol.w2
+    return w1 * diameter + (w2 * fairness_bound(diameter, protocol) if w2 > 0 else 0.0)
 
 
 def stall_horizon(c_cap: float, protocol: Protocol, gains: Gains) -> float:

@@ -9,19 +9,24 @@ little state some faults need (the last delivered reading, past commands, extra 
 Kinds (`--fault KIND[:param=value,...]`):
 - `bias`: a constant offset on one robot's readings (default 0.3 N on F: sim-notes §3's warning).
 - `dropout`: samples go missing in bursts (Poisson onsets at `rate` per second, each `length` s);
-  meanwhile the sensor holds its last value.
+  meanwhile the sensor holds its last value and that value's timestamp (the agent sees the age).
+  Each robot has its own onset process (no common-mode failure), drawn onset by onset as the run
+  advances, so the windows of a run do not depend on `--duration`.
 - `burst`: while any robot spins, the sensor noise of both robots is `factor` times nominal
   (harder sync detection).
 - `saturation`: one robot's wheels saturate at `scale` × the nominal actuator limits (uf_max, rf_max).
 - `delay`: one robot's commands reach its wheels `delay` seconds late.
+- `lag`: the wheels' first-order velocity lag is `lag` s instead of the robot's declared one (the
+  agent still plans with the declared value: an unmodelled lag).
+- `quantise`: readings are rounded to steps of (`force`, `torque`, `lateral`): a real ADC repeats
+  values, so equal readings say nothing about staleness.
 
 `agent` left unset means one robot drawn per run from the run's seed (bias, saturation, delay) or
-both robots (dropout, burst). Draws come from the stream `SeedSequence(seed, spawn_key=(2,))`, so
+both robots (dropout, burst, lag, quantise). Draws come from the stream `SeedSequence(seed, spawn_key=(2,))`, so
 they are separate from the simulation's own noise and a run replays from its seed alone.
 """
 from __future__ import annotations
 
-import bisect
 import difflib
 import math
 from collections import deque
@@ -72,12 +77,50 @@ class Dropout:
     def sense(self, reading: Reading, missing: bool, spinning: bool, held: Reading, noise: Reading) -> Reading:
         return held if missing else reading
 
-    def windows(self, duration: float) -> tuple[np.ndarray, np.ndarray]:
-        """Sorted (starts, ends) of the dropout windows in [0, duration]."""
-        rng = np.random.default_rng(self.seed)
-        n = int(rng.poisson(self.rate * duration)) if self.rate > 0 else 0
-        starts = np.sort(rng.uniform(0.0, duration, n))
-        return starts, starts + self.length
+    def clock(self, index: int) -> DropoutClock:
+        """Robot `index`'s own onset process (independent of the other robot's)."""
+        rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(index,)))
+        return DropoutClock(rng, self.rate, self.length)
+
+
+class DropoutClock:
+    """One robot's dropout windows as a streaming Poisson process: exponential gaps between onsets,
+    drawn only as time reaches them (so no horizon is needed); windows may overlap."""
+
+    __slots__ = ("_rng", "_mean", "_length", "_next", "_until")
+
+    def __init__(self, rng: np.random.Generator, rate: float, length: float) -> None:
+        self._rng = rng
+        self._mean = 1.0 / rate if rate > 0 else math.inf
+        self._length = length
+        self._next = float(rng.exponential(self._mean)) if rate > 0 else math.inf
+        self._until = -math.inf
+
+    def missing(self, t: float) -> bool:
+        """Whether time t (non-decreasing over calls) falls inside a window."""
+        while self._next <= t:
+            self._until = max(self._until, self._next + self._length)
+            self._next += float(self._rng.exponential(self._mean))
+        return t < self._until
+
+
+@dataclass(frozen=True, slots=True)
+class Quantise:
+    """Readings rounded to multiples of (`force` N, `torque` N·m, `lateral` N); 0 leaves a channel."""
+
+    kind: ClassVar[str] = "quantise"
+    agent: str | None = None
+    force: float = 0.1
+    torque: float = 0.01
+    lateral: float = 0.1
+
+    def sense(self, reading: Reading, missing: bool, spinning: bool, held: Reading, noise: Reading) -> Reading:
+        f, t, n = reading
+        return _round(f, self.force), _round(t, self.torque), _round(n, self.lateral)
+
+
+def _round(value: float, step: float) -> float:
+    return step * round(value / step) if step > 0 else value
 
 
 @dataclass(frozen=True, slots=True)
@@ -124,12 +167,21 @@ class Delay:
         return past
 
 
-Fault = Bias | Dropout | Burst | Saturation | Delay
-SensorFault = Bias | Dropout | Burst
+@dataclass(frozen=True, slots=True)
+class Lag:
+    """The wheels' velocity lag is `lag` s (the world builds the robot's actuator with it)."""
+
+    kind: ClassVar[str] = "lag"
+    agent: str | None = None
+    lag: float = 0.1
+
+
+Fault = Bias | Dropout | Burst | Saturation | Delay | Lag | Quantise
+SensorFault = Bias | Dropout | Burst | Quantise
 ActuatorFault = Saturation | Delay
-KINDS: dict[str, type] = {c.kind: c for c in (Bias, Dropout, Burst, Saturation, Delay)}
-# Sensor faults apply in this order: a held sample holds the biased, noisy value it last delivered.
-_SENSOR_ORDER = ("bias", "burst", "dropout")
+KINDS: dict[str, type] = {c.kind: c for c in (Bias, Dropout, Burst, Saturation, Delay, Lag, Quantise)}
+# Sensor faults apply in this order: a held sample holds the biased, noisy, quantised value it last delivered.
+_SENSOR_ORDER = ("bias", "burst", "quantise", "dropout")
 # Per-run drawn fields are not user parameters.
 _DRAWN = frozenset({"seed", "u_limit", "r_limit"})
 
@@ -147,6 +199,10 @@ def _check(fault: Fault) -> Fault:
         bad = "scale must be in (0, 1]"
     elif isinstance(fault, Delay) and not 0 <= fault.delay <= 2.0:
         bad = "delay must be in [0, 2] s"
+    elif isinstance(fault, Lag) and not 0 <= fault.lag <= 2.0:
+        bad = "lag must be in [0, 2] s"
+    elif isinstance(fault, Quantise) and min(fault.force, fault.torque, fault.lateral) < 0:
+        bad = "steps must be >= 0"
     if bad:
         raise FaultError(f"--fault {fault.kind}: {bad}")
     return fault
@@ -205,35 +261,34 @@ def resolve(faults: Sequence[Fault], agents: Sequence[str], seed: int, *,
 
 
 class Injector:
-    """One robot's faults with the state they need; `sense` and `act` are called once per step."""
+    """One robot's faults with the state they need; `sense` and `act` are called once per step.
+    `lag` is the wheels' lag a `lag` fault imposes on this robot (None: the declared one)."""
 
-    def __init__(self, faults: Sequence[Fault], agent: str, *, dt: float, duration: float,
-                 noise: Reading, seed: int, index: int) -> None:
+    def __init__(self, faults: Sequence[Fault], agent: str, *, dt: float, noise: Reading, seed: int,
+                 index: int) -> None:
         mine = [f for f in faults if f.agent in (None, agent)]
-        self.sensor: list[SensorFault] = sorted((f for f in mine if isinstance(f, (Bias, Dropout, Burst))),
+        self.sensor: list[SensorFault] = sorted((f for f in mine if isinstance(f, (Bias, Dropout, Burst, Quantise))),
                                                 key=lambda f: _SENSOR_ORDER.index(f.kind))
         # A delayed command is what then saturates: delay first.
         self.actuator: list[ActuatorFault] = sorted((f for f in mine if isinstance(f, (Saturation, Delay))),
                                                     key=lambda f: f.kind != "delay")
         self.active = bool(mine)
+        self.lag = max((f.lag for f in mine if isinstance(f, Lag)), default=None)
         self._noise = noise
         self._rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(FAULT_STREAM, index + 1)))
         self._block = np.empty((0, 3))
         self._used = 0
         self._held: Reading = (0.0, 0.0, 0.0)
+        self._stamp = 0.0
         self._first = True
-        self._windows = [f.windows(duration) for f in self.sensor if isinstance(f, Dropout)]
+        self._clocks = [f.clock(index) for f in self.sensor if isinstance(f, Dropout)]
         self._noisy = any(isinstance(f, Burst) for f in self.sensor)
         lag = max((round(f.delay / dt) for f in self.actuator if isinstance(f, Delay)), default=0)
         self._fifo: deque[Command] = deque([(0.0, 0.0)] * lag)
         self._delayed = lag > 0
 
     def _missing(self, t: float) -> bool:
-        for starts, ends in self._windows:
-            i = bisect.bisect_right(starts, t) - 1
-            if i >= 0 and t < ends[i]:
-                return True
-        return False
+        return any([c.missing(t) for c in self._clocks])   # every clock advances (a list, not a short circuit)
 
     def _draw(self) -> Reading:
         if self._used == len(self._block):
@@ -243,16 +298,19 @@ class Injector:
         self._used += 1
         return float(row[0]), float(row[1]), float(row[2])
 
-    def sense(self, t: float, reading: Reading, spinning: bool) -> Reading:
-        """The reading this robot's controller sees at time t (`spinning`: any robot spins)."""
+    def sense(self, t: float, reading: Reading, spinning: bool) -> tuple[Reading, float]:
+        """The reading this robot's controller sees at time t (`spinning`: any robot spins) and
+        the time that reading was taken (earlier than t while a dropout holds it)."""
         if not self.sensor:
-            return reading
+            return reading, t
         missing = not self._first and self._missing(t)
         noise = self._draw() if spinning and self._noisy else (0.0, 0.0, 0.0)
         for fault in self.sensor:
             reading = fault.sense(reading, missing, spinning, self._held, noise)
+        if not missing:
+            self._stamp = t
         self._held, self._first = reading, False
-        return reading
+        return reading, self._stamp
 
     def act(self, command: Command) -> Command:
         """The command this robot's wheels execute for the one its controller gave."""

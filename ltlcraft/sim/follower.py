@@ -4,6 +4,11 @@
 u^e = −2k_f artanh ξ_f, r = 2k_τ artanh ξ_τ (2 artanh x = ln((1+x)/(1−x)), so this is eq. (9)).
 The inputs are low-passed (5 ms), ξ is clipped to ±(1 − 1e−6) and the outputs saturated; every
 sample with |ξ| ≥ 1 is counted as a funnel violation, never hidden (sim-notes §3).
+
+On stale data (a sensor that delivers nothing new, judged from the reading's own timestamp) the
+law is not applied to the held sample: `coast` repeats the last command computed from fresh data
+for STALE_HOLD s, then ramps it linearly to zero over STALE_RAMP s (`stale_scale`). A high-gain
+law acting on a frozen error would run the robot into or away from its partner.
 """
 from __future__ import annotations
 
@@ -15,6 +20,17 @@ XI_CLIP = 1.0 - 1e-6
 _atanh = math.atanh  # bound once: called every step
 #: Warm start at a role switch: ρ0 = max(ρ∞, |error|/WARM_SHARE), so the error starts at 80 % of the funnel.
 WARM_SHARE = 0.8
+#: Stale data: the last fresh command is repeated this long (s; a 0.1 s dropout passes untouched) ...
+STALE_HOLD = 0.15
+#: ... then ramped to zero over this long (s): a sensor dead for 0.3 s leaves the robot at rest.
+STALE_RAMP = 0.15
+
+
+def stale_scale(age: float) -> float:
+    """The share of the last fresh command kept when the newest reading is `age` s old."""
+    if age <= STALE_HOLD:
+        return 1.0
+    return max(0.0, 1.0 - (age - STALE_HOLD) / STALE_RAMP)
 
 
 class PPC:
@@ -25,7 +41,8 @@ class PPC:
     """
 
     __slots__ = ("f_d", "k_f", "k_tau", "uf_max", "rf_max", "rho_f_inf", "rho_tau_inf", "_rho_f_span",
-                 "_rho_tau_span", "_decay", "_a", "f", "tq", "rho_f", "rho_tau", "violations", "xi_max", "_law")
+                 "_rho_tau_span", "_decay", "_a", "f", "tq", "rho_f", "rho_tau", "violations", "xi_max", "_law",
+                 "_fresh")
 
     def __init__(self, g: Gains, dt: float) -> None:
         self.f_d, self.k_f, self.k_tau = g.f_d, g.k_f, g.k_tau
@@ -39,6 +56,7 @@ class PPC:
         self.rho_f, self.rho_tau = g.rho_f_inf, g.rho_tau_inf
         self.violations = 0
         self.xi_max = 0.0
+        self._fresh = (0.0, 0.0)     # the last command computed from a fresh reading
         # `command`'s gains, fixed at construction, in one tuple (one attribute read a step, not eight)
         self._law = (self.f_d, -2.0 * self.k_f, 2.0 * self.k_tau, self.uf_max, self.rf_max, self._decay,
                      self.rho_f_inf, self.rho_tau_inf)
@@ -46,6 +64,7 @@ class PPC:
     def start(self, force: float, torque: float, rho_f0: float, rho_tau0: float) -> None:
         """(Re)start both funnels at (ρ_f0, ρ_τ0) from the current readings; a restart never shrinks ρ."""
         self.f, self.tq = force, torque
+        self._fresh = (0.0, 0.0)
         self._rho_f_span = max(rho_f0, self.rho_f) - self.rho_f_inf
         self._rho_tau_span = max(rho_tau0, self.rho_tau) - self.rho_tau_inf
         self.rho_f = self.rho_f_inf + self._rho_f_span
@@ -81,4 +100,17 @@ class PPC:
         span_tau = self._rho_tau_span = self._rho_tau_span * d
         self.rho_f = rho_f_inf + span_f
         self.rho_tau = rho_tau_inf + span_tau
+        self._fresh = (u, r)
         return u, r
+
+    def coast(self, age: float) -> tuple[float, float]:
+        """(u^e, r) on stale data, the newest reading `age` s old: the last fresh command scaled by
+        `stale_scale`; the funnels keep shrinking with time, the filter and ξ wait for fresh data."""
+        d = self._decay
+        self._rho_f_span *= d
+        self._rho_tau_span *= d
+        self.rho_f = self.rho_f_inf + self._rho_f_span
+        self.rho_tau = self.rho_tau_inf + self._rho_tau_span
+        k = stale_scale(age)
+        u, r = self._fresh
+        return k * u, k * r

@@ -42,6 +42,11 @@ STEER_TOL = 0.25          # rad: the speed falls to zero as the steering error g
 FILTER_TAU = 0.02         # s: low-pass of the own F and T feeding the estimates
 CONTROL_PERIOD = 0.01     # s: the driver's loop runs at 100 Hz (its filter every step), commands held
 NUDGE = 0.02              # m: a leg that starts at its goal still moves the pair this far (see `begin`)
+#: Force guard: the leader's speed falls linearly from full to zero as its own F nears the edge of
+#: the follower's final funnel (F_d below, F_d + ρ_f∞ above) that its motion drives F towards,
+#: from GUARD_START to GUARD_STOP of ρ_f∞ away (a blind or slow follower is not torn off or crushed).
+GUARD_START = 0.08
+GUARD_STOP = 0.02
 
 
 def _lists(s: PathSamples) -> tuple[list[float], ...]:
@@ -96,6 +101,7 @@ class Driver:
         "_f",
         "_gains",
         "_goal",
+        "_guard",
         "_held",
         "_i",
         "_k_e",
@@ -141,6 +147,8 @@ class Driver:
         self._i = 0
         self._retry = -math.inf
         self._k_e, self._k_th, self._k_phi = gains.track_lateral, gains.track_heading, gains.steer_gain
+        self._guard = (gains.f_d, gains.f_d + gains.rho_f_inf, GUARD_STOP * gains.rho_f_inf,
+                       (GUARD_START - GUARD_STOP) * gains.rho_f_inf)
 
     # -- own estimates ------------------------------------------------------------------------
     def filter(self, force: float, torque: float) -> None:
@@ -188,12 +196,13 @@ class Driver:
         self._i = 0
 
     def command(self, t: float, x: float, y: float, theta: float, force: float,
-                torque: float) -> tuple[float, float] | None:
+                torque: float, stale: bool = False) -> tuple[float, float] | None:
         """(u, r) for this step, or None once the leader is within the arrival radius (both
-        decided every CONTROL_PERIOD, held in between)."""
+        decided every CONTROL_PERIOD, held in between). A `stale` reading is not filtered in."""
         tick = self._tick
         self._tick = tick + 1
-        self.filter(force, torque)
+        if not stale:
+            self.filter(force, torque)
         if tick % self._every:
             return self._held
         self._held = cmd = self._control(t, x, y, theta)
@@ -254,6 +263,7 @@ class Driver:
         steer = sm if steer > sm else (-sm if steer < -sm else steer)
         v = min(self._u_max * math.cos(phi), CREEP + math.sqrt(2.0 * BRAKE * left))
         v *= max(0.0, 1.0 - abs(steer - phi) / STEER_TOL)
+        v *= self.force_guard(d)
         v = self._v = min(v, self._v + self._dv)
         ue = d * v / math.cos(phi)
         r = ue * math.sin(phi) / length + self._k_phi * (steer - phi)
@@ -261,6 +271,13 @@ class Driver:
         rm = self._r_max
         r = rm if r > rm else (-rm if r < -rm else r)
         return -self._dir * ue, r
+
+    def force_guard(self, direction: float) -> float:
+        """The share of its speed the leader keeps, driving its rear point in `direction` (+1: away
+        from the follower, so F falls; −1: towards it, F rises), given its own filtered F."""
+        low, high, stop, span = self._guard
+        margin = self._f - low if direction > 0 else high - self._f
+        return max(0.0, min(1.0, (margin - stop) / span))
 
     def _halt(self, phi: float, length: float) -> tuple[float, float]:
         """Stand still (the joint held inside its barrier)."""

@@ -7,6 +7,17 @@ ML tone index C_ML(ω_syn) on a sliding window of T_syn. With whole cycles a12 =
 a11 = a22 = N/2, so C_ML = (2/N)(I² + Q²) = (2/N)|Z|², Z = Σ f_j e^{−iωj}: an O(1) sliding DFT
 bin (sim-notes §4). The peak of C marks the window that covers the spin exactly: its end is the
 estimate of the instant the spin ended.
+
+Decision rule (constant false-alarm rate). Under H0 (white noise of block variance σ², no tone)
+Re Z and Im Z are independent N(0, Nσ²/2), so C/σ² ~ χ²₂ and P(C > c) = exp(−c/2σ²) per window.
+σ² is estimated in the same window from first differences of the block averages,
+σ̂² = Σ(f_k − f_{k−1})²/(2(N − 1)): differencing removes the tone (gain 4 sin²(ω/2) = 0.004 at
+1 Hz / 100 Hz) and slow drifts, so the estimate holds with the tone present. A candidate needs
+- C > −2σ̂² ln P_FA (P_FA = `FALSE_ALARM` per window: the CFAR threshold),
+- C > N a_min²/8 (a physical floor: a tone weaker than a_min is not the partner's spin), and
+- C > ratio · (E − (N − 3)σ̂²): the tone carries at least `ratio` of the window's energy E that
+  white noise does not explain. A steering drift has energy but little of it at ω_syn (share ≤ 0.1);
+  the old share C/E counted the noise against the tone and rejected tones at 7× noise (C/E ≈ 0.7).
 """
 from __future__ import annotations
 
@@ -41,6 +52,8 @@ def spin_limit(f_syn: float, max_turn_rate: float, max_turn_accel: float) -> flo
 
 BLOCK_PERIOD = 0.01  # f_n is averaged over blocks of this length: f_s = 100 Hz (sim-notes §4)
 PEAK_DROP = 0.05  # a peak is confirmed once C has fallen this fraction below it (and `confirm` s passed)
+#: False-alarm probability per window of the CFAR threshold: C > −2σ̂² ln FALSE_ALARM = 27.6 σ̂².
+FALSE_ALARM = 1e-6
 
 
 def detector_window(t_syn: float, dt: float, block_period: float = BLOCK_PERIOD) -> tuple[int, float, int]:
@@ -63,8 +76,8 @@ class ToneDetector:
     """
 
     __slots__ = ("block", "n", "rate", "_rot", "_c_min", "_ratio", "_confirm", "_drop", "_acc", "_m",
-                 "_k", "_win", "_z", "_s1", "_s2", "_phase", "_back", "_dt", "_cand_c", "_cand_t", "_armed", "c",
-                 "share")
+                 "_k", "_win", "_z", "_s1", "_s2", "_d2", "_phase", "_back", "_dt", "_cand_c", "_cand_t", "_armed",
+                 "_cfar", "c", "share", "noise")
 
     def __init__(self, f_syn: float, t_syn: float, dt: float, a_min: float, ratio: float, confirm: float,
                  block_period: float = BLOCK_PERIOD, drop: float = PEAK_DROP) -> None:
@@ -77,6 +90,7 @@ class ToneDetector:
         self._ratio = ratio
         self._confirm = confirm
         self._drop = drop
+        self._cfar = -2.0 * math.log(FALSE_ALARM)
         self.reset()
 
     def reset(self) -> None:
@@ -87,12 +101,14 @@ class ToneDetector:
         self._win: deque[float] = deque()
         self._z = 0j                 # Σ f_j e^{−iωj} over the window, j absolute block index
         self._s1 = self._s2 = 0.0
+        self._d2 = 0.0               # Σ (f_k − f_{k−1})² over consecutive blocks of the window
         self._phase = 1 + 0j         # e^{−iωk}
         self._cand_c = 0.0
         self._cand_t = 0.0
         self._armed = True           # False after a detection, until C falls below the threshold
         self.c = 0.0
         self.share = 0.0
+        self.noise = 0.0             # σ̂²: the window's white-noise power per block
 
     def push(self, t: float, value: float) -> float | None:
         """Add one sample taken at time t; return the spin-end estimate when a peak is confirmed.
@@ -108,12 +124,15 @@ class ToneDetector:
 
     def _update(self, t: float, f: float) -> float | None:
         n, win = self.n, self._win
+        if win:
+            self._d2 += (f - win[-1]) ** 2
         win.append(f)
         self._z += f * self._phase
         self._s1 += f
         self._s2 += f * f
         if len(win) > n:
             old = win.popleft()
+            self._d2 -= (win[0] - old) ** 2
             self._z -= old * self._phase * self._back
             self._s1 -= old
             self._s2 -= old * old
@@ -124,12 +143,14 @@ class ToneDetector:
         if len(win) < n:
             return None
         c = self.c = 2.0 * abs(self._z) ** 2 / n
-        energy = self._s2 - self._s1 * self._s1 / n
-        share = self.share = c / energy if energy > 0.0 else 0.0
+        noise = self.noise = max(0.0, self._d2) / (2.0 * (n - 1))
+        structured = self._s2 - self._s1 * self._s1 / n - (n - 3) * noise   # energy white noise leaves
+        share = self.share = c / structured if structured > c else 1.0
+        c_min = max(self._c_min, self._cfar * noise)
         if not self._armed:
-            self._armed = c <= self._c_min
+            self._armed = c <= c_min
             return None
-        if c > self._c_min and share > self._ratio and c > self._cand_c:
+        if c > c_min and share > self._ratio and c > self._cand_c:
             self._cand_c, self._cand_t = c, t
             return None
         if self._cand_c > 0.0 and t - self._cand_t >= self._confirm and c < (1.0 - self._drop) * self._cand_c:
@@ -149,3 +170,5 @@ class ToneDetector:
         self._z = z
         self._s1 = sum(self._win)
         self._s2 = sum(f * f for f in self._win)
+        w = list(self._win)
+        self._d2 = sum((b - a) ** 2 for a, b in zip(w, w[1:], strict=False))

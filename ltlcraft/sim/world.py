@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
+from dataclasses import replace
 
 import numpy as np
 
@@ -80,10 +81,12 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
     every = max(1, round(1.0 / (sim.sample_rate * dt)))
     per_second = max(1, round(1.0 / dt))
     n_steps = math.floor(duration / dt + 1e-9)
-    inj = _injectors(faults, names, dt, duration, sim.noise, seed)
+    inj = _injectors(faults, names, dt, sim.noise, seed)
     out = SampleEncoder(writer, names, mission.controllers.f_d)   # holds samples back: write events via `out` too
     step0, step1 = agents[0].step, agents[1].step
-    wheels0, wheels1 = (Actuator(ag.robot, dt) for ag in mission.agents)
+    lags = (None, None) if inj is None else (inj[0].lag, inj[1].lag)
+    wheels0, wheels1 = (Actuator(ag.robot if lag is None else replace(ag.robot, lag=lag), dt)
+                        for ag, lag in zip(mission.agents, lags, strict=True))
     act0, act1 = wheels0.step, wheels1.step
     read, advance = plant.read, plant.advance
     spin_end = math.nan
@@ -97,14 +100,14 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
             return Outcome(EndReason(err.reason), t, legs, _violations(agents))
         x0, y0, th0, x1, y1, th1, _, force, _, _, tq0, tq1, fn = st
         if inj is None:
-            o0 = _obs(Observation, (t, x0, y0, th0, force + n0f, tq0 + n0t, fn + n0l))
-            o1 = _obs(Observation, (t, x1, y1, th1, force + n1f, tq1 + n1t, fn + n1l))
+            o0 = _obs(Observation, (t, x0, y0, th0, force + n0f, tq0 + n0t, fn + n0l, t))
+            o1 = _obs(Observation, (t, x1, y1, th1, force + n1f, tq1 + n1t, fn + n1l, t))
         else:
             spinning = agents[0].mode == SPIN or agents[1].mode == SPIN
-            s0 = inj[0].sense(t, (force + n0f, tq0 + n0t, fn + n0l), spinning)
-            s1 = inj[1].sense(t, (force + n1f, tq1 + n1t, fn + n1l), spinning)
-            o0 = _obs(Observation, (t, x0, y0, th0, *s0))
-            o1 = _obs(Observation, (t, x1, y1, th1, *s1))
+            s0, stamp0 = inj[0].sense(t, (force + n0f, tq0 + n0t, fn + n0l), spinning)
+            s1, stamp1 = inj[1].sense(t, (force + n1f, tq1 + n1t, fn + n1l), spinning)
+            o0 = _obs(Observation, (t, x0, y0, th0, *s0, stamp0))
+            o1 = _obs(Observation, (t, x1, y1, th1, *s1, stamp1))
         c0, c1 = step0(o0), step1(o1)
         if observer is not None:
             observer(names[0], o0, c0)
@@ -140,13 +143,13 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
     return Outcome(EndReason.DURATION, n_steps * dt, legs, _violations(agents))
 
 
-def _injectors(faults: Sequence[Fault], names: tuple[str, str], dt: float, duration: float, noise: Noise,
+def _injectors(faults: Sequence[Fault], names: tuple[str, str], dt: float, noise: Noise,
                seed: int) -> tuple[Injector, Injector] | None:
     """One fault injector per robot, or None when no fault touches either (the nominal fast path)."""
     if not faults:
         return None
     sigma = (noise.force, noise.torque, noise.lateral)
-    a, b = (Injector(faults, name, dt=dt, duration=duration, noise=sigma, seed=seed, index=i)
+    a, b = (Injector(faults, name, dt=dt, noise=sigma, seed=seed, index=i)
             for i, name in enumerate(names))
     return (a, b) if a.active or b.active else None
 
@@ -164,8 +167,8 @@ def _sample(out: SampleEncoder, agents: tuple[Agent, Agent], o0: Observation, o1
     """One trace sample: actual velocities (the wheels' state after the last step), commands,
     sensed per-agent values, true run-level values of the current pair."""
     a0, a1 = agents
-    t, x0, y0, th0, f0, tq0, l0 = o0
-    _, x1, y1, th1, f1, tq1, l1 = o1
+    t, x0, y0, th0, f0, tq0, l0, _ = o0
+    _, x1, y1, th1, f1, tq1, l1, _ = o1
     fa = agents[1 - leader]
     ppc = fa.ppc
     if leader:

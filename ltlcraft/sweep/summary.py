@@ -15,12 +15,15 @@ from typing import Any
 import numpy as np
 
 from ltlcraft.fsutil import write_atomic
+from ltlcraft.sweep.stats import clopper_pearson, rate
 from ltlcraft.vocab import Verdict
 
 VERDICTS = tuple(Verdict)
 # How a run ended; "completed" means the requested suffix cycles were all observed.
 OUTCOMES = ("completed", "timeout", "contact_lost", "crushed", "error")
 QUANTILES = (0.1, 0.5, 0.9, 1.0)
+# Per-run event counts the summary tallies (events in total and runs with at least one).
+TALLIES = ("funnel_violations", "sync_missed", "sync_false", "claims_missed", "claims_false", "recoveries")
 WORST_SHOWN = 5
 
 
@@ -75,17 +78,22 @@ def summarize(records: Sequence[RunRecord], *, agents: Sequence[str], replay: st
     per_agent = {a: {v: sum(r.verdicts.get(a) == v for r in records) for v in VERDICTS} for a in agents}
     # Worst first; when every run succeeded these are still the ones nearest to failing.
     worst = sorted(records, key=RunRecord.badness, reverse=True)[:WORST_SHOWN]
+    n = len(records)
+    tallies = {k: _tally(records, k) for k in TALLIES}
+    counts = {"success": sum(r.success for r in records),
+              **{k: outcomes.get(k, 0) for k in OUTCOMES},
+              "dropped_or_crushed": outcomes.get("contact_lost", 0) + outcomes.get("crushed", 0),
+              **{k: t["runs"] for k, t in tallies.items()},
+              "deadlocks": sum(r.deadlock for r in records),
+              **{f"certified_{a}": per_agent[a][Verdict.CERTIFIED] for a in agents}}
     return {
-        "runs": len(records),
+        "runs": n,
+        # each share of runs with its 95 % Clopper–Pearson interval (ltlcraft.sweep.stats)
+        "rates": {k: rate(v, n) for k, v in counts.items()},
         "success": sum(r.success for r in records),
         "outcomes": {k: outcomes.get(k, 0) for k in OUTCOMES},
         "dropped_or_crushed": outcomes.get("contact_lost", 0) + outcomes.get("crushed", 0),
-        "funnel_violations": _tally(records, "funnel_violations"),
-        "sync_missed": _tally(records, "sync_missed"),
-        "sync_false": _tally(records, "sync_false"),
-        "claims_missed": _tally(records, "claims_missed"),
-        "claims_false": _tally(records, "claims_false"),
-        "recoveries": _tally(records, "recoveries"),
+        **tallies,
         "deadlocks": sum(r.deadlock for r in records),
         "verdicts": per_agent,
         "mission_time": {f"q{int(q * 100)}": float(np.quantile(times, q)) for q in QUANTILES} if times else {},
@@ -107,7 +115,10 @@ def format_table(summary: Mapping[str, Any]) -> str:
     n = summary["runs"]
 
     def share(k: int) -> str:
-        return f"{k:>6}  {100 * k / n:5.1f}%" if n else f"{k:>6}"
+        if not n:
+            return f"{k:>6}"
+        low, high = clopper_pearson(k, n)
+        return f"{k:>6}  {100 * k / n:5.1f}%  [{100 * low:5.1f}, {100 * high:5.1f}]"
 
     rows = [("runs", f"{n:>6}"), ("success", share(summary["success"]))]
     rows += [(f"  {k}", share(v)) for k, v in summary["outcomes"].items()]
@@ -120,6 +131,8 @@ def format_table(summary: Mapping[str, Any]) -> str:
     rows.append(("deadlocks", share(summary["deadlocks"])))
     width = max(len(r[0]) for r in rows)
     lines = [f"{label:<{width}}  {value}" for label, value in rows]
+    if n:
+        lines.append(f"{'':<{width}}  (share of runs, [95 % Clopper–Pearson interval] in %)")
     lines.append("")
     lines.append(f"{'verdicts':<{width}}  " + "  ".join(f"{v:>12}" for v in VERDICTS))
     lines += [f"{'  ' + a:<{width}}  " + "  ".join(f"{c[v]:>12}" for v in VERDICTS)
