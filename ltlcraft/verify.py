@@ -254,8 +254,10 @@ def contact_checks(mission: Mission, c: Columns, events: Sequence[Event], derive
 
 def fairness_bound(mission: Mission) -> int | None:
     """⌊W1·D/W2⌋ + 1, the most consecutive leaderships of one agent (sim-notes §5); None if W2 = 0."""
+    from ltlcraft.sim.racing import fairness_bound as n_star
+
     p = mission.protocol
-    return None if p.w2 <= 0 else math.floor(p.w1 * mission.workspace.diameter / p.w2) + 1
+    return n_star(p.w1, p.w2, mission.workspace.diameter)
 
 
 def protocol_checks(mission: Mission, c: Columns, events: Sequence[Event]) -> list[Check]:

@@ -13,10 +13,10 @@ from ltlcraft.mission.model import Mission
 from ltlcraft.mission.product import synthesize
 from ltlcraft.mission.spec import load_mission
 from ltlcraft.sim.agent import WAIT, Agent, Observation, criterion_cap, stall_horizon
-from ltlcraft.sim.faults import Bias, Burst, Delay, Saturation
+from ltlcraft.sim.faults import Bias, Burst, Delay, Dropout, Lag, Quantise, Saturation, resolve
 from ltlcraft.sweep.engine import Task, run_task, run_tasks
 from ltlcraft.sweep.params import Range, parse_vary, run_seed
-from ltlcraft.trace import MODES, Claim, SyncDetected, Yield, read_trace
+from ltlcraft.trace import MODES, Claim, Lead, SpinStart, SyncDetected, Yield, read_trace
 
 SPEC = Path(__file__).resolve().parents[1] / "specs" / "paper.yaml"
 
@@ -139,3 +139,67 @@ def test_a_held_sample_is_no_claim_but_a_fresh_deviation_is(paper: Mission) -> N
     assert kinds(agent, t, list(0.3 + np.random.default_rng(1).normal(0.0, 0.01, 100)), held=False) == ["yield"]
     agent, t = waiting_agent()  # fresh but quantised: one value repeated exactly is still a claim
     assert kinds(agent, t, [0.3] * 100, held=False) == ["yield"]
+
+
+def test_a_replayed_dropout_leaves_the_follower_bounded_and_the_object_held(paper: Mission, tmp_path: Path) -> None:
+    """Frequent dropouts on the follower (2/s × 0.1 s, so windows chain): while its readings are
+    stale (old stamp) its command never exceeds the last one computed from fresh data, and is zero
+    once the data are older than the hold and the ramp; the object is held throughout."""
+    from ltlcraft.sim.follower import STALE_HOLD, STALE_RAMP
+
+    seen: list[tuple[float, float, float, float]] = []
+
+    def observer(name: str, obs: Observation, cmd) -> None:
+        if name == "G":
+            seen.append((obs.t, obs.stamp, cmd.u, cmd.r))
+
+    mission = short(paper, 24.0)
+    plans = synthesize(mission)
+    from ltlcraft.sim.world import simulate
+    from ltlcraft.trace.write import TraceWriter
+
+    fault = resolve([Dropout("G", rate=2.0, length=0.1)], ["A", "G"], 7)
+    with TraceWriter(tmp_path / "drop.jsonl", {}) as w:
+        outcome = simulate(mission, plans, w, seed=7, cycles=1, duration=24.0, observer=observer, faults=fault)
+        w.close("duration")
+    assert outcome.reason.value == "duration"                  # no contact lost, nothing crushed
+    t, stamp, u, r = (np.array(c) for c in zip(*seen, strict=True))
+    stale = stamp < t - 1e-9
+    assert 0.1 < stale.mean() < 0.3 and (t - stamp).max() > STALE_HOLD   # windows did chain
+    last = np.maximum.accumulate(np.where(stale, 0, np.arange(len(t))))  # index of the last fresh step
+    assert np.all(np.abs(u[stale]) <= np.abs(u[last[stale]]) + 1e-12)
+    assert np.all(np.abs(r[stale]) <= np.abs(r[last[stale]]) + 1e-12)
+    dead = (t - stamp) >= STALE_HOLD + STALE_RAMP
+    assert np.all(u[dead] == 0.0) and np.all(r[dead] == 0.0)
+    assert np.abs(u).max() <= paper.controllers.uf_max
+
+
+def test_a_deaf_follower_gets_the_lead_within_the_fairness_bound(paper: Mission, tmp_path: Path) -> None:
+    """G cannot hear the tone (its lateral channel quantised to nothing). A leads, repeats its spin
+    at the fairness bound n* instead of claiming a leg n* + 1, then stops claiming; G's stall rule
+    elects G. (W1 = 0.5 s/m makes n* = 2 in this arena, so the test is short.)"""
+    from ltlcraft.sim.racing import fairness_bound
+
+    mission = replace(short(paper, 110.0), protocol=replace(paper.protocol, w1=0.5))
+    n_star = fairness_bound(0.5, mission.protocol.w2, mission.workspace.diameter)
+    assert n_star == 2
+    trace = tmp_path / "deaf.jsonl"
+    rec = run_task(Task(mission, 0, run_seed(0, 0), (), (Quantise("G", force=0.0, torque=0.0, lateral=100.0),),
+                        trace=str(trace)))
+    events = read_trace(trace).events
+    leads = [e.agent for e in events if isinstance(e, Lead)]
+    assert "G" in leads, leads
+    run = leads.index("G")
+    assert leads[:run] == ["A"] * n_star                    # A led exactly up to the bound, never beyond
+    spins = [e.t for e in events if isinstance(e, SpinStart) and e.agent == "A"]
+    assert len(spins) > n_star                              # ... and retried the sync at the bound
+    assert rec.outcome == "timeout" and not rec.checks_failed, rec.checks_failed
+
+
+def test_a_lagged_pair_feels_no_false_claim(paper: Mission) -> None:
+    """Wheels lagging 0.1 s (twice the declared lag, unknown to the agents) on both robots: the
+    claim detectors discount the robots' own motion, so every yield follows a real claim."""
+    rec = run_task(Task(short(paper, 100.0), 0, run_seed(0, 0), (fixed("simulation.noise.scale", 2.0),),
+                        (Lag(None, 0.1),)))
+    assert rec.outcome in ("completed", "timeout") and rec.claims_false == 0 and rec.claims_missed == 0
+    assert rec.provides["A"] >= 2 and rec.provides["G"] >= 1 and not rec.checks_failed

@@ -18,6 +18,7 @@ from ltlcraft.mission.product import synthesize
 from ltlcraft.mission.spec import load_mission
 from ltlcraft.sim.backend import RunOptions, execute, run
 from ltlcraft.sim.faults import Bias, Saturation
+from ltlcraft.sim import leader
 from ltlcraft.trace import MODES, iter_records, read_trace
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -160,7 +161,7 @@ def test_header_holds_mission_plans_and_run_settings(paper, tmp_path):
     assert modes == {"lead", "follow"}
 
 
-def test_lost_contact_ends_the_run_with_its_reason(paper, tmp_path):
+def test_lost_contact_ends_the_run_with_its_reason(paper, tmp_path, monkeypatch):
     mission, plans = paper
     a, g = mission.agents
     apart = dataclasses.replace(mission, agents=(a, dataclasses.replace(g, start=(0.5, 3.06, 0.5))))
@@ -168,10 +169,15 @@ def test_lost_contact_ends_the_run_with_its_reason(paper, tmp_path):
         run(apart, plans, RunOptions(tmp_path / "apart.jsonl", duration=5))   # refused, as compile refuses it
     assert not (tmp_path / "apart.jsonl").exists()
     slow = dataclasses.replace(mission, controllers=dataclasses.replace(mission.controllers, uf_max=0.05))
-    result = run(slow, plans, RunOptions(tmp_path / "t.jsonl", duration=30))   # the follower cannot keep up
+    with monkeypatch.context() as m:   # without the leader's force guard, a follower that cannot keep up drops it
+        m.setattr(leader, "GUARD_STOP", -1e3)
+        result = run(slow, plans, RunOptions(tmp_path / "t.jsonl", duration=30))
     tr = read_trace(tmp_path / "t.jsonl")
     assert result.reason == tr.end.reason == "contact_lost"
     assert _kind(tr, "contact_lost")[0].reason == "contact_lost"
+    # with it, the leader slows down to what the follower can do: the object is held
+    result = run(slow, plans, RunOptions(tmp_path / "g.jsonl", duration=30))
+    assert result.reason == "duration" and read_trace(tmp_path / "g.jsonl").columns.value("F").min() > 0
 
 
 def test_faults_corrupt_only_the_faulted_robot(paper, tmp_path):

@@ -171,7 +171,7 @@ class Gains:
     spin_amplitude: float = 0.25
     detect_a_min: float = 0.2
     # The tone's least share of the window energy white noise does not explain (sim/sync.py).
-    detect_ratio: float = 0.4
+    detect_ratio: float = 0.85
     detect_confirm: float = 0.15
     # Racing claims.
     claim_c0: float = 1.5

@@ -17,7 +17,7 @@ from ltlcraft.mission.model import Gains, ObjectParams, Protocol, RobotLimits
 from ltlcraft.mission.plan import Plan, Waypoint
 from ltlcraft.sim.follower import PPC, stale_scale
 from ltlcraft.sim.leader import Driver, joint_angle, rod_length
-from ltlcraft.sim.racing import ClaimDetector, claim_time, criterion
+from ltlcraft.sim.racing import ClaimDetector, claim_time, criterion, fairness_bound
 from ltlcraft.sim.sync import ToneDetector, spin_delay, spin_heading
 from ltlcraft.vocab import EventKind, Mode
 
@@ -29,7 +29,9 @@ WAIT_WINDOW = 1.0     # s (a creep below 1 cm/s, e.g. from a biased follower, is
 STALL_MOVE = 0.03     # m: a follower that has not moved this far ...
 STALL_TURN = 0.05     # rad: ... nor turned this far (a leader turning the rod is driving it) ...
 STALL_MARGIN = 10.0   # s: ... for the longest legitimate pause plus this margin re-runs the election
-SYNC_RETRIES = 2      # spins a leader at the fairness bound repeats before it stops claiming
+SYNC_RETRIES = 2      # spins a leader at the fairness bound repeats before it stops claiming ...
+ALIGN_BUDGET = 3.0    # s: ... each only if an align (this long at most) and the spin end ...
+RETRY_MARGIN = 2.0    # s: ... this long before the partner's stall rule may fire (its clock may start ~1 s earlier)
 
 
 class Observation(NamedTuple):
@@ -93,10 +95,12 @@ class Agent:
       wait (from its own pose, so a lagging or delayed wheel cannot fake a claim), k′ and T′ the
       spring slopes at that moment.
     - Fairness bound, sync retry, liveness: with N_i ≥ n* = ⌊W1 D/W2⌋ + 1 a partner that synced
-      has the smaller criterion and claims first (sim-notes §5), so reaching the own slot unclaimed
-      at N_i ≥ n* means the partner missed the sync: the robot repeats its spin (at most
-      SYNC_RETRIES times), then stops claiming; the partner's stall rule then elects the partner,
-      and the abstainer yields as soon as it is moved. No robot leads more than n* legs in a row.
+      has the smaller criterion (C_j ≤ W1 D) and claims by t_sync + C0 + Δ⌈W1 D/Δ⌉ (sim-notes §5);
+      no claim felt by then, half a slot later, means it missed the sync. The robot then repeats
+      its spin (at most SYNC_RETRIES times, and only while the spin ends before the partner's stall
+      rule could fire: a claim made during a spin would go unfelt), else stops claiming; the
+      partner's stall rule then elects the partner, and the abstainer yields as soon as it is
+      moved. No robot leads more than n* legs in a row.
     - Driven robots do not claim: the stall rule counts a turn of STALL_TURN as motion (a leader
       turning in place drives the rod), and a stall election still ends in a yield when moved.
     - Spin by feed-forward of the profile's turn rate, declared ended when the wheels' lag lets
@@ -146,10 +150,15 @@ class Agent:
         self._last_stamp = math.nan              # the stamp of the last reading fed to the claim detector
         self._ref = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)   # own-motion discount: x, y, θ, heading, k′, T′, L
         self._retries = 0                        # spins repeated at the fairness bound this election
+        self._t_decide = math.inf                # at the bound: when an unclaimed wait proves a missed sync
+        self._quiet = 0.0                        # when this robot last drove the pair (its arrival)
         (x0, y0), (x1, y1) = bounds
         diameter = math.hypot(x1 - x0, y1 - y0)
         self._c_cap = criterion_cap(diameter, protocol)
-        self.fairness = fairness_bound(diameter, protocol)
+        slot = gains.claim_slot
+        self._partner_by = gains.claim_c0 + slot * math.ceil(protocol.w1 * diameter / slot - 1e-12) + 0.5 * slot
+        n_star = fairness_bound(protocol.w1, protocol.w2, diameter)
+        self.fairness = math.inf if n_star is None else n_star   # no W2: no lead count in the race
         self._stall_after = stall_horizon(self._c_cap, protocol, gains)
 
     # -- plan ---------------------------------------------------------------------------------
@@ -223,6 +232,7 @@ class Agent:
             return _new(Command, (cmd[0], cmd[1], events))
         wp = self.waypoint()
         self.index += 1
+        self._quiet = obs.t
         self._enter(ALIGN)
         self._tq = obs.T
         self._hold_until = math.inf
@@ -268,6 +278,7 @@ class Agent:
         d = math.hypot(gx - obs.x, gy - obs.y)
         c = criterion(p.w1, p.w2, d, self.n_led)
         self._t_claim = claim_time(t_sync, min(c, self._c_cap), g.claim_c0, g.claim_slot, self.led_last)
+        self._t_decide = t_sync + self._partner_by if self.n_led >= self.fairness else math.inf
         self._claim.reset(t_sync + g.claim_arm)
         self._anchor = (obs.x, obs.y, obs.theta, obs.t)
         self._moved = False
@@ -293,6 +304,13 @@ class Agent:
             if self._claim.push(obs.t, obs.F - k_f * d, obs.T + dt_q, obs.lateral + dt_q / length):
                 return self._yield(obs, "felt")
         ax, ay, _, at = self._anchor
+        if obs.t >= self._t_decide and not self._moved:   # at the bound, unclaimed: the partner missed the sync
+            self._t_decide = self._t_claim = math.inf
+            if (self._retries < SYNC_RETRIES
+                    and obs.t + ALIGN_BUDGET + self._spin_for <= self._quiet + self._stall_after - RETRY_MARGIN):
+                self._retries += 1
+                return self._realign(obs)
+            # otherwise stop claiming: the partner's stall rule elects it
         if obs.t < self._t_claim - 1e-9:
             if obs.t - at >= WAIT_WINDOW:        # remember whether the window just ended moved us
                 self._moved = math.hypot(obs.x - ax, obs.y - ay) > WAIT_MOVED
@@ -306,12 +324,6 @@ class Agent:
             return _new(Command, (self._dir * u, r, ()))
         if self._moved or math.hypot(obs.x - ax, obs.y - ay) > WAIT_MOVED:
             return self._yield(obs, "moved")       # pulled by a claim it did not feel: no second leader
-        if self.n_led >= self.fairness:            # unclaimed at the bound: the partner missed the sync
-            if self._retries < SYNC_RETRIES:
-                self._retries += 1
-                return self._realign(obs)
-            self._t_claim = math.inf               # stop claiming: the partner's stall rule elects it
-            return Command(0.0, 0.0)
         claim = (EventKind.CLAIM, self._race)
         self._retries = 0
         self.n_led += 1
@@ -341,18 +353,11 @@ class Agent:
         return (EventKind.LEAD, {"region": region})
 
 
-def fairness_bound(diameter: float, protocol: Protocol) -> int:
-    """n* = ⌊W1·D/W2⌋ + 1: the most consecutive legs one robot leads in a fair race (sim-notes §5),
-    D the workspace diameter (the arena is known to both robots; the partner's regions are not).
-    Without W2 no lead count enters the race: unbounded."""
-    w1, w2 = protocol.w1, protocol.w2
-    return math.floor(w1 * diameter / w2) + 1 if w2 > 0 else 1 << 30
-
-
 def criterion_cap(diameter: float, protocol: Protocol) -> float:
     """The largest criterion a fair race produces (s): W1·D + W2·n*, n* the fairness bound."""
     w1, w2 = protocol.w1, protocol.w2
-    return w1 * diameter + (w2 * fairness_bound(diameter, protocol) if w2 > 0 else 0.0)
+    n_star = fairness_bound(w1, w2, diameter)
+    return w1 * diameter + (w2 * n_star if n_star is not None else 0.0)
 
 
 def stall_horizon(c_cap: float, protocol: Protocol, gains: Gains) -> float:

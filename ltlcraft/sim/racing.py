@@ -9,6 +9,12 @@ from __future__ import annotations
 import math
 
 
+def fairness_bound(w1: float, w2: float, diameter: float) -> int | None:
+    """n* = ⌊W1·D/W2⌋ + 1, the most consecutive legs one robot leads in a fair race, D the
+    workspace diameter (sim-notes §5): after n* leads C_i ≥ W2·n* > W1·D ≥ C_j. None if W2 = 0."""
+    return None if w2 <= 0 else math.floor(w1 * diameter / w2) + 1
+
+
 def criterion(w1: float, w2: float, distance: float, n_led: int) -> float:
     """C_i = W1 ‖q_i − q_next,i‖ + W2 N_i (seconds)."""
     return w1 * distance + w2 * n_led

@@ -15,9 +15,16 @@ Re Z and Im Z are independent N(0, Nσ²/2), so C/σ² ~ χ²₂ and P(C > c) = 
 1 Hz / 100 Hz) and slow drifts, so the estimate holds with the tone present. A candidate needs
 - C > −2σ̂² ln P_FA (P_FA = `FALSE_ALARM` per window: the CFAR threshold),
 - C > N a_min²/8 (a physical floor: a tone weaker than a_min is not the partner's spin), and
-- C > ratio · (E − (N − 3)σ̂²): the tone carries at least `ratio` of the window's energy E that
-  white noise does not explain. A steering drift has energy but little of it at ω_syn (share ≤ 0.1);
-  the old share C/E counted the noise against the tone and rejected tones at 7× noise (C/E ≈ 0.7).
+- C > ratio · (E − (N − 3)σ̂²): the tone carries at least `ratio` (0.85) of the window's energy E
+  that white noise does not explain. A steering drift has energy but little of it at ω_syn (share
+  ≤ 0.1), and a window only partly inside the spin shares it with what came before (a mid-spin
+  peak reached 0.48 at 0.1 s lag); the old share C/E also counted the noise against the tone and
+  so rejected tones at 7× noise (C/E ≈ 0.7) that this share passes.
+The peak is confirmed `confirm` s after it when C has fallen below it by 5 % and by three
+standard deviations of what noise alone changes C by over that time: near a tone of index C,
+std C ≈ 2σ̂√C, and two windows `m` blocks apart differ by √(2m/N) of that. At 7× noise a
+noise dip of 5 % confirmed peaks in the middle of spins; a falling edge past the true end drops
+C by (1 − τ/T_syn)², so the extra wait costs at most ~0.3 s of detection delay, no bias.
 """
 from __future__ import annotations
 
@@ -77,7 +84,7 @@ class ToneDetector:
 
     __slots__ = ("block", "n", "rate", "_rot", "_c_min", "_ratio", "_confirm", "_drop", "_acc", "_m",
                  "_k", "_win", "_z", "_s1", "_s2", "_d2", "_phase", "_back", "_dt", "_cand_c", "_cand_t", "_armed",
-                 "_cfar", "c", "share", "noise")
+                 "_cfar", "_dip", "c", "share", "noise")
 
     def __init__(self, f_syn: float, t_syn: float, dt: float, a_min: float, ratio: float, confirm: float,
                  block_period: float = BLOCK_PERIOD, drop: float = PEAK_DROP) -> None:
@@ -91,6 +98,7 @@ class ToneDetector:
         self._confirm = confirm
         self._drop = drop
         self._cfar = -2.0 * math.log(FALSE_ALARM)
+        self._dip = 6.0 * math.sqrt(2.0 * confirm * self.rate / self.n)   # 3 σ of the change in C: × √(σ̂² C)
         self.reset()
 
     def reset(self) -> None:
@@ -153,7 +161,9 @@ class ToneDetector:
         if c > c_min and share > self._ratio and c > self._cand_c:
             self._cand_c, self._cand_t = c, t
             return None
-        if self._cand_c > 0.0 and t - self._cand_t >= self._confirm and c < (1.0 - self._drop) * self._cand_c:
+        cand = self._cand_c
+        if (cand > 0.0 and t - self._cand_t >= self._confirm
+                and c < cand - max(self._drop * cand, self._dip * math.sqrt(noise * cand))):
             found = self._cand_t
             self._cand_c = 0.0
             self._armed = False

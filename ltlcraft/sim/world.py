@@ -120,7 +120,7 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
                     if kind is EventKind.SPIN_END:
                         spin_end = t
                     elif kind is EventKind.SYNC_DETECTED:
-                        data = {**data, "true_end": spin_end}
+                        data = {**data, "true_end": spin_end if spin_end == spin_end else None}  # no spin yet
                     elif kind is EventKind.CLAIM:
                         leader = i
                     elif kind is EventKind.ARRIVE:
