@@ -72,7 +72,7 @@ def test_agent_code_cannot_reach_the_world_or_the_plant():
 
 
 def test_observation_holds_only_own_pose_and_own_sensor():
-    assert Observation._fields == ("t", "x", "y", "theta", "F", "T", "lateral")
+    assert Observation._fields == ("t", "x", "y", "theta", "F", "T", "lateral", "stamp")  # stamp: own sensor's
 
 
 def _reachable(obj, depth=0, seen=None):

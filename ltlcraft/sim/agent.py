@@ -209,7 +209,7 @@ class Agent:
         return _new(Command, (self._dir * u, r, events))
 
     def _follow(self, obs: Observation) -> Command:
-        t_hat = self.tone.push(obs.t, obs.lateral)
+        t_hat = self.tone.push(obs.t, obs.lateral, obs.t - obs.stamp <= self._stale_after)
         if t_hat is None:
             ax, ay, ath, at = self._anchor
             if (abs(obs.x - ax) > STALL_MOVE or abs(obs.y - ay) > STALL_MOVE

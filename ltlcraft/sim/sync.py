@@ -118,9 +118,15 @@ class ToneDetector:
         self.share = 0.0
         self.noise = 0.0             # σ̂²: the window's white-noise power per block
 
-    def push(self, t: float, value: float) -> float | None:
+    def push(self, t: float, value: float, fresh: bool = True) -> float | None:
         """Add one sample taken at time t; return the spin-end estimate when a peak is confirmed.
-        A block stands for the interval its samples cover, so it is stamped t + dt."""
+        A block stands for the interval its samples cover, so it is stamped t + dt. A sample that
+        is not `fresh` (a sensor holding an old reading) enters as the window's mean: it adds no
+        energy at ω_syn and none elsewhere, where a held noisy raw sample would add its noise
+        for the whole hold (at 8× noise two 0.1 s holds took the tone's share from 0.95 to 0.72)."""
+        if not fresh:
+            win = self._win
+            value = self._s1 / len(win) if win else 0.0
         self._acc += value
         m = self._m = self._m + 1
         if m < self.block:

@@ -1,6 +1,7 @@
 """The co-simulation loop: owns every physical state, feeds each agent its own Observation, records.
 
-Each tick (dt): the plant's true contact state → each robot's noisy sensor → `Agent.step` → events
+Each tick (dt): the plant's true contact state → each robot's noisy sensor (with the time its
+reading was taken: a fault may hold an old one) → `Agent.step` → events
 and samples to the trace → one exact unicycle step under the held commands. The world never passes
 anything of one agent to the other; it only reads the agents' declared events and telemetry
 (mode, funnel widths, detector index) to record them.
