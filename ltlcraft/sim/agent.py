@@ -32,6 +32,7 @@ STALL_MARGIN = 10.0   # s: ... for the longest legitimate pause plus this margin
 SYNC_RETRIES = 2      # spins a leader at the fairness bound repeats before it stops claiming ...
 ALIGN_BUDGET = 3.0    # s: ... each only if an align (this long at most) and the spin end ...
 RETRY_MARGIN = 2.0    # s: ... this long before the partner's stall rule may fire (its clock may start ~1 s earlier)
+CLAIM_DEFER = 0.15    # s: a robot that led last holds its claim at most this long while a claim builds
 
 
 class Observation(NamedTuple):
@@ -103,6 +104,11 @@ class Agent:
       moved. No robot leads more than n* legs in a row.
     - Driven robots do not claim: the stall rule counts a turn of STALL_TURN as motion (a leader
       turning in place drives the rod), and a stall election still ends in a yield when moved.
+    - Late partner: claims are Δ/2 apart only if the partner's sync estimate is good to ~0.3 s
+      (claim-detection latency ~0.2 s); at 8× noise it was 0.26 s late once, both claimed, and the
+      object fell. A robot that led last (the tie goes to the other) therefore holds its claim, by
+      at most CLAIM_DEFER, while its claim detector sees a deviation that is not yet held long
+      enough to count (≤ 50 ms): a claim under way is felt and obeyed instead of answered.
     - Spin by feed-forward of the profile's turn rate, declared ended when the wheels' lag lets
       the tone end (`spin_delay`). Heading feedback would fight the lag and the rounded start the
       acceleration limit gives the tone: in a prototype it biased the partner's estimate by
@@ -317,18 +323,24 @@ class Agent:
                 self._anchor = (obs.x, obs.y, obs.theta, obs.t)
                 if self._moved and self._t_claim == math.inf:
                     return self._yield(obs, "moved")   # an abstaining leader is being led: follow
-            u, r = self._law(obs)
-            ub, rb = self._u_band, self._r_band
-            u = u - ub if u > ub else (u + ub if u < -ub else 0.0)
-            r = r - rb if r > rb else (r + rb if r < -rb else 0.0)
-            return _new(Command, (self._dir * u, r, ()))
+            return self._hold(obs)
         if self._moved or math.hypot(obs.x - ax, obs.y - ay) > WAIT_MOVED:
             return self._yield(obs, "moved")       # pulled by a claim it did not feel: no second leader
+        if self.led_last and self._claim.building and obs.t < self._t_claim + CLAIM_DEFER:
+            return self._hold(obs)                 # a claim may be arriving: the partner has priority
         claim = (EventKind.CLAIM, self._race)
         self._retries = 0
         self.n_led += 1
         self._enter(LEAD)
         return self._lead(obs, (claim, self._lead_event(obs)))
+
+    def _hold(self, obs: Observation) -> Command:
+        """The waiting robot's command: the PPC outside its deadband (continuous at the edge)."""
+        u, r = self._law(obs)
+        ub, rb = self._u_band, self._r_band
+        u = u - ub if u > ub else (u + ub if u < -ub else 0.0)
+        r = r - rb if r > rb else (r + rb if r < -rb else 0.0)
+        return _new(Command, (self._dir * u, r, ()))
 
     def _realign(self, obs: Observation) -> Command:
         """Repeat the synchronisation: ALIGN, then SPIN again (a sync retry)."""

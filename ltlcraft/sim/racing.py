@@ -30,7 +30,7 @@ class ClaimDetector:
     """Fast (20 ms) minus slow (1 s) low-pass of (F, T, lateral), on 10-sample block averages:
     a claim is felt when any deviation exceeds its threshold for `hold` seconds after arming."""
 
-    __slots__ = ("block", "_af", "_as", "_thr", "_need", "_acc", "_m", "_fast", "_slow", "_run", "_arm_t")
+    __slots__ = ("block", "_af", "_as", "_thr", "_need", "_acc", "_m", "_fast", "_slow", "_run", "_arm_t", "building")
 
     def __init__(self, dt: float, thresholds: tuple[float, float, float], hold: float,
                  fast_tau: float = 0.02, slow_tau: float = 1.0, block_period: float = 0.01) -> None:
@@ -50,6 +50,7 @@ class ClaimDetector:
         self._fast: list[float] | None = None
         self._slow: list[float] = [0.0, 0.0, 0.0]
         self._run = 0
+        self.building = False   # a deviation above threshold is under way, not yet held long enough
 
     def push(self, t: float, force: float, torque: float, lateral: float) -> bool:
         """Add one sample; True once the claim is felt."""
@@ -76,4 +77,5 @@ class ClaimDetector:
             if abs(fast[i] - slow[i]) > self._thr[i]:
                 dev = True
         self._run = self._run + 1 if dev and t >= self._arm_t else 0
+        self.building = self._run > 0
         return self._run >= self._need

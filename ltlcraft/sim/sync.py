@@ -24,7 +24,13 @@ The peak is confirmed `confirm` s after it when C has fallen below it by 5 % and
 standard deviations of what noise alone changes C by over that time: near a tone of index C,
 std C ≈ 2σ̂√C, and two windows `m` blocks apart differ by √(2m/N) of that. At 7× noise a
 noise dip of 5 % confirmed peaks in the middle of spins; a falling edge past the true end drops
-C by (1 − τ/T_syn)², so the extra wait costs at most ~0.3 s of detection delay, no bias.
+C by (1 − τ/T_syn)², so the extra wait costs at most ~0.3 s of detection delay.
+The estimate is halfway between the maximum and the start of its plateau: the earliest time, going
+back from the maximum, that C stayed within the noise band's excess over the 5 %
+floor (so at nominal noise, where the floor binds, it is the maximum itself). C rises steeply up
+to the spin's end and decays slowly after it (the follower's own joint still swings), so under
+heavy noise the maximum wanders late along the flat top (0.26–0.43 s at 8× noise: the partner's
+claim then came too close to tell apart, two leaders; the midpoint was 15–25 ms off).
 """
 from __future__ import annotations
 
@@ -84,7 +90,7 @@ class ToneDetector:
 
     __slots__ = ("block", "n", "rate", "_rot", "_c_min", "_ratio", "_confirm", "_drop", "_acc", "_m",
                  "_k", "_win", "_z", "_s1", "_s2", "_d2", "_phase", "_back", "_dt", "_cand_c", "_cand_t", "_armed",
-                 "_cfar", "_dip", "c", "share", "noise")
+                 "_cfar", "_dip", "_hist", "c", "share", "noise")
 
     def __init__(self, f_syn: float, t_syn: float, dt: float, a_min: float, ratio: float, confirm: float,
                  block_period: float = BLOCK_PERIOD, drop: float = PEAK_DROP) -> None:
@@ -113,6 +119,7 @@ class ToneDetector:
         self._phase = 1 + 0j         # e^{−iωk}
         self._cand_c = 0.0
         self._cand_t = 0.0
+        self._hist: deque[tuple[float, float]] = deque(maxlen=self.n)   # (t, C) over the last window
         self._armed = True           # False after a detection, until C falls below the threshold
         self.c = 0.0
         self.share = 0.0
@@ -157,6 +164,7 @@ class ToneDetector:
         if len(win) < n:
             return None
         c = self.c = 2.0 * abs(self._z) ** 2 / n
+        self._hist.append((t, c))
         noise = self.noise = max(0.0, self._d2) / (2.0 * (n - 1))
         structured = self._s2 - self._s1 * self._s1 / n - (n - 3) * noise   # energy white noise leaves
         share = self.share = c / structured if structured > c else 1.0
@@ -168,13 +176,29 @@ class ToneDetector:
             self._cand_c, self._cand_t = c, t
             return None
         cand = self._cand_c
-        if (cand > 0.0 and t - self._cand_t >= self._confirm
-                and c < cand - max(self._drop * cand, self._dip * math.sqrt(noise * cand))):
-            found = self._cand_t
+        if cand <= 0.0:
+            return None
+        floor = self._drop * cand
+        band = max(floor, self._dip * math.sqrt(noise * cand))
+        if t - self._cand_t >= self._confirm and c < cand - band:
+            found = self._estimate(cand - (band - floor))
             self._cand_c = 0.0
             self._armed = False
             return found
         return None
+
+    def _estimate(self, level: float) -> float:
+        """Halfway between the maximum and the start of its plateau: the earliest time, going back
+        from the maximum, with C at or above `level` throughout."""
+        t_peak = self._cand_t
+        start = t_peak
+        for t, c in reversed(self._hist):
+            if t > t_peak:
+                continue
+            if c < level:
+                break
+            start = t
+        return 0.5 * (start + t_peak)
 
     def _refresh(self) -> None:
         """Recompute Z, S1, S2 exactly from the window (phase restarts at the window's start)."""
