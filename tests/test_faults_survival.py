@@ -12,7 +12,7 @@ import pytest
 from ltlcraft.mission.model import Mission
 from ltlcraft.mission.product import synthesize
 from ltlcraft.mission.spec import load_mission
-from ltlcraft.sim.agent import WAIT, Agent, Observation, criterion_cap, stall_horizon
+from ltlcraft.sim.agent import WAIT, Controller, Observation, criterion_cap, stall_horizon
 from ltlcraft.sim.faults import Bias, Burst, Delay, Dropout, Lag, Quantise, Saturation, resolve
 from ltlcraft.sweep.engine import Task, run_task, run_tasks
 from ltlcraft.sweep.params import Range, parse_vary, run_seed
@@ -77,7 +77,7 @@ def test_a_follower_left_standing_re_runs_the_election(paper: Mission) -> None:
     centers = {wp.region: paper.region(wp.region).center for wp in plans["G"].suffix}
     diameter = paper.workspace.diameter
     g, p, dt = paper.controllers, paper.protocol, paper.simulation.dt
-    agent = Agent("G", plans["G"], centers, 0.0, False, p, g, dt, paper.workspace.bounds, paper.object,
+    agent = Controller("G", plans["G"], centers, 0.0, False, p, g, dt, paper.workspace.bounds, paper.object,
                   paper.agent("G").robot, paper.agent("A").robot.radius)
     horizon = stall_horizon(criterion_cap(diameter, p), p, g)
     pose = paper.agent("G").start
@@ -113,8 +113,8 @@ def test_a_held_sample_is_no_claim_but_a_fresh_deviation_is(paper: Mission) -> N
     g, p, dt = paper.controllers, paper.protocol, paper.simulation.dt
     pose = paper.agent("G").start
 
-    def waiting_agent() -> tuple[Agent, float]:
-        agent = Agent("G", plans["G"], centers, 0.0, False, p, g, dt, paper.workspace.bounds, paper.object,
+    def waiting_agent() -> tuple[Controller, float]:
+        agent = Controller("G", plans["G"], centers, 0.0, False, p, g, dt, paper.workspace.bounds, paper.object,
                       paper.agent("G").robot, paper.agent("A").robot.radius)
         t = 0.0
         while agent.mode != WAIT:  # the stall rule brings a still follower into WAIT
@@ -122,7 +122,7 @@ def test_a_held_sample_is_no_claim_but_a_fresh_deviation_is(paper: Mission) -> N
             t += dt
         return agent, t
 
-    def kinds(agent: Agent, t: float, lateral: list[float], held: bool) -> list[str]:
+    def kinds(agent: Controller, t: float, lateral: list[float], held: bool) -> list[str]:
         noise = np.random.default_rng(0).normal(0.0, 0.01, 2000 + len(lateral) + 1000)  # fresh samples
         values = np.concatenate((noise[:2000], lateral, noise[-1000:]))
         out = []

@@ -10,9 +10,9 @@ import pytest
 from ltlcraft.mission.product import synthesize
 from ltlcraft.mission.spec import load_mission
 from ltlcraft.sim import agent as agent_module
-from ltlcraft.sim.agent import Agent, Observation
+from ltlcraft.sim.agent import Controller, Observation
 from ltlcraft.sim.physics import Plant
-from ltlcraft.sim.world import build_agents, simulate
+from ltlcraft.sim.world import build_controllers, simulate
 from ltlcraft.trace import TraceWriter
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -50,7 +50,7 @@ def _ltlcraft_imports(module_name: str) -> set[str]:
 def test_recorded_observations_alone_reproduce_the_commands(recorded):
     mission, plans, log = recorded
     betas = Plant(mission.object, (mission.agents[0].start, mission.agents[1].start), mission.simulation.dt).betas
-    fresh = build_agents(mission, plans, betas)
+    fresh = build_controllers(mission, plans, betas)
     kinds = set()
     for ag in fresh:
         for obs, cmd in log[ag.name]:
@@ -100,14 +100,14 @@ def _reachable(obj, depth=0, seen=None):
 def test_a_running_agent_holds_no_reference_to_the_partner_or_the_world(recorded):
     mission, plans, _ = recorded
     betas = Plant(mission.object, (mission.agents[0].start, mission.agents[1].start), mission.simulation.dt).betas
-    a, g = build_agents(mission, plans, betas)
+    a, g = build_controllers(mission, plans, betas)
     for ag in (a, g):
         ag.step(Observation(0.0, *mission.agent(ag.name).start, 7.3, 0.0, 0.0, 0.0))
     for ag, other in ((a, g), (g, a)):
         objs = list(_reachable(ag))
         assert not any(o is other for o in objs)
         assert not any(isinstance(o, (Plant, TraceWriter)) for o in objs)
-        assert [o for o in objs if isinstance(o, Agent)] == [ag]
+        assert [o for o in objs if isinstance(o, Controller)] == [ag]
         services = {o.service for o in objs if type(o).__name__ == "Waypoint"}
         assert services == set(mission.agent(ag.name).service_names)   # its own plan, not the partner's
 
@@ -116,7 +116,7 @@ def test_an_agent_knows_only_the_regions_of_its_own_plan(recorded):
     """The partner's regions (where its goal leads) are not part of what an agent is given."""
     mission, plans, _ = recorded
     betas = Plant(mission.object, (mission.agents[0].start, mission.agents[1].start), mission.simulation.dt).betas
-    for ag in build_agents(mission, plans, betas):
+    for ag in build_controllers(mission, plans, betas):
         plan = plans[ag.name]
         handed = ag._centers  # noqa: SLF001 - the test inspects what the agent was handed
         own = {wp.region for wp in (*plan.prefix, *plan.suffix)}

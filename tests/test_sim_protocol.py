@@ -13,7 +13,7 @@ import pytest
 
 from ltlcraft.errors import SpecError
 from ltlcraft.mission.codec import mission_to_json
-from ltlcraft.mission.model import Agent, Mission, ObjectParams, Region, Simulation, Workspace
+from ltlcraft.mission.model import Agent, Mission, ObjectParams, Region, SimSettings, Workspace
 from ltlcraft.mission.product import synthesize
 from ltlcraft.mission.spec import load_mission
 from ltlcraft.sim.backend import RunOptions, execute, run
@@ -119,7 +119,7 @@ def _second_mission() -> Mission:
     g = Agent("G", (2.3 + 0.96 * math.cos(th), 1.6 + 0.96 * math.sin(th), th + math.pi), True,
               (("R1", ("g1",)), ("R4", ("g4",))), "G F g1 & G F g4 & G(g1 -> X !g1)")
     return Mission(name="second", workspace=Workspace(((0.0, 0.0), (4.0, 4.0))), regions=regions,
-                   object=ObjectParams(stiffness=300.0), agents=(a, g), simulation=Simulation(seed=3))
+                   object=ObjectParams(stiffness=300.0), agents=(a, g), simulation=SimSettings(seed=3))
 
 
 def test_second_mission_completes_with_both_goals_progressing(tmp_path):
@@ -149,7 +149,9 @@ def test_same_seed_gives_a_byte_identical_trace(paper, tmp_path):
 
 def test_header_holds_mission_plans_and_run_settings(paper, tmp_path):
     mission, plans = paper
-    tr = read_trace(execute(mission, plans, RunOptions(tmp_path / "t.jsonl", seed=4, duration=1)).trace)
+    run = execute(mission, plans, RunOptions(tmp_path / "t.jsonl", seed=4, duration=1))
+    tr = read_trace(run.trace)
+    assert (run.samples, run.events) == (len(tr.columns), len(tr.events)) == (tr.end.samples, tr.end.events)
     h = next(iter_records(tr.path))[1]
     assert h["format"] == "ltlcraft-trace" and h["backend"] == "cosim" and h["seed"] == 4
     assert h["mission"] == json.loads(json.dumps(mission_to_json(mission)))

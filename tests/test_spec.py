@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 from ltlcraft.errors import SpecError
-from ltlcraft.mission.model import Gains, Protocol, Simulation
+from ltlcraft.mission.model import Gains, ProtocolParams, SimSettings
 from ltlcraft.mission.spec import load_mission, load_spec
 
 BASE = """\
@@ -46,7 +46,7 @@ def error(tmp_path: Path, text: str) -> str:
 def test_minimal_file_gets_model_defaults_and_file_stem_name(tmp_path: Path) -> None:
     m = load_mission(write(tmp_path, BASE, "arena-3.yaml"))
     assert m.name == "arena-3"
-    assert m.protocol == Protocol() and m.simulation == Simulation() and m.controllers == Gains()
+    assert m.protocol == ProtocolParams() and m.simulation == SimSettings() and m.controllers == Gains()
     assert [a.name for a in m.agents] == ["A", "G"]
     assert m.agent("A").labelling == {"P1": ("pA1",), "P4": ("pA4",)}
     assert m.agent("G").leader is False and m.agent("A").leader is True
@@ -57,7 +57,7 @@ def test_partial_sections_override_single_fields(tmp_path: Path) -> None:
     text = BASE + "simulation: {seed: 3, dt: 2e-3, noise: {force: 0.5}}\ncontrollers: {steer_gain: 4}\nplanner: {suffix_weight: 2}\n"
     m = load_mission(write(tmp_path, text))
     assert m.simulation.seed == 3 and m.simulation.noise.force == 0.5 and m.simulation.dt == 0.002
-    assert m.simulation.duration == Simulation().duration and m.simulation.noise.torque == Simulation().noise.torque
+    assert m.simulation.duration == SimSettings().duration and m.simulation.noise.torque == SimSettings().noise.torque
     assert m.controllers.steer_gain == 4.0 and m.controllers.track_lateral == Gains().track_lateral
     assert m.planner.suffix_weight == 2.0
 

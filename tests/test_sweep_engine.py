@@ -124,10 +124,10 @@ def test_an_interrupted_sweep_keeps_its_finished_runs(tmp_path: Path, monkeypatc
 
 def test_a_running_sweep_checkpoints_its_summary(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, inline: list) -> None:
     from ltlcraft.commands import sweep as command
-    from ltlcraft.sweep.progress import Progress
+    from ltlcraft.sweep.progress import SweepProgress
 
     monkeypatch.setattr(command, "CHECKPOINT", 0.0)
-    sink = command._Sink(tmp_path / "summary.json", Progress(3, enabled=False), agents=["A", "G"], request={},
+    sink = command._Sink(tmp_path / "summary.json", SweepProgress(3, enabled=False), agents=["A", "G"], request={},
                          replay="r {index}", rerun=None)
     for n, rec in enumerate(inline[:2], 1):
         sink(rec)

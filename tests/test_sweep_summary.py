@@ -143,10 +143,10 @@ def test_protocol_figures_count_misses_and_false_alarms() -> None:
 def test_progress_line_counts_runs_and_successes() -> None:
     import io
 
-    from ltlcraft.sweep.progress import Progress
+    from ltlcraft.sweep.progress import SweepProgress
 
     stream = io.StringIO()
-    bar = Progress(4, stream, enabled=True)
+    bar = SweepProgress(4, stream, enabled=True)
     bar(GOOD)
     bar(replace(GOOD, outcome="crushed"))
     bar.close()
@@ -154,5 +154,5 @@ def test_progress_line_counts_runs_and_successes() -> None:
     assert text.startswith("\r[") and "2/4  ok 1" in text.rstrip("\n").split("\r")[-1]
     assert text.endswith("\n")
     quiet = io.StringIO()
-    Progress(4, quiet)(GOOD)  # not a terminal: nothing drawn
+    SweepProgress(4, quiet)(GOOD)  # not a terminal: nothing drawn
     assert quiet.getvalue() == ""

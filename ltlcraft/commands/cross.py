@@ -60,7 +60,7 @@ class Tool:
 
 
 @dataclass(frozen=True, slots=True)
-class Outcome:
+class ToolRun:
     """What one tool produced for one formula: the automaton (None on failure) and why not."""
 
     automaton: Buchi | None
@@ -177,18 +177,18 @@ def run(args: argparse.Namespace) -> int:
     return 1 if problems else 0
 
 
-def _translate(tool: Tool, f: Formula, exclusive: bool, timeout: float, scratch: Path) -> Outcome:
+def _translate(tool: Tool, f: Formula, exclusive: bool, timeout: float, scratch: Path) -> ToolRun:
     start = time.perf_counter()
     if tool.form is not None:
         aut = translate(f, form=tool.form, exclusive=exclusive)
-        return Outcome(aut, "ok", time.perf_counter() - start)
+        return ToolRun(aut, "ok", time.perf_counter() - start)
     try:
         return _external(tool, f, timeout, scratch, start)
     except ToolError as err:
-        return Outcome(None, "error", time.perf_counter() - start, str(err))
+        return ToolRun(None, "error", time.perf_counter() - start, str(err))
 
 
-def _external(tool: Tool, f: Formula, timeout: float, scratch: Path, start: float) -> Outcome:
+def _external(tool: Tool, f: Formula, timeout: float, scratch: Path, start: float) -> ToolRun:
     """Run a command template on `f` and read the automaton it writes."""
     out_file = scratch / "out"
     out_file.unlink(missing_ok=True)
@@ -218,7 +218,7 @@ def _external(tool: Tool, f: Formula, timeout: float, scratch: Path, start: floa
     except subprocess.TimeoutExpired:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.communicate()
-        return Outcome(None, "timeout", time.perf_counter() - start)
+        return ToolRun(None, "timeout", time.perf_counter() - start)
     seconds = time.perf_counter() - start
     if proc.returncode != 0:
         first = stderr.decode(errors="replace").strip().splitlines()[:1] or ["no message"]
@@ -227,7 +227,7 @@ def _external(tool: Tool, f: Formula, timeout: float, scratch: Path, start: floa
     if uses_file and not out_file.exists():
         raise ToolError("the command wrote no output file (%O)")
     text = out_file.read_text(encoding="utf-8", errors="replace") if uses_file else stdout.decode(errors="replace")
-    return Outcome(_read_automaton(text, tool.name), "ok", seconds)
+    return ToolRun(_read_automaton(text, tool.name), "ok", seconds)
 
 
 def _read_automaton(text: str, source: str) -> Buchi:
@@ -268,7 +268,7 @@ def _describe(f: Formula, finding: Finding) -> str:
             f"{word}, which {truth} {which} (found by {finding.evidence})")
 
 
-def _row(f: Formula, tool: Tool, out: Outcome) -> dict[str, object]:
+def _row(f: Formula, tool: Tool, out: ToolRun) -> dict[str, object]:
     aut = out.automaton
     return {"formula": str(f), "tool": tool.name, "exit_status": out.status,
             "time_ms": f"{out.seconds * 1000:.3f}",

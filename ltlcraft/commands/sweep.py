@@ -34,7 +34,7 @@ from ltlcraft.sweep.params import (
     run_seed,
     tunable_keys,
 )
-from ltlcraft.sweep.progress import Progress
+from ltlcraft.sweep.progress import SweepProgress
 from ltlcraft.sweep.summary import RunRecord, format_table, summarize, write_json
 
 CHECKPOINT = 60.0  # s between rewrites of summary.json while a sweep runs
@@ -141,7 +141,7 @@ def run(args: argparse.Namespace) -> int:
         return _replay(mission, seed, ranges, faults, args, out)
     tasks = [Task(mission, i, run_seed(seed, i), ranges, faults, args.deadlock_after) for i in range(args.runs)]
     workers = args.workers or default_workers()
-    sink = _Sink(out / "summary.json", Progress(len(tasks)), agents=[a.name for a in mission.agents],
+    sink = _Sink(out / "summary.json", SweepProgress(len(tasks)), agents=[a.name for a in mission.agents],
                  request=_request(args, seed, ranges, workers),
                  replay=replay_command(args, seed), rerun=rerun_command(args))
     try:
@@ -170,7 +170,7 @@ class _Sink:
     """Receives each finished run: advances the progress bar and rewrites summary.json (marked
     incomplete) every CHECKPOINT seconds, so a long sweep that is stopped keeps what it finished."""
 
-    def __init__(self, path: Path, progress: Progress, *, agents: list[str], request: dict[str, Any],
+    def __init__(self, path: Path, progress: SweepProgress, *, agents: list[str], request: dict[str, Any],
                  replay: str, rerun: str | None) -> None:
         self.path, self.progress, self.agents = path, progress, agents
         self.request, self.replay, self.rerun = request, replay, rerun

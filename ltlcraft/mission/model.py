@@ -101,7 +101,7 @@ class Agent:
 
 
 @dataclass(frozen=True, slots=True)
-class Protocol:
+class ProtocolParams:
     """Constants agreed before start, the only shared knowledge: spin frequency f_syn (Hz), spin
     duration t_syn (s), and the racing weights W1 (s/m) and W2 (s) of eq. (10)."""
 
@@ -128,7 +128,7 @@ class Noise:
 
 
 @dataclass(frozen=True, slots=True)
-class Simulation:
+class SimSettings:
     """Run settings: step dt (s), trace sample rate (Hz), horizon (s), suffix cycles to complete,
     seed, and sensor noise."""
 
@@ -238,9 +238,9 @@ class Mission:
     regions: tuple[Region, ...]
     object: ObjectParams
     agents: tuple[Agent, ...]
-    protocol: Protocol = field(default_factory=Protocol)
+    protocol: ProtocolParams = field(default_factory=ProtocolParams)
     planner: Planner = field(default_factory=Planner)
-    simulation: Simulation = field(default_factory=Simulation)
+    simulation: SimSettings = field(default_factory=SimSettings)
     controllers: Gains = field(default_factory=Gains)
     robot: RobotLimits = field(default_factory=RobotLimits)
     version: int = 1

@@ -13,9 +13,9 @@ from ltlcraft.mission.model import (
     Noise,
     ObjectParams,
     Planner,
-    Protocol,
+    ProtocolParams,
     RobotLimits,
-    Simulation,
+    SimSettings,
     Tolerances,
 )
 
@@ -23,9 +23,9 @@ from ltlcraft.mission.model import (
 BOUNDS: dict[type, dict[str, tuple[str, float]]] = {
     ObjectParams: {"length": (">", 0), "stiffness": (">", 0), "max_force": (">", 0), "torsion": (">", 0),
                    "kappa": (">=", 0)},
-    Protocol: {"f_syn": (">", 0), "t_syn": (">", 0), "w1": (">=", 0), "w2": (">=", 0)},
+    ProtocolParams: {"f_syn": (">", 0), "t_syn": (">", 0), "w1": (">=", 0), "w2": (">=", 0)},
     Planner: {"suffix_weight": (">", 0)},
-    Simulation: {"dt": (">", 0), "sample_rate": (">", 0), "duration": (">", 0), "cycles": (">=", 1),
+    SimSettings: {"dt": (">", 0), "sample_rate": (">", 0), "duration": (">", 0), "cycles": (">=", 1),
                  "seed": (">=", 0)},
     Noise: {"force": (">=", 0), "torque": (">=", 0), "lateral": (">=", 0)},
     Gains: {},
@@ -34,8 +34,8 @@ BOUNDS: dict[type, dict[str, tuple[str, float]]] = {
     Tolerances: {f.name: (">=", 0) for f in dataclasses.fields(Tolerances)},
 }
 # What each defaulted section is called in the file.
-SECTIONS: dict[str, type] = {"object": ObjectParams, "robot": RobotLimits, "protocol": Protocol,
-                             "planner": Planner, "simulation": Simulation, "controllers": Gains,
+SECTIONS: dict[str, type] = {"object": ObjectParams, "robot": RobotLimits, "protocol": ProtocolParams,
+                             "planner": Planner, "simulation": SimSettings, "controllers": Gains,
                              "verify": Tolerances}
 
 

@@ -26,10 +26,10 @@ from ltlcraft.mission.model import (
     Mission,
     ObjectParams,
     Planner,
-    Protocol,
+    ProtocolParams,
     Region,
     RobotLimits,
-    Simulation,
+    SimSettings,
     Tolerances,
     Workspace,
 )
@@ -107,9 +107,9 @@ class _Reader(NodeReader):
         agents = self.agents(top["agents"][1], robot)
         mission = Mission(
             name=name, workspace=workspace, regions=tuple(regions.values()), object=obj,
-            agents=agents, protocol=self.section(top, "protocol", Protocol),
+            agents=agents, protocol=self.section(top, "protocol", ProtocolParams),
             planner=self.section(top, "planner", Planner),
-            simulation=self.section(top, "simulation", Simulation),
+            simulation=self.section(top, "simulation", SimSettings),
             controllers=self.section(top, "controllers", Gains), robot=robot,
             version=version, source=self.source, verify=self.section(top, "verify", Tolerances),
         )

@@ -1,6 +1,6 @@
 """One robot's decision logic: LEAD → ALIGN → SPIN → WAIT → {LEAD, FOLLOW}, FOLLOW → WAIT.
 
-An `Agent` sees only its `Observation` (time, own pose, own sensor readings) and the constants
+A `Controller` sees only its `Observation` (time, own pose, own sensor readings) and the constants
 agreed before start (protocol, gains, the arena's diameter), its own plan and the centres of
 its own waypoints, and its own mount angle. It
 returns a `Command` (body speed u, turn rate r) and the events it declares. It holds no reference
@@ -13,7 +13,7 @@ import math
 from collections.abc import Mapping
 from typing import Any, NamedTuple
 
-from ltlcraft.mission.model import Gains, ObjectParams, Protocol, RobotLimits
+from ltlcraft.mission.model import Gains, ObjectParams, ProtocolParams, RobotLimits
 from ltlcraft.mission.plan import Plan, Waypoint
 from ltlcraft.sim.follower import PPC, stale_scale
 from ltlcraft.sim.leader import Driver, joint_angle, rod_length
@@ -22,7 +22,7 @@ from ltlcraft.sim.sync import ToneDetector, spin_delay, spin_heading
 from ltlcraft.vocab import EventKind, Mode
 
 LEAD, ALIGN, SPIN, WAIT, FOLLOW = Mode.LEAD, Mode.ALIGN, Mode.SPIN, Mode.WAIT, Mode.FOLLOW
-# Deviations from the paper that make the protocol survive faults (see `Agent`):
+# Deviations from the paper that make the protocol survive faults (see `Controller`):
 WAIT_DEADBAND = 0.3   # |ξ| below which a waiting robot holds still: a sensor bias cannot walk the pair
 WAIT_MOVED = 0.01     # m: own displacement within WAIT_WINDOW during a wait: the partner is leading
 WAIT_WINDOW = 1.0     # s (a creep below 1 cm/s, e.g. from a biased follower, is no claim)
@@ -60,7 +60,7 @@ class Command(NamedTuple):
     events: tuple[Event, ...] = ()
 
 
-class Agent:
+class Controller:
     """The controller of one robot; `step(obs)` once per sensor sample (dt).
 
     Following, a robot drives its effective frame θ + β (β its own mount angle, 0 when the rod
@@ -116,7 +116,7 @@ class Agent:
     """
 
     def __init__(self, name: str, plan: Plan, centers: Mapping[str, tuple[float, float]], beta: float,
-                 leader: bool, protocol: Protocol, gains: Gains, dt: float,
+                 leader: bool, protocol: ProtocolParams, gains: Gains, dt: float,
                  bounds: tuple[tuple[float, float], tuple[float, float]], obj: ObjectParams, own: RobotLimits,
                  partner_radius: float) -> None:
         if not plan.suffix:
@@ -365,14 +365,14 @@ class Agent:
         return (EventKind.LEAD, {"region": region})
 
 
-def criterion_cap(diameter: float, protocol: Protocol) -> float:
+def criterion_cap(diameter: float, protocol: ProtocolParams) -> float:
     """The largest criterion a fair race produces (s): W1·D + W2·n*, n* the fairness bound."""
     w1, w2 = protocol.w1, protocol.w2
     n_star = fairness_bound(w1, w2, diameter)
     return w1 * diameter + (w2 * n_star if n_star is not None else 0.0)
 
 
-def stall_horizon(c_cap: float, protocol: Protocol, gains: Gains) -> float:
+def stall_horizon(c_cap: float, protocol: ProtocolParams, gains: Gains) -> float:
     """The longest a follower may legitimately stand still (s): the leader's spin, its latest
     possible claim (criterion at most `c_cap`), plus STALL_MARGIN for its align and the detection."""
     slot = gains.claim_slot

@@ -85,7 +85,8 @@ def cosim(mission: Mission, plans: Mapping[str, Plan], options: RunOptions) -> O
         outcome = simulate(mission, plans, writer, seed=seed, cycles=cycles, duration=duration,
                            progress=options.progress, faults=options.faults, on_event=options.on_event)
         writer.close(outcome.reason)
-    return dataclasses.replace(outcome, trace=writer.trace()) if options.keep else outcome
+    return dataclasses.replace(outcome, samples=writer.n_samples, events=writer.n_events,
+                               trace=writer.trace() if options.keep else None)
 
 
 #: Registered executors by name; `RunOptions.backend` picks one.
@@ -123,6 +124,16 @@ class Execution:
     def violations(self) -> int:
         """PPC steps with |ξ| ≥ 1."""
         return self.outcome.violations
+
+    @property
+    def samples(self) -> int:
+        """Samples in the trace."""
+        return self.outcome.samples
+
+    @property
+    def events(self) -> int:
+        """Events in the trace."""
+        return self.outcome.events
 
     def verify(self, mission: Mission | None = None, *, min_cycles: int = 2, infer: bool = False) -> VerifyResult:
         """`ltlcraft.verify.verify_trace` of this run's trace."""

@@ -41,7 +41,7 @@ from ltlcraft.errors import LtlcraftError
 FAULT_STREAM = 2
 
 Reading = tuple[float, float, float]
-Command = tuple[float, float]
+Twist = tuple[float, float]
 
 
 class FaultError(LtlcraftError):
@@ -149,7 +149,7 @@ class Saturation:
     u_limit: float = 0.6
     r_limit: float = 1.5
 
-    def act(self, command: Command, past: Command) -> Command:
+    def act(self, command: Twist, past: Twist) -> Twist:
         u_max, r_max = self.scale * self.u_limit, self.scale * self.r_limit
         u, r = command
         return max(-u_max, min(u_max, u)), max(-r_max, min(r_max, r))
@@ -163,7 +163,7 @@ class Delay:
     agent: str | None = None
     delay: float = 0.01
 
-    def act(self, command: Command, past: Command) -> Command:
+    def act(self, command: Twist, past: Twist) -> Twist:
         return past
 
 
@@ -284,7 +284,7 @@ class Injector:
         self._clocks = [f.clock(index) for f in self.sensor if isinstance(f, Dropout)]
         self._noisy = any(isinstance(f, Burst) for f in self.sensor)
         lag = max((round(f.delay / dt) for f in self.actuator if isinstance(f, Delay)), default=0)
-        self._fifo: deque[Command] = deque([(0.0, 0.0)] * lag)
+        self._fifo: deque[Twist] = deque([(0.0, 0.0)] * lag)
         self._delayed = lag > 0
 
     def _missing(self, t: float) -> bool:
@@ -312,7 +312,7 @@ class Injector:
         self._held, self._first = reading, False
         return reading, self._stamp
 
-    def act(self, command: Command) -> Command:
+    def act(self, command: Twist) -> Twist:
         """The command this robot's wheels execute for the one its controller gave."""
         past = command
         if self._delayed:

@@ -12,12 +12,15 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True, slots=True)
 class Outcome:
-    """How a run ended: the reason, the end time (s), the legs arrived, and the PPC steps with
-    |ξ| ≥ 1 (funnel violations: the guarantee was lost there), and the trace as written when the
-    backend was asked to keep it in memory (`RunOptions.keep`)."""
+    """How a run ended: the reason, the end time (s), the legs arrived, the PPC steps with
+    |ξ| ≥ 1 (funnel violations: the guarantee was lost there), the samples and events the trace
+    holds (counted by the backend as it writes), and the trace as written when the backend was
+    asked to keep it in memory (`RunOptions.keep`)."""
 
     reason: EndReason
     t: float
     legs: int
     violations: int = 0
+    samples: int = 0
+    events: int = 0
     trace: Trace | None = field(default=None, compare=False, repr=False)

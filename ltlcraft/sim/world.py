@@ -1,7 +1,7 @@
 """The co-simulation loop: owns every physical state, feeds each agent its own Observation, records.
 
 Each tick (dt): the plant's true contact state → each robot's noisy sensor (with the time its
-reading was taken: a fault may hold an old one) → `Agent.step` → events
+reading was taken: a fault may hold an old one) → `Controller.step` → events
 and samples to the trace → one exact unicycle step under the held commands. The world never passes
 anything of one agent to the other; it only reads the agents' declared events and telemetry
 (mode, funnel widths, detector index) to record them.
@@ -29,7 +29,7 @@ import numpy as np
 from ltlcraft.mission.model import Mission, Noise
 from ltlcraft.mission.plan import Plan
 from ltlcraft.sim.actuator import Actuator
-from ltlcraft.sim.agent import FOLLOW, SPIN, Agent, Command, Observation
+from ltlcraft.sim.agent import FOLLOW, SPIN, Command, Controller, Observation
 from ltlcraft.sim.faults import Fault, Injector
 from ltlcraft.sim.outcome import Outcome
 from ltlcraft.sim.physics import TWO_PI, ContactLost, NoiseSource, Plant, State
@@ -37,13 +37,14 @@ from ltlcraft.trace.model import Event, event_from_json
 from ltlcraft.trace.write import SampleEncoder, TraceWriter
 from ltlcraft.vocab import EndReason, EventKind
 
-Progress = Callable[[float, int], None]
+ProgressHook = Callable[[float, int], None]
 Observer = Callable[[str, Observation, Command], None]
 EventHook = Callable[[Event], None]
 
 
-def build_agents(mission: Mission, plans: Mapping[str, Plan], betas: tuple[float, float]) -> tuple[Agent, Agent]:
-    """One `Agent` per robot, each given only its own plan, the centres of its own waypoints, its
+def build_controllers(mission: Mission, plans: Mapping[str, Plan],
+                      betas: tuple[float, float]) -> tuple[Controller, Controller]:
+    """One `Controller` per robot, each given only its own plan, the centres of its own waypoints, its
     mount angle, its own hardware limits and the shared constants (protocol, gains, step, the
     arena's bounds, the object, the partner's footprint radius)."""
     centers = {r.name: r.center for r in mission.regions}
@@ -52,7 +53,7 @@ def build_agents(mission: Mission, plans: Mapping[str, Plan], betas: tuple[float
         return {wp.region: centers[wp.region] for wp in (*plan.prefix, *plan.suffix)}
 
     robots = [ag.robot for ag in mission.agents]
-    a, b = (Agent(ag.name, plans[ag.name], own(plans[ag.name]), beta, ag.leader, mission.protocol,
+    a, b = (Controller(ag.name, plans[ag.name], own(plans[ag.name]), beta, ag.leader, mission.protocol,
                   mission.controllers, mission.simulation.dt, mission.workspace.bounds, mission.object, ag.robot,
                   robots[1 - i].radius)
             for i, (ag, beta) in enumerate(zip(mission.agents, betas, strict=True)))
@@ -60,7 +61,7 @@ def build_agents(mission: Mission, plans: Mapping[str, Plan], betas: tuple[float
 
 
 def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *, seed: int, cycles: int,
-             duration: float, progress: Progress | None = None, observer: Observer | None = None,
+             duration: float, progress: ProgressHook | None = None, observer: Observer | None = None,
              faults: Sequence[Fault] = (), on_event: EventHook | None = None) -> Outcome:
     """Run the co-simulation until both agents completed `cycles` suffix cycles, `duration` passed
     or the contact failed; samples and events go to `writer` (the caller closes it), and each event
@@ -74,7 +75,7 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
     sim = mission.simulation
     dt = sim.dt
     plant = Plant(mission.object, (mission.agents[0].start, mission.agents[1].start), dt)
-    agents = build_agents(mission, plans, plant.betas)
+    agents = build_controllers(mission, plans, plant.betas)
     names = (agents[0].name, agents[1].name)
     noise = NoiseSource([np.random.Generator(np.random.PCG64(s)) for s in np.random.SeedSequence(seed).spawn(2)],
                         sim.noise)
@@ -155,7 +156,7 @@ def _injectors(faults: Sequence[Fault], names: tuple[str, str], dt: float, noise
     return (a, b) if a.active or b.active else None
 
 
-def _violations(agents: tuple[Agent, Agent]) -> int:
+def _violations(agents: tuple[Controller, Controller]) -> int:
     return agents[0].ppc.violations + agents[1].ppc.violations
 
 
@@ -163,7 +164,7 @@ _obs = tuple.__new__
 _PI = math.pi
 
 
-def _sample(out: SampleEncoder, agents: tuple[Agent, Agent], o0: Observation, o1: Observation, c0: Command,
+def _sample(out: SampleEncoder, agents: tuple[Controller, Controller], o0: Observation, o1: Observation, c0: Command,
             c1: Command, w0: Actuator, w1: Actuator, st: State, leader: int) -> None:
     """One trace sample: actual velocities (the wheels' state after the last step), commands,
     sensed per-agent values, true run-level values of the current pair."""

@@ -94,7 +94,7 @@ def _claim_figures(events: Sequence[Event], agents: Sequence[str]) -> tuple[int,
 
 def _is_recovery(e: Event) -> bool:
     """A fallback rule fired: a stalled follower re-ran the election, or a waiting robot yielded
-    because it was moved rather than because it felt the claim (`ltlcraft.sim.agent.Agent`)."""
+    because it was moved rather than because it felt the claim (`ltlcraft.sim.agent.Controller`)."""
     return (isinstance(e, SyncDetected) and bool(e.fallback)) or (isinstance(e, Yield) and e.cause == "moved")
 
 

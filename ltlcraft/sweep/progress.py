@@ -10,7 +10,7 @@ from ltlcraft.sweep.summary import RunRecord
 WIDTH = 28
 
 
-class Progress:
+class SweepProgress:
     """Counts finished runs and redraws `[####....] k/n  ok s  r runs/min  ETA m:ss` in place."""
 
     def __init__(self, total: int, stream: TextIO | None = None, *, enabled: bool | None = None) -> None:
