@@ -171,8 +171,3 @@ def physical_trace(path: Path) -> Path:
         w.close("cycles_done")
     return path
 
-
-#: Whether `ltlcraft run` records traces that respect the robot limits, so tests that need an
-#: untampered simulator run to pass every physical check can run: true once the physics simulator
-#: (issue 12), which records each agent's commanded velocities next to the actual ones, is merged.
-SIMULATOR_RESPECTS_LIMITS = "u_cmd" in AGENT_FIELDS

@@ -20,7 +20,6 @@ from ltlcraft.ros.log import grid, resample
 from ltlcraft.ros.topics import _TOP_KEYS
 from ltlcraft.trace import event_record, read_trace
 from ltlcraft.verify import VerifyResult
-from physical import SIMULATOR_RESPECTS_LIMITS
 
 ROOT = Path(__file__).parents[1]
 SPEC = ROOT / "specs" / "paper.yaml"
@@ -125,11 +124,9 @@ def test_a_recorded_run_verifies_as_its_trace(run: Path, tmp_path: Path, capsys)
     args = ["--spec", str(SPEC), "--infer", "--min-cycles", "1"]
     code, log, _ = _verify(capsys, str(bag), "--topics", str(tmp_path / "map.yaml"), *args)
     trace_code, trace, _ = _verify(capsys, str(run), *args)
-    assert all(c["ok"] for c in trace["checks"] if SIMULATOR_RESPECTS_LIMITS or not _physical(c["name"]))
+    assert all(c["ok"] for c in trace["checks"])
     _same_verdicts(log, trace, plans=False)
     assert log["samples"] > 0.99 * trace["samples"]
-    if not SIMULATOR_RESPECTS_LIMITS:
-        return
     assert code == 0 and trace_code == 0
     # --strict: not checked is a failure unless allowed, by name or by prefix
     strict = ["--topics", str(tmp_path / "map.yaml"), *args, "--strict"]
@@ -178,7 +175,7 @@ def test_run_mcap_writes_a_verifiable_mcap_beside_the_trace(tmp_path: Path, caps
     code, log, _ = _verify(capsys, str(tmp_path / "trace.mcap"), "--topics", str(tmp_path / "trace.topics.yaml"),
                            "--spec", str(SPEC))
     assert log["samples"] > 250
-    assert code == 0 or not SIMULATOR_RESPECTS_LIMITS   # (today's simulator breaks the limits: issue 12)
+    assert code == 0
 
 
 # -- hand-made logs -----------------------------------------------------------------------------------

@@ -12,7 +12,6 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from physical import SIMULATOR_RESPECTS_LIMITS
 
 from ltlcraft.cli import main
 from ltlcraft.mission.model import REAL_LOG_TOLERANCES, Tolerances
@@ -272,7 +271,6 @@ def test_verify_section_of_the_spec_is_validated_and_located(tmp_path: Path) -> 
 
 # -- real simulator runs ---------------------------------------------------------------------------------
 
-@pytest.mark.skipif(not SIMULATOR_RESPECTS_LIMITS, reason="today's simulator breaks the robot limits (issue 12)")
 def test_real_simulator_runs_pass_every_physical_check(tmp_path: Path) -> None:
     spec = Path(__file__).parents[1] / "specs" / "paper.yaml"
     for seed in (0, 1):
@@ -280,15 +278,3 @@ def test_real_simulator_runs_pass_every_physical_check(tmp_path: Path) -> None:
         assert main(["run", str(spec), "-o", str(out), "--cycles", "1", "--no-report", "--seed", str(seed)]) == 0
         r = verify_trace(out / "trace.jsonl", min_cycles=1)
         assert not failed(r), failed(r)
-
-
-@pytest.mark.skipif(SIMULATOR_RESPECTS_LIMITS, reason="the simulator respects the limits now")
-def test_todays_simulator_fails_exactly_the_physical_checks(tmp_path: Path) -> None:
-    """The issue-12 defects (joint 266°, lateral 112 N, 214 rad/s) are what the verifier reports."""
-    spec = Path(__file__).parents[1] / "specs" / "paper.yaml"
-    assert main(["run", str(spec), "-o", str(tmp_path), "--cycles", "1", "--no-report"]) == 0
-    r = verify_trace(tmp_path / "trace.jsonl", min_cycles=1)
-    names = {name for name, _ in failed(r)}
-    assert {"geometry.joint", "geometry.lateral", "kinematics.turn_rate"} <= names <= PHYSICAL
-    assert all(a.verdict == "certified" for a in r.agents)
-    assert failed(r)[("geometry.lateral", None)].worst > 100

@@ -14,7 +14,6 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from physical import SIMULATOR_RESPECTS_LIMITS
 
 from ltlcraft.cli import main
 from ltlcraft.logic.words import LassoWord
@@ -74,13 +73,8 @@ def check_line(output: str, name: str, scope: str) -> str:
     return next(line for line in output.splitlines() if line.split()[:2] == [name, scope])
 
 
-needs_physical_sim = pytest.mark.skipif(not SIMULATOR_RESPECTS_LIMITS,
-                                        reason="today's simulator breaks the robot limits (issue 12)")
-
-
 # -- the untampered trace -------------------------------------------------------------------------------
 
-@needs_physical_sim
 def test_real_run_is_certified_with_one_cycle(trace: Path, capsys) -> None:
     code, out = verify(capsys, str(trace), "--min-cycles", "1", "--strict")
     assert code == 0, out
@@ -105,7 +99,6 @@ def test_infer_finds_the_plans_loops(trace: Path) -> None:
         ("certified", LassoWord((), ("pG2", "pG3")), "inferred")]
 
 
-@needs_physical_sim
 def test_spec_that_matches_is_accepted_and_result_is_deterministic(trace: Path, tmp_path: Path) -> None:
     a = verify_trace(trace, load_mission(SPEC), min_cycles=1)
     assert a.certified and a.to_json() == verify_trace(trace, min_cycles=1).to_json()
