@@ -122,10 +122,9 @@ def decision_rule(run: RunData) -> str:
     """The detector's rule in words, with this mission's numbers (sim-notes §4)."""
     m = run.mission
     return (f"Decision rule: C_ML is the Kenefic–Nuttall tone index at f_syn = {m.protocol.f_syn:g} Hz over the last "
-            f"T_syn = {m.protocol.t_syn:g} s of the follower's lateral force. The spin end t̂ is the time of its peak "
-            f"above the threshold N a_min²/8 = {run.threshold:.3g} N² (with the tone holding more than "
-            f"{m.controllers.detect_ratio:.0%} of the window's energy), confirmed once C_ML has fallen "
-            f"{PEAK_DROP:.0%} below the peak and {m.controllers.detect_confirm:g} s have passed.")
+            f"T_syn = {m.protocol.t_syn:g} s of the follower's lateral force. t̂ comes from its peak above "
+            f"N a_min²/8 = {run.threshold:.3g} N² (tone > {m.controllers.detect_ratio:.0%} of the energy noise "
+            f"leaves), confirmed {m.controllers.detect_confirm:g} s on by a fall of {PEAK_DROP:.0%} and 3σ.")
 
 
 def sync_figure(run: RunData, style: FigureStyle) -> Figure:
