@@ -73,7 +73,6 @@ def run_task(task: Task) -> RunRecord:
     the simulation) becomes an "error" record with the message, so one bad run cannot sink a
     thousand; `ltlcraft sweep --replay i --debug` shows its traceback."""
     from ltlcraft.sim.backend import RunOptions, run
-    from ltlcraft.trace import read_trace
     from ltlcraft.verify import verify_trace
 
     base: dict = {"index": task.index, "seed": task.seed, "overrides": {}, "faults": []}
@@ -85,8 +84,9 @@ def run_task(task: Task) -> RunRecord:
             sim = mission.simulation
             result = run(mission, plans_for(mission, task.mission),
                          RunOptions(out=path, seed=task.seed, cycles=sim.cycles, duration=sim.duration,
-                                    faults=faults))
-            trace = read_trace(path)  # read once: the verdict and the protocol figures share it
+                                    faults=faults, keep=True))
+            trace = result.trace  # kept as written (what reading the file gives): no second parse
+            assert trace is not None
             verdict = verify_trace(trace, mission, min_cycles=sim.cycles)
             events = trace.events
         except Exception as err:
