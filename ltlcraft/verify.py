@@ -26,8 +26,9 @@ from ltlcraft.mission.codec import mission_to_json
 from ltlcraft.mission.model import Agent, Mission, Tolerances
 from ltlcraft.mission.plan import Plan
 from ltlcraft.monitor import Monitor
+from ltlcraft.sim.rod import RodState
 from ltlcraft.trace import MODES, Columns, Event, Provide, Trace, read_trace
-from ltlcraft.verify_physics import Derived, derive, physical_checks
+from ltlcraft.verify_physics import derive, physical_checks
 from ltlcraft.vocab import CheckName, EventKind, Mode, Verdict
 
 __all__ = ["AgentVerdict", "Check", "VerifyResult", "contact_checks", "fairness_bound", "ltl_verdict",
@@ -205,7 +206,7 @@ def _plan_check(plan: Plan, agent: Agent) -> Check:
 # Numeric checks over the samples (vectorised)
 # ------------------------------------------------------------------------------------------------
 
-def contact_checks(mission: Mission, c: Columns, events: Sequence[Event], derived: Derived | None = None,
+def contact_checks(mission: Mission, c: Columns, events: Sequence[Event], derived: RodState | None = None,
                    tolerances: Tolerances | None = None) -> list[Check]:
     """F in (0, F̄), recorded and from the poses (the rod's L; within `tolerances.force` of 0), and
     |φ_f| < π/2, recorded and from the poses, on every sample; the follower's funnel

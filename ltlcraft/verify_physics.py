@@ -16,15 +16,14 @@ no gaps).
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ltlcraft.checks import Check, bounded, over_samples
-from ltlcraft.mission.model import Mission, ObjectParams, Tolerances
-from ltlcraft.sim.physics import mount_angle
-from ltlcraft.trace import Columns
+from ltlcraft.mission.model import Mission, Tolerances
+from ltlcraft.sim.rod import RodState, lateral_bound, rod_state, torque, wrap
+from ltlcraft.trace import AGENT_FIELDS, Columns
 from ltlcraft.vocab import CheckName
 
 #: Rounding of the recorded values (the trace writes 6 decimals): slack on value comparisons.
@@ -33,67 +32,19 @@ ROUNDING = 1e-6
 GAPS_SHOWN = 3
 
 
-def _wrap(a: np.ndarray) -> np.ndarray:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
-
-
-def torque(obj: ObjectParams, phi: np.ndarray | float) -> np.ndarray:
-    """T(φ) = k_θ φ (1 + κ φ²), elementwise."""
-    phi = np.asarray(phi, dtype=float)
-    return obj.torsion * phi * (1.0 + obj.kappa * phi * phi)
-
-
-@dataclass(frozen=True, slots=True)
-class Derived:
-    """The pair's true state from the poses alone, one row per sample, agent columns in the
-    order of `Columns.agents`: rod length L (m), axial force F (N), joint deflections ψ (rad,
-    unwrapped from the first sample) and their torques (N·m), lateral force (N)."""
-
-    length: np.ndarray
-    force: np.ndarray
-    psi: np.ndarray
-    torque: np.ndarray
-    lateral: np.ndarray
-
-
-def derive(mission: Mission, c: Columns) -> Derived:
-    """L, F, ψ, T(ψ) and the lateral force of every sample, from the poses and the mission."""
-    obj = mission.object
-    x, y, th = c.per_agent("x"), c.per_agent("y"), c.per_agent("theta")
-    dx, dy = x[:, 1] - x[:, 0], y[:, 1] - y[:, 0]
-    length = np.hypot(dx, dy)
-    bearing = np.arctan2(dy, dx)   # from agent column 0 to column 1
-    starts = [mission.agent(name).start for name in c.agents]
-    betas = np.array([mount_angle(starts[0], starts[1]), mount_angle(starts[1], starts[0])])
-    toward = np.stack([bearing, bearing + math.pi], axis=1)
-    psi = np.unwrap(_wrap(toward - th - betas), axis=0)
-    tq = torque(obj, psi)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        lateral = tq.sum(axis=1) / length
-    force = obj.max_force * np.tanh(obj.stiffness * (obj.length - length) / obj.max_force)
-    return Derived(length, force, psi, tq, lateral)
-
-
-def min_length(obj: ObjectParams) -> float:
-    """L_min = L0 − F̄/k_s: the shortest rod the force bound allows in the linear spring's terms."""
-    return obj.length - obj.max_force / obj.stiffness
-
-
-def lateral_bound(mission: Mission) -> float:
-    """(T(φ̄_0) + T(φ̄_1))/L_min: the most lateral force joints within their limits give
-    (2T(φ̄)/L_min for equal limits, sim-notes §9); infinite when L_min ≤ 0."""
-    obj = mission.object
-    lmin = min_length(obj)
-    if lmin <= 0:
-        return math.inf
-    return float(sum(torque(obj, a.robot.joint_limit) for a in mission.agents)) / lmin
+def derive(mission: Mission, c: Columns) -> RodState:
+    """L, F, ψ, T(ψ) and the lateral force of every sample, from the poses and the mission
+    (`ltlcraft.sim.rod`, agent columns in the order of `Columns.agents`)."""
+    a, b = c.agents
+    return rod_state(mission, (a, b), (c.of("x", a), c.of("x", b)), (c.of("y", a), c.of("y", b)),
+                     (c.of("theta", a), c.of("theta", b)))
 
 
 # ------------------------------------------------------------------------------------------------
 # Geometry
 # ------------------------------------------------------------------------------------------------
 
-def geometry_checks(mission: Mission, c: Columns, g: Derived, tol: Tolerances,
+def geometry_checks(mission: Mission, c: Columns, g: RodState, tol: Tolerances,
                     unrecorded: frozenset[str] = frozenset()) -> list[Check]:
     """The recorded run-level values against the poses (those the source records: `unrecorded`
     names the others); each joint within its limit; the lateral force within what the joint
@@ -119,7 +70,7 @@ def geometry_checks(mission: Mission, c: Columns, g: Derived, tol: Tolerances,
     bad = np.zeros(len(t), dtype=bool)
     diffs = []
     for name, rec, der, allowed, _, wrapped in recorded:
-        diff = np.abs(_wrap(rec - der) if wrapped else rec - der)
+        diff = np.abs(wrap(rec - der) if wrapped else rec - der)
         off = ~(diff <= allowed)
         if name != "L":
             off &= known   # role-based values: only where the sample names a leader of the mission
@@ -167,10 +118,26 @@ def stride(sample_rate: float, tol: Tolerances) -> int:
 
 
 def _mean(v: np.ndarray, t: np.ndarray, k: int) -> np.ndarray:
-    """The trapezoid mean of v over [t_i, t_{i+k}] for every i."""
+    """The trapezoid mean of v over [t_i, t_{i+k}] for every i (k = 1: the two ends' mean)."""
+    if k == 1:
+        return 0.5 * (v[1:] + v[:-1])
     area = np.concatenate(([0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(t))))
     with np.errstate(divide="ignore", invalid="ignore"):
         return (area[k:] - area[:-k]) / (t[k:] - t[:-k])
+
+
+def _arc_over_chord(half: np.ndarray) -> np.ndarray:
+    """h / sin h (1 at h = 0): an arc's length over its chord for a heading change of 2h. Below
+    |h| = 0.05 (a turn of 0.1 rad in one interval) the series 1 + h²/6 + 7h⁴/360, whose error is
+    below 1e-11; beyond it h / sin h itself."""
+    h2 = half * half
+    arc = 1.0 + h2 * (1.0 / 6.0 + h2 * (7.0 / 360.0))
+    wide = np.flatnonzero(~(np.abs(half) < 0.05))
+    if wide.size:
+        h = half[wide]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            arc[wide] = np.where(h == 0, 1.0, h / np.sin(h))
+    return arc
 
 
 def motion(c: Columns, col: int, k: int) -> Motion:
@@ -180,15 +147,15 @@ def motion(c: Columns, col: int, k: int) -> Motion:
     u_rec, r_rec = c.agent[:, col, 3], c.agent[:, col, 4]
     dt = t[k:] - t[:-k]
     dx, dy = x[k:] - x[:-k], y[k:] - y[:-k]
-    dth = _wrap(th[k:] - th[:-k])
-    mid = th[:-k] + 0.5 * dth
-    cos, sin = np.cos(mid), np.sin(mid)
+    dth = wrap(th[k:] - th[:-k])
     half = 0.5 * dth
-    arc = np.where(np.abs(half) > 1e-12, half / np.where(half == 0, 1.0, np.sin(half)), 1.0)  # arc / chord
+    mid = th[:-k] + half
+    cos, sin = np.cos(mid), np.sin(mid)
     with np.errstate(divide="ignore", invalid="ignore"):
-        u = (dx * cos + dy * sin) * arc / dt
-        side = (dy * cos - dx * sin) / dt
-        r = dth / dt
+        per_s = 1.0 / dt
+    u = (dx * cos + dy * sin) * _arc_over_chord(half) * per_s
+    side = (dy * cos - dx * sin) * per_s
+    r = dth * per_s
     return Motion(t[:-k], dt, u, r, side, _mean(u_rec, t, k), _mean(r_rec, t, k))
 
 
@@ -208,50 +175,66 @@ def kinematics_checks(mission: Mission, c: Columns, sample_rate: float, tol: Tol
         lim = mission.agent(name).robot
         m = motion(c, col, k)
         ok = m.dt > 0          # a non-increasing time is `time.order`'s failure, not a speed
-        nan = np.full(len(t), np.nan)
-        u_rec = nan if f"{name}.u" in unrecorded else c.agent[:, col, 3]
-        r_rec = nan if f"{name}.r" in unrecorded else c.agent[:, col, 4]
-        checks.append(bounded(CheckName.KINEMATICS_SPEED, name, m.t, _peak(ok, m.u, u_rec, k), lim.max_speed, tol.speed,
-                              "m/s", "|u| (from the poses and as recorded)"))
-        checks.append(bounded(CheckName.KINEMATICS_TURN_RATE, name, m.t, _peak(ok, m.r, r_rec, k), lim.max_turn_rate,
-                              tol.turn_rate, "rad/s", "|r| (from the poses and as recorded)"))
+        every = bool(ok.all())
+        u_rec = _recorded(c, col, "u", unrecorded)
+        r_rec = _recorded(c, col, "r", unrecorded)
+        checks.append(bounded(CheckName.KINEMATICS_SPEED, name, m.t, _peak(ok, every, m.u, u_rec, k), lim.max_speed,
+                              tol.speed, "m/s", "|u| (from the poses and as recorded)"))
+        checks.append(bounded(CheckName.KINEMATICS_TURN_RATE, name, m.t, _peak(ok, every, m.r, r_rec, k),
+                              lim.max_turn_rate, tol.turn_rate, "rad/s", "|r| (from the poses and as recorded)"))
         for check, pose, rec, limit, slack, unit in (
                 (CheckName.KINEMATICS_ACCEL, m.u, u_rec, lim.max_accel, tol.accel, "m/s²"),
                 (CheckName.KINEMATICS_TURN_ACCEL, m.r, r_rec, lim.max_turn_accel, tol.turn_accel, "rad/s²")):
             with np.errstate(divide="ignore", invalid="ignore"):
-                recorded = np.abs(rec[k:] - rec[:-k]) / m.dt          # the recorded actual velocities
                 centres = 0.5 * (m.dt[k:] + m.dt[:-k])                # means over adjacent intervals
                 posed = np.abs(pose[k:] - pose[:-k]) / centres
-            both = np.where(ok, recorded, 0.0) if rec is not nan else np.zeros_like(m.dt)
-            both[:-k] = np.fmax(both[:-k], np.where(ok[k:] & ok[:-k], posed, 0.0))
+                both = (_where(ok, every, np.abs(rec[k:] - rec[:-k]) / m.dt)   # the recorded actual velocities
+                        if rec is not None else np.zeros_like(m.dt))
+            both[:-k] = np.fmax(both[:-k], posed if every else np.where(ok[k:] & ok[:-k], posed, 0.0))
             checks.append(bounded(check, name, m.t, both, limit, slack, unit,
                                   "the acceleration (of the recorded velocities and of the poses')"))
-        checks.append(bounded(CheckName.KINEMATICS_SIDEWAYS, name, m.t, np.where(ok, np.abs(m.side), 0.0), 0.0,
+        checks.append(bounded(CheckName.KINEMATICS_SIDEWAYS, name, m.t, _where(ok, every, np.abs(m.side)), 0.0,
                               tol.sideways, "m/s", "the velocity across the heading"))
-        du = np.where(ok, np.abs(m.u - m.u_rec), 0.0)
-        dr = np.where(ok, np.abs(m.r - m.r_rec), 0.0)
-        allow_u, allow_r = 0.5 * lim.max_accel * m.dt, 0.5 * lim.max_turn_accel * m.dt
-        over_u = du - allow_u - tol.speed
-        over_r = dr - allow_r - tol.turn_rate
+        du = _where(ok, every, np.abs(m.u - m.u_rec))
+        dr = _where(ok, every, np.abs(m.r - m.r_rec))
+        over_u = du - (0.5 * lim.max_accel) * m.dt - tol.speed
+        over_r = dr - (0.5 * lim.max_turn_accel) * m.dt - tol.turn_rate
         checks.append(_agreement(name, m, du, dr, over_u, over_r, tol))
     return checks
 
 
-def _peak(ok: np.ndarray, pose: np.ndarray, rec: np.ndarray, k: int) -> np.ndarray:
+def _recorded(c: Columns, col: int, field: str, unrecorded: frozenset[str]) -> np.ndarray | None:
+    """Agent column `col`'s recorded velocity `field` ("u" or "r"), None when the source does not record it."""
+    return None if f"{c.agents[col]}.{field}" in unrecorded else c.agent[:, col, AGENT_FIELDS.index(field)]
+
+
+def _where(ok: np.ndarray, every: bool, v: np.ndarray) -> np.ndarray:
+    """v where `ok`, 0 elsewhere (`every`: ok holds everywhere, v itself)."""
+    return v if every else np.where(ok, v, 0.0)
+
+
+def _peak(ok: np.ndarray, every: bool, pose: np.ndarray, rec: np.ndarray | None, k: int) -> np.ndarray:
     """Per interval the largest |velocity|: from the poses, or recorded at either end (0 where not `ok`)."""
-    return np.where(ok, np.fmax(np.abs(pose), np.fmax(np.abs(rec[:-k]), np.abs(rec[k:]))), 0.0)
+    peak = np.abs(pose)
+    if rec is not None:
+        a = np.abs(rec)
+        peak = np.fmax(peak, np.fmax(a[:-k], a[k:]))
+    return _where(ok, every, peak)
 
 
 def _agreement(name: str, m: Motion, du: np.ndarray, dr: np.ndarray, over_u: np.ndarray, over_r: np.ndarray,
                tol: Tolerances) -> Check:
     """`kinematics.velocity`: the recorded (u, r) against the pose differences."""
+    peak = float(du.max()) if du.size else np.nan
+    worst: float | None = peak
+    if not np.isfinite(peak):
+        finite = du[np.isfinite(du)]
+        worst = float(finite.max()) if finite.size else None
+    base = Check(CheckName.KINEMATICS_VELOCITY, name, True, worst=worst, limit=0.0, tolerance=tol.speed, unit="m/s")
+    if over_u.max(initial=-np.inf) <= 0 and over_r.max(initial=-np.inf) <= 0:   # (NaN fails both)
+        return base
     bad = ~(over_u <= 0) | ~(over_r <= 0)
     idx = np.flatnonzero(bad)
-    finite = du[np.isfinite(du)]
-    worst = float(finite.max()) if finite.size else None
-    base = Check(CheckName.KINEMATICS_VELOCITY, name, True, worst=worst, limit=0.0, tolerance=tol.speed, unit="m/s")
-    if not idx.size:
-        return base
     i = int(idx[0])
     which = "u" if not over_u[i] <= 0 else "r"
     pose, rec, unit = (m.u, m.u_rec, "m/s") if which == "u" else (m.r, m.r_rec, "rad/s")
@@ -274,7 +257,7 @@ def workspace_checks(mission: Mission, c: Columns, tol: Tolerances) -> list[Chec
         radius = mission.agent(name).robot.radius
         x, y = c.agent[:, col, 0], c.agent[:, col, 1]
         outside = np.fmax.reduce([x0 - (x - radius), (x + radius) - x1, y0 - (y - radius), (y + radius) - y1])
-        beyond = np.where(np.isnan(outside), np.nan, np.maximum(outside, 0.0))
+        beyond = np.maximum(outside, 0.0)   # (NaN stays NaN: a violation)
         checks.append(bounded(CheckName.WORKSPACE, name, c.t, beyond, 0.0, tol.position, "m",
                               f"the footprint (radius {radius:g} m) outside the bounds by"))
     return checks
@@ -322,7 +305,7 @@ def time_checks(c: Columns, sample_rate: float, tol: Tolerances) -> list[Check]:
 
 
 def physical_checks(mission: Mission, c: Columns, sample_rate: float, tol: Tolerances,
-                    g: Derived | None = None, unrecorded: frozenset[str] = frozenset()) -> list[Check]:
+                    g: RodState | None = None, unrecorded: frozenset[str] = frozenset()) -> list[Check]:
     """Every physical check: geometry, kinematics, workspace, time (`unrecorded`: what the source
     does not record, as in `TraceHeader.unrecorded`)."""
     g = derive(mission, c) if g is None else g

@@ -278,3 +278,40 @@ def test_real_simulator_runs_pass_every_physical_check(tmp_path: Path) -> None:
         assert main(["run", str(spec), "-o", str(out), "--cycles", "1", "--no-report", "--seed", str(seed)]) == 0
         r = verify_trace(out / "trace.jsonl", min_cycles=1)
         assert not failed(r), failed(r)
+
+
+@settings(max_examples=60, deadline=None)
+@given(steps=st.lists(st.floats(-3.0, 3.0), min_size=1, max_size=40), start=st.floats(-20.0, 20.0))
+def test_rod_unwrap_and_wrap_match_numpy(steps: list[float], start: float) -> None:
+    """`ltlcraft.sim.rod.unwrap` is `numpy.unwrap` (steps below π, so no tie); `wrap` lands in
+    [-π, π] on the same angle."""
+    import numpy as np
+
+    from ltlcraft.sim.rod import unwrap, wrap
+
+    a = np.cumsum([start, *steps])
+    wrapped = wrap(a)
+    assert (np.abs(wrapped) <= math.pi).all()
+    assert np.allclose(np.cos(wrapped), np.cos(a)) and np.allclose(np.sin(wrapped), np.sin(a))
+    assert np.allclose(unwrap(wrapped), np.unwrap(wrapped), rtol=0, atol=1e-9)
+
+
+def test_the_envelope_and_the_verifier_derive_the_same_rod(physical_trace_path: Path) -> None:
+    """One derivation of the joints and the lateral force from the poses (`ltlcraft.sim.rod`):
+    the report's envelope and the verifier's checks read the same numbers, and both stay within
+    the one lateral bound."""
+    import numpy as np
+
+    from ltlcraft.sim.envelope import trace_envelope
+    from ltlcraft.sim.rod import lateral_bound
+    from ltlcraft.trace import read_trace
+    from ltlcraft.verify_physics import derive
+
+    trace = read_trace(physical_trace_path)
+    mission, c = trace.header.mission, trace.columns
+    env, state = trace_envelope(mission, c), derive(mission, c)
+    order = [c.agents.index(name) for name in env.agents]
+    assert np.array_equal(env.joint, state.psi[:, order])
+    assert np.array_equal(env.lateral, state.lateral)
+    assert env.lateral_bound(mission) == lateral_bound(mission)
+    assert np.abs(state.lateral).max() <= lateral_bound(mission)

@@ -57,7 +57,7 @@ def limits_figure(run: RunData, style: FigureStyle) -> Figure:
     _bound(ax_j, math.degrees(joint), f"±joint limit {math.degrees(joint):.0f}°")
     ax_j.set_ylabel("joint angle (°)")
     ax_n.plot(env.t[idx], env.lateral[idx], color="k", lw=0.8, label="lateral force (from the joints)")
-    _bound(ax_n, env.lateral_bound(mission), f"±2T(limit)/L_min = {env.lateral_bound(mission):.2f} N")
+    _bound(ax_n, env.lateral_bound(mission), f"±(T(φ̄_0) + T(φ̄_1))/L_min = {env.lateral_bound(mission):.2f} N")
     ax_n.set_ylabel("lateral force (N)")
     for ax, actual, command, limit, unit, name in (
             (ax_u, env.u, env.u_cmd, min(lim.max_speed for lim in env.limits), "m/s", "u"),
