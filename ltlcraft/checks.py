@@ -5,6 +5,7 @@ mission-level ones build the same `Check` without importing each other.
 """
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -51,9 +52,15 @@ def bounded(name: CheckName, agent: str | None, t: np.ndarray, value: np.ndarray
     NaN counts as a violation. `what` names the value in the failure line; `allowance` is a
     per-sample addition the model itself justifies (stated in `what`)."""
     bound = limit + allowance + tolerance
+    peak = float(value.max()) if value.size else math.nan   # NaN if any is NaN
+    if math.isfinite(peak):
+        worst: float | None = peak
+        if isinstance(bound, float) and peak <= bound:   # the common case: one pass over the values
+            return Check(name, agent, True, worst=worst, limit=limit, tolerance=tolerance, unit=unit)
+    else:
+        finite = value[np.isfinite(value)]
+        worst = float(finite.max()) if finite.size else None
     bad = ~(value <= bound)
-    finite = value[np.isfinite(value)]
-    worst = float(finite.max()) if finite.size else None
     idx = np.flatnonzero(bad)
     if not idx.size:
         return Check(name, agent, True, worst=worst, limit=limit, tolerance=tolerance, unit=unit)

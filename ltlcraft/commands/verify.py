@@ -88,9 +88,12 @@ def tolerances(base: Tolerances, profile: str | None, overrides: Sequence[tuple[
 
 def run(args: argparse.Namespace) -> int:
     """Verify, print, optionally write JUnit; the exit code is the verdict."""
+    from ltlcraft.heap import reuse_freed_memory
     from ltlcraft.trace import read_trace
     from ltlcraft.verify import allowed, verify_trace
     from ltlcraft.vocab import CheckName
+
+    reuse_freed_memory()   # the checks' temporaries: reused, not faulted in afresh (see ltlcraft.heap)
 
     if args.junit:
         check_output(args.junit, [args.trace, args.spec, args.topics])

@@ -116,7 +116,9 @@ class Columns:
     """All samples as numpy arrays (row i = sample i), for vectorised checks and plots.
 
     `leader[i]` and `mode[i, a]` are indices into `agents` and `MODES` (-1: absent or unknown);
-    a JSON null in a numeric field reads as NaN.
+    a JSON null in a numeric field reads as NaN. `run`, `agent` and `mode` are held column-major
+    (Fortran order; made so when given otherwise): each field's column is contiguous, which the
+    vectorised checks read field by field (a row-major column strides over whole rows).
     """
 
     agents: tuple[str, ...]
@@ -125,6 +127,12 @@ class Columns:
     mode: np.ndarray
     run: np.ndarray
     agent: np.ndarray
+
+    def __post_init__(self) -> None:
+        for name in ("mode", "run", "agent"):
+            a = getattr(self, name)
+            if not a.flags.f_contiguous:
+                object.__setattr__(self, name, np.asfortranarray(a))
 
     def __len__(self) -> int:
         return len(self.t)
@@ -159,8 +167,9 @@ class Stored:
 def split_rows(agents: tuple[str, ...], floats: np.ndarray, codes: np.ndarray) -> tuple[Columns, np.ndarray]:
     """`ColumnBuffer.arrays` as columns and the violation counts."""
     n, m, k = len(floats), len(agents), len(AGENT_FIELDS)
-    columns = Columns(agents, floats[:, 0].copy(), codes[:, 0].copy(), codes[:, 1:1 + m].copy(),
-                      floats[:, 1 + m * k:].copy(), floats[:, 1:1 + m * k].reshape(n, m, k).copy())
+    columns = Columns(agents, floats[:, 0].copy(), codes[:, 0].copy(), np.asfortranarray(codes[:, 1:1 + m]),
+                      np.asfortranarray(floats[:, 1 + m * k:]),
+                      np.asfortranarray(floats[:, 1:1 + m * k].reshape(n, m, k)))
     return columns, codes[:, 3].copy()
 
 
