@@ -164,7 +164,10 @@ def outcome(read, path: Path):
 
 NUMBER_FORMS = st.sampled_from(["0", "-0", "1", "-12", "0.5", "-0.0", "1e-05", "1E+2", "2.5e3", "01", "1.", ".5",
                                 "-.5", "+1", "1e", "NaN", "Infinity", "null", "true", '"1"', "1.5.3", "1-2",
-                                "123456789012345678", "1e400", "7.000001", "-3.141593", "  2"])
+                                "123456789012345678", "1e400", "7.000001", "-3.141593", "  2",
+                                # the fast reader's 16-byte window and 15-digit bound, either side
+                                "1234567890.12345", "-123456.12345678", "99999999.99999999", "12345678.9",
+                                "0.000001", "-9.87654321012345", "100000000000000", "-0.10", "5e-324", "1.0e+0"])
 EDITS = st.lists(st.tuples(st.integers(1, 10**6), st.sampled_from(["number", "space", "key", "mode", "escape",
                                                                        "swap", "crlf", "blank", "leader"]),
                            NUMBER_FORMS, st.integers(0, 40)), max_size=3)

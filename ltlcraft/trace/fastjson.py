@@ -4,22 +4,27 @@
 line) or None when anything is unexpected, and the caller then takes the exact path, which gives
 the precise error or the result. Identical results are the contract (a Hypothesis test holds it).
 
-How: the sample lines are cut into value spans at their colons (each value runs to the next `,`
-or `}`); with the spans removed every line must be byte for byte the skeleton of the field table
-(keys, order, punctuation, the first sample's agent names), so a line with a different key, order,
-spacing or escape falls back. The three string slots must be one of the known JSON texts (a mode,
-an agent name); every numeric slot must be a JSON number (digits, sign, one point with digits
-either side, exponent; no leading zero), and all of them are converted at once, exactly: the
-digits as an int64 divided by 10^decimals, one correctly rounded division, which is what
-`float()` gives (an exponent or 16+ digits: `float()` itself); `-0` (a JSON integer, read as 0 by
-`json`), long integers and non-finite results are handled as the exact path does. Header, events and the end record are
-decoded by `json` itself.
+How (every step a NumPy pass over positions, never over every byte): the sample lines are found
+by their colons (a sample line has exactly one per value, and the bytes before its second are
+`agents":`); each colon must be the end of its skeleton piece of the field table (keys, order,
+punctuation, the first sample's agent names), compared as 8-byte words at once, so a line with
+a different key, order, spacing or escape falls back; a value runs from its colon to the next
+piece. The three string slots must be one of the known JSON texts (a mode, an agent name); every
+numeric slot must be a JSON number (sign, digits, one point with digits either side; no leading
+zero), read right-aligned in a 16-byte window: its digits as an exact integer (two 8-digit halves
+by one matrix product) divided by 10^decimals, one correctly rounded division, which is what
+`float()` gives; an exponent, 16+ characters or 16+ digits go through `float()` itself after a
+JSON-number match; `-0` (a JSON integer, read as 0 by `json`), long integers and non-finite
+results are handled as the exact path does. Header, events and the end record are decoded by
+`json` itself.
 """
 from __future__ import annotations
 
 import gzip
 import json
+import re
 import zlib
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -40,18 +45,30 @@ from ltlcraft.trace.model import (
 )
 from ltlcraft.vocab import EndReason, EventKind
 
-#: Sample lines per vectorised block (bounded temporary memory: ~1 MB per 2,000 lines).
-BLOCK = 8192
+#: Lines per vectorised block (bounded temporary memory: a few MB per 1,000 lines).
+BLOCK = 2048
+#: Width of the window a number is read in (two 8-byte words, right-aligned at its end).
+WIDTH = 16
 _KINDS = frozenset(EventKind)
-_DIGIT = np.zeros(256, dtype=bool)
-_DIGIT[ord("0"):ord("9") + 1] = True
-_NUMERIC = _DIGIT.copy()
-for _c in b".eE+-":
-    _NUMERIC[_c] = True
-_EXPONENT = np.zeros(256, dtype=bool)
-_EXPONENT[[ord("e"), ord("E")]] = True
 _SLOT_CODES = {"num": 0, "object": 1, "mode": 2, "leader": 3}
-_QUOTE, _COMMA, _COLON, _LBRACE, _RBRACE = (ord(c) for c in '",:{}')
+_COLON, _RBRACE, _MINUS, _ZERO, _POINT = (ord(c) for c in ":}-0.")
+# Byte-parallel arithmetic on 8-byte words (SWAR): every byte at once, no carry between bytes.
+_U = np.uint64
+_HIGH, _LOW7, _ONES = _U(0x8080808080808080), _U(0x7F7F7F7F7F7F7F7F), _U(0x0101010101010101)
+_ASCII_ZERO, _TENS = _U(0x3030303030303030), _U(0x0A0A0A0A0A0A0A0A)
+_POINTS, _MINUSES = _U(0x2E2E2E2E2E2E2E2E), _U(0x2D2D2D2D2D2D2D2D)
+_RANKS = _U(0x0102030405060708)   # times 0/1 bytes, the top byte sums (index + 1) over the set ones
+_PAIR_MASK, _MUL1, _MUL2 = _U(0x000000FF000000FF), _U(100 + (1000000 << 32)), _U(1 + (10000 << 32))
+#: The word with its top n bytes set (a right-aligned text of n bytes), n = 0..8.
+_TOP = np.array([((1 << 64) - 1) ^ ((1 << (8 * (8 - n))) - 1) for n in range(9)], dtype=np.uint64)
+_IS_DIGIT = np.zeros(256, dtype=bool)
+_IS_DIGIT[ord("0"):ord("9") + 1] = True
+_POW10 = np.array([10 ** k for k in range(19)], dtype=np.int64)
+_FPOW10 = 10.0 ** np.arange(23)
+_JSON_NUMBER = re.compile(rb"-?(?:0|[1-9][0-9]*)(?:\.[0-9]+)?(?:[eE][+-]?[0-9]+)?")
+# The 8 bytes before the second colon of a sample line and of an event line.
+_AGENTS_WORD = int.from_bytes(b'agents":', "little")
+_EVENT_WORD = int.from_bytes(b'"event":', "little")
 
 
 class _Unexpected(Exception):
@@ -107,43 +124,120 @@ def _read(p: Path) -> tuple[dict[str, Any], Columns, tuple[Event, ...], TraceEnd
         raise _Unexpected
     buf = np.frombuffer(data, dtype=np.uint8)
     nl = np.flatnonzero(buf == 10)
-    starts = np.concatenate(([0], nl[:-1] + 1))
-    if len(starts) < 3:
+    if len(nl) < 3:
         raise _Unexpected
     header = _decode(data[:nl[0]])
     if not isinstance(header, dict) or header.get("format") != FORMAT or header.get("version") != VERSION:
         raise _Unexpected
-    end = _decode(data[starts[-1]:nl[-1]])
+    end = _decode(data[nl[-2] + 1:nl[-1]])
     if not (isinstance(end, dict) and end.get("end") is True and isinstance(end.get("reason"), str)):
         raise _Unexpected
-    body_starts, body_ends = starts[1:-1], nl[1:-1]
-    # Classify each body line by the bytes after its time value: ',"agents":{' or ',"event":'.
-    if not (buf[body_starts[:, None] + np.arange(5)] == np.frombuffer(b'{"t":', np.uint8)).all():
+    words = np.ndarray((len(data) - 7,), dtype="<u8", buffer=data, strides=(1,))   # the 8 bytes at each offset
+    layout = _Layout.of(_first_agents(data, nl))
+    blocks = [_block(data, buf, words, nl[k:min(k + BLOCK, len(nl) - 2) + 1], layout)
+              for k in range(0, len(nl) - 2, BLOCK)]
+    values = np.concatenate([b[0] for b in blocks], axis=1)   # (numeric slots, n): each slot's column contiguous
+    events = _events(data, np.concatenate([b[3] for b in blocks]), np.concatenate([b[4] for b in blocks]), header)
+    n = values.shape[1]
+    if not n or (end.get("samples"), end.get("events")) != (n, len(events)) or type(end["samples"]) is not int:
         raise _Unexpected
-    commas = np.flatnonzero(buf == _COMMA)
-    after_t = commas[np.searchsorted(commas, body_starts + 5)]
-    window = buf[np.minimum(after_t[:, None] + np.arange(10), len(buf) - 1)]
-    is_event = (window[:, :9] == np.frombuffer(b',"event":', np.uint8)).all(axis=1)
-    is_sample = (window == np.frombuffer(b',"agents":', np.uint8)).all(axis=1)
-    if not (is_event | is_sample).all() or not is_sample.any():
-        raise _Unexpected
-    events = _events(data, body_starts[is_event], body_ends[is_event], header)
-    first = int(np.flatnonzero(is_sample)[0])
-    agents = tuple(_decode(data[body_starts[first]:body_ends[first]])["agents"])
-    skeleton, slots = _layout(agents)
-    chunks = _sample_blocks(data, body_starts[is_sample], body_ends[is_sample])
-    parts = [_samples(block, count, skeleton, slots, agents) for block, count in chunks]
-    values = np.concatenate([v for v, _, _ in parts])
-    leader = np.concatenate([ld for _, ld, _ in parts])
-    modes = np.concatenate([m for _, _, m in parts])
-    n = len(values)
-    if (end.get("samples"), end.get("events")) != (n, len(events)) or type(end["samples"]) is not int:
-        raise _Unexpected
-    names = [name for kind, name in slots if kind == "num"]
-    agent = np.stack([values[:, [names.index(f"{a}.{f}") for f in AGENT_FIELDS]] for a in agents], axis=1)
-    run = values[:, [names.index(f) for f in RUN_FIELDS]]
-    columns = Columns(agents, values[:, names.index("t")].copy(), leader, modes, run, agent)
+    names, agents = layout.numeric, layout.agents
+    # transposed views of slot-major arrays: the column-major (n, ...) arrays `Columns` holds
+    agent = values[[names.index(f"{a}.{f}") for f in AGENT_FIELDS for a in agents]]
+    run = values[[names.index(f) for f in RUN_FIELDS]]
+    columns = Columns(agents, values[names.index("t")].copy(), np.concatenate([b[1] for b in blocks]),
+                      np.concatenate([b[2] for b in blocks]), run.T,
+                      agent.reshape(len(AGENT_FIELDS), len(agents), n).transpose(2, 1, 0))
     return header, columns, events, TraceEnd(EndReason(end["reason"]), n, len(events))
+
+
+def _first_agents(data: bytes, nl: np.ndarray) -> tuple[str, ...]:
+    """The agents of the first sample line, in its order."""
+    for k in range(len(nl) - 2):
+        rec = _decode(data[nl[k] + 1:nl[k + 1]])
+        if isinstance(rec, dict) and isinstance(rec.get("agents"), dict):
+            return tuple(rec["agents"])
+        if not (isinstance(rec, dict) and "event" in rec):
+            raise _Unexpected
+    raise _Unexpected
+
+
+@dataclass(frozen=True, slots=True)
+class _Layout:
+    """A sample line as the reader checks it, one slot per colon: each slot's kind; the piece of
+    skeleton ending with the slot's colon, as 8-byte words (which slots have a q-th word from
+    the colon back, its bytes and mask); how far before the next colon (the last: before the
+    newline) the slot's value ends; the agents and the numeric slots' names, in line order."""
+
+    agents: tuple[str, ...]
+    kinds: np.ndarray
+    ends: np.ndarray
+    word_slots: tuple[np.ndarray, ...]
+    word_values: tuple[np.ndarray, ...]
+    word_masks: tuple[np.ndarray, ...]
+    numeric: tuple[str, ...]
+
+    @classmethod
+    def of(cls, agents: tuple[str, ...]) -> _Layout:
+        skeleton, slots = _layout(agents)
+        parts = skeleton[:-1].split(b":")   # the newline is not part of the line's text
+        if len(parts) != len(slots) + 1:    # (an agent's name holds a colon)
+            raise _Unexpected
+        pieces = [part + b":" for part in parts[:-1]]
+        ends = np.array([len(pc) - 1 for pc in pieces[1:]] + [len(parts[-1])], dtype=np.int64)
+        w_slots, w_values, w_masks = [], [], []
+        for q in range(-(-max(len(pc) for pc in pieces) // 8)):
+            chosen = [j for j, pc in enumerate(pieces) if len(pc) > 8 * q]
+            chunks = [pieces[j][max(0, len(pieces[j]) - 8 * (q + 1)):len(pieces[j]) - 8 * q] for j in chosen]
+            w_slots.append(np.array(chosen, dtype=np.int64))
+            w_values.append(np.array([int.from_bytes(bytes(8 - len(ch)) + ch, "little") for ch in chunks],
+                                     dtype=np.uint64))
+            w_masks.append(np.array([((1 << 64) - 1) ^ ((1 << (8 * (8 - len(ch)))) - 1) for ch in chunks],
+                                    dtype=np.uint64))
+        kinds = np.array([_SLOT_CODES[k] for k, _ in slots], dtype=np.int8)
+        numeric = tuple(name or "" for k, name in slots if k == "num")
+        return cls(agents, kinds, ends, tuple(w_slots), tuple(w_values), tuple(w_masks), numeric)
+
+
+def _block(data: bytes, buf: np.ndarray, words: np.ndarray, nl: np.ndarray,
+           layout: _Layout) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(numeric values (numeric slots, n), leader codes, mode codes (n, m), event line starts, stops) of the
+    body lines between consecutive newlines of `nl`."""
+    starts, stops = nl[:-1] + 1, nl[1:]
+    lo = int(starts[0])
+    colons = np.flatnonzero(buf[lo:int(stops[-1])] == _COLON) + lo
+    first = np.searchsorted(colons, starts)
+    count = np.diff(np.append(first, len(colons)))
+    if not (count >= 2).all():
+        raise _Unexpected
+    second = words[colons[first + 1] - 7]
+    per = len(layout.kinds)
+    is_sample = (second == _AGENTS_WORD) & (count == per)
+    is_event = second == _EVENT_WORD
+    if not (is_sample | is_event).all():
+        raise _Unexpected
+    n = int(is_sample.sum())
+    c = colons[first[is_sample][:, None] + np.arange(per)]          # (n, per): each slot's colon
+    line_start, line_stop = starts[is_sample], stops[is_sample]
+    if not (c[:, 0] == line_start + 4).all() or not (buf[line_stop - 1] == _RBRACE).all():
+        raise _Unexpected
+    for q, (js, vals, masks) in enumerate(zip(layout.word_slots, layout.word_values, layout.word_masks, strict=True)):
+        if not ((words[c[:, js] - 7 - 8 * q] & masks) == vals).all():
+            raise _Unexpected
+    value_lo = c + 1
+    value_hi = np.empty_like(c)
+    value_hi[:, :-1] = c[:, 1:] - layout.ends[:-1]
+    value_hi[:, -1] = line_stop - layout.ends[-1]
+    length = value_hi - value_lo
+    obj = layout.kinds == _SLOT_CODES["object"]
+    if (length[:, obj] != 0).any() or (length[:, ~obj] <= 0).any():
+        raise _Unexpected
+    num = layout.kinds == _SLOT_CODES["num"]
+    values = _numbers(data, buf, words, value_hi[:, num].T.ravel(), length[:, num].T.ravel()).reshape(-1, n)
+    lead, mode = layout.kinds == _SLOT_CODES["leader"], layout.kinds == _SLOT_CODES["mode"]
+    leader = _strings(buf, value_lo[:, lead].ravel(), value_hi[:, lead].ravel(), list(layout.agents))
+    modes = _strings(buf, value_lo[:, mode].ravel(), value_hi[:, mode].ravel(), [str(m) for m in MODES])
+    return values, leader, modes.reshape(n, len(layout.agents)), starts[is_event], stops[is_event]
 
 
 def _events(data: bytes, starts: np.ndarray, ends: np.ndarray, header: dict[str, Any]) -> tuple[Event, ...]:
@@ -167,54 +261,79 @@ def _events(data: bytes, starts: np.ndarray, ends: np.ndarray, header: dict[str,
     return tuple(out)
 
 
-def _sample_blocks(data: bytes, starts: np.ndarray, ends: np.ndarray) -> list[tuple[bytes, int]]:
-    """The sample lines as blocks of at most BLOCK lines of contiguous bytes (newlines kept)."""
-    blocks = []
-    for k in range(0, len(starts), BLOCK):
-        s, e = starts[k:k + BLOCK], ends[k:k + BLOCK]
-        gaps = np.flatnonzero(s[1:] != e[:-1] + 1)   # an event line between two samples
-        cut = np.concatenate(([0], gaps + 1, [len(s)]))
-        blocks.append((b"".join(data[s[a]:e[b - 1] + 1] for a, b in zip(cut[:-1].tolist(), cut[1:].tolist(),
-                                                                         strict=True)), len(s)))
-    return blocks
+def _zero_bytes(x: np.ndarray) -> np.ndarray:
+    """Bit 7 of each byte set where that byte of x is 0 (exact: no false positives)."""
+    return ~(((x & _LOW7) + _LOW7) | x) & _HIGH
 
 
-_POW10 = np.array([10 ** k for k in range(19)], dtype=np.int64)
-_FPOW10 = 10.0 ** np.arange(23)
+def _flags(x: np.ndarray) -> np.ndarray:
+    """0/1 bytes from bit-7 flags."""
+    return x >> _U(7)
 
 
-def _numbers(buf: np.ndarray, numeric: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """The JSON numbers in the spans [lo, hi) (already checked to be JSON number texts), as `json`
-    reads them: for -?D+(.D+)? the digits' integer N (exact in int64) divided by 10^decimals, one
-    correctly rounded IEEE division, which is the float nearest to the decimal, as `float()` gives;
-    an exponent, or 16+ digits, goes through `float()` itself."""
-    chars = buf[numeric]
-    length = hi - lo
-    first = np.concatenate(([0], np.cumsum(length)[:-1]))
-    digit = _DIGIT[chars]
-    rank = np.cumsum(digit)                          # digits up to and including each char
-    before = rank[first] - digit[first]              # digits before each span
-    count = rank[first + length - 1] - before        # digits in each span
-    span = np.repeat(np.arange(len(lo)), length)
-    after = (count[span] - (rank - before[span]))[digit]   # digits after each digit in its span
-    ok_width = count <= 15
-    weights = _POW10[np.minimum(after, 18)] * (chars[digit] - ord("0")).astype(np.int64)
-    n = np.add.reduceat(weights, before) if len(lo) else np.zeros(0, dtype=np.int64)
-    dot = np.zeros(len(lo), dtype=np.int64)
-    dots = np.flatnonzero(chars == ord("."))
-    dot_span = span[dots]
-    dot[dot_span] = count[dot_span] - (rank[dots] - before[dot_span])   # digits after the point
-    exponent = np.zeros(len(lo), dtype=bool)
-    exponent[span[_EXPONENT[chars]]] = True
-    neg = chars[first] == ord("-")
-    values = n.astype(np.float64) / _FPOW10[np.minimum(dot, 22)]
+def _byte_sum(x: np.ndarray) -> np.ndarray:
+    """The sum of the bytes of each word (at most 255)."""
+    return (x * _ONES) >> _U(56)
+
+
+def _eight_digits(v: np.ndarray) -> np.ndarray:
+    """The integer of 8 digit values (0-9 per byte, the lowest byte the most significant)."""
+    v = v * _U(10) + (v >> _U(8))
+    return (((v & _PAIR_MASK) * _MUL1 + ((v >> _U(16)) & _PAIR_MASK) * _MUL2) >> _U(32)) & _U(0xFFFFFFFF)
+
+
+def _numbers(data: bytes, buf: np.ndarray, words: np.ndarray, hi: np.ndarray, length: np.ndarray) -> np.ndarray:
+    """The JSON numbers ending before offsets `hi`, `length` bytes each, as `json` reads them.
+
+    Each is read right-aligned in a WIDTH-byte window of two 8-byte words, classified byte by
+    byte in parallel (digit, point, minus, other). For -?D+(.D+)? with at most 15 digits the
+    digits' integer N comes exact from the two words (8 digits each; the point counts as a 0
+    digit, which shifts the digits left of it one place: N = (S − R)/10 + R with R the part right
+    of the point), and N / 10^decimals is one correctly rounded division: the float nearest to
+    the decimal, as `float()` gives. Anything else (an exponent, a longer text) is matched as a
+    JSON number and read by `float()`; a bad one takes the exact path."""
+    short = np.minimum(length, WIDTH)
+    neg = buf[hi - length] == _MINUS
+    points = np.zeros(len(hi), dtype=np.uint64)
+    minuses = np.zeros(len(hi), dtype=np.uint64)
+    odd = np.zeros(len(hi), dtype=bool)
+    halves, ranks = [], []
+    for w, inside in ((words[hi - WIDTH], _TOP[np.maximum(short - 8, 0)]), (words[hi - 8], _TOP[np.minimum(short, 8)])):
+        w &= inside
+        t = w ^ _ASCII_ZERO
+        digit = ~(((t | _HIGH) - _TENS) | t) & _HIGH & inside
+        point = _zero_bytes(w ^ _POINTS) & inside
+        minus = _zero_bytes(w ^ _MINUSES) & inside
+        odd |= (inside & _HIGH & ~(digit | point | minus)) != 0
+        halves.append(_eight_digits(t & (_flags(digit) * _U(0xFF))))
+        point = _flags(point)
+        points += _byte_sum(point)
+        minuses += _byte_sum(_flags(minus))
+        ranks.append((point * _RANKS) >> _U(56))
+    point_count = points.astype(np.int64)
+    decimals = np.where(ranks[1] > 0, 8 - ranks[1].astype(np.int64), 16 - ranks[0].astype(np.int64))
+    decimals = np.where(point_count == 1, decimals, 0)
+    n_digits = length - neg - point_count
+    fast = ~odd & (minuses.astype(np.int64) == neg) & (length <= WIDTH) & (n_digits >= 1) & (n_digits <= 15)
+    fast &= (point_count == 0) | ((point_count == 1) & (decimals >= 1) & (n_digits - decimals >= 1))
+    lead = hi - length + neg                             # the first digit
+    nxt = np.minimum(lead + 1, len(buf) - 1)
+    leading_zero = (buf[lead] == _ZERO) & (lead + 1 < hi) & _IS_DIGIT[buf[nxt]]
+    if (fast & leading_zero).any():
+        raise _Unexpected
+    total = halves[0].astype(np.int64) * 10**8 + halves[1].astype(np.int64)
+    right_part = total % _POW10[decimals]
+    whole = np.where(point_count == 1, (total - right_part) // 10 + right_part, total)
+    values = whole / _FPOW10[decimals]
     values = np.where(neg, -values, values)
-    values[neg & (n == 0) & (dot == 0)] = 0.0           # the JSON integer -0 is int 0: +0.0
-    if (~ok_width & ~exponent & (dot == 0)).any():
-        raise _Unexpected   # a long JSON integer: `json` makes it an int, which may not convert
-    slow = np.flatnonzero(exponent | ~ok_width | (dot > 22))
-    for i in slow.tolist():
-        values[i] = float(buf[lo[i]:hi[i]].tobytes())
+    values[neg & (whole == 0) & (point_count == 0)] = 0.0   # the JSON integer -0 is int 0: +0.0
+    slow = np.flatnonzero(~fast)
+    match = _JSON_NUMBER.fullmatch
+    for i, end, size in zip(slow.tolist(), hi[slow].tolist(), length[slow].tolist(), strict=True):
+        text = data[end - size:end]
+        if not match(text) or not (b"." in text or b"e" in text or b"E" in text):
+            raise _Unexpected   # not a JSON number, or a long JSON integer (`json` makes it an int)
+        values[i] = float(text)
     if not np.isfinite(values).all():
         raise _Unexpected
     return values
@@ -234,61 +353,3 @@ def _strings(buf: np.ndarray, lo: np.ndarray, hi: np.ndarray, texts: list[str]) 
     if (out < 0).any():
         raise _Unexpected
     return out
-
-
-def _samples(block: bytes, count: int, skeleton: bytes, slots: list[tuple[str, str | None]],
-             agents: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(numeric values (count, n_num), leader codes, mode codes (count, m)) of one block."""
-    buf = np.frombuffer(block, dtype=np.uint8)
-    per = len(slots)
-    colons = np.flatnonzero(buf == _COLON)
-    if len(colons) != per * count:
-        raise _Unexpected
-    delims = np.flatnonzero((buf == _COMMA) | (buf == _RBRACE))
-    lo = colons + 1
-    hi = delims[np.minimum(np.searchsorted(delims, lo), len(delims) - 1)]
-    kinds = np.tile(np.array([_SLOT_CODES[k] for k, _ in slots], dtype=np.int8), count)
-    obj = kinds == _SLOT_CODES["object"]
-    if not (buf[lo[obj]] == _LBRACE).all():
-        raise _Unexpected
-    hi[obj] = lo[obj]
-    if ((hi - lo)[~obj] <= 0).any():
-        raise _Unexpected
-    marks = np.zeros(len(buf) + 1, dtype=np.int8)
-    marks[lo[~obj]] = 1
-    marks[hi[~obj]] = -1
-    inside = np.cumsum(marks[:-1], dtype=np.int8).astype(bool)
-    if buf[~inside].tobytes() != skeleton * count:
-        raise _Unexpected
-    num = kinds == _SLOT_CODES["num"]
-    nlo, nhi = lo[num], hi[num]
-    text_slot = kinds >= _SLOT_CODES["mode"]
-    marks[:] = 0
-    marks[lo[text_slot]] = 1
-    marks[hi[text_slot]] = -1
-    numeric = inside & ~np.cumsum(marks[:-1], dtype=np.int8).astype(bool)
-    if not _NUMERIC[buf[numeric]].all():
-        raise _Unexpected
-    first = buf[nlo]
-    neg = first == ord("-")
-    lead = nlo + neg
-    if not (_DIGIT[buf[lead]].all() and _DIGIT[buf[nhi - 1]].all()):
-        raise _Unexpected
-    second = np.minimum(lead + 1, nhi - 1)
-    if ((buf[lead] == ord("0")) & (lead + 1 < nhi) & _DIGIT[buf[second]]).any():   # leading zero
-        raise _Unexpected
-    dots = np.flatnonzero(numeric & (buf == ord(".")))
-    if not (_DIGIT[buf[dots - 1]].all() and _DIGIT[buf[dots + 1]].all()):
-        raise _Unexpected
-    signs = np.flatnonzero(numeric & ((buf == ord("+")) | (buf == ord("-"))))
-    at_start = np.zeros(len(buf), dtype=bool)
-    at_start[nlo] = True
-    inner = signs[~at_start[signs]]
-    if not _EXPONENT[buf[inner - 1]].all():
-        raise _Unexpected
-    values = _numbers(buf, numeric, nlo, nhi)
-    n_num = int(num.sum()) // count
-    lead_slot, mode_slot = kinds == _SLOT_CODES["leader"], kinds == _SLOT_CODES["mode"]
-    leader = _strings(buf, lo[lead_slot], hi[lead_slot], list(agents))
-    modes = _strings(buf, lo[mode_slot], hi[mode_slot], [str(m) for m in MODES])
-    return values.reshape(count, n_num), leader, modes.reshape(count, len(agents))
