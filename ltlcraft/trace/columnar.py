@@ -20,8 +20,10 @@ Float values are those of the JSON Lines (rounded to 6 decimals by the simulator
 """
 from __future__ import annotations
 
+import io
 import json
 import zipfile
+import zlib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -192,11 +194,12 @@ def read_npz(p: Path) -> Stored:
             if fh.read(4) != b"PK\x03\x04":
                 raise TraceError(f"{p}: not a valid .npz trace (not a zip archive)")
             fh.seek(0)
-            with np.load(fh, allow_pickle=False) as z:
-                missing = sorted(set(_ARRAYS) - set(z.files))
+            with zipfile.ZipFile(fh) as z:
+                members = {info.filename.removesuffix(".npy"): info for info in z.infolist()}
+                missing = sorted(set(_ARRAYS) - set(members))
                 if missing:
                     raise TraceError(f"{p}: not an ltlcraft columnar trace (no member {', '.join(missing)})")
-                arrays = {name: z[name] for name in _ARRAYS}
+                arrays = {name: _member(fh, z, members[name]) for name in _ARRAYS}
     except FileNotFoundError:
         raise TraceError(f"{p}: no such trace file") from None
     except IsADirectoryError:
@@ -235,6 +238,40 @@ def read_npz(p: Path) -> Stored:
         raise TraceError(f"{p}: member 'event_at' is not a non-decreasing list of sample positions")
     columns = Columns(tuple(agents), arrays["t"], arrays["leader"], arrays["mode"], arrays["run"], arrays["agent"])
     return Stored(header, columns, arrays["violations"], events, at, end)
+
+
+def _member(fh: io.BufferedReader, z: zipfile.ZipFile, info: zipfile.ZipInfo) -> np.ndarray:
+    """One .npy member of the archive. A stored (uncompressed) one is read by one `readinto`
+    straight into its array, its CRC-32 checked as zipfile would (ValueError, BadZipFile on a bad
+    one); a compressed one through zipfile and `np.load`."""
+    if info.compress_type != zipfile.ZIP_STORED:
+        with z.open(info) as member:
+            return np.lib.format.read_array(member, allow_pickle=False)
+    fh.seek(info.header_offset)
+    local = fh.read(30)
+    if len(local) != 30 or local[:4] != b"PK\x03\x04":
+        raise zipfile.BadZipFile(f"bad local header of {info.filename}")
+    fh.seek(info.header_offset + 30 + int.from_bytes(local[26:28], "little") + int.from_bytes(local[28:30], "little"))
+    begin = fh.tell()
+    version = np.lib.format.read_magic(fh)
+    if version == (1, 0):
+        shape, fortran, dtype = np.lib.format.read_array_header_1_0(fh)
+    elif version == (2, 0):
+        shape, fortran, dtype = np.lib.format.read_array_header_2_0(fh)
+    else:
+        raise ValueError(f"member {info.filename}: .npy format version {version} is not read")
+    if dtype.hasobject:
+        raise ValueError(f"member {info.filename} holds Python objects")
+    head = fh.tell() - begin
+    fh.seek(begin)
+    crc = zlib.crc32(fh.read(head))
+    array = np.empty(shape, dtype=dtype, order="F" if fortran else "C")
+    view = array.reshape(-1, order="A").data.cast("B")   # (a view: the array in memory order)
+    if head + len(view) != info.file_size or fh.readinto(view) != len(view):
+        raise zipfile.BadZipFile(f"member {info.filename} is cut short")
+    if zlib.crc32(view, crc) != info.CRC:
+        raise zipfile.BadZipFile(f"bad CRC-32 for member {info.filename}")
+    return array
 
 
 def _get(meta: Any, key: str) -> Any:

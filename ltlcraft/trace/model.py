@@ -223,12 +223,17 @@ EVENT_TYPES: dict[EventKind, type[Event]] = {cls.kind: cls for cls in (
     Lead, Arrive, Provide, SpinStart, SpinEnd, SyncDetected, Claim, Yield, ContactLost)}
 
 
-def _payload_type(cls: type[Event], name: str) -> tuple[type, ...]:
-    """The JSON types a payload field accepts, from its annotation (float, int or str, optional)."""
-    hint = str(next(f.type for f in fields(cls) if f.name == name))
-    if "float" in hint:
-        return (int, float)
-    return (int,) if "int" in hint else (str,)
+def _payload(cls: type[Event]) -> tuple[tuple[str, tuple[type, ...]], ...]:
+    """Each payload field of an event class with the JSON types it accepts, from its annotation
+    (float, int or str, optional)."""
+    out = []
+    for f in fields(cls)[2:]:
+        hint = str(f.type)
+        out.append((f.name, (int, float) if "float" in hint else (int,) if "int" in hint else (str,)))
+    return tuple(out)
+
+
+_PAYLOADS = {cls: _payload(cls) for cls in EVENT_TYPES.values()}   # once per class, not per event read
 
 
 def event_from_json(rec: Mapping[str, Any]) -> Event:
@@ -236,13 +241,13 @@ def event_from_json(rec: Mapping[str, Any]) -> Event:
     kind = EventKind(rec["event"])
     cls = EVENT_TYPES[kind]
     values: dict[str, Any] = {"t": float(rec["t"]), "agent": rec.get("agent")}
-    for f in fields(cls)[2:]:
-        value = rec.get(f.name)
+    for name, types in _PAYLOADS[cls]:
+        value = rec.get(name)
         if value is None:
             continue
-        if isinstance(value, bool) or not isinstance(value, _payload_type(cls, f.name)):
-            raise ValueError(f"field {f.name!r} is {value!r}")
-        values[f.name] = value
+        if isinstance(value, bool) or not isinstance(value, types):
+            raise ValueError(f"field {name!r} is {value!r}")
+        values[name] = value
     if kind is EventKind.PROVIDE and not ("region" in values and "service" in values):
         raise ValueError("lacks a 'region' or 'service' string")
     return cls(**values)
