@@ -4,19 +4,20 @@
 line) or None when anything is unexpected, and the caller then takes the exact path, which gives
 the precise error or the result. Identical results are the contract (a Hypothesis test holds it).
 
-How (every step a NumPy pass over positions, never over every byte): the sample lines are found
-by their colons (a sample line has exactly one per value, and the bytes before its second are
-`agents":`); each colon must be the end of its skeleton piece of the field table (keys, order,
-punctuation, the first sample's agent names), compared as 8-byte words at once, so a line with
-a different key, order, spacing or escape falls back; a value runs from its colon to the next
-piece. The three string slots must be one of the known JSON texts (a mode, an agent name); every
-numeric slot must be a JSON number (sign, digits, one point with digits either side; no leading
-zero), read right-aligned in a 16-byte window: its digits as an exact integer (two 8-digit halves
-by one matrix product) divided by 10^decimals, one correctly rounded division, which is what
-`float()` gives; an exponent, 16+ characters or 16+ digits go through `float()` itself after a
-JSON-number match; `-0` (a JSON integer, read as 0 by `json`), long integers and non-finite
-results are handled as the exact path does. Header, events and the end record are decoded by
-`json` itself.
+How (two NumPy scans of the bytes, for newlines and colons; the rest works on positions): the
+sample lines are found by their colons (a sample line has exactly one per value, and the bytes
+before its second are `agents":`); each colon must end its skeleton piece of the field table
+(keys, order, punctuation, the first sample's agent names), compared as 8-byte words, so a line
+with a different key, order, spacing or escape falls back; a value runs from its colon to the
+next piece. The three string slots must be one of the known JSON texts (a mode, an agent name);
+every numeric slot must be a JSON number (sign, digits, one point with digits either side; no
+leading zero), read right-aligned in a 16-byte window (two words, classified byte-parallel):
+its digits as an exact integer divided by 10^decimals, one correctly rounded division, which is
+what `float()` gives; with an exponent (M e X, M such a decimal) N · 10^(X − decimals) or
+N / 10^(decimals − X), one rounding of exact operands; 17+ characters, 16+ digits or powers
+beyond 10^22 go through `float()` itself after a JSON-number match; `-0` (a JSON integer, read
+as 0 by `json`), long integers and non-finite results are handled as the exact path does.
+Header, events and the end record are decoded by `json` itself.
 """
 from __future__ import annotations
 
@@ -120,11 +121,11 @@ def _decode(line: bytes) -> Any:
 
 def _read(p: Path) -> tuple[dict[str, Any], Columns, tuple[Event, ...], TraceEnd]:
     data = _read_bytes(p)
-    if not data.endswith(b"\n") or b"\r" in data or b"\n\n" in data:
+    if not data.endswith(b"\n") or b"\r" in data:
         raise _Unexpected
     buf = np.frombuffer(data, dtype=np.uint8)
     nl = np.flatnonzero(buf == 10)
-    if len(nl) < 3:
+    if len(nl) < 3 or nl[0] == 0 or (np.diff(nl) == 1).any():   # (a blank line)
         raise _Unexpected
     header = _decode(data[:nl[0]])
     if not isinstance(header, dict) or header.get("format") != FORMAT or header.get("version") != VERSION:
@@ -235,8 +236,8 @@ def _block(data: bytes, buf: np.ndarray, words: np.ndarray, nl: np.ndarray,
     num = layout.kinds == _SLOT_CODES["num"]
     values = _numbers(data, buf, words, value_hi[:, num].T.ravel(), length[:, num].T.ravel()).reshape(-1, n)
     lead, mode = layout.kinds == _SLOT_CODES["leader"], layout.kinds == _SLOT_CODES["mode"]
-    leader = _strings(buf, value_lo[:, lead].ravel(), value_hi[:, lead].ravel(), list(layout.agents))
-    modes = _strings(buf, value_lo[:, mode].ravel(), value_hi[:, mode].ravel(), [str(m) for m in MODES])
+    leader = _strings(buf, words, value_lo[:, lead].ravel(), value_hi[:, lead].ravel(), list(layout.agents))
+    modes = _strings(buf, words, value_lo[:, mode].ravel(), value_hi[:, mode].ravel(), [str(m) for m in MODES])
     return values, leader, modes.reshape(n, len(layout.agents)), starts[is_event], stops[is_event]
 
 
@@ -282,16 +283,16 @@ def _eight_digits(v: np.ndarray) -> np.ndarray:
     return (((v & _PAIR_MASK) * _MUL1 + ((v >> _U(16)) & _PAIR_MASK) * _MUL2) >> _U(32)) & _U(0xFFFFFFFF)
 
 
-def _numbers(data: bytes, buf: np.ndarray, words: np.ndarray, hi: np.ndarray, length: np.ndarray) -> np.ndarray:
-    """The JSON numbers ending before offsets `hi`, `length` bytes each, as `json` reads them.
+def _decimals(buf: np.ndarray, words: np.ndarray, hi: np.ndarray,
+              length: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(N, decimals, negative, fast) of the texts ending before offsets `hi`, `length` bytes each:
+    `fast` where the text is -?D+(.D+)? in JSON's form (no leading zero) with at most 15 digits,
+    and then its value is ±N / 10^decimals, N exact.
 
-    Each is read right-aligned in a WIDTH-byte window of two 8-byte words, classified byte by
-    byte in parallel (digit, point, minus, other). For -?D+(.D+)? with at most 15 digits the
-    digits' integer N comes exact from the two words (8 digits each; the point counts as a 0
-    digit, which shifts the digits left of it one place: N = (S − R)/10 + R with R the part right
-    of the point), and N / 10^decimals is one correctly rounded division: the float nearest to
-    the decimal, as `float()` gives. Anything else (an exponent, a longer text) is matched as a
-    JSON number and read by `float()`; a bad one takes the exact path."""
+    Each text is read right-aligned in a WIDTH-byte window of two 8-byte words, classified byte
+    by byte in parallel (digit, point, minus, other); the digits' integer comes from the two
+    words (8 digits each, combined exactly; the point counts as a 0 digit, which shifts the
+    digits left of it one place: N = (S − R)/10 + R with R the part right of the point)."""
     short = np.minimum(length, WIDTH)
     neg = buf[hi - length] == _MINUS
     points = np.zeros(len(hi), dtype=np.uint64)
@@ -318,38 +319,90 @@ def _numbers(data: bytes, buf: np.ndarray, words: np.ndarray, hi: np.ndarray, le
     fast &= (point_count == 0) | ((point_count == 1) & (decimals >= 1) & (n_digits - decimals >= 1))
     lead = hi - length + neg                             # the first digit
     nxt = np.minimum(lead + 1, len(buf) - 1)
-    leading_zero = (buf[lead] == _ZERO) & (lead + 1 < hi) & _IS_DIGIT[buf[nxt]]
-    if (fast & leading_zero).any():
-        raise _Unexpected
+    fast &= ~((buf[lead] == _ZERO) & (lead + 1 < hi) & _IS_DIGIT[buf[nxt]])   # a leading zero
     total = halves[0].astype(np.int64) * 10**8 + halves[1].astype(np.int64)
     right_part = total % _POW10[decimals]
     whole = np.where(point_count == 1, (total - right_part) // 10 + right_part, total)
+    return whole, decimals, neg, fast
+
+
+def _numbers(data: bytes, buf: np.ndarray, words: np.ndarray, hi: np.ndarray, length: np.ndarray) -> np.ndarray:
+    """The JSON numbers ending before offsets `hi`, `length` bytes each, as `json` reads them.
+
+    A decimal (`_decimals`) is ±N / 10^decimals: one correctly rounded division of exact floats,
+    the float nearest to the decimal, as `float()` gives; one with an exponent, M e X with M such a
+    decimal, is N · 10^(X − decimals) or N / 10^(decimals − X), again one rounding of exact
+    operands (powers up to 10^22). Anything else (a longer text, a larger power) is matched as
+    a JSON number and read by `float()`; a text that is no JSON number, or a long JSON integer
+    (`json` makes it an int), takes the exact path."""
+    whole, decimals, neg, fast = _decimals(buf, words, hi, length)
     values = whole / _FPOW10[decimals]
     values = np.where(neg, -values, values)
-    values[neg & (whole == 0) & (point_count == 0)] = 0.0   # the JSON integer -0 is int 0: +0.0
+    values[neg & (whole == 0) & (decimals == 0)] = 0.0   # the JSON integer -0 is int 0: +0.0
     slow = np.flatnonzero(~fast)
+    if slow.size:
+        read, slow_left = _exponents(buf, words, hi[slow], length[slow], slow)
+        values[slow] = read
+        slow = slow_left
     match = _JSON_NUMBER.fullmatch
     for i, end, size in zip(slow.tolist(), hi[slow].tolist(), length[slow].tolist(), strict=True):
         text = data[end - size:end]
         if not match(text) or not (b"." in text or b"e" in text or b"E" in text):
-            raise _Unexpected   # not a JSON number, or a long JSON integer (`json` makes it an int)
+            raise _Unexpected
         values[i] = float(text)
     if not np.isfinite(values).all():
         raise _Unexpected
     return values
 
 
-def _strings(buf: np.ndarray, lo: np.ndarray, hi: np.ndarray, texts: list[str]) -> np.ndarray:
-    """Index of each span's bytes among the JSON `texts` (anything else: the exact path)."""
+def _exponents(buf: np.ndarray, words: np.ndarray, hi: np.ndarray, length: np.ndarray,
+               where: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(values, the positions in `where` still to read): the texts M e X (or E) with M a fast
+    decimal and X an optional sign and 1-3 digits, read as `_numbers` says; NaN and kept for
+    `float()` otherwise."""
+    values = np.full(len(hi), np.nan)
+    window = np.stack([words[hi - WIDTH], words[hi - 8]], axis=1).view(np.uint8)
+    first = WIDTH - np.minimum(length, WIDTH)
+    is_e = ((window == ord("e")) | (window == ord("E"))) & (np.arange(WIDTH) >= first[:, None])
+    col = is_e.argmax(axis=1)
+    ok = (is_e.sum(axis=1) == 1) & (length <= WIDTH) & (col > first)
+    at = hi - WIDTH + col                                 # the e
+    sign = np.where(ok, buf[np.minimum(at + 1, hi - 1)], 0)
+    signed = (sign == _MINUS) | (sign == ord("+"))
+    x_lo = at + 1 + signed
+    x_len = hi - x_lo
+    ok &= (x_len >= 1) & (x_len <= 3)
+    x_digits = buf[np.minimum(x_lo[:, None] + np.arange(3), hi[:, None] - 1)] - np.uint8(_ZERO)
+    within = np.arange(3) < x_len[:, None]
+    ok &= ((x_digits < 10) | ~within).all(axis=1)
+    power = (np.where(within, x_digits, 0).astype(np.int64) * np.array([100, 10, 1])).sum(axis=1)
+    power //= _POW10[3 - np.clip(x_len, 1, 3)]            # (the digits sit left-aligned in 3 places)
+    power = np.where(sign == _MINUS, -power, power)
+    whole, decimals, neg, fast = _decimals(buf, words, at, at - (hi - length))
+    ok &= fast
+    shift = power - decimals
+    ok &= np.abs(shift) <= 22
+    scaled = np.where(shift >= 0, whole * _FPOW10[np.clip(shift, 0, 22)], whole / _FPOW10[np.clip(-shift, 0, 22)])
+    values[ok] = np.where(neg, -scaled, scaled)[ok]
+    return values, where[~ok]
+
+
+def _strings(buf: np.ndarray, words: np.ndarray, lo: np.ndarray, hi: np.ndarray, texts: list[str]) -> np.ndarray:
+    """Index of each span's bytes among the JSON `texts` (anything else: the exact path); a text
+    of up to 8 bytes is compared as the one word ending at the span's end."""
     cands = [json.dumps(t).encode("utf-8") for t in texts]
-    width = max(len(c) for c in cands)
-    window = buf[np.minimum(lo[:, None] + np.arange(width), len(buf) - 1)]
     length = hi - lo
     out = np.full(len(lo), -1, dtype=np.int64)
-    for i, cand in enumerate(cands):
-        row = np.frombuffer(cand.ljust(width, b"\0"), dtype=np.uint8)
-        hit = (length == len(cand)) & (window[:, :len(cand)] == row[:len(cand)]).all(axis=1)
-        out[hit] = i
+    if max(len(c) for c in cands) <= 8:
+        word = words[hi - 8] & _TOP[np.minimum(length, 8)]
+        for i, cand in enumerate(cands):
+            out[(length == len(cand)) & (word == _U(int.from_bytes(bytes(8 - len(cand)) + cand, "little")))] = i
+    else:
+        width = max(len(c) for c in cands)
+        window = buf[np.minimum(lo[:, None] + np.arange(width), len(buf) - 1)]
+        for i, cand in enumerate(cands):
+            row = np.frombuffer(cand, dtype=np.uint8)
+            out[(length == len(cand)) & (window[:, :len(cand)] == row).all(axis=1)] = i
     if (out < 0).any():
         raise _Unexpected
     return out
