@@ -2,12 +2,19 @@
 time), the whole `ltlcraft verify` process for each format, and its phases in process; printed
 beside the peers' figures (bench/data/verify_peers.csv). Printed only, never asserted.
 
+The processes run as an installed ltlcraft would: with compiled bytecode (a throw-away
+PYTHONPYCACHEPREFIX, warmed by one run first; PYTHONDONTWRITEBYTECODE would recompile every
+module on every start, ~0.3 s). Each row gives the best wall time and the best CPU time (user +
+system) of the child: on a shared machine the CPU time is the steadier figure.
+
 Run from the repository root: PYTHONPATH=. python bench/verify.py [SAMPLES]   (default 360000)
 """
 from __future__ import annotations
 
 import csv
 import json
+import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -58,8 +65,20 @@ def best(fn: Callable[[], object], repeat: int = 3) -> float:
     return min(times)
 
 
-def process(*args: str) -> None:
-    subprocess.run([sys.executable, *args], cwd=ROOT, check=False, capture_output=True)
+def _children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def process(env: dict[str, str], repeat: int, *args: str) -> tuple[float, float]:
+    """Best wall and best CPU time (user + system) of `repeat` runs of `python ARGS`."""
+    walls, cpus = [], []
+    for _ in range(repeat):
+        cpu, t = _children_cpu(), time.perf_counter()
+        subprocess.run([sys.executable, *args], cwd=ROOT, env=env, check=False, capture_output=True)
+        walls.append(time.perf_counter() - t)
+        cpus.append(_children_cpu() - cpu)
+    return min(walls), min(cpus)
 
 
 def peers() -> list[tuple[str, str, str]]:
@@ -70,33 +89,40 @@ def peers() -> list[tuple[str, str, str]]:
 def main(n: int = 360_000) -> None:
     mission = load_mission(SPEC)
     with tempfile.TemporaryDirectory() as tmp:
+        env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+        env["PYTHONPYCACHEPREFIX"] = str(Path(tmp) / "pycache")
         run = execute(mission, synthesize(mission), RunOptions(out=Path(tmp) / "run.jsonl", cycles=1))
         jsonl, npz = Path(tmp) / "long.jsonl", Path(tmp) / "long.npz"
         tile(run.trace, jsonl, n)
         convert(jsonl, npz)
         samples = len(read_trace(npz).columns)
-        start = best(lambda: process("-c", "pass"))
+        verify = ("-m", "ltlcraft", "verify", "--min-cycles", "1")
+        process(env, 1, *verify, str(run.trace))   # compiles the bytecode once
+        start = process(env, 3, "-c", "pass")
         rows = []
         for name, path in (("columnar .npz", npz), ("JSON Lines", jsonl)):
-            wall = best(lambda p=path: process("-m", "ltlcraft", "verify", str(p), "--min-cycles", "1"),
-                        3 if path is npz else 2)
-            rows.append((f"ltlcraft verify process, {name} ({path.stat().st_size / 1e6:.0f} MB)", wall, wall - start))
+            wall, cpu = process(env, 3 if path is npz else 2, *verify, str(path))
+            rows.append((f"ltlcraft verify process, {name} ({path.stat().st_size / 1e6:.0f} MB)", wall, cpu))
+        in_memory = read_trace(npz)
         phases = [
             ("  in process: read .npz", best(lambda: read_trace(npz))),
             ("  in process: read JSON Lines, fast reader", best(lambda: read_trace(jsonl), 2)),
             ("  in process: read JSON Lines, exact json path", best(lambda: read_exact(jsonl), 1)),
             ("  in process: verify_trace of the trace in memory",
-             best(lambda t=read_trace(npz): verify_trace(t, min_cycles=1), 3)),
+             best(lambda: verify_trace(in_memory, min_cycles=1), 3)),
         ]
-    print(f"trace: {samples:,} samples (paper mission, one run tiled; 100 Hz), interpreter start {start:.3f} s")
-    print(f"{'what':<62} {'seconds':>8} {'beyond start':>12} {'samples/s':>12}")
-    for what, wall, beyond in rows:
-        print(f"{what:<62} {wall:>8.3f} {beyond:>12.3f} {samples / wall:>12,.0f}")
+    rtamt = next(float(rate) for tool, rate, _ in peers() if tool.startswith("rtamt"))
+    print(f"trace: {samples:,} samples (paper mission, one run tiled; 100 Hz); interpreter start {start[0]:.3f} s "
+          f"wall, {start[1]:.3f} s CPU; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    print(f"{'what':<58} {'wall s':>7} {'CPU s':>6} {'CPU beyond start':>16} {'samples/s (CPU)':>15} {'x rtamt':>7}")
+    for what, wall, cpu in rows:
+        print(f"{what:<58} {wall:>7.3f} {cpu:>6.3f} {cpu - start[1]:>16.3f} {samples / cpu:>15,.0f} "
+              f"{samples / cpu / rtamt:>7.1f}")
     for what, wall in phases:
-        print(f"{what:<62} {wall:>8.3f} {'':>12} {samples / wall:>12,.0f}")
-    print("peers (reference figures, bench/data/verify_peers.csv):")
+        print(f"{what:<58} {wall:>7.3f} {'':>6} {'':>16} {samples / wall:>15,.0f}")
+    print("peers and earlier figures (bench/data/verify_peers.csv):")
     for tool, rate, source in peers():
-        print(f"  {tool:<60} {'':>8} {'':>12} {rate:>12}  ({source})")
+        print(f"  {tool:<56} {'':>7} {'':>6} {'':>16} {rate:>15}  ({source})")
 
 
 if __name__ == "__main__":
