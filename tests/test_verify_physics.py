@@ -10,7 +10,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from ltlcraft.cli import main
@@ -189,6 +189,9 @@ EDITS = st.lists(st.tuples(st.integers(0, 4480), st.sampled_from(["A", "G"]), st
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(edits=EDITS)
 def test_random_pose_edits_never_certify(physical_trace_path: Path, tmp_path: Path, edits) -> None:
+    n = len(samples(records(physical_trace_path)))
+    assume(len({(i % n, agent, field) for i, agent, field, _, _ in edits}) == len(edits))  # (two could cancel)
+
     def edit(rs: Records) -> None:
         ss = samples(rs)
         for i, agent, field, size, negative in edits:
