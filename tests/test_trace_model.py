@@ -61,7 +61,8 @@ def test_fast_encoder_equals_the_exact_json_path(rows, agents, m0, m1, leader, v
 def test_report_verify_and_sweep_read_through_the_one_reader(tmp_path: Path, monkeypatch) -> None:
     """Every read of a JSON Lines trace goes through `read_jsonl` (behind `read_trace`: the fast
     reader, or `checked_records` when it falls back); the report and its verification share one
-    read, the sweep reads its run's trace once."""
+    read, and the sweep reads none: it verifies the `Trace` its run's writer kept (equal to what
+    reading the file gives, tests/test_trace_columnar.py)."""
     calls: list[Path] = []
     inner = trace_read.read_jsonl
 
@@ -74,10 +75,11 @@ def test_report_verify_and_sweep_read_through_the_one_reader(tmp_path: Path, mon
     trace = tmp_path / "run.jsonl"
     short = replace(mission, simulation=replace(mission.simulation, duration=12.0, cycles=1))
     record = run_task(Task(short, 0, 7, trace=str(trace)))
-    assert record.outcome == "timeout" and calls == [trace]          # sweep: one read
+    assert record.outcome == "timeout" and calls == []               # sweep: the kept trace, no read
     calls.clear()
-    verify_trace(trace, min_cycles=1)
+    result = verify_trace(trace, min_cycles=1)
     assert calls == [trace]                                            # verify: one read
+    assert {a.agent: a.verdict for a in result.agents} == record.verdicts   # the kept trace is the file
     calls.clear()
     run = load_run(trace)
     build_report(trace, tmp_path / "report", run=run)
