@@ -6,7 +6,11 @@ import math
 import numpy as np
 import pytest
 
-from ltlcraft.mission.model import Noise, ObjectParams
+from hypothesis import example, given, settings
+from hypothesis import strategies as st
+
+from ltlcraft.mission.model import Noise, ObjectParams, RobotLimits
+from ltlcraft.sim.actuator import Actuator
 from ltlcraft.sim import physics as ph
 
 OBJ = ObjectParams()
@@ -123,13 +127,48 @@ def test_mount_angles_and_lateral_force_from_moment_balance():
 
 def test_deflection_is_continuous_past_half_a_turn():
     """A robot that turns a full circle in place winds its joint spring by 2π (no wrap jump)."""
-    plant = ph.Plant(OBJ, ((0.97, 0.0, 0.0), (0.0, 0.0, 0.0)), 1e-2)
+    instant = RobotLimits(max_turn_accel=1e3, lag=0.0)        # wheels that turn at once at 1 rad/s
+    plant = ph.Plant(OBJ, ((0.97, 0.0, 0.0), (0.0, 0.0, 0.0)), 1e-2, (instant, instant))
     psis = []
     for _ in range(700):
         plant.advance(0.0, 1.0, 0.0, 0.0)
         psis.append(plant.read().psi0)
     assert max(abs(b - a) for a, b in zip(psis, psis[1:])) < 0.011
     assert psis[-1] == pytest.approx(-7.0, abs=1e-9)
+
+
+_SPEEDS = st.floats(-1.0, 1.0) | st.sampled_from([0.0, -0.0, 1e-10, -1e-10, 5.0])
+_RATES = st.floats(-3.0, 3.0) | st.sampled_from([0.0, -0.0, 1e-10, -1e-10, 20.0])
+
+
+@settings(max_examples=40, deadline=None)
+@given(commands=st.lists(st.tuples(_SPEEDS, _RATES, _SPEEDS, _RATES, st.integers(1, 80)), min_size=1, max_size=12),
+       lags=st.tuples(st.sampled_from([0.0, 0.02, 0.05]), st.sampled_from([0.0, 0.05, 0.2])),
+       headings=st.tuples(st.floats(-4.0, 4.0) | st.just(0.0), st.floats(-4.0, 4.0) | st.just(-0.0)))
+@example(commands=[(0.3, 0.0, -0.2, 0.0, 50), (0.5, 1e-10, 0.1, -1e-10, 50)], lags=(0.02, 0.05),   # straight lines
+         headings=(0.7, -2.0))
+def test_the_plants_inlined_wheels_and_steps_are_actuator_step_and_unicycle_step_bit_for_bit(
+        commands, lags: tuple[float, float], headings: tuple[float, float]) -> None:
+    """`Plant` inlines `Actuator.step` and `unicycle_step` (with sin and cos of the heading kept
+    between steps): any command sequence, each held a while and ending at rest, gives exactly
+    the poses and actual velocities of the reference path, every step."""
+    dt = 1e-3
+    robots = (RobotLimits(lag=lags[0]), RobotLimits(max_speed=0.4, max_turn_rate=1.0, lag=lags[1]))
+    # Coordinates from 0, so that a step's last bit shows; 2 m apart, each drives < 1 m, and a
+    # 20 m rod that takes any force: the contact never fails.
+    poses = [(0.0, 0.0, headings[0]), (0.0, -2.0, headings[1])]
+    plant = ph.Plant(ObjectParams(length=20.0, max_force=1e6), (poses[0], poses[1]), dt, robots)
+    wheels = [Actuator(r, dt) for r in robots]
+    plant.read()
+    for u0, r0, u1, r1, hold in [*commands, (0.0, 0.0, 0.0, 0.0, 400)]:
+        for _ in range(hold):
+            st_ = plant.advance(u0, r0, u1, r1)
+            velocities = [w.step(u, r) for w, (u, r) in zip(wheels, ((u0, r0), (u1, r1)), strict=True)]
+            poses = [ph.unicycle_step(*pose, *v, dt) for pose, v in zip(poses, velocities, strict=True)]
+            assert (st_.x0, st_.y0, st_.th0, st_.x1, st_.y1, st_.th1) == (*poses[0], *poses[1])
+            assert (st_.u0, st_.r0, st_.u1, st_.r1) == (*velocities[0], *velocities[1])
+            assert [math.copysign(1.0, v) for v in (*poses[0], *poses[1])] == [
+                math.copysign(1.0, v) for v in (st_.x0, st_.y0, st_.th0, st_.x1, st_.y1, st_.th1)]
 
 
 def test_noise_is_seeded_and_has_the_requested_spread():

@@ -24,15 +24,22 @@ def lag_coefficient(lag: float, dt: float) -> float:
 REST = 1e-9
 
 
+def wheel_constants(limits: RobotLimits, dt: float) -> tuple[float, float, float, float, float]:
+    """(speed limit, turn-rate limit, speed step, turn-rate step, lag coefficient): what a step reads."""
+    return (limits.max_speed, limits.max_turn_rate, limits.max_accel * dt, limits.max_turn_accel * dt,
+            lag_coefficient(limits.lag, dt))
+
+
 class Actuator:
-    """One robot's two velocity loops; `step(u_cmd, r_cmd)` once per dt returns the actual (u, r)."""
+    """One robot's two velocity loops; `step(u_cmd, r_cmd)` once per dt returns the actual (u, r).
+
+    The model of the wheels: the simulator runs the same operations inlined in
+    `ltlcraft.sim.physics.Plant.advance` (a test holds the two equal bit for bit)."""
 
     __slots__ = ("_const", "_rest", "_wr", "_wu", "r", "u")
 
     def __init__(self, limits: RobotLimits, dt: float) -> None:
-        # (speed limit, turn-rate limit, speed step, turn-rate step, lag coefficient): read once a step
-        self._const = (limits.max_speed, limits.max_turn_rate, limits.max_accel * dt, limits.max_turn_accel * dt,
-                       lag_coefficient(limits.lag, dt))
+        self._const = wheel_constants(limits, dt)
         self._wu = self._wr = 0.0
         self.u = self.r = 0.0
         self._rest = True

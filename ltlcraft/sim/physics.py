@@ -7,13 +7,15 @@ touches it.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Generator, Iterator, Sequence
 from dataclasses import dataclass
+from itertools import chain
 from typing import NamedTuple
 
 import numpy as np
 
-from ltlcraft.mission.model import Noise, ObjectParams
+from ltlcraft.mission.model import Noise, ObjectParams, RobotLimits
+from ltlcraft.sim.actuator import REST, wheel_constants
 
 TWO_PI = 2.0 * math.pi
 _PI = math.pi
@@ -105,7 +107,8 @@ def unicycle_step(x: float, y: float, th: float, u: float, r: float, dt: float) 
 class NoiseSource:
     """Seeded Gaussian noise for the sensors of several robots, three channels each (F, T, lateral):
     robot i's channels come from its own generator, drawn in blocks so a tick costs one lookup.
-    Iterating gives the same stream as `draw` (one shared iterator), without a call per tick."""
+    Iterating gives the same stream as `draw` (one shared iterator), without a call per tick: a
+    chain of one `zip` per block, so a tick resumes no Python frame."""
 
     __slots__ = ("_rngs", "_sigma", "_bias", "_stream")
 
@@ -115,13 +118,12 @@ class NoiseSource:
         k = len(self._rngs)
         self._sigma = np.tile([noise.force, noise.torque, noise.lateral], k)[:, None]
         self._bias = np.zeros((3 * k, 1)) if biases is None else np.asarray(biases, dtype=float).reshape(3 * k, 1)
-        self._stream = self._blocks()
+        self._stream: Iterator[tuple[float, ...]] = chain.from_iterable(iter(self._block, None))
 
-    def _blocks(self) -> Iterator[tuple[float, ...]]:
-        while True:
-            z = np.concatenate([rng.standard_normal((NOISE_BLOCK, 3)) for rng in self._rngs], axis=1).T
-            # one tuple of Python floats per tick
-            yield from zip(*(z * self._sigma + self._bias).tolist(), strict=True)
+    def _block(self) -> Iterator[tuple[float, ...]]:
+        """The next NOISE_BLOCK ticks, one tuple of Python floats per tick."""
+        z = np.concatenate([rng.standard_normal((NOISE_BLOCK, 3)) for rng in self._rngs], axis=1).T
+        return zip(*(z * self._sigma + self._bias).tolist(), strict=True)
 
     def __iter__(self) -> Iterator[tuple[float, ...]]:
         return self._stream
@@ -142,7 +144,8 @@ class ContactLost(Exception):
 
 
 class State(NamedTuple):
-    """Both poses and the true contact state they imply (world side only)."""
+    """Both poses, the true contact state they imply and the wheels' actual velocities over the
+    step that led here (world side only)."""
 
     x0: float
     y0: float
@@ -157,83 +160,152 @@ class State(NamedTuple):
     tq0: float      # T(ψ_i)
     tq1: float
     lateral: float  # (T(ψ_0) + T(ψ_1))/L, felt by both robots
+    u0: float       # actual body speeds and turn rates (0 before the first step)
+    r0: float
+    u1: float
+    r1: float
 
 
+#: The commanded (u0, r0, u1, r1) one step of the plant takes.
+Commands = tuple[float, float, float, float]
 _new_state = tuple.__new__
 
 
 class Plant:
-    """Two unicycles and the object between them: poses, exact integration, true contact state.
+    """Two robots and the object between them: wheels, poses, exact integration, true contact state.
+
+    Each robot's wheels (`ltlcraft.sim.actuator`, its `RobotLimits`) turn the commanded (u, r)
+    into actual velocities, which the exact unicycle step (eq. 1) integrates.
 
     The joint deflections ψ_i = atan2(p_j − p_i) − θ_i − β_i are tracked unwrapped: a torsion
     spring wound past ±π keeps its sign (the leader's joint is unbounded, sim-notes §8.9), so T
     stays continuous in time.
 
-    `read` and `advance` run once per tick each: they inline `wrap`, `axial_force`,
-    `joint_torque` and `unicycle_step` with the object's constants bound once, operation for
-    operation the same expressions (so the same bits), at a fraction of the calls.
+    `ticks` is the plant's clock, a generator: it yields the State now, and for each
+    `ticks.send(commands)` the State one step later (raising ContactLost when the force model
+    no longer holds). `read` and `advance` are the same clock for callers that take one step
+    at a time; `place` moves a robot before the clock starts.
+
+    The clock runs ~10⁵ times per simulated minute on an interpreter where each operation
+    counts, so its state lives in generators' locals (no attribute traffic, three resumes a
+    step instead of five calls: the plant's and each robot's `_body`), and it inlines `wrap`,
+    `axial_force`, `joint_torque`, `Actuator.step` and `unicycle_step`, operation for operation
+    the same expressions (so the same bits; tests hold them equal).
     """
 
-    __slots__ = ("obj", "betas", "dt", "_x0", "_y0", "_t0", "_x1", "_y1", "_t1", "_psi0", "_psi1", "_const")
+    __slots__ = ("obj", "betas", "dt", "robots", "_poses", "_psi", "_state", "ticks")
 
     def __init__(self, obj: ObjectParams, poses: tuple[tuple[float, float, float], tuple[float, float, float]],
-                 dt: float) -> None:
+                 dt: float, robots: tuple[RobotLimits, RobotLimits] = (RobotLimits(), RobotLimits())) -> None:
         self.obj = obj
         self.betas = (mount_angle(poses[0], poses[1]), mount_angle(poses[1], poses[0]))
         self.dt = dt
-        (self._x0, self._y0, self._t0), (self._x1, self._y1, self._t1) = poses
-        a01 = math.atan2(self._y1 - self._y0, self._x1 - self._x0)
-        self._psi0 = wrap(a01 - self._t0 - self.betas[0])
-        self._psi1 = wrap(a01 + math.pi - self._t1 - self.betas[1])
-        self._const = (*self.betas, obj.length, obj.stiffness, obj.max_force, CRUSH_SHARE * obj.max_force,
-                       obj.torsion, obj.kappa)
+        self.robots = robots
+        (x0, y0, t0), (x1, y1, t1) = self._poses = list(poses)
+        a01 = math.atan2(y1 - y0, x1 - x0)
+        self._psi = (wrap(a01 - t0 - self.betas[0]), wrap(a01 + math.pi - t1 - self.betas[1]))
+        self._state: State | None = None
+        self.ticks: Generator[State, Commands, None] = self._clock()
 
     def place(self, i: int, pose: tuple[float, float, float]) -> None:
-        """Move robot i (tests and set-up); the deflections keep unwrapping from their last values."""
-        if i == 0:
-            self._x0, self._y0, self._t0 = pose
-        else:
-            self._x1, self._y1, self._t1 = pose
+        """Move robot i before the clock starts (tests and set-up); the deflections unwrap from
+        those of the poses the plant was built with."""
+        if self._state is not None:
+            msg = "Plant.place after the clock started"
+            raise RuntimeError(msg)
+        self._poses[i] = pose
 
     def read(self) -> State:
-        """Poses and true L, F, ψ, T, lateral force; raises ContactLost outside the force model."""
-        b0, b1, l0, ks, fmax, crush, kth, kappa = self._const
-        x0, y0, t0, x1, y1, t1 = self._x0, self._y0, self._t0, self._x1, self._y1, self._t1
-        dx, dy = x1 - x0, y1 - y0
-        length = _hypot(dx, dy)
-        a01 = _atan2(dy, dx)
-        p0, p1 = self._psi0, self._psi1
-        psi0 = self._psi0 = p0 + ((a01 - t0 - b0 - p0 + _PI) % TWO_PI - _PI)
-        psi1 = self._psi1 = p1 + ((a01 + _PI - t1 - b1 - p1 + _PI) % TWO_PI - _PI)
-        force = fmax * _tanh(ks * (l0 - length) / fmax)
-        if length >= l0:
-            raise ContactLost("contact_lost", length, force)
-        if force >= crush:
-            raise ContactLost("crushed", length, force)
-        tq0 = kth * psi0 * (1.0 + kappa * psi0 * psi0)
-        tq1 = kth * psi1 * (1.0 + kappa * psi1 * psi1)
-        return _new_state(State, (x0, y0, t0, x1, y1, t1, length, force, psi0, psi1, tq0, tq1, (tq0 + tq1) / length))
+        """The state now (the first call starts the clock); raises ContactLost outside the force model."""
+        if self._state is None:
+            self._state = next(self.ticks)
+        return self._state
 
-    def advance(self, u0: float, r0: float, u1: float, r1: float) -> None:
-        """One exact step of both unicycles under held inputs (`unicycle_step`, inlined)."""
-        dt = self.dt
-        th = self._t0
-        if abs(r0) < 1e-9:
-            self._x0 += u0 * dt * _cos(th)
-            self._y0 += u0 * dt * _sin(th)
-            self._t0 = th + r0 * dt
+    def advance(self, u0: float, r0: float, u1: float, r1: float) -> State:
+        """One step under the commanded (u, r) of each robot; the state after it."""
+        self.read()
+        self._state = self.ticks.send((u0, r0, u1, r1))
+        return self._state
+
+    def _clock(self) -> Generator[State, Commands, None]:
+        """`ticks`: the contact state (`geometry`, `axial_force`, `joint_torque`, inlined) of the
+        poses each robot's `_body` moves to under the commands sent."""
+        obj, dt = self.obj, self.dt
+        b0, b1 = self.betas
+        l0, ks, fmax, crush, kth, kappa = (obj.length, obj.stiffness, obj.max_force, CRUSH_SHARE * obj.max_force,
+                                           obj.torsion, obj.kappa)
+        pi, two_pi, atan2, hypot, tanh = _PI, TWO_PI, _atan2, _hypot, _tanh
+        psi0, psi1 = self._psi
+        body0, body1 = (_body(limits, pose, dt) for limits, pose in zip(self.robots, self._poses, strict=True))
+        x0, y0, t0, u0, r0 = next(body0)
+        x1, y1, t1, u1, r1 = next(body1)
+        move0, move1 = body0.send, body1.send
+        while True:
+            dx, dy = x1 - x0, y1 - y0
+            length = hypot(dx, dy)
+            a01 = atan2(dy, dx)
+            psi0 = psi0 + ((a01 - t0 - b0 - psi0 + pi) % two_pi - pi)
+            psi1 = psi1 + ((a01 + pi - t1 - b1 - psi1 + pi) % two_pi - pi)
+            force = fmax * tanh(ks * (l0 - length) / fmax)
+            if length >= l0:
+                raise ContactLost("contact_lost", length, force)
+            if force >= crush:
+                raise ContactLost("crushed", length, force)
+            tq0 = kth * psi0 * (1.0 + kappa * psi0 * psi0)
+            tq1 = kth * psi1 * (1.0 + kappa * psi1 * psi1)
+            cu0, cr0, cu1, cr1 = yield _new_state(State, (x0, y0, t0, x1, y1, t1, length, force, psi0, psi1, tq0, tq1,
+                                                          (tq0 + tq1) / length, u0, r0, u1, r1))
+            x0, y0, t0, u0, r0 = move0((cu0, cr0))
+            x1, y1, t1, u1, r1 = move1((cu1, cr1))
+
+
+#: A robot's (x, y, θ, u, r): its pose and the actual velocities that brought it there.
+Body = tuple[float, float, float, float, float]
+Pose = tuple[float, float, float]
+
+
+def _body(limits: RobotLimits, pose: Pose, dt: float) -> Generator[Body, tuple[float, float], None]:
+    """One robot's clock: yields its pose and velocities, and for each commanded (u, r) sent, the
+    same one step later: the command through the wheels (`Actuator.step`), then the exact
+    unicycle step (`unicycle_step`) under the actual velocities. Both inlined with the same
+    operations (the clip bounds negated once: −x is exact), sin and cos of the heading kept
+    from the step that set it, |r| < 1e-9 as −1e-9 < r < 1e-9."""
+    um, rm, du, dr, a = wheel_constants(limits, dt)
+    nu, nr, ndu, ndr = -um, -rm, -du, -dr
+    rest, sin, cos = REST, _sin, _cos
+    x, y, th = pose
+    s, c = sin(th), cos(th)
+    wu = wr = 0.0                  # the wheels' rate-limited set-points
+    u = r = 0.0                    # the actual velocities
+    still = True                   # the wheels at rest (`Actuator`'s rest)
+    cu, cr = yield (x, y, th, u, r)
+    while True:
+        if still and cu == 0.0 and cr == 0.0:      # at rest and asked to stay: one test
+            u = r = 0.0
         else:
-            th2 = self._t0 = th + r0 * dt
-            k = u0 / r0
-            self._x0 += k * (_sin(th2) - _sin(th))
-            self._y0 -= k * (_cos(th2) - _cos(th))
-        th = self._t1
-        if abs(r1) < 1e-9:
-            self._x1 += u1 * dt * _cos(th)
-            self._y1 += u1 * dt * _sin(th)
-            self._t1 = th + r1 * dt
+            cu = um if cu > um else (nu if cu < nu else cu)
+            cr = rm if cr > rm else (nr if cr < nr else cr)
+            d = cu - wu
+            wu = wu + (du if d > du else (ndu if d < ndu else d))
+            d = cr - wr
+            wr = wr + (dr if d > dr else (ndr if d < ndr else d))
+            u = u + (wu - u) * a
+            r = r + (wr - r) * a
+            still = wu == 0.0 and wr == 0.0 and -rest < u < rest and -rest < r < rest
+            if still:
+                u = r = 0.0
+        if -1e-9 < r < 1e-9:
+            x += u * dt * c
+            y += u * dt * s
+            t = th + r * dt
+            if t != th or t == 0.0:                # a new heading (or a zero, whose sign sin keeps)
+                s, c = sin(t), cos(t)
+            th = t
         else:
-            th2 = self._t1 = th + r1 * dt
-            k = u1 / r1
-            self._x1 += k * (_sin(th2) - _sin(th))
-            self._y1 -= k * (_cos(th2) - _cos(th))
+            th = th + r * dt
+            k = u / r
+            s2, c2 = sin(th), cos(th)
+            x += k * (s2 - s)
+            y -= k * (c2 - c)
+            s, c = s2, c2
+        cu, cr = yield (x, y, th, u, r)

@@ -2,7 +2,8 @@
 
 Each tick (dt): the plant's true contact state → each robot's noisy sensor (with the time its
 reading was taken: a fault may hold an old one) → `Controller.step` → events
-and samples to the trace → one exact unicycle step under the held commands. The world never passes
+and samples to the trace → one step of the plant under the held commands (each robot's wheels,
+then the exact unicycle step under the velocities they produce). The world never passes
 anything of one agent to the other; it only reads the agents' declared events and telemetry
 (mode, funnel widths, detector index) to record them.
 
@@ -26,9 +27,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from ltlcraft.mission.model import Mission, Noise
+from ltlcraft.mission.model import Mission, Noise, RobotLimits
 from ltlcraft.mission.plan import Plan
-from ltlcraft.sim.actuator import Actuator
 from ltlcraft.sim.agent import FOLLOW, SPIN, Command, Controller, Observation
 from ltlcraft.sim.faults import Fault, Injector
 from ltlcraft.sim.outcome import Outcome
@@ -70,37 +70,35 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
     commands before its wheels execute them; the trace records what the agents saw and asked.
 
     The tick runs ~10⁵ times per simulated minute, so it is written for CPython: methods bound
-    to locals, the plant's state unpacked once, noise taken from an iterator, commands unpacked,
-    and samples formatted by `SampleEncoder` instead of dicts through `json.dumps`."""
+    to locals, the plant driven through its clock (`Plant.ticks`, one resume a step), its state
+    unpacked once, noise taken from an iterator, commands unpacked, and samples formatted by
+    `SampleEncoder` instead of dicts through `json.dumps`."""
     sim = mission.simulation
     dt = sim.dt
-    plant = Plant(mission.object, (mission.agents[0].start, mission.agents[1].start), dt)
+    first, second = mission.agents
+    names = (first.name, second.name)
+    inj = _injectors(faults, names, dt, sim.noise, seed)
+    plant = Plant(mission.object, (first.start, second.start), dt,
+                  (_wheels(first.robot, inj and inj[0]), _wheels(second.robot, inj and inj[1])))
     agents = build_controllers(mission, plans, plant.betas)
-    names = (agents[0].name, agents[1].name)
     noise = NoiseSource([np.random.Generator(np.random.PCG64(s)) for s in np.random.SeedSequence(seed).spawn(2)],
                         sim.noise)
-    leader = 0 if mission.agents[0].leader else 1
+    leader = 0 if first.leader else 1
     every = max(1, round(1.0 / (sim.sample_rate * dt)))
     per_second = max(1, round(1.0 / dt))
     n_steps = math.floor(duration / dt + 1e-9)
-    inj = _injectors(faults, names, dt, sim.noise, seed)
     out = SampleEncoder(writer, names, mission.controllers.f_d)   # holds samples back: write events via `out` too
     step0, step1 = agents[0].step, agents[1].step
-    lags = (None, None) if inj is None else (inj[0].lag, inj[1].lag)
-    wheels0, wheels1 = (Actuator(ag.robot if lag is None else replace(ag.robot, lag=lag), dt)
-                        for ag, lag in zip(mission.agents, lags, strict=True))
-    act0, act1 = wheels0.step, wheels1.step
-    read, advance = plant.read, plant.advance
     spin_end = math.nan
     legs = 0
+    try:
+        st = plant.read()
+    except ContactLost as err:
+        return _lost(out, err, 0.0, names[leader], legs, agents)
+    tick = plant.ticks.send
     for k, (n0f, n0t, n0l, n1f, n1t, n1l) in zip(range(n_steps + 1), noise, strict=False):  # noise is endless
         t = k * dt
-        try:
-            st = read()
-        except ContactLost as err:
-            out.event(t, EventKind.CONTACT_LOST, names[leader], {"reason": err.reason, "L": err.length, "F": err.force})
-            return Outcome(EndReason(err.reason), t, legs, _violations(agents))
-        x0, y0, th0, x1, y1, th1, _, force, _, _, tq0, tq1, fn = st
+        x0, y0, th0, x1, y1, th1, _, force, _, _, tq0, tq1, fn, _, _, _, _ = st
         if inj is None:
             o0 = _obs(Observation, (t, x0, y0, th0, force + n0f, tq0 + n0t, fn + n0l, t))
             o1 = _obs(Observation, (t, x1, y1, th1, force + n1f, tq1 + n1t, fn + n1l, t))
@@ -131,16 +129,21 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
                     if on_event is not None:
                         on_event(event_from_json({"t": t, "event": kind, "agent": names[i], **data}))
             if min(agents[0].cycles_done(), agents[1].cycles_done()) >= cycles:
-                _sample(out, agents, o0, o1, c0, c1, wheels0, wheels1, st, leader)
+                _sample(out, agents, o0, o1, c0, c1, st, leader)
                 out.flush()
                 return Outcome(EndReason.CYCLES_DONE, t, legs, _violations(agents))
         if k % every == 0:
-            _sample(out, agents, o0, o1, c0, c1, wheels0, wheels1, st, leader)
+            _sample(out, agents, o0, o1, c0, c1, st, leader)
             if progress is not None and k % per_second == 0:
                 progress(t, legs)
         if inj is not None:
             (u0, r0), (u1, r1) = inj[0].act((u0, r0)), inj[1].act((u1, r1))
-        advance(*act0(u0, r0), *act1(u1, r1))
+        try:
+            st = tick((u0, r0, u1, r1))
+        except ContactLost as err:
+            if k == n_steps:                  # the state after the horizon is never read
+                break
+            return _lost(out, err, (k + 1) * dt, names[leader], legs, agents)
     out.flush()
     return Outcome(EndReason.DURATION, n_steps * dt, legs, _violations(agents))
 
@@ -156,6 +159,18 @@ def _injectors(faults: Sequence[Fault], names: tuple[str, str], dt: float, noise
     return (a, b) if a.active or b.active else None
 
 
+def _lost(out: SampleEncoder, err: ContactLost, t: float, leader: str, legs: int,
+          agents: tuple[Controller, Controller]) -> Outcome:
+    """The run ends at t: the object fell or was crushed (event `contact_lost` on the leader)."""
+    out.event(t, EventKind.CONTACT_LOST, leader, {"reason": err.reason, "L": err.length, "F": err.force})
+    return Outcome(EndReason(err.reason), t, legs, _violations(agents))
+
+
+def _wheels(robot: RobotLimits, inj: Injector | None) -> RobotLimits:
+    """What the robot's wheels do: its declared limits, with the lag of a `lag` fault on it."""
+    return robot if inj is None or inj.lag is None else replace(robot, lag=inj.lag)
+
+
 def _violations(agents: tuple[Controller, Controller]) -> int:
     return agents[0].ppc.violations + agents[1].ppc.violations
 
@@ -165,7 +180,7 @@ _PI = math.pi
 
 
 def _sample(out: SampleEncoder, agents: tuple[Controller, Controller], o0: Observation, o1: Observation, c0: Command,
-            c1: Command, w0: Actuator, w1: Actuator, st: State, leader: int) -> None:
+            c1: Command, st: State, leader: int) -> None:
     """One trace sample: actual velocities (the wheels' state after the last step), commands,
     sensed per-agent values, true run-level values of the current pair."""
     a0, a1 = agents
@@ -177,8 +192,8 @@ def _sample(out: SampleEncoder, agents: tuple[Controller, Controller], o0: Obser
         tq_f, psi_f, psi_l = st.tq0, st.psi0, st.psi1
     else:
         tq_f, psi_f, psi_l = st.tq1, st.psi1, st.psi0
-    out.sample((t, x0, y0, (th0 + _PI) % TWO_PI - _PI, w0.u, w0.r, c0[0], c0[1], f0, tq0, l0,  # θ wrapped as `wrap`
-                x1, y1, (th1 + _PI) % TWO_PI - _PI, w1.u, w1.r, c1[0], c1[1], f1, tq1, l1,
+    out.sample((t, x0, y0, (th0 + _PI) % TWO_PI - _PI, st.u0, st.r0, c0[0], c0[1], f0, tq0, l0,  # θ as `wrap`
+                x1, y1, (th1 + _PI) % TWO_PI - _PI, st.u1, st.r1, c1[0], c1[1], f1, tq1, l1,
                 st.length, st.force, tq_f, psi_f, -psi_l, ppc.rho_f, ppc.rho_tau,
                 fa.tone.c if fa.mode == FOLLOW else 0.0),
                leader, a0.mode, a1.mode, a0.ppc.violations + a1.ppc.violations)
