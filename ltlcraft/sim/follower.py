@@ -57,9 +57,10 @@ class PPC:
         self.violations = 0
         self.xi_max = 0.0
         self._fresh = (0.0, 0.0)     # the last command computed from a fresh reading
-        # `command`'s gains, fixed at construction, in one tuple (one attribute read a step, not eight)
-        self._law = (self.f_d, -2.0 * self.k_f, 2.0 * self.k_tau, self.uf_max, self.rf_max, self._decay,
-                     self.rho_f_inf, self.rho_tau_inf)
+        # `command`'s gains, fixed at construction, in one tuple (one attribute read a step, not ten;
+        # the saturation bounds negated once: −x is exact)
+        self._law = (self.f_d, -2.0 * self.k_f, 2.0 * self.k_tau, self.uf_max, -self.uf_max, self.rf_max,
+                     -self.rf_max, self._decay, self.rho_f_inf, self.rho_tau_inf)
 
     def start(self, force: float, torque: float, rho_f0: float, rho_tau0: float) -> None:
         """(Re)start both funnels at (ρ_f0, ρ_τ0) from the current readings; a restart never shrinks ρ."""
@@ -77,8 +78,9 @@ class PPC:
 
     def command(self, force: float, torque: float) -> tuple[float, float]:
         """(u^e, r) for this sample; advances the filter and the funnels by one step.
-        Called every step: constants unpacked from one tuple, each |ξ| taken once."""
-        f_d, gain_u, gain_r, um, rm, d, rho_f_inf, rho_tau_inf = self._law
+        Called every step: constants unpacked from one tuple, each |ξ| taken once, one tuple
+        both kept and returned."""
+        f_d, gain_u, gain_r, um, n_um, rm, n_rm, d, rho_f_inf, rho_tau_inf = self._law
         a = self._a
         f = self.f = self.f + a * (force - self.f)
         tq = self.tq = self.tq + a * (torque - self.tq)
@@ -94,14 +96,14 @@ class PPC:
             xt = max(-XI_CLIP, min(XI_CLIP, xt))
         u = gain_u * _atanh(xf)       # −2 k_f artanh ξ_f (the product associates the same way)
         r = gain_r * _atanh(xt)
-        u = um if u > um else (-um if u < -um else u)
-        r = rm if r > rm else (-rm if r < -rm else r)
+        u = um if u > um else (n_um if u < n_um else u)
+        r = rm if r > rm else (n_rm if r < n_rm else r)
         span_f = self._rho_f_span = self._rho_f_span * d
         span_tau = self._rho_tau_span = self._rho_tau_span * d
         self.rho_f = rho_f_inf + span_f
         self.rho_tau = rho_tau_inf + span_tau
-        self._fresh = (u, r)
-        return u, r
+        fresh = self._fresh = (u, r)
+        return fresh
 
     def coast(self, age: float) -> tuple[float, float]:
         """(u^e, r) on stale data, the newest reading `age` s old: the last fresh command scaled by

@@ -12,6 +12,7 @@ import math
 import os
 import re
 from collections.abc import Mapping, Sequence
+from itertools import repeat
 from pathlib import Path
 from typing import IO, Any
 
@@ -181,9 +182,10 @@ def _fields(layout: Sequence[tuple[str, str]]) -> str:
 #: A sample's text with its JSON texts at STR and its floats at NUM, from the field table.
 _AGENT = "{" + _fields(AGENT_LAYOUT) + "}"
 _LAYOUT = '{"t":NUM,"agents":{STR:' + _AGENT + ",STR:" + _AGENT + '},"leader":STR,' + _fields(RUN_LAYOUT) + "}"
-#: '%f|' (= '%.6f|') text to repr's: drop trailing zeros (runs of 5 to 2, then a single one unless
-#: it is the zero of "x.0"), then the end marks "|".
-_STRIP = (("00000|", "|"), ("0000|", "|"), ("000|", "|"), ("00|", "|"), (".0|", ".0"), ("0|", ""), ("|", ""))
+#: '%f|' (= '%.6f|') text to repr's: each number's trailing zeros dropped (the text before each end
+#: mark "|" right-stripped of "0"; it stops at the point), "x." given back its zero, then the marks
+#: dropped: one split, one C-level map and two replaces over a batch instead of a pass per zero run.
+_ZEROS = repeat("0")
 #: 0 < |x| < 1e-4 prints with an exponent in repr (1e-05): the 6-decimal texts that need it.
 _SMALL = re.compile(r":-?0\.0000\d+")
 _SMALL_REPR = {f"{sign}{v:.6f}".rstrip("0"): f"{sign}{v!r}"
@@ -301,9 +303,8 @@ class SampleEncoder:
         """Finish and write the pending fast-path lines."""
         pending = self._pending
         if pending:
-            text = "\n".join(pending) + "\n"
-            for old, new in _STRIP:
-                text = text.replace(old, new)
+            text = "|".join(map(str.rstrip, ("\n".join(pending) + "\n").split("|"), _ZEROS))
+            text = text.replace(".|", ".0").replace("|", "")
             text = _SMALL.sub(_small_repr, text)     # (most batches hold one: no `in` test first)
             self._writer.sample_lines(text, len(pending))
             pending.clear()
