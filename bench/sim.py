@@ -14,6 +14,13 @@ largest |r| in each mode, the largest |du/dt| and |dr/dt| of the actual velociti
 approach of a footprint to a wall, the mission time and the simulated seconds per CPU second,
 then the limits they are held to. Reference (this machine kind, shared, issue 12): paper seeds
 0-4 all within the limits, mission time 214 s, ~60-90x real time. Never asserted by tests.
+
+Speed reference (this machine kind, 2 cores shared at load average ~7, so CPU time swings by
+±20 %; best of two bench runs each): before the plant clock (wheels, poses and contact state
+in generator locals) 15.3 µs a step at 1 ms / 100 Hz (65x), 12.2 µs at 1 Hz, 18.9 µs at 2 ms;
+after it 12.9 µs (78x), 11.1 µs and 16.6 µs. Deterministic (callgrind, instructions a step, the
+first 10 s of the paper mission with its fixed costs): 91.3k before, 86.8k after. The script
+measures the checkout it sits in (a worktree's code, not the installed ltlcraft).
 """
 from __future__ import annotations
 
@@ -29,13 +36,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ltlcraft.mission.product import synthesize
-from ltlcraft.mission.spec import load_mission
-from ltlcraft.sim.backend import RunOptions, run
-from ltlcraft.sim.envelope import trace_envelope
-from ltlcraft.trace import MODES, read_trace
-
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))  # measure this checkout, not whichever ltlcraft is installed
+
+from ltlcraft.mission.product import synthesize  # noqa: E402
+from ltlcraft.mission.spec import load_mission  # noqa: E402
+from ltlcraft.sim.backend import RunOptions, run  # noqa: E402
+from ltlcraft.sim.envelope import trace_envelope  # noqa: E402
+from ltlcraft.trace import MODES, read_trace  # noqa: E402
 
 
 def _once(mission, plans, out: Path, duration: float) -> tuple[float, float, float]:
