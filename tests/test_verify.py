@@ -50,6 +50,7 @@ def test_header_mission_round_trips() -> None:
     (lambda m: m["regions"][1].update(center=[3.48]), "header mission.regions[1].center: expected a list of 2"),
     (lambda m: m["agents"][0].update(leader="yes"), 'header mission.agents[0].leader: expected bool, got "yes"'),
     (lambda m: m["object"].update(max_force=None), "header mission.object.max_force: expected float, got null"),
+    (lambda m: m["protocol"].update(t_syn=json.loads("1e400")), "header mission.protocol.t_syn: expected a finite number"),
 ])
 def test_header_mission_errors_name_the_field(edit, fragment: str) -> None:
     h = header_of(PAPER)

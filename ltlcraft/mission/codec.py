@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from collections.abc import Mapping
 from typing import Any, get_args, get_origin, get_type_hints
 
@@ -68,6 +69,8 @@ def _build(tp: Any, value: Any, path: str) -> Any:
         types = [args[0]] * len(value) if args[-1] is Ellipsis else list(args)
         return tuple(_build(a, v, f"{path}[{i}]") for i, (a, v) in enumerate(zip(types, value, strict=True)))
     if tp is float and isinstance(value, (int, float)) and not isinstance(value, bool):
+        if not math.isfinite(value):   # json reads 1e400 as inf; a mission file refuses it too
+            raise _fail(path, f"expected a finite number, got {value}")
         return float(value)
     if tp in (int, str, bool) and type(value) is tp:
         return value
