@@ -133,3 +133,21 @@ def test_a_running_sweep_checkpoints_its_summary(tmp_path: Path, monkeypatch: py
         sink(rec)
         summary = json.loads((tmp_path / "summary.json").read_text())
         assert summary["complete"] is False and summary["runs"] == n
+
+
+def test_the_printed_replay_line_replays_a_run_past_the_default_count(tmp_path: Path,
+                                                                      capsys: pytest.CaptureFixture[str]) -> None:
+    """summary.json's replay line is the whole command: run 20 of a 21-run sweep replays from it
+    alone and keeps its trace (without --runs it was refused: the default is 20 runs)."""
+    import argparse
+    import shlex
+
+    from ltlcraft.commands.sweep import register, replay_command
+
+    parser = argparse.ArgumentParser()
+    register(parser.add_subparsers())
+    args = parser.parse_args(["sweep", str(SPEC), "--runs", "21", "--duration", "2", "--out", str(tmp_path)])
+    line = replay_command(args, 4).format(index=20)
+    assert main(shlex.split(line)[1:]) == 1        # a 2 s run certifies nothing
+    assert f"run 20: seed {run_seed(4, 20)}" in capsys.readouterr().out
+    assert (tmp_path / "run-20.jsonl.gz").exists()

@@ -92,8 +92,9 @@ def _base_mission(args: argparse.Namespace) -> Mission:
 
 
 def replay_command(args: argparse.Namespace, seed: int) -> str:
-    """The command that re-runs run `{index}` of this sweep alone (a template for str.format)."""
-    words = ["ltlcraft", "sweep", args.spec, "--seed", str(seed)]
+    """The command that re-runs run `{index}` of this sweep alone (a template for str.format). It
+    names --runs: without it a replay of run 20 or later was refused (the default is 20 runs)."""
+    words = ["ltlcraft", "sweep", args.spec, "--runs", str(args.runs), "--seed", str(seed)]
     words += [w for v in args.vary for w in ("--vary", v)]
     words += [w for f in args.fault for w in ("--fault", f)]
     for flag, value in (("--duration", args.duration), ("--cycles", args.cycles)):
