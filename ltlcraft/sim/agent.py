@@ -17,7 +17,14 @@ from ltlcraft.mission.model import Gains, ObjectParams, ProtocolParams, RobotLim
 from ltlcraft.mission.plan import Plan, Waypoint
 from ltlcraft.sim.follower import PPC, stale_scale
 from ltlcraft.sim.leader import Driver, joint_angle, rod_length
-from ltlcraft.sim.racing import ClaimDetector, claim_time, criterion, fairness_bound
+from ltlcraft.sim.racing import (
+    ClaimDetector,
+    RivalWatch,
+    claim_time,
+    criterion,
+    fairness_bound,
+    partner_torque_limit,
+)
 from ltlcraft.sim.sync import ToneDetector, spin_delay, spin_heading
 from ltlcraft.vocab import EventKind, Mode
 
@@ -33,6 +40,7 @@ SYNC_RETRIES = 2      # spins a leader at the fairness bound repeats before it s
 ALIGN_BUDGET = 3.0    # s: ... each only if an align (this long at most) and the spin end ...
 RETRY_MARGIN = 2.0    # s: ... this long before the partner's stall rule may fire (its clock may start ~1 s earlier)
 CLAIM_DEFER = 0.15    # s: a robot that led last holds its claim at most this long while a claim builds
+RIVAL_WINDOW = 3.0    # s: after a claim made having led last, how long the claimant watches for a second leader
 
 
 class Observation(NamedTuple):
@@ -109,6 +117,14 @@ class Controller:
       object fell. A robot that led last (the tie goes to the other) therefore holds its claim, by
       at most CLAIM_DEFER, while its claim detector sees a deviation that is not yet held long
       enough to count (≤ 50 ms): a claim under way is felt and obeyed instead of answered.
+    - Second leader: two claims closer than the ~0.25 s a claim takes to be felt both stand (a
+      sync estimate 0.3-0.6 s late under a noise burst brought the Δ/2 claim spacing down to
+      0.05-0.17 s; both then led, and the object fell). The claimant that loses ties, the one that
+      led last, watches for RIVAL_WINDOW after its claim whether the partner behaves as a follower
+      (`RivalWatch`: the partner's joint torque L f_n − T inside the widest funnel a waiting
+      follower can have, the own F inside the force funnel); if not, it backs off (event `yield`
+      with cause "rival", funnels warm-started) and follows. The other claimant keeps the lead, as
+      a tie inside a slot would have given it.
     - Spin by feed-forward of the profile's turn rate, declared ended when the wheels' lag lets
       the tone end (`spin_delay`). Heading feedback would fight the lag and the rounded start the
       acceleration limit gives the tone: in a prototype it biased the partner's estimate by
@@ -137,6 +153,9 @@ class Controller:
                                  gains.detect_ratio, gains.detect_confirm)
         self._claim = ClaimDetector(dt, (gains.claim_force, gains.claim_torque, gains.claim_lateral),
                                     gains.claim_hold)
+        self._rival = RivalWatch(obj, dt, partner_torque_limit(gains.rho_tau0, gains.rho_tau_inf, gains.funnel_rate,
+                                                               gains.claim_c0),
+                                 (gains.f_d, gains.f_d + gains.rho_f_inf), gains.claim_hold)
         self._a = 1.0 - math.exp(-dt / gains.filter_tau)
         self.index = 0                           # waypoints provided so far
         self.n_led = 1 if leader else 0          # consecutive leaderships; the initial lead counts
@@ -230,6 +249,11 @@ class Controller:
     def _lead(self, obs: Observation, events: tuple[Event, ...] = ()) -> Command:
         age = obs.t - obs.stamp
         stale = age > self._stale_after
+        if (obs.t < self._rival.until and not stale
+                and self._rival.push(obs.t, obs.F, obs.T, obs.lateral)):
+            self._rival.until = -math.inf        # the partner leads too: the claimant that loses ties backs off
+            self.ppc.warm_start(obs.F, obs.T)
+            return self._yield(obs, "rival")
         cmd = self._drive.command(obs.t, obs.x, obs.y, obs.theta, obs.F, obs.T, stale)
         if cmd is not None:
             if stale:                            # blind: the held command, ramped to a stop
@@ -330,6 +354,8 @@ class Controller:
             return self._hold(obs)                 # a claim may be arriving: the partner has priority
         claim = (EventKind.CLAIM, self._race)
         self._retries = 0
+        if self.led_last:                          # this claim loses ties: watch for a second leader
+            self._rival.start(obs.t + RIVAL_WINDOW)
         self.n_led += 1
         self._enter(LEAD)
         return self._lead(obs, (claim, self._lead_event(obs)))
@@ -350,7 +376,8 @@ class Controller:
         return Command(0.0, 0.0)
 
     def _yield(self, obs: Observation, cause: str) -> Command:
-        """Give the lead to the partner (its claim was felt, or the pull of its leading was)."""
+        """Give the lead to the partner (its claim was felt, the pull of its leading was, or, just
+        after this robot's own claim, its leading was: a rival)."""
         self.n_led = 0
         self._retries = 0
         self._enter(FOLLOW)

@@ -2,11 +2,16 @@
 
 Each agent waits C_i = W1‖q_i − q_next‖ + W2 N_i after its own sync instant, rounded up to a claim
 slot, plus half a slot if it led last; the first to claim leads. The waiting partner feels the
-claim as a fast change of its own force/torque/lateral-force readings.
+claim as a fast change of its own force/torque/lateral-force readings. Two claims closer than that
+change takes to show (a late sync estimate) make two leaders; `RivalWatch` lets the claimant that
+loses ties see the other leader from its own readings, so that it backs off.
 """
 from __future__ import annotations
 
 import math
+
+from ltlcraft.mission.model import ObjectParams
+from ltlcraft.sim.leader import rod_length
 
 
 def fairness_bound(w1: float, w2: float, diameter: float) -> int | None:
@@ -79,3 +84,60 @@ class ClaimDetector:
         self._run = self._run + 1 if dev and t >= self._arm_t else 0
         self.building = self._run > 0
         return self._run >= self._need
+
+
+class RivalWatch:
+    """Whether a partner that should follow leads as well, from the robot's own readings.
+
+    A follower's PPC keeps its own joint torque inside its torque funnel and the axial force inside
+    its force funnel, F_d < F < F_d + ρ_f∞ once that has shrunk (a waiting pair has stood for
+    seconds). A waiting partner's torque funnel was (re)opened at most ρ_τ0 wide no later than its
+    sync, at least C0 before any claim, so at a claim it is at most `torque_limit` =
+    ρ_τ∞ + (ρ_τ0 − ρ_τ∞) e^{−λ C0} wide (`partner_torque_limit`). Moment balance on the massless rod
+    gives the partner's joint torque from the own sensors: f_n = (T_own + T_partner)/L, so
+    T_partner = L f_n − T_own, L from the own F (a leader's own turn in place changes T_own and
+    f_n alike, not T_partner). A partner torque beyond the limit, or an own F outside the force
+    funnel, held for `hold` seconds on the low-passed fresh readings, is a partner steering or
+    driving on its own: a second leader (`push` returns True). A leader turning in place towards
+    its goal shows within ~0.5 s (k_θ r_max = 1.6 N·m/s at the defaults), before it drives.
+    """
+
+    __slots__ = ("_obj", "_a", "_limits", "_need", "_f", "_tp", "_since", "until")
+
+    def __init__(self, obj: ObjectParams, dt: float, torque_limit: float, force_band: tuple[float, float],
+                 hold: float, tau: float = 0.05) -> None:
+        self._obj = obj
+        self._a = 1.0 - math.exp(-dt / tau)
+        self._limits = (torque_limit, *force_band)
+        self._need = hold
+        self.until = -math.inf                  # the watch runs while t < until
+        self._f = self._tp = math.nan
+        self._since = math.inf
+
+    def start(self, until: float) -> None:
+        """Watch from the next fresh reading until time `until`."""
+        self.until = until
+        self._f = self._tp = math.nan
+        self._since = math.inf
+
+    def push(self, t: float, force: float, torque: float, lateral: float) -> bool:
+        """Add one fresh reading; True once the partner has shown a leader's signature for `hold` s."""
+        tp = rod_length(self._obj, force) * lateral - torque
+        if self._f != self._f:
+            self._f, self._tp = force, tp
+        else:
+            a = self._a
+            self._f += a * (force - self._f)
+            self._tp += a * (tp - self._tp)
+        t_max, f_lo, f_hi = self._limits
+        if abs(self._tp) > t_max or not f_lo < self._f < f_hi:
+            self._since = min(self._since, t)
+            return t - self._since >= self._need - 1e-9
+        self._since = math.inf
+        return False
+
+
+def partner_torque_limit(rho_tau0: float, rho_tau_inf: float, funnel_rate: float, c0: float) -> float:
+    """The widest torque funnel a waiting follower can have at a claim (N·m): opened at most ρ_τ0
+    wide no later than its sync, shrunk for at least C0 since: ρ_τ∞ + (ρ_τ0 − ρ_τ∞) e^{−λ C0}."""
+    return rho_tau_inf + (rho_tau0 - rho_tau_inf) * math.exp(-funnel_rate * c0)

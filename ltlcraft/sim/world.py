@@ -125,6 +125,8 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
                         data = {**data, "true_end": spin_end if spin_end == spin_end else None}  # no spin yet
                     elif kind is EventKind.CLAIM:
                         leader = i
+                    elif kind is EventKind.YIELD and data["cause"] == "rival":   # a second leader backs off
+                        leader = 1 - i
                     elif kind is EventKind.ARRIVE:
                         legs += 1
                     out.event(t, kind, names[i], data)

@@ -67,7 +67,7 @@ def _sync_figures(events: Sequence[Event]) -> tuple[int, int]:
 def _claim_figures(events: Sequence[Event], agents: Sequence[str]) -> tuple[int, int]:
     """(missed, false): a claim the waiting partner did not yield to within REACTION s, or yielded
     to only because it was moved (the fallback rule), and a yield with no claim by the partner in
-    the REACTION s before it."""
+    the REACTION s before it (a leader's back-off from a rival is no answer to a claim: a recovery)."""
     waiting = dict.fromkeys(agents, False)
     missed = false = 0
     claims: list[tuple[float, str]] = []
@@ -79,7 +79,7 @@ def _claim_figures(events: Sequence[Event], agents: Sequence[str]) -> tuple[int,
         elif isinstance(e, (Claim, Yield)):
             if isinstance(e, Claim) and waiting[_partner(agents, a)]:
                 claims.append((e.t, a))
-            if isinstance(e, Yield):
+            if isinstance(e, Yield) and e.cause != "rival":   # a rival yield answers no claim
                 yields.append((e.t, a, e.cause == "felt"))
             waiting[a] = False
     for t, a in claims:
@@ -93,9 +93,11 @@ def _claim_figures(events: Sequence[Event], agents: Sequence[str]) -> tuple[int,
 
 
 def _is_recovery(e: Event) -> bool:
-    """A fallback rule fired: a stalled follower re-ran the election, or a waiting robot yielded
-    because it was moved rather than because it felt the claim (`ltlcraft.sim.agent.Controller`)."""
-    return (isinstance(e, SyncDetected) and bool(e.fallback)) or (isinstance(e, Yield) and e.cause == "moved")
+    """A fallback rule fired: a stalled follower re-ran the election, a waiting robot yielded
+    because it was moved rather than because it felt the claim, or a new leader backed off from a
+    second one (cause "rival") (`ltlcraft.sim.agent.Controller`)."""
+    return ((isinstance(e, SyncDetected) and bool(e.fallback))
+            or (isinstance(e, Yield) and e.cause in ("moved", "rival")))
 
 
 def protocol_figures(events: Sequence[Event], agents: Sequence[str], end_t: float) -> ProtocolFigures:
