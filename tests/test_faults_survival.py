@@ -203,3 +203,71 @@ def test_a_lagged_pair_feels_no_false_claim(paper: Mission) -> None:
                         (Lag(None, 0.1),)))
     assert rec.outcome in ("completed", "timeout") and rec.claims_false == 0 and rec.claims_missed == 0
     assert rec.provides["A"] >= 2 and rec.provides["G"] >= 1 and not rec.checks_failed
+
+
+def test_the_partner_torque_comes_from_the_own_sensors_and_a_steering_partner_is_a_rival(paper: Mission) -> None:
+    """RivalWatch reads the partner's joint torque as L f_n − T (moment balance): the own joint
+    wound up by an own turn in place (T and f_n change together) is no rival; a partner torque
+    beyond the limit, or an own F outside the force funnel, is one once held for the hold time."""
+    from ltlcraft.sim.leader import rod_length
+    from ltlcraft.sim.racing import RivalWatch, partner_torque_limit
+
+    g, obj, dt = paper.controllers, paper.object, paper.simulation.dt
+    limit = partner_torque_limit(g.rho_tau0, g.rho_tau_inf, g.funnel_rate, g.claim_c0)
+    assert g.rho_tau_inf < limit < g.rho_tau0
+    band = (g.f_d, g.f_d + g.rho_f_inf)
+
+    def first_alarm(force: float, own: float, partner: float, steps: int = 1000) -> float | None:
+        watch = RivalWatch(obj, dt, limit, band, g.claim_hold)
+        watch.start(math.inf)
+        lateral = (own + partner) / rod_length(obj, force)
+        return next((k * dt for k in range(steps) if watch.push(k * dt, force, own, lateral)), None)
+
+    assert first_alarm(14.0, own=1.5, partner=0.0) is None              # own joint wound up: no rival
+    assert first_alarm(14.0, own=0.0, partner=0.9 * limit) is None      # a follower inside its funnel
+    late = first_alarm(14.0, own=-0.3, partner=1.2 * limit)
+    assert late is not None and g.claim_hold <= late < g.claim_hold + 0.1   # held for the hold time
+    assert first_alarm(g.f_d - 0.5, own=0.0, partner=0.0) is not None   # pulled below the force funnel
+    assert first_alarm(g.f_d + g.rho_f_inf + 0.5, own=0.0, partner=0.0) is not None
+
+
+def test_tied_claims_10_ms_apart_leave_one_leader(paper: Mission, tmp_path: Path) -> None:
+    """W1 = W2 = 0 and a 20 ms claim slot tie every election: both robots claim 10 ms apart, far
+    closer than a claim takes to be felt (before the rival rule both led and the object fell 1.2 s
+    later). Each time the one that led last backs off (yield "rival") within a second of its
+    claim, the other keeps the lead, the object is held, and both plans progress."""
+    ties = tuple(fixed(k, v) for k, v in (("protocol.w1", 0.0), ("protocol.w2", 0.0), ("controllers.claim_slot", 0.02)))
+    trace = tmp_path / "tie.jsonl"
+    rec = run_task(Task(short(paper, 55.0), 0, run_seed(0, 0), ties, trace=str(trace)))
+    assert rec.outcome == "timeout" and rec.provides["A"] >= 2 and rec.provides["G"] >= 1, rec
+    events = read_trace(trace).events
+    claims = [e for e in events if isinstance(e, Claim)]
+    rivals = [e for e in events if isinstance(e, Yield) and e.cause == "rival"]
+    pairs = [(a, b) for a, b in zip(claims, claims[1:], strict=False) if b.t - a.t < 0.1 and a.agent != b.agent]
+    assert len(pairs) >= 2 and len(rivals) == len(pairs)
+    for (a, b), y in zip(pairs, rivals, strict=True):
+        loser = a if a.n_led > 0 else b                    # the claim that loses ties: it led last
+        assert (a.n_led > 0) != (b.n_led > 0) and y.agent == loser.agent and 0 < y.t - b.t < 1.0
+    assert {e.agent for e in rivals} == {"A", "G"}          # the lead alternates
+
+
+def test_a_replayed_combined_fault_run_backs_off_from_a_second_leader(paper: Mission, tmp_path: Path) -> None:
+    """Run 222 of the combined campaign (seed 0, noise 1-3x, dropout + burst x5 + lag 0.05 s): A's
+    sync estimate comes 0.38 s late, so A claims 0.12 s before G's own slot and G does not feel it.
+    Before the rival rule both led and the object fell at t = 174.2 s; now G backs off within a
+    second of its claim and A alone leads its leg with the object held."""
+    faults = (Dropout(rate=0.5, length=0.1), Burst(factor=5.0), Lag(None, 0.05))
+    trace = tmp_path / "r222.jsonl"
+    rec = run_task(Task(short(paper, 180.0, cycles=2), 222, run_seed(0, 222),
+                        (parse_vary("simulation.noise.scale=1:3"),), faults, trace=str(trace)))
+    assert rec.outcome == "timeout", rec                    # the object is held to the horizon
+    events = [e for e in read_trace(trace).events if e.t > 160.0]
+    claims = [e for e in events if isinstance(e, Claim)]
+    assert [c.agent for c in claims] == ["A", "G"] and claims[1].t - claims[0].t < 0.2   # the unfelt claim
+    (back,) = [e for e in events if isinstance(e, Yield)]
+    assert back.agent == "G" and back.cause == "rival" and back.t - claims[1].t < 1.0
+    c = read_trace(trace).columns
+    after = c.t > back.t + 0.01
+    a, g = c.agents.index("A"), c.agents.index("G")
+    assert np.all(c.mode[after, a] == MODES.index("lead")) and np.all(c.mode[after, g] == MODES.index("follow"))
+    assert np.all(c.leader[after] == a)                     # A leads on, alone, and the trace says so
