@@ -15,11 +15,13 @@ from ltlcraft.errors import FormulaSyntaxError
 from ltlcraft.logic.buchi import accepting_lasso, accepts, intersect, is_empty
 from ltlcraft.logic.degen import degeneralize
 from ltlcraft.logic.expand import Alphabet, expand
-from ltlcraft.logic.formula import FALSE, TRUE, And, F, G, Not, Or, X, ap
+from ltlcraft.logic.firstmatch import first_match
+from ltlcraft.logic.formula import FALSE, TRUE, And, F, Formula, G, Not, Or, U, X, ap
 from ltlcraft.logic.lasso import holds
 from ltlcraft.logic.parse import parse
 from ltlcraft.logic.randltl import random_formulas
-from ltlcraft.logic.rewrite import simplify
+from ltlcraft.logic.rewrite import nnf, simplify
+from ltlcraft.logic.sccfilter import scc_filter
 from ltlcraft.logic.simreduce import reduce_direct_cosim, reduce_direct_sim
 from ltlcraft.logic.translate import clear_caches, translate
 
@@ -259,3 +261,53 @@ def test_states_with_eventualities_against_their_invariants_keep_the_language() 
             for _ in range(12):
                 word = random_word(rng, ATOMS)
                 assert accepts(aut, *word) == holds(f, *word), (str(f), form, word)
+
+
+def _boolean(rng: random.Random) -> Formula:
+    got = random_formula(rng, ATOMS, size=rng.randint(1, 4))
+    return got if got.boolean else ap(rng.choice(ATOMS))
+
+
+def _eventual(rng: random.Random) -> Formula:
+    """A random purely eventual formula: F x, G F x, or `x U F y`-like shapes."""
+    x = random_formula(rng, ATOMS, size=rng.randint(1, 5))
+    return rng.choice((F(x), G(F(x)), F(And(_boolean(rng), F(x))), U(x, F(_boolean(rng)))))
+
+
+def test_first_occurrence_rewriting_keeps_truth() -> None:
+    """`F(b & e) = !b U (b & e)` and `x U (b & e) = (x & !b) U (b & e)` (Boolean b, eventual e),
+    applied everywhere by `first_match`, nested and beside `G !b` (which `simplify` then folds
+    into `W`), on random words; and the translations of such formulas."""
+    rng = random.Random(37)
+    for _ in range(300):
+        b, e = _boolean(rng), _eventual(rng)
+        target = And(b, e)
+        x = random_formula(rng, ATOMS, size=rng.randint(1, 4))
+        core = rng.choice((F(target), U(x, target), Or(G(Not(b)), F(target))))
+        f = rng.choice((core, G(Or(_boolean(rng), X(core))), And(core, random_formula(rng, ATOMS, 4))))
+        g = nnf(f)
+        rewritten = first_match(g)
+        auts = [translate(f, form=form, atoms=ATOMS) for form in ("tgba", "ba")]
+        for _ in range(12):
+            word = random_word(rng, ATOMS)
+            truth = holds(f, *word)
+            assert holds(rewritten, *word) == truth, (str(f), str(rewritten), word)
+            assert all(accepts(aut, *word) == truth for aut in auts), (str(f), word)
+
+
+def test_partial_marks_dropped_only_where_full_marks_decide() -> None:
+    """`scc_filter` on unreduced tableaux with several acceptance sets: where it strips marks
+    from partially marked edges, the language must stay the same."""
+    rng = random.Random(41)
+    stripped = 0
+    for _ in range(400):
+        f = random_formula(rng, ATOMS, size=rng.randint(4, 14))
+        tableau = expand(simplify(f), Alphabet(ATOMS, exclusive=False))
+        if tableau.n_acc < 2:
+            continue
+        filtered = scc_filter(tableau)
+        stripped += filtered.n_acc < tableau.n_acc
+        for _ in range(12):
+            word = random_word(rng, ATOMS)
+            assert accepts(filtered, *word) == holds(f, *word), (str(f), word)
+    assert stripped >= 20

@@ -151,6 +151,34 @@ def _merge_eventual(args: list[Formula]) -> list[Formula]:
     return merged if Or(*merged).size <= Or(*args).size else args  # never larger
 
 
+# Operand pairs `G a | (a U b) = a W b` and duals: for each junction, the unary operator, the
+# binary operators it absorbs, which operand of theirs must equal its own, and the result's.
+_ABSORB = {
+    Op.OR: (Op.G, ((Op.U, 0, W), (Op.W, 0, W), (Op.R, 1, R), (Op.M, 1, R))),
+    Op.AND: (Op.F, ((Op.W, 1, U), (Op.U, 1, U), (Op.R, 0, M), (Op.M, 0, M))),
+}
+
+
+def _absorb(args: list[Formula], junction: Op) -> list[Formula]:
+    """`G a | (a U b) = a W b`, `G a | (a W b) = a W b`, `G b | (a R b) = a R b`, `G b | (a M b) =
+    a R b`, and dually `F b & (a W b) = a U b`, `F b & (a U b) = a U b`, `F a & (a R b) = a M b`,
+    `F a & (a M b) = a M b` (Spot's rules): the unary operand disappears into the binary one."""
+    unary, rules = _ABSORB[junction]
+    inside = {x.args[0]: x for x in args if x.op is unary}
+    if not inside:
+        return args
+    used: set[Formula] = set()
+    out = []
+    for x in args:
+        for op, key, result in rules:
+            if x.op is op and x.args[key] in inside:
+                used.add(inside[x.args[key]])
+                x = result(*x.args)
+                break
+        out.append(x)
+    return [x for x in out if x not in used]
+
+
 def _junction(f: Formula) -> Formula:
     """Rules for n-ary & and |."""
     conj = f.op is Op.AND
@@ -167,7 +195,7 @@ def _junction(f: Formula) -> Formula:
             return True  # a & (a | b) = a
         return x in under_absorbing  # a & G a = G a, a | F a = F a
 
-    args = [x for x in args if not redundant(x)]
+    args = _absorb([x for x in args if not redundant(x)], f.op)
     args = _merge_unary(args, Op.X, join)
     if conj:
         args = _merge_unary(args, Op.G, And)

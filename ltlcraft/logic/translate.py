@@ -16,6 +16,7 @@ from ltlcraft.logic.buchi import Buchi, intersect
 from ltlcraft.logic.degen import degeneralize
 from ltlcraft.logic.exclusive import one_atom_edges, restrict
 from ltlcraft.logic.expand import Alphabet, expand, expand_bounded
+from ltlcraft.logic.firstmatch import first_match
 from ltlcraft.logic.formula import Formula, Not, Op
 from ltlcraft.logic.letters import merge_edges
 from ltlcraft.logic.parse import as_formula
@@ -53,7 +54,7 @@ def _size(aut: Buchi) -> tuple[int, int]:
 
 @functools.lru_cache(maxsize=4096)
 def _prepared(f: Formula) -> Formula:
-    return simplify(suspend(simplify(f)))
+    return simplify(first_match(suspend(simplify(f))))
 
 
 def _raw_tableau(f: Formula, exclusive: bool, atoms: tuple[str, ...]) -> Buchi:
@@ -154,5 +155,5 @@ def translate(
 
 def clear_caches() -> None:
     """Forget memoised translations (for benchmarks, or to bound a long-running process)."""
-    for cached in (_translate, _tableau, _prepared, suspend, is_obligation):
+    for cached in (_translate, _tableau, _prepared, suspend, first_match, is_obligation):
         cached.cache_clear()
