@@ -34,15 +34,20 @@ MAX_WDBA_EDGES_PER_STATE = 6  # nor tableaux with more edges per state
 
 def _reduced(aut: Buchi, exclusive: bool) -> Buchi:
     """Spot's iterated simulations: SCC pruning, then direct simulation and co-simulation in
-    turn until neither shrinks the automaton any more (each step after a change of the other)."""
+    turn until neither shrinks the automaton any more (each step after a change of the other).
+
+    A step is not repeated on its own result: the quotient by a simulation is its own quotient
+    (up to the marks `scc_filter` then drops), so once a step has shrunk the automaton, the
+    other one failing to shrink it ends the loop.
+    """
     aut = scc_filter(aut)
     steps = (reduce_direct_sim, reduce_direct_cosim)
-    fruitless = i = 0
-    while fruitless < len(steps):
+    fruitless, i, needed = 0, 0, len(steps)
+    while fruitless < needed:
         reduced = steps[i % len(steps)](aut, exclusive)
         i += 1
         if _size(reduced) < _size(aut):
-            aut, fruitless = scc_filter(reduced), 0
+            aut, fruitless, needed = scc_filter(reduced), 0, 1
         else:
             fruitless += 1
     return aut
