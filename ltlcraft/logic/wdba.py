@@ -16,6 +16,7 @@ from ltlcraft.logic.formula import Formula, Op
 from ltlcraft.logic.letters import Letters, regions
 
 MAX_SUBSETS = 256
+MAX_PROBES = 12  # cycles tried per SCC of the subset automaton
 
 
 def _subsets(aut: Buchi, letters: Letters) -> list[list[tuple[int, int]]] | None:
@@ -70,25 +71,54 @@ def _word_to(delta: list[list[tuple[int, int]]], start: int, goal: int, inside: 
     return []
 
 
-def _colors(aut: Buchi, delta: list[list[tuple[int, int]]], letters: Letters) -> list[int]:
-    """Löding's colouring: even on accepting SCCs, odd on rejecting ones, non-increasing along
-    transitions and as small as possible, so that transient states merge freely.
+def _verdict(aut: Buchi, delta: list[list[tuple[int, int]]], members: list[int],
+             letters: Letters, most: int) -> bool | None:
+    """Whether `aut` accepts the cycles of the SCC `members` of the subset automaton (each with
+    a prefix reaching it), judged on one cycle through each of its first `most` edges; None
+    when these cycles disagree.
 
-    An SCC is accepting when one of its cycles (with a prefix reaching it) is accepted by `aut`.
+    Disagreeing cycles mean no weak DBA of this shape has the language: the language checks
+    in `minimal_wdba` would refute it, at the price of the negation's tableau and products.
+    """
+    inside = set(members)
+    everything = set(range(len(delta)))
+    verdicts = set()
+    probes = 0
+    for q in members:
+        prefix = _word_to(delta, 0, q, everything, letters) if q != 0 else []
+        for region, d in delta[q]:
+            if d not in inside:
+                continue
+            back = [] if d == q else _word_to(delta, d, q, inside, letters)
+            verdicts.add(accepts(aut, prefix, [letters.letter(region), *back]))
+            probes += 1
+            if len(verdicts) > 1:
+                return None
+            if probes >= most:
+                return verdicts.pop()
+    return verdicts.pop()
+
+
+def _colors(aut: Buchi, delta: list[list[tuple[int, int]]], letters: Letters,
+            probes: int) -> list[int] | None:
+    """Löding's colouring: even on accepting SCCs, odd on rejecting ones, non-increasing along
+    transitions and as small as possible, so that transient states merge freely; None when
+    some SCC is found both accepting and rejecting (`_verdict`).
+
+    An SCC is accepting when its cycles (with a prefix reaching them) are accepted by `aut`.
     """
     comps, comp_of = scc_map([[d for _, d in out] for out in delta])
-    everything = set(range(len(delta)))
     color = [0] * len(delta)
     for c, members in enumerate(comps):  # successors' components come first
         below = [color[d] for q in members for _, d in delta[q] if comp_of[d] != c]
         top = max(below) if below else None
-        inside = set(members)
         s = members[0]
         if len(members) == 1 and not any(d == s for _, d in delta[s]):
             value = top if top is not None else 1
         else:
-            prefix = _word_to(delta, 0, s, everything, letters) if s != 0 else []
-            good = accepts(aut, prefix, _word_to(delta, s, s, inside, letters))
+            good = _verdict(aut, delta, members, letters, probes)
+            if good is None:
+                return None
             if top is None:
                 value = 0 if good else 1
             else:
@@ -180,7 +210,10 @@ def minimal_wdba(aut: Buchi, negation: Callable[[], Buchi] | None,
     delta = _subsets(aut, letters)
     if delta is None:
         return None
-    color = _colors(aut, delta, letters)
+    # A known obligation cannot disagree: one cycle per SCC decides.
+    color = _colors(aut, delta, letters, MAX_PROBES if negation is not None else 1)
+    if color is None:
+        return None
     cls, count = _minimize(delta, color)
     result = _build(aut, letters, delta, cls, count, color, flip=False)
     if result.n_states > at_most:
