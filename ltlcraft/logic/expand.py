@@ -16,9 +16,10 @@ from ltlcraft.errors import InternalError
 from ltlcraft.logic.buchi import Buchi, Edge, normalize
 from ltlcraft.logic.formula import FALSE, TRUE, And, Formula, Op, Or, X
 
-# A term: (pos, neg, next obligations, promised eventualities).
-Term = tuple[int, int, frozenset[Formula], frozenset[Formula]]
-_EMPTY: frozenset[Formula] = frozenset()
+# A term: (pos, neg, next obligations, promised eventualities). Obligations and promises are
+# bitmasks over the expander's formula index: formula i is bit 2i as an obligation and bit
+# 2i + 1 as a promise, so that both sets of a term fit in one integer without overlapping.
+Term = tuple[int, int, int, int]
 
 
 @dataclass(frozen=True, slots=True)
@@ -54,7 +55,7 @@ class Alphabet:
 def _dominates(a: Term, b: Term) -> bool:
     """Term a makes b redundant: a weaker cube, fewer obligations, fewer postponements."""
     return (a[0] & ~b[0] == 0 and a[1] & ~b[1] == 0
-            and a[2] <= b[2] and a[3] <= b[3])
+            and (a[2] | a[3]) & ~(b[2] | b[3]) == 0)
 
 
 def _prune(terms: list[Term], width: int) -> tuple[Term, ...]:
@@ -65,14 +66,14 @@ def _prune(terms: list[Term], width: int) -> tuple[Term, ...]:
     integer (literals, then obligations and promises as bits), where domination is inclusion:
     one integer operation per pair. `width` is the number of atoms.
     """
-    order = sorted(dict.fromkeys(terms), key=lambda t: (len(t[2]) + len(t[3]),
+    order = sorted(dict.fromkeys(terms), key=lambda t: ((t[2] | t[3]).bit_count(),
                                                         (t[0] | t[1]).bit_count()))
     if len(order) < 2:
         return tuple(order)
     kept: list[Term] = []
     packed: list[int] = []
     for t in order:
-        key = t[0] | t[1] << width | (_bits(t[2]) | _bits(t[3]) << 1) << 2 * width
+        key = t[0] | t[1] << width | (t[2] | t[3]) << 2 * width
         outside = ~key
         for k in packed:  # a plain loop: this is the translator's innermost one
             if not k & outside:
@@ -83,32 +84,6 @@ def _prune(terms: list[Term], width: int) -> tuple[Term, ...]:
     return tuple(kept)
 
 
-_INDEX: dict[Formula, int] = {}  # formula -> its bit (pairs of bits: obligation, promise)
-_SET_BITS: dict[frozenset[Formula], int] = {}
-
-
-def _bits(fs: frozenset[Formula]) -> int:
-    """The set as a bitmask, two bits per formula so that obligations and promises interleave."""
-    got = _SET_BITS.get(fs)
-    if got is None:
-        got = 0
-        for g in fs:
-            i = _INDEX.get(g)
-            if i is None:
-                i = _INDEX[g] = len(_INDEX)
-            got |= 1 << 2 * i
-        if len(_SET_BITS) < 1 << 20:
-            _SET_BITS[fs] = got
-    return got
-
-
-def _conjuncts(f: Formula) -> frozenset[Formula]:
-    """The obligations of `f` as a set of conjuncts (`1` has none)."""
-    if f is TRUE:
-        return _EMPTY
-    return frozenset(f.args) if f.op is Op.AND else frozenset((f,))
-
-
 class Expander:
     """Memoised expansion of formulas into terms over one alphabet."""
 
@@ -117,9 +92,47 @@ class Expander:
         self.width = len(alphabet.atoms)
         self.bit = {name: 1 << i for i, name in enumerate(alphabet.atoms)}
         self.memo: dict[Formula, tuple[Term, ...]] = {}
+        self.index: dict[Formula, int] = {}  # formula -> i (bits 2i, 2i + 1 of term masks)
+        self.formulas: list[Formula] = []
+        self.decoded: dict[int, tuple[Formula, ...]] = {}
         self.cover_memo: dict[tuple[Formula, Formula], bool] = {}
-        self.state_memo: dict[frozenset[Formula], Formula] = {}
+        self.state_memo: dict[int, Formula] = {}
         self.meet_memo: dict[tuple[Formula, Formula], bool] = {}
+
+    def obligation(self, f: Formula) -> int:
+        """The mask of obligation f (bit 2i for the formula's index i)."""
+        i = self.index.get(f)
+        if i is None:
+            i = self.index[f] = len(self.formulas)
+            self.formulas.append(f)
+        return 1 << 2 * i
+
+    def promise(self, g: Formula) -> int:
+        """The mask of promise g (bit 2i + 1)."""
+        return self.obligation(g) << 1
+
+    def conjuncts(self, f: Formula) -> int:
+        """The obligations of `f` as a mask of its conjuncts (`1` has none)."""
+        if f is TRUE:
+            return 0
+        mask = 0
+        for c in (f.args if f.op is Op.AND else (f,)):
+            mask |= self.obligation(c)
+        return mask
+
+    def decode(self, mask: int) -> tuple[Formula, ...]:
+        """The formulas whose bits (obligation or promise) are set in `mask`, by index."""
+        got = self.decoded.get(mask)
+        if got is None:
+            out = []
+            i, rest = 0, mask
+            while rest:
+                if rest & 3:
+                    out.append(self.formulas[i])
+                rest >>= 2
+                i += 1
+            got = self.decoded[mask] = tuple(out)
+        return got
 
     def product(self, xs: Sequence[Term], ys: Sequence[Term]) -> tuple[Term, ...]:
         """The conjunction of two term lists: every consistent pair joined, dominated terms pruned."""
@@ -152,13 +165,13 @@ class Expander:
                                              for y in self.terms(d))
         return got
 
-    def state(self, nxt: frozenset[Formula]) -> Formula:
-        """The state for obligations `nxt`, without conjuncts another conjunct covers."""
+    def state(self, nxt: int) -> Formula:
+        """The state for the obligations of mask `nxt`, without conjuncts another one covers."""
         got = self.state_memo.get(nxt)
         if got is not None:
             return got
         kept: list[Formula] = []
-        for c in sorted(nxt, key=lambda g: g.sort_key, reverse=True):
+        for c in sorted(self.decode(nxt), key=lambda g: g.sort_key, reverse=True):
             if not any(self.covers(c, d) for d in kept):
                 kept = [d for d in kept if not self.covers(d, c)]
                 kept.append(c)
@@ -217,7 +230,7 @@ class Expander:
     def _literal(self, name: str | None, positive: bool) -> tuple[Term, ...]:
         b = self.bit[name or ""]
         c = self.alphabet.cube(b, 0) if positive else self.alphabet.cube(0, b)
-        return () if c is None else ((c[0], c[1], _EMPTY, _EMPTY),)
+        return () if c is None else ((c[0], c[1], 0, 0),)
 
     def _recurrence(self, f: Formula, g: Formula) -> tuple[Term, ...]:
         """The terms of `f = G F g`: meet g now and restart only after g's X-horizon d, or wait.
@@ -235,15 +248,15 @@ class Expander:
         again: Formula = f
         for _ in range(_horizon(g) - 1):
             again = X(again)
-        wait = (0, 0, frozenset((f,)), frozenset((g,)))
-        meet = self.product(self.terms(g), ((0, 0, frozenset((again,)), _EMPTY),))
+        wait = (0, 0, self.obligation(f), self.promise(g))
+        meet = self.product(self.terms(g), ((0, 0, self.obligation(again), 0),))
         return _prune([*meet, wait], self.width)
 
     def _expand(self, f: Formula) -> tuple[Term, ...]:  # noqa: PLR0911 - one case per operator
         op, args = f.op, f.args
         if op is Op.TRUE:
             c = self.alphabet.cube(0, 0)
-            return () if c is None else ((c[0], c[1], _EMPTY, _EMPTY),)
+            return () if c is None else ((c[0], c[1], 0, 0),)
         if op is Op.FALSE:
             return ()
         if op is Op.AP:
@@ -255,17 +268,18 @@ class Expander:
         if op is Op.OR:
             return _prune([t for a in args for t in self.terms(a)], self.width)
         if op is Op.X:
-            return ((0, 0, _conjuncts(args[0]), _EMPTY),)
-        stay = (0, 0, frozenset((f,)), _EMPTY)
+            return ((0, 0, self.conjuncts(args[0]), 0),)
+        stay = (0, 0, self.obligation(f), 0)
         if op is Op.F:
-            return _prune([*self.terms(args[0]), (0, 0, frozenset((f,)), frozenset(args))], self.width)
+            return _prune([*self.terms(args[0]), (0, 0, self.obligation(f), self.promise(args[0]))],
+                          self.width)
         if op is Op.G and args[0].op is Op.F:
             return self._recurrence(f, args[0].args[0])
         if op is Op.G:
             return self.product(self.terms(args[0]), (stay,))
         a, b = args
         if op is Op.U:
-            wait = (0, 0, frozenset((f,)), frozenset((b,)))
+            wait = (0, 0, self.obligation(f), self.promise(b))
             return _prune([*self.terms(b), *self.product(self.terms(a), (wait,))], self.width)
         if op is Op.W:
             return _prune([*self.terms(b), *self.product(self.terms(a), (stay,))], self.width)
@@ -273,7 +287,7 @@ class Expander:
             both = self.product(self.terms(a), self.terms(b))
             return _prune([*both, *self.product(self.terms(b), (stay,))], self.width)
         if op is Op.M:
-            wait = (0, 0, frozenset((f,)), frozenset((And(a, b),)))
+            wait = (0, 0, self.obligation(f), self.promise(And(a, b)))
             both = self.product(self.terms(a), self.terms(b))
             return _prune([*both, *self.product(self.terms(b), (wait,))], self.width)
         msg = f"expand: formula not in negation normal form: {f}"
@@ -354,7 +368,7 @@ def expand_bounded(f: Formula, alphabet: Alphabet, max_states: int | None) -> Bu
     ex = Expander(alphabet)
     index = {f: 0}
     states = [f]
-    raw: list[list[tuple[int, int, int, frozenset[Formula]]]] = []
+    raw: list[list[tuple[int, int, int, int]]] = []
     for s in states:
         out = []
         for pos, neg, nxt, prom in ex.terms(s):
@@ -369,14 +383,21 @@ def expand_bounded(f: Formula, alphabet: Alphabet, max_states: int | None) -> Bu
                 states.append(dst)
             out.append((k, pos, neg, prom))
         raw.append(out)
-    events = sorted({g for out in raw for *_, prom in out for g in prom}, key=lambda g: g.sort_key)
-    bit = {g: 1 << i for i, g in enumerate(events)}
+    promised = 0
+    for out in raw:
+        for *_, prom in out:
+            promised |= prom
+    events = sorted(ex.decode(promised), key=lambda g: g.sort_key)
+    bit = {ex.promise(g): 1 << i for i, g in enumerate(events)}
     full = (1 << len(events)) - 1
+    marks_of: dict[int, int] = {}
     edges = []
     for out in raw:
         groups: dict[tuple[int, int], set[tuple[int, int]]] = {}
         for target, pos, neg, prom in out:
-            marks = full & ~sum(bit[g] for g in prom)
+            marks = marks_of.get(prom)
+            if marks is None:
+                marks = marks_of[prom] = full & ~sum(m for b, m in bit.items() if prom & b)
             groups.setdefault((target, marks), set()).add((pos, neg))
         edges.append(tuple(Edge(target, p, n, marks) for (target, marks), cubes in groups.items()
                            for p, n in _merge_cubes(cubes)))
