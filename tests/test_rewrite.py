@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from strategies import formulas, lasso_words, random_formula, random_word
 
 from ltlcraft.logic.formula import TRUE, And, F, Formula, G, M, Not, Op, Or, R, U, W, X, ap
+from ltlcraft.logic.implies import implies
 from ltlcraft.logic.lasso import holds
 from ltlcraft.logic.parse import parse
 from ltlcraft.logic.rewrite import is_eventual, is_universal, nnf, simplify
@@ -68,6 +69,18 @@ RULES: dict[str, tuple[Build, Build]] = {
     "F b & (a U b) = a U b": (lambda x, y, z: And(F(y), U(x, y)), lambda x, y, z: U(x, y)),
     "F a & (a R b) = a M b": (lambda x, y, z: And(F(x), R(x, y)), lambda x, y, z: M(x, y)),
     "F a & (a M b) = a M b": (lambda x, y, z: And(F(x), M(x, y)), lambda x, y, z: M(x, y)),
+    "s W b = s | b (suspendable s)": (lambda x, y, z: W(G(F(x)), y), lambda x, y, z: Or(G(F(x)), y)),
+    "s M b = s & b (suspendable s)": (lambda x, y, z: M(G(F(x)), y), lambda x, y, z: And(G(F(x)), y)),
+    "(a & b) U b = b (a ⇒ b)": (lambda x, y, z: U(And(x, y), y), lambda x, y, z: y),
+    "(a | !b) U b = F b (!b ⇒ a)": (lambda x, y, z: U(Or(x, Not(y)), y), lambda x, y, z: F(y)),
+    "(a | !b) W b = 1 (!b ⇒ a)": (lambda x, y, z: W(Or(x, Not(y)), y), lambda x, y, z: TRUE),
+    "(a | b) R b = b (b ⇒ a)": (lambda x, y, z: R(Or(x, y), y), lambda x, y, z: y),
+    "(a & !b) R b = G b (b ⇒ !a)": (lambda x, y, z: R(And(x, Not(y)), y), lambda x, y, z: G(y)),
+    "(a & !b) M b = 0 (b ⇒ !a)": (lambda x, y, z: M(And(x, Not(y)), y), lambda x, y, z: Not(TRUE)),
+    "F G a | G F a = G F a (implied disjunct)": (lambda x, y, z: Or(F(G(x)), G(F(x))), lambda x, y, z: G(F(x))),
+    "F a & G F a = G F a (implied conjunct)": (lambda x, y, z: And(F(x), G(F(x))), lambda x, y, z: G(F(x))),
+    "G a & F !a = 0 (contradiction)": (lambda x, y, z: And(G(x), F(Not(x))), lambda x, y, z: Not(TRUE)),
+    "G a | F !a = 1 (tautology)": (lambda x, y, z: Or(G(x), F(Not(x))), lambda x, y, z: TRUE),
     "a & (a | b) = a": (lambda x, y, z: And(x, Or(x, y)), lambda x, y, z: x),
     "a | (a & b) = a": (lambda x, y, z: Or(x, And(x, y)), lambda x, y, z: x),
     "a & G a = G a": (lambda x, y, z: And(x, G(x)), lambda x, y, z: G(x)),
@@ -173,3 +186,26 @@ def test_deep_formulas_rewrite_without_recursion_error() -> None:
     assert is_eventual(parse(until_chain + "F a" + ")" * 2000))
     assert not is_eventual(parse(until_chain + "a" + ")" * 2000))
     assert is_universal(parse(until_chain.replace("U", "R") + "G a" + ")" * 2000))
+
+
+def test_syntactic_implication_is_sound() -> None:
+    """Whenever `implies(f, g)` claims f ⇒ g, no random word satisfies f and not g; pairs are
+    built so that many implications hold (g weakens f) and many are found."""
+    rng = random.Random(19)
+    weaken = (lambda f, x: Or(f, x), F, lambda f, x: U(x, f), lambda f, x: W(f, x),
+              lambda f, x: R(x, Or(f, x)), lambda f, x: f)
+    proved = 0
+    for _ in range(1500):
+        f = nnf(random_formula(rng, ("a", "b"), rng.randint(1, 8)))
+        x = nnf(random_formula(rng, ("a", "b"), rng.randint(1, 4)))
+        pick = rng.choice(weaken)
+        g = nnf(pick(f, x) if pick is not F else F(f))
+        if rng.random() < 0.3:
+            g = nnf(random_formula(rng, ("a", "b"), rng.randint(1, 8)))
+        if not implies(f, g):
+            continue
+        proved += 1
+        for _ in range(10):
+            word = random_word(rng, ("a", "b"))
+            assert not holds(f, *word) or holds(g, *word), (str(f), str(g), word)
+    assert proved >= 500

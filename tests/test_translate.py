@@ -16,13 +16,14 @@ from ltlcraft.logic.buchi import accepting_lasso, accepts, intersect, is_empty
 from ltlcraft.logic.degen import degeneralize
 from ltlcraft.logic.expand import Alphabet, expand
 from ltlcraft.logic.firstmatch import first_match
-from ltlcraft.logic.formula import FALSE, TRUE, And, F, Formula, G, Not, Or, U, X, ap
+from ltlcraft.logic.formula import FALSE, TRUE, And, F, Formula, G, Not, Or, R, U, X, ap
 from ltlcraft.logic.lasso import holds
 from ltlcraft.logic.parse import parse
 from ltlcraft.logic.randltl import random_formulas
 from ltlcraft.logic.rewrite import nnf, simplify
 from ltlcraft.logic.sccfilter import scc_filter
 from ltlcraft.logic.simreduce import reduce_direct_cosim, reduce_direct_sim
+from ltlcraft.logic.suspend import suspend
 from ltlcraft.logic.translate import clear_caches, translate
 
 ATOMS = ("a", "b", "c")
@@ -274,6 +275,16 @@ def _eventual(rng: random.Random) -> Formula:
     return rng.choice((F(x), G(F(x)), F(And(_boolean(rng), F(x))), U(x, F(_boolean(rng)))))
 
 
+def _rewriting_agrees(rng: random.Random, f: Formula, rewritten: Formula) -> None:
+    """f and its rewriting agree on 12 random words, and so do f's translations (TGBA, BA)."""
+    auts = [translate(f, form=form, atoms=ATOMS) for form in ("tgba", "ba")]
+    for _ in range(12):
+        word = random_word(rng, ATOMS)
+        truth = holds(f, *word)
+        assert holds(rewritten, *word) == truth, (str(f), str(rewritten), word)
+        assert all(accepts(aut, *word) == truth for aut in auts), (str(f), word)
+
+
 def test_first_occurrence_rewriting_keeps_truth() -> None:
     """`F(b & e) = !b U (b & e)` and `x U (b & e) = (x & !b) U (b & e)` (Boolean b, eventual e),
     applied everywhere by `first_match`, nested and beside `G !b` (which `simplify` then folds
@@ -285,14 +296,7 @@ def test_first_occurrence_rewriting_keeps_truth() -> None:
         x = random_formula(rng, ATOMS, size=rng.randint(1, 4))
         core = rng.choice((F(target), U(x, target), Or(G(Not(b)), F(target))))
         f = rng.choice((core, G(Or(_boolean(rng), X(core))), And(core, random_formula(rng, ATOMS, 4))))
-        g = nnf(f)
-        rewritten = first_match(g)
-        auts = [translate(f, form=form, atoms=ATOMS) for form in ("tgba", "ba")]
-        for _ in range(12):
-            word = random_word(rng, ATOMS)
-            truth = holds(f, *word)
-            assert holds(rewritten, *word) == truth, (str(f), str(rewritten), word)
-            assert all(accepts(aut, *word) == truth for aut in auts), (str(f), word)
+        _rewriting_agrees(rng, f, first_match(nnf(f)))
 
 
 def test_partial_marks_dropped_only_where_full_marks_decide() -> None:
@@ -311,3 +315,15 @@ def test_partial_marks_dropped_only_where_full_marks_decide() -> None:
             word = random_word(rng, ATOMS)
             assert accepts(filtered, *word) == holds(f, *word), (str(f), word)
     assert stripped >= 20
+
+
+def test_translator_rewrites_of_suspendable_operands_keep_truth() -> None:
+    """`suspend`'s rules (G F / F G splitting, s U b = b | (s & F b), s R b = b & (s | G b) for
+    suspendable s) on formulas built around G F / F G operands, on random words; and their
+    translations."""
+    rng = random.Random(43)
+    for _ in range(300):
+        x, y = (random_formula(rng, ATOMS, size=rng.randint(1, 6)) for _ in range(2))
+        s = rng.choice((G(F(x)), F(G(x)), And(G(F(x)), F(G(y)))))
+        core = rng.choice((U(s, y), R(s, y), G(Or(y, U(s, X(y)))), F(And(y, R(s, F(y))))))
+        _rewriting_agrees(rng, core, suspend(nnf(core)))

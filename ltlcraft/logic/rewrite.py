@@ -27,6 +27,7 @@ from ltlcraft.logic.formula import (
     X,
     rebuild,
 )
+from ltlcraft.logic.implies import implies
 from ltlcraft.logic.parse import as_formula
 
 _LEAVES = frozenset({Op.TRUE, Op.FALSE, Op.AP})
@@ -179,6 +180,34 @@ def _absorb(args: list[Formula], junction: Op) -> list[Formula]:
     return [x for x in out if x not in used]
 
 
+MAX_IMPLICATION_OPERANDS = 16  # larger junctions are not compared pairwise
+
+
+def _implied(args: list[Formula], conj: bool) -> list[Formula]:
+    """Operands without those another one makes redundant (syntactic implication): in a
+    conjunction, x is dropped when some kept y ⇒ x, and y & x is 0 when y ⇒ !x; in a
+    disjunction, x is dropped when x ⇒ some kept y, and y | x is 1 when !y ⇒ x. (The zero is
+    returned as the only operand.)"""
+    if len(args) < 2 or len(args) > MAX_IMPLICATION_OPERANDS:
+        return args
+    kept: list[Formula] = []
+    for x in args:
+        if conj:
+            if any(implies(y, x) for y in kept):
+                continue
+            if any(implies(y, _nnf(x, True)) for y in kept):
+                return [FALSE]
+            kept = [y for y in kept if not implies(x, y)]
+        else:
+            if any(implies(x, y) for y in kept):
+                continue
+            if any(implies(_nnf(y, True), x) for y in kept):
+                return [TRUE]
+            kept = [y for y in kept if not implies(y, x)]
+        kept.append(x)
+    return kept
+
+
 def _junction(f: Formula) -> Formula:
     """Rules for n-ary & and |."""
     conj = f.op is Op.AND
@@ -195,7 +224,9 @@ def _junction(f: Formula) -> Formula:
             return True  # a & (a | b) = a
         return x in under_absorbing  # a & G a = G a, a | F a = F a
 
-    args = _absorb([x for x in args if not redundant(x)], f.op)
+    args = _absorb(_implied([x for x in args if not redundant(x)], conj), f.op)
+    if any(x.op is zero.op for x in args):
+        return zero
     args = _merge_unary(args, Op.X, join)
     if conj:
         args = _merge_unary(args, Op.G, And)
@@ -244,6 +275,17 @@ def _local(f: Formula) -> Formula:
         g, h = a
         if _nnf(h, True) is g:  # !b U b = F b, !b R b = G b, !b W b = 1, !b M b = 0
             return {Op.U: F(h), Op.R: G(h), Op.W: TRUE, Op.M: FALSE}[op]
+        if implies(g, h) if op in (Op.U, Op.W) else implies(h, g):
+            return h  # a U b = a W b = b if a ⇒ b; a R b = a M b = b if b ⇒ a
+        if implies(_nnf(h, True), g) if op in (Op.U, Op.W) else implies(h, _nnf(g, True)):
+            # !b ⇒ a: a holds until the first b: a U b = F b, a W b = 1;
+            # b ⇒ !a: a never releases b: a R b = G b, a M b = 0.
+            return {Op.U: lambda: F(h), Op.W: lambda: TRUE, Op.R: lambda: G(h),
+                    Op.M: lambda: FALSE}[op]()
+        if op in (Op.W, Op.M) and _pure(g, "eventual") and _pure(g, "universal"):
+            # A suspendable s (s = F s = G s) holds everywhere or nowhere: s W b = s | b,
+            # s M b = s & b (`suspend` has the U and R cases, which grow the formula).
+            return (Or if op is Op.W else And)(g, h)
         if op is Op.U and _pure(h, "eventual"):
             return h  # a U e = e
         if op is Op.R and _pure(h, "universal"):

@@ -3,7 +3,9 @@
 Under `G F` only infinitely many positions matter, so `X` and `F` can be dropped from
 disjuncts, and an eventual conjunct e (e ≡ F e) splits off: GF(a & e) = GF a & GF e; dually
 under `F G`. These rules do not always shrink the formula (so they are not in `simplify`), but
-they remove the obligations a tableau would otherwise track position by position.
+they remove the obligations a tableau would otherwise track position by position. A suspendable
+left operand s of U or R (s ≡ F s ≡ G s) holds everywhere or nowhere, so `s U b = b | (s & F b)`
+and `s R b = b & (s | G b)`.
 """
 from __future__ import annotations
 
@@ -65,4 +67,11 @@ def suspend(f: Formula) -> Formula:
         return Or(*(suspend(F(y)) for y in f.args[0].args))  # F(a | b) = F a | F b
     if f.op in (Op.G, Op.F) and f.args[0].op is Op.X:
         return X(suspend(rebuild(f.op, f.args[0].args)))  # G X a = X G a, F X a = X F a
+    if f.op in (Op.U, Op.R) and is_eventual(f.args[0]) and is_universal(f.args[0]):
+        # A suspendable s (s = F s = G s) holds everywhere or nowhere, so s U b = b | (s & F b)
+        # and s R b = b & (s | G b): `GFa U G(GFb U Xc)` needs no state waiting for each U.
+        s, b = (suspend(y) for y in f.args)
+        if f.op is Op.U:
+            return Or(b, And(s, suspend(F(b))))
+        return And(b, Or(s, suspend(G(b))))
     return rebuild(f.op, tuple(suspend(y) for y in f.args))

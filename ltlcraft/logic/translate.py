@@ -1,6 +1,7 @@
 """LTL → Büchi automata: simplify, expand to a TGBA, prune, reduce by simulation, degeneralise.
 
-The pipeline is `rewrite.simplify` (NNF) with `suspend`'s G F / F G rules → `expand`
+The pipeline is `rewrite.simplify` (NNF, with syntactic implication) with `suspend`'s rules for
+G F / F G and suspendable operands and `firstmatch`'s eventualities met at their trigger → `expand`
 (Couvreur-style tableau, dominated transitions pruned) → `scc_filter` and `simreduce.reduce_direct_sim`
 (direct-simulation quotient) until stable → the minimal weak DBA instead when it exists and is
 no larger (`wdba`) → for `form="ba"`, `degeneralize` and the same reductions again. Every step
