@@ -14,6 +14,7 @@ import math
 from collections.abc import Sequence
 
 from ltlcraft.logic.buchi import Buchi, intersect
+from ltlcraft.logic.containment import entails, reduce_junctions
 from ltlcraft.logic.degen import degeneralize
 from ltlcraft.logic.exclusive import one_atom_edges, restrict
 from ltlcraft.logic.expand import Alphabet, expand, expand_bounded
@@ -60,7 +61,7 @@ def _size(aut: Buchi) -> tuple[int, int]:
 
 @functools.lru_cache(maxsize=4096)
 def _prepared(f: Formula) -> Formula:
-    return simplify(first_match(suspend(simplify(f))))
+    return simplify(first_match(suspend(reduce_junctions(simplify(f)))))
 
 
 def _raw_tableau(f: Formula, exclusive: bool, atoms: tuple[str, ...]) -> Buchi:
@@ -161,5 +162,6 @@ def translate(
 
 def clear_caches() -> None:
     """Forget memoised translations (for benchmarks, or to bound a long-running process)."""
-    for cached in (_translate, _tableau, _prepared, suspend, first_match, is_obligation):
+    for cached in (_translate, _tableau, _prepared, suspend, first_match, is_obligation,
+                   reduce_junctions, entails):
         cached.cache_clear()

@@ -1,0 +1,92 @@
+"""Language-based simplification of conjunctions and disjunctions (Spot's automata-based
+implication checks, `tls-impl`): an operand the others make redundant is dropped.
+
+f ⇒ g is decided by the emptiness of the tableau of f & !g, for small operands only (bounded
+tableau): this finds what syntactic rules miss, such as the tautology
+`(X a U b) | X(!a R (!a | !b))`. Translator-oriented, like `suspend`: not part of `simplify`,
+whose rules stay purely syntactic and cheap.
+"""
+from __future__ import annotations
+
+import functools
+
+from ltlcraft.logic.buchi import is_empty
+from ltlcraft.logic.expand import Alphabet, expand_bounded
+from ltlcraft.logic.formula import FALSE, TRUE, And, Formula, Not, Op, Or, rebuild
+from ltlcraft.logic.implies import implies
+from ltlcraft.logic.rewrite import nnf, simplify
+
+MAX_OPERANDS = 4      # junctions with more operands are left as they are
+MAX_OPERAND_SIZE = 16  # and operands larger than this
+MAX_STATES = 64       # tableaux of f & !g beyond this leave f ⇒ g unknown
+
+
+_CONSTANT = {Op.X: 0, Op.F: 0, Op.G: 0, Op.U: 1, Op.R: 1}  # operand kept on a constant word
+
+
+@functools.lru_cache(maxsize=1 << 14)
+def on_constant_words(f: Formula) -> Formula:
+    """The Boolean formula true at the letters ℓ whose constant word ℓ^ω satisfies f (NNF):
+    there every position looks alike, so X a = F a = G a = a, a U b = a R b = b,
+    a W b = a | b and a M b = a & b."""
+    if f.boolean:
+        return f
+    if f.op in _CONSTANT:
+        return on_constant_words(f.args[_CONSTANT[f.op]])
+    parts = tuple(on_constant_words(x) for x in f.args)
+    if f.op in (Op.OR, Op.W):
+        return Or(*parts)
+    return And(*parts)  # AND, M
+
+
+@functools.lru_cache(maxsize=1 << 14)
+def entails(f: Formula, g: Formula) -> bool:
+    """f ⇒ g proved syntactically or by an empty tableau of f & !g (both in NNF).
+
+    Pairs over disjoint atoms are not tried (only constants imply across them), nor pairs a
+    constant word refutes: those are most of the pairs, at no tableau's cost.
+    """
+    if implies(f, g):
+        return True
+    if f.boolean and g.boolean or not f.atoms() & g.atoms():
+        return False  # `implies` decides Boolean pairs over few atoms exactly
+    if not implies(on_constant_words(f), on_constant_words(g)):
+        return False  # `implies` is exact on Boolean formulas over few atoms
+    h = simplify(And(f, nnf(Not(g))))
+    if h is FALSE:
+        return True
+    aut = expand_bounded(h, Alphabet(tuple(sorted(h.atoms())), exclusive=False), MAX_STATES)
+    return aut is not None and is_empty(aut)
+
+
+def _reduced(args: tuple[Formula, ...], conj: bool) -> Formula:
+    """The junction of `args` without operands another one makes redundant."""
+    kept: list[Formula] = []
+    for x in args:
+        if conj:
+            if any(entails(y, x) for y in kept):
+                continue
+            if any(entails(y, nnf(Not(x))) for y in kept):
+                return FALSE
+            kept = [y for y in kept if not entails(x, y)]
+        else:
+            if any(entails(x, y) for y in kept):
+                continue
+            if any(entails(nnf(Not(y)), x) for y in kept):
+                return TRUE
+            kept = [y for y in kept if not entails(y, x)]
+        kept.append(x)
+    return (And if conj else Or)(*kept)
+
+
+@functools.lru_cache(maxsize=1 << 14)
+def reduce_junctions(f: Formula) -> Formula:
+    """An equivalent NNF formula where every small enough `&` and `|` (bottom-up) has no
+    operand implied by (for `&`) or implying (for `|`) another one."""
+    if not f.args or f.depth > 60:
+        return f
+    node = rebuild(f.op, tuple(reduce_junctions(x) for x in f.args))
+    if (node.op in (Op.AND, Op.OR) and len(node.args) <= MAX_OPERANDS
+            and all(x.size <= MAX_OPERAND_SIZE for x in node.args)):
+        return simplify(_reduced(node.args, node.op is Op.AND))
+    return node
