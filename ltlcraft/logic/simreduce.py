@@ -141,8 +141,13 @@ def _refine(aut: Buchi, letters: Letters) -> tuple[list[int], list[Signature]] |
         cls, up = new_cls, new_up
 
 
+def too_big_to_reduce(aut: Buchi) -> bool:
+    """Whether the simulations leave `aut` as it is for its size alone."""
+    return aut.n_edges > MAX_EDGES or aut.n_states > MAX_STATES
+
+
 def _too_big(aut: Buchi, letters: Letters) -> bool:
-    return not letters.feasible or not 0 < aut.n_edges <= MAX_EDGES or aut.n_states > MAX_STATES
+    return not letters.feasible or aut.n_edges == 0 or too_big_to_reduce(aut)
 
 
 def reduce_direct_sim(aut: Buchi, exclusive: bool = False) -> Buchi:

@@ -10,10 +10,11 @@ keeps the language; results are memoised per (formula, form, exclusive, atoms).
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 from collections.abc import Sequence
 
-from ltlcraft.logic.buchi import Buchi, intersect
+from ltlcraft.logic.buchi import Buchi, Edge, intersect
 from ltlcraft.logic.containment import entails, reduce_junctions
 from ltlcraft.logic.degen import degeneralize
 from ltlcraft.logic.exclusive import one_atom_edges, restrict
@@ -24,7 +25,8 @@ from ltlcraft.logic.letters import merge_edges
 from ltlcraft.logic.parse import as_formula
 from ltlcraft.logic.rewrite import simplify
 from ltlcraft.logic.sccfilter import scc_filter
-from ltlcraft.logic.simreduce import reduce_direct_cosim, reduce_direct_sim
+from ltlcraft.logic.simreduce import MAX_STATES as SIM_MAX_STATES
+from ltlcraft.logic.simreduce import reduce_direct_cosim, reduce_direct_sim, too_big_to_reduce
 from ltlcraft.logic.suspend import suspend
 from ltlcraft.logic.wdba import is_obligation, minimal_wdba
 
@@ -32,6 +34,8 @@ FORMS = ("tgba", "ba")
 MAX_TABLEAU = 400  # a conjunction with a larger tableau is translated conjunct by conjunct
 MAX_WDBA_INPUT = 200  # larger tableaux are not determinised,
 MAX_WDBA_EDGES_PER_STATE = 6  # nor tableaux with more edges per state
+MAX_ORDERS_ACC = 3  # TGBAs with at most this many acceptance sets
+MAX_ORDERS_STATES = 60  # and states are degeneralised in every order of their sets
 
 
 def _reduced(aut: Buchi, exclusive: bool) -> Buchi:
@@ -88,13 +92,23 @@ def _bounded_tableau(g: Formula, alphabet: Alphabet) -> tuple[Buchi, int] | None
     before the next. The tableau's states are products of the conjuncts' unreduced states
     (3^6 for six `F(Gb | GFa)`), most of which simulation would merge again at great cost.
     When a (non-trivial) product does not shrink at all (`Fp1 & ... & Fp9`), or still exceeds
-    the bound, it gives up: the tableau then, whose states see across conjuncts.
+    the bound, it gives up: the tableau then, whose states see across conjuncts. A tableau
+    within the bound but beyond what simulation reduces (`too_big_to_reduce`) is only used when
+    the conjunction cannot be built compositionally.
     """
-    whole = expand_bounded(g, alphabet, MAX_TABLEAU)
-    if whole is not None:
+    # Beyond the simulations' state bound, a conjunction is better composed: no need to look.
+    bound = MAX_TABLEAU if g.op is not Op.AND else min(MAX_TABLEAU, SIM_MAX_STATES)
+    whole = expand_bounded(g, alphabet, bound)
+    if whole is not None and (g.op is not Op.AND or not too_big_to_reduce(whole)):
         return _reduced(whole, alphabet.exclusive), whole.n_states
-    if g.op is not Op.AND:
-        return None
+    composed = _composed(g, alphabet) if g.op is Op.AND else None
+    if composed is None and whole is not None:
+        return _reduced(whole, alphabet.exclusive), whole.n_states
+    return composed
+
+
+def _composed(g: Formula, alphabet: Alphabet) -> tuple[Buchi, int] | None:
+    """`_bounded_tableau`'s product of the conjunction g's reduced conjuncts, or None."""
     parts = []
     for c in g.args:
         part = _bounded_tableau(c, alphabet)
@@ -111,13 +125,41 @@ def _bounded_tableau(g: Formula, alphabet: Alphabet) -> tuple[Buchi, int] | None
     return aut, math.prod(n for _, n in parts)
 
 
+def _degeneralized(tgba: Buchi, exclusive: bool) -> Buchi:
+    """The smallest reduced BA from degeneralising `tgba` with its acceptance sets in each
+    order (all orders for at most MAX_ORDERS_ACC sets and MAX_ORDERS_STATES states, else the
+    given one): the order decides which levels a cycle passes, and so how many copies of a
+    state the BA needs."""
+    if tgba.state_acc and tgba.n_acc == 1:
+        return tgba
+    n = tgba.n_acc
+    small = n <= MAX_ORDERS_ACC and tgba.n_states <= MAX_ORDERS_STATES
+    orders = itertools.permutations(range(n)) if small else (tuple(range(n)),)
+    best = None
+    for order in orders:
+        ba = merge_edges(degeneralize(_renumbered_sets(tgba, order)))
+        if ba.n_states > tgba.n_states:  # else it is the reduced TGBA, state-based already
+            ba = _reduced(ba, exclusive)
+        if best is None or _size(ba) < _size(best):
+            best = ba
+    assert best is not None
+    return best
+
+
+def _renumbered_sets(aut: Buchi, order: Sequence[int]) -> Buchi:
+    """`aut` with acceptance set order[k] renamed k."""
+    if list(order) == list(range(aut.n_acc)):
+        return aut
+    def marks(m: int) -> int:
+        return sum(1 << k for k, i in enumerate(order) if m >> i & 1)
+    edges = tuple(tuple(Edge(e.dst, e.pos, e.neg, marks(e.marks)) for e in out) for out in aut.edges)
+    return Buchi(aut.atoms, edges, aut.n_acc, aut.state_acc, aut.name, aut.initial)
+
+
 @functools.lru_cache(maxsize=4096)
 def _translate(f: Formula, form: str, exclusive: bool, atoms: tuple[str, ...]) -> Buchi:
     if form == "ba":
-        tgba = _translate(f, "tgba", exclusive, atoms)
-        best = tgba if tgba.state_acc and tgba.n_acc == 1 else merge_edges(degeneralize(tgba))
-        if best.n_states > tgba.n_states:  # else it is the reduced TGBA, state-based already
-            best = _reduced(best, exclusive)
+        best = _degeneralized(_translate(f, "tgba", exclusive, atoms), exclusive)
     else:
         best = _tableau(f, exclusive, atoms)
         if (best.n_states <= MAX_WDBA_INPUT
