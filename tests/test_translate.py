@@ -16,7 +16,7 @@ from ltlcraft.logic.buchi import accepting_lasso, accepts, intersect, is_empty
 from ltlcraft.logic.degen import degeneralize
 from ltlcraft.logic.expand import Alphabet, expand
 from ltlcraft.logic.firstmatch import first_match
-from ltlcraft.logic.formula import FALSE, TRUE, And, F, Formula, G, Not, Or, R, U, X, ap
+from ltlcraft.logic.formula import FALSE, TRUE, And, F, Formula, G, M, Not, Or, R, U, W, X, ap
 from ltlcraft.logic.lasso import holds
 from ltlcraft.logic.parse import parse
 from ltlcraft.logic.randltl import random_formulas
@@ -327,3 +327,31 @@ def test_translator_rewrites_of_suspendable_operands_keep_truth() -> None:
         s = rng.choice((G(F(x)), F(G(x)), And(G(F(x)), F(G(y)))))
         core = rng.choice((U(s, y), R(s, y), G(Or(y, U(s, X(y)))), F(And(y, R(s, F(y))))))
         _rewriting_agrees(rng, core, suspend(nnf(core)))
+
+
+def test_states_drop_only_implied_safety_conjuncts() -> None:
+    """Tableau states drop a conjunct another one implies only when it is a safety formula: an
+    implied eventuality that a G keeps regenerating would never be promised (the two formulas
+    below were accepted wrongly when it was dropped). Random G-heavy shapes with safety and
+    eventual parts, on random words."""
+    assert is_empty(translate("G(a xor GXa)"))
+    rng = random.Random(47)
+    shapes = (
+        lambda x, y, z: G(Or(And(x, X(G(y))), And(Not(x), X(F(z))))),
+        lambda x, y, z: G(W(x, M(y, F(X(z))))),
+        lambda x, y, z: And(G(Or(x, X(G(y)))), G(Or(y, X(z)))),
+        lambda x, y, z: G(Or(x, X(R(y, z)))),
+    )
+    for _ in range(250):
+        x, y, z = (random_formula(rng, ATOMS, size=rng.randint(1, 4)) for _ in range(3))
+        f = rng.choice(shapes)(x, y, z)
+        auts = [translate(f, form=form, atoms=ATOMS) for form in ("tgba", "ba")]
+        for _ in range(12):
+            word = random_word(rng, ATOMS)
+            truth = holds(f, *word)
+            assert all(accepts(aut, *word) == truth for aut in auts), (str(f), word)
+    f = parse("G((c xor Gb) W (b M FX(c <-> Fa)))")
+    aut = translate(f, atoms=ATOMS)
+    for _ in range(300):
+        word = random_word(rng, ATOMS)
+        assert accepts(aut, *word) == holds(f, *word), word

@@ -15,6 +15,8 @@ from dataclasses import dataclass
 from ltlcraft.errors import InternalError
 from ltlcraft.logic.buchi import Buchi, Edge, normalize
 from ltlcraft.logic.formula import FALSE, TRUE, And, Formula, Op, Or, X
+from ltlcraft.logic.implies import implies
+from ltlcraft.logic.wdba import is_safety
 
 # A term: (pos, neg, next obligations, promised eventualities). Obligations and promises are
 # bitmasks over the expander's formula index: formula i is bit 2i as an obligation and bit
@@ -166,14 +168,15 @@ class Expander:
         return got
 
     def state(self, nxt: int) -> Formula:
-        """The state for the obligations of mask `nxt`, without conjuncts another one covers."""
+        """The state for the obligations of mask `nxt`, without conjuncts another one covers or
+        makes redundant (`redundant`)."""
         got = self.state_memo.get(nxt)
         if got is not None:
             return got
         kept: list[Formula] = []
         for c in sorted(self.decode(nxt), key=lambda g: g.sort_key, reverse=True):
-            if not any(self.covers(c, d) for d in kept):
-                kept = [d for d in kept if not self.covers(d, c)]
+            if not any(self.covers(c, d) or _redundant(c, d) for d in kept):
+                kept = [d for d in kept if not (self.covers(d, c) or _redundant(d, c))]
                 kept.append(c)
         got = self.state_memo[nxt] = self._bounded(kept)
         return got
@@ -292,6 +295,18 @@ class Expander:
             return _prune([*both, *self.product(self.terms(b), (wait,))], self.width)
         msg = f"expand: formula not in negation normal form: {f}"
         raise InternalError(msg)
+
+
+def _redundant(c: Formula, d: Formula) -> bool:
+    """Whether conjunct c may go from a state that keeps d, because d ⇒ c in a way the tableau
+    still checks: c is a safety formula, whose truth the runs of d carry co-inductively.
+
+    Equivalence alone is not enough: a run is judged by the eventualities its states carry,
+    and `G((!a & XGa) | (a & XF!a))` implies `F!a` but, as a state, regenerates `F!a` at every
+    step without ever promising it: dropping `F!a` would accept `a a a ...`. (Likewise beside
+    `G(x W (b M XF y))`, whose regenerated M always promises the F y that drops it.)
+    """
+    return is_safety(c) and implies(d, c)
 
 
 def _eventuality(f: Formula) -> Formula | None:

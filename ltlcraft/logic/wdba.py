@@ -185,6 +185,11 @@ def _syntactic(f: Formula, kind: str) -> bool:
     return False
 
 
+def is_safety(f: Formula) -> bool:
+    """Syntactic safety (NNF): Boolean operators, X, G, R and W only over literals."""
+    return _syntactic(f, "safety")
+
+
 @functools.lru_cache(maxsize=1 << 14)
 def is_obligation(f: Formula) -> bool:
     """Syntactic obligation (Černá & Pelánek): an and/or/X combination of syntactic safety and
