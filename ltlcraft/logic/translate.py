@@ -65,7 +65,7 @@ def _size(aut: Buchi) -> tuple[int, int]:
 
 @functools.lru_cache(maxsize=4096)
 def _prepared(f: Formula) -> Formula:
-    return simplify(first_match(suspend(reduce_junctions(simplify(f)))))
+    return simplify(first_match(reduce_junctions(simplify(suspend(simplify(f))))))
 
 
 def _raw_tableau(f: Formula, exclusive: bool, atoms: tuple[str, ...]) -> Buchi:
