@@ -318,14 +318,15 @@ def test_partial_marks_dropped_only_where_full_marks_decide() -> None:
 
 
 def test_translator_rewrites_of_suspendable_operands_keep_truth() -> None:
-    """`suspend`'s rules (G F / F G splitting, s U b = b | (s & F b), s R b = b & (s | G b) for
-    suspendable s) on formulas built around G F / F G operands, on random words; and their
-    translations."""
+    """`suspend`'s rules (G F / F G splitting, s U b = b | (s & F b), s R b = b & (s | G b),
+    G(a | s) = G a | s, F(a & s) = F a & s for suspendable s) on formulas built around G F / F G
+    operands, on random words; and their translations."""
     rng = random.Random(43)
     for _ in range(300):
         x, y = (random_formula(rng, ATOMS, size=rng.randint(1, 6)) for _ in range(2))
         s = rng.choice((G(F(x)), F(G(x)), And(G(F(x)), F(G(y)))))
-        core = rng.choice((U(s, y), R(s, y), G(Or(y, U(s, X(y)))), F(And(y, R(s, F(y))))))
+        core = rng.choice((U(s, y), R(s, y), G(Or(y, U(s, X(y)))), F(And(y, R(s, F(y)))),
+                           G(Or(x, s, X(y))), F(And(X(x), s, y))))
         _rewriting_agrees(rng, core, suspend(nnf(core)))
 
 

@@ -5,7 +5,7 @@ disjuncts, and an eventual conjunct e (e ≡ F e) splits off: GF(a & e) = GF a &
 under `F G`. These rules do not always shrink the formula (so they are not in `simplify`), but
 they remove the obligations a tableau would otherwise track position by position. A suspendable
 left operand s of U or R (s ≡ F s ≡ G s) holds everywhere or nowhere, so `s U b = b | (s & F b)`
-and `s R b = b & (s | G b)`.
+and `s R b = b & (s | G b)`; and it leaves `G` and `F`: `G(a | s) = G a | s`, `F(a & s) = F a & s`.
 """
 from __future__ import annotations
 
@@ -67,6 +67,15 @@ def suspend(f: Formula) -> Formula:
         return Or(*(suspend(F(y)) for y in f.args[0].args))  # F(a | b) = F a | F b
     if f.op in (Op.G, Op.F) and f.args[0].op is Op.X:
         return X(suspend(rebuild(f.op, f.args[0].args)))  # G X a = X G a, F X a = X F a
+    junction = Op.OR if f.op is Op.G else Op.AND
+    if f.op in (Op.G, Op.F) and f.args[0].op is junction:
+        # G(a | s) = G a | s and F(a & s) = F a & s for suspendable s (everywhere or nowhere).
+        parts = f.args[0].args
+        pulled = [y for y in parts if is_eventual(y) and is_universal(y)]
+        if pulled and len(pulled) < len(parts):
+            rest = rebuild(junction, tuple(y for y in parts if y not in pulled))
+            join = Or if f.op is Op.G else And
+            return join(suspend(rebuild(f.op, (rest,))), *(suspend(y) for y in pulled))
     if f.op in (Op.U, Op.R) and is_eventual(f.args[0]) and is_universal(f.args[0]):
         # A suspendable s (s = F s = G s) holds everywhere or nowhere, so s U b = b | (s & F b)
         # and s R b = b & (s | G b): `GFa U G(GFb U Xc)` needs no state waiting for each U.
