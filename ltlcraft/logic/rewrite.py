@@ -275,6 +275,11 @@ def _local(f: Formula) -> Formula:
         g, h = a
         if _nnf(h, True) is g:  # !b U b = F b, !b R b = G b, !b W b = 1, !b M b = 0
             return {Op.U: F(h), Op.R: G(h), Op.W: TRUE, Op.M: FALSE}[op]
+        closing = G(g) if op in (Op.U, Op.W) else F(g)
+        if h.op is (Op.OR if op in (Op.U, Op.W) else Op.AND) and closing in h.args:
+            # a U (b | G a) = a W (b | G a) = a W b; a R (b & F a) = a M (b & F a) = a M b
+            rest = tuple(x for x in h.args if x is not closing)
+            return (W(g, Or(*rest)) if op in (Op.U, Op.W) else M(g, And(*rest)))
         if implies(g, h) if op in (Op.U, Op.W) else implies(h, g):
             return h  # a U b = a W b = b if a ⇒ b; a R b = a M b = b if b ⇒ a
         if implies(_nnf(h, True), g) if op in (Op.U, Op.W) else implies(h, _nnf(g, True)):
