@@ -42,6 +42,7 @@ class Letters:
             self.size = 1 << len(self.bits)
             self.vars = _var_tables(len(self.bits)) if len(self.bits) <= MAX_ATOMS else ()
         self.full = (1 << self.size) - 1
+        self._tables: dict[tuple[int, int], int] = {}
 
     @property
     def feasible(self) -> bool:
@@ -49,15 +50,21 @@ class Letters:
         return self.exclusive or len(self.bits) <= MAX_ATOMS
 
     def table(self, e: Edge) -> int:
-        """The set of letters read by the edge's cube."""
+        """The set of letters read by the edge's cube (memoised per cube)."""
+        key = (e.pos, e.neg)
+        tt = self._tables.get(key)
+        if tt is not None:
+            return tt
         if self.exclusive:
-            return sum(1 << i for i, b in enumerate(self.bits) if e.matches(b))
-        tt = self.full
-        for j, b in enumerate(self.bits):
-            if e.pos & b:
-                tt &= self.vars[j]
-            elif e.neg & b:
-                tt &= ~self.vars[j]
+            tt = sum(1 << i for i, b in enumerate(self.bits) if e.matches(b))
+        else:
+            tt = self.full
+            for j, b in enumerate(self.bits):
+                if e.pos & b:
+                    tt &= self.vars[j]
+                elif e.neg & b:
+                    tt &= ~self.vars[j]
+        self._tables[key] = tt
         return tt
 
     def letter(self, tt: int) -> frozenset[str]:

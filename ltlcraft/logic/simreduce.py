@@ -211,8 +211,13 @@ def reduce_direct_cosim(aut: Buchi, exclusive: bool = False) -> Buchi:
     if refined is None:
         return aut
     cls = refined[0]
-    edges: list[set[Edge]] = [set() for _ in range(max(cls[:aut.n_states], default=-1) + 1)]
+    # Merged states' edges to one class with the same marks become one cover of their labels.
+    groups: list[dict[tuple[int, int], int]] = [{} for _ in range(max(cls[:aut.n_states], default=-1) + 1)]
     for s, out in enumerate(aut.edges):
-        edges[cls[s]].update(Edge(cls[e.dst], e.pos, e.neg, e.marks) for e in out)
-    return normalize(Buchi(aut.atoms, tuple(tuple(out) for out in edges), aut.n_acc,
-                           aut.state_acc, aut.name, cls[aut.initial]))
+        row = groups[cls[s]]
+        for e in out:
+            key = (cls[e.dst], e.marks)
+            row[key] = row.get(key, 0) | letters.table(e)
+    edges = tuple(tuple(Edge(d, p, q, m) for (d, m), tt in sorted(row.items()) for p, q in letters.cubes(tt))
+                  for row in groups)
+    return normalize(Buchi(aut.atoms, edges, aut.n_acc, aut.state_acc, aut.name, cls[aut.initial]))
