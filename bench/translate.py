@@ -5,7 +5,8 @@ Spot (BA) and Spot (TGBA) from `reference_sizes.csv`, and translation times; wri
 formula to `reports/bench/translate.csv`. Usage: `python bench/translate.py [--quick]
 [--limit-seconds S] [--sets dac,eh,...] [--random N [--seed S]]`. Times are wall-clock, cold
 caches, the best of three runs for formulas that take under 0.1 s (other load on the machine
-inflates single runs).
+inflates single runs); the CPU time of this process is printed beside them (`cpu` columns),
+since on a shared machine wall time also counts the other processes' turns.
 
 `--random N` checks N fresh formulas shaped like Spot's `randltl` (4 atoms, tree sizes 5-30,
 `ltlcraft.logic.randltl`) instead: no tool's reference sizes exist for them, so the baseline is
@@ -78,27 +79,29 @@ def _tableau(text: str, limit: float) -> tuple[int | None, int | None]:
         signal.setitimer(signal.ITIMER_REAL, 0)
 
 
-def _run(text: str, limit: float) -> tuple[int | None, int | None, float | None]:
-    """(BA states, TGBA states, seconds for both) or Nones on timeout."""
+def _run(text: str, limit: float) -> tuple[int | None, int | None, float | None, float | None]:
+    """(BA states, TGBA states, wall seconds for both, CPU seconds for both) or Nones on
+    timeout."""
     # Spot's strong next `X[!]` equals `X` on infinite words; our grammar has only `X`.
     f = parse(text.replace("X[!]", "X"))
-    best = None
+    best = cpu = None
     for _ in range(3):
         clear_caches()
         signal.setitimer(signal.ITIMER_REAL, limit)
         try:
-            start = time.perf_counter()
+            start, start_cpu = time.perf_counter(), time.process_time()
             tgba = translate(f, form="tgba")
             ba = translate(f, form="ba")
-            took = time.perf_counter() - start
+            took, took_cpu = time.perf_counter() - start, time.process_time() - start_cpu
         except _Timeout:
-            return None, None, None
+            return None, None, None, None
         finally:
             signal.setitimer(signal.ITIMER_REAL, 0)
         best = took if best is None else min(best, took)
+        cpu = took_cpu if cpu is None else min(cpu, took_cpu)
         if took > REPEAT_BELOW:
             break
-    return ba.n_states, tgba.n_states, best
+    return ba.n_states, tgba.n_states, best, cpu
 
 
 def _ref(row: dict[str, str], tool: str) -> int | None:
@@ -111,6 +114,12 @@ def _ratio(ours: list[int | None], theirs: list[int | None]) -> str:
     if not pairs:
         return "-"
     return f"{sum(a for a, _ in pairs) / max(1, sum(b for _, b in pairs)):.2f}"
+
+
+def _quantile(sorted_values: list[float], q: float) -> float:
+    if not sorted_values:
+        return 0.0
+    return sorted_values[min(len(sorted_values) - 1, int(q * len(sorted_values)))]
 
 
 def main() -> None:
@@ -132,21 +141,22 @@ def main() -> None:
         if args.random:
             base_ba, base_tgba = _tableau(row["formula"], args.limit_seconds)
             row = {**row, "tableau_states": str(base_ba or ""), "tableau-tgba_states": str(base_tgba or "")}
-        ba, tgba, took = _run(row["formula"], args.limit_seconds)
-        results.append((row, ba, tgba, took))
+        ba, tgba, took, cpu = _run(row["formula"], args.limit_seconds)
+        results.append((row, ba, tgba, took, cpu))
     out = ROOT / "reports" / "bench" / "translate.csv"
     out.parent.mkdir(parents=True, exist_ok=True)
     with out.open("w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(["set", "idx", "formula", "ba_states", "tgba_states", "seconds",
+        w.writerow(["set", "idx", "formula", "ba_states", "tgba_states", "seconds", "cpu_seconds",
                     *(f"{t}_states" for t in (*REFS, *TABLEAU))])
-        for row, ba, tgba, took in results:
+        for row, ba, tgba, took, cpu in results:
             w.writerow([row["set"], row["idx"], row["formula"], ba, tgba,
-                        "" if took is None else f"{took:.5f}", *(_ref(row, t) for t in (*REFS, *TABLEAU))])
+                        "" if took is None else f"{took:.5f}", "" if cpu is None else f"{cpu:.5f}",
+                        *(_ref(row, t) for t in (*REFS, *TABLEAU))])
     head = (f"{'set':<11}{'n':>4}{'t/o':>4}{'BA med':>7}{'BA tot':>7}{'TG med':>7}{'TG tot':>7}"
             f"{'/l2ba':>7}{'/l3ba':>7}{'/spotB':>7}{'/spotT':>7}{'/tabB':>7}{'/tabT':>7}"
             f"{'<=l2ba':>8}{'<=spotB':>8}{'<=spotT':>8}"
-            f"{'ms med':>8}{'ms p99':>8}{'ms max':>8}")
+            f"{'ms med':>8}{'ms p99':>8}{'ms max':>8}{'cpu med':>8}{'cpu p99':>8}")
     print(head)
     groups: dict[str, list] = {}
     for res in results:
@@ -156,13 +166,14 @@ def main() -> None:
         ba = [r[1] for r in res]
         tg = [r[2] for r in res]
         times = sorted(r[3] * 1000 for r in res if r[3] is not None)
+        cpus = sorted(r[4] * 1000 for r in res if r[4] is not None)
         done_ba = [b for b in ba if b is not None]
         done_tg = [t for t in tg if t is not None]
         ref = {t: [_ref(r[0], t) for r in res] for t in (*REFS, *TABLEAU)}
         le_l2 = [b <= l for b, l in zip(ba, ref["ltl2ba"]) if b is not None and l is not None]
         le_sp = [b <= s for b, s in zip(ba, ref["spot"]) if b is not None and s is not None]
         le_st = [t <= s for t, s in zip(tg, ref["spot-tgba"]) if t is not None and s is not None]
-        p99 = times[min(len(times) - 1, int(0.99 * len(times)))] if times else 0.0
+        p99 = _quantile(times, 0.99)
         print(f"{name:<11}{len(res):>4}{len(res) - len(done_ba):>4}"
               f"{statistics.median(done_ba) if done_ba else 0:>7g}{sum(done_ba):>7}"
               f"{statistics.median(done_tg) if done_tg else 0:>7g}{sum(done_tg):>7}"
@@ -171,8 +182,10 @@ def main() -> None:
               f"{_ratio(ba, ref['tableau']):>7}{_ratio(tg, ref['tableau-tgba']):>7}"
               f"{f'{sum(le_l2)}/{len(le_l2)}':>8}{f'{sum(le_sp)}/{len(le_sp)}':>8}{f'{sum(le_st)}/{len(le_st)}':>8}"
               f"{statistics.median(times) if times else 0:>8.2f}{p99:>8.1f}"
-              f"{times[-1] if times else 0:>8.1f}")
-    print(f"times: wall ms per formula (TGBA + BA); limit {args.limit_seconds:g} s; "
+              f"{times[-1] if times else 0:>8.1f}"
+              f"{statistics.median(cpus) if cpus else 0:>8.2f}{_quantile(cpus, 0.99):>8.1f}")
+    print(f"times: wall ms per formula (TGBA + BA), cpu: this process's CPU ms; limit "
+          f"{args.limit_seconds:g} s wall; "
           f"rows written to {out.relative_to(ROOT)}")
 
 
