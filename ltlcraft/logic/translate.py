@@ -4,8 +4,10 @@ The pipeline is `rewrite.simplify` (NNF, with syntactic implication) with `suspe
 G F / F G and suspendable operands and `firstmatch`'s eventualities met at their trigger → `expand`
 (Couvreur-style tableau, dominated transitions pruned) → `scc_filter` and `simreduce.reduce_direct_sim`
 (direct-simulation quotient) until stable → the minimal weak DBA instead when it exists and is
-no larger (`wdba`) → for `form="ba"`, `degeneralize` and the same reductions again. Every step
-keeps the language; results are memoised per (formula, form, exclusive, atoms).
+no larger (`wdba`) → for `form="ba"`, `degeneralize` (in every order of few acceptance sets) and
+the same reductions again. Small junctions are also reduced by language containment
+(`containment`). Every step keeps the language; results are memoised per (formula, form,
+exclusive, atoms).
 """
 from __future__ import annotations
 
@@ -135,15 +137,14 @@ def _degeneralized(tgba: Buchi, exclusive: bool) -> Buchi:
     n = tgba.n_acc
     small = n <= MAX_ORDERS_ACC and tgba.n_states <= MAX_ORDERS_STATES
     orders = itertools.permutations(range(n)) if small else (tuple(range(n)),)
-    best = None
-    for order in orders:
-        ba = merge_edges(degeneralize(_renumbered_sets(tgba, order)))
-        if ba.n_states > tgba.n_states:  # else it is the reduced TGBA, state-based already
-            ba = _reduced(ba, exclusive)
-        if best is None or _size(ba) < _size(best):
-            best = ba
-    assert best is not None
-    return best
+    return min((_degeneralized_in(tgba, order, exclusive) for order in orders), key=_size)
+
+
+def _degeneralized_in(tgba: Buchi, order: Sequence[int], exclusive: bool) -> Buchi:
+    ba = merge_edges(degeneralize(_renumbered_sets(tgba, order)))
+    if ba.n_states > tgba.n_states:  # else it is the reduced TGBA, state-based already
+        ba = _reduced(ba, exclusive)
+    return ba
 
 
 def _renumbered_sets(aut: Buchi, order: Sequence[int]) -> Buchi:
