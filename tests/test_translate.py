@@ -15,12 +15,15 @@ from ltlcraft.errors import FormulaSyntaxError
 from ltlcraft.logic.buchi import accepting_lasso, accepts, intersect, is_empty
 from ltlcraft.logic.degen import degeneralize
 from ltlcraft.logic.expand import Alphabet, expand
-from ltlcraft.logic.formula import FALSE, TRUE, And, F, G, Not, Or, X, ap
+from ltlcraft.logic.firstmatch import first_match
+from ltlcraft.logic.formula import FALSE, TRUE, And, F, Formula, G, M, Not, Or, R, U, W, X, ap
 from ltlcraft.logic.lasso import holds
 from ltlcraft.logic.parse import parse
 from ltlcraft.logic.randltl import random_formulas
-from ltlcraft.logic.rewrite import simplify
+from ltlcraft.logic.rewrite import nnf, simplify
+from ltlcraft.logic.sccfilter import scc_filter
 from ltlcraft.logic.simreduce import reduce_direct_cosim, reduce_direct_sim
+from ltlcraft.logic.suspend import suspend
 from ltlcraft.logic.translate import clear_caches, translate
 
 ATOMS = ("a", "b", "c")
@@ -259,3 +262,97 @@ def test_states_with_eventualities_against_their_invariants_keep_the_language() 
             for _ in range(12):
                 word = random_word(rng, ATOMS)
                 assert accepts(aut, *word) == holds(f, *word), (str(f), form, word)
+
+
+def _boolean(rng: random.Random) -> Formula:
+    got = random_formula(rng, ATOMS, size=rng.randint(1, 4))
+    return got if got.boolean else ap(rng.choice(ATOMS))
+
+
+def _eventual(rng: random.Random) -> Formula:
+    """A random purely eventual formula: F x, G F x, or `x U F y`-like shapes."""
+    x = random_formula(rng, ATOMS, size=rng.randint(1, 5))
+    return rng.choice((F(x), G(F(x)), F(And(_boolean(rng), F(x))), U(x, F(_boolean(rng)))))
+
+
+def _rewriting_agrees(rng: random.Random, f: Formula, rewritten: Formula) -> None:
+    """f and its rewriting agree on 12 random words, and so do f's translations (TGBA, BA)."""
+    auts = [translate(f, form=form, atoms=ATOMS) for form in ("tgba", "ba")]
+    for _ in range(12):
+        word = random_word(rng, ATOMS)
+        truth = holds(f, *word)
+        assert holds(rewritten, *word) == truth, (str(f), str(rewritten), word)
+        assert all(accepts(aut, *word) == truth for aut in auts), (str(f), word)
+
+
+def test_first_occurrence_rewriting_keeps_truth() -> None:
+    """`F(b & e) = !b U (b & e)` and `x U (b & e) = (x & !b) U (b & e)` (Boolean b, eventual e),
+    applied everywhere by `first_match`, nested and beside `G !b` (which `simplify` then folds
+    into `W`), on random words; and the translations of such formulas."""
+    rng = random.Random(37)
+    for _ in range(300):
+        b, e = _boolean(rng), _eventual(rng)
+        target = And(b, e)
+        x = random_formula(rng, ATOMS, size=rng.randint(1, 4))
+        core = rng.choice((F(target), U(x, target), Or(G(Not(b)), F(target))))
+        f = rng.choice((core, G(Or(_boolean(rng), X(core))), And(core, random_formula(rng, ATOMS, 4))))
+        _rewriting_agrees(rng, f, first_match(nnf(f)))
+
+
+def test_partial_marks_dropped_only_where_full_marks_decide() -> None:
+    """`scc_filter` on unreduced tableaux with several acceptance sets: where it strips marks
+    from partially marked edges, the language must stay the same."""
+    rng = random.Random(41)
+    stripped = 0
+    for _ in range(400):
+        f = random_formula(rng, ATOMS, size=rng.randint(4, 14))
+        tableau = expand(simplify(f), Alphabet(ATOMS, exclusive=False))
+        if tableau.n_acc < 2:
+            continue
+        filtered = scc_filter(tableau)
+        stripped += filtered.n_acc < tableau.n_acc
+        for _ in range(12):
+            word = random_word(rng, ATOMS)
+            assert accepts(filtered, *word) == holds(f, *word), (str(f), word)
+    assert stripped >= 20
+
+
+def test_translator_rewrites_of_suspendable_operands_keep_truth() -> None:
+    """`suspend`'s rules (G F / F G splitting, s U b = b | (s & F b), s R b = b & (s | G b),
+    G(a | s) = G a | s, F(a & s) = F a & s for suspendable s) on formulas built around G F / F G
+    operands, on random words; and their translations."""
+    rng = random.Random(43)
+    for _ in range(300):
+        x, y = (random_formula(rng, ATOMS, size=rng.randint(1, 6)) for _ in range(2))
+        s = rng.choice((G(F(x)), F(G(x)), And(G(F(x)), F(G(y)))))
+        core = rng.choice((U(s, y), R(s, y), G(Or(y, U(s, X(y)))), F(And(y, R(s, F(y)))),
+                           G(Or(x, s, X(y))), F(And(X(x), s, y))))
+        _rewriting_agrees(rng, core, suspend(nnf(core)))
+
+
+def test_states_drop_only_implied_safety_conjuncts() -> None:
+    """Tableau states drop a conjunct another one implies only when it is a safety formula: an
+    implied eventuality that a G keeps regenerating would never be promised (the two formulas
+    below were accepted wrongly when it was dropped). Random G-heavy shapes with safety and
+    eventual parts, on random words."""
+    assert is_empty(translate("G(a xor GXa)"))
+    rng = random.Random(47)
+    shapes = (
+        lambda x, y, z: G(Or(And(x, X(G(y))), And(Not(x), X(F(z))))),
+        lambda x, y, z: G(W(x, M(y, F(X(z))))),
+        lambda x, y, z: And(G(Or(x, X(G(y)))), G(Or(y, X(z)))),
+        lambda x, y, z: G(Or(x, X(R(y, z)))),
+    )
+    for _ in range(250):
+        x, y, z = (random_formula(rng, ATOMS, size=rng.randint(1, 4)) for _ in range(3))
+        f = rng.choice(shapes)(x, y, z)
+        auts = [translate(f, form=form, atoms=ATOMS) for form in ("tgba", "ba")]
+        for _ in range(12):
+            word = random_word(rng, ATOMS)
+            truth = holds(f, *word)
+            assert all(accepts(aut, *word) == truth for aut in auts), (str(f), word)
+    f = parse("G((c xor Gb) W (b M FX(c <-> Fa)))")
+    aut = translate(f, atoms=ATOMS)
+    for _ in range(300):
+        word = random_word(rng, ATOMS)
+        assert accepts(aut, *word) == holds(f, *word), word

@@ -27,6 +27,7 @@ from ltlcraft.logic.formula import (
     X,
     rebuild,
 )
+from ltlcraft.logic.implies import implies
 from ltlcraft.logic.parse import as_formula
 
 _LEAVES = frozenset({Op.TRUE, Op.FALSE, Op.AP})
@@ -151,6 +152,62 @@ def _merge_eventual(args: list[Formula]) -> list[Formula]:
     return merged if Or(*merged).size <= Or(*args).size else args  # never larger
 
 
+# Operand pairs `G a | (a U b) = a W b` and duals: for each junction, the unary operator, the
+# binary operators it absorbs, which operand of theirs must equal its own, and the result's.
+_ABSORB = {
+    Op.OR: (Op.G, ((Op.U, 0, W), (Op.W, 0, W), (Op.R, 1, R), (Op.M, 1, R))),
+    Op.AND: (Op.F, ((Op.W, 1, U), (Op.U, 1, U), (Op.R, 0, M), (Op.M, 0, M))),
+}
+
+
+def _absorb(args: list[Formula], junction: Op) -> list[Formula]:
+    """`G a | (a U b) = a W b`, `G a | (a W b) = a W b`, `G b | (a R b) = a R b`, `G b | (a M b) =
+    a R b`, and dually `F b & (a W b) = a U b`, `F b & (a U b) = a U b`, `F a & (a R b) = a M b`,
+    `F a & (a M b) = a M b` (Spot's rules): the unary operand disappears into the binary one."""
+    unary, rules = _ABSORB[junction]
+    inside = {x.args[0]: x for x in args if x.op is unary}
+    if not inside:
+        return args
+    used: set[Formula] = set()
+    out = []
+    for x in args:
+        for op, key, result in rules:
+            if x.op is op and x.args[key] in inside:
+                used.add(inside[x.args[key]])
+                x = result(*x.args)
+                break
+        out.append(x)
+    return [x for x in out if x not in used]
+
+
+MAX_IMPLICATION_OPERANDS = 16  # larger junctions are not compared pairwise
+
+
+def _implied(args: list[Formula], conj: bool) -> list[Formula]:
+    """Operands without those another one makes redundant (syntactic implication): in a
+    conjunction, x is dropped when some kept y ⇒ x, and y & x is 0 when y ⇒ !x; in a
+    disjunction, x is dropped when x ⇒ some kept y, and y | x is 1 when !y ⇒ x. (The zero is
+    returned as the only operand.)"""
+    if len(args) < 2 or len(args) > MAX_IMPLICATION_OPERANDS:
+        return args
+    kept: list[Formula] = []
+    for x in args:
+        if conj:
+            if any(implies(y, x) for y in kept):
+                continue
+            if any(implies(y, _nnf(x, True)) for y in kept):
+                return [FALSE]
+            kept = [y for y in kept if not implies(x, y)]
+        else:
+            if any(implies(x, y) for y in kept):
+                continue
+            if any(implies(_nnf(y, True), x) for y in kept):
+                return [TRUE]
+            kept = [y for y in kept if not implies(y, x)]
+        kept.append(x)
+    return kept
+
+
 def _junction(f: Formula) -> Formula:
     """Rules for n-ary & and |."""
     conj = f.op is Op.AND
@@ -167,7 +224,9 @@ def _junction(f: Formula) -> Formula:
             return True  # a & (a | b) = a
         return x in under_absorbing  # a & G a = G a, a | F a = F a
 
-    args = [x for x in args if not redundant(x)]
+    args = _absorb(_implied([x for x in args if not redundant(x)], conj), f.op)
+    if any(x.op is zero.op for x in args):
+        return zero
     args = _merge_unary(args, Op.X, join)
     if conj:
         args = _merge_unary(args, Op.G, And)
@@ -216,6 +275,22 @@ def _local(f: Formula) -> Formula:
         g, h = a
         if _nnf(h, True) is g:  # !b U b = F b, !b R b = G b, !b W b = 1, !b M b = 0
             return {Op.U: F(h), Op.R: G(h), Op.W: TRUE, Op.M: FALSE}[op]
+        closing = G(g) if op in (Op.U, Op.W) else F(g)
+        if h.op is (Op.OR if op in (Op.U, Op.W) else Op.AND) and closing in h.args:
+            # a U (b | G a) = a W (b | G a) = a W b; a R (b & F a) = a M (b & F a) = a M b
+            rest = tuple(x for x in h.args if x is not closing)
+            return (W(g, Or(*rest)) if op in (Op.U, Op.W) else M(g, And(*rest)))
+        if implies(g, h) if op in (Op.U, Op.W) else implies(h, g):
+            return h  # a U b = a W b = b if a ⇒ b; a R b = a M b = b if b ⇒ a
+        if implies(_nnf(h, True), g) if op in (Op.U, Op.W) else implies(h, _nnf(g, True)):
+            # !b ⇒ a: a holds until the first b: a U b = F b, a W b = 1;
+            # b ⇒ !a: a never releases b: a R b = G b, a M b = 0.
+            return {Op.U: lambda: F(h), Op.W: lambda: TRUE, Op.R: lambda: G(h),
+                    Op.M: lambda: FALSE}[op]()
+        if op in (Op.W, Op.M) and _pure(g, "eventual") and _pure(g, "universal"):
+            # A suspendable s (s = F s = G s) holds everywhere or nowhere: s W b = s | b,
+            # s M b = s & b (`suspend` has the U and R cases, which grow the formula).
+            return (Or if op is Op.W else And)(g, h)
         if op is Op.U and _pure(h, "eventual"):
             return h  # a U e = e
         if op is Op.R and _pure(h, "universal"):

@@ -1,27 +1,34 @@
 """LTL → Büchi automata: simplify, expand to a TGBA, prune, reduce by simulation, degeneralise.
 
-The pipeline is `rewrite.simplify` (NNF) with `suspend`'s G F / F G rules → `expand`
+The pipeline is `rewrite.simplify` (NNF, with syntactic implication) with `suspend`'s rules for
+G F / F G and suspendable operands and `firstmatch`'s eventualities met at their trigger → `expand`
 (Couvreur-style tableau, dominated transitions pruned) → `scc_filter` and `simreduce.reduce_direct_sim`
 (direct-simulation quotient) until stable → the minimal weak DBA instead when it exists and is
-no larger (`wdba`) → for `form="ba"`, `degeneralize` and the same reductions again. Every step
-keeps the language; results are memoised per (formula, form, exclusive, atoms).
+no larger (`wdba`) → for `form="ba"`, `degeneralize` (in every order of few acceptance sets) and
+the same reductions again. Small junctions are also reduced by language containment
+(`containment`). Every step keeps the language; results are memoised per (formula, form,
+exclusive, atoms).
 """
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 from collections.abc import Sequence
 
-from ltlcraft.logic.buchi import Buchi, intersect
+from ltlcraft.logic.buchi import Buchi, Edge, intersect
+from ltlcraft.logic.containment import entails, reduce_junctions
 from ltlcraft.logic.degen import degeneralize
 from ltlcraft.logic.exclusive import one_atom_edges, restrict
 from ltlcraft.logic.expand import Alphabet, expand, expand_bounded
+from ltlcraft.logic.firstmatch import first_match
 from ltlcraft.logic.formula import Formula, Not, Op
 from ltlcraft.logic.letters import merge_edges
 from ltlcraft.logic.parse import as_formula
 from ltlcraft.logic.rewrite import simplify
 from ltlcraft.logic.sccfilter import scc_filter
-from ltlcraft.logic.simreduce import reduce_direct_cosim, reduce_direct_sim
+from ltlcraft.logic.simreduce import MAX_STATES as SIM_MAX_STATES
+from ltlcraft.logic.simreduce import reduce_direct_cosim, reduce_direct_sim, too_big_to_reduce
 from ltlcraft.logic.suspend import suspend
 from ltlcraft.logic.wdba import is_obligation, minimal_wdba
 
@@ -29,19 +36,26 @@ FORMS = ("tgba", "ba")
 MAX_TABLEAU = 400  # a conjunction with a larger tableau is translated conjunct by conjunct
 MAX_WDBA_INPUT = 200  # larger tableaux are not determinised,
 MAX_WDBA_EDGES_PER_STATE = 6  # nor tableaux with more edges per state
+MAX_ORDERS_ACC = 3  # TGBAs with at most this many acceptance sets
+MAX_ORDERS_STATES = 60  # and states are degeneralised in every order of their sets
 
 
 def _reduced(aut: Buchi, exclusive: bool) -> Buchi:
     """Spot's iterated simulations: SCC pruning, then direct simulation and co-simulation in
-    turn until neither shrinks the automaton any more (each step after a change of the other)."""
+    turn until neither shrinks the automaton any more (each step after a change of the other).
+
+    A step is not repeated on its own result: the quotient by a simulation is its own quotient
+    (up to the marks `scc_filter` then drops), so once a step has shrunk the automaton, the
+    other one failing to shrink it ends the loop.
+    """
     aut = scc_filter(aut)
     steps = (reduce_direct_sim, reduce_direct_cosim)
-    fruitless = i = 0
-    while fruitless < len(steps):
+    fruitless, i, needed = 0, 0, len(steps)
+    while fruitless < needed:
         reduced = steps[i % len(steps)](aut, exclusive)
         i += 1
         if _size(reduced) < _size(aut):
-            aut, fruitless = scc_filter(reduced), 0
+            aut, fruitless, needed = scc_filter(reduced), 0, 1
         else:
             fruitless += 1
     return aut
@@ -53,7 +67,7 @@ def _size(aut: Buchi) -> tuple[int, int]:
 
 @functools.lru_cache(maxsize=4096)
 def _prepared(f: Formula) -> Formula:
-    return simplify(suspend(simplify(f)))
+    return simplify(first_match(reduce_junctions(simplify(suspend(simplify(f))))))
 
 
 def _raw_tableau(f: Formula, exclusive: bool, atoms: tuple[str, ...]) -> Buchi:
@@ -80,13 +94,23 @@ def _bounded_tableau(g: Formula, alphabet: Alphabet) -> tuple[Buchi, int] | None
     before the next. The tableau's states are products of the conjuncts' unreduced states
     (3^6 for six `F(Gb | GFa)`), most of which simulation would merge again at great cost.
     When a (non-trivial) product does not shrink at all (`Fp1 & ... & Fp9`), or still exceeds
-    the bound, it gives up: the tableau then, whose states see across conjuncts.
+    the bound, it gives up: the tableau then, whose states see across conjuncts. A tableau
+    within the bound but beyond what simulation reduces (`too_big_to_reduce`) is only used when
+    the conjunction cannot be built compositionally.
     """
-    whole = expand_bounded(g, alphabet, MAX_TABLEAU)
-    if whole is not None:
+    # Beyond the simulations' state bound, a conjunction is better composed: no need to look.
+    bound = MAX_TABLEAU if g.op is not Op.AND else min(MAX_TABLEAU, SIM_MAX_STATES)
+    whole = expand_bounded(g, alphabet, bound)
+    if whole is not None and (g.op is not Op.AND or not too_big_to_reduce(whole)):
         return _reduced(whole, alphabet.exclusive), whole.n_states
-    if g.op is not Op.AND:
-        return None
+    composed = _composed(g, alphabet) if g.op is Op.AND else None
+    if composed is None and whole is not None:
+        return _reduced(whole, alphabet.exclusive), whole.n_states
+    return composed
+
+
+def _composed(g: Formula, alphabet: Alphabet) -> tuple[Buchi, int] | None:
+    """`_bounded_tableau`'s product of the conjunction g's reduced conjuncts, or None."""
     parts = []
     for c in g.args:
         part = _bounded_tableau(c, alphabet)
@@ -103,13 +127,40 @@ def _bounded_tableau(g: Formula, alphabet: Alphabet) -> tuple[Buchi, int] | None
     return aut, math.prod(n for _, n in parts)
 
 
+def _degeneralized(tgba: Buchi, exclusive: bool) -> Buchi:
+    """The smallest reduced BA from degeneralising `tgba` with its acceptance sets in each
+    order (all orders for at most MAX_ORDERS_ACC sets and MAX_ORDERS_STATES states, else the
+    given one): the order decides which levels a cycle passes, and so how many copies of a
+    state the BA needs."""
+    if tgba.state_acc and tgba.n_acc == 1:
+        return tgba
+    n = tgba.n_acc
+    small = n <= MAX_ORDERS_ACC and tgba.n_states <= MAX_ORDERS_STATES
+    orders = itertools.permutations(range(n)) if small else (tuple(range(n)),)
+    return min((_degeneralized_in(tgba, order, exclusive) for order in orders), key=_size)
+
+
+def _degeneralized_in(tgba: Buchi, order: Sequence[int], exclusive: bool) -> Buchi:
+    ba = merge_edges(degeneralize(_renumbered_sets(tgba, order)))
+    if ba.n_states > tgba.n_states:  # else it is the reduced TGBA, state-based already
+        ba = _reduced(ba, exclusive)
+    return ba
+
+
+def _renumbered_sets(aut: Buchi, order: Sequence[int]) -> Buchi:
+    """`aut` with acceptance set order[k] renamed k."""
+    if list(order) == list(range(aut.n_acc)):
+        return aut
+    def marks(m: int) -> int:
+        return sum(1 << k for k, i in enumerate(order) if m >> i & 1)
+    edges = tuple(tuple(Edge(e.dst, e.pos, e.neg, marks(e.marks)) for e in out) for out in aut.edges)
+    return Buchi(aut.atoms, edges, aut.n_acc, aut.state_acc, aut.name, aut.initial)
+
+
 @functools.lru_cache(maxsize=4096)
 def _translate(f: Formula, form: str, exclusive: bool, atoms: tuple[str, ...]) -> Buchi:
     if form == "ba":
-        tgba = _translate(f, "tgba", exclusive, atoms)
-        best = tgba if tgba.state_acc and tgba.n_acc == 1 else merge_edges(degeneralize(tgba))
-        if best.n_states > tgba.n_states:  # else it is the reduced TGBA, state-based already
-            best = _reduced(best, exclusive)
+        best = _degeneralized(_translate(f, "tgba", exclusive, atoms), exclusive)
     else:
         best = _tableau(f, exclusive, atoms)
         if (best.n_states <= MAX_WDBA_INPUT
@@ -154,5 +205,6 @@ def translate(
 
 def clear_caches() -> None:
     """Forget memoised translations (for benchmarks, or to bound a long-running process)."""
-    for cached in (_translate, _tableau, _prepared, suspend, is_obligation):
+    for cached in (_translate, _tableau, _prepared, suspend, first_match, is_obligation,
+                   reduce_junctions, entails):
         cached.cache_clear()
