@@ -10,6 +10,7 @@ import dataclasses
 import json
 import math
 from collections.abc import Mapping
+from types import UnionType
 from typing import Any, get_args, get_origin, get_type_hints
 
 from ltlcraft.errors import FormulaSyntaxError, InternalError, SpecError
@@ -29,9 +30,18 @@ def _plain(obj: Any) -> Any:
     return obj
 
 
+#: Sections left out of the JSON form when empty, so a mission without them gives the bytes it
+#: gave before they existed (traces are compared byte for byte).
+_OMITTED_EMPTY = ("obstacles", "transitions")
+
+
 def mission_to_json(mission: Mission) -> dict[str, Any]:
-    """The mission as plain JSON data (lists, not tuples; goals as written)."""
+    """The mission as plain JSON data (lists, not tuples; goals as written; no empty obstacles or
+    transitions)."""
     data: dict[str, Any] = _plain(mission)
+    for key in _OMITTED_EMPTY:
+        if not data[key]:
+            del data[key]
     return data
 
 
@@ -63,6 +73,11 @@ def _build(tp: Any, value: Any, path: str) -> Any:
         except FormulaSyntaxError as err:
             raise _fail(f"{path}.goal", f"{kwargs['goal']!r} is not LTL: {err.message}") from None
     origin, args = get_origin(tp), get_args(tp)
+    if origin is UnionType and type(None) in args:   # `X | None`
+        if value is None:
+            return None
+        (inner,) = [a for a in args if a is not type(None)]
+        return _build(inner, value, path)
     if origin is tuple:
         if not isinstance(value, list) or (args[-1] is not Ellipsis and len(value) != len(args)):
             raise _fail(path, f"expected a list of {len(args)}, got {json.dumps(value)}")
@@ -101,5 +116,11 @@ def mission_to_spec(mission: Mission) -> dict[str, Any]:
         agent["services"] = {region: services for region, services in agent["services"]}
         agents[name] = agent
     data["agents"] = agents
+    if "obstacles" in data:
+        data["obstacles"] = {o["name"]: ({"circle": {"center": o["vertices"][0], "radius": o["radius"]}}
+                                         if o["radius"] > 0 else {"polygon": o["vertices"]}) for o in data["obstacles"]}
+    if "transitions" in data:
+        data["transitions"] = [[t["a"], t["b"]] if t["cost"] is None else [t["a"], t["b"], t["cost"]]
+                               for t in data["transitions"]]
     order = ("version", "name", "workspace", "regions", "object", "agents")
     return {**{k: data[k] for k in order}, **{k: v for k, v in data.items() if k not in order}}

@@ -20,6 +20,31 @@ class Region:
 
 
 @dataclass(frozen=True, slots=True)
+class Obstacle:
+    """Space no robot, footprint or rod may enter: a simple polygon (`vertices`, ≥ 3, convex or
+    not; the file's `box` is stored as its four corners) or, with one vertex and `radius` > 0, the
+    disc of that radius round it (the file's `circle`)."""
+
+    name: str
+    vertices: tuple[tuple[float, float], ...]
+    radius: float = 0.0
+
+    @property
+    def is_circle(self) -> bool:
+        return self.radius > 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class Transition:
+    """An explicit edge of the transition system between regions `a` and `b` (both ways), with its
+    `cost` (metres; None: the length of the collision-free path between the two centres)."""
+
+    a: str
+    b: str
+    cost: float | None = None
+
+
+@dataclass(frozen=True, slots=True)
 class Workspace:
     """The arena: an axis-aligned box `[xmin, ymin], [xmax, ymax]` in metres."""
 
@@ -231,7 +256,9 @@ TOLERANCE_PROFILES: dict[str, Tolerances] = {"sim": Tolerances(), "real-log": RE
 class Mission:
     """A whole mission file, validated. `source` is the file it came from (for messages); `robot`
     is the file's `robot:` section, the defaults each agent's `robot` starts from; `verify` the
-    tolerances of the verifier's physical checks."""
+    tolerances of the verifier's physical checks; `obstacles` what the pair must keep clear of, and
+    `transitions` the edges of the transition system (empty: every pair of regions, along the
+    shortest collision-free path)."""
 
     name: str
     workspace: Workspace
@@ -246,6 +273,8 @@ class Mission:
     version: int = 1
     source: str = ""
     verify: Tolerances = field(default_factory=Tolerances)
+    obstacles: tuple[Obstacle, ...] = ()
+    transitions: tuple[Transition, ...] = ()
 
     def region(self, name: str) -> Region:
         """The region called `name`."""

@@ -94,6 +94,28 @@ def mission_schema() -> dict[str, Any]:
                    "description": "exactly two robots; their starts must hold the object: "
                    "L0 - max_force/stiffness < distance < L0"},
     }
+    point = _numbers(2, "[x, y] in metres")
+    shapes = [
+        {"type": "object", "required": ["polygon"], "additionalProperties": False, "properties": {"polygon": {
+            "type": "array", "items": point, "minItems": 3,
+            "description": "vertices in order, convex or not; the edges may not cross"}}},
+        {"type": "object", "required": ["box"], "additionalProperties": False, "properties": {"box": {
+            "type": "object", "required": ["center", "size"], "additionalProperties": False, "properties": {
+                "center": point, "size": {**_numbers(2, "[width, height] in metres, both > 0"),
+                                          "items": {"type": "number", "exclusiveMinimum": 0}},
+                "angle": {"type": "number", "default": 0, "description": "radians, counter-clockwise"}}}}},
+        {"type": "object", "required": ["circle"], "additionalProperties": False, "properties": {"circle": {
+            "type": "object", "required": ["center", "radius"], "additionalProperties": False, "properties": {
+                "center": point, "radius": {"type": "number", "exclusiveMinimum": 0, "description": "metres"}}}}},
+    ]
+    props["obstacles"] = {"type": "object", "additionalProperties": {"oneOf": shapes}, "description":
+                          "space the robots, their footprints and the object keep clear of; no region centre "
+                          "or start footprint inside one, every served region reachable around them"}
+    props["transitions"] = {"type": "array", "description": "explicit transition-system edges, both ways: "
+                            "[A, B] (cost: the collision-free path length) or [A, B, cost]; without this section "
+                            "every pair of regions is joined", "items": {
+                                "type": "array", "minItems": 2, "maxItems": 3,
+                                "prefixItems": [name, name, {"type": "number", "minimum": 0}]}}
     props.update({key: _section(cls) for key, cls in SECTIONS.items()})
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",

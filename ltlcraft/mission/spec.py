@@ -25,19 +25,22 @@ from ltlcraft.mission.model import (
     Gains,
     Mission,
     ObjectParams,
+    Obstacle,
     Planner,
     ProtocolParams,
     Region,
     RobotLimits,
     SimSettings,
     Tolerances,
+    Transition,
     Workspace,
 )
 from ltlcraft.mission.validate import VERSION, bound_text, problems
 from ltlcraft.yamlnodes import NodeReader, read_text
 
-_TOP_KEYS = ("version", "name", "workspace", "regions", "object", "robot", "agents", "protocol", "planner",
-             "simulation", "controllers", "verify")
+_TOP_KEYS = ("version", "name", "workspace", "regions", "obstacles", "transitions", "object", "robot", "agents",
+             "protocol", "planner", "simulation", "controllers", "verify")
+_SHAPES = ("polygon", "box", "circle")
 _AGENT_KEYS = ("start", "leader", "services", "goal", "robot")
 
 
@@ -112,6 +115,8 @@ class _Reader(NodeReader):
             simulation=self.section(top, "simulation", SimSettings),
             controllers=self.section(top, "controllers", Gains), robot=robot,
             version=version, source=self.source, verify=self.section(top, "verify", Tolerances),
+            obstacles=self.obstacles(top["obstacles"][1]) if "obstacles" in top else (),
+            transitions=self.transitions(top["transitions"][1]) if "transitions" in top else (),
         )
         for broken in problems(mission):
             where = broken.path
@@ -149,6 +154,61 @@ class _Reader(NodeReader):
                         "a point in both counts as either")
             out[name] = Region(name, (cx, cy), radius)
         return out
+
+    def obstacles(self, node: yaml.Node) -> tuple[Obstacle, ...]:
+        """`name: {polygon: [[x, y], ...]}`, `{box: {center, size, angle}}` or `{circle: {center, radius}}`."""
+        what = "a mapping of obstacle names to {polygon: ...}, {box: ...} or {circle: ...}"
+        out = []
+        for name, (_, onode) in self.mapping(node, "obstacles", None, what=what).items():
+            path = f"obstacles.{name}"
+            shape = self.mapping(onode, path, _SHAPES, what="one of {polygon: [[x, y], ...]}, "
+                                 "{box: {center, size, angle}}, {circle: {center, radius}}")
+            if len(shape) != 1:
+                self.fail(onode, path, f"expected exactly one of {', '.join(_SHAPES)}, got {len(shape)}")
+            ((kind, (_, snode)),) = shape.items()
+            sub = f"{path}.{kind}"
+            if kind == "polygon":
+                if not isinstance(snode, yaml.SequenceNode) or len(snode.value) < 3:
+                    self.fail(snode, sub, f"expected a list of at least 3 vertices [x, y], got {self.describe(snode)}")
+                vertices = [self.numbers(v, f"{sub}[{i}]", 2, "[x, y]") for i, v in enumerate(snode.value)]
+                out.append(Obstacle(name, tuple((v[0], v[1]) for v in vertices)))
+            elif kind == "box":
+                fields = self.mapping(snode, sub, ("center", "size", "angle"), required=("center", "size"))
+                cx, cy = self.numbers(fields["center"][1], f"{sub}.center", 2, "[x, y]")
+                w, h = self.numbers(fields["size"][1], f"{sub}.size", 2, "[width, height]")
+                if not (w > 0 and h > 0):
+                    self.fail(fields["size"][1], f"{sub}.size", f"expected a width and height > 0, got [{w:g}, {h:g}]")
+                angle = self.number(fields["angle"][1], f"{sub}.angle") if "angle" in fields else 0.0
+                c, s_ = math.cos(angle), math.sin(angle)
+                corners = ((-w / 2, -h / 2), (w / 2, -h / 2), (w / 2, h / 2), (-w / 2, h / 2))
+                out.append(Obstacle(name, tuple((cx + c * dx - s_ * dy, cy + s_ * dx + c * dy) for dx, dy in corners)))
+            else:
+                fields = self.mapping(snode, sub, ("center", "radius"), required=("center", "radius"))
+                cx, cy = self.numbers(fields["center"][1], f"{sub}.center", 2, "[x, y]")
+                radius = self.number(fields["radius"][1], f"{sub}.radius")
+                if not radius > 0:
+                    self.fail(fields["radius"][1], f"{sub}.radius", f"expected a number > 0, got {radius:g}")
+                out.append(Obstacle(name, ((cx, cy),), radius))
+        return tuple(out)
+
+    def transitions(self, node: yaml.Node) -> tuple[Transition, ...]:
+        """A list of `[A, B]` or `[A, B, cost]`: the edges of the transition system, both ways."""
+        if not isinstance(node, yaml.SequenceNode):
+            self.fail(node, "transitions", f"expected a list of [region, region] or [region, region, cost], "
+                      f"got {self.describe(node)}")
+        out = []
+        for i, item in enumerate(node.value):
+            path = f"transitions[{i}]"
+            self.nodes[path] = item
+            if not isinstance(item, yaml.SequenceNode) or len(item.value) not in (2, 3):
+                self.fail(item, path, f"expected [region, region] or [region, region, cost], got {self.describe(item)}")
+            a = self.string(item.value[0], f"{path}[0]", "a region name")
+            b = self.string(item.value[1], f"{path}[1]", "a region name")
+            cost = self.number(item.value[2], f"{path}[2]", what="a cost in metres") if len(item.value) == 3 else None
+            if cost is not None:
+                self.nodes[f"{path}.cost"] = item.value[2]
+            out.append(Transition(a, b, cost))
+        return tuple(out)
 
     def agents(self, node: yaml.Node, robot: RobotLimits) -> tuple[Agent, ...]:
         entries = self.mapping(node, "agents", None, what="a mapping of agent names to their settings")

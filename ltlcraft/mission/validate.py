@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ltlcraft.errors import SpecError
+from ltlcraft.geometry import Shapes, polygon_area, self_intersection
 from ltlcraft.mission.model import Mission
 from ltlcraft.mission.schema import BOUNDS, SECTIONS
 
@@ -82,12 +83,17 @@ def problems(mission: Mission, *, executable: bool = True) -> Iterator[Problem]:
         elif not (x0 + radius <= cx <= x1 - radius and y0 + radius <= cy <= y1 - radius):
             yield Problem(f"{path}.center", f"region ({cx}, {cy}) radius {radius} is not inside the workspace "
                           f"bounds [{x0}, {y0}]..[{x1}, {y1}]")
+    yield from _obstacles(mission)
+    yield from _transitions(mission)
     for key, cls in SECTIONS.items():
         section = getattr(mission, key)
         if type(section) is cls:
             yield from _sections(section, key)
     structural = [*_agents(mission), *_protocol(mission)]
     yield from structural
+    if not structural:
+        structural = list(_placement(mission))
+        yield from structural
     if executable and not structural:   # what the robots can do, on a mission otherwise well formed
         from ltlcraft.sim.feasibility import problems as physical
 
@@ -171,6 +177,104 @@ def _protocol(mission: Mission) -> Iterator[Problem]:
     if sim.sample_rate * sim.dt > 1.0 + 1e-9:
         yield Problem("simulation.sample_rate", f"the trace sample rate {sim.sample_rate:g} Hz exceeds the "
                       f"simulation rate 1/dt = {1.0 / sim.dt:g} Hz")
+
+
+def _obstacles(mission: Mission) -> Iterator[Problem]:
+    """Each obstacle a disc of radius > 0 or a simple polygon of non-zero area; names unique
+    against the regions' (a figure labels both)."""
+    regions = {r.name for r in mission.regions}
+    for o in mission.obstacles:
+        path = f"obstacles.{o.name}"
+        if not o.name.strip():
+            yield Problem(path, "expected a name, got an empty one")
+        if o.name in regions:
+            yield Problem(path, f"obstacle '{o.name}' has the name of a region")
+        if len(o.vertices) == 1:
+            if not o.radius > 0:
+                yield Problem(f"{path}.circle.radius", f"expected a number > 0, got {o.radius:g}")
+            continue
+        if o.radius != 0 or len(o.vertices) < 3:
+            yield Problem(path, f"expected a polygon of at least 3 vertices or a circle, got {len(o.vertices)} "
+                          f"vertices and radius {o.radius:g}")
+            continue
+        crossing = self_intersection(o.vertices)
+        if crossing is not None:
+            i, j = crossing
+            n = len(o.vertices)
+            what = (f"vertex {i} repeats vertex {(i + 1) % n}" if i == j else
+                    f"edge {i}–{(i + 1) % n} meets edge {j}–{(j + 1) % n}")
+            yield Problem(f"{path}.polygon", f"the polygon intersects itself ({what}; vertices counted from 0)")
+        elif abs(polygon_area(o.vertices)) < 1e-12:
+            yield Problem(f"{path}.polygon", "the polygon has no area")
+
+
+def _transitions(mission: Mission) -> Iterator[Problem]:
+    regions = [r.name for r in mission.regions]
+    for i, t in enumerate(mission.transitions):
+        path = f"transitions[{i}]"
+        for k, name in enumerate((t.a, t.b)):
+            if name not in regions:
+                yield Problem(f"{path}[{k}]", f"unknown region '{name}'{_close(name, regions, 'regions')}")
+        if t.a == t.b:
+            yield Problem(path, f"a transition joins two regions, got {t.a} twice")
+        if t.cost is not None and not t.cost >= 0:
+            yield Problem(f"{path}.cost", f"expected a cost >= 0, got {t.cost:g}")
+
+
+def _placement(mission: Mission) -> Iterator[Problem]:
+    """With obstacles: no region centre inside one, no footprint or the rod between the starts
+    touching one, and every region an agent serves reachable from its start along the roadmap."""
+    if not mission.obstacles or any(len(o.vertices) < 3 and not o.is_circle for o in mission.obstacles):
+        return
+    import numpy as np
+
+    shapes = Shapes.of_obstacles(mission.obstacles)
+    centres = np.array([r.center for r in mission.regions], dtype=float).reshape(-1, 2)
+    inside = shapes.clearance(centres[:, 0], centres[:, 1]) <= 0.0
+    for r, bad in zip(mission.regions, inside, strict=True):
+        if bad:
+            yield Problem(f"regions.{r.name}.center", f"region {r.name}'s centre ({r.center[0]:g}, {r.center[1]:g}) "
+                          f"is inside an obstacle ({_nearest(mission, r.center)})")
+    starts = np.array([a.start[:2] for a in mission.agents], dtype=float)
+    gap = shapes.clearance(starts[:, 0], starts[:, 1])
+    blocked = False
+    for a, g in zip(mission.agents, gap, strict=True):
+        if g < a.robot.radius:
+            blocked = True
+            yield Problem(f"agents.{a.name}.start", f"robot {a.name}'s footprint (radius {a.robot.radius:g} m) at "
+                          f"({a.start[0]:g}, {a.start[1]:g}) touches an obstacle ({_nearest(mission, a.start[:2])})")
+    if not blocked and shapes.segment_clearance(starts[:1], starts[1:])[0] <= 0.0:
+        blocked = True
+        yield Problem(f"agents.{mission.agents[1].name}.start", "the object between the two start poses crosses an "
+                      "obstacle")
+    if blocked or inside.any():
+        return
+    from ltlcraft.mission.roadmap import mission_roadmap
+
+    names = [r.name for r in mission.regions]
+    for a in mission.agents:
+        cost = mission_roadmap(mission).costs(np.vstack([starts[[mission.agents.index(a)]], centres])).dist[0, 1:]
+        served = {region for region, _ in a.services}
+        for name, c in zip(names, cost, strict=True):
+            if name in served and not np.isfinite(c):
+                yield Problem(f"regions.{name}.center", f"no collision-free path for the pair reaches region {name} "
+                              f"from {a.name}'s start (the route keeps {_clearance(mission):.3g} m from every "
+                              "obstacle: the footprint plus the rod's off-tracking in a turn)")
+
+
+def _nearest(mission: Mission, point: tuple[float, ...]) -> str:
+    """The obstacle nearest a point, named for a message."""
+    import numpy as np
+
+    x, y = np.array(point[0]), np.array(point[1])
+    gaps = [float(Shapes.of_obstacles((o,)).clearance(x, y)) for o in mission.obstacles]
+    return mission.obstacles[int(np.argmin(gaps))].name
+
+
+def _clearance(mission: Mission) -> float:
+    from ltlcraft.mission.roadmap import pair_clearance
+
+    return pair_clearance(mission)
 
 
 def check(mission: Mission) -> None:
