@@ -7,35 +7,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from worlds import WALL
 
 from ltlcraft.cli import main
 from ltlcraft.geometry import Shapes, point_segment_distance, polygon_area, segment_distance, self_intersection
 from ltlcraft.mission.codec import mission_from_json, mission_to_json, mission_to_spec
 from ltlcraft.mission.spec import load_mission
-
-WALL = """\
-version: 1
-name: wall
-workspace: {bounds: [[0, 0], [6, 4]]}
-regions:
-  P1: {center: [1.5, 1.0], radius: 0.15}
-  P2: {center: [4.5, 1.0], radius: 0.15}
-  P3: {center: [4.5, 3.0], radius: 0.15}
-obstacles:
-  wall:   {polygon: [[2.9, 0.0], [3.1, 0.0], [3.1, 2.2], [2.9, 2.2]]}
-  table:  {box: {center: [1.0, 3.0], size: [0.8, 0.6], angle: 0.3}}
-  pillar: {circle: {center: [5.3, 2.0], radius: 0.2}}
-agents:
-  A:
-    start: [1.6, 1.8, 0.0]
-    leader: true
-    services: {P1: [a1], P2: [a2]}
-    goal: "GF a1 & GF a2"
-  G:
-    start: [0.63, 1.8, 0.0]
-    services: {P3: [g3]}
-    goal: "GF g3"
-"""
 
 
 def write(tmp_path: Path, text: str) -> Path:
@@ -108,7 +85,8 @@ def test_transitions_load_with_and_without_cost(tmp_path: Path) -> None:
 
 BAD = [
     # (what is changed, replacement, line:col, words in the message)
-    ("[3.1, 0.0], [3.1, 2.2]", "[3.1, 2.2], [3.1, 0.0]", "9:21", "obstacles.wall.polygon: the polygon intersects itself"),
+    ("[3.1, 0.0], [3.1, 2.2]", "[3.1, 2.2], [3.1, 0.0]", "9:21",
+     "obstacles.wall.polygon: the polygon intersects itself"),
     ("center: [1.5, 1.0]", "center: [3.0, 1.0]", "5:16", "regions.P1.center: region P1's centre (3, 1) is inside"),
     ("[2.9, 2.2]]}", "[2.9, 2.2]]}\n  wall2: {polygon: [[2.9, 2.2], [3.1, 2.2], [3.1, 4.0], [2.9, 4.0]]}", "6:16",
      "regions.P2.center: no collision-free path for the pair reaches region P2"),

@@ -37,13 +37,17 @@ from ltlcraft.logic.translate import translate
 from ltlcraft.mission.model import Mission
 from ltlcraft.mission.plan import (
     Plan,
+    Step,
     Waypoint,
     canonical,
     certify,
     check_lasso,
-    lasso_cost,
+    route_cost,
+    straight,
     word,
 )
+from ltlcraft.mission.routes import Routes, routes
+from ltlcraft.mission.travel import Straight, Table, Travel
 
 _NEAREST_FIRST = 64  # slots of the first, bound-giving solve (then 4× more each round)
 _SLACK = 1e-9  # relative slack on geometric prunings, so round-off never drops the optimum
@@ -104,23 +108,20 @@ def quotient(aut: Buchi) -> Buchi:
     return Buchi(aut.atoms, tuple(edges), aut.n_acc, aut.state_acc, aut.name, rename[cls[aut.initial]])
 
 
-def _row(xy: np.ndarray, p: np.ndarray) -> np.ndarray:
-    return np.hypot(xy[:, 0] - p[0], xy[:, 1] - p[1])
-
-
 def optimal_lasso(aut: Buchi, start: tuple[float, float], xy: np.ndarray, letters: np.ndarray,
-                  beta: float) -> Lasso | None:
+                  beta: float, travel: Table | None = None) -> Lasso | None:
     """The cheapest accepting product lasso (prefix + β·cycle), or None when there is none.
 
-    `xy` (n×2) and `letters` (n, bitmasks over `aut.atoms`) describe the slots.
+    `xy` (n×2) and `letters` (n, bitmasks over `aut.atoms`) describe the slots; a step costs the
+    straight distance between their centres, or what `travel` says (a metric over the same slots).
     """
     if beta <= 0:
         raise ValueError("suffix weight must be > 0")
     xy = np.asarray(xy, dtype=float).reshape(-1, 2)
     letters = np.asarray(letters, dtype=np.int64)
-    p0 = np.asarray(start, dtype=float)
+    tr: Travel = Straight(xy, np.asarray(start, dtype=float)) if travel is None else travel
     edges = _edges(aut, letters)
-    d0 = _row(xy, p0)
+    d0 = tr.start
     order = np.argsort(d0, kind="stable")
     found: Lasso | None = None
     size = _NEAREST_FIRST
@@ -128,31 +129,16 @@ def optimal_lasso(aut: Buchi, start: tuple[float, float], xy: np.ndarray, letter
         # Every waypoint of a plan cheaper than `found` lies within `reach` of the start.
         reach = math.inf if found is None else found.cost * max(1.0, 1.0 / (2.0 * beta)) * (1 + _SLACK) + _SLACK
         inside = int(np.searchsorted(d0[order], reach, side="right"))
-        found = _solve(aut, p0, xy, edges, np.sort(order[:min(size, inside)]), beta, found)
+        found = _solve(aut, tr, edges, np.sort(order[:min(size, inside)]), beta, found)
         if inside <= size:
             return found
         size *= 4
 
 
-#: Up to this many point pairs the nearest-target distances are computed directly (the same
-#: sqrt(dx² + dy²) a k-d tree returns), which spares small missions the import of scipy.spatial.
-_DIRECT_PAIRS = 1 << 20
-
-
-def _nearest(points: np.ndarray, targets: np.ndarray) -> np.ndarray:
-    """The distance from each point to its nearest target."""
-    if len(points) * len(targets) <= _DIRECT_PAIRS:
-        return np.sqrt(((points[:, None, :] - targets[None, :, :]) ** 2).sum(axis=-1)).min(axis=1)
-    from scipy.spatial import cKDTree
-
-    near, _ = cKDTree(targets).query(points)
-    return np.asarray(near)
-
-
-def _solve(aut: Buchi, p0: np.ndarray, xy_all: np.ndarray, edges_all: _Edges, sub: np.ndarray,
+def _solve(aut: Buchi, tr_all: Travel, edges_all: _Edges, sub: np.ndarray,
            beta: float, incumbent: Lasso | None) -> Lasso | None:
     """Exact optimum over the slots `sub` (global indices in and out), beating `incumbent`."""
-    xy = xy_all[sub]
+    tr = tr_all.sub(sub)
     edges = edges_all.restrict(sub)
     best = incumbent.cost if incumbent is not None else math.inf
     result = incumbent
@@ -162,11 +148,11 @@ def _solve(aut: Buchi, p0: np.ndarray, xy_all: np.ndarray, edges_all: _Edges, su
     # Lower bound of a cycle through slot i: out to the nearest target of each mark and back.
     reach = np.zeros(len(sub))
     for t in targets:
-        reach = np.maximum(reach, 2.0 * _nearest(xy, xy[t]))
+        reach = np.maximum(reach, 2.0 * tr.nearest(t))
     # From slot i, a plan still has to pay at least togo[i] = min_j |i j| + β·reach[j] over the
     # entries j that could still beat the incumbent.
-    togo = _cost_to_go(xy, beta * reach, _row(xy, p0), best)
-    dist, parent = _prefix(p0, xy, edges, aut.initial, togo, best)
+    togo = _cost_to_go(tr, beta * reach, tr.start, best)
+    dist, parent = _prefix(tr, edges, aut.initial, togo, best)
     bound = dist + beta * reach[None, :]
     cand = np.flatnonzero(np.isfinite(bound).ravel())
     cand = cand[np.argsort(bound.ravel()[cand], kind="stable")]
@@ -176,9 +162,9 @@ def _solve(aut: Buchi, p0: np.ndarray, xy_all: np.ndarray, edges_all: _Edges, su
             break
         q, i = divmod(int(flat), n)
         budget = (best - dist[q, i]) / beta
-        if not _cycle_bound(xy, targets, i, budget) < budget:
+        if not _cycle_bound(tr, targets, i, budget) < budget:
             continue
-        cyc = _cycle(xy, edges, aut.n_acc, targets, q, i, budget)
+        cyc = _cycle(tr, edges, aut.n_acc, targets, q, i, budget)
         if cyc is None:
             continue
         cost, loop = cyc
@@ -190,10 +176,10 @@ def _solve(aut: Buchi, p0: np.ndarray, xy_all: np.ndarray, edges_all: _Edges, su
     return result
 
 
-def _cycle_bound(xy: np.ndarray, targets: list[np.ndarray], i: int, budget: float) -> float:
+def _cycle_bound(tr: Travel, targets: list[np.ndarray], i: int, budget: float) -> float:
     """A lower bound on any cycle through slot i that meets every mark (inf when none can cost
     less than `budget`): for each pair of marks, the cheapest triangle i → t_k → t_l → i."""
-    d = _row(xy, xy[i])
+    d = tr.row(i)
     reach = d <= budget / 2 * (1 + _SLACK) + _SLACK
     near = [np.flatnonzero(t & reach) for t in targets]
     if any(not len(t) for t in near):
@@ -201,7 +187,7 @@ def _cycle_bound(xy: np.ndarray, targets: list[np.ndarray], i: int, budget: floa
     bound = 2.0 * max((float(d[t].min()) for t in near), default=0.0)
     for a, b in itertools.combinations(near, 2):
         if len(a) * len(b) <= _PAIRS:
-            cross = np.hypot(xy[a, None, 0] - xy[None, b, 0], xy[a, None, 1] - xy[None, b, 1])
+            cross = tr.block(a, b)
             bound = max(bound, float((d[a, None] + cross + d[None, b]).min()))
     return bound
 
@@ -219,33 +205,32 @@ def _mark_targets(aut: Buchi, edges: _Edges, n: int) -> list[np.ndarray]:
     return out
 
 
-def _cost_to_go(xy: np.ndarray, exit_cost: np.ndarray, first: np.ndarray, best: float) -> np.ndarray:
+def _cost_to_go(tr: Travel, exit_cost: np.ndarray, first: np.ndarray, best: float) -> np.ndarray:
     """min_j |i j| + exit_cost[j] over the entries j with first[j] + exit_cost[j] < best, for
     every slot i (0 without an incumbent): 1-Lipschitz, so a consistent A* heuristic."""
     if not math.isfinite(best):
-        return np.zeros(len(xy))
+        return np.zeros(len(tr))
     entries = np.flatnonzero(first + exit_cost < best)
-    out = np.full(len(xy), math.inf)
+    out = np.full(len(tr), math.inf)
     if not len(entries):
         return out
-    ex, ec = xy[entries], exit_cost[entries]
+    ec = exit_cost[entries]
     step = max(1, 2_000_000 // len(entries))
-    for lo in range(0, len(xy), step):
-        block = xy[lo:lo + step]
-        d = np.hypot(block[:, None, 0] - ex[None, :, 0], block[:, None, 1] - ex[None, :, 1])
+    for lo in range(0, len(tr), step):
+        d = tr.block(slice(lo, lo + step), entries)
         out[lo:lo + step] = (d + ec[None, :]).min(axis=1)
     return out
 
 
-def _prefix(p0: np.ndarray, xy_all: np.ndarray, edges_all: _Edges, q0: int, togo_all: np.ndarray,
+def _prefix(tr_all: Travel, edges_all: _Edges, q0: int, togo_all: np.ndarray,
             limit: float) -> tuple[np.ndarray, np.ndarray]:
     """Shortest distances from the start to the product nodes (q, i) with d + togo[i] < limit
     (inf elsewhere; an A* with the consistent heuristic `togo`), and parents as flat indices
     (-1: first step from the start)."""
-    first_all = _row(xy_all, p0)
-    near = np.flatnonzero(first_all + togo_all < limit) if math.isfinite(limit) else np.arange(len(xy_all))
-    xy, first, edges, togo = xy_all[near], first_all[near], edges_all.restrict(near), togo_all[near]
-    n_q, n = len(edges.out), len(xy)
+    first_all = tr_all.start
+    near = np.flatnonzero(first_all + togo_all < limit) if math.isfinite(limit) else np.arange(len(tr_all))
+    tr, first, edges, togo = tr_all.sub(near), first_all[near], edges_all.restrict(near), togo_all[near]
+    n_q, n = len(edges.out), len(tr)
     dist = np.full((n_q, n), math.inf)
     parent = np.full((n_q, n), -1, dtype=np.int64)
     for dst, _, mask in edges.out[q0]:
@@ -264,7 +249,7 @@ def _prefix(p0: np.ndarray, xy_all: np.ndarray, edges_all: _Edges, q0: int, togo
             idx = np.flatnonzero(mask & loose[dst])
             if not len(idx):
                 continue
-            cand = dist[q, i] + np.hypot(xy[idx, 0] - xy[i, 0], xy[idx, 1] - xy[i, 1])
+            cand = dist[q, i] + tr.row(i, idx)
             better = cand < dist[dst, idx]
             if better.any():
                 idx, cand = idx[better], cand[better]
@@ -274,7 +259,7 @@ def _prefix(p0: np.ndarray, xy_all: np.ndarray, edges_all: _Edges, q0: int, togo
                 loose[dst, idx] = cand > first[idx]
     dist[np.isfinite(frontier)] = math.inf  # reached but not settled below the limit
     # Back to the indices of `xy_all`.
-    n_all = len(xy_all)
+    n_all = len(tr_all)
     dist_all = np.full((n_q, n_all), math.inf)
     dist_all[:, near] = dist
     parent_all = np.full((n_q, n_all), -1, dtype=np.int64)
@@ -292,19 +277,19 @@ def _unwind(parent: np.ndarray, flat: int, n: int) -> list[int]:
     return path[::-1]
 
 
-def _cycle(xy_all: np.ndarray, edges_all: _Edges, n_acc: int, targets_all: list[np.ndarray],
+def _cycle(tr_all: Travel, edges_all: _Edges, n_acc: int, targets_all: list[np.ndarray],
            qx: int, ix: int, budget: float) -> tuple[float, list[int]] | None:
     """The cheapest cycle from product node (qx, ix) back to it meeting every mark, if it costs
     less than `budget`: (cost, slots c1..cm with cm = ix)."""
-    back_all = _row(xy_all, xy_all[ix])
+    back_all = tr_all.row(ix)
     if math.isfinite(budget):
         loc = np.flatnonzero(back_all <= budget / 2 * (1 + _SLACK) + _SLACK)
     else:
-        loc = np.arange(len(xy_all))
-    xy = xy_all[loc]
+        loc = np.arange(len(tr_all))
+    tr = tr_all.sub(loc)
     back = back_all[loc]
     li = int(np.searchsorted(loc, ix))
-    edges = edges_all.restrict(loc) if len(loc) < len(xy_all) else edges_all
+    edges = edges_all.restrict(loc) if len(loc) < len(tr_all) else edges_all
     full = (1 << n_acc) - 1
     # via[k][j]: shortest way from j back to ix through a target of mark k (triangle inequality).
     via = []
@@ -312,7 +297,7 @@ def _cycle(xy_all: np.ndarray, edges_all: _Edges, n_acc: int, targets_all: list[
         tl = np.flatnonzero(t[loc])
         if not len(tl):
             return None
-        d = np.hypot(xy[:, None, 0] - xy[None, tl, 0], xy[:, None, 1] - xy[None, tl, 1])
+        d = tr.block(slice(None), tl)
         via.append((d + back[None, tl]).min(axis=1))
     h = np.empty((full + 1, len(loc)))
     for m in range(full + 1):
@@ -338,7 +323,7 @@ def _cycle(xy_all: np.ndarray, edges_all: _Edges, n_acc: int, targets_all: list[
         m, rest = divmod(flat, n_q * n)
         q, j = divmod(rest, n)
         frontier.flat[flat] = math.inf
-        cand = g[m, q, j] + _row(xy, xy[j])
+        cand = g[m, q, j] + tr.row(j)
         for dst, marks, mask in edges.out[q]:
             m2 = m | marks
             better = mask & (cand < g[m2, dst])
@@ -368,13 +353,16 @@ class _Slot:
 
 
 def synthesize(mission: Mission) -> dict[str, Plan]:
-    """Certified cost-optimal plans for every agent; UnsatisfiableError when a goal has none."""
+    """Certified cost-optimal plans for every agent; UnsatisfiableError when a goal has none. With
+    obstacles or explicit transitions a step costs its path's length on the roadmap (or over the
+    transitions) and the plan carries the via-points of each step (`ltlcraft.mission.routes`)."""
     where = {r.name: r.center for r in mission.regions}
     plans = {}
     for agent in mission.agents:
         slots = [_Slot(region, s, where[region]) for region, services in agent.services for s in services]
+        paths = routes(mission, agent) if mission.obstacles or mission.transitions else None
         plan = _plan(agent.name, agent.goal, agent.start[:2], slots, sorted(agent.service_names),
-                     mission.planner.suffix_weight)
+                     mission.planner.suffix_weight, paths)
         if not certify(plan, mission):
             raise InternalError(f"the plan for agent {agent.name} failed certification: {plan}")
         plans[agent.name] = dataclasses.replace(plan, certified=True)
@@ -400,9 +388,9 @@ def plan_instance(start_xy: Sequence[float], regions: Mapping[str, tuple[Sequenc
 
 
 def _plan(agent: str, goal: Formula, start: tuple[float, float], slots: Sequence[_Slot],
-          atoms: Sequence[str], weight: float) -> Plan:
+          atoms: Sequence[str], weight: float, paths: Routes | None = None) -> Plan:
     """Translate, search the product, and write the optimal lasso canonically (`certified` is
-    False: the caller certifies).
+    False: the caller certifies); steps are straight lines, or follow `paths`.
 
     Letters are exclusive (one service per step); a slot providing nothing reads a fresh atom
     that the goal does not mention, which is the same as reading the empty letter."""
@@ -413,26 +401,33 @@ def _plan(agent: str, goal: Formula, start: tuple[float, float], slots: Sequence
     bit = {a: 1 << i for i, a in enumerate(aut.atoms)}
     letters = np.array([bit[atoms[-1] if s.service is None else s.service] for s in slots], dtype=np.int64)
     xy = np.array([s.center for s in slots], dtype=float).reshape(-1, 2)
-    found = optimal_lasso(quotient(aut), start, xy, letters, weight)
+    travel = None if paths is None else paths.table([s.region for s in slots])
+    found = optimal_lasso(quotient(aut), start, xy, letters, weight, travel)
     if found is None:
+        if paths is not None and optimal_lasso(quotient(aut), start, xy, letters, weight) is not None:
+            raise UnsatisfiableError(f"agent {agent}: no plan satisfies the goal {goal}: the regions it needs are "
+                                     "not all connected (by the transitions, or around the obstacles), though with "
+                                     "every pair of regions joined one would")
         raise UnsatisfiableError(_explain(agent, goal, atoms, {s.service for s in slots}))
-    where = {s.region: s.center for s in slots}
+    step = straight(start, {s.region: s.center for s in slots}) if paths is None else paths.cost
     lasso = canonical([Waypoint(slots[i].region, slots[i].service) for i in found.prefix],
                       [Waypoint(slots[i].region, slots[i].service) for i in found.cycle])
-    prefix, suffix = canonical(*_tighten(goal, start, where, *lasso, weight))
-    cost = lasso_cost(start, where, prefix, suffix, weight)
+    prefix, suffix = canonical(*_tighten(goal, step, *lasso, weight))
+    cost = route_cost(step, prefix, suffix, weight)
     if cost.total > found.cost * (1 + 1e-9) + 1e-9:
         raise InternalError(f"canonical plan costs {cost.total}, more than the product's {found.cost}")
-    return Plan(agent, prefix, suffix, cost, False, aut.n_states, aut.n_edges)
+    plan = Plan(agent, prefix, suffix, cost, False, aut.n_states, aut.n_edges)
+    if paths is None:
+        return plan
+    return dataclasses.replace(plan, via=tuple(paths.via(a, b) for a, b, _ in plan.legs()))
 
 
-def _tighten(goal: Formula, start: tuple[float, float], where: Mapping[str, tuple[float, float]],
-             prefix: tuple[Waypoint, ...], cycle: tuple[Waypoint, ...], weight: float,
+def _tighten(goal: Formula, step: Step, prefix: tuple[Waypoint, ...], cycle: tuple[Waypoint, ...], weight: float,
              ) -> tuple[tuple[Waypoint, ...], tuple[Waypoint, ...]]:
     """Drop waypoints, first to last, while the word still satisfies the goal and the cost does
     not rise: among optimal plans prefer fewer steps (e.g. no free repeat P1 → P1), and take any
     saving the automaton's product could not see."""
-    cost = lasso_cost(start, where, prefix, cycle, weight).total
+    cost = route_cost(step, prefix, cycle, weight).total
     improved = True
     while improved:
         improved = False
@@ -441,7 +436,7 @@ def _tighten(goal: Formula, start: tuple[float, float], where: Mapping[str, tupl
             pre, cyc = (prefix[:i] + prefix[i + 1:], cycle) if i < n else (prefix, cycle[:i - n] + cycle[i - n + 1:])
             if not cyc:
                 continue
-            new = lasso_cost(start, where, pre, cyc, weight).total
+            new = route_cost(step, pre, cyc, weight).total
             if new <= cost * (1 + 1e-12) and holds(goal, *word(pre, cyc)):
                 prefix, cycle, cost, improved = pre, cyc, min(cost, new), True
                 break

@@ -1,0 +1,209 @@
+"""The roadmap and the plans on it: shortest paths against a brute-force grid search on random
+small worlds, the fully connected case unchanged on the 17 benchmark instances, detours round
+walls, explicit transitions, and certification of the via-points."""
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import math
+from itertools import pairwise
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+from worlds import WALL
+
+from ltlcraft.geometry import Shapes
+from ltlcraft.logic.parse import parse
+from ltlcraft.logic.translate import translate
+from ltlcraft.mission.model import Obstacle
+from ltlcraft.mission.plan import certify, plan_from_json, plan_to_json, render
+from ltlcraft.mission.product import optimal_lasso, plan_instance, quotient, synthesize
+from ltlcraft.mission.roadmap import Roadmap, mission_roadmap, pair_clearance
+from ltlcraft.mission.spec import load_mission
+from ltlcraft.mission.travel import Table
+
+DATA = Path(__file__).parents[1] / "bench" / "data" / "planner"
+SIDE = 4.0
+GRID = 0.05
+
+
+# -- roadmap against a grid search ------------------------------------------------------------------
+
+def _grid_length(shapes: Shapes, clearance: float, a: np.ndarray, b: np.ndarray) -> float:
+    """Shortest path from a to b on a 16-connected grid of spacing GRID over the free space (every
+    grid edge, and the links from a and b to grid nodes within 2·GRID, keep `clearance` from every
+    obstacle, exactly), by Dijkstra."""
+    ticks = np.arange(GRID / 2, SIDE, GRID)
+    gx, gy = np.meshgrid(ticks, ticks, indexing="ij")
+    nodes = np.column_stack([gx.ravel(), gy.ravel(), ]).reshape(-1, 2)
+    n = len(ticks)
+    idx = np.arange(n * n).reshape(n, n)
+    steps = [(1, 0), (0, 1), (1, 1), (1, -1), (2, 1), (1, 2), (2, -1), (1, -2)]
+    us, vs = [], []
+    for dx, dy in steps:
+        i0, i1 = max(0, -dx), n - max(0, dx)
+        j0, j1 = max(0, -dy), n - max(0, dy)
+        us.append(idx[i0:i1, j0:j1].ravel())
+        vs.append(idx[i0 + dx:i1 + dx, j0 + dy:j1 + dy].ravel())
+    u, v = np.concatenate(us), np.concatenate(vs)
+    ends = np.vstack([a, b])
+    near = [np.flatnonzero(np.hypot(*(nodes - p).T) <= 2 * GRID) for p in ends]
+    u = np.concatenate([u, np.full(len(near[0]), n * n), np.full(len(near[1]), n * n + 1)])
+    v = np.concatenate([v, near[0], near[1]])
+    pts = np.vstack([nodes, ends])
+    ok = shapes.segment_clearance(pts[u], pts[v]) >= clearance
+    u, v = u[ok], v[ok]
+    w = np.hypot(*(pts[u] - pts[v]).T)
+    graph = coo_matrix((w, (u, v)), shape=(len(pts), len(pts))).tocsr()
+    return float(dijkstra(graph, directed=False, indices=n * n)[n * n + 1])
+
+
+@st.composite
+def worlds(draw: st.DrawFn) -> tuple[list[Obstacle], float, np.ndarray]:
+    clearance = draw(st.floats(0.05, 0.3))
+    obstacles = []
+    for k in range(draw(st.integers(1, 3))):
+        cx, cy = draw(st.floats(0.8, SIDE - 0.8)), draw(st.floats(0.8, SIDE - 0.8))
+        if draw(st.booleans()):
+            obstacles.append(Obstacle(f"o{k}", ((cx, cy),), draw(st.floats(0.1, 0.5))))
+        else:
+            w, h, t = draw(st.floats(0.1, 1.2)), draw(st.floats(0.1, 1.2)), draw(st.floats(0, math.pi))
+            c, s = math.cos(t), math.sin(t)
+            corners = ((-w / 2, -h / 2), (w / 2, -h / 2), (w / 2, h / 2), (-w / 2, h / 2))
+            obstacles.append(Obstacle(f"o{k}", tuple((cx + c * x - s * y, cy + s * x + c * y) for x, y in corners)))
+    ends = np.array([[draw(st.floats(0.1, SIDE - 0.1)) for _ in range(2)] for _ in range(2)])
+    return obstacles, clearance, ends
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.filter_too_much, HealthCheck.too_slow])
+@given(worlds())
+def test_roadmap_paths_are_collision_free_and_as_short_as_a_grid_search(world: tuple) -> None:
+    obstacles, clearance, ends = world
+    shapes = Shapes.of_obstacles(obstacles)
+    # the ends well clear of the grown obstacles, the obstacles' grown discs apart and inside the square
+    # (so a passage the exact grown shapes leave is not shut by their circumscribed polygons)
+    assume((shapes.clearance(ends[:, 0], ends[:, 1]) > 1.2 * clearance + 2 * GRID).all())
+    mids = [np.mean(o.vertices, axis=0) for o in obstacles]
+    discs = [(c, o.radius or max(math.dist(c, v) for v in o.vertices)) for c, o in zip(mids, obstacles, strict=True)]
+    room = 1.1 * clearance + 2 * GRID
+    for i, (c, r) in enumerate(discs):
+        assume(room + r < min(c[0], c[1], SIDE - c[0], SIDE - c[1]))
+        assume(all(math.dist(c, c2) > r + r2 + 2 * room for c2, r2 in discs[:i]))
+    rm = Roadmap(obstacles, clearance, ((0.0, 0.0), (SIDE, SIDE)))
+    costs = rm.costs(ends)
+    length = float(costs.dist[0, 1])
+    path = [tuple(ends[0]), *costs.route(0, 1), tuple(ends[1])]
+    assert math.isclose(sum(math.dist(p, q) for p, q in pairwise(path)), length, rel_tol=1e-9)
+    seg = shapes.segment_clearance(np.array(path[:-1]), np.array(path[1:]))
+    assert (seg >= clearance * (1 - 1e-9)).all()                   # collision-free with the clearance
+    grid = _grid_length(shapes, clearance, ends[0], ends[1])
+    assert math.isfinite(grid)
+    # the grid's 16 directions are within 9.3° of any heading (≤ 1.3 % longer) and its ends snap to nodes;
+    # the roadmap's corners circumscribe the clearance circles (≤ 8.3 % longer round a corner)
+    assert grid <= length * 1.014 + 4 * GRID
+    assert length <= grid * 1.083 + 1e-9
+    assert length >= math.dist(ends[0], ends[1]) * (1 - 1e-12)
+
+
+# -- the fully connected case ---------------------------------------------------------------------
+
+INSTANCES = sorted(p.stem for p in (DATA / "instances").glob("*.json"))
+RESULTS = {r["instance"]: r for r in csv.DictReader((DATA / "results.csv").read_text().splitlines())}
+
+
+def test_there_are_17_benchmark_instances() -> None:
+    assert len(INSTANCES) == 17
+
+
+@pytest.mark.parametrize("name", INSTANCES)
+def test_fully_connected_plans_are_unchanged_and_the_matrix_form_agrees(name: str) -> None:
+    inst = json.loads((DATA / "instances" / f"{name}.json").read_text())
+    row = RESULTS[name]
+    regions = {r: (v["center"], v["services"]) for r, v in inst["regions"].items()}
+    plan = plan_instance(inst["start"], regions, inst["goal"], inst["suffix_weight"])
+    assert plan.cost.total == pytest.approx(float(row["opt_total"]), rel=1e-8) and not plan.via
+    if len(regions) > 1000:
+        return
+    atoms = sorted({s for _, ss in regions.values() for s in ss} | parse(inst["goal"]).atoms()) + ["_none"]
+    aut = quotient(translate(parse(inst["goal"]), form="tgba", exclusive=True, atoms=atoms))
+    bit = {a: 1 << i for i, a in enumerate(aut.atoms)}
+    xy = np.array([c for c, _ in regions.values()], dtype=float)
+    letters = np.array([bit[ss[0] if ss else "_none"] for _, ss in regions.values()], dtype=np.int64)
+    straight = optimal_lasso(aut, inst["start"], xy, letters, inst["suffix_weight"])
+    d = np.hypot(xy[:, None, 0] - xy[None, :, 0], xy[:, None, 1] - xy[None, :, 1])
+    table = Table(d, np.hypot(*(xy - np.array(inst["start"])).T), np.arange(len(xy)))
+    matrix = optimal_lasso(aut, inst["start"], xy, letters, inst["suffix_weight"], table)
+    assert straight is not None and matrix is not None
+    assert matrix.cost == pytest.approx(straight.cost, rel=1e-12)
+
+
+# -- missions with obstacles ----------------------------------------------------------------------
+
+
+
+def mission(tmp_path: Path, text: str = WALL):
+    path = tmp_path / "wall.yaml"
+    path.write_text(text, encoding="utf-8")
+    return load_mission(path)
+
+
+def test_a_plan_whose_straight_line_crosses_a_wall_takes_the_detour(tmp_path: Path) -> None:
+    m = mission(tmp_path)
+    plan = synthesize(m)["A"]
+    assert [w.region for w in plan.suffix] == ["P1", "P2"]
+    c = pair_clearance(m)
+    legs = plan.legs()
+    shapes = Shapes.of_obstacles(m.obstacles)
+    where = {r.name: r.center for r in m.regions}
+    for a, b, via in legs:
+        path = np.array([m.agent("A").start[:2] if a is None else where[a], *via, where[b]])
+        assert (shapes.segment_clearance(path[:-1], path[1:]) >= c * (1 - 1e-9)).all()
+    over = [via for a, b, via in legs if {a, b} == {"P1", "P2"}]
+    assert len(over) == 2 and all(over)
+    for via in over:                       # over the top of the wall, with the clearance
+        assert max(y for _, y in via) >= 2.2 + c - 1e-9
+    assert plan.cost.suffix > 2 * 3.0 + 1.0                        # more than twice the straight 3 m
+    text = render(plan, m.planner.suffix_weight)
+    assert f"P1:a1 → ({len(over[0])} via) → P2:a2 → ({len(over[1])} via))^ω" in text
+
+
+def test_via_points_round_trip_through_json_and_certification_checks_them(tmp_path: Path) -> None:
+    m = mission(tmp_path)
+    plan = synthesize(m)["A"]
+    back = plan_from_json(json.loads(json.dumps(plan_to_json(plan))), mission=m)
+    assert back == plan and back.certified
+    straight = dataclasses.replace(plan, via=())            # through the wall
+    assert not certify(straight, m)
+    legs = list(plan.via)
+    legs[1] = legs[1][:-1]                                  # a shortcut corner dropped: touches the wall or costs less
+    assert not certify(dataclasses.replace(plan, via=tuple(legs)), m)
+
+
+def test_fully_connected_missions_carry_no_via_points_and_the_same_json() -> None:
+    m = load_mission(Path(__file__).parents[1] / "specs" / "paper.yaml")
+    for plan in synthesize(m).values():
+        assert plan.via == () and "via" not in plan_to_json(plan)
+
+
+def test_explicit_transitions_restrict_the_steps(tmp_path: Path) -> None:
+    text = WALL.replace("agents:", "transitions: [[P1, P3], [P3, P2, 2.0]]\nagents:")
+    m = mission(tmp_path, text)
+    plan = synthesize(m)["A"]
+    assert plan.certified
+    # P1 → P2 only through P3: the centre of P3 is a via-point, and the cost is the chain's
+    p3 = m.region("P3").center
+    rm = mission_roadmap(m).costs(np.array([m.region("P1").center, p3]))
+    chain = float(rm.dist[0, 1]) + 2.0
+    assert plan.cost.suffix == pytest.approx(2 * chain)
+    assert all(p3 in via for a, b, via in plan.legs() if {a, b} == {"P1", "P2"})
+    cut = WALL.replace("agents:", "transitions: [[P1, P3]]\nagents:")
+    from ltlcraft.errors import UnsatisfiableError
+
+    with pytest.raises(UnsatisfiableError, match="not all connected"):
+        synthesize(mission(tmp_path, cut))
