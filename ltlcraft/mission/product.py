@@ -29,12 +29,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from ltlcraft.errors import InternalError, UnsatisfiableError
+from ltlcraft.geometry import Shapes
 from ltlcraft.logic.buchi import Buchi, Edge, accepting_lasso, is_empty, scc_map
 from ltlcraft.logic.formula import Formula
 from ltlcraft.logic.lasso import holds
 from ltlcraft.logic.parse import parse
 from ltlcraft.logic.translate import translate
-from ltlcraft.mission.model import Mission
+from ltlcraft.mission.model import Mission, Obstacle
 from ltlcraft.mission.plan import (
     Plan,
     Step,
@@ -46,6 +47,7 @@ from ltlcraft.mission.plan import (
     straight,
     word,
 )
+from ltlcraft.mission.roadmap import Roadmap
 from ltlcraft.mission.routes import Routes, routes
 from ltlcraft.mission.travel import Straight, Table, Travel
 
@@ -370,8 +372,10 @@ def synthesize(mission: Mission) -> dict[str, Plan]:
 
 
 def plan_instance(start_xy: Sequence[float], regions: Mapping[str, tuple[Sequence[float], Sequence[str]]],
-                  goal: str, suffix_weight: float) -> Plan:
-    """Benchmark entry: regions name -> (center, services), services possibly empty (letter ∅)."""
+                  goal: str, suffix_weight: float, obstacles: Sequence[Obstacle] = (), clearance: float = 0.0,
+                  bounds: tuple[tuple[float, float], tuple[float, float]] | None = None) -> Plan:
+    """Benchmark entry: regions name -> (center, services), services possibly empty (letter ∅);
+    with `obstacles`, steps follow the roadmap of the obstacles grown by `clearance` (inside `bounds`)."""
     formula = parse(goal)
     slots = []
     for name, (center, services) in regions.items():
@@ -379,10 +383,15 @@ def plan_instance(start_xy: Sequence[float], regions: Mapping[str, tuple[Sequenc
         slots += [_Slot(name, s, c) for s in services] if services else [_Slot(name, None, c)]
     atoms = sorted({s.service for s in slots if s.service is not None} | formula.atoms())
     start = (float(start_xy[0]), float(start_xy[1]))
-    plan = _plan("agent", formula, start, slots, atoms, suffix_weight)
+    paths = None
+    if obstacles:
+        box = bounds if bounds is not None else ((-math.inf, -math.inf), (math.inf, math.inf))
+        pts = np.array([*(c for c, _ in regions.values()), start], dtype=float)
+        paths = Routes.of(tuple(regions), Roadmap(obstacles, clearance, box).costs(pts))
+    plan = _plan("agent", formula, start, slots, atoms, suffix_weight, paths)
     where = {s.region: s.center for s in slots}
     labelling = {name: tuple(services) for name, (_, services) in regions.items()}
-    if not check_lasso(plan, formula, start, where, labelling, suffix_weight):
+    if not check_lasso(plan, formula, start, where, labelling, suffix_weight, None, Shapes.of_obstacles(obstacles)):
         raise InternalError(f"the plan failed certification: {plan}")
     return dataclasses.replace(plan, certified=True)
 

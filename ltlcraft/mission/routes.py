@@ -35,6 +35,13 @@ class Routes:
     _geometry: Costs            # points: the regions, then the start
     _hops: np.ndarray | None    # R × R: the region after i on the chain of transitions to j (−1: direct)
 
+    @classmethod
+    def of(cls, names: tuple[str, ...], geometry: Costs) -> Routes:
+        """Every pair of regions joined along its collision-free path (`geometry`: the regions'
+        centres in the order of `names`, then the start)."""
+        n = len(names)
+        return cls(names, geometry.dist[:n, :n], geometry.dist[n, :n], geometry, None)
+
     def index(self, region: str | None) -> int:
         return START if region is None else self.names.index(region)
 
@@ -79,7 +86,7 @@ def routes(mission: Mission, agent: Agent) -> Routes:
     geo = mission_roadmap(mission).costs(pts)
     n = len(names)
     if not mission.transitions:
-        return Routes(names, geo.dist[:n, :n], geo.dist[n, :n], geo, None)
+        return Routes.of(names, geo)
     graph = nx.Graph()
     graph.add_nodes_from(range(n))
     for t in mission.transitions:

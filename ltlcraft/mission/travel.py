@@ -22,15 +22,15 @@ class Straight:
 
     __slots__ = ("p0", "start", "xy")
 
-    def __init__(self, xy: np.ndarray, p0: np.ndarray) -> None:
+    def __init__(self, xy: np.ndarray, p0: np.ndarray, start: np.ndarray | None = None) -> None:
         self.xy, self.p0 = xy, p0
-        self.start = np.hypot(xy[:, 0] - p0[0], xy[:, 1] - p0[1])
+        self.start = np.hypot(xy[:, 0] - p0[0], xy[:, 1] - p0[1]) if start is None else start
 
     def __len__(self) -> int:
         return len(self.xy)
 
     def sub(self, idx: np.ndarray) -> Straight:
-        return Straight(self.xy[idx], self.p0)
+        return Straight(self.xy[idx], self.p0, self.start[idx])
 
     def row(self, i: int, idx: np.ndarray | None = None) -> np.ndarray:
         """Costs from slot i to the slots `idx` (all when None)."""
@@ -59,15 +59,16 @@ class Table:
 
     __slots__ = ("dist", "from_start", "region", "start")
 
-    def __init__(self, dist: np.ndarray, from_start: np.ndarray, region: np.ndarray) -> None:
+    def __init__(self, dist: np.ndarray, from_start: np.ndarray, region: np.ndarray,
+                 start: np.ndarray | None = None) -> None:
         self.dist, self.from_start, self.region = dist, from_start, region
-        self.start = from_start[region]
+        self.start = from_start[region] if start is None else start
 
     def __len__(self) -> int:
         return len(self.region)
 
     def sub(self, idx: np.ndarray) -> Table:
-        return Table(self.dist, self.from_start, self.region[idx])
+        return Table(self.dist, self.from_start, self.region[idx], self.start[idx])
 
     def row(self, i: int, idx: np.ndarray | None = None) -> np.ndarray:
         """Costs from slot i to the slots `idx` (all when None)."""
