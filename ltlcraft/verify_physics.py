@@ -11,8 +11,9 @@ Checks: `geometry.recorded` (the recorded L, F, T_f, φ_f, φ_l agree with the p
 `geometry.joint` (|ψ_i| ≤ joint_limit), `geometry.lateral` (|T(ψ_0) + T(ψ_1)|/L ≤
 (T(φ̄_0) + T(φ̄_1))/L_min, L_min = L0 − F̄/k_s), per agent `kinematics.*` (speed, turn rate,
 accelerations, no sideways motion, recorded (u, r) agree with the poses) and `workspace` (the
-footprint inside the bounds), and `time.*` (strictly increasing, at the header's sample rate,
-no gaps).
+footprint inside the bounds), with obstacles `obstacles` (per agent the footprint, over the run
+the rod segment between the two poses, off every obstacle), and `time.*` (strictly increasing,
+at the header's sample rate, no gaps).
 """
 from __future__ import annotations
 
@@ -21,6 +22,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ltlcraft.checks import Check, bounded, over_samples
+from ltlcraft.geometry import Shapes
 from ltlcraft.mission.model import Mission, Tolerances
 from ltlcraft.sim.rod import RodState, lateral_bound, rod_state, torque, wrap
 from ltlcraft.trace import AGENT_FIELDS, Columns
@@ -263,6 +265,32 @@ def workspace_checks(mission: Mission, c: Columns, tol: Tolerances) -> list[Chec
     return checks
 
 
+def obstacle_checks(mission: Mission, c: Columns, tol: Tolerances) -> list[Check]:
+    """With obstacles: per agent, the footprint off every obstacle (its depth inside one at most
+    `position`); over the run, the rod (the segment between the two poses) crossing none."""
+    if not mission.obstacles:
+        return []
+    shapes = Shapes.of_obstacles(mission.obstacles)
+    checks = []
+    for col, name in enumerate(c.agents):
+        radius = mission.agent(name).robot.radius
+        x, y = c.agent[:, col, 0], c.agent[:, col, 1]
+        depth = np.maximum(radius - shapes.clearance(x, y), 0.0)
+        depth = np.where(np.isnan(x) | np.isnan(y), np.nan, depth)
+        checks.append(bounded(CheckName.OBSTACLES, name, c.t, depth, 0.0, tol.position, "m",
+                              f"the footprint (radius {radius:g} m) inside an obstacle by"))
+    a, b = c.agent[:, 0, :2], c.agent[:, 1, :2]
+    rod = shapes.segment_clearance(a, b)
+    bad = ~(rod > 0.0)
+
+    def describe(i: int) -> str:
+        return (f"at t = {c.t[i]:.3f} s the object between ({a[i, 0]:.3f}, {a[i, 1]:.3f}) and "
+                f"({b[i, 0]:.3f}, {b[i, 1]:.3f}) crosses an obstacle")
+
+    checks.append(over_samples(CheckName.OBSTACLES, c.t, bad, describe))
+    return checks
+
+
 def time_checks(c: Columns, sample_rate: float, tol: Tolerances) -> list[Check]:
     """Sample times strictly increasing (`time.order`), no interval longer than the period
     1/sample_rate by more than `time`·period (`time.gap`, each place given), and none shorter
@@ -311,4 +339,4 @@ def physical_checks(mission: Mission, c: Columns, sample_rate: float, tol: Toler
     g = derive(mission, c) if g is None else g
     return [*geometry_checks(mission, c, g, tol, unrecorded),
             *kinematics_checks(mission, c, sample_rate, tol, unrecorded),
-            *workspace_checks(mission, c, tol), *time_checks(c, sample_rate, tol)]
+            *workspace_checks(mission, c, tol), *obstacle_checks(mission, c, tol), *time_checks(c, sample_rate, tol)]

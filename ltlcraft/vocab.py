@@ -62,8 +62,8 @@ class Verdict(StrEnum):
 
 
 class CheckName(StrEnum):
-    """The verifier's checks (per agent: validity, plan, geometry.joint, kinematics.*, workspace;
-    the rest over the run)."""
+    """The verifier's checks (per agent: validity, plan, geometry.joint, kinematics.*, workspace,
+    obstacles (the footprint); the rest over the run, obstacles also for the rod)."""
 
     VALIDITY = "validity"
     PLAN = "plan"
@@ -86,6 +86,7 @@ class CheckName(StrEnum):
     KINEMATICS_SIDEWAYS = "kinematics.sideways"
     KINEMATICS_VELOCITY = "kinematics.velocity"
     WORKSPACE = "workspace"
+    OBSTACLES = "obstacles"
     TIME_ORDER = "time.order"
     TIME_RATE = "time.rate"
     TIME_GAP = "time.gap"

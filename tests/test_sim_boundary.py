@@ -16,9 +16,11 @@ from ltlcraft.sim.world import build_controllers, simulate
 from ltlcraft.trace import TraceWriter
 
 ROOT = Path(__file__).resolve().parents[1]
-#: What an agent may be built from: controllers, detectors, and the mission's plain data types.
-ALLOWED = {"ltlcraft.mission.model", "ltlcraft.mission.plan", "ltlcraft.sim.follower", "ltlcraft.sim.leader",
-           "ltlcraft.sim.racing", "ltlcraft.sim.sync", "ltlcraft.vocab"}  # vocab: the names of modes and events
+#: What an agent may be built from: controllers, detectors, the mission's plain data types and the
+#: roadmap of its obstacles (the map, agreed before start).
+ALLOWED = {"ltlcraft.mission.model", "ltlcraft.mission.plan", "ltlcraft.mission.roadmap", "ltlcraft.sim.follower",
+           "ltlcraft.sim.leader", "ltlcraft.sim.racing", "ltlcraft.sim.sync",
+           "ltlcraft.vocab"}  # vocab: the names of modes and events
 #: What holds the true state of both robots: never reachable from agent code, even indirectly.
 FORBIDDEN = {"ltlcraft.sim.world", "ltlcraft.sim.physics", "ltlcraft.sim.backend", "ltlcraft.trace"}
 

@@ -24,3 +24,27 @@ agents:
     services: {P3: [g3]}
     goal: "GF g3"
 """
+
+#: The wall for a run: A serves P1 and P2 on either side of it (the leg between them goes over its
+#: top), G serves P3 up in the free corner.
+WALL_RUN = """\
+version: 1
+name: wall-run
+workspace: {bounds: [[0, 0], [6, 4.5]]}
+regions:
+  P1: {center: [1.5, 1.0], radius: 0.15}
+  P2: {center: [4.5, 1.0], radius: 0.15}
+  P3: {center: [1.2, 3.6], radius: 0.15}
+obstacles:
+  wall: {polygon: [[2.9, 0.0], [3.1, 0.0], [3.1, 2.2], [2.9, 2.2]]}
+agents:
+  A:
+    start: [1.6, 1.8, 0.0]
+    leader: true
+    services: {P1: [a1], P2: [a2]}
+    goal: "GF a1 & GF a2"
+  G:
+    start: [0.63, 1.8, 0.0]
+    services: {P3: [g3]}
+    goal: "GF g3"
+"""

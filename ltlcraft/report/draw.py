@@ -55,7 +55,7 @@ def new_figure(width: float, height: float) -> Figure:
 def draw_workspace(ax: Axes, run: RunData, placer: LabelPlacer, *, goal: str | None = None,
                    goal_color: str = "k", services: bool = True,
                    keep_clear: np.ndarray | None = None) -> dict[str, Circle]:
-    """Arena box and regions to scale, each labelled with its name (and services) by `placer`,
+    """Arena box, obstacles and regions to scale, each region labelled with its name (and services) by `placer`,
     clear of the other labels and of the points `keep_clear`; `goal` filled. Returns the region
     discs by name (the animation recolours them)."""
     (x0, y0), (x1, y1) = run.bounds
@@ -68,6 +68,7 @@ def draw_workspace(ax: Axes, run: RunData, placer: LabelPlacer, *, goal: str | N
         axis.set_major_locator(MaxNLocator(nbins=4, steps=[1, 2, 5, 10]))
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
+    draw_obstacles(ax, run)
     discs = {}
     for r in run.regions:
         is_goal = r.name == goal
@@ -81,6 +82,14 @@ def draw_workspace(ax: Axes, run: RunData, placer: LabelPlacer, *, goal: str | N
         placer.add(ax, label, around_disc(r.center, r.radius), keep_clear=keep_clear, zorder=5,
                    fontweight="bold" if is_goal else "normal", path_effects=HALO)
     return discs
+
+
+def draw_obstacles(ax: Axes, run: RunData) -> None:
+    """The mission's obstacles to scale, filled dark grey under everything else."""
+    for o in run.mission.obstacles:
+        shape = (Circle(o.vertices[0], o.radius) if o.is_circle else Polygon(np.asarray(o.vertices), closed=True))
+        shape.set(fc="0.45", ec="0.2", lw=0.6, zorder=0.5)
+        ax.add_patch(shape)
 
 
 def pair_points(run: RunData, i: int, n: int = 12) -> np.ndarray:

@@ -1,8 +1,8 @@
 """One robot's decision logic: LEAD → ALIGN → SPIN → WAIT → {LEAD, FOLLOW}, FOLLOW → WAIT.
 
 A `Controller` sees only its `Observation` (time, own pose, own sensor readings) and the constants
-agreed before start (protocol, gains, the arena's diameter), its own plan and the centres of
-its own waypoints, and its own mount angle. It
+agreed before start (protocol, gains, the arena's diameter, the map of its obstacles as a
+roadmap), its own plan and the centres of its own waypoints, and its own mount angle. It
 returns a `Command` (body speed u, turn rate r) and the events it declares. It holds no reference
 to the world, the plant or the other robot: that is the paper's "no explicit communication",
 made a rule of construction (DESIGN.md, information boundary).
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 from ltlcraft.mission.model import Gains, ObjectParams, ProtocolParams, RobotLimits
 from ltlcraft.mission.plan import Plan, Waypoint
@@ -27,6 +27,9 @@ from ltlcraft.sim.racing import (
 )
 from ltlcraft.sim.sync import ToneDetector, spin_delay, spin_heading
 from ltlcraft.vocab import EventKind, Mode
+
+if TYPE_CHECKING:
+    from ltlcraft.mission.roadmap import Roadmap
 
 LEAD, ALIGN, SPIN, WAIT, FOLLOW = Mode.LEAD, Mode.ALIGN, Mode.SPIN, Mode.WAIT, Mode.FOLLOW
 # Deviations from the paper that make the protocol survive faults (see `Controller`):
@@ -134,7 +137,7 @@ class Controller:
     def __init__(self, name: str, plan: Plan, centers: Mapping[str, tuple[float, float]], beta: float,
                  leader: bool, protocol: ProtocolParams, gains: Gains, dt: float,
                  bounds: tuple[tuple[float, float], tuple[float, float]], obj: ObjectParams, own: RobotLimits,
-                 partner_radius: float) -> None:
+                 partner_radius: float, roadmap: Roadmap | None = None) -> None:
         if not plan.suffix:
             msg = f"agent {name}: plan has an empty suffix"
             raise ValueError(msg)
@@ -143,7 +146,7 @@ class Controller:
         self._centers = dict(centers)
         self._dir = math.cos(beta)               # body speed = cos β · speed towards the partner
         self._proto, self._g, self._dt = protocol, gains, dt
-        self._drive = Driver(gains, own, partner_radius, obj, beta, bounds, dt)
+        self._drive = Driver(gains, own, partner_radius, obj, beta, bounds, dt, roadmap)
         self._obj, self._beta = obj, beta
         self._stale_after = 0.5 * dt             # a reading older than this is stale
         self._r_turn = min(gains.r_max, own.max_turn_rate)      # ALIGN's turn-rate cap

@@ -11,15 +11,24 @@ Everything comes from the leader's own observation and the constants agreed befo
   directions, an inner loop turning the leader so that φ_l follows φ_l*, and a barrier on the
   turn rate that keeps |φ_l| inside the joint range whatever the outer loops ask (`JointBarrier`).
 Arrival is by position only: the leader within the arrival radius of the centre, any heading.
+Among obstacles the leader first takes the shortest collision-free route from where it is to the
+centre on the roadmap (`ltlcraft.mission.roadmap`, built from the map agreed before start) and
+drives through its via-points in turn: each is passed within VIA_RADIUS (nothing is provided
+there, no event is declared), and every manoeuvre is checked against the obstacles too (both
+footprints and the rod, `Arena`).
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from ltlcraft.mission.model import Gains, ObjectParams, RobotLimits
 from ltlcraft.sim.actuator import lag_coefficient
 from ltlcraft.sim.manoeuvre import Arena, PathSamples, plan_leg
+
+if TYPE_CHECKING:
+    from ltlcraft.mission.roadmap import Roadmap
 
 _PI = math.pi
 TWO_PI = 2.0 * math.pi
@@ -47,6 +56,9 @@ NUDGE = 0.02              # m: a leg that starts at its goal still moves the pai
 #: from GUARD_START to GUARD_STOP of ρ_f∞ away (a blind or slow follower is not torn off or crushed).
 GUARD_START = 0.08
 GUARD_STOP = 0.02
+#: m: a via-point counts as passed with the leader this close (its manoeuvre aims within VIA_REACH).
+VIA_RADIUS = 0.3
+VIA_REACH = 0.2
 
 
 def _lists(s: PathSamples) -> tuple[list[float], ...]:
@@ -111,7 +123,10 @@ class Driver:
         "_obj",
         "_r_max",
         "_radius",
+        "_reach",
         "_retry",
+        "_roadmap",
+        "_route",
         "_run",
         "_runs",
         "_steer_max",
@@ -123,10 +138,15 @@ class Driver:
     )
 
     def __init__(self, gains: Gains, own: RobotLimits, partner_radius: float, obj: ObjectParams, beta: float,
-                 bounds: tuple[tuple[float, float], tuple[float, float]], dt: float) -> None:
+                 bounds: tuple[tuple[float, float], tuple[float, float]], dt: float,
+                 roadmap: Roadmap | None = None) -> None:
         self._obj, self._gains, self._beta = obj, gains, beta
         self._dir = math.cos(beta)                   # ue = −cos β · u
-        self._arena = Arena.of(bounds, partner_radius, own.radius, TRACK_MARGIN)
+        self._roadmap = roadmap
+        self._arena = Arena.of(bounds, partner_radius, own.radius, TRACK_MARGIN,
+                               None if roadmap is None else roadmap.shapes)
+        self._route: list[tuple[float, float]] = []  # the via-points still ahead, then the goal
+        self._reach = 0.5 * gains.arrive_radius
         self._steer_max = max(0.05, own.joint_limit - PLAN_MARGIN)
         self.barrier = JointBarrier(max(0.05, own.joint_limit - BARRIER_MARGIN), BARRIER_RATE)
         rod = obj.length - gains.f_d / obj.stiffness
@@ -175,7 +195,9 @@ class Driver:
         already at its goal (a plan that serves one region twice in a row) first nudges the pair
         NUDGE along its heading towards the centre: the partner feels the claim only through the
         object, and an unfelt claim makes two leaders."""
-        self._goal = goal
+        self._route = [*(() if self._roadmap is None else self._roadmap.between((x, y), goal)), goal]
+        self._goal = self._route[0]
+        self._reach = 0.5 * self._gains.arrive_radius if len(self._route) == 1 else VIA_REACH
         self._nudge = None
         self._v = 0.0
         if math.hypot(goal[0] - x, goal[1] - y) <= self._gains.arrive_radius:
@@ -188,8 +210,7 @@ class Driver:
         self._plan(t, self.rear(x, y, theta, phi, length), length)
 
     def _plan(self, t: float, rear: tuple[float, float, float], length: float) -> None:
-        reach = 0.5 * self._gains.arrive_radius
-        paths = plan_leg(rear, self._goal, length, self._radius, self._arena, reach)
+        paths = plan_leg(rear, self._goal, length, self._radius, self._arena, self._reach)
         self._retry = t + REPLAN_EVERY
         self._runs = [] if paths is None else [_lists(p.sample(SAMPLE_STEP)) for p in paths]
         self._run = 0
@@ -217,9 +238,16 @@ class Driver:
                 return -self._dir * ue, self.barrier.clip(0.0, ue, phi, length)
             self._nudge = None
         gx, gy = self._goal
-        if math.hypot(gx - x, gy - y) <= self._gains.arrive_radius:
-            return None
         rear = self.rear(x, y, theta, phi, length)
+        if len(self._route) > 1 and math.hypot(gx - x, gy - y) <= VIA_RADIUS:   # a via-point passed: on
+            self._route.pop(0)
+            self._goal = self._route[0]
+            if len(self._route) == 1:
+                self._reach = 0.5 * self._gains.arrive_radius
+            self._plan(t, rear, length)
+            gx, gy = self._goal
+        if len(self._route) == 1 and math.hypot(gx - x, gy - y) <= self._gains.arrive_radius:
+            return None
         if not self._runs:
             if t >= self._retry:
                 self._plan(t, rear, length)

@@ -26,6 +26,8 @@ from itertools import pairwise
 
 import numpy as np
 
+from ltlcraft.geometry import Shapes
+
 TWO_PI = 2.0 * math.pi
 HALF_PI = 0.5 * math.pi
 _EPS = 1e-9
@@ -277,31 +279,44 @@ def reeds_shepp(start: Pose, goal: Pose, radius: float) -> list[Path]:
 @dataclass(frozen=True, slots=True)
 class Arena:
     """Where the pair's two points may go: the follower's (rear) and the leader's (front)
-    positions each inside the workspace shrunk by that robot's footprint and a margin."""
+    positions each inside the workspace shrunk by that robot's footprint and a margin, and with
+    `obstacles`, each footprint that margin off every obstacle and the rod between them off
+    every obstacle too."""
 
     rear: Box
     front: Box
+    obstacles: Shapes | None = None
+    radii: tuple[float, float, float] = (0.0, 0.0, 0.0)    # rear and front footprint radius + margin, margin
 
     @classmethod
     def of(cls, bounds: tuple[tuple[float, float], tuple[float, float]], rear_radius: float,
-           front_radius: float, margin: float) -> Arena:
-        """The arena for workspace `bounds`, footprint radii and a tracking margin (metres)."""
+           front_radius: float, margin: float, obstacles: Shapes | None = None) -> Arena:
+        """The arena for workspace `bounds`, footprint radii, a tracking margin (metres) and obstacles."""
         (x0, y0), (x1, y1) = bounds
 
         def shrink(r: float) -> Box:
             m = r + margin
             return x0 + m, y0 + m, x1 - m, y1 - m
 
-        return cls(shrink(rear_radius), shrink(front_radius))
+        shapes = obstacles if obstacles is not None and not obstacles.empty else None
+        return cls(shrink(rear_radius), shrink(front_radius), shapes,
+                   (rear_radius + margin, front_radius + margin, margin))
 
     def clearance(self, x: np.ndarray, y: np.ndarray, theta: np.ndarray, rod: float) -> float:
         """The smallest signed distance of the two points to their boxes' edges over the samples
-        (negative: outside)."""
+        (negative: outside), and with obstacles, of each footprint (with the margin) and of the rod
+        (the margin only) to the nearest obstacle."""
         fx, fy = x + rod * np.cos(theta), y + rod * np.sin(theta)
         worst = math.inf
         for (bx0, by0, bx1, by1), px, py in ((self.rear, x, y), (self.front, fx, fy)):
             inside = np.minimum(np.minimum(px - bx0, bx1 - px), np.minimum(py - by0, by1 - py))
             worst = min(worst, float(np.min(inside)))
+        if self.obstacles is not None:
+            rear, front, margin = self.radii
+            worst = min(worst, float(np.min(self.obstacles.clearance(x, y))) - rear,
+                        float(np.min(self.obstacles.clearance(fx, fy))) - front,
+                        float(np.min(self.obstacles.segment_clearance(np.column_stack([x, y]),
+                                                                      np.column_stack([fx, fy])))) - margin)
         return worst
 
 

@@ -29,6 +29,7 @@ import numpy as np
 
 from ltlcraft.mission.model import Mission, Noise, RobotLimits
 from ltlcraft.mission.plan import Plan
+from ltlcraft.mission.roadmap import mission_roadmap
 from ltlcraft.sim.agent import FOLLOW, SPIN, Command, Controller, Observation
 from ltlcraft.sim.faults import Fault, Injector
 from ltlcraft.sim.outcome import Outcome
@@ -46,16 +47,17 @@ def build_controllers(mission: Mission, plans: Mapping[str, Plan],
                       betas: tuple[float, float]) -> tuple[Controller, Controller]:
     """One `Controller` per robot, each given only its own plan, the centres of its own waypoints, its
     mount angle, its own hardware limits and the shared constants (protocol, gains, step, the
-    arena's bounds, the object, the partner's footprint radius)."""
+    arena's bounds, the object, the partner's footprint radius, the obstacles' roadmap)."""
     centers = {r.name: r.center for r in mission.regions}
 
     def own(plan: Plan) -> dict[str, tuple[float, float]]:
         return {wp.region: centers[wp.region] for wp in (*plan.prefix, *plan.suffix)}
 
     robots = [ag.robot for ag in mission.agents]
+    roadmap = mission_roadmap(mission) if mission.obstacles else None    # the map, agreed before start
     a, b = (Controller(ag.name, plans[ag.name], own(plans[ag.name]), beta, ag.leader, mission.protocol,
                   mission.controllers, mission.simulation.dt, mission.workspace.bounds, mission.object, ag.robot,
-                  robots[1 - i].radius)
+                  robots[1 - i].radius, roadmap)
             for i, (ag, beta) in enumerate(zip(mission.agents, betas, strict=True)))
     return a, b
 
