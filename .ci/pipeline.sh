@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # End-to-end check of every example mission: `ltlcraft run` each spec in specs/ on a short horizon
 # (two suffix cycles), then `ltlcraft verify --strict` its trace, writing one JUnit report per spec.
-# All specs are tried; the script fails (exit 1) if any run or verification did.
+# All specs are tried (among them warehouse.yaml and office.yaml, the missions among obstacles, whose
+# traces must pass the verifier's obstacles check too); the script fails (exit 1) if any run or
+# verification did.
 # Environment: LTLCRAFT_CI_OUT (default reports/ci), LTLCRAFT_CI_DURATION (default 900 s simulated;
 # runs stop as soon as both agents completed their cycles).
 set -euo pipefail

@@ -33,13 +33,14 @@ from functools import lru_cache
 import networkx as nx
 import numpy as np
 
-from ltlcraft.geometry import Point, _orient, point_segment_distance, polygon_area
+from ltlcraft.geometry import Point, Shapes, _orient, point_segment_distance, polygon_area
 from ltlcraft.mission.model import Mission, Obstacle
 
 VERTEX_SIDES = 8       # sides of the polygon circumscribing the clearance circle at a vertex (45° steps)
 CIRCLE_SIDES = 16      # sides of the circumscribed polygon of a grown disc
 _DEPTH = 1e-9          # m: a segment must go this deep into a piece to cross it (grazing is allowed)
 _BLOCK = 4096          # segments tested per batch (bounds the candidate arrays' memory)
+ANGLE_BINS = 720       # directions of the angular broad phase (0.5° each)
 
 
 def pair_clearance(mission: Mission) -> float:
@@ -129,6 +130,7 @@ class _Pieces:
     normal: np.ndarray      # K × M × 2
     offset: np.ndarray      # K × M
     disc: np.ndarray        # K × 3: a disc containing the piece (centre, radius)
+    vertex: np.ndarray      # K × M × 2 (shorter pieces padded with their last vertex)
 
     @classmethod
     def of(cls, pieces: Sequence[np.ndarray]) -> _Pieces:
@@ -136,7 +138,9 @@ class _Pieces:
         normal = np.zeros((len(pieces), m, 2))
         offset = np.zeros((len(pieces), m))
         disc = np.zeros((len(pieces), 3))
+        vertex = np.zeros((len(pieces), m, 2))
         for k, p in enumerate(pieces):
+            vertex[k, :len(p)], vertex[k, len(p):] = p, p[-1]
             mid = p.mean(axis=0)
             disc[k] = mid[0], mid[1], np.hypot(*(p - mid).T).max()
             e = np.roll(p, -1, axis=0) - p
@@ -145,7 +149,7 @@ class _Pieces:
             h = (n * p).sum(axis=1)
             normal[k, :len(p)], offset[k, :len(p)] = n, h
             normal[k, len(p):], offset[k, len(p):] = n[-1], h[-1]
-        return cls(normal, offset, disc)
+        return cls(normal, offset, disc, vertex)
 
     def inside(self, pts: np.ndarray) -> np.ndarray:
         """N × K: which points lie strictly inside which pieces."""
@@ -167,18 +171,76 @@ class _Pieces:
                                           qq[:, 0, None], qq[:, 1, None]) < c[None, :, 2]
             cand &= ~(skip_p[lo:lo + _BLOCK] | skip_q[lo:lo + _BLOCK])
             s, k = np.nonzero(cand)
-            if not len(s):
-                continue
-            n, h = self.normal[k], self.offset[k]                       # C × M × 2, C × M
-            a = np.einsum("cmd,cd->cm", n, pp[s]) - h + _DEPTH           # a + t·bb < 0: inside at t
-            bb = np.einsum("cmd,cd->cm", n, qq[s] - pp[s])
-            with np.errstate(divide="ignore", invalid="ignore"):
-                t = -a / bb
-            t_lo = np.max(np.where(bb < 0, t, -np.inf), axis=1, initial=0.0)
-            t_hi = np.min(np.where(bb > 0, t, np.inf), axis=1, initial=1.0)
-            never = ((bb == 0) & (a >= 0)).any(axis=1)
-            hit = (t_lo < t_hi) & ~never
-            out[lo:lo + _BLOCK] |= np.bincount(s[hit], minlength=len(pp)) > 0
+            if len(s):
+                hit = self._clip(pp[s], qq[s], k)
+                out[lo:lo + _BLOCK] |= np.bincount(s[hit], minlength=len(pp)) > 0
+        return out
+
+    def _clip(self, p: np.ndarray, q: np.ndarray, k: np.ndarray) -> np.ndarray:
+        """Whether each segment p_c–q_c goes into the interior of piece k_c (Cyrus–Beck clipping)."""
+        nx_, ny_, h = self.normal[k, :, 0], self.normal[k, :, 1], self.offset[k]      # C × M
+        d = q - p
+        a = nx_ * p[:, 0, None] + ny_ * p[:, 1, None] - h + _DEPTH        # a + t·bb < 0: inside at t
+        bb = nx_ * d[:, 0, None] + ny_ * d[:, 1, None]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = -a / bb
+        t_lo = np.max(np.where(bb < 0, t, -np.inf), axis=1, initial=0.0)
+        t_hi = np.min(np.where(bb > 0, t, np.inf), axis=1, initial=1.0)
+        never = ((bb == 0) & (a >= 0)).any(axis=1)
+        return np.asarray((t_lo < t_hi) & ~never)
+
+    def hidden_from(self, p: np.ndarray, targets: np.ndarray, skip_p: np.ndarray,
+                    skip_t: np.ndarray | None = None) -> np.ndarray:
+        """Which segments from the point p to each of `targets` cross a piece's interior, ignoring
+        the pieces p is inside (`skip_p`: K) and each target is inside (`skip_t`: T × K).
+
+        The broad phase is angular: seen from p (outside it) a convex piece covers an interval of
+        directions, registered in ANGLE_BINS bins; a target is tested (exactly, `_clip`) only
+        against the pieces of its direction's bin that come nearer p than the target is."""
+        out = np.zeros(len(targets), dtype=bool)
+        if not len(self.offset) or not len(targets):
+            return out
+        d = self.vertex - p
+        c = self.disc[:, :2] - p
+        base = np.arctan2(c[:, 1], c[:, 0])
+        rel = (np.arctan2(d[..., 1], d[..., 0]) - base[:, None] + math.pi) % (2 * math.pi) - math.pi
+        real = (d * d).sum(axis=2) > 1e-24                              # p itself may be a vertex
+        lo = np.where(real, rel, np.inf).min(axis=1)
+        hi = np.where(real, rel, -np.inf).max(axis=1)
+        use = ~skip_p & (lo <= hi)
+        width = 2 * math.pi / ANGLE_BINS
+        b_lo = np.floor((base + lo - 1e-9) / width).astype(np.int64)
+        b_hi = np.floor((base + hi + 1e-9) / width).astype(np.int64)
+        count = np.where(use, b_hi - b_lo + 1, 0)
+        piece = np.repeat(np.arange(len(count)), count)
+        first = np.cumsum(count) - count
+        bins = (np.repeat(b_lo, count) + np.arange(len(piece)) - np.repeat(first, count)) % ANGLE_BINS
+        order = np.argsort(bins, kind="stable")
+        piece = piece[order]
+        starts = np.searchsorted(bins[order], np.arange(ANGLE_BINS + 1))
+        tv = targets - p
+        tb = (np.floor(np.arctan2(tv[:, 1], tv[:, 0]) / width).astype(np.int64)) % ANGLE_BINS
+        n_t = starts[tb + 1] - starts[tb]
+        pair_t = np.repeat(np.arange(len(targets)), n_t)
+        if not len(pair_t):
+            return out
+        pair_k = piece[np.repeat(starts[tb] - (np.cumsum(n_t) - n_t), n_t) + np.arange(len(pair_t))]
+        near = np.hypot(c[:, 0], c[:, 1]) - self.disc[:, 2]
+        far = np.sqrt(np.where(real, (d * d).sum(axis=2), 0.0).max(axis=1))
+        t_dist = np.hypot(tv[:, 0], tv[:, 1])
+        keep = t_dist[pair_t] > near[pair_k]
+        if skip_t is not None:
+            keep &= ~skip_t[pair_t, pair_k]
+        pair_t, pair_k = pair_t[keep], pair_k[keep]
+        # a target beyond the piece's farthest vertex, strictly inside its interval of directions, is
+        # behind it (the piece is convex): hidden without clipping
+        rel_t = (np.arctan2(tv[pair_t, 1], tv[pair_t, 0]) - base[pair_k] + math.pi) % (2 * math.pi) - math.pi
+        behind = (rel_t > lo[pair_k] + 1e-9) & (rel_t < hi[pair_k] - 1e-9) & (t_dist[pair_t] > far[pair_k] + 1e-9)
+        out[pair_t[behind]] = True
+        rest = ~out[pair_t]
+        pair_t, pair_k = pair_t[rest], pair_k[rest]
+        hit = self._clip(np.broadcast_to(p, (len(pair_t), 2)), targets[pair_t], pair_k)
+        out[pair_t[hit]] = True
         return out
 
 
@@ -210,6 +272,7 @@ class Roadmap:
     def __init__(self, obstacles: Sequence[Obstacle], clearance: float,
                  bounds: tuple[tuple[float, float], tuple[float, float]], inset: float = 0.0) -> None:
         self.clearance = clearance
+        self.shapes = Shapes.of_obstacles(obstacles)
         raw = grown_pieces(obstacles, clearance)
         self.pieces = _Pieces.of(raw)
         corners, prev, nxt = [], [], []
@@ -232,8 +295,10 @@ class Roadmap:
         i, j = np.triu_indices(v, 1)
         ok = self._tangent(self.corners[i], i) & self._tangent(self.corners[j], j)
         i, j = i[ok], j[ok]
-        none = np.zeros((len(i), len(raw)), dtype=bool)
-        seen = ~self.pieces.blocked(self.corners[i], self.corners[j], none, none)
+        seen = np.zeros(len(i), dtype=bool)
+        free = np.zeros(len(raw), dtype=bool)
+        for u, lo, hi in _runs(i):
+            seen[lo:hi] = ~self.pieces.hidden_from(self.corners[u], self.corners[j[lo:hi]], free)
         i, j = i[seen], j[seen]
         w = np.hypot(*(self.corners[i] - self.corners[j]).T)
         self.graph = nx.Graph()
@@ -266,8 +331,9 @@ class Roadmap:
         i, j = np.divmod(np.arange(len(pts) * v), v)
         ok = self._tangent(pts[i], j)
         i, j = i[ok], j[ok]
-        none = np.zeros((len(i), ins.shape[1]), dtype=bool)
-        seen = ~self.pieces.blocked(pts[i], self.corners[j], ins[i], none)
+        seen = np.zeros(len(i), dtype=bool)
+        for a, lo, hi in _runs(i):
+            seen[lo:hi] = ~self.pieces.hidden_from(pts[a], self.corners[j[lo:hi]], ins[a])
         i, j = i[seen], j[seen]
         out[i, j] = np.hypot(*(pts[i] - self.corners[j]).T)
         return out, ins
@@ -277,12 +343,12 @@ class Roadmap:
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         n = len(pts)
         att, ins = self._attach(pts)
-        i, j = np.triu_indices(n, 1)
         direct = np.full((n, n), np.inf)
-        seen = ~self.pieces.blocked(pts[i], pts[j], ins[i], ins[j])
-        d = np.hypot(*(pts[i] - pts[j]).T)
-        direct[i[seen], j[seen]] = d[seen]
-        direct[j[seen], i[seen]] = d[seen]
+        for a in range(n - 1):
+            rest = pts[a + 1:]
+            seen = np.flatnonzero(~self.pieces.hidden_from(pts[a], rest, ins[a], ins[a + 1:])) + a + 1
+            d = np.hypot(pts[seen, 0] - pts[a, 0], pts[seen, 1] - pts[a, 1])
+            direct[a, seen] = direct[seen, a] = d
         np.fill_diagonal(direct, 0.0)
         dist = direct
         if len(self.corners) and n:
@@ -307,6 +373,13 @@ class Roadmap:
                 mid = np.where(better, k, mid)
         return Costs(pts, dist, self, mid)
 
+    def sees(self, p: Point, q: Point) -> bool:
+        """Whether the straight segment p–q is clear (as the roadmap's edges are: it crosses no grown
+        piece but those an end lies in)."""
+        pts = np.array([p, q], dtype=float)
+        ins = self.pieces.inside(pts)
+        return not self.pieces.hidden_from(pts[0], pts[1:], ins[0], ins[1:])[0]
+
     def between(self, p: np.ndarray | Point, q: np.ndarray | Point) -> tuple[Point, ...]:
         """The corners on the shortest path from p to q (empty: straight, or no path)."""
         pts = np.array([p, q], dtype=float)
@@ -323,6 +396,15 @@ class Roadmap:
         while chain[-1] != u:
             chain.append(int(self._pred[u, chain[-1]]))
         return tuple((float(self.corners[k][0]), float(self.corners[k][1])) for k in reversed(chain))
+
+
+def _runs(keys: np.ndarray) -> list[tuple[int, int, int]]:
+    """(key, start, stop) of each run of equal values in the sorted array `keys`."""
+    if not len(keys):
+        return []
+    starts = np.flatnonzero(np.r_[True, keys[1:] != keys[:-1]])
+    stops = np.r_[starts[1:], len(keys)]
+    return [(int(keys[a]), int(a), int(b)) for a, b in zip(starts, stops, strict=True)]
 
 
 def _unique(xy: np.ndarray) -> np.ndarray:

@@ -14,8 +14,9 @@ Arrival is by position only: the leader within the arrival radius of the centre,
 Among obstacles the leader first takes the shortest collision-free route from where it is to the
 centre on the roadmap (`ltlcraft.mission.roadmap`, built from the map agreed before start) and
 drives through its via-points in turn: each is passed within VIA_RADIUS (nothing is provided
-there, no event is declared), and every manoeuvre is checked against the obstacles too (both
-footprints and the rod, `Arena`).
+there, no event is declared) or skipped once the next one is in sight from where the pair is when
+it plans, and every manoeuvre is checked against the obstacles too (both footprints and the rod,
+`Arena`).
 """
 from __future__ import annotations
 
@@ -210,6 +211,12 @@ class Driver:
         self._plan(t, self.rear(x, y, theta, phi, length), length)
 
     def _plan(self, t: float, rear: tuple[float, float, float], length: float) -> None:
+        front = (rear[0] + length * math.cos(rear[2]), rear[1] + length * math.sin(rear[2]))
+        while len(self._route) > 1 and self._roadmap is not None and self._roadmap.sees(front, self._route[1]):
+            self._route.pop(0)                   # the next target is in sight: this via-point is not needed
+        if len(self._route) == 1:
+            self._reach = 0.5 * self._gains.arrive_radius
+        self._goal = self._route[0]
         paths = plan_leg(rear, self._goal, length, self._radius, self._arena, self._reach)
         self._retry = t + REPLAN_EVERY
         self._runs = [] if paths is None else [_lists(p.sample(SAMPLE_STEP)) for p in paths]
