@@ -1,10 +1,13 @@
-"""Planner benchmark: ltlcraft's product search on the 17 instances of `shared/bench/planner`.
+"""Planner benchmark: ltlcraft's product search on the 17 instances of `shared/bench/planner`,
+then on the instances with obstacles of `obstacles/` (made by `bench/make_obstacles.py`).
 
 Prints one row per instance: in-process planning time (median of repeats, translation included),
 our total, and the ratios to P_MAS_TG's reported total, to the reference optimum `opt_total`
-and to the free-entry product optimum with ltl2ba's automaton (`freeprod_total`).
+and to the free-entry product optimum with ltl2ba's automaton (`freeprod_total`). With obstacles:
+the time of the whole plan (roadmap, all-pairs costs, product search), the roadmap's share of it
+(timed on its own), the total and its ratio to the brute-force optimum (N ≤ 50).
 
-    python bench/plan.py [--data DIR] [--repeat N] [--only NAME ...]
+    PYTHONPATH=. python bench/plan.py [--data DIR] [--repeat N] [--only NAME ...]
 """
 from __future__ import annotations
 
@@ -12,10 +15,15 @@ import argparse
 import csv
 import json
 import statistics
+import sys
 import time
 from pathlib import Path
 
 from ltlcraft.mission.product import plan_instance
+from ltlcraft.mission.roadmap import Roadmap
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from make_obstacles import to_model  # noqa: E402
 
 DATA = Path(__file__).resolve().parent / "data" / "planner"
 
@@ -57,6 +65,39 @@ def main() -> None:
     print()
     print("worst ratio: " + ", ".join(f"/ {k} {v:.6f}" for k, v in worst.items()))
     print("slowest median time per N: " + ", ".join(f"{n}: {t:.4f} s" for n, t in sorted(slowest.items())))
+    obstacles(args.data / "obstacles", args.repeat, args.only)
+
+
+def obstacles(data: Path, repeat: int, only: list[str] | None) -> None:
+    """The table of the instances with obstacles."""
+    if not (data / "results.csv").exists():
+        return
+    rows = list(csv.DictReader((data / "results.csv").read_text().splitlines()))
+    print()
+    print("| instance | N | obstacles | time (s) | of which roadmap (s) | total | via-points | / brute-force opt |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    for row in rows:
+        name = row["instance"]
+        if only and name not in only:
+            continue
+        inst = json.loads((data / "instances" / f"{name}.json").read_text())
+        regions = {r: (v["center"], v["services"]) for r, v in inst["regions"].items()}
+        model = to_model(inst["obstacles"])
+        bounds = tuple(tuple(b) for b in inst["bounds"])
+        times, maps = [], []
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            plan = plan_instance(inst["start"], regions, inst["goal"], inst["suffix_weight"], model,
+                                 inst["clearance"], bounds)
+            times.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            pts = [*(c for c, _ in regions.values()), inst["start"]]
+            Roadmap(model, inst["clearance"], bounds).costs(pts)
+            maps.append(time.perf_counter() - t0)
+        ratio = f"{plan.cost.total / float(row['brute_total']):.9f}" if row["brute_total"] else "—"
+        print(f"| {name} | {row['n']} | {row['obstacles']} | {statistics.median(times):.3f} | "
+              f"{statistics.median(maps):.3f} | {plan.cost.total:.4f} | {sum(len(v) for v in plan.via)} | {ratio} |",
+              flush=True)
 
 
 if __name__ == "__main__":

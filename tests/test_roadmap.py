@@ -207,3 +207,24 @@ def test_explicit_transitions_restrict_the_steps(tmp_path: Path) -> None:
 
     with pytest.raises(UnsatisfiableError, match="not all connected"):
         synthesize(mission(tmp_path, cut))
+
+
+# -- the benchmarks with obstacles ----------------------------------------------------------------
+
+OBSTACLES = DATA / "obstacles"
+BRUTE = [r for r in csv.DictReader((OBSTACLES / "results.csv").read_text().splitlines()) if r["brute_total"]]
+
+
+@pytest.mark.parametrize("row", BRUTE, ids=[r["instance"] for r in BRUTE])
+def test_plans_among_obstacles_cost_the_brute_force_optimum(row: dict) -> None:
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).parents[1] / "bench"))
+    from make_obstacles import to_model
+
+    inst = json.loads((OBSTACLES / "instances" / f"{row['instance']}.json").read_text())
+    regions = {r: (v["center"], v["services"]) for r, v in inst["regions"].items()}
+    plan = plan_instance(inst["start"], regions, inst["goal"], inst["suffix_weight"], to_model(inst["obstacles"]),
+                         inst["clearance"], tuple(tuple(b) for b in inst["bounds"]))
+    assert plan.certified
+    assert plan.cost.total == pytest.approx(float(row["brute_total"]), rel=1e-9)

@@ -16,8 +16,9 @@ The roadmap is the visibility graph of the pieces' vertices that lie outside eve
 bends round the piece a vertex belongs to, so the others never lie on one). A segment is
 visible when it crosses the interior of no piece; a segment ending at a point inside a piece (a
 start or region centre nearer an obstacle than the clearance) ignores the pieces that point is
-in, so the pair may leave or enter such a place straight. Distances between the points asked
-for are exact shortest-path lengths in that graph (a metric: the points may be passed through).
+in (but may not touch an obstacle), so the pair may leave or enter such a place straight.
+Distances between the points asked for are exact shortest-path lengths in that graph (a metric:
+the points may be passed through).
 
 The graph is a networkx `Graph` (nodes: corner indices with their `xy`); its all-pairs
 distances come from SciPy's compiled Dijkstra over the same graph (`to_scipy_sparse_array`):
@@ -312,6 +313,18 @@ class Roadmap:
         else:
             self._dist, self._pred = np.zeros((0, 0)), np.zeros((0, 0), dtype=int)
 
+    def _hidden(self, p: np.ndarray, targets: np.ndarray, skip_p: np.ndarray,
+                skip_t: np.ndarray | None = None) -> np.ndarray:
+        """`_Pieces.hidden_from`, and a segment that ignored a piece an end lies in must not touch
+        an obstacle itself (it may come nearer than the clearance, never into contact)."""
+        out = self.pieces.hidden_from(p, targets, skip_p, skip_t)
+        relaxed = np.full(len(targets), bool(skip_p.any())) if skip_t is None else skip_t.any(axis=1) | skip_p.any()
+        check = np.flatnonzero(relaxed & ~out)
+        if len(check):
+            near = self.shapes.segment_clearance(np.broadcast_to(p, (len(check), 2)), targets[check])
+            out[check[~(near > 0.0)]] = True
+        return out
+
     def _tangent(self, p: np.ndarray, k: np.ndarray) -> np.ndarray:
         """Whether the lines from points p to corners k leave both of k's neighbours on one side
         (only such lines can bend round k on a shortest path)."""
@@ -333,7 +346,7 @@ class Roadmap:
         i, j = i[ok], j[ok]
         seen = np.zeros(len(i), dtype=bool)
         for a, lo, hi in _runs(i):
-            seen[lo:hi] = ~self.pieces.hidden_from(pts[a], self.corners[j[lo:hi]], ins[a])
+            seen[lo:hi] = ~self._hidden(pts[a], self.corners[j[lo:hi]], ins[a])
         i, j = i[seen], j[seen]
         out[i, j] = np.hypot(*(pts[i] - self.corners[j]).T)
         return out, ins
@@ -346,7 +359,7 @@ class Roadmap:
         direct = np.full((n, n), np.inf)
         for a in range(n - 1):
             rest = pts[a + 1:]
-            seen = np.flatnonzero(~self.pieces.hidden_from(pts[a], rest, ins[a], ins[a + 1:])) + a + 1
+            seen = np.flatnonzero(~self._hidden(pts[a], rest, ins[a], ins[a + 1:])) + a + 1
             d = np.hypot(pts[seen, 0] - pts[a, 0], pts[seen, 1] - pts[a, 1])
             direct[a, seen] = direct[seen, a] = d
         np.fill_diagonal(direct, 0.0)
@@ -378,7 +391,7 @@ class Roadmap:
         piece but those an end lies in)."""
         pts = np.array([p, q], dtype=float)
         ins = self.pieces.inside(pts)
-        return not self.pieces.hidden_from(pts[0], pts[1:], ins[0], ins[1:])[0]
+        return not self._hidden(pts[0], pts[1:], ins[0], ins[1:])[0]
 
     def between(self, p: np.ndarray | Point, q: np.ndarray | Point) -> tuple[Point, ...]:
         """The corners on the shortest path from p to q (empty: straight, or no path)."""
