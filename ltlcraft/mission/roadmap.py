@@ -274,7 +274,10 @@ class Roadmap:
                  bounds: tuple[tuple[float, float], tuple[float, float]], inset: float = 0.0) -> None:
         self.clearance = clearance
         self.shapes = Shapes.of_obstacles(obstacles)
-        raw = grown_pieces(obstacles, clearance)
+        self._obstacles = tuple(obstacles)
+        per = [grown_pieces((o,), clearance) for o in obstacles]
+        raw = [p for ps in per for p in ps]
+        self._source = np.repeat(np.arange(len(per)), [len(ps) for ps in per])   # piece -> its obstacle
         self.pieces = _Pieces.of(raw)
         corners, prev, nxt = [], [], []
         for p in raw:
@@ -321,7 +324,9 @@ class Roadmap:
         relaxed = np.full(len(targets), bool(skip_p.any())) if skip_t is None else skip_t.any(axis=1) | skip_p.any()
         check = np.flatnonzero(relaxed & ~out)
         if len(check):
-            near = self.shapes.segment_clearance(np.broadcast_to(p, (len(check), 2)), targets[check])
+            skipped = skip_p | (skip_t[check].any(axis=0) if skip_t is not None else False)
+            owners = Shapes.of_obstacles([self._obstacles[i] for i in np.unique(self._source[skipped])])
+            near = owners.segment_clearance(np.broadcast_to(p, (len(check), 2)), targets[check])
             out[check[~(near > 0.0)]] = True
         return out
 
