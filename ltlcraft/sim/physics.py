@@ -10,12 +10,15 @@ import math
 from collections.abc import Generator, Iterator, Sequence
 from dataclasses import dataclass
 from itertools import chain
-from typing import NamedTuple
+from typing import NamedTuple, TypeVar
 
 import numpy as np
 
 from ltlcraft.mission.model import Noise, ObjectParams, RobotLimits
 from ltlcraft.sim.actuator import REST, wheel_constants
+
+#: A float (the plant, feasibility) or an array of floats (the verifier, the envelope): the same formula for both.
+FloatOrArray = TypeVar("FloatOrArray", float, np.ndarray)
 
 TWO_PI = 2.0 * math.pi
 _PI = math.pi
@@ -50,8 +53,8 @@ def axial_force_slope(obj: ObjectParams, length: float) -> float:
     return -obj.stiffness * (1.0 - th * th)
 
 
-def joint_torque(obj: ObjectParams, phi: float) -> float:
-    """T(φ) = k_θ φ (1 + κ φ²): odd, strictly increasing, T(0) = 0."""
+def joint_torque(obj: ObjectParams, phi: FloatOrArray) -> FloatOrArray:
+    """T(φ) = k_θ φ (1 + κ φ²): odd, strictly increasing, T(0) = 0; of one angle or elementwise."""
     return obj.torsion * phi * (1.0 + obj.kappa * phi * phi)
 
 

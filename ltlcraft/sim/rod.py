@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ltlcraft.mission.model import Mission, ObjectParams
-from ltlcraft.sim.physics import mount_angle
+from ltlcraft.sim.physics import joint_torque, mount_angle
 
 TWO_PI = 2.0 * math.pi
 
@@ -41,8 +41,7 @@ def unwrap(a: np.ndarray) -> np.ndarray:
 
 def torque(obj: ObjectParams, phi: np.ndarray | float) -> np.ndarray:
     """T(φ) = k_θ φ (1 + κ φ²), elementwise."""
-    phi = np.asarray(phi, dtype=float)
-    return obj.torsion * phi * (1.0 + obj.kappa * phi * phi)
+    return joint_torque(obj, np.asarray(phi, dtype=float))
 
 
 def min_length(obj: ObjectParams) -> float:
