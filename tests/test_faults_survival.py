@@ -218,10 +218,10 @@ def test_the_partner_torque_comes_from_the_own_sensors_and_a_steering_partner_is
     band = (g.f_d, g.f_d + g.rho_f_inf)
 
     def first_alarm(force: float, own: float, partner: float, steps: int = 1000) -> float | None:
-        watch = RivalWatch(obj, dt, limit, band, g.claim_hold)
+        watch = RivalWatch(obj, 0.0, dt, limit, band, g.claim_hold)
         watch.start(math.inf)
         lateral = (own + partner) / rod_length(obj, force)
-        return next((k * dt for k in range(steps) if watch.push(k * dt, force, own, lateral)), None)
+        return next((k * dt for k in range(steps) if watch.push(k * dt, 0.0, 0.0, 0.0, force, own, lateral)), None)
 
     assert first_alarm(14.0, own=1.5, partner=0.0) is None              # own joint wound up: no rival
     assert first_alarm(14.0, own=0.0, partner=0.9 * limit) is None      # a follower inside its funnel
@@ -229,6 +229,58 @@ def test_the_partner_torque_comes_from_the_own_sensors_and_a_steering_partner_is
     assert late is not None and g.claim_hold <= late < g.claim_hold + 0.1   # held for the hold time
     assert first_alarm(g.f_d - 0.5, own=0.0, partner=0.0) is not None   # pulled below the force funnel
     assert first_alarm(g.f_d + g.rho_f_inf + 0.5, own=0.0, partner=0.0) is not None
+
+
+def test_a_force_fall_the_own_driving_explains_is_no_rival(paper: Mission) -> None:
+    """A claimant driving away from its partner at speed v while the partner follows with a lag
+    τ (first order) sees F fall by k v τ (1 − e^{−t/τ}): below the force funnel for v = 0.25 m/s,
+    τ = 0.3 s (a follower under a dropout and the wheel lag; run 208 of the combined campaign
+    fell from 14 N to 3.7 N so and backed off as from a rival, leaving nobody leading). That fall
+    is the own motion's and no rival; the same fall while the robot stands, or drives towards
+    the partner (which raises F), or a fall far beyond what a slow own motion explains, is one."""
+    from ltlcraft.sim.racing import RivalWatch, partner_torque_limit
+
+    g, obj, dt = paper.controllers, paper.object, paper.simulation.dt
+    limit = partner_torque_limit(g.rho_tau0, g.rho_tau_inf, g.funnel_rate, g.claim_c0)
+    f0, beta, heading = 14.0, 0.3, 0.7        # the partner lies along heading = θ + β
+    theta = heading - beta
+    k = obj.stiffness * (1.0 - (f0 / obj.max_force) ** 2)
+
+    def first_alarm(v_own: float, fall: float, tau: float = 0.3, steps: int = 3000) -> float | None:
+        """v_own: own speed towards the partner; F = f0 − fall·(1 − e^{−t/τ})."""
+        watch = RivalWatch(obj, beta, dt, limit, (g.f_d, g.f_d + g.rho_f_inf), g.claim_hold)
+        watch.start(math.inf)
+        for i in range(steps):
+            t = i * dt
+            x, y = v_own * t * math.cos(heading), v_own * t * math.sin(heading)
+            if watch.push(t, x, y, theta, f0 - fall * (1.0 - math.exp(-t / tau)), 0.0, 0.0):
+                return t
+        return None
+
+    lag_fall = k * 0.25 * 0.3
+    assert f0 - lag_fall < g.f_d - 2.0                                 # the fall leaves the funnel
+    assert first_alarm(-0.25, lag_fall) is None                        # driving away explains it
+    assert first_alarm(0.0, lag_fall) is not None                      # standing: the partner pulls
+    assert first_alarm(+0.25, lag_fall) is not None                    # towards the partner: not own
+    assert first_alarm(-0.02, lag_fall) is not None                    # far beyond a slow own motion
+    rise = g.f_d + g.rho_f_inf + 3.0 - f0                              # and the mirror image above
+    assert first_alarm(+0.25, -rise) is None and first_alarm(-0.25, -rise) is not None
+
+
+def test_a_lagging_follower_after_the_claimants_reversal_is_no_rival(paper: Mission, tmp_path: Path) -> None:
+    """Run 208 of the combined campaign (seed 1, noise 1.38x, dropout + burst x5 + lag 0.05 s):
+    G claims at 58.5 s, A yields, G turns and reverses, A under a dropout lags, the rod's F falls
+    from 14 N to 3.7 N. Before the own motion was discounted G's watch backed off at 59.9 s
+    ("rival"), nobody led, and the stall rule re-elected 43 s later; now G leads its leg on."""
+    faults = (Dropout(rate=0.5, length=0.1), Burst(factor=5.0), Lag(None, 0.05))
+    trace = tmp_path / "r208.jsonl"
+    rec = run_task(Task(short(paper, 66.0, cycles=2), 208, run_seed(1, 208),
+                        (parse_vary("simulation.noise.scale=1:3"),), faults, trace=str(trace)))
+    assert rec.outcome == "timeout", rec
+    events = [e for e in read_trace(trace).events if e.t > 58.0]
+    claims = [e for e in events if isinstance(e, Claim)]
+    yields = [e for e in events if isinstance(e, Yield)]
+    assert [c.agent for c in claims] == ["G"] and [(y.agent, y.cause) for y in yields] == [("A", "felt")]
 
 
 def test_tied_claims_10_ms_apart_leave_one_leader(paper: Mission, tmp_path: Path) -> None:

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 from ltlcraft.mission.model import Gains, ObjectParams, ProtocolParams, RobotLimits
 from ltlcraft.mission.plan import Plan, Waypoint
 from ltlcraft.sim.follower import PPC, stale_scale
-from ltlcraft.sim.leader import Driver, joint_angle, rod_length
+from ltlcraft.sim.leader import Driver, axial_slope, joint_angle, rod_length
 from ltlcraft.sim.racing import (
     ClaimDetector,
     RivalWatch,
@@ -156,9 +156,9 @@ class Controller:
                                  gains.detect_ratio, gains.detect_confirm)
         self._claim = ClaimDetector(dt, (gains.claim_force, gains.claim_torque, gains.claim_lateral),
                                     gains.claim_hold)
-        self._rival = RivalWatch(obj, dt, partner_torque_limit(gains.rho_tau0, gains.rho_tau_inf, gains.funnel_rate,
-                                                               gains.claim_c0),
-                                 (gains.f_d, gains.f_d + gains.rho_f_inf), gains.claim_hold)
+        rival_limit = partner_torque_limit(gains.rho_tau0, gains.rho_tau_inf, gains.funnel_rate, gains.claim_c0)
+        self._rival = RivalWatch(obj, beta, dt, rival_limit, (gains.f_d, gains.f_d + gains.rho_f_inf),
+                                 gains.claim_hold)
         self._a = 1.0 - math.exp(-dt / gains.filter_tau)
         self.index = 0                           # waypoints provided so far
         self.n_led = 1 if leader else 0          # consecutive leaderships; the initial lead counts
@@ -253,7 +253,7 @@ class Controller:
         age = obs.t - obs.stamp
         stale = age > self._stale_after
         if (obs.t < self._rival.until and not stale
-                and self._rival.push(obs.t, obs.F, obs.T, obs.lateral)):
+                and self._rival.push(obs.t, obs.x, obs.y, obs.theta, obs.F, obs.T, obs.lateral)):
             self._rival.until = -math.inf        # the partner leads too: the claimant that loses ties backs off
             self.ppc.warm_start(obs.F, obs.T)
             return self._yield(obs, "rival")
@@ -323,9 +323,8 @@ class Controller:
     def _discount_from(self, obs: Observation) -> None:
         """Take the own pose and spring slopes now as the reference of the own-motion discount."""
         o = self._obj
-        share = max(-0.99, min(0.99, obs.F / o.max_force))
         psi = joint_angle(o, obs.T)
-        self._ref = (obs.x, obs.y, obs.theta, obs.theta + self._beta, o.stiffness * (1.0 - share * share),
+        self._ref = (obs.x, obs.y, obs.theta, obs.theta + self._beta, axial_slope(o, obs.F),
                      o.torsion * (1.0 + 3.0 * o.kappa * psi * psi), rod_length(o, obs.F))
 
     def _wait(self, obs: Observation) -> Command:

@@ -83,6 +83,13 @@ def rod_length(obj: ObjectParams, force: float) -> float:
     return obj.length - obj.max_force / obj.stiffness * math.atanh(share)
 
 
+def axial_slope(obj: ObjectParams, force: float) -> float:
+    """dF/d(compression) at the axial force F, k_s (1 − (F/F̄)²) (N/m): how much F one metre of
+    own motion towards the partner changes while the partner stands."""
+    share = max(-0.99, min(0.99, force / obj.max_force))
+    return obj.stiffness * (1.0 - share * share)
+
+
 @dataclass(frozen=True, slots=True)
 class JointBarrier:
     """Keeps |φ_l| ≤ bound: with φ̇_l = r − ue sin φ_l / L (the rod turns at ue sin φ_l / L), the

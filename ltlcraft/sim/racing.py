@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 
 from ltlcraft.mission.model import ObjectParams
-from ltlcraft.sim.leader import rod_length
+from ltlcraft.sim.leader import axial_slope, rod_length
 
 
 def fairness_bound(w1: float, w2: float, diameter: float) -> int | None:
@@ -100,36 +100,59 @@ class RivalWatch:
     funnel, held for `hold` seconds on the low-passed fresh readings, is a partner steering or
     driving on its own: a second leader (`push` returns True). A leader turning in place towards
     its goal shows within ~0.5 s (k_θ r_max = 1.6 N·m/s at the defaults), before it drives.
+
+    The robot's own driving moves F too: driving away from a follower that lags lowers F, towards
+    it raises F, by up to k′ times the own recent displacement towards the partner, d (own pose:
+    the step along θ + β, the body-to-partner direction, forgotten with time constant
+    `explain_tau`, the follower's catch-up time), k′ the spring's slope at F. So the funnel's
+    lower edge moves down by k′·max(0, −d) and its upper edge up by k′·max(0, d): an excursion of
+    F counts only beyond what the own motion explains, or in the direction it does not push
+    (a lagging follower after a reversal once read as a rival and left nobody leading).
     """
 
-    __slots__ = ("_obj", "_a", "_limits", "_need", "_f", "_tp", "_since", "until")
+    __slots__ = ("_obj", "_beta", "_a", "_limits", "_need", "_explain", "_f", "_tp", "_d", "_prev", "_since",
+                 "until")
 
-    def __init__(self, obj: ObjectParams, dt: float, torque_limit: float, force_band: tuple[float, float],
-                 hold: float, tau: float = 0.05) -> None:
-        self._obj = obj
+    def __init__(self, obj: ObjectParams, beta: float, dt: float, torque_limit: float,
+                 force_band: tuple[float, float], hold: float, tau: float = 0.05, explain_tau: float = 0.5) -> None:
+        self._obj, self._beta = obj, beta
         self._a = 1.0 - math.exp(-dt / tau)
         self._limits = (torque_limit, *force_band)
         self._need = hold
+        self._explain = explain_tau
         self.until = -math.inf                  # the watch runs while t < until
-        self._f = self._tp = math.nan
-        self._since = math.inf
+        self.start(-math.inf)
 
     def start(self, until: float) -> None:
         """Watch from the next fresh reading until time `until`."""
         self.until = until
         self._f = self._tp = math.nan
+        self._d = 0.0                           # own recent displacement towards the partner (m)
+        self._prev = (math.nan, 0.0, 0.0)       # t, x, y of the last reading
         self._since = math.inf
 
-    def push(self, t: float, force: float, torque: float, lateral: float) -> bool:
-        """Add one fresh reading; True once the partner has shown a leader's signature for `hold` s."""
-        tp = rod_length(self._obj, force) * lateral - torque
+    def push(self, t: float, x: float, y: float, theta: float, force: float, torque: float, lateral: float) -> bool:
+        """Add one fresh reading with the own pose; True once the partner has shown a leader's
+        signature for `hold` s."""
+        o = self._obj
+        tp = rod_length(o, force) * lateral - torque
+        t0, x0, y0 = self._prev
+        self._prev = (t, x, y)
         if self._f != self._f:
             self._f, self._tp = force, tp
         else:
             a = self._a
             self._f += a * (force - self._f)
             self._tp += a * (tp - self._tp)
+            h = theta + self._beta
+            self._d = (self._d * math.exp(-(t - t0) / self._explain)
+                       + (x - x0) * math.cos(h) + (y - y0) * math.sin(h))
         t_max, f_lo, f_hi = self._limits
+        slack = axial_slope(o, self._f) * self._d     # the F change the own motion explains
+        if slack < 0.0:
+            f_lo += slack
+        else:
+            f_hi += slack
         if abs(self._tp) > t_max or not f_lo < self._f < f_hi:
             self._since = min(self._since, t)
             return t - self._since >= self._need - 1e-9
