@@ -125,7 +125,8 @@ class Controller:
       0.05-0.17 s; both then led, and the object fell). The claimant that loses ties, the one that
       led last, watches for RIVAL_WINDOW after its claim whether the partner behaves as a follower
       (`RivalWatch`: the partner's joint torque L f_n − T inside the widest funnel a waiting
-      follower can have, the own F inside the force funnel); if not, it backs off (event `yield`
+      follower can have, the own F inside the force funnel widened by what the own driving
+      explains: a lagging follower is no rival); if not, it backs off (event `yield`
       with cause "rival", funnels warm-started) and follows. The other claimant keeps the lead, as
       a tie inside a slot would have given it.
     - Spin by feed-forward of the profile's turn rate, declared ended when the wheels' lag lets
