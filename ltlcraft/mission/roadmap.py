@@ -29,7 +29,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import networkx as nx
 import numpy as np
@@ -40,8 +40,10 @@ from ltlcraft.mission.model import Mission, Obstacle
 VERTEX_SIDES = 8       # sides of the polygon circumscribing the clearance circle at a vertex (45° steps)
 CIRCLE_SIDES = 16      # sides of the circumscribed polygon of a grown disc
 _DEPTH = 1e-9          # m: a segment must go this deep into a piece to cross it (grazing is allowed)
-_BLOCK = 4096          # segments tested per batch (bounds the candidate arrays' memory)
-ANGLE_BINS = 720       # directions of the angular broad phase (0.5° each)
+_ANGLE = 1e-9          # rad: the broad phase widens each piece's interval of directions by this
+_KEY = 8.0             # > 2π: a segment's sort key is its source's rank · _KEY + its direction + π
+_PAIRS = 1 << 17       # sources × pieces handled per batch (bounds the candidate arrays' memory)
+_HOPS = 4096           # last hops per block of the min-plus product
 
 
 def pair_clearance(mission: Mission) -> float:
@@ -126,11 +128,13 @@ def grown_pieces(obstacles: Sequence[Obstacle], clearance: float) -> list[np.nda
 @dataclass(frozen=True, slots=True, eq=False)
 class _Pieces:
     """Convex pieces as half-planes n·x < h (K pieces × M edges, shorter pieces padded with a
-    repeat of their last edge) and enclosing discs (the broad phase), for batched segment tests."""
+    repeat of their last edge), each with an enclosing disc (the broad phase) and the radius of a
+    disc round the same centre inside it (a sure hit), for batched segment tests."""
 
     normal: np.ndarray      # K × M × 2
     offset: np.ndarray      # K × M
     disc: np.ndarray        # K × 3: a disc containing the piece (centre, radius)
+    inner: np.ndarray       # K: the radius of a disc round the same centre inside the piece
     vertex: np.ndarray      # K × M × 2 (shorter pieces padded with their last vertex)
 
     @classmethod
@@ -139,6 +143,7 @@ class _Pieces:
         normal = np.zeros((len(pieces), m, 2))
         offset = np.zeros((len(pieces), m))
         disc = np.zeros((len(pieces), 3))
+        inner = np.zeros(len(pieces))
         vertex = np.zeros((len(pieces), m, 2))
         for k, p in enumerate(pieces):
             vertex[k, :len(p)], vertex[k, len(p):] = p, p[-1]
@@ -150,32 +155,87 @@ class _Pieces:
             h = (n * p).sum(axis=1)
             normal[k, :len(p)], offset[k, :len(p)] = n, h
             normal[k, len(p):], offset[k, len(p):] = n[-1], h[-1]
-        return cls(normal, offset, disc, vertex)
+            inner[k] = max(0.0, float((h - n @ mid).min()))
+        return cls(normal, offset, disc, inner, vertex)
 
     def inside(self, pts: np.ndarray) -> np.ndarray:
         """N × K: which points lie strictly inside which pieces."""
-        if not len(self.offset):
-            return np.zeros((len(pts), 0), dtype=bool)
-        depth = np.einsum("kmd,nd->nkm", self.normal, pts) - self.offset[None]
-        return np.asarray((depth < -_DEPTH).all(axis=2))
-
-    def blocked(self, p: np.ndarray, q: np.ndarray, skip_p: np.ndarray, skip_q: np.ndarray) -> np.ndarray:
-        """Which segments p_s–q_s cross a piece's interior, ignoring the pieces each endpoint is
-        inside (`skip_p`, `skip_q`: S × K)."""
-        out = np.zeros(len(p), dtype=bool)
-        if not len(self.offset) or not len(p):
-            return out
-        for lo in range(0, len(p), _BLOCK):
-            pp, qq = p[lo:lo + _BLOCK], q[lo:lo + _BLOCK]
-            c = self.disc
-            cand = point_segment_distance(c[None, :, 0], c[None, :, 1], pp[:, 0, None], pp[:, 1, None],
-                                          qq[:, 0, None], qq[:, 1, None]) < c[None, :, 2]
-            cand &= ~(skip_p[lo:lo + _BLOCK] | skip_q[lo:lo + _BLOCK])
-            s, k = np.nonzero(cand)
-            if len(s):
-                hit = self._clip(pp[s], qq[s], k)
-                out[lo:lo + _BLOCK] |= np.bincount(s[hit], minlength=len(pp)) > 0
+        out = np.zeros((len(pts), len(self.offset)), dtype=bool)
+        c = self.disc
+        i, k = np.nonzero((pts[:, None, 0] - c[None, :, 0]) ** 2 + (pts[:, None, 1] - c[None, :, 1]) ** 2
+                          < c[None, :, 2] ** 2)                          # within the enclosing disc
+        depth = np.einsum("cmd,cd->cm", self.normal[k], pts[i]) - self.offset[k]
+        out[i, k] = (depth < -_DEPTH).all(axis=1)
         return out
+
+    def crossed(self, xy: np.ndarray, ins: np.ndarray, u: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """Which segments xy[u_n]–xy[w_n] cross the interior of a piece neither end is inside
+        (`ins`: `inside(xy)`).
+
+        All segments at once, grouped by their first end (the source) and sorted by direction.
+        Broad phase: seen from a source a piece covers an interval of directions (its enclosing
+        disc's, or its vertices' when the source is within that disc), so the segments that may
+        meet it are one slice of the sorted ones (`searchsorted`), kept if longer than the piece
+        is near. A candidate through the piece's inner disc crosses it; the candidates of the
+        segments not yet found crossing are clipped exactly (`_clip`)."""
+        out = np.zeros(len(u), dtype=bool)
+        if not len(self.offset) or not len(u):
+            return out
+        src, rank = np.unique(u, return_inverse=True)
+        vec = xy[w] - xy[u]
+        length = np.hypot(vec[:, 0], vec[:, 1])
+        key = rank * _KEY + (np.arctan2(vec[:, 1], vec[:, 0]) + math.pi)
+        order = np.argsort(key, kind="stable")
+        key = key[order]
+        step = max(1, _PAIRS // len(self.offset))
+        for lo in range(0, len(src), step):
+            seg, piece = self._candidates(xy[src[lo:lo + step]], ins[src[lo:lo + step]], lo, key, order, length)
+            seg, piece = seg[~ins[w[seg], piece]], piece[~ins[w[seg], piece]]
+            p, q, c = xy[u[seg]], xy[w[seg]], self.disc[piece]
+            sure = point_segment_distance(c[:, 0], c[:, 1], p[:, 0], p[:, 1], q[:, 0], q[:, 1])
+            out[seg[sure < self.inner[piece] - 2 * _DEPTH]] = True
+            rest = ~out[seg]
+            seg, piece = seg[rest], piece[rest]
+            out[seg[self._clip(xy[u[seg]], xy[w[seg]], piece)]] = True
+        return out
+
+    def _candidates(self, p: np.ndarray, skip: np.ndarray, first: int, key: np.ndarray, order: np.ndarray,
+                    length: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(segment, piece) pairs that may meet, for the sources p (ranks first, first + 1, ...;
+        `skip`: the pieces each is inside); `key`: the segments' rank·_KEY + direction + π, sorted
+        by `order`."""
+        cx, cy = self.disc[None, :, 0] - p[:, 0, None], self.disc[None, :, 1] - p[:, 1, None]
+        d, phi, r = np.hypot(cx, cy), np.arctan2(cy, cx), self.disc[None, :, 2]
+        half = np.arcsin(np.minimum(r / np.maximum(d, 1e-300), 1.0))
+        a_lo, a_hi, near = -half, half, d - r
+        ci, ck = np.nonzero((d <= r * (1 + 1e-9)) & ~skip)         # near sources: the vertices' interval
+        if len(ci):
+            dv = self.vertex[ck] - p[ci][:, None]
+            real = (dv * dv).sum(axis=2) > 1e-24                     # the source may be a vertex
+            rel = (np.arctan2(dv[..., 1], dv[..., 0]) - phi[ci, ck][:, None] + math.pi) % (2 * math.pi) - math.pi
+            v_lo, v_hi = np.where(real, rel, np.inf).min(axis=1), np.where(real, rel, -np.inf).max(axis=1)
+            wide = v_hi - v_lo >= math.pi - 1e-9                     # (nearly) inside: every direction
+            a_lo[ci, ck] = np.where(wide, -math.pi, v_lo)
+            a_hi[ci, ck] = np.where(wide, math.pi, v_hi)
+        use = ~skip & (a_lo <= a_hi)
+        a_lo, a_hi = np.where(use, a_lo - _ANGLE, 0.0), np.where(use, a_hi + _ANGLE, 0.0)
+        full = a_hi - a_lo >= 2 * math.pi
+        lo = phi + a_lo
+        shift = np.floor((lo + math.pi) / (2 * math.pi)) * (2 * math.pi)
+        lo, hi = np.where(full, -math.pi, lo - shift), np.where(full, math.pi, phi + a_hi - shift)
+        base = (first + np.arange(len(p)))[:, None] * _KEY + math.pi
+        wrap_lo = np.broadcast_to(base - math.pi - _ANGLE, lo.shape)
+        start = np.concatenate([np.searchsorted(key, (base + lo).ravel(), "left"),
+                                np.searchsorted(key, wrap_lo.ravel(), "left")])
+        stop = np.concatenate([np.searchsorted(key, (base + np.minimum(hi, math.pi) + _ANGLE).ravel(), "right"),
+                               np.searchsorted(key, (base + hi - 2 * math.pi).ravel(), "right")])
+        wraps = np.concatenate([use.ravel(), (use & (hi > math.pi)).ravel()])    # the rest past θ = π
+        count = np.where(wraps, np.maximum(stop - start, 0), 0)
+        total = int(count.sum())
+        piece = np.repeat(np.tile(np.arange(len(self.offset)), 2 * len(p)), count)
+        seg = order[np.repeat(start - (np.cumsum(count) - count), count) + np.arange(total)]
+        keep = length[seg] > np.repeat(np.tile(near.ravel(), 2), count)
+        return seg[keep], piece[keep]
 
     def _clip(self, p: np.ndarray, q: np.ndarray, k: np.ndarray) -> np.ndarray:
         """Whether each segment p_c–q_c goes into the interior of piece k_c (Cyrus–Beck clipping)."""
@@ -190,81 +250,43 @@ class _Pieces:
         never = ((bb == 0) & (a >= 0)).any(axis=1)
         return np.asarray((t_lo < t_hi) & ~never)
 
-    def hidden_from(self, p: np.ndarray, targets: np.ndarray, skip_p: np.ndarray,
-                    skip_t: np.ndarray | None = None) -> np.ndarray:
-        """Which segments from the point p to each of `targets` cross a piece's interior, ignoring
-        the pieces p is inside (`skip_p`: K) and each target is inside (`skip_t`: T × K).
-
-        The broad phase is angular: seen from p (outside it) a convex piece covers an interval of
-        directions, registered in ANGLE_BINS bins; a target is tested (exactly, `_clip`) only
-        against the pieces of its direction's bin that come nearer p than the target is."""
-        out = np.zeros(len(targets), dtype=bool)
-        if not len(self.offset) or not len(targets):
-            return out
-        d = self.vertex - p
-        c = self.disc[:, :2] - p
-        base = np.arctan2(c[:, 1], c[:, 0])
-        rel = (np.arctan2(d[..., 1], d[..., 0]) - base[:, None] + math.pi) % (2 * math.pi) - math.pi
-        real = (d * d).sum(axis=2) > 1e-24                              # p itself may be a vertex
-        lo = np.where(real, rel, np.inf).min(axis=1)
-        hi = np.where(real, rel, -np.inf).max(axis=1)
-        use = ~skip_p & (lo <= hi)
-        width = 2 * math.pi / ANGLE_BINS
-        b_lo = np.floor((base + lo - 1e-9) / width).astype(np.int64)
-        b_hi = np.floor((base + hi + 1e-9) / width).astype(np.int64)
-        count = np.where(use, b_hi - b_lo + 1, 0)
-        piece = np.repeat(np.arange(len(count)), count)
-        first = np.cumsum(count) - count
-        bins = (np.repeat(b_lo, count) + np.arange(len(piece)) - np.repeat(first, count)) % ANGLE_BINS
-        order = np.argsort(bins, kind="stable")
-        piece = piece[order]
-        starts = np.searchsorted(bins[order], np.arange(ANGLE_BINS + 1))
-        tv = targets - p
-        tb = (np.floor(np.arctan2(tv[:, 1], tv[:, 0]) / width).astype(np.int64)) % ANGLE_BINS
-        n_t = starts[tb + 1] - starts[tb]
-        pair_t = np.repeat(np.arange(len(targets)), n_t)
-        if not len(pair_t):
-            return out
-        pair_k = piece[np.repeat(starts[tb] - (np.cumsum(n_t) - n_t), n_t) + np.arange(len(pair_t))]
-        near = np.hypot(c[:, 0], c[:, 1]) - self.disc[:, 2]
-        far = np.sqrt(np.where(real, (d * d).sum(axis=2), 0.0).max(axis=1))
-        t_dist = np.hypot(tv[:, 0], tv[:, 1])
-        keep = t_dist[pair_t] > near[pair_k]
-        if skip_t is not None:
-            keep &= ~skip_t[pair_t, pair_k]
-        pair_t, pair_k = pair_t[keep], pair_k[keep]
-        # a target beyond the piece's farthest vertex, strictly inside its interval of directions, is
-        # behind it (the piece is convex): hidden without clipping
-        rel_t = (np.arctan2(tv[pair_t, 1], tv[pair_t, 0]) - base[pair_k] + math.pi) % (2 * math.pi) - math.pi
-        behind = (rel_t > lo[pair_k] + 1e-9) & (rel_t < hi[pair_k] - 1e-9) & (t_dist[pair_t] > far[pair_k] + 1e-9)
-        out[pair_t[behind]] = True
-        rest = ~out[pair_t]
-        pair_t, pair_k = pair_t[rest], pair_k[rest]
-        hit = self._clip(np.broadcast_to(p, (len(pair_t), 2)), targets[pair_t], pair_k)
-        out[pair_t[hit]] = True
-        return out
-
 
 @dataclass(frozen=True, slots=True, eq=False)
 class Costs:
     """Shortest collision-free path lengths between given points (`dist`, P × P, inf: no path)
-    and the via-points of each path (`route`); `_mid[i, j]` a point the path passes through
-    (−1: none)."""
+    and the via-points of each path (`route`).
+
+    Kept to rebuild the paths: the nodes (the roadmap's V corners, then the points), the
+    shortest-path trees from each point over the corners and the points inside a piece (`_reach`,
+    `_pred`: P × nodes), which pairs see each other straight (`_seen`) and, per point j outside
+    every piece, the nodes a path may reach it from with the length of that last hop (`_last`:
+    CSR offsets, nodes, lengths)."""
 
     points: np.ndarray
     dist: np.ndarray
-    _roadmap: Roadmap
-    _mid: np.ndarray          # P × P: a point the path passes through (−1: none)
+    _nodes: np.ndarray
+    _reach: np.ndarray
+    _pred: np.ndarray
+    _seen: np.ndarray
+    _inner: np.ndarray
+    _last: tuple[np.ndarray, np.ndarray, np.ndarray]
 
     def route(self, i: int, j: int) -> tuple[Point, ...]:
         """The via-points (corners and passed points) of the shortest path from point i to j."""
-        if i == j or not math.isfinite(self.dist[i, j]):
+        if i == j or not math.isfinite(self.dist[i, j]) or self._seen[i, j]:
             return ()
-        k = int(self._mid[i, j])
-        if k >= 0:
-            p = self.points[k]
-            return (*self.route(i, k), (float(p[0]), float(p[1])), *self.route(k, j))
-        return self._roadmap.between(self.points[i], self.points[j])
+        first = len(self._nodes) - len(self.points)
+        if self._inner[j]:
+            node = int(self._pred[i, first + j])
+        else:
+            ptr, via, hop = self._last
+            cand = self._reach[i, via[ptr[j]:ptr[j + 1]]] + hop[ptr[j]:ptr[j + 1]]
+            node = int(via[ptr[j] + int(np.argmin(cand))])
+        chain = []
+        while node != first + i:
+            chain.append(node)
+            node = int(self._pred[i, node])
+        return tuple((float(self._nodes[k][0]), float(self._nodes[k][1])) for k in reversed(chain))
 
 
 class Roadmap:
@@ -275,16 +297,14 @@ class Roadmap:
         self.clearance = clearance
         self.shapes = Shapes.of_obstacles(obstacles)
         self._obstacles = tuple(obstacles)
+        self._each: dict[int, Shapes] = {}                 # one obstacle's Shapes, made when first needed
         per = [grown_pieces((o,), clearance) for o in obstacles]
         raw = [p for ps in per for p in ps]
         self._source = np.repeat(np.arange(len(per)), [len(ps) for ps in per])   # piece -> its obstacle
         self.pieces = _Pieces.of(raw)
-        corners, prev, nxt = [], [], []
-        for p in raw:
-            corners.append(p)
-            prev.append(np.roll(p, 1, axis=0))
-            nxt.append(np.roll(p, -1, axis=0))
-        xy = np.vstack(corners) if corners else np.zeros((0, 2))
+        xy = np.vstack(raw) if raw else np.zeros((0, 2))
+        prev = np.vstack([np.roll(p, 1, axis=0) for p in raw]) if raw else xy
+        nxt = np.vstack([np.roll(p, -1, axis=0) for p in raw]) if raw else xy
         owner = np.repeat(np.arange(len(raw)), [len(p) for p in raw]).astype(int)
         inside = self.pieces.inside(xy)
         inside[np.arange(len(xy)), owner] = False
@@ -293,42 +313,43 @@ class Roadmap:
         keep &= (xy[:, 1] >= y0 + inset) & (xy[:, 1] <= y1 - inset)
         keep &= _unique(xy)
         self.corners = xy[keep]
-        self._prev = (np.vstack(prev) if prev else np.zeros((0, 2)))[keep]
-        self._next = (np.vstack(nxt) if nxt else np.zeros((0, 2)))[keep]
+        self._prev, self._next = prev[keep], nxt[keep]
         v = len(self.corners)
         i, j = np.triu_indices(v, 1)
-        ok = self._tangent(self.corners[i], i) & self._tangent(self.corners[j], j)
+        ok = self._tangent(self.corners[j], i) & self._tangent(self.corners[i], j)
         i, j = i[ok], j[ok]
-        seen = np.zeros(len(i), dtype=bool)
-        free = np.zeros(len(raw), dtype=bool)
-        for u, lo, hi in _runs(i):
-            seen[lo:hi] = ~self.pieces.hidden_from(self.corners[u], self.corners[j[lo:hi]], free)
-        i, j = i[seen], j[seen]
-        w = np.hypot(*(self.corners[i] - self.corners[j]).T)
-        self.graph = nx.Graph()
-        self.graph.add_nodes_from((k, {"xy": (float(p[0]), float(p[1]))}) for k, p in enumerate(self.corners))
-        self.graph.add_weighted_edges_from(zip(i.tolist(), j.tolist(), w.tolist(), strict=True))
-        if v:
-            from scipy.sparse.csgraph import dijkstra
+        seen = ~self.pieces.crossed(self.corners, np.zeros((v, len(raw)), dtype=bool), i, j)
+        self._edges = i[seen], j[seen], np.hypot(*(self.corners[i[seen]] - self.corners[j[seen]]).T)
 
-            matrix = nx.to_scipy_sparse_array(self.graph, nodelist=range(v), weight="weight", format="csr")
-            self._dist, self._pred = dijkstra(matrix, directed=False, return_predecessors=True)
-        else:
-            self._dist, self._pred = np.zeros((0, 0)), np.zeros((0, 0), dtype=int)
+    @cached_property
+    def graph(self) -> nx.Graph:
+        """The visibility graph as a networkx `Graph` (nodes: corner indices with their `xy`;
+        edges weighted by length)."""
+        g = nx.Graph()
+        g.add_nodes_from((k, {"xy": (float(p[0]), float(p[1]))}) for k, p in enumerate(self.corners))
+        i, j, w = self._edges
+        g.add_weighted_edges_from(zip(i.tolist(), j.tolist(), w.tolist(), strict=True))
+        return g
 
-    def _hidden(self, p: np.ndarray, targets: np.ndarray, skip_p: np.ndarray,
-                skip_t: np.ndarray | None = None) -> np.ndarray:
-        """`_Pieces.hidden_from`, and a segment that ignored a piece an end lies in must not touch
-        an obstacle itself (it may come nearer than the clearance, never into contact)."""
-        out = self.pieces.hidden_from(p, targets, skip_p, skip_t)
-        relaxed = np.full(len(targets), bool(skip_p.any())) if skip_t is None else skip_t.any(axis=1) | skip_p.any()
-        check = np.flatnonzero(relaxed & ~out)
-        if len(check):
-            skipped = skip_p | (skip_t[check].any(axis=0) if skip_t is not None else False)
-            owners = Shapes.of_obstacles([self._obstacles[i] for i in np.unique(self._source[skipped])])
-            near = owners.segment_clearance(np.broadcast_to(p, (len(check), 2)), targets[check])
-            out[check[~(near > 0.0)]] = True
-        return out
+    def _visible(self, xy: np.ndarray, ins: np.ndarray, u: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """Which segments xy[u]–xy[w] are clear: they cross no grown piece but those an end lies in
+        (`ins`), and one that ignored a piece must not touch that piece's obstacle itself (it may
+        come nearer than the clearance, never into contact)."""
+        clear = ~self.pieces.crossed(xy, ins, u, w)
+        held = np.zeros((len(xy), len(self._obstacles)), dtype=bool)     # node inside a piece of obstacle o
+        r, k = np.nonzero(ins)
+        held[r, self._source[k]] = True
+        some = held.any(axis=1)
+        relaxed = np.flatnonzero(clear & (some[u] | some[w]))
+        if len(relaxed):
+            n, o = np.nonzero(held[u[relaxed]] | held[w[relaxed]])
+            for ob, lo, hi in _runs(o[np.argsort(o, kind="stable")]):
+                segs = relaxed[n[np.argsort(o, kind="stable")][lo:hi]]
+                if ob not in self._each:
+                    self._each[ob] = Shapes.of_obstacles([self._obstacles[ob]])
+                touch = ~(self._each[ob].segment_clearance(xy[u[segs]], xy[w[segs]]) > 0.0)
+                clear[segs[touch]] = False
+        return clear
 
     def _tangent(self, p: np.ndarray, k: np.ndarray) -> np.ndarray:
         """Whether the lines from points p to corners k leave both of k's neighbours on one side
@@ -338,82 +359,97 @@ class Roadmap:
         b = _orient(p[:, 0], p[:, 1], c[:, 0], c[:, 1], self._next[k, 0], self._next[k, 1])
         return np.asarray(a * b >= 0)
 
-    def _attach(self, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """P × V lengths of the visible tangent segments from the points to the corners (inf where
-        none), and P × K: which pieces each point is inside."""
-        v = len(self.corners)
-        ins = self.pieces.inside(pts)
-        out = np.full((len(pts), v), np.inf)
-        if not v or not len(pts):
-            return out, ins
-        i, j = np.divmod(np.arange(len(pts) * v), v)
-        ok = self._tangent(pts[i], j)
-        i, j = i[ok], j[ok]
-        seen = np.zeros(len(i), dtype=bool)
-        for a, lo, hi in _runs(i):
-            seen[lo:hi] = ~self._hidden(pts[a], self.corners[j[lo:hi]], ins[a])
-        i, j = i[seen], j[seen]
-        out[i, j] = np.hypot(*(pts[i] - self.corners[j]).T)
-        return out, ins
-
     def costs(self, points: np.ndarray) -> Costs:
-        """Shortest collision-free distances between every pair of `points` (P × 2)."""
+        """Shortest collision-free distances between every pair of `points` (P × 2).
+
+        The nodes are the corners, then the points. Edges (`_links`): the roadmap's, a point to
+        each corner it sees along a tangent, and the spokes of a point inside a piece (straight to
+        every node it sees; such a point may be a bend of a path, the others never are). Dijkstra
+        from each point (SciPy's, compiled) gives its distance to every corner and every point
+        inside a piece; a point j outside every piece is then reached straight, or by a last hop
+        from a corner or a point inside a piece that sees it (a min-plus product over those hops)."""
+        from scipy.sparse import csr_matrix
+        from scipy.sparse.csgraph import dijkstra
+
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
-        n = len(pts)
-        att, ins = self._attach(pts)
-        direct = np.full((n, n), np.inf)
-        for a in range(n - 1):
-            rest = pts[a + 1:]
-            seen = np.flatnonzero(~self._hidden(pts[a], rest, ins[a], ins[a + 1:])) + a + 1
-            d = np.hypot(pts[seen, 0] - pts[a, 0], pts[seen, 1] - pts[a, 1])
-            direct[a, seen] = direct[seen, a] = d
-        np.fill_diagonal(direct, 0.0)
-        dist = direct
-        if len(self.corners) and n:
-            # h[a, v]: from point a to corner v through the corners; then on to each point from its corners
-            h = np.full((n, len(self.corners)), np.inf)
-            for a in range(n):
-                us = np.flatnonzero(np.isfinite(att[a]))
-                if len(us):
-                    h[a] = (att[a, us, None] + self._dist[us]).min(axis=0)
-            dist = dist.copy()
-            for b in range(n):                          # only pairs the straight segment does not join
-                vs = np.flatnonzero(np.isfinite(att[b]))
-                rows = np.flatnonzero(~np.isfinite(direct[:, b]))
-                if len(vs) and len(rows):
-                    dist[rows, b] = (h[rows[:, None], vs[None, :]] + att[b, vs][None, :]).min(axis=1)
-        mid = np.full((n, n), -1, dtype=np.int64)
-        for k in np.flatnonzero(ins.any(axis=1)):     # points inside a grown piece: close the metric over them
-            cand = dist[:, k, None] + dist[None, k, :]
-            better = cand < dist * (1 - 1e-12)
-            if better.any():
-                dist = np.where(better, cand, dist)
-                mid = np.where(better, k, mid)
-        return Costs(pts, dist, self, mid)
+        n, v = len(pts), len(self.corners)
+        ins_p = self.pieces.inside(pts)
+        inner = np.asarray(ins_p.any(axis=1))
+        nodes = np.vstack([self.corners, pts])
+        (a, c, att), (p1, p2, direct), (ci, cj, cw) = self._links(nodes, ins_p, inner)
+        into2, into1 = inner[p2], inner[p1]
+        rows = np.concatenate([ci, cj, v + a, c[inner[a]], v + p1[into2], v + p2[into1]])
+        cols = np.concatenate([cj, ci, c, v + a[inner[a]], v + p2[into2], v + p1[into1]])
+        wts = np.concatenate([cw, cw, att, att[inner[a]], direct[into2], direct[into1]])
+        graph = csr_matrix((wts, (rows, cols)), shape=(v + n, v + n))
+        reach, pred = dijkstra(graph, directed=True, indices=v + np.arange(n), return_predecessors=True)
+        # the last hop into each point outside every piece: from a corner, or from a point inside a piece
+        out2, out1 = into1 & ~into2, into2 & ~into1
+        end = np.concatenate([a, p2[out2], p1[out1]])
+        via = np.concatenate([c, v + p1[out2], v + p2[out1]])
+        hop = np.concatenate([att, direct[out2], direct[out1]])
+        keep = ~inner[end]
+        order = np.argsort(end[keep], kind="stable")
+        end, via, hop = end[keep][order], via[keep][order], hop[keep][order]
+        dist = np.full((n, n), np.inf)
+        dist[:, inner] = reach[:, v + np.flatnonzero(inner)]
+        _min_plus_into(dist, reach, end, via, hop)
+        line = np.zeros((n, n), dtype=bool)
+        line[p1, p2] = line[p2, p1] = True
+        dist[p1, p2] = np.minimum(dist[p1, p2], direct)
+        dist[p2, p1] = np.minimum(dist[p2, p1], direct)
+        dist = np.minimum(dist, dist.T)
+        np.fill_diagonal(dist, 0.0)
+        ptr = np.searchsorted(end, np.arange(n + 1))
+        return Costs(pts, dist, nodes, reach, pred, line, inner, (ptr, via, hop))
+
+    def _links(self, nodes: np.ndarray, ins_p: np.ndarray, inner: np.ndarray) -> tuple[
+            tuple[np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray],
+            tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """The clear segments (ends, length) point–corner, point–point (first < second) and
+        corner–corner (the roadmap's edges) for the points nodes[V:] (`ins_p`: the pieces each is
+        inside, `inner`: any). A point–corner segment must be tangent at the corner, but for a
+        spoke (from a point inside a piece)."""
+        v, n = len(self.corners), len(nodes) - len(self.corners)
+        ins = np.vstack([np.zeros((v, ins_p.shape[1]), dtype=bool), ins_p])
+        a, c = np.divmod(np.arange(n * v), v)
+        tangent = self._tangent(nodes[v + a], c)
+        a, c = a[tangent | inner[a]], c[tangent | inner[a]]
+        p1, p2 = np.triu_indices(n, 1)
+        seen = self._visible(nodes, ins, np.concatenate([v + a, v + p1]), np.concatenate([c, v + p2]))
+        a, c, p1, p2 = a[seen[:len(a)]], c[seen[:len(a)]], p1[seen[len(a):]], p2[seen[len(a):]]
+        ci, cj, _ = self._edges
+        return ((a, c, np.hypot(*(nodes[v + a] - self.corners[c]).T)),
+                (p1, p2, np.hypot(*(nodes[v + p1] - nodes[v + p2]).T)),
+                (ci, cj, np.hypot(*(self.corners[ci] - self.corners[cj]).T)))
 
     def sees(self, p: Point, q: Point) -> bool:
         """Whether the straight segment p–q is clear (as the roadmap's edges are: it crosses no grown
         piece but those an end lies in)."""
         pts = np.array([p, q], dtype=float)
-        ins = self.pieces.inside(pts)
-        return not self._hidden(pts[0], pts[1:], ins[0], ins[1:])[0]
+        return bool(self._visible(pts, self.pieces.inside(pts), np.array([0]), np.array([1]))[0])
 
     def between(self, p: np.ndarray | Point, q: np.ndarray | Point) -> tuple[Point, ...]:
-        """The corners on the shortest path from p to q (empty: straight, or no path)."""
-        pts = np.array([p, q], dtype=float)
-        att, ins = self._attach(pts)
-        straight = not self.pieces.blocked(pts[:1], pts[1:], ins[:1], ins[1:])[0]
-        direct = float(np.hypot(*(pts[1] - pts[0]))) if straight else math.inf
-        if not len(self.corners):
-            return ()
-        tot = att[0][:, None] + self._dist + att[1][None, :]
-        u, v = np.unravel_index(int(np.argmin(tot)), tot.shape)
-        if not tot[u, v] < direct:
-            return ()
-        chain = [int(v)]
-        while chain[-1] != u:
-            chain.append(int(self._pred[u, chain[-1]]))
-        return tuple((float(self.corners[k][0]), float(self.corners[k][1])) for k in reversed(chain))
+        """The via-points of the shortest path from p to q (empty: straight, or no path)."""
+        return self.costs(np.array([p, q], dtype=float)).route(0, 1)
+
+
+def _min_plus_into(dist: np.ndarray, reach: np.ndarray, end: np.ndarray, via: np.ndarray, hop: np.ndarray) -> None:
+    """dist[:, j] = min(dist[:, j], min over the hops h into j of reach[:, via_h] + hop_h), for
+    the hops sorted by their end j (in blocks of about _HOPS hops, bounding the memory)."""
+    groups = _runs(end)
+    lo = 0
+    while lo < len(groups):
+        hi = lo
+        while hi < len(groups) and groups[hi][2] - groups[lo][1] <= _HOPS:
+            hi += 1
+        hi = max(hi, lo + 1)
+        a, b = groups[lo][1], groups[hi - 1][2]
+        starts = np.array([g[1] for g in groups[lo:hi]]) - a
+        best = np.minimum.reduceat(reach[:, via[a:b]] + hop[a:b], starts, axis=1)
+        cols = np.array([g[0] for g in groups[lo:hi]])
+        dist[:, cols] = np.minimum(dist[:, cols], best)
+        lo = hi
 
 
 def _runs(keys: np.ndarray) -> list[tuple[int, int, int]]:
