@@ -26,6 +26,7 @@ networkx's own Dijkstra in Python would take minutes at a thousand regions.
 """
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -34,7 +35,7 @@ from functools import cached_property, lru_cache
 import networkx as nx
 import numpy as np
 
-from ltlcraft.geometry import Point, Shapes, _orient, point_segment_distance, polygon_area
+from ltlcraft.geometry import Point, Shapes, _orient, polygon_area
 from ltlcraft.mission.model import Mission, Obstacle
 
 VERTEX_SIDES = 8       # sides of the polygon circumscribing the clearance circle at a vertex (45° steps)
@@ -182,18 +183,26 @@ class _Pieces:
         if not len(self.offset) or not len(u):
             return out
         src, rank = np.unique(u, return_inverse=True)
-        vec = xy[w] - xy[u]
-        length = np.hypot(vec[:, 0], vec[:, 1])
-        key = rank * _KEY + (np.arctan2(vec[:, 1], vec[:, 0]) + math.pi)
+        dx, dy = xy[w, 0] - xy[u, 0], xy[w, 1] - xy[u, 1]
+        length = np.hypot(dx, dy)
+        key = rank * _KEY + (np.arctan2(dy, dx) + math.pi)
         order = np.argsort(key, kind="stable")
         key = key[order]
+        held = np.asarray(ins.any(axis=1))
+        sure = np.maximum(self.inner - 2 * _DEPTH, 0.0) ** 2
         step = max(1, _PAIRS // len(self.offset))
         for lo in range(0, len(src), step):
             seg, piece = self._candidates(xy[src[lo:lo + step]], ins[src[lo:lo + step]], lo, key, order, length)
-            seg, piece = seg[~ins[w[seg], piece]], piece[~ins[w[seg], piece]]
-            p, q, c = xy[u[seg]], xy[w[seg]], self.disc[piece]
-            sure = point_segment_distance(c[:, 0], c[:, 1], p[:, 0], p[:, 1], q[:, 0], q[:, 1])
-            out[seg[sure < self.inner[piece] - 2 * _DEPTH]] = True
+            end = held[w[seg]]
+            if end.any():                   # the target's own pieces are ignored too
+                keep = np.ones(len(seg), dtype=bool)
+                keep[end] = ~ins[w[seg[end]], piece[end]]
+                seg, piece = seg[keep], piece[keep]
+            # through the inner disc: the centre's distance to the segment (squared)
+            cx, cy = self.disc[piece, 0] - xy[u[seg], 0], self.disc[piece, 1] - xy[u[seg], 1]
+            ex, ey = dx[seg], dy[seg]
+            t = np.clip((cx * ex + cy * ey) / np.maximum(length[seg] ** 2, 1e-300), 0.0, 1.0)
+            out[seg[(cx - t * ex) ** 2 + (cy - t * ey) ** 2 < sure[piece]]] = True
             rest = ~out[seg]
             seg, piece = seg[rest], piece[rest]
             out[seg[self._clip(xy[u[seg]], xy[w[seg]], piece)]] = True
@@ -339,7 +348,7 @@ class Roadmap:
         held = np.zeros((len(xy), len(self._obstacles)), dtype=bool)     # node inside a piece of obstacle o
         r, k = np.nonzero(ins)
         held[r, self._source[k]] = True
-        some = held.any(axis=1)
+        some = np.asarray(held.any(axis=1))
         relaxed = np.flatnonzero(clear & (some[u] | some[w]))
         if len(relaxed):
             n, o = np.nonzero(held[u[relaxed]] | held[w[relaxed]])
@@ -436,20 +445,22 @@ class Roadmap:
 
 def _min_plus_into(dist: np.ndarray, reach: np.ndarray, end: np.ndarray, via: np.ndarray, hop: np.ndarray) -> None:
     """dist[:, j] = min(dist[:, j], min over the hops h into j of reach[:, via_h] + hop_h), for
-    the hops sorted by their end j (in blocks of about _HOPS hops, bounding the memory)."""
-    groups = _runs(end)
-    lo = 0
-    while lo < len(groups):
-        hi = lo
-        while hi < len(groups) and groups[hi][2] - groups[lo][1] <= _HOPS:
-            hi += 1
-        hi = max(hi, lo + 1)
-        a, b = groups[lo][1], groups[hi - 1][2]
-        starts = np.array([g[1] for g in groups[lo:hi]]) - a
-        best = np.minimum.reduceat(reach[:, via[a:b]] + hop[a:b], starts, axis=1)
-        cols = np.array([g[0] for g in groups[lo:hi]])
-        dist[:, cols] = np.minimum(dist[:, cols], best)
-        lo = hi
+    the hops sorted by their end j (in blocks of about _HOPS hops, bounding the memory; on the
+    transposes, whose rows are contiguous)."""
+    if not len(end):
+        return
+    across = np.ascontiguousarray(reach.T)
+    starts = np.flatnonzero(np.r_[True, end[1:] != end[:-1]])
+    cut = np.searchsorted(starts, np.arange(0, len(end), _HOPS))
+    cut = np.unique(np.r_[cut, len(starts)])
+    into = dist.T.copy()
+    for g0, g1 in itertools.pairwise(cut.tolist()):
+        a = starts[g0]
+        b = starts[g1] if g1 < len(starts) else len(end)
+        best = np.minimum.reduceat(across[via[a:b]] + hop[a:b, None], starts[g0:g1] - a, axis=0)
+        cols = end[starts[g0:g1]]
+        into[cols] = np.minimum(into[cols], best)
+    dist[:] = into.T
 
 
 def _runs(keys: np.ndarray) -> list[tuple[int, int, int]]:
