@@ -24,7 +24,7 @@ from ltlcraft.logic.translate import translate
 from ltlcraft.mission.model import Obstacle
 from ltlcraft.mission.plan import certify, plan_from_json, plan_to_json, render
 from ltlcraft.mission.product import optimal_lasso, plan_instance, quotient, synthesize
-from ltlcraft.mission.roadmap import Roadmap, mission_roadmap, pair_clearance
+from ltlcraft.mission.roadmap import Roadmap, grown_pieces, mission_roadmap, pair_clearance
 from ltlcraft.mission.spec import load_mission
 from ltlcraft.mission.travel import Table
 
@@ -109,6 +109,105 @@ def test_roadmap_paths_are_collision_free_and_as_short_as_a_grid_search(world: t
     assert grid <= length * 1.014 + 4 * GRID
     assert length <= grid * 1.083 + 1e-9
     assert length >= math.dist(ends[0], ends[1]) * (1 - 1e-12)
+
+
+# -- the batched visibility against the per-pair predicate ------------------------------------------
+
+@st.composite
+def cluttered(draw: st.DrawFn) -> tuple[list[Obstacle], float, np.ndarray]:
+    """Up to 4 boxes, discs and L-shaped polygons anywhere in the square (overlaps allowed) and
+    up to 12 points, some of them close to an obstacle (inside its grown pieces)."""
+    clearance = draw(st.floats(0.05, 0.3))
+    obstacles: list[Obstacle] = []
+    for k in range(draw(st.integers(1, 4))):
+        cx, cy = draw(st.floats(0.3, SIDE - 0.3)), draw(st.floats(0.3, SIDE - 0.3))
+        kind, t = draw(st.sampled_from(["box", "disc", "L"])), draw(st.floats(0, 2 * math.pi))
+        c, s = math.cos(t), math.sin(t)
+        if kind == "disc":
+            obstacles.append(Obstacle(f"o{k}", ((cx, cy),), draw(st.floats(0.05, 0.5))))
+            continue
+        a, b = draw(st.floats(0.1, 1.0)), draw(st.floats(0.1, 1.0))
+        shape = ([(0, 0), (a, 0), (a, b), (0, b)] if kind == "box" else
+                 [(0, 0), (a, 0), (a, 0.3 * b), (0.3 * a, 0.3 * b), (0.3 * a, b), (0, b)])
+        obstacles.append(Obstacle(f"o{k}", tuple((cx + c * x - s * y, cy + s * x + c * y) for x, y in shape)))
+    shapes = Shapes.of_obstacles(obstacles)
+    pts = np.array([[draw(st.floats(0.0, SIDE)) for _ in range(2)] for _ in range(draw(st.integers(2, 12)))])
+    assume((shapes.clearance(pts[:, 0], pts[:, 1]) > 1e-6).all())
+    return obstacles, clearance, pts
+
+
+def _edges(piece: np.ndarray) -> list[tuple[float, float, float]]:
+    """The outward unit normal and offset of each edge of a counter-clockwise polygon."""
+    out = []
+    for a, b in zip(piece.tolist(), np.roll(piece, -1, axis=0).tolist(), strict=True):
+        n = math.hypot(b[0] - a[0], b[1] - a[1])
+        nx_, ny_ = (b[1] - a[1]) / n, (a[0] - b[0]) / n
+        out.append((nx_, ny_, nx_ * a[0] + ny_ * a[1]))
+    return out
+
+
+def _enters(edges: list[tuple[float, float, float]], p: list[float], q: list[float]) -> bool:
+    """Whether the segment p–q goes deeper than 1e-9 m into the convex polygon of these edges:
+    plain Cyrus–Beck clipping, one edge at a time."""
+    t_lo, t_hi = 0.0, 1.0
+    for nx_, ny_, h in edges:
+        lead, rate = nx_ * p[0] + ny_ * p[1] - h + 1e-9, nx_ * (q[0] - p[0]) + ny_ * (q[1] - p[1])
+        if rate == 0.0:
+            if lead >= 0.0:
+                return False
+        elif rate > 0:
+            t_hi = min(t_hi, -lead / rate)
+        else:
+            t_lo = max(t_lo, -lead / rate)
+    return t_lo < t_hi
+
+
+def _clear(pieces: list[tuple[Obstacle, list]], nodes: np.ndarray, ins: np.ndarray, i: int, j: int) -> bool:
+    """The per-pair predicate: the segment enters no grown piece (obstacle, edges) but those an
+    end is inside (`ins`), and touches no obstacle whose piece it ignored."""
+    p, q = nodes[i].tolist(), nodes[j].tolist()
+    if any(_enters(edges, p, q) for k, (_, edges) in enumerate(pieces) if not (ins[i, k] or ins[j, k])):
+        return False
+    ignored = [o for k, (o, _) in enumerate(pieces) if ins[i, k] or ins[j, k]]
+    return not ignored or bool(Shapes.of_obstacles(ignored).segment_clearance(nodes[[i]], nodes[[j]])[0] > 0.0)
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.filter_too_much, HealthCheck.too_slow])
+@given(cluttered())
+def test_batched_visibility_equals_the_per_pair_predicate(world: tuple) -> None:
+    obstacles, clearance, pts = world
+    rm = Roadmap(obstacles, clearance, ((0.0, 0.0), (SIDE, SIDE)))
+    nodes = np.vstack([rm.corners, pts])
+    ins = rm.pieces.inside(nodes)
+    u, w = np.triu_indices(len(nodes), 1)
+    fast = rm._visible(nodes, ins, u, w)
+    pieces = [(o, _edges(piece)) for o in obstacles for piece in grown_pieces((o,), clearance)]
+    slow = np.array([_clear(pieces, nodes, ins, i, j) for i, j in zip(u.tolist(), w.tolist(), strict=True)])
+    assert (fast == slow).all()
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.filter_too_much, HealthCheck.too_slow])
+@given(cluttered())
+def test_distances_equal_dijkstra_over_every_clear_pair_of_nodes(world: tuple) -> None:
+    """With the points outside the grown obstacles, the pruned graph (tangent edges, Dijkstra from
+    the points, last hops by min-plus) gives the distances of the full visibility graph."""
+    obstacles, clearance, pts = world
+    rm = Roadmap(obstacles, clearance, ((0.0, 0.0), (SIDE, SIDE)))
+    pts = pts[~rm.pieces.inside(pts).any(axis=1)]
+    assume(len(pts) >= 2)
+    nodes = np.vstack([pts, rm.corners])
+    u, w = np.triu_indices(len(nodes), 1)
+    ok = rm._visible(nodes, rm.pieces.inside(nodes), u, w)
+    length = np.hypot(*(nodes[u[ok]] - nodes[w[ok]]).T)
+    full = dijkstra(coo_matrix((length, (u[ok], w[ok])), shape=(len(nodes),) * 2).tocsr(), directed=False,
+                    indices=np.arange(len(pts)))[:, :len(pts)]
+    costs = rm.costs(pts)
+    assert np.array_equal(np.isfinite(costs.dist), np.isfinite(full))
+    fin = np.isfinite(full)
+    assert np.allclose(costs.dist[fin], full[fin], rtol=1e-12, atol=1e-12)
+    for i, j in zip(*np.nonzero(fin), strict=True):
+        path = [tuple(pts[i]), *costs.route(int(i), int(j)), tuple(pts[j])]
+        assert math.isclose(sum(math.dist(p, q) for p, q in pairwise(path)), costs.dist[i, j], rel_tol=1e-9)
 
 
 # -- the fully connected case ---------------------------------------------------------------------

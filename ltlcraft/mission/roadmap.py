@@ -12,17 +12,23 @@ convex polygons that contain the exact Minkowski sum with the disc of that radiu
 the circle, so a path round a corner is at most that much longer than round the exact disc), a
 disc obstacle by the circumscribed `CIRCLE_SIDES`-gon of radius r + clearance.
 The roadmap is the visibility graph of the pieces' vertices that lie outside every other piece
-(and inside the workspace), reduced to the edges tangent at both ends (a shortest path only
-bends round the piece a vertex belongs to, so the others never lie on one). A segment is
-visible when it crosses the interior of no piece; a segment ending at a point inside a piece (a
-start or region centre nearer an obstacle than the clearance) ignores the pieces that point is
-in (but may not touch an obstacle), so the pair may leave or enter such a place straight.
-Distances between the points asked for are exact shortest-path lengths in that graph (a metric:
-the points may be passed through).
+(and inside the workspace), reduced to the edges tangent at both ends (a shortest path bends at
+a vertex only along lines that leave both its neighbours on one side, so no other edge lies on
+one). A segment is visible when it crosses the interior of no piece; a segment ending at a
+point inside a piece (a start or region centre nearer an obstacle than the clearance: its
+"spokes") ignores the pieces that point is in (but may not touch an obstacle), so the pair may
+leave or enter such a place straight. Distances between the points asked for are shortest-path
+lengths over the roadmap, each point's tangent segments to the corners, its spokes and the
+straight segments between points (a metric: the points inside a piece may be passed through).
+They equal those of the full visibility graph over all pairs of nodes for paths that meet a
+corner along tangents (every path clear of the grown obstacles does); a path that leaves a
+spoke's end at a corner off its tangents is not searched.
 
-The graph is a networkx `Graph` (nodes: corner indices with their `xy`); its all-pairs
-distances come from SciPy's compiled Dijkstra over the same graph (`to_scipy_sparse_array`):
-networkx's own Dijkstra in Python would take minutes at a thousand regions.
+Speed (a thousand regions, a hundred obstacles): every segment is tested at once
+(`_Pieces.crossed`: an angular broad phase per source over sorted directions, a sure hit
+through each piece's inner disc, exact clipping for the rest); distances come from SciPy's
+compiled Dijkstra from each point over the corners, then a min-plus product for the last hop
+into each point. The graph is also a networkx `Graph` (`Roadmap.graph`, made when asked).
 """
 from __future__ import annotations
 
