@@ -1,7 +1,8 @@
 """Planner benchmark: ltlcraft's product search on the 17 instances of `shared/bench/planner`,
 then on the instances with obstacles of `obstacles/` (made by `bench/make_obstacles.py`).
 
-Prints one row per instance: in-process planning time (median of repeats, translation included),
+Prints one row per instance: in-process planning CPU time (`time.process_time`, user + sys: the
+machine is shared; median of repeats, translation included),
 our total, and the ratios to P_MAS_TG's reported total, to the reference optimum `opt_total`
 and to the free-entry product optimum with ltl2ba's automaton (`freeprod_total`). With obstacles:
 the time of the whole plan (roadmap, all-pairs costs, product search), the roadmap's share of it
@@ -50,9 +51,9 @@ def main() -> None:
         regions = {r: (v["center"], v["services"]) for r, v in inst["regions"].items()}
         times = []
         for _ in range(args.repeat):
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             plan = plan_instance(inst["start"], regions, inst["goal"], inst["suffix_weight"])
-            times.append(time.perf_counter() - t0)
+            times.append(time.process_time() - t0)
         c = plan.cost
         peer = row["peer_total"] if row["peer_status"] == "ok" else ""
         print(f"| {name} | {row['n']} | {statistics.median(times):.4f} | {c.total:.4f} | {c.prefix:.4f} | "
@@ -86,14 +87,14 @@ def obstacles(data: Path, repeat: int, only: list[str] | None) -> None:
         bounds = tuple(tuple(b) for b in inst["bounds"])
         times, maps = [], []
         for _ in range(repeat):
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             plan = plan_instance(inst["start"], regions, inst["goal"], inst["suffix_weight"], model,
                                  inst["clearance"], bounds)
-            times.append(time.perf_counter() - t0)
-            t0 = time.perf_counter()
+            times.append(time.process_time() - t0)
+            t0 = time.process_time()
             pts = [*(c for c, _ in regions.values()), inst["start"]]
             Roadmap(model, inst["clearance"], bounds).costs(pts)
-            maps.append(time.perf_counter() - t0)
+            maps.append(time.process_time() - t0)
         ratio = f"{plan.cost.total / float(row['brute_total']):.9f}" if row["brute_total"] else "—"
         print(f"| {name} | {row['n']} | {row['obstacles']} | {statistics.median(times):.3f} | "
               f"{statistics.median(maps):.3f} | {plan.cost.total:.4f} | {sum(len(v) for v in plan.via)} | {ratio} |",
