@@ -20,15 +20,17 @@ point inside a piece (a start or region centre nearer an obstacle than the clear
 leave or enter such a place straight. Distances between the points asked for are shortest-path
 lengths over the roadmap, each point's tangent segments to the corners, its spokes and the
 straight segments between points (a metric: the points inside a piece may be passed through).
-They equal those of the full visibility graph over all pairs of nodes for paths that meet a
-corner along tangents (every path clear of the grown obstacles does); a path that leaves a
-spoke's end at a corner off its tangents is not searched.
+Between points outside the grown obstacles they equal those of the full visibility graph over
+every pair of nodes (tested: tests/test_roadmap.py); a path that leaves a spoke's end at a
+corner off its tangents is not searched, so a distance to or past a point inside a piece may be
+longer than that graph's (on the five brute-force benchmark instances some are; the optima are
+equal).
 
 Speed (a thousand regions, a hundred obstacles): every segment is tested at once
 (`_Pieces.crossed`: an angular broad phase per source over sorted directions, a sure hit
 through each piece's inner disc, exact clipping for the rest); distances come from SciPy's
 compiled Dijkstra from each point over the corners, then a min-plus product for the last hop
-into each point. The graph is also a networkx `Graph` (`Roadmap.graph`, made when asked).
+into each point.
 """
 from __future__ import annotations
 
@@ -36,9 +38,8 @@ import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import cached_property, lru_cache
+from functools import lru_cache
 
-import networkx as nx
 import numpy as np
 
 from ltlcraft.geometry import Point, Shapes, _orient, polygon_area
@@ -335,16 +336,6 @@ class Roadmap:
         i, j = i[ok], j[ok]
         seen = ~self.pieces.crossed(self.corners, np.zeros((v, len(raw)), dtype=bool), i, j)
         self._edges = i[seen], j[seen], np.hypot(*(self.corners[i[seen]] - self.corners[j[seen]]).T)
-
-    @cached_property
-    def graph(self) -> nx.Graph:
-        """The visibility graph as a networkx `Graph` (nodes: corner indices with their `xy`;
-        edges weighted by length)."""
-        g = nx.Graph()
-        g.add_nodes_from((k, {"xy": (float(p[0]), float(p[1]))}) for k, p in enumerate(self.corners))
-        i, j, w = self._edges
-        g.add_weighted_edges_from(zip(i.tolist(), j.tolist(), w.tolist(), strict=True))
-        return g
 
     def _visible(self, xy: np.ndarray, ins: np.ndarray, u: np.ndarray, w: np.ndarray) -> np.ndarray:
         """Which segments xy[u]–xy[w] are clear: they cross no grown piece but those an end lies in
