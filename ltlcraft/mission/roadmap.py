@@ -49,7 +49,7 @@ VERTEX_SIDES = 8       # sides of the polygon circumscribing the clearance circl
 CIRCLE_SIDES = 16      # sides of the circumscribed polygon of a grown disc
 _DEPTH = 1e-9          # m: a segment must go this deep into a piece to cross it (grazing is allowed)
 _ANGLE = 1e-9          # rad: the broad phase widens each piece's interval of directions by this
-_KEY = 8.0             # > 2π: a segment's sort key is its source's rank · _KEY + its direction + π
+_KEY = 8.0             # > 2π: a segment's sort key is its source's index · _KEY + its direction + π
 _PAIRS = 1 << 17       # sources × pieces handled per batch (bounds the candidate arrays' memory)
 _HOPS = 4096           # last hops per block of the min-plus product
 
@@ -189,17 +189,17 @@ class _Pieces:
         out = np.zeros(len(u), dtype=bool)
         if not len(self.offset) or not len(u):
             return out
-        src, rank = np.unique(u, return_inverse=True)
+        src = np.flatnonzero(np.bincount(u, minlength=len(xy)))
         dx, dy = xy[w, 0] - xy[u, 0], xy[w, 1] - xy[u, 1]
         length = np.hypot(dx, dy)
-        key = rank * _KEY + (np.arctan2(dy, dx) + math.pi)
+        key = u * _KEY + (np.arctan2(dy, dx) + math.pi)
         order = np.argsort(key, kind="stable")
         key = key[order]
         held = np.asarray(ins.any(axis=1))
         sure = np.maximum(self.inner - 2 * _DEPTH, 0.0) ** 2
         step = max(1, _PAIRS // len(self.offset))
         for lo in range(0, len(src), step):
-            seg, piece = self._candidates(xy[src[lo:lo + step]], ins[src[lo:lo + step]], lo, key, order, length)
+            seg, piece = self._candidates(xy, ins, src[lo:lo + step], key, order, length)
             end = held[w[seg]]
             if end.any():                   # the target's own pieces are ignored too
                 keep = np.ones(len(seg), dtype=bool)
@@ -215,11 +215,12 @@ class _Pieces:
             out[seg[self._clip(xy[u[seg]], xy[w[seg]], piece)]] = True
         return out
 
-    def _candidates(self, p: np.ndarray, skip: np.ndarray, first: int, key: np.ndarray, order: np.ndarray,
+    def _candidates(self, xy: np.ndarray, ins: np.ndarray, src: np.ndarray, key: np.ndarray, order: np.ndarray,
                     length: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(segment, piece) pairs that may meet, for the sources p (ranks first, first + 1, ...;
-        `skip`: the pieces each is inside); `key`: the segments' rank·_KEY + direction + π, sorted
+        """(segment, piece) pairs that may meet, for the segments from the nodes `src` (`ins`: the
+        pieces each node is inside); `key`: the segments' source·_KEY + direction + π, sorted
         by `order`."""
+        p, skip = xy[src], ins[src]
         cx, cy = self.disc[None, :, 0] - p[:, 0, None], self.disc[None, :, 1] - p[:, 1, None]
         d, phi, r = np.hypot(cx, cy), np.arctan2(cy, cx), self.disc[None, :, 2]
         half = np.arcsin(np.minimum(r / np.maximum(d, 1e-300), 1.0))
@@ -239,7 +240,7 @@ class _Pieces:
         lo = phi + a_lo
         shift = np.floor((lo + math.pi) / (2 * math.pi)) * (2 * math.pi)
         lo, hi = np.where(full, -math.pi, lo - shift), np.where(full, math.pi, phi + a_hi - shift)
-        base = (first + np.arange(len(p)))[:, None] * _KEY + math.pi
+        base = src[:, None] * _KEY + math.pi
         wrap_lo = np.broadcast_to(base - math.pi - _ANGLE, lo.shape)
         start = np.concatenate([np.searchsorted(key, (base + lo).ravel(), "left"),
                                 np.searchsorted(key, wrap_lo.ravel(), "left")])
