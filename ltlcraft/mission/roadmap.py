@@ -350,8 +350,10 @@ class Roadmap:
         relaxed = np.flatnonzero(clear & (some[u] | some[w]))
         if len(relaxed):
             n, o = np.nonzero(held[u[relaxed]] | held[w[relaxed]])
-            for ob, lo, hi in _runs(o[np.argsort(o, kind="stable")]):
-                segs = relaxed[n[np.argsort(o, kind="stable")][lo:hi]]
+            by = np.argsort(o, kind="stable")
+            n, o = n[by], o[by]
+            for ob, lo, hi in _runs(o):
+                segs = relaxed[n[lo:hi]]
                 if ob not in self._each:
                     self._each[ob] = Shapes.of_obstacles([self._obstacles[ob]])
                 touch = ~(self._each[ob].segment_clearance(xy[u[segs]], xy[w[segs]]) > 0.0)
