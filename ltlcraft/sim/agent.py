@@ -10,7 +10,7 @@ made a rule of construction (DESIGN.md, information boundary).
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 from ltlcraft.mission.model import Gains, ObjectParams, ProtocolParams, RobotLimits
@@ -164,7 +164,8 @@ class Controller:
         self.index = 0                           # waypoints provided so far
         self.n_led = 1 if leader else 0          # consecutive leaderships; the initial lead counts
         self.mode = LEAD if leader else FOLLOW
-        self._act = self._first
+        #: The current mode's handler, `step` without its own call: what the simulator's loop calls.
+        self.act: Callable[[Observation], Command] = self._first
         self._modes = {LEAD: self._lead, ALIGN: self._align, SPIN: self._spin, WAIT: self._wait,
                        FOLLOW: self._follow}
         self._tq = 0.0                           # low-passed own torque (ALIGN)
@@ -177,7 +178,7 @@ class Controller:
         self._anchor = (0.0, 0.0, 0.0, 0.0)      # pose (x, y, θ) and time of the stall / wait window start
         self._moved = False                      # the last whole wait window moved the robot
         self._last_stamp = math.nan              # the stamp of the last reading fed to the claim detector
-        self._ref = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)   # own-motion discount: x, y, θ, heading, k′, T′, L
+        self._ref = (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)  # own-motion discount: x, y, θ, cos, sin θ+β, k′, T′, L
         self._retries = 0                        # spins repeated at the fairness bound this election
         self._t_decide = math.inf                # at the bound: when an unclaimed wait proves a missed sync
         self._quiet = 0.0                        # when this robot last drove the pair (its arrival)
@@ -209,11 +210,11 @@ class Controller:
 
     def step(self, obs: Observation) -> Command:
         """Map one observation to a command; mode switches take effect from the next step."""
-        return self._act(obs)
+        return self.act(obs)
 
     def _enter(self, mode: Mode) -> None:
         self.mode = mode
-        self._act = self._modes[mode]
+        self.act = self._modes[mode]
 
     def _first(self, obs: Observation) -> Command:
         """The first step: the initial leader announces its leg; the follower opens its funnels cold."""
@@ -226,39 +227,44 @@ class Controller:
         self._enter(FOLLOW)
         return self._follow(obs)
 
-    def _law(self, obs: Observation) -> tuple[float, float]:
-        """The PPC's (u^e, r): on fresh data the law, on stale data the bounded coast."""
-        age = obs.t - obs.stamp
+    def _law(self, age: float, force: float, torque: float) -> tuple[float, float]:
+        """The PPC's (u^e, r) for a reading `age` s old: on fresh data the law, on stale data the
+        bounded coast."""
         if age > self._stale_after:
             return self.ppc.coast(age)
-        return self.ppc.command(obs.F, obs.T)
+        return self.ppc.command(force, torque)
 
     def _ppc(self, obs: Observation, events: tuple[Event, ...] = ()) -> Command:
-        u, r = self._law(obs)
+        u, r = self._law(obs.t - obs.stamp, obs.F, obs.T)
         return _new(Command, (self._dir * u, r, events))
 
+    # The handlers below run once a step (FOLLOW and WAIT most of a run): each unpacks its
+    # observation once (a NamedTuple field read costs about twice an unpacked local).
     def _follow(self, obs: Observation) -> Command:
-        t_hat = self.tone.push(obs.t, obs.lateral, obs.t - obs.stamp <= self._stale_after)
+        t, x, y, theta, force, torque, lateral, stamp = obs
+        age = t - stamp
+        t_hat = self.tone.push(t, lateral, age <= self._stale_after)
         if t_hat is None:
             ax, ay, ath, at = self._anchor
-            if (abs(obs.x - ax) > STALL_MOVE or abs(obs.y - ay) > STALL_MOVE
-                    or abs(obs.theta - ath) > STALL_TURN):
-                self._anchor = (obs.x, obs.y, obs.theta, obs.t)
-            elif obs.t - at > self._stall_after:
-                race = self._enter_wait(obs, obs.t)
-                return self._ppc(obs, ((EventKind.SYNC_DETECTED, {"estimate": obs.t, "fallback": "stalled", **race}),))
-            return self._ppc(obs)
+            if abs(x - ax) > STALL_MOVE or abs(y - ay) > STALL_MOVE or abs(theta - ath) > STALL_TURN:
+                self._anchor = (x, y, theta, t)
+            elif t - at > self._stall_after:
+                race = self._enter_wait(obs, t)
+                return self._ppc(obs, ((EventKind.SYNC_DETECTED, {"estimate": t, "fallback": "stalled", **race}),))
+            u, r = self._law(age, force, torque)
+            return _new(Command, (self._dir * u, r, ()))
         return self._ppc(obs, ((EventKind.SYNC_DETECTED, {"estimate": t_hat, **self._enter_wait(obs, t_hat)}),))
 
     def _lead(self, obs: Observation, events: tuple[Event, ...] = ()) -> Command:
-        age = obs.t - obs.stamp
+        t, x, y, theta, force, torque, lateral, stamp = obs
+        age = t - stamp
         stale = age > self._stale_after
-        if (obs.t < self._rival.until and not stale
-                and self._rival.push(obs.t, obs.x, obs.y, obs.theta, obs.F, obs.T, obs.lateral)):
+        if (t < self._rival.until and not stale
+                and self._rival.push(t, x, y, theta, force, torque, lateral)):
             self._rival.until = -math.inf        # the partner leads too: the claimant that loses ties backs off
-            self.ppc.warm_start(obs.F, obs.T)
+            self.ppc.warm_start(force, torque)
             return self._yield(obs, "rival")
-        cmd = self._drive.command(obs.t, obs.x, obs.y, obs.theta, obs.F, obs.T, stale)
+        cmd = self._drive.command(t, x, y, theta, force, torque, stale)
         if cmd is not None:
             if stale:                            # blind: the held command, ramped to a stop
                 k = stale_scale(age)
@@ -266,9 +272,9 @@ class Controller:
             return _new(Command, (cmd[0], cmd[1], events))
         wp = self.waypoint()
         self.index += 1
-        self._quiet = obs.t
+        self._quiet = t
         self._enter(ALIGN)
-        self._tq = obs.T
+        self._tq = torque
         self._hold_until = math.inf
         done: list[Event] = [(EventKind.ARRIVE, {"region": wp.region})]
         if wp.service is not None:
@@ -322,50 +328,54 @@ class Controller:
         return self._race
 
     def _discount_from(self, obs: Observation) -> None:
-        """Take the own pose and spring slopes now as the reference of the own-motion discount."""
+        """Take the own pose and spring slopes now as the reference of the own-motion discount
+        (the heading's cosine and sine once, not at every step of the wait)."""
         o = self._obj
         psi = joint_angle(o, obs.T)
-        self._ref = (obs.x, obs.y, obs.theta, obs.theta + self._beta, axial_slope(o, obs.F),
+        h = obs.theta + self._beta
+        self._ref = (obs.x, obs.y, obs.theta, math.cos(h), math.sin(h), axial_slope(o, obs.F),
                      o.torsion * (1.0 + 3.0 * o.kappa * psi * psi), rod_length(o, obs.F))
 
     def _wait(self, obs: Observation) -> Command:
-        if obs.stamp != self._last_stamp:        # fresh samples only, own motion discounted
-            self._last_stamp = obs.stamp
-            x0, y0, th0, h, k_f, k_t, length = self._ref
-            d = (obs.x - x0) * math.cos(h) + (obs.y - y0) * math.sin(h)   # towards the partner
-            dt_q = k_t * (obs.theta - th0)
-            if self._claim.push(obs.t, obs.F - k_f * d, obs.T + dt_q, obs.lateral + dt_q / length):
+        t, x, y, theta, force, torque, lateral, stamp = obs
+        if stamp != self._last_stamp:            # fresh samples only, own motion discounted
+            self._last_stamp = stamp
+            x0, y0, th0, cos_h, sin_h, k_f, k_t, length = self._ref
+            d = (x - x0) * cos_h + (y - y0) * sin_h   # towards the partner
+            dt_q = k_t * (theta - th0)
+            if self._claim.push(t, force - k_f * d, torque + dt_q, lateral + dt_q / length):
                 return self._yield(obs, "felt")
         ax, ay, _, at = self._anchor
-        if obs.t >= self._t_decide and not self._moved:   # at the bound, unclaimed: the partner missed the sync
+        if t >= self._t_decide and not self._moved:   # at the bound, unclaimed: the partner missed the sync
             self._t_decide = self._t_claim = math.inf
             if (self._retries < SYNC_RETRIES
-                    and obs.t + ALIGN_BUDGET + self._spin_for <= self._quiet + self._stall_after - RETRY_MARGIN):
+                    and t + ALIGN_BUDGET + self._spin_for <= self._quiet + self._stall_after - RETRY_MARGIN):
                 self._retries += 1
                 return self._realign(obs)
             # otherwise stop claiming: the partner's stall rule elects it
-        if obs.t < self._t_claim - 1e-9:
-            if obs.t - at >= WAIT_WINDOW:        # remember whether the window just ended moved us
-                self._moved = math.hypot(obs.x - ax, obs.y - ay) > WAIT_MOVED
-                self._anchor = (obs.x, obs.y, obs.theta, obs.t)
+        if t < self._t_claim - 1e-9:
+            if t - at >= WAIT_WINDOW:            # remember whether the window just ended moved us
+                self._moved = math.hypot(x - ax, y - ay) > WAIT_MOVED
+                self._anchor = (x, y, theta, t)
                 if self._moved and self._t_claim == math.inf:
                     return self._yield(obs, "moved")   # an abstaining leader is being led: follow
-            return self._hold(obs)
-        if self._moved or math.hypot(obs.x - ax, obs.y - ay) > WAIT_MOVED:
+            return self._hold(t - stamp, force, torque)
+        if self._moved or math.hypot(x - ax, y - ay) > WAIT_MOVED:
             return self._yield(obs, "moved")       # pulled by a claim it did not feel: no second leader
-        if self.led_last and self._claim.building and obs.t < self._t_claim + CLAIM_DEFER:
-            return self._hold(obs)                 # a claim may be arriving: the partner has priority
+        if self.led_last and self._claim.building and t < self._t_claim + CLAIM_DEFER:
+            return self._hold(t - stamp, force, torque)   # a claim may be arriving: the partner has priority
         claim = (EventKind.CLAIM, self._race)
         self._retries = 0
         if self.led_last:                          # this claim loses ties: watch for a second leader
-            self._rival.start(obs.t + RIVAL_WINDOW)
+            self._rival.start(t + RIVAL_WINDOW)
         self.n_led += 1
         self._enter(LEAD)
         return self._lead(obs, (claim, self._lead_event(obs)))
 
-    def _hold(self, obs: Observation) -> Command:
-        """The waiting robot's command: the PPC outside its deadband (continuous at the edge)."""
-        u, r = self._law(obs)
+    def _hold(self, age: float, force: float, torque: float) -> Command:
+        """The waiting robot's command for a reading `age` s old: the PPC outside its deadband
+        (continuous at the edge)."""
+        u, r = self._law(age, force, torque)
         ub, rb = self._u_band, self._r_band
         u = u - ub if u > ub else (u + ub if u < -ub else 0.0)
         r = r - rb if r > rb else (r + rb if r < -rb else 0.0)

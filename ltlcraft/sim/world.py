@@ -72,9 +72,10 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
     commands before its wheels execute them; the trace records what the agents saw and asked.
 
     The tick runs ~10⁵ times per simulated minute, so it is written for CPython: methods bound
-    to locals, the plant driven through its clock (`Plant.ticks`, one resume a step), its state
-    unpacked once, noise taken from an iterator, commands unpacked, and samples formatted by
-    `SampleEncoder` instead of dicts through `json.dumps`."""
+    to locals, each agent called through its current mode's handler (`Controller.act`, one
+    call where `step` makes two), the plant driven through its clock (`Plant.ticks`, one resume
+    a step), its state unpacked once, noise taken from an iterator, commands unpacked, and
+    samples formatted by `SampleEncoder` instead of dicts through `json.dumps`."""
     sim = mission.simulation
     dt = sim.dt
     first, second = mission.agents
@@ -90,7 +91,7 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
     per_second = max(1, round(1.0 / dt))
     n_steps = math.floor(duration / dt + 1e-9)
     out = SampleEncoder(writer, names, mission.controllers.f_d)   # holds samples back: write events via `out` too
-    step0, step1 = agents[0].step, agents[1].step
+    a0, a1 = agents
     spin_end = math.nan
     legs = 0
     try:
@@ -110,7 +111,7 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
             s1, stamp1 = inj[1].sense(t, (force + n1f, tq1 + n1t, fn + n1l), spinning)
             o0 = _obs(Observation, (t, x0, y0, th0, *s0, stamp0))
             o1 = _obs(Observation, (t, x1, y1, th1, *s1, stamp1))
-        c0, c1 = step0(o0), step1(o1)
+        c0, c1 = a0.act(o0), a1.act(o1)                 # `step` without its call: the mode's handler
         if observer is not None:
             observer(names[0], o0, c0)
             observer(names[1], o1, c1)
