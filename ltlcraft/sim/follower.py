@@ -78,12 +78,12 @@ class PPC:
 
     def command(self, force: float, torque: float) -> tuple[float, float]:
         """(u^e, r) for this sample; advances the filter and the funnels by one step.
-        Called every step: constants unpacked from one tuple, each |ξ| taken once, one tuple
-        both kept and returned."""
+        Called every step: constants unpacked from one tuple, each attribute read once, each |ξ|
+        taken once, one tuple both kept and returned."""
         f_d, gain_u, gain_r, um, n_um, rm, n_rm, d, rho_f_inf, rho_tau_inf = self._law
-        a = self._a
-        f = self.f = self.f + a * (force - self.f)
-        tq = self.tq = self.tq + a * (torque - self.tq)
+        a, f, tq = self._a, self.f, self.tq
+        f = self.f = f + a * (force - f)
+        tq = self.tq = tq + a * (torque - tq)
         xf = 2.0 * (f - f_d) / self.rho_f - 1.0
         xt = tq / self.rho_tau
         axf, axt = abs(xf), abs(xt)

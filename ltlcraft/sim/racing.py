@@ -50,37 +50,43 @@ class ClaimDetector:
     def reset(self, arm_t: float) -> None:
         """Start afresh; deviations count only from time `arm_t` on."""
         self._arm_t = arm_t
-        self._acc = [0.0, 0.0, 0.0]
+        self._acc = (0.0, 0.0, 0.0)
         self._m = 0
-        self._fast: list[float] | None = None
-        self._slow: list[float] = [0.0, 0.0, 0.0]
+        self._fast: tuple[float, float, float] | None = None
+        self._slow = (0.0, 0.0, 0.0)
         self._run = 0
         self.building = False   # a deviation above threshold is under way, not yet held long enough
 
     def push(self, t: float, force: float, torque: float, lateral: float) -> bool:
-        """Add one sample; True once the claim is felt."""
-        acc = self._acc
-        acc[0] += force
-        acc[1] += torque
-        acc[2] += lateral
+        """Add one sample; True once the claim is felt. Called every step of a wait, so the three
+        channels are written out (block sums, fast and slow filters each one tuple: one read and
+        one write a step) rather than looped over."""
+        s_f, s_t, s_l = self._acc
+        acc = self._acc = (s_f + force, s_t + torque, s_l + lateral)
         m = self._m = self._m + 1
         if m < self.block:
             return False
-        b = [v / self.block for v in acc]
-        self._acc = [0.0, 0.0, 0.0]
+        n = self.block
+        s_f, s_t, s_l = acc
+        b_f, b_t, b_l = s_f / n, s_t / n, s_l / n
+        self._acc = (0.0, 0.0, 0.0)
         self._m = 0
-        fast, slow = self._fast, self._slow
-        if fast is None:
-            self._fast = b
-            self._slow = list(b)
+        if self._fast is None:
+            self._fast = self._slow = (b_f, b_t, b_l)
             return False
         af, as_ = self._af, self._as
-        dev = False
-        for i in range(3):
-            fast[i] += af * (b[i] - fast[i])
-            slow[i] += as_ * (b[i] - slow[i])
-            if abs(fast[i] - slow[i]) > self._thr[i]:
-                dev = True
+        f_f, f_t, f_l = self._fast
+        w_f, w_t, w_l = self._slow
+        f_f += af * (b_f - f_f)
+        f_t += af * (b_t - f_t)
+        f_l += af * (b_l - f_l)
+        w_f += as_ * (b_f - w_f)
+        w_t += as_ * (b_t - w_t)
+        w_l += as_ * (b_l - w_l)
+        self._fast = (f_f, f_t, f_l)
+        self._slow = (w_f, w_t, w_l)
+        thr_f, thr_t, thr_l = self._thr
+        dev = abs(f_f - w_f) > thr_f or abs(f_t - w_t) > thr_t or abs(f_l - w_l) > thr_l
         self._run = self._run + 1 if dev and t >= self._arm_t else 0
         self.building = self._run > 0
         return self._run >= self._need
