@@ -71,6 +71,12 @@ class Command(NamedTuple):
     events: tuple[Event, ...] = ()
 
 
+#: A Command's (u, r, events) as a plain tuple: what the mode handlers (`Controller.act`) return,
+#: twice a simulated step (a NamedTuple instance is built outside the tuple free list and copied
+#: into, ~0.1 µs more each).
+Act = tuple[float, float, tuple[Event, ...]]
+
+
 class Controller:
     """The controller of one robot; `step(obs)` once per sensor sample (dt).
 
@@ -164,8 +170,9 @@ class Controller:
         self.index = 0                           # waypoints provided so far
         self.n_led = 1 if leader else 0          # consecutive leaderships; the initial lead counts
         self.mode = LEAD if leader else FOLLOW
-        #: The current mode's handler, `step` without its own call: what the simulator's loop calls.
-        self.act: Callable[[Observation], Command] = self._first
+        #: The current mode's handler, `step` without its own call and with the command as a plain
+        #: tuple (`Act`): what the simulator's loop calls.
+        self.act: Callable[[Observation], Act] = self._first
         self._modes = {LEAD: self._lead, ALIGN: self._align, SPIN: self._spin, WAIT: self._wait,
                        FOLLOW: self._follow}
         self._tq = 0.0                           # low-passed own torque (ALIGN)
@@ -210,13 +217,13 @@ class Controller:
 
     def step(self, obs: Observation) -> Command:
         """Map one observation to a command; mode switches take effect from the next step."""
-        return self.act(obs)
+        return _new(Command, self.act(obs))
 
     def _enter(self, mode: Mode) -> None:
         self.mode = mode
         self.act = self._modes[mode]
 
-    def _first(self, obs: Observation) -> Command:
+    def _first(self, obs: Observation) -> Act:
         """The first step: the initial leader announces its leg; the follower opens its funnels cold."""
         if self.mode == LEAD:
             self._enter(LEAD)
@@ -234,13 +241,13 @@ class Controller:
             return self.ppc.coast(age)
         return self.ppc.command(force, torque)
 
-    def _ppc(self, obs: Observation, events: tuple[Event, ...] = ()) -> Command:
+    def _ppc(self, obs: Observation, events: tuple[Event, ...] = ()) -> Act:
         u, r = self._law(obs.t - obs.stamp, obs.F, obs.T)
-        return _new(Command, (self._dir * u, r, events))
+        return (self._dir * u, r, events)
 
     # The handlers below run once a step (FOLLOW and WAIT most of a run): each unpacks its
     # observation once (a NamedTuple field read costs about twice an unpacked local).
-    def _follow(self, obs: Observation) -> Command:
+    def _follow(self, obs: Observation) -> Act:
         t, x, y, theta, force, torque, lateral, stamp = obs
         age = t - stamp
         t_hat = self.tone.push(t, lateral, age <= self._stale_after)
@@ -252,10 +259,10 @@ class Controller:
                 race = self._enter_wait(obs, t)
                 return self._ppc(obs, ((EventKind.SYNC_DETECTED, {"estimate": t, "fallback": "stalled", **race}),))
             u, r = self._law(age, force, torque)
-            return _new(Command, (self._dir * u, r, ()))
+            return (self._dir * u, r, ())
         return self._ppc(obs, ((EventKind.SYNC_DETECTED, {"estimate": t_hat, **self._enter_wait(obs, t_hat)}),))
 
-    def _lead(self, obs: Observation, events: tuple[Event, ...] = ()) -> Command:
+    def _lead(self, obs: Observation, events: tuple[Event, ...] = ()) -> Act:
         t, x, y, theta, force, torque, lateral, stamp = obs
         age = t - stamp
         stale = age > self._stale_after
@@ -268,8 +275,8 @@ class Controller:
         if cmd is not None:
             if stale:                            # blind: the held command, ramped to a stop
                 k = stale_scale(age)
-                return _new(Command, (k * cmd[0], k * cmd[1], events))
-            return _new(Command, (cmd[0], cmd[1], events))
+                return (k * cmd[0], k * cmd[1], events)
+            return (cmd[0], cmd[1], events)
         wp = self.waypoint()
         self.index += 1
         self._quiet = t
@@ -279,24 +286,24 @@ class Controller:
         done: list[Event] = [(EventKind.ARRIVE, {"region": wp.region})]
         if wp.service is not None:
             done.append((EventKind.PROVIDE, {"region": wp.region, "service": wp.service}))
-        return Command(0.0, 0.0, events + tuple(done))
+        return (0.0, 0.0, events + tuple(done))
 
-    def _align(self, obs: Observation) -> Command:
+    def _align(self, obs: Observation) -> Act:
         """Turn in place until the own joint is relaxed, then hold still (keeps this out of the wait)."""
         g = self._g
         tq = self._tq = self._tq + self._a * (obs.T - self._tq)
         if self._hold_until == math.inf:
             if abs(tq) >= g.align_torque:
                 rm = self._r_turn
-                return Command(0.0, max(-rm, min(rm, g.align_gain * tq)))
+                return (0.0, max(-rm, min(rm, g.align_gain * tq)), ())
             self._hold_until = obs.t + g.align_hold
         if obs.t < self._hold_until - 1e-9:
-            return Command(0.0, 0.0)
+            return (0.0, 0.0, ())
         self._enter(SPIN)
         self._spin_t0 = obs.t
         return self._spin(obs, ((EventKind.SPIN_START, {}),))
 
-    def _spin(self, obs: Observation, events: tuple[Event, ...] = ()) -> Command:
+    def _spin(self, obs: Observation, events: tuple[Event, ...] = ()) -> Act:
         """θ follows θ0 + A sin(2πF_syn τ), τ < T_syn: the profile's exact one-step increment as
         the turn rate; then still until the lagging wheels have ended the tone."""
         p, dt = self._proto, self._dt
@@ -304,9 +311,9 @@ class Controller:
         if tau < p.t_syn - 1e-9:
             a = self._g.spin_amplitude
             step = spin_heading(0.0, a, p.f_syn, tau + dt) - spin_heading(0.0, a, p.f_syn, tau)
-            return Command(0.0, step / dt, events)
+            return (0.0, step / dt, events)
         if tau < self._spin_for - 1e-9:
-            return Command(0.0, 0.0, events)
+            return (0.0, 0.0, events)
         sync = self._enter_wait(obs, obs.t)
         self.ppc.warm_start(obs.F, obs.T)
         return self._ppc(obs, events + ((EventKind.SPIN_END, sync),))
@@ -336,7 +343,7 @@ class Controller:
         self._ref = (obs.x, obs.y, obs.theta, math.cos(h), math.sin(h), axial_slope(o, obs.F),
                      o.torsion * (1.0 + 3.0 * o.kappa * psi * psi), rod_length(o, obs.F))
 
-    def _wait(self, obs: Observation) -> Command:
+    def _wait(self, obs: Observation) -> Act:
         t, x, y, theta, force, torque, lateral, stamp = obs
         if stamp != self._last_stamp:            # fresh samples only, own motion discounted
             self._last_stamp = stamp
@@ -372,23 +379,23 @@ class Controller:
         self._enter(LEAD)
         return self._lead(obs, (claim, self._lead_event(obs)))
 
-    def _hold(self, age: float, force: float, torque: float) -> Command:
+    def _hold(self, age: float, force: float, torque: float) -> Act:
         """The waiting robot's command for a reading `age` s old: the PPC outside its deadband
         (continuous at the edge)."""
         u, r = self._law(age, force, torque)
         ub, rb = self._u_band, self._r_band
         u = u - ub if u > ub else (u + ub if u < -ub else 0.0)
         r = r - rb if r > rb else (r + rb if r < -rb else 0.0)
-        return _new(Command, (self._dir * u, r, ()))
+        return (self._dir * u, r, ())
 
-    def _realign(self, obs: Observation) -> Command:
+    def _realign(self, obs: Observation) -> Act:
         """Repeat the synchronisation: ALIGN, then SPIN again (a sync retry)."""
         self._enter(ALIGN)
         self._tq = obs.T
         self._hold_until = math.inf
-        return Command(0.0, 0.0)
+        return (0.0, 0.0, ())
 
-    def _yield(self, obs: Observation, cause: str) -> Command:
+    def _yield(self, obs: Observation, cause: str) -> Act:
         """Give the lead to the partner (its claim was felt, the pull of its leading was, or, just
         after this robot's own claim, its leading was: a rival)."""
         self.n_led = 0

@@ -171,6 +171,9 @@ class State(NamedTuple):
 
 #: The commanded (u0, r0, u1, r1) one step of the plant takes.
 Commands = tuple[float, float, float, float]
+#: A `State`'s values as a plain tuple, in its field order: what the clock yields (a NamedTuple
+#: instance is built outside the tuple free list and copied into: ~0.25 µs a step more, measured).
+Values = tuple[float, ...]
 _new_state = tuple.__new__
 
 
@@ -185,9 +188,10 @@ class Plant:
     stays continuous in time.
 
     `ticks` is the plant's clock, a generator: it yields the State now, and for each
-    `ticks.send(commands)` the State one step later (raising ContactLost when the force model
-    no longer holds). `read` and `advance` are the same clock for callers that take one step
-    at a time; `place` moves a robot before the clock starts.
+    `ticks.send(commands)` the State one step later, each as `Values` (the State's fields as a
+    plain tuple), raising ContactLost when the force model no longer holds. `read` and
+    `advance` are the same clock as `State`s for callers that take one step at a time; `place`
+    moves a robot before the clock starts.
 
     The clock runs ~10⁵ times per simulated minute on an interpreter where each operation
     counts, so its state lives in generators' locals (no attribute traffic, three resumes a
@@ -208,7 +212,7 @@ class Plant:
         a01 = math.atan2(y1 - y0, x1 - x0)
         self._psi = (wrap(a01 - t0 - self.betas[0]), wrap(a01 + math.pi - t1 - self.betas[1]))
         self._state: State | None = None
-        self.ticks: Generator[State, Commands, None] = self._clock()
+        self.ticks: Generator[Values, Commands, None] = self._clock()
 
     def place(self, i: int, pose: tuple[float, float, float]) -> None:
         """Move robot i before the clock starts (tests and set-up); the deflections unwrap from
@@ -221,16 +225,16 @@ class Plant:
     def read(self) -> State:
         """The state now (the first call starts the clock); raises ContactLost outside the force model."""
         if self._state is None:
-            self._state = next(self.ticks)
+            self._state = _new_state(State, next(self.ticks))
         return self._state
 
     def advance(self, u0: float, r0: float, u1: float, r1: float) -> State:
         """One step under the commanded (u, r) of each robot; the state after it."""
         self.read()
-        self._state = self.ticks.send((u0, r0, u1, r1))
+        self._state = _new_state(State, self.ticks.send((u0, r0, u1, r1)))
         return self._state
 
-    def _clock(self) -> Generator[State, Commands, None]:
+    def _clock(self) -> Generator[Values, Commands, None]:
         """`ticks`: the contact state (`geometry`, `axial_force`, `joint_torque`, inlined) of the
         poses each robot's `_body` moves to under the commands sent."""
         obj, dt = self.obj, self.dt
@@ -256,8 +260,8 @@ class Plant:
                 raise ContactLost("crushed", length, force)
             tq0 = kth * psi0 * (1.0 + kappa * psi0 * psi0)
             tq1 = kth * psi1 * (1.0 + kappa * psi1 * psi1)
-            cu0, cr0, cu1, cr1 = yield _new_state(State, (x0, y0, t0, x1, y1, t1, length, force, psi0, psi1, tq0, tq1,
-                                                          (tq0 + tq1) / length, u0, r0, u1, r1))
+            cu0, cr0, cu1, cr1 = yield (x0, y0, t0, x1, y1, t1, length, force, psi0, psi1, tq0, tq1,
+                                        (tq0 + tq1) / length, u0, r0, u1, r1)
             x0, y0, t0, u0, r0 = move0((cu0, cr0))
             x1, y1, t1, u1, r1 = move1((cu1, cr1))
 

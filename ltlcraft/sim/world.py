@@ -30,10 +30,10 @@ import numpy as np
 from ltlcraft.mission.model import Mission, Noise, RobotLimits
 from ltlcraft.mission.plan import Plan
 from ltlcraft.mission.roadmap import mission_roadmap
-from ltlcraft.sim.agent import FOLLOW, SPIN, Command, Controller, Observation
+from ltlcraft.sim.agent import FOLLOW, SPIN, Act, Command, Controller, Observation
 from ltlcraft.sim.faults import Fault, Injector
 from ltlcraft.sim.outcome import Outcome
-from ltlcraft.sim.physics import TWO_PI, ContactLost, NoiseSource, Plant, State
+from ltlcraft.sim.physics import TWO_PI, ContactLost, NoiseSource, Plant, Values
 from ltlcraft.trace.model import Event, event_from_json
 from ltlcraft.trace.write import SampleEncoder, TraceWriter
 from ltlcraft.vocab import EndReason, EventKind
@@ -95,7 +95,7 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
     spin_end = math.nan
     legs = 0
     try:
-        st = plant.read()
+        st: Values = plant.read()
     except ContactLost as err:
         return _lost(out, err, 0.0, names[leader], legs, agents)
     tick = plant.ticks.send
@@ -111,10 +111,10 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
             s1, stamp1 = inj[1].sense(t, (force + n1f, tq1 + n1t, fn + n1l), spinning)
             o0 = _obs(Observation, (t, x0, y0, th0, *s0, stamp0))
             o1 = _obs(Observation, (t, x1, y1, th1, *s1, stamp1))
-        c0, c1 = a0.act(o0), a1.act(o1)                 # `step` without its call: the mode's handler
+        c0, c1 = a0.act(o0), a1.act(o1)                 # `step` without its call: (u, r, events)
         if observer is not None:
-            observer(names[0], o0, c0)
-            observer(names[1], o1, c1)
+            observer(names[0], o0, Command(*c0))
+            observer(names[1], o1, Command(*c1))
         u0, r0, ev0 = c0
         u1, r1, ev1 = c1
         if ev0 or ev1:
@@ -184,21 +184,23 @@ _obs = tuple.__new__
 _PI = math.pi
 
 
-def _sample(out: SampleEncoder, agents: tuple[Controller, Controller], o0: Observation, o1: Observation, c0: Command,
-            c1: Command, st: State, leader: int) -> None:
+def _sample(out: SampleEncoder, agents: tuple[Controller, Controller], o0: Observation, o1: Observation, c0: Act,
+            c1: Act, st: Values, leader: int) -> None:
     """One trace sample: actual velocities (the wheels' state after the last step), commands,
-    sensed per-agent values, true run-level values of the current pair."""
+    sensed per-agent values, true run-level values of the current pair (`st` the plant's
+    `State` or its `Values`)."""
     a0, a1 = agents
     t, x0, y0, th0, f0, tq0, l0, _ = o0
     _, x1, y1, th1, f1, tq1, l1, _ = o1
+    *_, length, force, psi0, psi1, true_tq0, true_tq1, _, u0, r0, u1, r1 = st
     fa = agents[1 - leader]
     ppc = fa.ppc
     if leader:
-        tq_f, psi_f, psi_l = st.tq0, st.psi0, st.psi1
+        tq_f, psi_f, psi_l = true_tq0, psi0, psi1
     else:
-        tq_f, psi_f, psi_l = st.tq1, st.psi1, st.psi0
-    out.sample((t, x0, y0, (th0 + _PI) % TWO_PI - _PI, st.u0, st.r0, c0[0], c0[1], f0, tq0, l0,  # θ as `wrap`
-                x1, y1, (th1 + _PI) % TWO_PI - _PI, st.u1, st.r1, c1[0], c1[1], f1, tq1, l1,
-                st.length, st.force, tq_f, psi_f, -psi_l, ppc.rho_f, ppc.rho_tau,
+        tq_f, psi_f, psi_l = true_tq1, psi1, psi0
+    out.sample((t, x0, y0, (th0 + _PI) % TWO_PI - _PI, u0, r0, c0[0], c0[1], f0, tq0, l0,  # θ as `wrap`
+                x1, y1, (th1 + _PI) % TWO_PI - _PI, u1, r1, c1[0], c1[1], f1, tq1, l1,
+                length, force, tq_f, psi_f, -psi_l, ppc.rho_f, ppc.rho_tau,
                 fa.tone.c if fa.mode == FOLLOW else 0.0),
                leader, a0.mode, a1.mode, a0.ppc.violations + a1.ppc.violations)
