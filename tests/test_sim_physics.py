@@ -171,6 +171,19 @@ def test_the_plants_inlined_wheels_and_steps_are_actuator_step_and_unicycle_step
                 math.copysign(1.0, v) for v in (st_.x0, st_.y0, st_.th0, st_.x1, st_.y1, st_.th1)]
 
 
+def test_the_clock_yields_the_states_fields_in_order():
+    """`Plant.ticks` yields plain tuples (the loop's fast path); `read` and `advance` wrap the same
+    values as a `State`: a plant driven through each gives the same values, field for field."""
+    poses = ((0.97, 0.0, 0.1), (0.0, 0.02, -0.05))
+    fast, named = (ph.Plant(OBJ, poses, 1e-3, (RobotLimits(lag=0.05), RobotLimits())) for _ in range(2))
+    assert type(next(fast.ticks)) is tuple and named.read() is named.read()
+    for k in range(300):
+        cmd = (0.2 * math.sin(k / 40), 0.5 * math.cos(k / 30), -0.1, 0.3 if k < 150 else 0.0)
+        values, state = fast.ticks.send(cmd), named.advance(*cmd)
+        assert type(values) is tuple and type(state) is ph.State
+        assert values == tuple(state) and len(values) == len(ph.State._fields)
+
+
 def test_noise_is_seeded_and_has_the_requested_spread():
     noise = Noise(force=0.1, torque=0.01, lateral=0.2)
     runs = []
