@@ -19,8 +19,15 @@ Speed reference (this machine kind, 2 cores shared at load average ~7, so CPU ti
 ±20 %; best of two bench runs each): before the plant clock (wheels, poses and contact state
 in generator locals) 15.3 µs a step at 1 ms / 100 Hz (65x), 12.2 µs at 1 Hz, 18.9 µs at 2 ms;
 after it 12.9 µs (78x), 11.1 µs and 16.6 µs. Deterministic (callgrind, instructions a step, the
-first 10 s of the paper mission with its fixed costs): 91.3k before, 86.8k after. The script
-measures the checkout it sits in (a worktree's code, not the installed ltlcraft).
+first 10 s of the paper mission with its fixed costs): 91.3k before, 86.8k after.
+Controllers' hot path (`Controller.act` called directly, observations unpacked once, plain
+tuples from the plant's clock and the mode handlers, the claim detector written out), main vs
+this, run alternately, best of two bench runs each at load ~6.5, CPU time: 12.87 -> 10.80 µs a
+step at 1 ms / 100 Hz (77.7x -> 92.6x), 9.63 -> 8.10 µs at 1 Hz, 16.38 -> 14.92 µs at 2 ms
+(122x -> 134x); callgrind between 10 s and 40 s of the paper mission, seed 0: 76.3k -> 65.4k
+instructions a step (-14 %). The 2.7 µs a step between the 100 Hz and the 1 Hz rows is writing
+the samples, mostly `SampleEncoder` (ltlcraft.trace.write).
+The script measures the checkout it sits in (a worktree's code, not the installed ltlcraft).
 """
 from __future__ import annotations
 
