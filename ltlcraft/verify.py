@@ -25,7 +25,6 @@ from ltlcraft.logic.words import LassoWord, infer_lasso, letters
 from ltlcraft.mission.codec import mission_to_json
 from ltlcraft.mission.model import Agent, Mission, Tolerances
 from ltlcraft.mission.plan import Plan
-from ltlcraft.monitor import Monitor
 from ltlcraft.sim.rod import RodState
 from ltlcraft.trace import MODES, Columns, Event, Provide, Trace, read_trace
 from ltlcraft.verify_physics import derive, physical_checks
@@ -395,31 +394,41 @@ def ltl_verdict(agent: Agent, word: Sequence[str], times: Sequence[float], lasso
                 source: str, missing: str, min_cycles: int) -> AgentVerdict:
     """Judge `word` against the agent's goal: violated if a bad prefix, certified if it is a prefix
     of `lasso` with ≥ min_cycles loop copies and the lasso satisfies the goal, else inconclusive
-    (`missing` says why there is no lasso when it is None)."""
+    (`missing` says why there is no lasso when it is None).
+
+    A prefix of a word that satisfies the goal is no bad prefix: when `word` is a prefix of
+    `lasso`, every letter of both lies in the agent's alphabet and the lasso satisfies the goal,
+    the online monitor (which translates the goal to an automaton) has nothing to find and is not
+    built; otherwise it judges the whole word."""
     goal = agent.goal
     word = tuple(word)
-    monitor = Monitor(goal, agent.service_names)  # the online monitor's verdict, on the whole word
-    monitor.run(word)
-    k = monitor.violated_at
     base = AgentVerdict(agent.name, agent.goal_text, word, Verdict.VIOLATED, "", lasso, source)
-    if k == 0:
-        return dataclasses.replace(base, reason="the goal is unsatisfiable: no word satisfies it")
-    if k is not None:
-        return dataclasses.replace(base, reason=f"bad prefix: no continuation of the first {k} services "
-                                   f"satisfies the goal (service {k}: {word[k - 1]!r} at t = {times[k - 1]:.3f} s)")
+    departs = None if lasso is None else lasso.departure(word)
+    satisfied = lasso is not None and departs is None and holds(goal, *letters(lasso))
+    alphabet = goal.atoms() | agent.service_names
+    if not (satisfied and lasso is not None and alphabet.issuperset((*word, *lasso.prefix, *lasso.loop))):
+        from ltlcraft.monitor import Monitor  # (the translator: only when a bad prefix is possible)
+
+        monitor = Monitor(goal, agent.service_names)  # the online monitor's verdict, on the whole word
+        monitor.run(word)
+        k = monitor.violated_at
+        if k == 0:
+            return dataclasses.replace(base, reason="the goal is unsatisfiable: no word satisfies it")
+        if k is not None:
+            return dataclasses.replace(base, reason=f"bad prefix: no continuation of the first {k} services "
+                                       f"satisfies the goal (service {k}: {word[k - 1]!r} at t = {times[k - 1]:.3f} s)")
     if lasso is None:
         return dataclasses.replace(base, verdict=Verdict.INCONCLUSIVE, reason=missing)
     cycles = lasso.copies(word)
     base = dataclasses.replace(base, verdict=Verdict.INCONCLUSIVE, cycles=cycles)
-    i = lasso.departure(word)
-    if i is not None:
+    if departs is not None:
         return dataclasses.replace(base, cycles=0, reason=f"the word leaves the {source} lasso at service "
-                                   f"{i + 1}: {word[i]!r} at t = {times[i]:.3f} s, the lasso has "
-                                   f"{lasso.letter(i)!r}")
+                                   f"{departs + 1}: {word[departs]!r} at t = {times[departs]:.3f} s, the lasso has "
+                                   f"{lasso.letter(departs)!r}")
     if cycles < min_cycles:
         return dataclasses.replace(base, reason=f"{_copies(cycles)} of the loop observed, "
                                    f"{min_cycles} required (--min-cycles)")
-    if not holds(goal, *letters(lasso)):
+    if not satisfied:
         return dataclasses.replace(base, reason=f"the {source} lasso does not satisfy the goal")
     return dataclasses.replace(base, verdict=Verdict.CERTIFIED,
                                reason=f"{_copies(cycles)} of the loop observed (>= {min_cycles}); "

@@ -92,6 +92,53 @@ def test_run_writes_the_columnar_trace(tmp_path: Path, capsys) -> None:
     assert capsys.readouterr().out.splitlines()[-1].split(":")[0] in out.splitlines()[-1]
 
 
+def data_offset(path: Path, info: zipfile.ZipInfo) -> int:
+    """Where a stored member's array data starts in the file (after the local and .npy headers)."""
+    raw = path.read_bytes()
+    at = info.header_offset
+    begin = at + 30 + int.from_bytes(raw[at + 26:at + 28], "little") + int.from_bytes(raw[at + 28:at + 30], "little")
+    size = 10 + int.from_bytes(raw[begin + 8:begin + 10], "little") if raw[begin + 6] == 1 else \
+        12 + int.from_bytes(raw[begin + 8:begin + 12], "little")
+    return begin + size
+
+
+def test_members_are_aligned_and_read_in_place(physical_trace_path: Path, tmp_path: Path) -> None:
+    """The writer aligns each member's data to 64 bytes; the reader then uses the file's pages
+    (read-only arrays that own no memory) and gives what numpy's own reader gives."""
+    npz = convert(physical_trace_path, tmp_path / "t.npz")
+    with zipfile.ZipFile(npz) as z:
+        assert all(data_offset(npz, info) % 64 == 0 for info in z.infolist())
+    trace = read_trace(npz)
+    with np.load(npz) as z:
+        for name in ("t", "leader", "mode", "run", "agent"):
+            mine = getattr(trace.columns, name)
+            assert not mine.flags.writeable and not mine.flags.owndata, name
+            assert np.array_equal(mine, z[name]), name
+
+
+def test_an_unaligned_file_reads_the_same(physical_trace_path: Path, tmp_path: Path) -> None:
+    """A file numpy.savez wrote (members wherever they fall) reads as the aligned one does."""
+    aligned = convert(physical_trace_path, tmp_path / "t.npz")
+    with np.load(aligned) as z:
+        arrays = {k: z[k] for k in z.files}
+    np.savez(tmp_path / "u.npz", **arrays)
+    with zipfile.ZipFile(tmp_path / "u.npz") as z:
+        assert any(data_offset(tmp_path / "u.npz", info) % 8 for info in z.infolist())
+    same_trace(read_trace(tmp_path / "u.npz"), read_trace(aligned))
+
+
+@pytest.mark.parametrize("member", ["agent", "t"])
+def test_a_changed_byte_of_a_mapped_member_is_a_crc_error(physical_trace_path: Path, tmp_path: Path, member) -> None:
+    npz = convert(physical_trace_path, tmp_path / "t.npz")
+    with zipfile.ZipFile(npz) as z:
+        at = data_offset(npz, z.getinfo(f"{member}.npy")) + 100
+    raw = bytearray(npz.read_bytes())
+    raw[at] ^= 0x01
+    npz.write_bytes(bytes(raw))
+    with pytest.raises(TraceError, match=f"bad CRC-32 for member {member}.npy"):
+        read_trace(npz)
+
+
 def corrupt_member(src: Path, dst: Path, member: str, array: np.ndarray) -> Path:
     with np.load(src) as z:
         arrays = {k: z[k] for k in z.files}

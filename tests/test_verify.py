@@ -16,10 +16,11 @@ from ltlcraft.errors import SpecError
 from ltlcraft.logic.lasso import holds
 from ltlcraft.logic.parse import parse
 from ltlcraft.logic.translate import translate
-from ltlcraft.logic.words import LassoWord, infer_lasso
+from ltlcraft.logic.words import LassoWord, infer_lasso, letters
 from ltlcraft.mission.codec import mission_from_json, mission_to_json
 from ltlcraft.mission.model import Agent, Region
 from ltlcraft.mission.spec import load_mission
+from ltlcraft.monitor import Monitor
 from ltlcraft.trace import AGENT_FIELDS, MODES, RUN_FIELDS, Columns, ContactLost, Lead, Provide, SyncDetected
 from ltlcraft.verify import (
     contact_checks, fairness_bound, ltl_verdict, protocol_checks, require_same_mission, validity_check,
@@ -186,6 +187,25 @@ def test_verdicts_violated_certified_inconclusive() -> None:
     assert v.verdict == "inconclusive" and "inferred lasso does not satisfy the goal" in v.reason
     v = ltl_verdict(AGENT, ["a"], times, None, "plan", "no plan here", 2)
     assert (v.verdict, v.reason) == ("inconclusive", "no plan here")
+
+
+@settings(max_examples=200, deadline=None)
+@given(formulas(max_size=10), st.lists(st.sampled_from("abcd"), max_size=3),
+       st.lists(st.sampled_from("abcd"), max_size=2), st.lists(st.sampled_from("abcd"), min_size=1, max_size=3),
+       st.integers(0, 8), st.booleans())
+def test_verdict_is_violated_exactly_when_the_monitor_finds_a_bad_prefix(f, word, prefix, loop, n, follow) -> None:
+    """The verdict skips the monitor when the word follows a lasso that satisfies the goal: it must
+    still say `violated` exactly when the monitor would (d is no service of the agent's)."""
+    agent = Agent("A", (0.0, 0.0, 0.0), True, (("P1", ("a", "b")), ("P2", ("c",))), f)
+    lasso = LassoWord(tuple(prefix), tuple(loop))
+    if follow:   # the word is a prefix of the lasso (the case where the monitor may be skipped)
+        word = [lasso.letter(i) for i in range(n)]
+    monitor = Monitor(f, agent.service_names)
+    monitor.run(word)
+    v = ltl_verdict(agent, word, [float(i) for i in range(len(word))], lasso, "plan", "", 1)
+    assert (v.verdict == "violated") == (monitor.violated_at is not None)
+    if v.verdict == "certified":
+        assert holds(f, *letters(lasso))
 
 
 # -- contact and protocol on hand-made columns --------------------------------------------------------

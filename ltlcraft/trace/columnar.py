@@ -22,12 +22,14 @@ from __future__ import annotations
 
 import io
 import json
+import math
+import mmap
 import zipfile
 import zlib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, Any, Literal
 
 import numpy as np
 
@@ -40,6 +42,10 @@ LAYOUT = "columns"
 MODES: tuple[Mode, ...] = tuple(Mode)
 #: Rows gathered as tuples before they become one array chunk (bounded memory per row).
 CHUNK = 4096
+#: Alignment (bytes) of each member's array data in the file (numpy's own for .npy headers), and
+#: the ID of the local header's padding extra field (Android's zipalign uses the same).
+ALIGN = 64
+_PAD_ID = 0xD935
 _ARRAYS = {"t": (1, np.float64), "run": (2, np.float64), "agent": (3, np.float64), "leader": (1, np.int64),
            "mode": (2, np.int64), "violations": (1, np.int64), "events": (1, np.uint8), "event_at": (1, np.int64),
            "meta": (1, np.uint8)}
@@ -176,30 +182,53 @@ def split_rows(agents: tuple[str, ...], floats: np.ndarray, codes: np.ndarray) -
 
 
 def write_npz(fh: IO[bytes], stored: Stored) -> None:
-    """Write `stored` as an uncompressed .npz to an open binary file."""
+    """Write `stored` as an uncompressed .npz to an open, seekable binary file: what
+    `numpy.savez` writes, except that each member's array data starts on a multiple of
+    `ALIGN` bytes in the file (a padding extra field in its local header, as Android's zipalign
+    does) so that the reader can use the file's pages as the arrays, and with a fixed time stamp
+    (the same trace gives the same bytes)."""
     c = stored.columns
     meta = {"format": FORMAT, "version": VERSION, "layout": LAYOUT, "agents": list(c.agents),
             "modes": [str(m) for m in MODES], "agent_fields": list(AGENT_FIELDS), "run_fields": list(RUN_FIELDS),
             "header": stored.header, "end": stored.end}
     text = "".join(line + "\n" for line in stored.events).encode("utf-8")
-    np.savez(fh, meta=np.frombuffer(json.dumps(meta, separators=(",", ":")).encode("utf-8"), dtype=np.uint8),
-             t=c.t, run=c.run, agent=c.agent, leader=c.leader, mode=c.mode, violations=stored.violations,
-             events=np.frombuffer(text, dtype=np.uint8), event_at=stored.event_at)
+    members = {"meta": np.frombuffer(json.dumps(meta, separators=(",", ":")).encode("utf-8"), dtype=np.uint8),
+               "t": c.t, "run": c.run, "agent": c.agent, "leader": c.leader, "mode": c.mode,
+               "violations": stored.violations, "events": np.frombuffer(text, dtype=np.uint8),
+               "event_at": stored.event_at}
+    with zipfile.ZipFile(fh, "w", zipfile.ZIP_STORED, allowZip64=True) as z:
+        for name, array in members.items():
+            info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+            # The local header: 30 bytes, the name, this padding field (4 + n bytes), then the
+            # 20-byte zip64 field zipfile adds; numpy pads its own header to a multiple of 64.
+            unpadded = fh.tell() + 30 + len(info.filename) + 4 + 20
+            info.extra = _PAD_ID.to_bytes(2, "little") + ((-unpadded) % ALIGN).to_bytes(2, "little")
+            info.extra += bytes((-unpadded) % ALIGN)
+            with z.open(info, "w", force_zip64=True) as out:
+                np.lib.format.write_array(out, np.asanyarray(array), allow_pickle=False)
 
 
 def read_npz(p: Path) -> Stored:
-    """The stored trace of a .npz file; TraceError names what is wrong (never a NumPy traceback)."""
+    """The stored trace of a .npz file; TraceError names what is wrong (never a NumPy traceback).
+
+    The file is mapped into memory read-only and each stored member whose data is aligned (every
+    file `write_npz` writes) becomes an array over the mapped pages: no copy and no fresh memory,
+    which on a VM costs more than the bytes' checking (measured ~1 ms per MB first touched). The
+    arrays are read-only; they keep the mapping (not the file) open. As with any memory map
+    (`numpy.load(mmap_mode=...)`), truncating the file in place while they are in use ends the
+    process (SIGBUS); ltlcraft's writers replace files atomically, which is safe."""
     try:
         with p.open("rb") as fh:
             if fh.read(4) != b"PK\x03\x04":
                 raise TraceError(f"{p}: not a valid .npz trace (not a zip archive)")
             fh.seek(0)
+            mapped = _map(fh)
             with zipfile.ZipFile(fh) as z:
                 members = {info.filename.removesuffix(".npy"): info for info in z.infolist()}
                 missing = sorted(set(_ARRAYS) - set(members))
                 if missing:
                     raise TraceError(f"{p}: not an ltlcraft columnar trace (no member {', '.join(missing)})")
-                arrays = {name: _member(fh, z, members[name]) for name in _ARRAYS}
+                arrays = {name: _member(fh, mapped, z, members[name]) for name in _ARRAYS}
     except FileNotFoundError:
         raise TraceError(f"{p}: no such trace file") from None
     except IsADirectoryError:
@@ -240,10 +269,25 @@ def read_npz(p: Path) -> Stored:
     return Stored(header, columns, arrays["violations"], events, at, end)
 
 
-def _member(fh: io.BufferedReader, z: zipfile.ZipFile, info: zipfile.ZipInfo) -> np.ndarray:
-    """One .npy member of the archive. A stored (uncompressed) one is read by one `readinto`
-    straight into its array, its CRC-32 checked as zipfile would (ValueError, BadZipFile on a bad
-    one); a compressed one through zipfile and `np.load`."""
+def _map(fh: io.BufferedReader) -> memoryview | None:
+    """The whole file mapped read-only (its pages faulted in at once where the system can), or
+    None where it cannot be mapped (an empty file, a pipe)."""
+    try:
+        populate = getattr(mmap, "MAP_POPULATE", 0)
+        if hasattr(mmap, "MAP_SHARED"):
+            whole = mmap.mmap(fh.fileno(), 0, flags=mmap.MAP_SHARED | populate, prot=mmap.PROT_READ)
+        else:   # (Windows)
+            whole = mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ)
+    except (OSError, ValueError):
+        return None
+    return memoryview(whole)
+
+
+def _member(fh: io.BufferedReader, mapped: memoryview | None, z: zipfile.ZipFile, info: zipfile.ZipInfo) -> np.ndarray:
+    """One .npy member of the archive. A stored (uncompressed) one is the mapped bytes
+    themselves when its data is aligned for its type, else read by one `readinto` into its
+    array; its CRC-32 checked as zipfile would (ValueError, BadZipFile on a bad one). A
+    compressed one through zipfile and `np.load`."""
     if info.compress_type != zipfile.ZIP_STORED:
         with z.open(info) as member:
             return np.lib.format.read_array(member, allow_pickle=False)
@@ -262,12 +306,20 @@ def _member(fh: io.BufferedReader, z: zipfile.ZipFile, info: zipfile.ZipInfo) ->
         raise ValueError(f"member {info.filename}: .npy format version {version} is not read")
     if dtype.hasobject:
         raise ValueError(f"member {info.filename} holds Python objects")
-    head = fh.tell() - begin
+    data = fh.tell()
+    size = math.prod(shape) * dtype.itemsize
+    if data - begin + size != info.file_size or (mapped is not None and data + size > len(mapped)):
+        raise zipfile.BadZipFile(f"member {info.filename} is cut short")
+    order: Literal["C", "F"] = "F" if fortran else "C"
+    if mapped is not None and size and data % dtype.alignment == 0:
+        if zlib.crc32(mapped[begin:data + size]) != info.CRC:
+            raise zipfile.BadZipFile(f"bad CRC-32 for member {info.filename}")
+        return np.frombuffer(mapped, dtype, math.prod(shape), data).reshape(shape, order=order)
     fh.seek(begin)
-    crc = zlib.crc32(fh.read(head))
-    array = np.empty(shape, dtype=dtype, order="F" if fortran else "C")
+    crc = zlib.crc32(fh.read(data - begin))
+    array = np.empty(shape, dtype=dtype, order=order)
     view = array.reshape(-1, order="A").data.cast("B")   # (a view: the array in memory order)
-    if head + len(view) != info.file_size or fh.readinto(view) != len(view):
+    if fh.readinto(view) != len(view):
         raise zipfile.BadZipFile(f"member {info.filename} is cut short")
     if zlib.crc32(view, crc) != info.CRC:
         raise zipfile.BadZipFile(f"bad CRC-32 for member {info.filename}")
