@@ -46,6 +46,16 @@ def over_samples(name: CheckName, t: np.ndarray, bad: np.ndarray, describe: Call
     return Check(name, agent, False, int(idx.size), float(t[idx[0]]), float(t[idx[-1]]), describe(int(idx[0])))
 
 
+def within(name: CheckName, agent: str | None, peak: float, limit: float, tolerance: float, unit: str,
+           allowance: float = 0.0) -> Check | None:
+    """The passing `bounded` check when the largest value `peak` is finite and at most
+    `limit + allowance + tolerance` (a caller that knows the peak without the values, e.g. from
+    a min and a max, skips building them), else None."""
+    if math.isfinite(peak) and peak <= limit + allowance + tolerance:
+        return Check(name, agent, True, worst=peak, limit=limit, tolerance=tolerance, unit=unit)
+    return None
+
+
 def bounded(name: CheckName, agent: str | None, t: np.ndarray, value: np.ndarray, limit: float,
             tolerance: float, unit: str, what: str, allowance: np.ndarray | float = 0.0) -> Check:
     """`value` (≥ 0, one per time in `t`) must stay at or below `limit + allowance + tolerance`;
@@ -55,8 +65,10 @@ def bounded(name: CheckName, agent: str | None, t: np.ndarray, value: np.ndarray
     peak = float(value.max()) if value.size else math.nan   # NaN if any is NaN
     if math.isfinite(peak):
         worst: float | None = peak
-        if isinstance(bound, float) and peak <= bound:   # the common case: one pass over the values
-            return Check(name, agent, True, worst=worst, limit=limit, tolerance=tolerance, unit=unit)
+        if isinstance(bound, float):   # the common case: one pass over the values
+            held = within(name, agent, peak, limit, tolerance, unit, float(allowance))
+            if held is not None:
+                return held
     else:
         finite = value[np.isfinite(value)]
         worst = float(finite.max()) if finite.size else None

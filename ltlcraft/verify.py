@@ -264,10 +264,17 @@ def protocol_checks(mission: Mission, c: Columns, events: Sequence[Event]) -> li
     """One leader at every sample, the mission's first leader first, leadership changes only after a
     sync, and no run of consecutive `lead` legs of one agent beyond the fairness bound."""
     t, leader, names = c.t, c.leader, c.agents
-    leading = np.isin(c.mode, [MODES.index(m) for m in MODES if m.leading])
-    n_leading = leading.sum(axis=1)
-    who = leading.argmax(axis=1)
-    bad = (leader < 0) | (n_leading > 1) | ((n_leading == 1) & (who != leader))
+    leading = np.zeros(c.mode.shape, dtype=bool)
+    for code in (MODES.index(m) for m in MODES if m.leading):
+        leading |= c.mode == code
+    # Column by column (a reduction along the short agent axis is a slow loop per row): how many
+    # agents lead, and whether the named leader is one of them.
+    n_leading = np.zeros(len(t), dtype=np.int64)
+    at_leader = np.zeros(len(t), dtype=bool)
+    for a in range(len(names)):
+        n_leading += leading[:, a]
+        at_leader |= leading[:, a] & (leader == a)
+    bad = (leader < 0) | (n_leading > 1) | ((n_leading == 1) & ~at_leader)
 
     def one_leader(i: int) -> str:
         if leader[i] < 0:

@@ -17,11 +17,12 @@ at the header's sample rate, no gaps).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ltlcraft.checks import Check, bounded, over_samples
+from ltlcraft.checks import Check, bounded, over_samples, within
 from ltlcraft.geometry import Shapes
 from ltlcraft.mission.model import Mission, Tolerances
 from ltlcraft.sim.rod import RodState, lateral_bound, rod_state, torque, wrap
@@ -258,6 +259,16 @@ def workspace_checks(mission: Mission, c: Columns, tol: Tolerances) -> list[Chec
     for col, name in enumerate(c.agents):
         radius = mission.agent(name).robot.radius
         x, y = c.agent[:, col, 0], c.agent[:, col, 1]
+        # Each term is monotone in x or y (so is its rounding): its largest value is the one at
+        # the extreme coordinate, and a footprint inside everywhere needs no per-sample array.
+        if len(x):
+            x_lo, x_hi, y_lo, y_hi = float(x.min()), float(x.max()), float(y.min()), float(y.max())   # NaN: NaN
+            terms = (x0 - (x_lo - radius), (x_hi + radius) - x1, y0 - (y_lo - radius), (y_hi + radius) - y1)
+            held = (within(CheckName.WORKSPACE, name, max(*terms, 0.0), 0.0, tol.position, "m")
+                    if all(math.isfinite(v) for v in terms) else None)
+            if held is not None:
+                checks.append(held)
+                continue
         outside = np.fmax.reduce([x0 - (x - radius), (x + radius) - x1, y0 - (y - radius), (y + radius) - y1])
         beyond = np.maximum(outside, 0.0)   # (NaN stays NaN: a violation)
         checks.append(bounded(CheckName.WORKSPACE, name, c.t, beyond, 0.0, tol.position, "m",

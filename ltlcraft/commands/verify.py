@@ -6,7 +6,6 @@ import dataclasses
 import io
 import json
 import math
-import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -17,7 +16,9 @@ from ltlcraft.fsutil import check_output, write_atomic
 from ltlcraft.mission.model import TOLERANCE_PROFILES, TOLERANCE_UNITS, Tolerances
 from ltlcraft.vocab import Verdict
 
-if TYPE_CHECKING:  # the verifier (numpy, the translator) is imported only when the command runs
+if TYPE_CHECKING:  # the verifier (numpy, the logic) and the XML writer are imported only when used
+    import xml.etree.ElementTree as ET
+
     from ltlcraft.verify import AgentVerdict, Check, Lasso, VerifyResult
 
 WORD_WIDTH = 36
@@ -221,6 +222,8 @@ def junit_tree(result: VerifyResult, strict: bool = False, unchecked: Sequence[s
     """One <testcase> per agent per check (classname MISSION.AGENT, run-level checks under
     MISSION.run) plus an `ltl` case per agent; inconclusive and not checked are skipped, or a
     failure with strict (not checked: unless `unchecked` allows it)."""
+    import xml.etree.ElementTree as ET
+
     from ltlcraft.verify import allowed
 
     suite = ET.Element("testsuite", name=f"ltlcraft verify {result.mission}")
