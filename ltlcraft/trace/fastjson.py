@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import gzip
 import json
+import mmap
 import re
 import zlib
 from dataclasses import dataclass
@@ -72,6 +73,10 @@ _AGENTS_WORD = int.from_bytes(b'agents":', "little")
 _EVENT_WORD = int.from_bytes(b'"event":', "little")
 
 
+#: The bytes of a trace: decompressed, or the file mapped.
+Data = bytes | mmap.mmap
+
+
 class _Unexpected(Exception):
     """Something the fast path does not handle: take the exact path."""
 
@@ -96,11 +101,18 @@ def _layout(agents: tuple[str, ...]) -> tuple[bytes, list[tuple[str, str | None]
     return (text + "}\n").encode("ascii"), slots
 
 
-def _read_bytes(p: Path) -> bytes:
+def _read_bytes(p: Path) -> Data:
+    """The file's bytes: a gzip file decompressed, any other mapped read-only (its pages in place,
+    no copy and no fresh memory)."""
     try:
-        data = p.read_bytes()
-        return gzip.decompress(data) if p.suffix == ".gz" else data
-    except (OSError, EOFError, zlib.error) as err:
+        if p.suffix == ".gz":
+            return gzip.decompress(p.read_bytes())
+        with p.open("rb") as fh:
+            populate = getattr(mmap, "MAP_POPULATE", 0)
+            if hasattr(mmap, "MAP_SHARED"):
+                return mmap.mmap(fh.fileno(), 0, flags=mmap.MAP_SHARED | populate, prot=mmap.PROT_READ)
+            return mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ)   # (Windows)
+    except (OSError, EOFError, ValueError, zlib.error) as err:   # (ValueError: an empty file cannot be mapped)
         raise _Unexpected from err
 
 
@@ -121,7 +133,7 @@ def _decode(line: bytes) -> Any:
 
 def _read(p: Path) -> tuple[dict[str, Any], Columns, tuple[Event, ...], TraceEnd]:
     data = _read_bytes(p)
-    if not data.endswith(b"\n") or b"\r" in data:
+    if data[-1:] != b"\n" or data.find(b"\r") >= 0:
         raise _Unexpected
     buf = np.frombuffer(data, dtype=np.uint8)
     nl = np.flatnonzero(buf == 10)
@@ -133,26 +145,40 @@ def _read(p: Path) -> tuple[dict[str, Any], Columns, tuple[Event, ...], TraceEnd
     end = _decode(data[nl[-2] + 1:nl[-1]])
     if not (isinstance(end, dict) and end.get("end") is True and isinstance(end.get("reason"), str)):
         raise _Unexpected
+    n = end.get("samples")
+    if type(n) is not int or not 0 < n <= len(nl) - 2:
+        raise _Unexpected
     words = np.ndarray((len(data) - 7,), dtype="<u8", buffer=data, strides=(1,))   # the 8 bytes at each offset
     layout = _Layout.of(_first_agents(data, nl))
-    blocks = [_block(data, buf, words, nl[k:min(k + BLOCK, len(nl) - 2) + 1], layout)
-              for k in range(0, len(nl) - 2, BLOCK)]
-    values = np.concatenate([b[0] for b in blocks], axis=1)   # (numeric slots, n): each slot's column contiguous
-    events = _events(data, np.concatenate([b[3] for b in blocks]), np.concatenate([b[4] for b in blocks]), header)
-    n = values.shape[1]
-    if not n or (end.get("samples"), end.get("events")) != (n, len(events)) or type(end["samples"]) is not int:
+    agents, m = layout.agents, len(layout.agents)
+    # The columns are filled in place, block by block, at the size the end record declares (a
+    # file holding another number of samples takes the exact path): one row per field, in the
+    # order `Columns` views them column-major, `t` first; the numeric slots that are no column
+    # (`violations`) are not kept.
+    rows = ["t", *(f"{a}.{f}" for f in AGENT_FIELDS for a in agents), *RUN_FIELDS]
+    keep = [layout.numeric.index(name) for name in rows]
+    values, leader = np.empty((len(rows), n)), np.empty(n, dtype=np.int64)
+    mode = np.empty((n, m), dtype=np.int64, order="F")
+    starts, stops, done = [], [], 0
+    for k in range(0, len(nl) - 2, BLOCK):
+        block, lead, modes, s, e = _block(data, buf, words, nl[k:min(k + BLOCK, len(nl) - 2) + 1], layout)
+        size = block.shape[1]
+        if done + size > n:
+            raise _Unexpected
+        values[:, done:done + size] = block[keep]
+        leader[done:done + size], mode[done:done + size] = lead, modes
+        starts.append(s)
+        stops.append(e)
+        done += size
+    events = _events(data, np.concatenate(starts), np.concatenate(stops), header)
+    if done != n or end.get("events") != len(events):
         raise _Unexpected
-    names, agents = layout.numeric, layout.agents
-    # transposed views of slot-major arrays: the column-major (n, ...) arrays `Columns` holds
-    agent = values[[names.index(f"{a}.{f}") for f in AGENT_FIELDS for a in agents]]
-    run = values[[names.index(f) for f in RUN_FIELDS]]
-    columns = Columns(agents, values[names.index("t")].copy(), np.concatenate([b[1] for b in blocks]),
-                      np.concatenate([b[2] for b in blocks]), run.T,
-                      agent.reshape(len(AGENT_FIELDS), len(agents), n).transpose(2, 1, 0))
+    agent = values[1:1 + len(AGENT_FIELDS) * m].reshape(len(AGENT_FIELDS), m, n).transpose(2, 1, 0)
+    columns = Columns(agents, values[0], leader, mode, values[1 + len(AGENT_FIELDS) * m:].T, agent)
     return header, columns, events, TraceEnd(EndReason(end["reason"]), n, len(events))
 
 
-def _first_agents(data: bytes, nl: np.ndarray) -> tuple[str, ...]:
+def _first_agents(data: Data, nl: np.ndarray) -> tuple[str, ...]:
     """The agents of the first sample line, in its order."""
     for k in range(len(nl) - 2):
         rec = _decode(data[nl[k] + 1:nl[k + 1]])
@@ -200,7 +226,7 @@ class _Layout:
         return cls(agents, kinds, ends, tuple(w_slots), tuple(w_values), tuple(w_masks), numeric)
 
 
-def _block(data: bytes, buf: np.ndarray, words: np.ndarray, nl: np.ndarray,
+def _block(data: Data, buf: np.ndarray, words: np.ndarray, nl: np.ndarray,
            layout: _Layout) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(numeric values (numeric slots, n), leader codes, mode codes (n, m), event line starts, stops) of the
     body lines between consecutive newlines of `nl`."""
@@ -241,7 +267,7 @@ def _block(data: bytes, buf: np.ndarray, words: np.ndarray, nl: np.ndarray,
     return values, leader, modes.reshape(n, len(layout.agents)), starts[is_event], stops[is_event]
 
 
-def _events(data: bytes, starts: np.ndarray, ends: np.ndarray, header: dict[str, Any]) -> tuple[Event, ...]:
+def _events(data: Data, starts: np.ndarray, ends: np.ndarray, header: dict[str, Any]) -> tuple[Event, ...]:
     """The typed events, held to the exact reader's rules (any breach: the exact path)."""
     mission = header.get("mission")
     agents = mission.get("agents") if isinstance(mission, dict) else None
@@ -326,7 +352,7 @@ def _decimals(buf: np.ndarray, words: np.ndarray, hi: np.ndarray,
     return whole, decimals, neg, fast
 
 
-def _numbers(data: bytes, buf: np.ndarray, words: np.ndarray, hi: np.ndarray, length: np.ndarray) -> np.ndarray:
+def _numbers(data: Data, buf: np.ndarray, words: np.ndarray, hi: np.ndarray, length: np.ndarray) -> np.ndarray:
     """The JSON numbers ending before offsets `hi`, `length` bytes each, as `json` reads them.
 
     A decimal (`_decimals`) is ±N / 10^decimals: one correctly rounded division of exact floats,
