@@ -209,12 +209,15 @@ def outcome(read, path: Path):
         return str(err)
 
 
-NUMBER_FORMS = st.sampled_from(["0", "-0", "1", "-12", "0.5", "-0.0", "1e-05", "1E+2", "2.5e3", "01", "1.", ".5",
+FORMS = ["0", "-0", "1", "-12", "0.5", "-0.0", "1e-05", "1E+2", "2.5e3", "01", "1.", ".5",
                                 "-.5", "+1", "1e", "NaN", "Infinity", "null", "true", '"1"', "1.5.3", "1-2",
                                 "123456789012345678", "1e400", "7.000001", "-3.141593", "  2",
                                 # the fast reader's 16-byte window and 15-digit bound, either side
                                 "1234567890.12345", "-123456.12345678", "99999999.99999999", "12345678.9",
-                                "0.000001", "-9.87654321012345", "100000000000000", "-0.10", "5e-324", "1.0e+0"])
+                                "0.000001", "-9.87654321012345", "100000000000000", "-0.10", "5e-324", "1.0e+0",
+                                # a sign outside the window (it is read without it), stray signs
+                                "-1234567890.12345", "-0.00000000000001", "-1234567890123456", "--1", "-", "1-"]
+NUMBER_FORMS = st.sampled_from(FORMS)
 EDITS = st.lists(st.tuples(st.integers(1, 10**6), st.sampled_from(["number", "space", "key", "mode", "escape",
                                                                        "swap", "crlf", "blank", "leader"]),
                            NUMBER_FORMS, st.integers(0, 40)), max_size=3)
@@ -268,3 +271,22 @@ def test_fast_reader_reads_a_real_trace_as_the_exact_one(physical_trace_path: Pa
     gz = convert(physical_trace_path, tmp_path / "t.jsonl.gz")
     same_trace(read_jsonl(gz), read_exact(physical_trace_path))
     assert math.isfinite(read_jsonl(gz).columns.t[-1])
+
+
+@pytest.mark.parametrize("form", FORMS)
+@pytest.mark.parametrize("slot", [0, 5, 30])   # the colon before t, agent A's theta, phi_f
+def test_fast_reader_equals_the_exact_one_on_every_number_form(small_lines: list[str], tmp_path: Path, form: str,
+                                                              slot: int) -> None:
+    lines = list(small_lines)
+    i = next(k for k, line in enumerate(lines) if '"agents"' in line) + 2
+    colons = [j for j, ch in enumerate(lines[i]) if ch == ":"]
+    j = colons[slot] + 1
+    end = min(p for p in (lines[i].find(",", j), lines[i].find("}", j)) if p >= 0)
+    lines[i] = lines[i][:j] + form + lines[i][end:]
+    path = tmp_path / "t.jsonl"
+    path.write_text("".join(lines))
+    fast, exact = outcome(read_jsonl, path), outcome(read_exact, path)
+    if isinstance(exact, str):
+        assert fast == exact
+    else:
+        same_trace(fast, exact)

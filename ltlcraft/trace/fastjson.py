@@ -53,12 +53,11 @@ BLOCK = 2048
 WIDTH = 16
 _KINDS = frozenset(EventKind)
 _SLOT_CODES = {"num": 0, "object": 1, "mode": 2, "leader": 3}
-_COLON, _RBRACE, _MINUS, _ZERO, _POINT = (ord(c) for c in ":}-0.")
+_COLON, _RBRACE, _MINUS, _ZERO = (ord(c) for c in ":}-0")
 # Byte-parallel arithmetic on 8-byte words (SWAR): every byte at once, no carry between bytes.
 _U = np.uint64
-_HIGH, _LOW7, _ONES = _U(0x8080808080808080), _U(0x7F7F7F7F7F7F7F7F), _U(0x0101010101010101)
+_HIGH, _ONES = _U(0x8080808080808080), _U(0x0101010101010101)
 _ASCII_ZERO, _TENS = _U(0x3030303030303030), _U(0x0A0A0A0A0A0A0A0A)
-_POINTS, _MINUSES = _U(0x2E2E2E2E2E2E2E2E), _U(0x2D2D2D2D2D2D2D2D)
 _RANKS = _U(0x0102030405060708)   # times 0/1 bytes, the top byte sums (index + 1) over the set ones
 _PAIR_MASK, _MUL1, _MUL2 = _U(0x000000FF000000FF), _U(100 + (1000000 << 32)), _U(1 + (10000 << 32))
 #: The word with its top n bytes set (a right-aligned text of n bytes), n = 0..8.
@@ -288,11 +287,6 @@ def _events(data: Data, starts: np.ndarray, ends: np.ndarray, header: dict[str, 
     return tuple(out)
 
 
-def _zero_bytes(x: np.ndarray) -> np.ndarray:
-    """Bit 7 of each byte set where that byte of x is 0 (exact: no false positives)."""
-    return ~(((x & _LOW7) + _LOW7) | x) & _HIGH
-
-
 def _flags(x: np.ndarray) -> np.ndarray:
     """0/1 bytes from bit-7 flags."""
     return x >> _U(7)
@@ -309,44 +303,53 @@ def _eight_digits(v: np.ndarray) -> np.ndarray:
     return (((v & _PAIR_MASK) * _MUL1 + ((v >> _U(16)) & _PAIR_MASK) * _MUL2) >> _U(32)) & _U(0xFFFFFFFF)
 
 
+def _word(w: np.ndarray, inside: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(digits' integer, count of non-digits, rank of the non-digit (index + 1 from the lowest
+    byte; summed if several), some non-digit is not a point) of the bytes of `w` that `inside`
+    selects: the digits are 0-9 per byte after `^ '0'`; a point becomes 0x1E, which counts as a 0
+    digit in the integer (see `_decimals`)."""
+    t = (w & inside) ^ _ASCII_ZERO
+    high = inside & _HIGH
+    digit = ~(((t | _HIGH) - _TENS) | t) & high
+    other = _flags(high ^ digit)                                 # 1 at each non-digit byte
+    odd = (t & (other * _U(0xFF))) != other * _U(0x1E)           # one that is no point
+    value = _eight_digits(t & (_flags(digit) * _U(0xFF)))
+    return value, _byte_sum(other), (other * _RANKS) >> _U(56), odd
+
+
 def _decimals(buf: np.ndarray, words: np.ndarray, hi: np.ndarray,
               length: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(N, decimals, negative, fast) of the texts ending before offsets `hi`, `length` bytes each:
     `fast` where the text is -?D+(.D+)? in JSON's form (no leading zero) with at most 15 digits,
     and then its value is ±N / 10^decimals, N exact.
 
-    Each text is read right-aligned in a WIDTH-byte window of two 8-byte words, classified byte
-    by byte in parallel (digit, point, minus, other); the digits' integer comes from the two
-    words (8 digits each, combined exactly; the point counts as a 0 digit, which shifts the
-    digits left of it one place: N = (S − R)/10 + R with R the part right of the point)."""
-    short = np.minimum(length, WIDTH)
+    The text without its sign is read right-aligned in a WIDTH-byte window of two 8-byte words,
+    classified byte by byte in parallel (digit or not; a non-digit must be the one point); the
+    digits' integer comes from the two words (8 digits each, combined exactly; the point counts
+    as a 0 digit, which shifts the digits left of it one place: N = (S − R)/10 + R with R the
+    part right of the point). The high word is read only for texts longer than 8 bytes."""
     neg = buf[hi - length] == _MINUS
-    points = np.zeros(len(hi), dtype=np.uint64)
-    minuses = np.zeros(len(hi), dtype=np.uint64)
-    odd = np.zeros(len(hi), dtype=bool)
-    halves, ranks = [], []
-    for w, inside in ((words[hi - WIDTH], _TOP[np.maximum(short - 8, 0)]), (words[hi - 8], _TOP[np.minimum(short, 8)])):
-        w &= inside
-        t = w ^ _ASCII_ZERO
-        digit = ~(((t | _HIGH) - _TENS) | t) & _HIGH & inside
-        point = _zero_bytes(w ^ _POINTS) & inside
-        minus = _zero_bytes(w ^ _MINUSES) & inside
-        odd |= (inside & _HIGH & ~(digit | point | minus)) != 0
-        halves.append(_eight_digits(t & (_flags(digit) * _U(0xFF))))
-        point = _flags(point)
-        points += _byte_sum(point)
-        minuses += _byte_sum(_flags(minus))
-        ranks.append((point * _RANKS) >> _U(56))
-    point_count = points.astype(np.int64)
-    decimals = np.where(ranks[1] > 0, 8 - ranks[1].astype(np.int64), 16 - ranks[0].astype(np.int64))
+    unsigned = length - neg
+    short = np.minimum(unsigned, WIDTH)
+    low, others, rank_low, odd = _word(words[hi - 8], _TOP[np.minimum(short, 8)])
+    total = low.astype(np.int64)
+    rank_high = np.zeros(len(hi), dtype=np.uint64)
+    wide = np.flatnonzero(short > 8)
+    if wide.size:
+        value, count, rank, strange = _word(words[hi[wide] - WIDTH], _TOP[short[wide] - 8])
+        total[wide] += value.astype(np.int64) * 10**8
+        others[wide] += count
+        rank_high[wide] = rank
+        odd[wide] |= strange
+    point_count = others.astype(np.int64)
+    decimals = np.where(rank_low > 0, 8 - rank_low.astype(np.int64), 16 - rank_high.astype(np.int64))
     decimals = np.where(point_count == 1, decimals, 0)
-    n_digits = length - neg - point_count
-    fast = ~odd & (minuses.astype(np.int64) == neg) & (length <= WIDTH) & (n_digits >= 1) & (n_digits <= 15)
+    n_digits = unsigned - point_count
+    fast = ~odd & (unsigned <= WIDTH) & (n_digits >= 1) & (n_digits <= 15)
     fast &= (point_count == 0) | ((point_count == 1) & (decimals >= 1) & (n_digits - decimals >= 1))
-    lead = hi - length + neg                             # the first digit
+    lead = hi - unsigned                                 # the first digit
     nxt = np.minimum(lead + 1, len(buf) - 1)
     fast &= ~((buf[lead] == _ZERO) & (lead + 1 < hi) & _IS_DIGIT[buf[nxt]])   # a leading zero
-    total = halves[0].astype(np.int64) * 10**8 + halves[1].astype(np.int64)
     right_part = total % _POW10[decimals]
     whole = np.where(point_count == 1, (total - right_part) // 10 + right_part, total)
     return whole, decimals, neg, fast
