@@ -218,6 +218,17 @@ FORMS = ["0", "-0", "1", "-12", "0.5", "-0.0", "1e-05", "1E+2", "2.5e3", "01", "
                                 # a sign outside the window (it is read without it), stray signs
                                 "-1234567890.12345", "-0.00000000000001", "-1234567890123456", "--1", "-", "1-"]
 NUMBER_FORMS = st.sampled_from(FORMS)
+
+
+def fast_equals_exact(lines: list[str], tmp_path: Path) -> None:
+    """The trace of `lines` read fast and exactly: the same trace, or the same error."""
+    path = tmp_path / "t.jsonl"
+    path.write_text("".join(lines))
+    fast, exact = outcome(read_jsonl, path), outcome(read_exact, path)
+    if isinstance(exact, str):
+        assert fast == exact
+    else:
+        same_trace(fast, exact)
 EDITS = st.lists(st.tuples(st.integers(1, 10**6), st.sampled_from(["number", "space", "key", "mode", "escape",
                                                                        "swap", "crlf", "blank", "leader"]),
                            NUMBER_FORMS, st.integers(0, 40)), max_size=3)
@@ -254,13 +265,7 @@ def test_fast_reader_equals_the_exact_one(small_lines: list[str], tmp_path: Path
             lines.insert(i, "\n")
             continue
         lines[i] = line
-    path = tmp_path / "t.jsonl"
-    path.write_text("".join(lines))
-    fast, exact = outcome(read_jsonl, path), outcome(read_exact, path)
-    if isinstance(exact, str):
-        assert fast == exact
-    else:
-        same_trace(fast, exact)
+    fast_equals_exact(lines, tmp_path)
 
 
 def test_fast_reader_reads_a_real_trace_as_the_exact_one(physical_trace_path: Path, tmp_path: Path) -> None:
@@ -283,10 +288,4 @@ def test_fast_reader_equals_the_exact_one_on_every_number_form(small_lines: list
     j = colons[slot] + 1
     end = min(p for p in (lines[i].find(",", j), lines[i].find("}", j)) if p >= 0)
     lines[i] = lines[i][:j] + form + lines[i][end:]
-    path = tmp_path / "t.jsonl"
-    path.write_text("".join(lines))
-    fast, exact = outcome(read_jsonl, path), outcome(read_exact, path)
-    if isinstance(exact, str):
-        assert fast == exact
-    else:
-        same_trace(fast, exact)
+    fast_equals_exact(lines, tmp_path)
