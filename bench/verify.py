@@ -2,10 +2,15 @@
 time), the whole `ltlcraft verify` process for each format, and its phases in process; printed
 beside the peers' figures (bench/data/verify_peers.csv). Printed only, never asserted.
 
-The processes run as an installed ltlcraft would: with compiled bytecode (a throw-away
-PYTHONPYCACHEPREFIX, warmed by one run first; PYTHONDONTWRITEBYTECODE would recompile every
-module on every start, ~0.3 s). Each row gives the best wall time and the best CPU time (user +
-system) of the child: on a shared machine the CPU time is the steadier figure.
+Every figure is CPU time (user + system of the child process; `time.process_time` in process):
+on a shared machine it is the steady one. Each process row runs twice over:
+- with compiled bytecode, as an installed ltlcraft runs (a throw-away PYTHONPYCACHEPREFIX, warmed
+  by one run first): the figure issue 13's targets are about (the work of verifying), compared
+  as "samples/s beyond start" (samples over the CPU time beyond the interpreter's own start);
+- as this environment runs it, PYTHONDONTWRITEBYTECODE=1 and no cached bytecode of ltlcraft:
+  every start also compiles ltlcraft's modules (its "start" row is the plain interpreter's).
+The tiled trace is one run repeated, so the robots jump back to the start at each seam and the
+kinematics and time.rate checks fail there (the verdict is FAIL): the work is the same.
 
 Run from the repository root: PYTHONPATH=. python bench/verify.py [SAMPLES]   (default 360000)
 """
@@ -56,12 +61,12 @@ def tile(src: Path, dst: Path, n_samples: int) -> None:
 
 
 def best(fn: Callable[[], object], repeat: int = 3) -> float:
-    """Best wall time of `repeat` calls."""
+    """Least CPU time (`time.process_time`) of `repeat` calls."""
     times = []
     for _ in range(repeat):
-        t = time.perf_counter()
+        t = time.process_time()
         fn()
-        times.append(time.perf_counter() - t)
+        times.append(time.process_time() - t)
     return min(times)
 
 
@@ -70,15 +75,14 @@ def _children_cpu() -> float:
     return usage.ru_utime + usage.ru_stime
 
 
-def process(env: dict[str, str], repeat: int, *args: str) -> tuple[float, float]:
-    """Best wall and best CPU time (user + system) of `repeat` runs of `python ARGS`."""
-    walls, cpus = [], []
+def process(env: dict[str, str], repeat: int, *args: str) -> float:
+    """Least CPU time (user + system) of `repeat` runs of `python ARGS`."""
+    cpus = []
     for _ in range(repeat):
-        cpu, t = _children_cpu(), time.perf_counter()
+        cpu = _children_cpu()
         subprocess.run([sys.executable, *args], cwd=ROOT, env=env, check=False, capture_output=True)
-        walls.append(time.perf_counter() - t)
         cpus.append(_children_cpu() - cpu)
-    return min(walls), min(cpus)
+    return min(cpus)
 
 
 def peers() -> list[tuple[str, str, str]]:
@@ -89,20 +93,24 @@ def peers() -> list[tuple[str, str, str]]:
 def main(n: int = 360_000) -> None:
     mission = load_mission(SPEC)
     with tempfile.TemporaryDirectory() as tmp:
-        env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
-        env["PYTHONPYCACHEPREFIX"] = str(Path(tmp) / "pycache")
+        cached = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+        cached["PYTHONPYCACHEPREFIX"] = str(Path(tmp) / "pycache")
+        uncached = {k: v for k, v in os.environ.items() if k != "PYTHONPYCACHEPREFIX"}
+        uncached["PYTHONDONTWRITEBYTECODE"] = "1"
         run = execute(mission, synthesize(mission), RunOptions(out=Path(tmp) / "run.jsonl", cycles=1))
         jsonl, npz = Path(tmp) / "long.jsonl", Path(tmp) / "long.npz"
         tile(run.trace, jsonl, n)
         convert(jsonl, npz)
         samples = len(read_trace(npz).columns)
         verify = ("-m", "ltlcraft", "verify", "--min-cycles", "1")
-        process(env, 1, *verify, str(run.trace))   # compiles the bytecode once
-        start = process(env, 3, "-c", "pass")
+        process(cached, 1, *verify, str(run.trace))   # compiles the bytecode once
         rows = []
-        for name, path in (("columnar .npz", npz), ("JSON Lines", jsonl)):
-            wall, cpu = process(env, 3 if path is npz else 2, *verify, str(path))
-            rows.append((f"ltlcraft verify process, {name} ({path.stat().st_size / 1e6:.0f} MB)", wall, cpu))
+        for mode, env in (("bytecode cached", cached), ("PYTHONDONTWRITEBYTECODE=1", uncached)):
+            start = process(env, 5, "-c", "pass")
+            rows.append((f"interpreter start ({mode})", start, None))
+            for name, path in (("columnar .npz", npz), ("JSON Lines", jsonl)):
+                cpu = process(env, 5 if path is npz else 2, *verify, str(path))
+                rows.append((f"ltlcraft verify, {name} ({path.stat().st_size / 1e6:.0f} MB), {mode}", cpu, start))
         in_memory = read_trace(npz)
         phases = [
             ("  in process: read .npz", best(lambda: read_trace(npz))),
@@ -112,17 +120,21 @@ def main(n: int = 360_000) -> None:
              best(lambda: verify_trace(in_memory, min_cycles=1), 3)),
         ]
     rtamt = next(float(rate) for tool, rate, _ in peers() if tool.startswith("rtamt"))
-    print(f"trace: {samples:,} samples (paper mission, one run tiled; 100 Hz); interpreter start {start[0]:.3f} s "
-          f"wall, {start[1]:.3f} s CPU; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
-    print(f"{'what':<58} {'wall s':>7} {'CPU s':>6} {'CPU beyond start':>16} {'samples/s (CPU)':>15} {'x rtamt':>7}")
-    for what, wall, cpu in rows:
-        print(f"{what:<58} {wall:>7.3f} {cpu:>6.3f} {cpu - start[1]:>16.3f} {samples / cpu:>15,.0f} "
+    print(f"trace: {samples:,} samples (paper mission, one run tiled; 100 Hz); CPU time (user + system); "
+          f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    print(f"{'what':<74} {'CPU s':>6} {'beyond start':>12} {'samples/s beyond start':>22} {'samples/s':>10} "
+          f"{'x rtamt':>7}")
+    for what, cpu, start in rows:
+        if start is None:
+            print(f"{what:<74} {cpu:>6.3f}")
+            continue
+        print(f"{what:<74} {cpu:>6.3f} {cpu - start:>12.3f} {samples / (cpu - start):>22,.0f} {samples / cpu:>10,.0f} "
               f"{samples / cpu / rtamt:>7.1f}")
-    for what, wall in phases:
-        print(f"{what:<58} {wall:>7.3f} {'':>6} {'':>16} {samples / wall:>15,.0f}")
-    print("peers and earlier figures (bench/data/verify_peers.csv):")
+    for what, cpu in phases:
+        print(f"{what:<74} {cpu:>6.3f} {'':>12} {'':>22} {samples / cpu:>10,.0f}")
+    print("peers and earlier figures (bench/data/verify_peers.csv; samples/s of the whole process):")
     for tool, rate, source in peers():
-        print(f"  {tool:<56} {'':>7} {'':>6} {'':>16} {rate:>15}  ({source})")
+        print(f"  {tool:<72} {'':>6} {'':>12} {'':>22} {rate:>10}  ({source})")
 
 
 if __name__ == "__main__":
