@@ -27,7 +27,7 @@ from ltlcraft.mission.model import Agent, Mission, Tolerances
 from ltlcraft.mission.plan import Plan
 from ltlcraft.sim.rod import RodState
 from ltlcraft.trace import MODES, Columns, Event, Provide, Trace, read_trace
-from ltlcraft.verify_physics import derive, physical_checks
+from ltlcraft.verify_physics import derive, joint_of, physical_checks
 from ltlcraft.vocab import CheckName, EventKind, Mode, Verdict
 
 __all__ = ["AgentVerdict", "Check", "VerifyResult", "contact_checks", "fairness_bound", "ltl_verdict",
@@ -215,9 +215,8 @@ def contact_checks(mission: Mission, c: Columns, events: Sequence[Event], derive
     tol = mission.verify if tolerances is None else tolerances
     t, f_max = c.t, mission.object.max_force
     force, phi = c.value("F"), c.value("phi_f")
-    rows = np.arange(len(t))
     leader = c.leader
-    phi_pose = g.psi[rows, np.where((leader == 0) | (leader == 1), 1 - leader, 0)]
+    phi_pose = joint_of(g, leader, follower=True)
     err, rho_f = force - c.value("F_d"), c.value("rho_f")
     torque, rho_tau = c.value("T_f"), c.value("rho_tau")
     follower = (c.mode == MODES.index(Mode.FOLLOW)).any(axis=1)

@@ -43,6 +43,12 @@ def derive(mission: Mission, c: Columns) -> RodState:
                      (c.of("theta", a), c.of("theta", b)))
 
 
+def joint_of(g: RodState, leader: np.ndarray, follower: bool) -> np.ndarray:
+    """ψ of the follower (`follower`) or of the leader at each sample, by the sample's leader code
+    (0 or 1, the agent columns of `g`); agent column 0's where it names neither."""
+    return np.where(leader == (0 if follower else 1), g.psi[:, 1], g.psi[:, 0])
+
+
 # ------------------------------------------------------------------------------------------------
 # Geometry
 # ------------------------------------------------------------------------------------------------
@@ -55,10 +61,7 @@ def geometry_checks(mission: Mission, c: Columns, g: RodState, tol: Tolerances,
     t, obj = c.t, mission.object
     leader = c.leader
     known = (leader == 0) | (leader == 1)
-    rows = np.arange(len(t))
-    f_col = np.where(known, 1 - leader, 0)
-    l_col = np.where(known, leader, 0)
-    psi_f, psi_l = g.psi[rows, f_col], g.psi[rows, l_col]
+    psi_f, psi_l = joint_of(g, leader, follower=True), joint_of(g, leader, follower=False)
     slope = obj.torsion * (1.0 + 3.0 * obj.kappa * psi_f * psi_f)
     k_s = obj.stiffness
     recorded = [  # (field, recorded, derived, allowed difference, unit, wrapped)
@@ -203,6 +206,7 @@ def kinematics_checks(mission: Mission, c: Columns, sample_rate: float, tol: Tol
         over_u = du - (0.5 * lim.max_accel) * m.dt - tol.speed
         over_r = dr - (0.5 * lim.max_turn_accel) * m.dt - tol.turn_rate
         checks.append(_agreement(name, m, du, dr, over_u, over_r, tol))
+        del m, ok, centres, posed, both, du, dr, over_u, over_r   # freed: the next agent reuses their memory
     return checks
 
 
