@@ -165,7 +165,7 @@ def regions(tables: Sequence[int]) -> list[tuple[int, list[int]]]:
         same[tt] = same.get(tt, 0) | 1 << i
     by_letter = sum(tt.bit_count() for tt in same)
     parts = _by_letters(same) if by_letter < len(same) ** 2 else _by_refinement(same)
-    return [(region, _indices(members)) for region, members in parts]
+    return [(region, bit_indices(members)) for region, members in parts]
 
 
 def _by_refinement(same: dict[int, int]) -> list[tuple[int, int]]:
@@ -197,7 +197,7 @@ def _by_refinement(same: dict[int, int]) -> list[tuple[int, int]]:
 def _by_letters(same: dict[int, int]) -> list[tuple[int, int]]:
     readers: dict[int, int] = {}  # letter -> edges reading it
     for tt, indices in same.items():
-        for letter in _indices(tt):
+        for letter in bit_indices(tt):
             readers[letter] = readers.get(letter, 0) | indices
     grouped: dict[int, int] = {}  # edges -> letters read by exactly those
     for letter, members in readers.items():
@@ -205,18 +205,18 @@ def _by_letters(same: dict[int, int]) -> list[tuple[int, int]]:
     return [(region, members) for members, region in grouped.items()]
 
 
-def _indices(mask: int) -> list[int]:
-    """The positions of the set bits of `mask`, in increasing order (long masks unpacked by
-    numpy, sparse short ones bit by bit, dense short ones through their binary text)."""
-    length = mask.bit_length()
+def bit_indices(mask: int) -> list[int]:
+    """The positions of the set bits of `mask`, in increasing order (sparse masks bit by bit,
+    long dense ones unpacked by numpy, short dense ones through their binary text)."""
+    length, count = mask.bit_length(), mask.bit_count()
+    if count <= 8 or count * 16 <= length:
+        out = []
+        while mask:
+            low = mask & -mask
+            out.append(low.bit_length() - 1)
+            mask ^= low
+        return out
     if length > NUMPY_BITS:
         packed = np.frombuffer(mask.to_bytes((length + 7) // 8, "little"), dtype=np.uint8)
         return np.flatnonzero(np.unpackbits(packed, bitorder="little")).tolist()
-    if mask.bit_count() * 16 > length:
-        return [i for i, bit in enumerate(reversed(bin(mask))) if bit == "1"]
-    out = []
-    while mask:
-        low = mask & -mask
-        out.append(low.bit_length() - 1)
-        mask ^= low
-    return out
+    return [i for i, bit in enumerate(reversed(bin(mask))) if bit == "1"]

@@ -14,7 +14,7 @@ import operator
 from collections.abc import Sequence
 
 from ltlcraft.logic.buchi import Buchi, Edge, normalize
-from ltlcraft.logic.letters import Letters, regions
+from ltlcraft.logic.letters import Letters, bit_indices, regions
 
 MAX_EDGES = 20000   # larger automata are left as they are
 MAX_STATES = 300
@@ -25,42 +25,60 @@ Element = tuple[int, int]               # (marks, target class)
 Signature = frozenset[tuple[frozenset[Element], int]]   # (antichain, letters) pairs
 
 
-def _antichain(elements: frozenset[Element], up: Sequence[frozenset[int]]) -> frozenset[Element]:
-    """Maximal elements: (m, c) ≤ (m', c') when m ⊆ m' and c' simulates c."""
-    kept: list[Element] = []
+def _antichain(elements: frozenset[Element], up: Sequence[int], down: Sequence[int],
+               size: Sequence[int]) -> frozenset[Element]:
+    """Maximal elements: (m, c) ≤ (m', c') when m ⊆ m' and c' simulates c.
+
+    `up[c]` and `down[c]` are bitmasks of the classes simulating c and simulated by c, `size[c]`
+    the number of bits of `up[c]`. The kept elements are grouped by marks (few distinct values),
+    each group a bitmask of target classes, so that a domination test is one AND per group.
+    """
+    kept: dict[int, int] = {}  # marks -> bitmask of kept target classes
     # Likely dominators first: many marks, targets simulated by few others.
-    for m, c in sorted(elements, key=lambda x: (-x[0].bit_count(), len(up[x[1]]), x)):
-        if any(m & ~m2 == 0 and c2 in up[c] for m2, c2 in kept):
+    for m, c in sorted(elements, key=lambda x: (-x[0].bit_count(), size[x[1]], x)):
+        above = up[c]
+        if any(m & ~m2 == 0 and targets & above for m2, targets in kept.items()):
             continue
-        kept = [(m2, c2) for m2, c2 in kept if not (m2 & ~m == 0 and c in up[c2])]
-        kept.append((m, c))
-    return frozenset(kept)
+        below = ~down[c]
+        for m2 in kept:
+            if m2 & ~m == 0:
+                kept[m2] &= below
+        kept[m] = kept.get(m, 0) | 1 << c
+    return frozenset((m, c) for m, targets in kept.items() for c in bit_indices(targets))
 
 
-def _below(a: frozenset[Element], b: frozenset[Element], up: Sequence[frozenset[int]]) -> bool:
-    """Every element of a is dominated by one of b."""
-    return all(any(m & ~m2 == 0 and c2 in up[c] for m2, c2 in b) for m, c in a)
+def _grouped(chain: frozenset[Element]) -> tuple[tuple[int, int], ...]:
+    """An antichain as (marks, bitmask of target classes) pairs."""
+    groups: dict[int, int] = {}
+    for m, c in chain:
+        groups[m] = groups.get(m, 0) | 1 << c
+    return tuple(groups.items())
 
 
-def _order(sigs: Sequence[Signature], old_of: Sequence[int],
-           up: Sequence[frozenset[int]]) -> list[frozenset[int]]:
-    """For each new class, the new classes that simulate it (itself included).
+def _below(a: frozenset[Element], b: tuple[tuple[int, int], ...], up: Sequence[int]) -> bool:
+    """Every element of a is dominated by one of b (`_grouped`)."""
+    return all(any(m & ~m2 == 0 and targets & up[c] for m2, targets in b) for m, c in a)
+
+
+def _order(sigs: Sequence[Signature], old_of: Sequence[int], up: Sequence[int]) -> list[int]:
+    """For each new class, the bitmask of new classes that simulate it (itself included).
 
     The relation only shrinks from one round to the next, so y can only simulate x if y's old
     class simulated x's old class (`old_of` maps new classes to old ones).
     """
     n = len(sigs)
     if n > MAX_ORDERED:
-        return [frozenset((x,)) for x in range(n)]
+        return [1 << x for x in range(n)]
     members: dict[int, list[int]] = {}
     for y, old in enumerate(old_of):
         members.setdefault(old, []).append(y)
     support = [functools.reduce(operator.or_, (letters for _, letters in sig), 0) for sig in sigs]
+    grouped: dict[frozenset[Element], tuple[tuple[int, int], ...]] = {}
     memo: dict[tuple[frozenset[Element], frozenset[Element]], bool] = {}
     result = []
     for x in range(n):
-        above = [x]
-        for y in (y for old in sorted(up[old_of[x]]) for y in members.get(old, ())):
+        above = 1 << x
+        for y in (y for old in bit_indices(up[old_of[x]]) for y in members.get(old, ())):
             if y == x or support[x] & ~support[y]:
                 continue
             ok = True
@@ -71,20 +89,22 @@ def _order(sigs: Sequence[Signature], old_of: Sequence[int],
                         key = (chain, chain2)
                         below = memo.get(key)
                         if below is None:
-                            below = memo[key] = _below(chain, chain2, up)
+                            b = grouped.get(chain2)
+                            if b is None:
+                                b = grouped[chain2] = _grouped(chain2)
+                            below = memo[key] = _below(chain, b, up)
                         if below:
                             covered |= letters2
                 if letters & ~covered:
                     ok = False
                     break
             if ok:
-                above.append(y)
-        result.append(frozenset(above))
+                above |= 1 << y
+        result.append(above)
     return result
 
 
-def _order_cost(sigs: Sequence[Signature], old_of: Sequence[int],
-                up: Sequence[frozenset[int]]) -> int:
+def _order_cost(sigs: Sequence[Signature], old_of: Sequence[int], up: Sequence[int]) -> int:
     """An estimate of `_order`'s steps: candidate pairs times the sizes of both signatures."""
     if len(sigs) > MAX_ORDERED:
         return 0
@@ -92,8 +112,17 @@ def _order_cost(sigs: Sequence[Signature], old_of: Sequence[int],
     for old in old_of:
         count[old] = count.get(old, 0) + 1
     mean = sum(map(len, sigs)) / max(1, len(sigs))
-    return int(mean * sum(len(sig) * sum(count.get(old, 0) for old in up[old_of[x]])
+    return int(mean * sum(len(sig) * sum(count.get(old, 0) for old in bit_indices(up[old_of[x]]))
                           for x, sig in enumerate(sigs)))
+
+
+def _transposed(up: Sequence[int]) -> list[int]:
+    """For each class, the bitmask of the classes it simulates (the relation `up` reversed)."""
+    down = [0] * len(up)
+    for y, above in enumerate(up):
+        for x in bit_indices(above):
+            down[x] |= 1 << y
+    return down
 
 
 def _refine(aut: Buchi, letters: Letters) -> tuple[list[int], list[Signature]] | None:
@@ -108,11 +137,12 @@ def _refine(aut: Buchi, letters: Letters) -> tuple[list[int], list[Signature]] |
     per_round = sum(map(len, parts))
     work = 0
     cls = [0] * aut.n_states
-    up: list[frozenset[int]] = [frozenset((0,))]
+    up = [1]
     while True:
         work += per_round
         if work > MAX_WORK:
             return None
+        down, size = _transposed(up), [above.bit_count() for above in up]
         chains: dict[frozenset[Element], frozenset[Element]] = {}  # same `up` within a round
         sigs_of_state = []
         for s, out in enumerate(aut.edges):
@@ -122,7 +152,7 @@ def _refine(aut: Buchi, letters: Letters) -> tuple[list[int], list[Signature]] |
                 elements = frozenset([targets[i] for i in members])
                 chain = chains.get(elements)
                 if chain is None:
-                    chain = chains[elements] = _antichain(elements, up)
+                    chain = chains[elements] = _antichain(elements, up, down, size)
                 merged[chain] = merged.get(chain, 0) | region
             sigs_of_state.append(frozenset(merged.items()))
         ids: dict[Signature, int] = {}
