@@ -89,8 +89,16 @@ class Formula:
         return self.boolean
 
     def atoms(self) -> frozenset[str]:
-        """Names of the atomic propositions occurring in the formula."""
-        return frozenset(f.name for f in self.subformulas() if f.name is not None)
+        """Names of the atomic propositions occurring in the formula (memoised per node: the
+        translator's simplifications ask for the atoms of the same subformulas again and again)."""
+        got = _ATOMS.get(self)
+        if got is None:
+            for g in self.subformulas():
+                if g not in _ATOMS:
+                    _ATOMS[g] = (frozenset((g.name,)) if g.name is not None
+                                 else frozenset().union(*(_ATOMS[a] for a in g.args)))
+            got = _ATOMS[self]
+        return got
 
     def subformulas(self) -> list[Formula]:
         """All distinct subformulas, children before parents (a topological order).
@@ -109,6 +117,9 @@ class Formula:
             elif f not in seen:
                 seen[f] = None
         return list(seen)
+
+
+_ATOMS: dict[Formula, frozenset[str]] = {}  # `Formula.atoms`, filled children first
 
 
 def _rebuild(text: str) -> Formula:

@@ -34,6 +34,7 @@ def _antichain(elements: frozenset[Element], up: Sequence[int], down: Sequence[i
     each group a bitmask of target classes, so that a domination test is one AND per group.
     """
     kept: dict[int, int] = {}  # marks -> bitmask of kept target classes
+    order: list[Element] = []  # every element ever kept, some since dropped from `kept`
     # Likely dominators first: many marks, targets simulated by few others.
     for m, c in sorted(elements, key=lambda x: (-x[0].bit_count(), size[x[1]], x)):
         above = up[c]
@@ -44,7 +45,8 @@ def _antichain(elements: frozenset[Element], up: Sequence[int], down: Sequence[i
             if m2 & ~m == 0:
                 kept[m2] &= below
         kept[m] = kept.get(m, 0) | 1 << c
-    return frozenset((m, c) for m, targets in kept.items() for c in bit_indices(targets))
+        order.append((m, c))
+    return frozenset(x for x in order if kept[x[0]] >> x[1] & 1)
 
 
 def _grouped(chain: frozenset[Element]) -> tuple[tuple[int, int], ...]:
@@ -72,13 +74,19 @@ def _order(sigs: Sequence[Signature], old_of: Sequence[int], up: Sequence[int]) 
     members: dict[int, list[int]] = {}
     for y, old in enumerate(old_of):
         members.setdefault(old, []).append(y)
+    candidates: dict[int, list[int]] = {}  # old class -> the new classes of its simulators
     support = [functools.reduce(operator.or_, (letters for _, letters in sig), 0) for sig in sigs]
     grouped: dict[frozenset[Element], tuple[tuple[int, int], ...]] = {}
     memo: dict[tuple[frozenset[Element], frozenset[Element]], bool] = {}
     result = []
     for x in range(n):
         above = 1 << x
-        for y in (y for old in bit_indices(up[old_of[x]]) for y in members.get(old, ())):
+        old_x = old_of[x]
+        ys = candidates.get(old_x)
+        if ys is None:
+            ys = candidates[old_x] = [y for old in bit_indices(up[old_x])
+                                      for y in members.get(old, ())]
+        for y in ys:
             if y == x or support[x] & ~support[y]:
                 continue
             ok = True
@@ -111,9 +119,9 @@ def _order_cost(sigs: Sequence[Signature], old_of: Sequence[int], up: Sequence[i
     count: dict[int, int] = {}
     for old in old_of:
         count[old] = count.get(old, 0) + 1
+    pairs = {old: sum(count.get(o, 0) for o in bit_indices(up[old])) for old in count}
     mean = sum(map(len, sigs)) / max(1, len(sigs))
-    return int(mean * sum(len(sig) * sum(count.get(old, 0) for old in bit_indices(up[old_of[x]]))
-                          for x, sig in enumerate(sigs)))
+    return int(mean * sum(len(sig) * pairs[old_of[x]] for x, sig in enumerate(sigs)))
 
 
 def _transposed(up: Sequence[int]) -> list[int]:
