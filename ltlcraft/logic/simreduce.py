@@ -20,6 +20,7 @@ MAX_EDGES = 20000   # larger automata are left as they are
 MAX_STATES = 300
 MAX_WORK = 2000000  # steps per refinement (see `_refine`): beyond, no reduction
 MAX_ORDERED = 300   # above this many classes, only equal signatures are related (no order)
+MAX_PAIRWISE = 1000  # automata with at most this many edges get the relation pairwise
 
 Element = tuple[int, int]               # (marks, target class)
 Signature = frozenset[tuple[frozenset[Element], int]]   # (antichain, letters) pairs
@@ -133,14 +134,124 @@ def _transposed(up: Sequence[int]) -> list[int]:
     return down
 
 
-def _refine(aut: Buchi, letters: Letters) -> tuple[list[int], list[Signature]] | None:
-    """The simulation fixpoint: each state's class and each class's signature (with `up`, the
-    classes simulating each class, folded into the signatures' antichains).
+def _lost(out: Sequence[Sequence[tuple[int, int, int]]], sim: Sequence[int], q: int) -> int:
+    """The states of `sim[q]` that fail to match some edge (letters, marks, target) of q."""
+    lost = 0
+    mine = out[q]
+    for r in bit_indices(sim[q] & ~(1 << q)):
+        theirs = out[r]
+        for tt, m, d in mine:
+            above = sim[d]
+            for tt2, m2, d2 in theirs:
+                if tt & tt2 and not m & ~m2 and above >> d2 & 1:
+                    tt &= ~tt2
+                    if not tt:
+                        break
+            if tt:
+                lost |= 1 << r
+                break
+    return lost
 
+
+def _pairwise(aut: Buchi, letters: Letters) -> tuple[list[int], list[int]]:
+    """The greatest direct simulation of a small automaton by a pairwise fixpoint on bitmasks:
+    each state's class (equivalence classes numbered by their first state, as `_refine` numbers
+    them) and, for each class, the bitmask of the classes simulating it.
+
+    `sim[q]` holds the states that may still simulate q; r loses q when an edge of q (letters
+    tt, marks m, target d) has letters that no edge of r with marks ⊇ m and a target in
+    `sim[d]` reads; then the states with an edge to q are rechecked, until none loses any.
+    On small automata this costs far less than rounds of signatures (the relation is the same
+    greatest fixpoint).
+    """
+    n = aut.n_states
+    out = [[(letters.table(e), e.marks, e.dst) for e in edges] for edges in aut.edges]
+    support = [functools.reduce(operator.or_, (tt for tt, _, _ in edges), 0) for edges in out]
+    sim = [sum(1 << r for r in range(n) if not support[q] & ~support[r]) for q in range(n)]
+    preds: list[set[int]] = [set() for _ in range(n)]
+    for q, edges in enumerate(out):
+        for _, _, d in edges:
+            preds[d].add(q)
+    pending = [True] * n  # states whose simulators must be rechecked
+    while any(pending):
+        for q in range(n):
+            if pending[q]:
+                pending[q] = False
+                lost = _lost(out, sim, q)
+                if lost:
+                    sim[q] &= ~lost
+                    for p in preds[q]:
+                        pending[p] = True
+    cls = [-1] * n
+    first: list[int] = []  # each class's first state
+    for q in range(n):
+        if cls[q] < 0:
+            for r in bit_indices(sim[q]):
+                if cls[r] < 0 and sim[r] >> q & 1:
+                    cls[r] = len(first)
+            first.append(q)
+    up = [functools.reduce(operator.or_, (1 << cls[r] for r in bit_indices(sim[q])), 0)
+          for q in first]
+    return cls, up
+
+
+def _signatures(aut: Buchi, parts: Sequence[list[tuple[int, list[int]]]], cls: Sequence[int],
+                up: Sequence[int]) -> list[Signature]:
+    """Each state's signature under the classes `cls` ordered by `up`: per region of letters
+    (`parts`), the antichain of its (marks, target class) pairs, regions with equal antichains
+    merged."""
+    down, size = _transposed(up), [above.bit_count() for above in up]
+    chains: dict[frozenset[Element], frozenset[Element]] = {}  # same `up` for every state
+    sigs_of_state = []
+    for s, out in enumerate(aut.edges):
+        merged: dict[frozenset[Element], int] = {}
+        targets = [(e.marks, cls[e.dst]) for e in out]
+        for region, members in parts[s]:
+            elements = frozenset([targets[i] for i in members])
+            chain = chains.get(elements)
+            if chain is None:
+                chain = chains[elements] = _antichain(elements, up, down, size)
+            merged[chain] = merged.get(chain, 0) | region
+        sigs_of_state.append(frozenset(merged.items()))
+    return sigs_of_state
+
+
+def _maximal_edges(aut: Buchi, letters: Letters, first: Sequence[int], cls: Sequence[int],
+                   up: Sequence[int]) -> list[dict[Element, int]]:
+    """For each class (`first[c]`: one of its states), its (marks, target class) pairs with the
+    letters on which no other pair of the state dominates them."""
+    result = []
+    for s in first:
+        labels: dict[Element, int] = {}
+        for e in aut.edges[s]:
+            x = (e.marks, cls[e.dst])
+            labels[x] = labels.get(x, 0) | letters.table(e)
+        kept = {}
+        for (m, c), tt in labels.items():
+            for (m2, c2), tt2 in labels.items():
+                if tt & tt2 and not m & ~m2 and up[c] >> c2 & 1 and (m2, c2) != (m, c):
+                    tt &= ~tt2
+            if tt:
+                kept[(m, c)] = tt
+        result.append(kept)
+    return result
+
+
+def _refine(aut: Buchi, letters: Letters) -> tuple[list[int], list[dict[Element, int]]] | None:
+    """The simulation fixpoint: each state's class and, for each class, its maximal edges
+    (`_maximal_edges`, as (marks, target class) pairs with their letters).
+
+    Automata of at most MAX_PAIRWISE edges get the relation from `_pairwise` (a pass costs
+    pairs of edges at most: its square); larger ones by signature refinement: rounds of
+    signatures under the previous round's classes and order.
     None when the refinement would take more than MAX_WORK steps (region signatures, and pairs
     of classes times signature sizes for the order, summed over the rounds): the fixpoint
     cannot be cut short soundly, so such automata are left as they are.
     """
+    if aut.n_edges <= MAX_PAIRWISE:
+        cls, up = _pairwise(aut, letters)
+        firsts = {c: s for s, c in reversed(list(enumerate(cls)))}
+        return cls, _maximal_edges(aut, letters, [firsts[c] for c in range(len(up))], cls, up)
     parts = [regions([letters.table(e) for e in out]) for out in aut.edges]
     per_round = sum(map(len, parts))
     work = 0
@@ -150,19 +261,7 @@ def _refine(aut: Buchi, letters: Letters) -> tuple[list[int], list[Signature]] |
         work += per_round
         if work > MAX_WORK:
             return None
-        down, size = _transposed(up), [above.bit_count() for above in up]
-        chains: dict[frozenset[Element], frozenset[Element]] = {}  # same `up` within a round
-        sigs_of_state = []
-        for s, out in enumerate(aut.edges):
-            merged: dict[frozenset[Element], int] = {}
-            targets = [(e.marks, cls[e.dst]) for e in out]
-            for region, members in parts[s]:
-                elements = frozenset([targets[i] for i in members])
-                chain = chains.get(elements)
-                if chain is None:
-                    chain = chains[elements] = _antichain(elements, up, down, size)
-                merged[chain] = merged.get(chain, 0) | region
-            sigs_of_state.append(frozenset(merged.items()))
+        sigs_of_state = _signatures(aut, parts, cls, up)
         ids: dict[Signature, int] = {}
         new_cls = [ids.setdefault(sig, len(ids)) for sig in sigs_of_state]
         sigs = list(ids)
@@ -175,8 +274,17 @@ def _refine(aut: Buchi, letters: Letters) -> tuple[list[int], list[Signature]] |
         new_up = _order(sigs, old_of, up)
         # Stable: the signatures' class numbers and order are those they were computed with.
         if new_cls == cls and new_up == up:
-            return cls, sigs
+            return cls, [_labels(sig) for sig in sigs]
         cls, up = new_cls, new_up
+
+
+def _labels(sig: Signature) -> dict[Element, int]:
+    """A signature's pairs, each with the union of the regions where it is maximal."""
+    groups: dict[Element, int] = {}
+    for chain, region in sig:
+        for element in chain:
+            groups[element] = groups.get(element, 0) | region
+    return groups
 
 
 def too_big_to_reduce(aut: Buchi) -> bool:
@@ -196,15 +304,9 @@ def reduce_direct_sim(aut: Buchi, exclusive: bool = False) -> Buchi:
     refined = _refine(aut, letters)
     if refined is None:
         return aut
-    cls, sigs = refined
-    edges = []
-    for sig in sigs:
-        groups: dict[Element, int] = {}
-        for chain, region in sig:
-            for element in chain:
-                groups[element] = groups.get(element, 0) | region
-        edges.append(tuple(Edge(c, p, q, m) for (m, c), tt in sorted(groups.items())
-                           for p, q in letters.cubes(tt)))
+    cls, maximal = refined
+    edges = [tuple(Edge(c, p, q, m) for (m, c), tt in sorted(groups.items())
+                   for p, q in letters.cubes(tt)) for groups in maximal]
     return normalize(Buchi(aut.atoms, tuple(edges), aut.n_acc, aut.state_acc, aut.name,
                            cls[aut.initial]))
 
