@@ -10,8 +10,7 @@ from __future__ import annotations
 
 import functools
 
-from ltlcraft.logic.buchi import is_empty
-from ltlcraft.logic.expand import Alphabet, expand_bounded
+from ltlcraft.logic.expand import Alphabet, bounded_empty
 from ltlcraft.logic.formula import FALSE, TRUE, And, Formula, Not, Op, Or, rebuild
 from ltlcraft.logic.implies import implies
 from ltlcraft.logic.rewrite import nnf, simplify
@@ -55,8 +54,7 @@ def entails(f: Formula, g: Formula) -> bool:
     h = simplify(And(f, nnf(Not(g))))
     if h is FALSE:
         return True
-    aut = expand_bounded(h, Alphabet(tuple(sorted(h.atoms())), exclusive=False), MAX_STATES)
-    return aut is not None and is_empty(aut)
+    return bool(bounded_empty(h, Alphabet(tuple(sorted(h.atoms())), exclusive=False), MAX_STATES))
 
 
 def _reduced(args: tuple[Formula, ...], conj: bool) -> Formula:

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from ltlcraft.errors import InternalError
-from ltlcraft.logic.buchi import Buchi, Edge, normalize
+from ltlcraft.logic.buchi import Buchi, Edge, normalize, scc_map
 from ltlcraft.logic.formula import FALSE, TRUE, And, Formula, Op, Or, X
 from ltlcraft.logic.implies import implies
 from ltlcraft.logic.wdba import is_safety
@@ -378,8 +378,10 @@ def expand(f: Formula, alphabet: Alphabet) -> Buchi:
     return aut
 
 
-def expand_bounded(f: Formula, alphabet: Alphabet, max_states: int | None) -> Buchi | None:
-    """`expand(f, alphabet)`, or None as soon as it would have more than `max_states` states."""
+def _explore(f: Formula, alphabet: Alphabet, max_states: int | None,
+             ) -> tuple[Expander, list[list[tuple[int, int, int, int]]]] | None:
+    """The tableau's states reachable from f, each with its transitions (target, pos, neg,
+    promises); None as soon as there would be more than `max_states` states."""
     ex = Expander(alphabet)
     index = {f: 0}
     states = [f]
@@ -398,6 +400,15 @@ def expand_bounded(f: Formula, alphabet: Alphabet, max_states: int | None) -> Bu
                 states.append(dst)
             out.append((k, pos, neg, prom))
         raw.append(out)
+    return ex, raw
+
+
+def expand_bounded(f: Formula, alphabet: Alphabet, max_states: int | None) -> Buchi | None:
+    """`expand(f, alphabet)`, or None as soon as it would have more than `max_states` states."""
+    explored = _explore(f, alphabet, max_states)
+    if explored is None:
+        return None
+    ex, raw = explored
     promised = 0
     for out in raw:
         for *_, prom in out:
@@ -417,3 +428,25 @@ def expand_bounded(f: Formula, alphabet: Alphabet, max_states: int | None) -> Bu
         edges.append(tuple(Edge(target, p, n, marks) for (target, marks), cubes in groups.items()
                            for p, n in _merge_cubes(cubes)))
     return normalize(Buchi(alphabet.atoms, tuple(edges), len(events), False, str(f), 0))
+
+
+def bounded_empty(f: Formula, alphabet: Alphabet, max_states: int) -> bool | None:
+    """Whether the tableau of the NNF formula f accepts no word; None when it has more than
+    `max_states` states.
+
+    Decided on the explored transitions, without building the automaton: every state is
+    reachable, so the language is empty unless some SCC has internal transitions that
+    together postpone no eventuality forever (the AND of their promises is 0).
+    """
+    explored = _explore(f, alphabet, max_states)
+    if explored is None:
+        return None
+    raw = explored[1]
+    _, comp_of = scc_map([[t[0] for t in out] for out in raw])
+    postponed: dict[int, int] = {}  # SCC -> promises of all its internal transitions
+    for s, out in enumerate(raw):
+        c = comp_of[s]
+        for target, _, _, prom in out:
+            if comp_of[target] == c:
+                postponed[c] = postponed.get(c, prom) & prom
+    return all(postponed.values())

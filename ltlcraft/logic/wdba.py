@@ -29,15 +29,20 @@ def _subsets(aut: Buchi, letters: Letters) -> list[list[tuple[int, int]]] | None
     subsets = [frozenset((aut.initial,))]
     delta: list[list[tuple[int, int]]] = []
     for subset in subsets:
-        members = sorted(subset)
-        flat = [(tt, e.dst) for s in members for tt, e in zip(tables[s], aut.edges[s], strict=True)]
+        # The letters leading to each target: the successor on a letter is the set of targets
+        # whose letters hold it, so regions are split by targets, not by edges.
+        into: dict[int, int] = {}
+        for s in sorted(subset):
+            for tt, e in zip(tables[s], aut.edges[s], strict=True):
+                into[e.dst] = into.get(e.dst, 0) | tt
+        targets = list(into)
         out = []
-        parts = regions([tt for tt, _ in flat])
+        parts = regions(list(into.values()))
         missing = letters.full & ~functools.reduce(operator.or_, (r for r, _ in parts), 0)
         if missing:
             parts.append((missing, []))  # to the empty subset: the rejecting sink
         for region, hit in parts:
-            succ = frozenset(flat[i][1] for i in hit)
+            succ = frozenset(targets[i] for i in hit)
             k = index.get(succ)
             if k is None:
                 if len(subsets) >= MAX_SUBSETS:
@@ -206,8 +211,10 @@ def minimal_wdba(aut: Buchi, negation: Callable[[], Buchi] | None,
     before the costly language checks).
 
     Words of `aut` the DBA would miss are searched for directly; words it would accept wrongly
-    are searched for with `negation()` (the automaton of the complement language), which may be
-    None when the language is known to be an obligation, where this cannot happen.
+    are searched for with `negation()` (the automaton of the complement language). `negation`
+    is None when the language is known to be an obligation: then the DBA is right by
+    construction (Dax, Eisinger, Klaedtke; Spot's `minimize_obligation` skips both checks for
+    syntactic obligations too).
     """
     letters = Letters(aut, exclusive)
     if not letters.feasible:
@@ -223,10 +230,12 @@ def minimal_wdba(aut: Buchi, negation: Callable[[], Buchi] | None,
     result = _build(aut, letters, delta, cls, count, color, flip=False)
     if result.n_states > at_most:
         return None
+    if negation is None:
+        return result  # an obligation's weak DBA is right by construction (as in Spot)
     complement = _build(aut, letters, delta, cls, count, color, flip=True)
     # Weak, deterministic and complete, so flipping acceptance complements exactly.
     if not is_empty(intersect(complement, aut)):
         return None
-    if negation is not None and not is_empty(intersect(result, negation())):
+    if not is_empty(intersect(result, negation())):
         return None
     return result
