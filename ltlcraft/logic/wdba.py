@@ -177,6 +177,15 @@ def _build(aut: Buchi, letters: Letters, delta: list[list[tuple[int, int]]], cls
     return normalize(Buchi(aut.atoms, marked, 1, True, aut.name, cls[0]))
 
 
+def _meet(a: Buchi, b: Buchi, exclusive: bool) -> bool:
+    """Whether a and b accept a common word (of one-atom letters under exclusivity, where the
+    product's cubes are cut to those letters: `a`'s and `b`'s cubes also read others)."""
+    from ltlcraft.logic.exclusive import restrict  # exclusive imports expand, which imports us
+
+    product = intersect(a, b)
+    return not is_empty(restrict(product) if exclusive else product)
+
+
 _LITERAL = frozenset({Op.TRUE, Op.FALSE, Op.AP, Op.NOT})
 _CLASS_OPS = {"safety": frozenset({Op.G, Op.R, Op.W}), "guarantee": frozenset({Op.F, Op.U, Op.M})}
 
@@ -234,8 +243,6 @@ def minimal_wdba(aut: Buchi, negation: Callable[[], Buchi] | None,
         return result  # an obligation's weak DBA is right by construction (as in Spot)
     complement = _build(aut, letters, delta, cls, count, color, flip=True)
     # Weak, deterministic and complete, so flipping acceptance complements exactly.
-    if not is_empty(intersect(complement, aut)):
-        return None
-    if not is_empty(intersect(result, negation())):
+    if _meet(complement, aut, exclusive) or _meet(result, negation(), exclusive):
         return None
     return result
