@@ -3,10 +3,12 @@
 Prints, per set, state counts of our BA and TGBA, paired size ratios against LTL2BA, LTL3BA,
 Spot (BA) and Spot (TGBA) from `reference_sizes.csv`, and translation times; writes one row per
 formula to `reports/bench/translate.csv`. Usage: `python bench/translate.py [--quick]
-[--limit-seconds S] [--sets dac,eh,...] [--random N [--seed S]]`. Times are wall-clock, cold
-caches, the best of three runs for formulas that take under 0.1 s (other load on the machine
-inflates single runs); the CPU time of this process is printed beside them (`cpu` columns),
-since on a shared machine wall time also counts the other processes' turns.
+[--limit-seconds S] [--sets dac,eh,...] [--random N [--seed S]] [--slowest K]`. Times are
+wall-clock, cold caches, the best of three runs for formulas that take under 0.1 s (other load
+on the machine inflates single runs); the CPU time of this process is printed beside them
+(`cpu` columns), since on a shared machine wall time also counts the other processes' turns;
+`--slowest K` lists the K formulas that took the most CPU time. The time limit stays wall time:
+an armed CPU-time interval timer makes this kernel count process CPU time in 4 ms ticks.
 
 `--random N` checks N fresh formulas shaped like Spot's `randltl` (4 atoms, tree sizes 5-30,
 `ltlcraft.logic.randltl`) instead: no tool's reference sizes exist for them, so the baseline is
@@ -125,7 +127,10 @@ def _quantile(sorted_values: list[float], q: float) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="every 8th formula only")
-    ap.add_argument("--limit-seconds", type=float, default=10.0)
+    ap.add_argument("--limit-seconds", type=float, default=10.0,
+                    help="wall seconds per formula before it counts as a timeout (10)")
+    ap.add_argument("--slowest", type=int, default=0, metavar="K",
+                    help="also list the K formulas that took the most CPU time")
     ap.add_argument("--sets", default="", help="comma-separated set names (default: all)")
     ap.add_argument("--random", type=int, default=0, metavar="N",
                     help="N randltl-shaped random formulas instead of the benchmark sets")
@@ -184,6 +189,12 @@ def main() -> None:
               f"{statistics.median(times) if times else 0:>8.2f}{p99:>8.1f}"
               f"{times[-1] if times else 0:>8.1f}"
               f"{statistics.median(cpus) if cpus else 0:>8.2f}{_quantile(cpus, 0.99):>8.1f}")
+    if args.slowest:
+        print(f"{'set':<11}{'idx':>5}{'cpu ms':>9}{'BA':>6}{'TGBA':>6}  formula")
+        timed = sorted((r for r in results if r[4] is not None), key=lambda r: -r[4])
+        for row, ba, tgba, _, cpu in timed[:args.slowest]:
+            print(f"{row['set']:<11}{row['idx']:>5}{cpu * 1000:>9.1f}{ba:>6}{tgba:>6}  "
+                  f"{row['formula'][:90]}")
     print(f"times: wall ms per formula (TGBA + BA), cpu: this process's CPU ms; limit "
           f"{args.limit_seconds:g} s wall; "
           f"rows written to {out.relative_to(ROOT)}")
