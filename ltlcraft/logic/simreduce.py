@@ -3,9 +3,11 @@ states simulated by a sibling edge on the same letter with at least the same mar
 
 r simulates q when every edge of q (letter, marks m, target q') is matched by an edge of r
 (same letter, marks ⊇ m, target simulating q'); such a quotient keeps the language. The relation
-is the greatest fixpoint computed by signature refinement (as in Spot): per letter, a state's
-signature is the antichain of its maximal (marks, target class) pairs under the current order.
-Labels are handled as truth tables over the letters (see `letters`).
+is the greatest fixpoint: on automata of up to MAX_PAIRWISE edges by a pairwise fixpoint over
+bitmasks of simulators (`_pairwise`), on larger ones by signature refinement (as in Spot): per
+letter, a state's signature is the antichain of its maximal (marks, target class) pairs under
+the current order. Both give the same classes, numbered alike, so the same quotient. Labels are
+handled as truth tables over the letters (see `letters`).
 """
 from __future__ import annotations
 
