@@ -168,12 +168,17 @@ def normalize(aut: Buchi) -> Buchi:
     Sorting by destination first keeps the numbering a BFS order of the sorted automaton.
     """
     order = reachable(aut)
-    new = {s: i for i, s in enumerate(order)}
-    edges = []
-    for s in order:
-        out = {Edge(new[e.dst], e.pos, e.neg, e.marks) for e in aut.edges[s]}
-        edges.append(tuple(sorted(out, key=lambda e: (e.dst, e.marks, e.pos, e.neg))))
+    if order == list(range(aut.n_states)):  # numbered already (most calls): keep the edges
+        edges = [tuple(sorted(set(out), key=_edge_order)) for out in aut.edges]
+    else:
+        new = {s: i for i, s in enumerate(order)}
+        edges = [tuple(sorted({Edge(new[e.dst], e.pos, e.neg, e.marks) for e in aut.edges[s]},
+                              key=_edge_order)) for s in order]
     return Buchi(aut.atoms, tuple(edges), aut.n_acc, aut.state_acc, aut.name, 0)
+
+
+def _edge_order(e: Edge) -> tuple[int, int, int, int]:
+    return (e.dst, e.marks, e.pos, e.neg)
 
 
 # --------------------------------------------------------------------------------------------
