@@ -51,6 +51,7 @@ _DEPTH = 1e-9          # m: a segment must go this deep into a piece to cross it
 _ANGLE = 1e-9          # rad: the broad phase widens each piece's interval of directions by this
 _KEY = 8.0             # > 2π: a segment's sort key is its source's index · _KEY + its direction + π
 _PAIRS = 1 << 17       # sources × pieces handled per batch (bounds the candidate arrays' memory)
+_BINS = 256           # direction bins per source of the shadow pre-pass (`_Pieces._shadowed`)
 _HOPS = 4096           # last hops per block of the min-plus product
 
 
@@ -189,13 +190,18 @@ class _Pieces:
         out = np.zeros(len(u), dtype=bool)
         if not len(self.offset) or not len(u):
             return out
-        src = np.flatnonzero(np.bincount(u, minlength=len(xy)))
+        held = np.asarray(ins.any(axis=1))
         dx, dy = xy[w, 0] - xy[u, 0], xy[w, 1] - xy[u, 1]
-        length = np.hypot(dx, dy)
-        key = u * _KEY + (np.arctan2(dy, dx) + math.pi)
+        length, theta = np.hypot(dx, dy), np.arctan2(dy, dx)
+        shadow = self._shadowed(xy, ins, u, theta, length) & ~held[w]
+        out[shadow] = True
+        left = np.flatnonzero(~shadow)
+        u, w, dx, dy, length, theta = u[left], w[left], dx[left], dy[left], length[left], theta[left]
+        found = np.zeros(len(u), dtype=bool)
+        src = np.flatnonzero(np.bincount(u, minlength=len(xy)))
+        key = u * _KEY + (theta + math.pi)
         order = np.argsort(key, kind="stable")
         key = key[order]
-        held = np.asarray(ins.any(axis=1))
         sure = np.maximum(self.inner - 2 * _DEPTH, 0.0) ** 2
         step = max(1, _PAIRS // len(self.offset))
         for lo in range(0, len(src), step):
@@ -209,11 +215,38 @@ class _Pieces:
             cx, cy = self.disc[piece, 0] - xy[u[seg], 0], self.disc[piece, 1] - xy[u[seg], 1]
             ex, ey = dx[seg], dy[seg]
             t = np.clip((cx * ex + cy * ey) / np.maximum(length[seg] ** 2, 1e-300), 0.0, 1.0)
-            out[seg[(cx - t * ex) ** 2 + (cy - t * ey) ** 2 < sure[piece]]] = True
-            rest = ~out[seg]
+            found[seg[(cx - t * ex) ** 2 + (cy - t * ey) ** 2 < sure[piece]]] = True
+            rest = ~found[seg]
             seg, piece = seg[rest], piece[rest]
-            out[seg[self._clip(xy[u[seg]], xy[w[seg]], piece)]] = True
+            found[seg[self._clip(xy[u[seg]], xy[w[seg]], piece)]] = True
+        out[left] = found
         return out
+
+    def _shadowed(self, xy: np.ndarray, ins: np.ndarray, u: np.ndarray, theta: np.ndarray,
+                  length: np.ndarray) -> np.ndarray:
+        """Which segments (from xy[u], direction theta, length) surely cross a piece their source is
+        not inside: they pass through its inner disc (shrunk by 2·_DEPTH, as the sure hit) and are
+        longer than the disc centre is far. A sufficient test, one lookup per segment: per source
+        the directions are cut into _BINS equal bins, each holding the least centre distance of
+        the discs whose angular interval (less _ANGLE) covers the whole bin."""
+        src, at = np.unique(u, return_inverse=True)
+        p, skip = xy[src], ins[src]
+        cx, cy = self.disc[None, :, 0] - p[:, 0, None], self.disc[None, :, 1] - p[:, 1, None]
+        d = np.hypot(cx, cy)
+        r = np.maximum(self.inner - 2 * _DEPTH, 0.0)[None, :]
+        s, k = np.nonzero(~skip & (d > r) & (r > 0))
+        dist = d[s, k]
+        half = np.arcsin(r[0, k] / dist) - _ANGLE
+        phi = np.arctan2(cy[s, k], cx[s, k])
+        width = 2 * math.pi / _BINS
+        first = np.ceil((phi - half + math.pi) / width).astype(np.int64)
+        count = np.maximum(np.floor((phi + half + math.pi) / width).astype(np.int64) - first, 0)
+        step = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
+        cell = np.repeat(s * _BINS, count) + (np.repeat(first, count) + step) % _BINS
+        near = np.full(len(src) * _BINS, np.inf)
+        np.minimum.at(near, cell, np.repeat(dist, count))
+        b = np.minimum(((theta + math.pi) / width).astype(np.int64), _BINS - 1)
+        return np.asarray(length > near[at * _BINS + b] * (1 + 1e-12) + 1e-12)
 
     def _candidates(self, xy: np.ndarray, ins: np.ndarray, src: np.ndarray, key: np.ndarray, order: np.ndarray,
                     length: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
