@@ -52,7 +52,7 @@ _ANGLE = 1e-9          # rad: the broad phase widens each piece's interval of di
 _KEY = 8.0             # > 2π: a segment's sort key is its source's index · _KEY + its direction + π
 _PAIRS = 1 << 17       # sources × pieces handled per batch (bounds the candidate arrays' memory)
 _BINS = 256           # direction bins per source of the shadow pre-pass (`_Pieces._shadowed`)
-_HOPS = 4096           # last hops per block of the min-plus product
+_HOPS = 256            # last hops per block of the min-plus product (a block's rows stay in the CPU cache)
 
 
 def pair_clearance(mission: Mission) -> float:
@@ -478,7 +478,7 @@ class Roadmap:
 
 def _min_plus_into(dist: np.ndarray, reach: np.ndarray, end: np.ndarray, via: np.ndarray, hop: np.ndarray) -> None:
     """dist[:, j] = min(dist[:, j], min over the hops h into j of reach[:, via_h] + hop_h), for
-    the hops sorted by their end j (in blocks of about _HOPS hops, bounding the memory; on the
+    the hops sorted by their end j (in blocks of about _HOPS hops, small enough to stay in the CPU cache; on the
     transposes, whose rows are contiguous)."""
     if not len(end):
         return
