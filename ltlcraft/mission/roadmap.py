@@ -52,6 +52,7 @@ _ANGLE = 1e-9          # rad: the broad phase widens each piece's interval of di
 _KEY = 8.0             # > 2π: a segment's sort key is its source's index · _KEY + its direction + π
 _PAIRS = 1 << 17       # sources × pieces handled per batch (bounds the candidate arrays' memory)
 _BINS = 256           # direction bins per source of the shadow pre-pass (`_Pieces._shadowed`)
+_SHADOW = 8           # the shadow pre-pass runs when segments × this ≥ sources × pieces
 _HOPS = 256            # last hops per block of the min-plus product (a block's rows stay in the CPU cache)
 
 
@@ -148,24 +149,21 @@ class _Pieces:
 
     @classmethod
     def of(cls, pieces: Sequence[np.ndarray]) -> _Pieces:
-        m = max((len(p) for p in pieces), default=1)
-        normal = np.zeros((len(pieces), m, 2))
-        offset = np.zeros((len(pieces), m))
-        disc = np.zeros((len(pieces), 3))
-        inner = np.zeros(len(pieces))
-        vertex = np.zeros((len(pieces), m, 2))
-        for k, p in enumerate(pieces):
-            vertex[k, :len(p)], vertex[k, len(p):] = p, p[-1]
-            mid = p.mean(axis=0)
-            disc[k] = mid[0], mid[1], np.hypot(*(p - mid).T).max()
-            e = np.roll(p, -1, axis=0) - p
-            n = np.column_stack([e[:, 1], -e[:, 0]])     # outward for a counter-clockwise polygon
-            n /= np.maximum(np.hypot(n[:, 0], n[:, 1]), 1e-300)[:, None]
-            h = (n * p).sum(axis=1)
-            normal[k, :len(p)], offset[k, :len(p)] = n, h
-            normal[k, len(p):], offset[k, len(p):] = n[-1], h[-1]
-            inner[k] = max(0.0, float((h - n @ mid).min()))
-        return cls(normal, offset, disc, inner, vertex)
+        if not pieces:
+            return cls(np.zeros((0, 1, 2)), np.zeros((0, 1)), np.zeros((0, 3)), np.zeros(0), np.zeros((0, 1, 2)))
+        size = np.array([len(p) for p in pieces])
+        col = np.minimum(np.arange(size.max())[None, :], size[:, None] - 1)     # K × M: padded with the last
+        row = (np.cumsum(size) - size)[:, None]
+        flat = np.vstack(pieces)
+        vertex = flat[row + col]
+        e = flat[row + (col + 1) % size[:, None]] - vertex
+        n = np.stack([e[..., 1], -e[..., 0]], axis=-1)                         # outward (counter-clockwise)
+        n /= np.maximum(np.hypot(n[..., 0], n[..., 1]), 1e-300)[..., None]
+        h = (n * vertex).sum(axis=-1)
+        mid = np.add.reduceat(flat, row[:, 0], axis=0) / size[:, None]
+        far = np.hypot(vertex[..., 0] - mid[:, None, 0], vertex[..., 1] - mid[:, None, 1]).max(axis=1)
+        inner = np.maximum(0.0, (h - (n * mid[:, None, :]).sum(axis=-1)).min(axis=1))
+        return cls(n, h, np.column_stack([mid, far]), inner, vertex)
 
     def inside(self, pts: np.ndarray) -> np.ndarray:
         """N × K: which points lie strictly inside which pieces."""
@@ -193,12 +191,16 @@ class _Pieces:
         held = np.asarray(ins.any(axis=1))
         dx, dy = xy[w, 0] - xy[u, 0], xy[w, 1] - xy[u, 1]
         length, theta = np.hypot(dx, dy), np.arctan2(dy, dx)
-        shadow = self._shadowed(xy, ins, u, theta, length) & ~held[w]
-        out[shadow] = True
-        left = np.flatnonzero(~shadow)
-        u, w, dx, dy, length, theta = u[left], w[left], dx[left], dy[left], length[left], theta[left]
+        used = np.bincount(u, minlength=len(xy)) > 0
+        src = np.flatnonzero(used)
+        left = np.arange(len(u))
+        if len(u) * _SHADOW >= len(src) * len(self.offset):     # else its set-up costs more than it saves
+            shadow = self._shadowed(xy, ins, src, (np.cumsum(used) - 1)[u], theta, length) & ~held[w]
+            out[shadow] = True
+            left = np.flatnonzero(~shadow)
+            u, w, dx, dy, length, theta = u[left], w[left], dx[left], dy[left], length[left], theta[left]
+            src = np.flatnonzero(np.bincount(u, minlength=len(xy)))
         found = np.zeros(len(u), dtype=bool)
-        src = np.flatnonzero(np.bincount(u, minlength=len(xy)))
         key = u * _KEY + (theta + math.pi)
         order = np.argsort(key, kind="stable")
         key = key[order]
@@ -222,14 +224,13 @@ class _Pieces:
         out[left] = found
         return out
 
-    def _shadowed(self, xy: np.ndarray, ins: np.ndarray, u: np.ndarray, theta: np.ndarray,
+    def _shadowed(self, xy: np.ndarray, ins: np.ndarray, src: np.ndarray, at: np.ndarray, theta: np.ndarray,
                   length: np.ndarray) -> np.ndarray:
-        """Which segments (from xy[u], direction theta, length) surely cross a piece their source is
+        """Which segments (from xy[src[at]], direction theta, length) surely cross a piece their source is
         not inside: they pass through its inner disc (shrunk by 2·_DEPTH, as the sure hit) and are
         longer than the disc centre is far. A sufficient test, one lookup per segment: per source
         the directions are cut into _BINS equal bins, each holding the least centre distance of
         the discs whose angular interval (less _ANGLE) covers the whole bin."""
-        src, at = np.unique(u, return_inverse=True)
         p, skip = xy[src], ins[src]
         cx, cy = self.disc[None, :, 0] - p[:, 0, None], self.disc[None, :, 1] - p[:, 1, None]
         d = np.hypot(cx, cy)
@@ -352,10 +353,12 @@ class Roadmap:
         raw = [p for ps in per for p in ps]
         self._source = np.repeat(np.arange(len(per)), [len(ps) for ps in per])   # piece -> its obstacle
         self.pieces = _Pieces.of(raw)
+        size = np.array([len(p) for p in raw], dtype=int)
+        owner = np.repeat(np.arange(len(raw)), size)
         xy = np.vstack(raw) if raw else np.zeros((0, 2))
-        prev = np.vstack([np.roll(p, 1, axis=0) for p in raw]) if raw else xy
-        nxt = np.vstack([np.roll(p, -1, axis=0) for p in raw]) if raw else xy
-        owner = np.repeat(np.arange(len(raw)), [len(p) for p in raw]).astype(int)
+        first = np.repeat(np.cumsum(size) - size, size)
+        at, size = np.arange(len(xy)) - first, np.repeat(size, size)
+        prev, nxt = xy[first + (at - 1) % size], xy[first + (at + 1) % size]
         inside = self.pieces.inside(xy)
         inside[np.arange(len(xy)), owner] = False
         (x0, y0), (x1, y1) = bounds
