@@ -201,13 +201,15 @@ class _Pieces:
             u, w, dx, dy, length, theta = u[left], w[left], dx[left], dy[left], length[left], theta[left]
             src = np.flatnonzero(np.bincount(u, minlength=len(xy)))
         found = np.zeros(len(u), dtype=bool)
+        longest = np.zeros(len(xy))
+        np.maximum.at(longest, u, length)
         key = u * _KEY + (theta + math.pi)
         order = np.argsort(key, kind="stable")
         key = key[order]
         sure = np.maximum(self.inner - 2 * _DEPTH, 0.0) ** 2
         step = max(1, _PAIRS // len(self.offset))
         for lo in range(0, len(src), step):
-            seg, piece = self._candidates(xy, ins, src[lo:lo + step], key, order, length)
+            seg, piece = self._candidates(xy, ins, src[lo:lo + step], key, order, length, longest)
             end = held[w[seg]]
             if end.any():                   # the target's own pieces are ignored too
                 keep = np.ones(len(seg), dtype=bool)
@@ -250,10 +252,10 @@ class _Pieces:
         return np.asarray(length > near[at * _BINS + b] * (1 + 1e-12) + 1e-12)
 
     def _candidates(self, xy: np.ndarray, ins: np.ndarray, src: np.ndarray, key: np.ndarray, order: np.ndarray,
-                    length: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                    length: np.ndarray, longest: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(segment, piece) pairs that may meet, for the segments from the nodes `src` (`ins`: the
         pieces each node is inside); `key`: the segments' source·_KEY + direction + π, sorted
-        by `order`."""
+        by `order`; `longest`: per node, its longest segment."""
         p, skip = xy[src], ins[src]
         cx, cy = self.disc[None, :, 0] - p[:, 0, None], self.disc[None, :, 1] - p[:, 1, None]
         d, phi, r = np.hypot(cx, cy), np.arctan2(cy, cx), self.disc[None, :, 2]
@@ -268,24 +270,24 @@ class _Pieces:
             wide = v_hi - v_lo >= math.pi - 1e-9                     # (nearly) inside: every direction
             a_lo[ci, ck] = np.where(wide, -math.pi, v_lo)
             a_hi[ci, ck] = np.where(wide, math.pi, v_hi)
-        use = ~skip & (a_lo <= a_hi)
-        a_lo, a_hi = np.where(use, a_lo - _ANGLE, 0.0), np.where(use, a_hi + _ANGLE, 0.0)
+        # only the pieces nearer than the source's longest segment reaches can yield a candidate
+        s, k = np.nonzero(~skip & (a_lo <= a_hi) & (near < longest[src][:, None]))
+        a_lo, a_hi, phi, near = a_lo[s, k] - _ANGLE, a_hi[s, k] + _ANGLE, phi[s, k], near[s, k]
         full = a_hi - a_lo >= 2 * math.pi
         lo = phi + a_lo
         shift = np.floor((lo + math.pi) / (2 * math.pi)) * (2 * math.pi)
         lo, hi = np.where(full, -math.pi, lo - shift), np.where(full, math.pi, phi + a_hi - shift)
-        base = src[:, None] * _KEY + math.pi
-        wrap_lo = np.broadcast_to(base - math.pi - _ANGLE, lo.shape)
-        start = np.concatenate([np.searchsorted(key, (base + lo).ravel(), "left"),
-                                np.searchsorted(key, wrap_lo.ravel(), "left")])
-        stop = np.concatenate([np.searchsorted(key, (base + np.minimum(hi, math.pi) + _ANGLE).ravel(), "right"),
-                               np.searchsorted(key, (base + hi - 2 * math.pi).ravel(), "right")])
-        wraps = np.concatenate([use.ravel(), (use & (hi > math.pi)).ravel()])    # the rest past θ = π
+        base = src[s] * _KEY + math.pi
+        start = np.concatenate([np.searchsorted(key, base + lo, "left"),
+                                np.searchsorted(key, base - math.pi - _ANGLE, "left")])
+        stop = np.concatenate([np.searchsorted(key, base + np.minimum(hi, math.pi) + _ANGLE, "right"),
+                               np.searchsorted(key, base + hi - 2 * math.pi, "right")])
+        wraps = np.concatenate([np.ones(len(s), dtype=bool), hi > math.pi])       # the rest past θ = π
         count = np.where(wraps, np.maximum(stop - start, 0), 0)
         total = int(count.sum())
-        piece = np.repeat(np.tile(np.arange(len(self.offset)), 2 * len(p)), count)
+        piece = np.repeat(np.tile(k, 2), count)
         seg = order[np.repeat(start - (np.cumsum(count) - count), count) + np.arange(total)]
-        keep = length[seg] > np.repeat(np.tile(near.ravel(), 2), count)
+        keep = length[seg] > np.repeat(np.tile(near, 2), count)
         return seg[keep], piece[keep]
 
     def _clip(self, p: np.ndarray, q: np.ndarray, k: np.ndarray) -> np.ndarray:
