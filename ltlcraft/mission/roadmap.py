@@ -27,10 +27,13 @@ longer than that graph's (on the five brute-force benchmark instances some are; 
 equal).
 
 Speed (a thousand regions, a hundred obstacles): every segment is tested at once
-(`_Pieces.crossed`: an angular broad phase per source over sorted directions, a sure hit
-through each piece's inner disc, exact clipping for the rest); distances come from SciPy's
-compiled Dijkstra from each point over the corners, then a min-plus product for the last hop
-into each point.
+(`_Pieces.crossed`: where there are many segments per source, a shadow pre-pass first marks
+those that surely cross a piece with one lookup each (`_Pieces._shadowed`); then an angular
+broad phase per source over sorted directions, a sure hit through each piece's inner disc,
+exact clipping for the rest); distances come from SciPy's compiled Dijkstra from each point
+over the corners, then a min-plus product for the last hop into each point. None of this
+changes a result: the pre-pass and the sure hits are sufficient conditions of what clipping
+finds.
 """
 from __future__ import annotations
 
