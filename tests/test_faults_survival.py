@@ -323,3 +323,22 @@ def test_a_replayed_combined_fault_run_backs_off_from_a_second_leader(paper: Mis
     a, g = c.agents.index("A"), c.agents.index("G")
     assert np.all(c.mode[after, a] == MODES.index("lead")) and np.all(c.mode[after, g] == MODES.index("follow"))
     assert np.all(c.leader[after] == a)                     # A leads on, alone, and the trace says so
+
+
+def test_a_replayed_combined_fault_run_keeps_the_object_through_a_blind_follower(paper: Mission,
+                                                                                 tmp_path: Path) -> None:
+    """Run 571 of the combined campaign (seed 0, noise 1-3x, dropout + burst x5 + lag 0.05 s): G
+    leads in reverse from F = 14 N; A, blind for 0.1 s, falls behind and F drops fast. The guard on
+    F alone kept G at full speed until F was 1.4 N from F_d, G's stop (0.3 s under its lag and
+    acceleration limit) came too late, A's funnel law saturated at the edge and overshot, and the
+    stop-go cycle grew (F 4.2 -> 22.6 -> 1.8 N) until the object fell at t = 70.92 s. With the
+    guard braking for where F is going, F stays well inside the funnel and the run goes on."""
+    faults = (Dropout(rate=0.5, length=0.1), Burst(factor=5.0), Lag(None, 0.05))
+    trace = tmp_path / "r571.jsonl"
+    rec = run_task(Task(short(paper, 75.0, cycles=2), 571, run_seed(0, 571),
+                        (parse_vary("simulation.noise.scale=1:3"),), faults, trace=str(trace)))
+    assert rec.outcome == "timeout", rec
+    assert rec.funnel_violations == 0 and not rec.checks_failed, rec
+    c = read_trace(trace).columns
+    cycle = c.t > 68.0                                      # where the growing cycle began
+    assert c.value("F")[cycle].min() > paper.controllers.f_d + 1.0

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from ltlcraft.mission.model import Gains, ObjectParams
+from ltlcraft.mission.model import Gains, ObjectParams, RobotLimits
 from ltlcraft.sim.follower import PPC
-from ltlcraft.sim.leader import JointBarrier, joint_angle, rod_length
+from ltlcraft.sim.leader import CONTROL_PERIOD, Driver, JointBarrier, joint_angle, rod_length
 from ltlcraft.sim.physics import axial_force, joint_torque
 from ltlcraft.sim.racing import ClaimDetector, claim_time, criterion
 from ltlcraft.sim.sync import ToneDetector
@@ -154,3 +154,44 @@ def test_claim_slots_half_offset_and_tie_rule():
     assert claim_time(0.0, 5.9, 1.5, 1.0, False) < claim_time(0.0, 5.1, 1.5, 1.0, True)
     # A slot apart, the smaller criterion wins even against the half-slot offset.
     assert claim_time(0.0, 4.9, 1.5, 1.0, True) < claim_time(0.0, 5.9, 1.5, 1.0, False)
+
+
+def _pulling_driver(speed: float, force: float) -> Driver:
+    """A leader with the paper's gains and limits driving at `speed`, its F filtered from `force`."""
+    drive = Driver(G, RobotLimits(), 0.2, ObjectParams(), 0.0, ((0.0, 0.0), (5.0, 5.0)), DT)
+    drive._v = speed
+    drive.filter(force, 0.0)
+    return drive
+
+
+def _feel(drive: Driver, start: float, rate: float, seconds: float) -> None:
+    """Feed the driver its own F changing at `rate` (N/s) from `start` for `seconds`, advancing its
+    filter every step and its dF/dt every control period, as `Driver.command` does."""
+    every = round(CONTROL_PERIOD / DT)
+    for k in range(round(seconds / DT)):
+        drive.filter(start + rate * k * DT, 0.0)
+        if k % every == 0:
+            drive._slope(k * DT)
+
+
+@pytest.mark.parametrize("direction", [1.0, -1.0])
+def test_force_guard_brakes_for_where_f_is_going_not_only_where_it_is(direction):
+    """Issue 14, combined run 571: the follower, blind for 0.1 s, fell behind a leader accelerating
+    to 0.24 m/s; F fell at ~25 N/s, and a guard on F alone kept full speed until F was 1.4 N from the
+    edge, then stopped in 0.3 s (lag and acceleration limit) while F went on falling, through the
+    edge; a growing stop-go cycle followed until the object fell. Now the leader brakes while F is
+    still 4 N from the edge when it moves towards it that fast, and keeps full speed when F holds."""
+    low, high = G.f_d, G.f_d + G.rho_f_inf
+    start = low + 4.0 if direction > 0 else high - 4.0            # 4 N from the edge its motion nears
+    toward = -25.0 * direction                                     # N/s, towards that edge
+
+    def guard(speed: float, rate: float) -> float:
+        """The guard's share after F came to `start` at `rate` for 0.1 s."""
+        drive = _pulling_driver(speed, start - rate * 0.1)
+        _feel(drive, start - rate * 0.1, rate, 0.1)
+        return drive.force_guard(direction)
+
+    assert guard(0.24, 0.0) == 1.0         # F holds: the follower keeps pace, full speed
+    assert guard(0.24, toward) == 0.0      # F heads for the edge fast: stop now
+    assert guard(0.24, -toward) == 1.0     # F moves away from the edge: no brake
+    assert guard(0.02, toward) > 0.0       # a slow leader stops in time: it brakes later

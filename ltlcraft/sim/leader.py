@@ -52,11 +52,15 @@ STEER_TOL = 0.25          # rad: the speed falls to zero as the steering error g
 FILTER_TAU = 0.02         # s: low-pass of the own F and T feeding the estimates
 CONTROL_PERIOD = 0.01     # s: the driver's loop runs at 100 Hz (its filter every step), commands held
 NUDGE = 0.02              # m: a leg that starts at its goal still moves the pair this far (see `begin`)
-#: Force guard: the leader's speed falls linearly from full to zero as its own F nears the edge of
-#: the follower's final funnel (F_d below, F_d + ρ_f∞ above) that its motion drives F towards,
-#: from GUARD_START to GUARD_STOP of ρ_f∞ away (a blind or slow follower is not torn off or crushed).
+#: Force guard: the leader's speed falls linearly from full to zero as the F it predicts nears the
+#: edge of the follower's final funnel (F_d below, F_d + ρ_f∞ above) that its motion drives F
+#: towards, from GUARD_START to GUARD_STOP of ρ_f∞ away (a blind or slow follower is not torn off or
+#: crushed). The prediction is its own filtered F carried on by its own dF/dt, when that drives F
+#: towards the edge, over the time the leader needs to stop (its lag plus v / max_accel): a guard
+#: on F alone stops too late (F keeps moving while the leader brakes) and acts as a relay.
 GUARD_START = 0.08
 GUARD_STOP = 0.02
+RATE_TAU = 0.05           # s: low-pass of the own dF/dt (differences of the filtered F per control period)
 #: m: a via-point counts as passed with the leader this close (its manoeuvre aims within VIA_REACH).
 VIA_RADIUS = 0.3
 VIA_REACH = 0.2
@@ -119,6 +123,7 @@ class Driver:
         "_dv",
         "_every",
         "_f",
+        "_f_last",
         "_gains",
         "_goal",
         "_guard",
@@ -131,6 +136,8 @@ class Driver:
         "_obj",
         "_r_max",
         "_radius",
+        "_rate",
+        "_rate_a",
         "_reach",
         "_retry",
         "_roadmap",
@@ -138,6 +145,7 @@ class Driver:
         "_run",
         "_runs",
         "_steer_max",
+        "_stop",
         "_tick",
         "_tq",
         "_u_max",
@@ -163,6 +171,10 @@ class Driver:
         self._r_max = min(gains.r_max, own.max_turn_rate)
         self._a = lag_coefficient(FILTER_TAU, dt)
         self._f = self._tq = math.nan
+        self._f_last = (math.nan, math.inf)          # the filtered F at the last fresh control tick, its t
+        self._rate = 0.0                             # the own dF/dt, low-passed (N/s)
+        self._rate_a = lag_coefficient(RATE_TAU, CONTROL_PERIOD)
+        self._stop = (own.lag + CONTROL_PERIOD, 1.0 / own.max_accel)   # time to stop: a + v · b (s)
         self._v = 0.0                                # the last commanded rear speed (m/s)
         self._every = max(1, round(CONTROL_PERIOD / dt))
         self._dv = ACCEL * dt * self._every
@@ -186,6 +198,15 @@ class Driver:
         else:
             self._f += self._a * (force - self._f)
             self._tq += self._a * (torque - self._tq)
+
+    def _slope(self, t: float) -> None:
+        """Advance the own dF/dt estimate at a control tick at time t, on fresh data only (a held
+        reading would say F stands still), the change since the last fresh tick over its age."""
+        f = self._f
+        last, t_last = self._f_last
+        if t > t_last:                               # a previous fresh tick to difference against
+            self._rate += self._rate_a * ((f - last) / (t - t_last) - self._rate)
+        self._f_last = (f, t)
 
     def sense(self) -> tuple[float, float]:
         """The joint angle φ_l and the rod length L the filtered F and T give."""
@@ -212,6 +233,8 @@ class Driver:
             h = theta + self._beta + _PI                 # effective heading: ue > 0 moves along it
             self._nudge = (x, y, 1.0 if math.cos(h) * (goal[0] - x) + math.sin(h) * (goal[1] - y) >= 0.0 else -1.0)
         self._f = self._tq = math.nan
+        self._f_last = (math.nan, math.inf)
+        self._rate = 0.0
         self.filter(force, torque)
         phi, length = self.sense()
         self._tick = 0
@@ -240,6 +263,8 @@ class Driver:
             self.filter(force, torque)
         if tick % self._every:
             return self._held
+        if not stale:
+            self._slope(t)
         self._held = cmd = self._control(t, x, y, theta)
         return cmd
 
@@ -316,9 +341,15 @@ class Driver:
 
     def force_guard(self, direction: float) -> float:
         """The share of its speed the leader keeps, driving its rear point in `direction` (+1: away
-        from the follower, so F falls; −1: towards it, F rises), given its own filtered F."""
+        from the follower, so F falls; −1: towards it, F rises), given its own filtered F carried on
+        by its own dF/dt, where that moves F towards the edge, over its time to stop."""
         low, high, stop, span = self._guard
-        margin = self._f - low if direction > 0 else high - self._f
+        a, b = self._stop
+        ahead = self._rate * (a + b * self._v)
+        if direction > 0:
+            margin = self._f + (ahead if ahead < 0.0 else 0.0) - low
+        else:
+            margin = high - self._f - (ahead if ahead > 0.0 else 0.0)
         return max(0.0, min(1.0, (margin - stop) / span))
 
     def _halt(self, phi: float, length: float) -> tuple[float, float]:
