@@ -37,8 +37,10 @@ def test_run_writes_trace_and_plans_and_prints_the_legs(tmp_path, capsys):
 
 def test_run_with_lost_contact_exits_1_and_says_why(tmp_path, capsys):
     # A follower capped at 5 cm/s cannot keep up with a 30 cm/s leader; the leader's force guard
-    # brakes near F_d, but with F_d = 0.1 N there is no room left to stop in: the object falls.
-    text = PAPER.read_text().replace("controllers: {}", "controllers: {uf_max: 0.05, f_d: 0.1}")
+    # brakes towards F_d, but with F_d = -1 N (a funnel reaching into tension) it stops only past the
+    # point where the contact opens: the object falls. (With F_d = 0.1 N the guard, braking for where
+    # F is going, now stops in time.)
+    text = PAPER.read_text().replace("controllers: {}", "controllers: {uf_max: 0.05, f_d: -1.0}")
     spec = tmp_path / "apart.yaml"
     spec.write_text(text)
     assert main(["run", str(spec), "--out", str(tmp_path / "o"), "--duration", "30", "--no-report"]) == 1

@@ -14,11 +14,13 @@ ROOT = Path(__file__).resolve().parents[1]
 # sha256 of trace.jsonl; the header records the spec path as given, so the run uses the relative
 # "specs/paper.yaml" from the repository root (the digest does not depend on where the clone is).
 # Re-pinned for issue 12 (physics): actuators, the joint-aware leader, u_cmd/r_cmd, robot limits;
-# and for issue 13: the header records the verifier's tolerances (samples and events unchanged).
+# and for issue 13: the header records the verifier's tolerances (samples and events unchanged);
+# and for issue 14 (combined run 571): the leader's force guard brakes for where its F is going
+# (own dF/dt), a behaviour change (the leader's speed differs where F moves towards a funnel edge).
 DIGESTS = {
-    0: "6fc5f6428e7ad18cbaef76d714dedead11d4dcd2251f7839cbb342dcdc345ae6",
-    1: "ef4e4651340c6ad5ad205e8bf953ae83bac99ec65367ec7ef38ad9448460b461",
-    2: "50c095b137523fdf45a764b4d71020c6db9088e30a8c73dfb47e3786b889293e",
+    0: "9c4e2e0d12fc402ae8484f2fc2f0d735d687151003b9998907b67e87fa0d975d",
+    1: "10f8332af1310b10769e538f1b5d5de572894695810d1b3cd8c8d26470dd15af",
+    2: "7a80dba8fef201b63b11f0349ac84cda8c8846684a6298a70e871f549c902b21",
 }
 
 
