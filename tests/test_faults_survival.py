@@ -304,16 +304,17 @@ def test_tied_claims_10_ms_apart_leave_one_leader(paper: Mission, tmp_path: Path
 
 
 def test_a_replayed_combined_fault_run_backs_off_from_a_second_leader(paper: Mission, tmp_path: Path) -> None:
-    """Run 222 of the combined campaign (seed 0, noise 1-3x, dropout + burst x5 + lag 0.05 s): A's
-    sync estimate comes 0.38 s late, so A claims 0.12 s before G's own slot and G does not feel it.
-    Before the rival rule both led and the object fell at t = 174.2 s; now G backs off within a
-    second of its claim and A alone leads its leg with the object held."""
+    """Run 113 of the combined campaign (seed 0, noise 1-3x, dropout + burst x5 + lag 0.05 s): A
+    claims at t = 202.95 s and G, which does not feel it, claims too, within 0.2 s. (Run 222 showed
+    this first, the object falling at t = 174.2 s before the rival rule; since the leader's force
+    guard brakes on its own dF/dt its history differs and the claims no longer collide there.) G
+    backs off within a second of its claim and A alone leads its leg with the object held."""
     faults = (Dropout(rate=0.5, length=0.1), Burst(factor=5.0), Lag(None, 0.05))
-    trace = tmp_path / "r222.jsonl"
-    rec = run_task(Task(short(paper, 180.0, cycles=2), 222, run_seed(0, 222),
+    trace = tmp_path / "r113.jsonl"
+    rec = run_task(Task(short(paper, 207.0, cycles=2), 113, run_seed(0, 113),
                         (parse_vary("simulation.noise.scale=1:3"),), faults, trace=str(trace)))
     assert rec.outcome == "timeout", rec                    # the object is held to the horizon
-    events = [e for e in read_trace(trace).events if e.t > 160.0]
+    events = [e for e in read_trace(trace).events if e.t > 200.0]
     claims = [e for e in events if isinstance(e, Claim)]
     assert [c.agent for c in claims] == ["A", "G"] and claims[1].t - claims[0].t < 0.2   # the unfelt claim
     (back,) = [e for e in events if isinstance(e, Yield)]
