@@ -40,7 +40,7 @@ def wait_drift(trace: Path) -> list[float]:
     both = (c.mode == MODES.index("wait")).all(axis=1)
     x, y = c.per_agent("x"), c.per_agent("y")
     edges = np.flatnonzero(np.diff(np.concatenate(([0], both.astype(int), [0]))))
-    return [float(np.hypot(x[b:e] - x[b], y[b:e] - y[b]).max()) for b, e in zip(edges[::2], edges[1::2])]
+    return [float(np.hypot(x[b:e] - x[b], y[b:e] - y[b]).max()) for b, e in zip(edges[::2], edges[1::2], strict=True)]
 
 
 def test_a_03_newton_bias_does_not_walk_the_pair_during_waits(paper: Mission, tmp_path: Path) -> None:
