@@ -56,11 +56,11 @@ NUDGE = 0.02              # m: a leg that starts at its goal still moves the pai
 #: edge of the follower's final funnel (F_d below, F_d + ρ_f∞ above) that its motion drives F
 #: towards, from GUARD_START to GUARD_STOP of ρ_f∞ away (a blind or slow follower is not torn off or
 #: crushed). The prediction is its own filtered F carried on by its own dF/dt, when that drives F
-#: towards the edge, over the time the leader needs to stop (its lag plus v / max_accel): a guard
+#: towards the edge, over the time the leader needs to stop (lag + control period + v / max_accel): a guard
 #: on F alone stops too late (F keeps moving while the leader brakes) and acts as a relay.
 GUARD_START = 0.08
 GUARD_STOP = 0.02
-RATE_TAU = 0.05           # s: low-pass of the own dF/dt (differences of the filtered F per control period)
+RATE_TAU = 0.05           # s: low-pass of the own dF/dt (the filtered F's change between fresh control ticks)
 #: m: a via-point counts as passed with the leader this close (its manoeuvre aims within VIA_REACH).
 VIA_RADIUS = 0.3
 VIA_REACH = 0.2
