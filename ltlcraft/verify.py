@@ -25,6 +25,7 @@ from ltlcraft.logic.words import LassoWord, infer_lasso, letters
 from ltlcraft.mission.codec import mission_to_json
 from ltlcraft.mission.model import Agent, Mission, Tolerances
 from ltlcraft.mission.plan import Plan
+from ltlcraft.sim.fairness import fairness_bound as n_star
 from ltlcraft.sim.rod import RodState
 from ltlcraft.trace import MODES, Columns, Event, Provide, Trace, read_trace
 from ltlcraft.verify_physics import derive, joint_of, physical_checks
@@ -253,8 +254,6 @@ def contact_checks(mission: Mission, c: Columns, events: Sequence[Event], derive
 
 def fairness_bound(mission: Mission) -> int | None:
     """⌊W1·D/W2⌋ + 1, the most consecutive leaderships of one agent (sim-notes §5); None if W2 = 0."""
-    from ltlcraft.sim.racing import fairness_bound as n_star
-
     p = mission.protocol
     return n_star(p.w1, p.w2, mission.workspace.diameter)
 

@@ -25,7 +25,7 @@ import numpy as np
 from ltlcraft.checks import Check, bounded, over_samples, within
 from ltlcraft.geometry import Shapes
 from ltlcraft.mission.model import Mission, Tolerances
-from ltlcraft.sim.rod import RodState, lateral_bound, rod_state, torque, wrap
+from ltlcraft.sim.rod import RodState, lateral_bound, rod_state, wrap
 from ltlcraft.trace import AGENT_FIELDS, Columns
 from ltlcraft.vocab import CheckName
 
@@ -46,7 +46,13 @@ def derive(mission: Mission, c: Columns) -> RodState:
 def joint_of(g: RodState, leader: np.ndarray, follower: bool) -> np.ndarray:
     """ψ of the follower (`follower`) or of the leader at each sample, by the sample's leader code
     (0 or 1, the agent columns of `g`); agent column 0's where it names neither."""
-    return np.where(leader == (0 if follower else 1), g.psi[:, 1], g.psi[:, 0])
+    return of_role(g.psi, leader, follower)
+
+
+def of_role(pair: np.ndarray, leader: np.ndarray, follower: bool) -> np.ndarray:
+    """The follower's (`follower`) or the leader's column of `pair` (n, 2: agent columns) at each
+    sample, by the sample's leader code; agent column 0's where it names neither."""
+    return np.where(leader == (0 if follower else 1), pair[:, 1], pair[:, 0])
 
 
 # ------------------------------------------------------------------------------------------------
@@ -62,22 +68,29 @@ def geometry_checks(mission: Mission, c: Columns, g: RodState, tol: Tolerances,
     leader = c.leader
     known = (leader == 0) | (leader == 1)
     psi_f, psi_l = joint_of(g, leader, follower=True), joint_of(g, leader, follower=False)
-    slope = obj.torsion * (1.0 + 3.0 * obj.kappa * psi_f * psi_f)
+    allowed_torque = np.multiply(psi_f, 3.0 * obj.kappa)   # slope·joint + rounding, the slope of T at ψ_f:
+    allowed_torque *= psi_f                                 # k_θ (1 + 3κ ψ_f²), step by step in place
+    allowed_torque += 1.0
+    allowed_torque *= obj.torsion
+    allowed_torque *= tol.joint
+    allowed_torque += ROUNDING
     k_s = obj.stiffness
     recorded = [  # (field, recorded, derived, allowed difference, unit, wrapped)
         ("L", c.value("L"), g.length, tol.length + ROUNDING, "m", False),
         ("F", c.value("F"), g.force, tol.force + k_s * tol.length + ROUNDING, "N", False),
         ("phi_f", c.value("phi_f"), psi_f, tol.joint + ROUNDING, "rad", True),
         ("phi_l", c.value("phi_l"), -psi_l, tol.joint + ROUNDING, "rad", True),
-        ("T_f", c.value("T_f"), torque(obj, psi_f), slope * tol.joint + ROUNDING, "N·m", False),
+        ("T_f", c.value("T_f"), of_role(g.torque, leader, follower=True), allowed_torque, "N·m", False),
     ]
     roles = "leader" not in unrecorded
     recorded = [r for r in recorded if r[0] not in unrecorded and (roles or r[0] == "L")]
     bad = np.zeros(len(t), dtype=bool)
     diffs = []
     for name, rec, der, allowed, _, wrapped in recorded:
-        diff = np.abs(wrap(rec - der) if wrapped else rec - der)
-        off = ~(diff <= allowed)
+        diff = np.subtract(rec, der)
+        if wrapped:
+            wrap(diff, out=diff)
+        off = ~(np.abs(diff, out=diff) <= allowed)
         if name != "L":
             off &= known   # role-based values: only where the sample names a leader of the mission
         diffs.append(off)
@@ -126,7 +139,9 @@ def stride(sample_rate: float, tol: Tolerances) -> int:
 def _mean(v: np.ndarray, t: np.ndarray, k: int) -> np.ndarray:
     """The trapezoid mean of v over [t_i, t_{i+k}] for every i (k = 1: the two ends' mean)."""
     if k == 1:
-        return 0.5 * (v[1:] + v[:-1])
+        mean = np.add(v[1:], v[:-1])
+        mean *= 0.5
+        return mean
     area = np.concatenate(([0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(t))))
     with np.errstate(divide="ignore", invalid="ignore"):
         return (area[k:] - area[:-k]) / (t[k:] - t[:-k])
@@ -137,7 +152,11 @@ def _arc_over_chord(half: np.ndarray) -> np.ndarray:
     |h| = 0.05 (a turn of 0.1 rad in one interval) the series 1 + h²/6 + 7h⁴/360, whose error is
     below 1e-11; beyond it h / sin h itself."""
     h2 = half * half
-    arc = 1.0 + h2 * (1.0 / 6.0 + h2 * (7.0 / 360.0))
+    arc = np.multiply(h2, 7.0 / 360.0)   # 1 + h2·(1/6 + h2·7/360), step by step in place
+    arc += 1.0 / 6.0
+    arc *= h2
+    arc += 1.0
+    del h2
     wide = np.flatnonzero(~(np.abs(half) < 0.05))
     if wide.size:
         h = half[wide]
@@ -146,22 +165,33 @@ def _arc_over_chord(half: np.ndarray) -> np.ndarray:
     return arc
 
 
-def motion(c: Columns, col: int, k: int) -> Motion:
-    """The motion of agent column `col` over every stride of k samples."""
+def motion(c: Columns, col: int, k: int, dt: np.ndarray, per_s: np.ndarray) -> Motion:
+    """The motion of agent column `col` over every stride of k samples (`dt`: the strides'
+    intervals, `per_s`: their reciprocals, the same for every agent). In place where it can be,
+    each step the operation of the plain formula on the same floats: fresh memory costs more than
+    the arithmetic on a long trace."""
     t = c.t
     x, y, th = c.agent[:, col, 0], c.agent[:, col, 1], c.agent[:, col, 2]
     u_rec, r_rec = c.agent[:, col, 3], c.agent[:, col, 4]
-    dt = t[k:] - t[:-k]
-    dx, dy = x[k:] - x[:-k], y[k:] - y[:-k]
-    dth = wrap(th[k:] - th[:-k])
-    half = 0.5 * dth
-    mid = th[:-k] + half
-    cos, sin = np.cos(mid), np.sin(mid)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        per_s = 1.0 / dt
-    u = (dx * cos + dy * sin) * _arc_over_chord(half) * per_s
-    side = (dy * cos - dx * sin) * per_s
-    r = dth * per_s
+    dx, dy = np.subtract(x[k:], x[:-k]), np.subtract(y[k:], y[:-k])
+    dth = np.subtract(th[k:], th[:-k])
+    wrap(dth, out=dth)
+    half = np.multiply(dth, 0.5)
+    mid = np.add(th[:-k], half)
+    cos = np.cos(mid)
+    sin = np.sin(mid, out=mid)
+    u = np.multiply(dx, cos)            # u = (dx cos + dy sin) · arc/chord · 1/dt
+    side = np.multiply(dy, sin)
+    u += side
+    np.multiply(dy, cos, out=side)      # side = (dy cos − dx sin) · 1/dt
+    del cos
+    dx *= sin
+    side -= dx
+    side *= per_s
+    del dx, dy, sin
+    u *= _arc_over_chord(half)
+    u *= per_s
+    r = np.multiply(dth, per_s, out=dth)
     return Motion(t[:-k], dt, u, r, side, _mean(u_rec, t, k), _mean(r_rec, t, k))
 
 
@@ -177,11 +207,16 @@ def kinematics_checks(mission: Mission, c: Columns, sample_rate: float, tol: Tol
     checks: list[Check] = []
     if len(t) <= k:
         return checks
+    dt = np.subtract(t[k:], t[:-k])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        per_s = np.divide(1.0, dt)
+    ok = dt > 0          # a non-increasing time is `time.order`'s failure, not a speed
+    every = bool(ok.all())
+    centres = np.add(dt[k:], dt[:-k])   # means over adjacent intervals
+    centres *= 0.5
     for col, name in enumerate(c.agents):
         lim = mission.agent(name).robot
-        m = motion(c, col, k)
-        ok = m.dt > 0          # a non-increasing time is `time.order`'s failure, not a speed
-        every = bool(ok.all())
+        m = motion(c, col, k, dt, per_s)
         u_rec = _recorded(c, col, "u", unrecorded)
         r_rec = _recorded(c, col, "r", unrecorded)
         checks.append(bounded(CheckName.KINEMATICS_SPEED, name, m.t, _peak(ok, every, m.u, u_rec, k), lim.max_speed,
@@ -192,22 +227,43 @@ def kinematics_checks(mission: Mission, c: Columns, sample_rate: float, tol: Tol
                 (CheckName.KINEMATICS_ACCEL, m.u, u_rec, lim.max_accel, tol.accel, "m/s²"),
                 (CheckName.KINEMATICS_TURN_ACCEL, m.r, r_rec, lim.max_turn_accel, tol.turn_accel, "rad/s²")):
             with np.errstate(divide="ignore", invalid="ignore"):
-                centres = 0.5 * (m.dt[k:] + m.dt[:-k])                # means over adjacent intervals
-                posed = np.abs(pose[k:] - pose[:-k]) / centres
-                both = (_where(ok, every, np.abs(rec[k:] - rec[:-k]) / m.dt)   # the recorded actual velocities
+                posed = _change_over(pose, k, centres)
+                both = (_where(ok, every, _change_over(rec, k, m.dt))   # the recorded actual velocities
                         if rec is not None else np.zeros_like(m.dt))
-            both[:-k] = np.fmax(both[:-k], posed if every else np.where(ok[k:] & ok[:-k], posed, 0.0))
+            np.fmax(both[:-k], posed if every else np.where(ok[k:] & ok[:-k], posed, 0.0), out=both[:-k])
             checks.append(bounded(check, name, m.t, both, limit, slack, unit,
                                   "the acceleration (of the recorded velocities and of the poses')"))
         checks.append(bounded(CheckName.KINEMATICS_SIDEWAYS, name, m.t, _where(ok, every, np.abs(m.side)), 0.0,
                               tol.sideways, "m/s", "the velocity across the heading"))
-        du = _where(ok, every, np.abs(m.u - m.u_rec))
-        dr = _where(ok, every, np.abs(m.r - m.r_rec))
-        over_u = du - (0.5 * lim.max_accel) * m.dt - tol.speed
-        over_r = dr - (0.5 * lim.max_turn_accel) * m.dt - tol.turn_rate
+        du = _where(ok, every, _distance(m.u, m.u_rec))
+        dr = _where(ok, every, _distance(m.r, m.r_rec))
+        over_u = _excess(du, 0.5 * lim.max_accel, m.dt, tol.speed)
+        over_r = _excess(dr, 0.5 * lim.max_turn_accel, m.dt, tol.turn_rate)
         checks.append(_agreement(name, m, du, dr, over_u, over_r, tol))
-        del m, ok, centres, posed, both, du, dr, over_u, over_r   # freed: the next agent reuses their memory
+        del m, posed, both, du, dr, over_u, over_r   # freed: the next agent reuses their memory
     return checks
+
+
+def _change_over(v: np.ndarray, k: int, interval: np.ndarray) -> np.ndarray:
+    """|v[i + k] − v[i]| / interval[i], in one fresh array."""
+    out = np.subtract(v[k:], v[:-k])
+    np.abs(out, out=out)
+    out /= interval
+    return out
+
+
+def _distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """|a − b|, in one fresh array."""
+    out = np.subtract(a, b)
+    return np.abs(out, out=out)
+
+
+def _excess(value: np.ndarray, rate: float, dt: np.ndarray, slack: float) -> np.ndarray:
+    """value − rate·dt − slack (> 0: beyond what the interval allows), in one fresh array."""
+    out = np.multiply(dt, rate)
+    np.subtract(value, out, out=out)
+    out -= slack
+    return out
 
 
 def _recorded(c: Columns, col: int, field: str, unrecorded: frozenset[str]) -> np.ndarray | None:
@@ -225,7 +281,8 @@ def _peak(ok: np.ndarray, every: bool, pose: np.ndarray, rec: np.ndarray | None,
     peak = np.abs(pose)
     if rec is not None:
         a = np.abs(rec)
-        peak = np.fmax(peak, np.fmax(a[:-k], a[k:]))
+        np.fmax(peak, a[:-k], out=peak)   # (fmax: the largest non-NaN, in any order)
+        np.fmax(peak, a[k:], out=peak)
     return _where(ok, every, peak)
 
 

@@ -11,13 +11,8 @@ from __future__ import annotations
 import math
 
 from ltlcraft.mission.model import ObjectParams
+from ltlcraft.sim.fairness import fairness_bound as fairness_bound
 from ltlcraft.sim.leader import axial_slope, rod_length
-
-
-def fairness_bound(w1: float, w2: float, diameter: float) -> int | None:
-    """n* = ⌊W1·D/W2⌋ + 1, the most consecutive legs one robot leads in a fair race, D the
-    workspace diameter (sim-notes §5): after n* leads C_i ≥ W2·n* > W1·D ≥ C_j. None if W2 = 0."""
-    return None if w2 <= 0 else math.floor(w1 * diameter / w2) + 1
 
 
 def criterion(w1: float, w2: float, distance: float, n_led: int) -> float:

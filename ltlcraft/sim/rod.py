@@ -21,9 +21,13 @@ from ltlcraft.sim.physics import joint_torque, mount_angle
 TWO_PI = 2.0 * math.pi
 
 
-def wrap(a: np.ndarray) -> np.ndarray:
-    """Each angle wrapped to [−π, π] (an angle already there is returned exactly)."""
-    return a - TWO_PI * np.rint(a * (1.0 / TWO_PI))
+def wrap(a: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """Each angle wrapped to [−π, π] (an angle already there is returned exactly); into `out`
+    when given (`a` itself may be: the wrap in place)."""
+    turns = np.multiply(a, 1.0 / TWO_PI)
+    np.rint(turns, out=turns)
+    turns *= TWO_PI
+    return np.subtract(a, turns, out=out)
 
 
 def unwrap(a: np.ndarray) -> np.ndarray:
@@ -31,7 +35,9 @@ def unwrap(a: np.ndarray) -> np.ndarray:
     `a` itself when it never jumps, which is the rule for joint angles)."""
     if len(a) < 2:
         return a
-    turns = np.rint(np.diff(a) * (1.0 / TWO_PI))
+    turns = np.diff(a)
+    turns *= 1.0 / TWO_PI
+    np.rint(turns, out=turns)
     if not turns.any():
         return a
     out = a.copy()
@@ -40,8 +46,17 @@ def unwrap(a: np.ndarray) -> np.ndarray:
 
 
 def torque(obj: ObjectParams, phi: np.ndarray | float) -> np.ndarray:
-    """T(φ) = k_θ φ (1 + κ φ²), elementwise."""
-    return joint_torque(obj, np.asarray(phi, dtype=float))
+    """T(φ) = k_θ φ (1 + κ φ²), elementwise: `joint_torque`'s operations in its order (so the same
+    floats), with two arrays of fresh memory instead of five."""
+    phi = np.asarray(phi, dtype=float)
+    if phi.ndim == 0:
+        return np.asarray(joint_torque(obj, phi))
+    grow = np.multiply(phi, obj.kappa)
+    grow *= phi
+    grow += 1.0
+    out = np.multiply(phi, obj.torsion)
+    out *= grow
+    return out
 
 
 def min_length(obj: ObjectParams) -> float:
@@ -75,17 +90,34 @@ class RodState:
 def rod_state(mission: Mission, agents: tuple[str, str], x: tuple[np.ndarray, np.ndarray],
               y: tuple[np.ndarray, np.ndarray], theta: tuple[np.ndarray, np.ndarray]) -> RodState:
     """L, F, ψ, T(ψ) and the lateral force of every sample from the poses of `agents` (x, y, θ:
-    one 1-d array per agent, in that order) and the mission's start poses and object."""
+    one 1-d array per agent, in that order) and the mission's start poses and object.
+
+    Computed in place where it can be (each step the same operation on the same floats as the
+    plain expression): on a long trace fresh memory costs more than the arithmetic."""
     obj = mission.object
     starts = [mission.agent(name).start for name in agents]
-    dx, dy = x[1] - x[0], y[1] - y[0]
+    dx, dy = np.subtract(x[1], x[0]), np.subtract(y[1], y[0])
     length = np.hypot(dx, dy)
     bearing = np.arctan2(dy, dx)   # from agents[0] to agents[1]
-    psi0 = unwrap(wrap(bearing - theta[0] - mount_angle(starts[0], starts[1])))
-    psi1 = unwrap(wrap(bearing + math.pi - theta[1] - mount_angle(starts[1], starts[0])))
-    psi = np.stack([psi0, psi1], axis=1)
+    psi = np.empty((len(length), 2), order="F")   # (each agent's column contiguous)
+    np.subtract(bearing, theta[0], out=psi[:, 0])
+    psi[:, 0] -= mount_angle(starts[0], starts[1])
+    bearing += math.pi
+    np.subtract(bearing, theta[1], out=psi[:, 1])
+    psi[:, 1] -= mount_angle(starts[1], starts[0])
+    del bearing
+    for col in (0, 1):
+        wrapped = wrap(psi[:, col], out=psi[:, col])
+        unwrapped = unwrap(wrapped)
+        if unwrapped is not wrapped:
+            psi[:, col] = unwrapped
     tq = torque(obj, psi)
+    lateral = np.add(tq[:, 0], tq[:, 1], out=dx)
     with np.errstate(divide="ignore", invalid="ignore"):
-        lateral = (tq[:, 0] + tq[:, 1]) / length
-    force = obj.max_force * np.tanh(obj.stiffness * (obj.length - length) / obj.max_force)
+        lateral /= length
+    force = np.subtract(obj.length, length, out=dy)
+    force *= obj.stiffness
+    force /= obj.max_force
+    np.tanh(force, out=force)
+    force *= obj.max_force
     return RodState(length, force, psi, tq, lateral)
