@@ -405,10 +405,15 @@ def time_checks(c: Columns, sample_rate: float, tol: Tolerances) -> list[Check]:
 
 
 def physical_checks(mission: Mission, c: Columns, sample_rate: float, tol: Tolerances,
-                    g: RodState | None = None, unrecorded: frozenset[str] = frozenset()) -> list[Check]:
+                    g: RodState | None = None, unrecorded: frozenset[str] = frozenset(),
+                    kinematics: list[Check] | None = None) -> list[Check]:
     """Every physical check: geometry, kinematics, workspace, time (`unrecorded`: what the source
-    does not record, as in `TraceHeader.unrecorded`)."""
+    does not record, as in `TraceHeader.unrecorded`; `kinematics`: `kinematics_checks`' result when
+    the caller made it already). The kinematics come first: their arrays are freed before the rod
+    state is made, so less memory is touched at once (on a long trace fresh memory costs more than
+    the arithmetic)."""
+    if kinematics is None:
+        kinematics = kinematics_checks(mission, c, sample_rate, tol, unrecorded)
     g = derive(mission, c) if g is None else g
-    return [*geometry_checks(mission, c, g, tol, unrecorded),
-            *kinematics_checks(mission, c, sample_rate, tol, unrecorded),
+    return [*geometry_checks(mission, c, g, tol, unrecorded), *kinematics,
             *workspace_checks(mission, c, tol), *obstacle_checks(mission, c, tol), *time_checks(c, sample_rate, tol)]
