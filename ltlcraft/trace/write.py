@@ -10,9 +10,7 @@ from __future__ import annotations
 import json
 import math
 import os
-import re
 from collections.abc import Mapping, Sequence
-from itertools import repeat
 from pathlib import Path
 from typing import IO, Any
 
@@ -182,31 +180,75 @@ def _fields(layout: Sequence[tuple[str, str]]) -> str:
 #: A sample's text with its JSON texts at STR and its floats at NUM, from the field table.
 _AGENT = "{" + _fields(AGENT_LAYOUT) + "}"
 _LAYOUT = '{"t":NUM,"agents":{STR:' + _AGENT + ",STR:" + _AGENT + '},"leader":STR,' + _fields(RUN_LAYOUT) + "}"
-#: '%f|' (= '%.6f|') text to repr's: each number's trailing zeros dropped (the text before each end
-#: mark "|" right-stripped of "0"; it stops at the point), "x." given back its zero, then the marks
-#: dropped: one split, one C-level map and two replaces over a batch instead of a pass per zero run.
-_ZEROS = repeat("0")
-#: 0 < |x| < 1e-4 prints with an exponent in repr (1e-05): the 6-decimal texts that need it.
-_SMALL = re.compile(r":-?0\.0000\d+")
-_SMALL_REPR = {f"{sign}{v:.6f}".rstrip("0"): f"{sign}{v!r}"
-               for sign in (":", ":-") for v in (i / 1e6 for i in range(1, 100))}
-_FLOATS = {float}
-#: Samples formatted before they are written in one go; templates kept per (leader, modes, violations).
-_BATCH = 50
+#: The floats of one sample (each one '%f|' conversion of the fast template).
+_PER_SAMPLE = _LAYOUT.count("NUM")
+#: Samples formatted before they are finished and written in one go (~0.6 MB of text at most);
+#: templates kept per (leader, modes, violations).
+_BATCH = 1000
 _MAX_TEMPLATES = 1024
+_FLOATS = {float}
+_MARK, _ZERO, _DIGIT = np.uint8(ord("|")), np.uint8(ord("0")), np.uint8(10)
+#: 0 < |x| < 1e-4 prints with an exponent in repr (1e-05): for a = 1..99 (the 6-decimal text
+#: "0.0000dd" of a·1e-6), repr's text left-aligned in those 8 bytes, and which of them to keep.
+_SMALL_TEXT = np.zeros((100, 8), dtype=np.uint8)
+_SMALL_KEEP = np.zeros((100, 8), dtype=bool)
+for _a in range(1, 100):
+    _r = repr(_a / 1e6).encode()
+    _SMALL_TEXT[_a, :len(_r)] = np.frombuffer(_r, dtype=np.uint8)
+    _SMALL_KEEP[_a, :len(_r)] = True
+
+
+def _digit(buf: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """Whether the bytes of `buf` at `at` are ASCII digits (uint8 arithmetic wraps below '0')."""
+    return (buf[at] - _ZERO) < _DIGIT
+
+
+def _finish(text: str) -> tuple[str, np.ndarray]:
+    """Batch text of fast templates ('%f|' numbers) to repr's texts, and the marks (the numbers,
+    in order) the fast path cannot write: nan, inf, or ten or more integer digits.
+
+    '%f' always prints six decimals, so the point sits 7 bytes before each mark: the mark goes,
+    each number loses its trailing zeros but one after the point, and "[-]0.0000dd" (a ≠ 0)
+    becomes repr's exponent form from `_SMALL_TEXT`. All of it is a few NumPy passes over the
+    batch's bytes instead of Python work per number."""
+    buf = np.frombuffer(bytearray(text, "utf-8"), dtype=np.uint8)
+    m = np.flatnonzero(buf == _MARK)
+    keep = np.ones(buf.size, dtype=bool)
+    keep[m] = False
+    bad = ~_digit(buf, m - 1)                                   # "nan|", "inf|"
+    far = np.flatnonzero(_digit(buf, m - 17))                   # m - 17 ≥ -4: it never leaves the buffer
+    for k in range(8, 17):                                      # (a negative index is the batch's end: the
+        far = far[_digit(buf, m[far] - k)]                      # ':' before the number stops the run first)
+    bad[far] = True
+    z = m
+    for k in range(1, 6):                                       # at most 5 of the 6 decimals go: "x.0" stays
+        z = z[buf[z - k] == _ZERO]
+        keep[z - k] = False
+    small = np.flatnonzero((buf[m - 3] == _ZERO) & (buf[m - 6] == _ZERO) & ~bad)
+    for k in (4, 5, 8):
+        small = small[buf[m[small] - k] == _ZERO]
+    small = small[~_digit(buf, m[small] - 9)]
+    at = m[small]
+    a = (buf[at - 2] - _ZERO).astype(np.intp) * 10 + (buf[at - 1] - _ZERO)
+    at, a = at[a > 0], a[a > 0]
+    window = at[:, None] + np.arange(-8, 0)
+    buf[window] = _SMALL_TEXT[a]
+    keep[window] = _SMALL_KEEP[a]
+    return buf[keep].tobytes().decode("utf-8"), np.flatnonzero(bad)
 
 
 def _rounded(data: Mapping[str, Any]) -> dict[str, Any]:
     return {k: round(v, 6) if isinstance(v, float) else v for k, v in data.items()}
 
 
-def _small_repr(m: re.Match[str]) -> str:
-    return _SMALL_REPR[m[0]]
-
-
 def _json_number(v: float) -> str:
     """What the sample dict's `json.dumps` printed for v (it refuses inf and nan with a ValueError)."""
     return json.dumps(round(v, 6), allow_nan=False)
+
+
+def _exact(template: str, values: Sequence[float]) -> str:
+    """The sample line through json itself: `template` (its NUMs '%s') with each float's JSON."""
+    return template % tuple(map(_json_number, values))
 
 
 def _template(num: str, strings: Sequence[str]) -> str:
@@ -238,20 +280,22 @@ _F_D_AT = (1 + 2 * sum(kind == "num" for _, kind in AGENT_LAYOUT)
 
 class SampleEncoder:
     """The trace's samples, byte for byte what `TraceWriter.sample` writes for `sample_record`
-    (same keys, same order; floats as `json.dumps` prints round(x, 6), i.e. repr), at a third
-    of the cost: round() and repr() cost ~1 µs a float, and a sample has 25.
+    (same keys, same order; floats as `json.dumps` prints round(x, 6), i.e. repr), at a fraction
+    of the cost: round() and repr() cost ~1 µs a float, and a sample has 29.
 
     Fast path: the floats through one '%.6f' format ('%f') into a template that already holds the
     sample's strings (cached per leader, modes and violation count, which rarely change): the
     same correctly rounded decimal that round(x, 6) converts back to a float. Batches of lines
-    then get their trailing zeros stripped and 0 < |x| < 1e-4 given repr's exponent form. For
-    1e-4 ≤ |x| < 1e9 the stripped text has ≤ 15 significant digits, so it is the shortest that
-    reads back as round(x, 6): repr's text. Anything else (an int, |x| ≥ 1e9, inf, nan, or a
-    name holding "|" or ":", which the stripping could touch) takes the exact path, json itself.
+    are then finished on their bytes (`_finish`): trailing zeros stripped, 0 < |x| < 1e-4 given
+    repr's exponent form. With at most 9 integer digits the stripped text has ≤ 15 significant
+    digits, so it is the shortest that reads back as round(x, 6): repr's text. Anything else
+    takes the exact path, json itself: an int (at `sample`), a name holding "|" (the template's
+    number mark), and nan, inf or 10 integer digits (found in the batch; those lines redone).
     Events go through `event`, which writes the pending samples first, so the order is kept.
     """
 
-    __slots__ = ("_agents", "_f_d", "_f_d_value", "_modes", "_names", "_pending", "_templates", "_writer")
+    __slots__ = ("_agents", "_f_d", "_f_d_value", "_modes", "_names", "_pending", "_rows", "_templates",
+                 "_writer")
 
     def __init__(self, writer: TraceWriter, names: tuple[str, str], f_d: float) -> None:
         """Samples of agents `names` into `writer`; `f_d` is the run's constant desired force."""
@@ -262,14 +306,15 @@ class SampleEncoder:
         self._f_d_value = f_d
         self._modes: dict[str, int] = {str(m): i for i, m in enumerate(MODES)}
         self._templates: dict[tuple[int, str, str, int], tuple[str, str | None]] = {}
-        self._pending: list[str] = []
+        self._pending: list[str] = []                              # fast-path lines, unfinished
+        self._rows: list[tuple[tuple[float, ...], str]] = []       # their floats and exact template
 
     def _new_templates(self, key: tuple[int, str, str, int]) -> tuple[str, str | None]:
         """(exact template, fast template or None) for (leader, mode 0, mode 1, violations)."""
         leader, m0, m1, violations = key
         n0, n1 = self._names
         strings = (n0, json.dumps(m0), n1, json.dumps(m1), self._names[leader], self._f_d, json.dumps(violations))
-        plain = not any("|" in s or ":" in s for s in strings)
+        plain = not any("|" in s for s in strings)
         if len(self._templates) >= _MAX_TEMPLATES:
             self._templates.clear()
         fast = _template("%f|", strings) if plain else None     # %f is %.6f, and parses faster
@@ -289,25 +334,29 @@ class SampleEncoder:
                 return
         key = (leader, mode0, mode1, violations)
         exact, fast = self._templates.get(key) or self._new_templates(key)
-        if (fast is not None and {*map(type, values)} == _FLOATS and -1e9 < min(values) and max(values) < 1e9
-                and "n|" not in (text := fast % values)):           # "nan|": min and max may miss a nan
-            self._pending.append(text)
+        if fast is not None and {*map(type, values)} == _FLOATS:
+            self._pending.append(fast % values)
+            self._rows.append((values, exact))
             if len(self._pending) >= _BATCH:
                 self.flush()
         else:
-            line = exact % tuple(map(_json_number, values))
             self.flush()
-            self._writer.sample_lines(line + "\n", 1)
+            self._writer.sample_lines(_exact(exact, values) + "\n", 1)
 
     def flush(self) -> None:
-        """Finish and write the pending fast-path lines."""
+        """Finish and write the pending fast-path lines (any the fast path cannot write redone exactly)."""
         pending = self._pending
         if pending:
-            text = "|".join(map(str.rstrip, ("\n".join(pending) + "\n").split("|"), _ZEROS))
-            text = text.replace(".|", ".0").replace("|", "")
-            text = _SMALL.sub(_small_repr, text)     # (most batches hold one: no `in` test first)
+            text, bad = _finish("\n".join(pending) + "\n")
+            if bad.size:
+                lines = text.split("\n")              # JSON texts hold no raw newline
+                for i in {int(j) for j in bad // _PER_SAMPLE}:
+                    values, exact = self._rows[i]
+                    lines[i] = _exact(exact, values)
+                text = "\n".join(lines)
             self._writer.sample_lines(text, len(pending))
             pending.clear()
+            self._rows.clear()
 
     def event(self, t: float, kind: str, agent: str, data: Mapping[str, Any]) -> None:
         """An event record (t and floats rounded to 6 decimals), after the samples before it."""
