@@ -75,37 +75,36 @@ def round6(values: np.ndarray) -> np.ndarray:
 class ColumnBuffer:
     """Samples gathered in memory as the writer receives them, in chunks of arrays: each row the
     floats of RUN/AGENT fields in the table's order (`t`, agent 0's, agent 1's, the run's) with
-    its leader, modes and violation count. `rounded` rows (the simulator's encoder) are rounded
-    to 6 decimals, as written; rows given as records are kept as they are (JSON writes repr)."""
+    its leader, modes and violation count. Rows given as records (`add`) are kept as they are
+    (JSON writes repr); the simulator's encoder hands blocks (`add_block`), rounded as written."""
 
-    __slots__ = ("_chunks", "_pending", "_pending_rounded", "agents", "n")
+    __slots__ = ("_chunks", "_pending", "agents", "n")
 
     def __init__(self, agents: tuple[str, ...]) -> None:
         self.agents = agents
         self._chunks: list[tuple[np.ndarray, np.ndarray]] = []
         self._pending: list[tuple[Any, ...]] = []
-        self._pending_rounded = False
         self.n = 0
 
-    def add(self, row: tuple[Any, ...], rounded: bool) -> None:
+    def add(self, row: tuple[Any, ...]) -> None:
         """One sample: (floats..., leader index, mode code 0, mode code 1, violations)."""
-        if rounded is not self._pending_rounded and self._pending:
-            self._flush()
-        self._pending_rounded = rounded
         self._pending.append(row)
         self.n += 1
         if len(self._pending) >= CHUNK:
             self._flush()
 
+    def add_block(self, floats: np.ndarray, f_d: float, codes: np.ndarray) -> None:
+        """Samples the simulator's encoder wrote: their floats without F_d (n, width - 1), rounded
+        here to 6 decimals, the run's F_d (kept as given: its JSON text is written) and codes (n, 4)."""
+        if self._pending:
+            self._flush()
+        at = 1 + len(self.agents) * len(AGENT_FIELDS) + RUN_FIELDS.index("F_d")
+        self._chunks.append((np.insert(round6(floats), at, f_d, axis=1), codes))
+        self.n += len(floats)
+
     def _flush(self) -> None:
         rows = np.array(self._pending, dtype=np.float64)
-        floats, codes = rows[:, :-4], rows[:, -4:].astype(np.int64)
-        if self._pending_rounded:   # F_d is written as given (a constant's JSON text), the rest rounded
-            f_d = 1 + len(self.agents) * len(AGENT_FIELDS) + RUN_FIELDS.index("F_d")
-            given = floats[:, f_d].copy()
-            floats = round6(floats)
-            floats[:, f_d] = given
-        self._chunks.append((floats, codes))
+        self._chunks.append((rows[:, :-4], rows[:, -4:].astype(np.int64)))
         self._pending.clear()
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray]:

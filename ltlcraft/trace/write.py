@@ -89,8 +89,7 @@ class TraceWriter:
             nums = [record["t"], *(a.get(f) for a in per for f in AGENT_FIELDS), *(record.get(f) for f in RUN_FIELDS)]
             violations = record.get("violations")
             buf.add((*(math.nan if v is None else float(v) for v in nums), *codes([record.get("leader")], buf.agents),
-                     *codes([a.get("mode") for a in per], MODES), violations if type(violations) is int else -1),
-                    rounded=False)
+                     *codes([a.get("mode") for a in per], MODES), violations if type(violations) is int else -1))
         self.n_samples += 1
 
     def sample_lines(self, text: str, count: int) -> None:
@@ -99,14 +98,12 @@ class TraceWriter:
         self._text().write(text)
         self.n_samples += count
 
-    def keep_row(self, agents: tuple[str, ...], row: tuple[Any, ...]) -> None:
-        """Keep one sample the caller writes itself (`SampleEncoder`): its floats (to be rounded to
-        6 decimals, as written), leader index, mode codes and violation count."""
-        self._buffer(agents).add(row, rounded=True)
-
-    def count_kept(self) -> None:
-        """Count one sample given only to `keep_row` (no text is written: the columnar format)."""
-        self.n_samples += 1
+    def keep_block(self, agents: tuple[str, ...], floats: np.ndarray, f_d: float, codes: np.ndarray) -> None:
+        """Keep samples the caller writes itself (`SampleEncoder`; `ColumnBuffer.add_block`); in the
+        columnar format nothing else records them, so they are counted here."""
+        self._buffer(agents).add_block(floats, f_d, codes)
+        if self.columnar:
+            self.n_samples += len(floats)
 
     def event(self, t: float, kind: str, agent: str, **data: Any) -> None:
         """Append one event at time `t`; `kind` must be an EventKind, so a typo fails at once."""
@@ -182,9 +179,9 @@ _AGENT = "{" + _fields(AGENT_LAYOUT) + "}"
 _LAYOUT = '{"t":NUM,"agents":{STR:' + _AGENT + ",STR:" + _AGENT + '},"leader":STR,' + _fields(RUN_LAYOUT) + "}"
 #: The floats of one sample (each one '%f|' conversion of the fast template).
 _PER_SAMPLE = _LAYOUT.count("NUM")
-#: Samples formatted before they are finished and written in one go (~0.6 MB of text at most);
+#: Samples formatted before they are finished and written in one go (~0.3 MB of text at most);
 #: templates kept per (leader, modes, violations).
-_BATCH = 1000
+_BATCH = 500
 _MAX_TEMPLATES = 1024
 _FLOATS = {float}
 _MARK, _ZERO, _DIGIT = np.uint8(ord("|")), np.uint8(ord("0")), np.uint8(10)
@@ -272,12 +269,6 @@ def sample_record(names: tuple[str, str], values: Sequence[float], modes: tuple[
     return rec
 
 
-#: Where the run-level F_d (written as constant text, not passed among the floats) goes in a kept
-#: row: after t, both agents' numeric fields and the run's numeric fields before it.
-_F_D_AT = (1 + 2 * sum(kind == "num" for _, kind in AGENT_LAYOUT)
-           + [name for name, kind in RUN_LAYOUT if kind == "num" or name == "F_d"].index("F_d"))
-
-
 class SampleEncoder:
     """The trace's samples, byte for byte what `TraceWriter.sample` writes for `sample_record`
     (same keys, same order; floats as `json.dumps` prints round(x, 6), i.e. repr), at a fraction
@@ -294,8 +285,8 @@ class SampleEncoder:
     Events go through `event`, which writes the pending samples first, so the order is kept.
     """
 
-    __slots__ = ("_agents", "_f_d", "_f_d_value", "_modes", "_names", "_pending", "_rows", "_templates",
-                 "_writer")
+    __slots__ = ("_agents", "_codes", "_f_d", "_f_d_value", "_kept", "_modes", "_names", "_pending", "_rows",
+                 "_templates", "_writer")
 
     def __init__(self, writer: TraceWriter, names: tuple[str, str], f_d: float) -> None:
         """Samples of agents `names` into `writer`; `f_d` is the run's constant desired force."""
@@ -308,6 +299,8 @@ class SampleEncoder:
         self._templates: dict[tuple[int, str, str, int], tuple[str, str | None]] = {}
         self._pending: list[str] = []                              # fast-path lines, unfinished
         self._rows: list[tuple[tuple[float, ...], str]] = []       # their floats and exact template
+        self._kept: list[tuple[float, ...]] = []                   # with `writer.keep`: the floats,
+        self._codes: list[tuple[int, int, int, int]] = []          # leader, mode codes, violations
 
     def _new_templates(self, key: tuple[int, str, str, int]) -> tuple[str, str | None]:
         """(exact template, fast template or None) for (leader, mode 0, mode 1, violations)."""
@@ -325,12 +318,13 @@ class SampleEncoder:
         """One sample: the field table's floats in order (t, each agent's, the run's), the leader's
         index, both agents' modes and the violation count."""
         writer = self._writer
-        if writer.keep:   # the columns in memory: the run-level F_d goes after phi_l
-            modes = self._modes
-            writer.keep_row(self._agents, (*values[:_F_D_AT], self._f_d_value, *values[_F_D_AT:], leader,
-                                           modes.get(mode0, -1), modes.get(mode1, -1), violations))
+        if writer.keep:   # the columns in memory, handed over at `flush`
+            kept = self._kept
+            kept.append(values)
+            self._codes.append((leader, self._modes.get(mode0, -1), self._modes.get(mode1, -1), violations))
             if writer.columnar:
-                writer.count_kept()
+                if len(kept) >= _BATCH:
+                    self.flush()
                 return
         key = (leader, mode0, mode1, violations)
         exact, fast = self._templates.get(key) or self._new_templates(key)
@@ -344,7 +338,13 @@ class SampleEncoder:
             self._writer.sample_lines(_exact(exact, values) + "\n", 1)
 
     def flush(self) -> None:
-        """Finish and write the pending fast-path lines (any the fast path cannot write redone exactly)."""
+        """Hand the kept samples to the writer; finish and write the pending fast-path lines (any
+        the fast path cannot write redone exactly)."""
+        if self._kept:
+            self._writer.keep_block(self._agents, np.array(self._kept, dtype=np.float64), self._f_d_value,
+                                    np.array(self._codes, dtype=np.int64))
+            self._kept.clear()
+            self._codes.clear()
         pending = self._pending
         if pending:
             text, bad = _finish("\n".join(pending) + "\n")
