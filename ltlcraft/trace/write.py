@@ -3,7 +3,8 @@ samples, both built from the field table of `ltlcraft.trace.model`.
 
 A trace is written to a temporary file and renamed into place on success, so no partial trace
 is ever left behind. `sample_record` is the exact form of a sample (a dict through `json.dumps`);
-`SampleEncoder` writes the same bytes at a third of the cost (a Hypothesis test holds them equal).
+`SampleEncoder` writes the same bytes at about a fifth of the cost (a Hypothesis test holds them
+equal), and keeps the samples in memory, when asked, as whole blocks of arrays.
 """
 from __future__ import annotations
 
