@@ -27,6 +27,15 @@ step at 1 ms / 100 Hz (77.7x -> 92.6x), 9.63 -> 8.10 µs at 1 Hz, 16.38 -> 14.92
 (122x -> 134x); callgrind between 10 s and 40 s of the paper mission, seed 0: 76.3k -> 65.4k
 instructions a step (-14 %). The 2.7 µs a step between the 100 Hz and the 1 Hz rows is writing
 the samples, mostly `SampleEncoder` (ltlcraft.trace.write).
+Samples finished a batch at a time on their bytes (NumPy: zeros stripped, small numbers in
+repr's form, bad numbers found) and kept as blocks, main vs this, two bench runs each (best of
+3), alternately, at load ~5-6, CPU time: 10.14, 9.71 -> 10.19, 9.81 µs a step at 1 ms / 100 Hz
+(the ~0.3 µs saved is inside the noise), 13.98, 13.87 -> 12.82, 12.50 µs at 2 ms; callgrind
+between 10 s and 40 s of the paper mission, seed 0, 1 ms / 100 Hz: 65.2k -> 61.9k instructions
+a step (-5 %: 33k instructions less a recorded sample). The encoder alone on the 21,410 samples
+of paper seed 0 (CPU, best of 3): 15.0 -> 8.3 µs a sample (.jsonl), 18.7 -> 11.1 (.jsonl kept
+in memory, as sweeps do), 3.5 -> 2.6 (.npz), 31.3 -> 23-24 (.jsonl.gz: now mostly gzip). Peak
+traced memory +1.4 MiB: the batch of 500 samples (bounded, whatever the run's length).
 The script measures the checkout it sits in (a worktree's code, not the installed ltlcraft).
 """
 from __future__ import annotations
