@@ -24,7 +24,7 @@ def point_segment_distance(px: np.ndarray, py: np.ndarray, ax: np.ndarray, ay: n
     """Distance from points p to segments a–b (all arrays broadcast together)."""
     dx, dy = bx - ax, by - ay
     den = dx * dx + dy * dy
-    with np.errstate(invalid="ignore", divide="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         s = np.where(den > 0, ((px - ax) * dx + (py - ay) * dy) / np.where(den > 0, den, 1.0), 0.0)
     s = np.clip(s, 0.0, 1.0)
     return np.hypot(px - (ax + s * dx), py - (ay + s * dy))
@@ -76,7 +76,7 @@ def inside_polygon(x: np.ndarray, y: np.ndarray, vertices: np.ndarray) -> np.nda
     wx, wy = np.roll(vx, -1), np.roll(vy, -1)
     xs, ys = np.asarray(x, dtype=float)[..., None], np.asarray(y, dtype=float)[..., None]
     straddle = (vy > ys) != (wy > ys)
-    with np.errstate(invalid="ignore", divide="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         cross_x = vx + (ys - vy) * (wx - vx) / np.where(wy != vy, wy - vy, 1.0)
     return np.asarray((straddle & (xs < cross_x)).sum(axis=-1) % 2 == 1)
 

@@ -299,7 +299,7 @@ class _Pieces:
         d = q - p
         a = nx_ * p[:, 0, None] + ny_ * p[:, 1, None] - h + _DEPTH        # a + t·bb < 0: inside at t
         bb = nx_ * d[:, 0, None] + ny_ * d[:, 1, None]
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             t = -a / bb
         t_lo = np.max(np.where(bb < 0, t, -np.inf), axis=1, initial=0.0)
         t_hi = np.min(np.where(bb > 0, t, np.inf), axis=1, initial=1.0)
