@@ -32,6 +32,14 @@ COMMANDS: dict[str, str] = {
     "schema": "print the JSON Schema of mission files",
     "example": "list the example missions shipped with ltlcraft, or copy one",
 }
+# Commands whose work uses no BLAS. When numpy is first imported OpenBLAS starts one thread per
+# core, which costs CPU time (~0.02 s on a 2-core machine, measured by bench/verify.py: a
+# twentieth of `ltlcraft verify` of an hour's .npz trace) for threads these commands never use;
+# so they ask for one, when numpy is not imported yet (a process's start, where the setting takes
+# effect; never a caller's environment changed for nothing) and the user chose no thread count.
+# The commands doing linear algebra keep OpenBLAS's default.
+NO_BLAS = frozenset({"verify"})
+BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS")   # (OpenBLAS reads these)
 
 
 def _chosen(argv: Sequence[str]) -> str | None:
@@ -66,7 +74,10 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Parse `argv`, run the subcommand, and map user errors to exit code 2 (1 for negative results)."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    parser = build_parser(_chosen(argv) or "")
+    command = _chosen(argv)
+    if command in NO_BLAS and "numpy" not in sys.modules and not any(name in os.environ for name in BLAS_THREADS):
+        os.environ["OPENBLAS_NUM_THREADS"] = "1"
+    parser = build_parser(command or "")
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help(sys.stderr)

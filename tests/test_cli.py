@@ -60,3 +60,29 @@ def test_commands_without_figures_import_no_matplotlib(argv: list[str], tmp_path
             "sys.exit(10 + code if 'matplotlib' in sys.modules else code)")
     done = subprocess.run([sys.executable, "-c", code, *args], cwd=root, capture_output=True, text=True)
     assert done.returncode in (0, 1), done.stderr   # (a 1 s run need not pass verification: 1)
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="counts threads through Linux's /proc")
+@pytest.mark.parametrize(("command", "user", "one"), [
+    ("verify", None, True),                       # no BLAS in `verify`: OpenBLAS asked for one thread
+    ("verify", "OPENBLAS_NUM_THREADS=2", False),  # the user's choice stands
+    ("verify", "OMP_NUM_THREADS=2", False),
+    ("translate", None, False),                   # other commands keep OpenBLAS's default
+])
+def test_blas_threads_only_for_commands_without_blas(command: str, user: str | None, one: bool) -> None:
+    """`NO_BLAS` commands set OPENBLAS_NUM_THREADS=1 before numpy starts its thread pool, unless
+    the user set a thread count; the threads numpy leaves running show it."""
+    import os
+
+    env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS",
+                                                             "OMP_NUM_THREADS")}
+    if user:
+        key, value = user.split("=")
+        env[key] = value
+    code = ("import os, sys; from ltlcraft.cli import main\n"
+            "try:\n    main([sys.argv[1], '--help'])\nexcept SystemExit:\n    pass\n"
+            "import numpy\nprint(os.environ.get('OPENBLAS_NUM_THREADS'), len(os.listdir('/proc/self/task')))")
+    out = subprocess.run([sys.executable, "-c", code, command], env=env, capture_output=True, text=True,
+                         check=True).stdout.splitlines()[-1].split()   # (after the help text)
+    assert (out[0] == "1") is (one and user is None)
+    assert (int(out[1]) == 1) is one or os.cpu_count() == 1
