@@ -16,6 +16,7 @@ Run from the repository root: PYTHONPATH=. python bench/verify.py [SAMPLES]   (d
 """
 from __future__ import annotations
 
+import argparse
 import csv
 import json
 import os
@@ -138,4 +139,7 @@ def main(n: int = 360_000) -> None:
 
 
 if __name__ == "__main__":
-    main(*(int(a) for a in sys.argv[1:2]))
+    cli = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    cli.add_argument("samples", nargs="?", type=int, default=360_000,
+                     help="samples of the tiled trace, at least (default 360000)")
+    main(cli.parse_args().samples)
