@@ -135,6 +135,15 @@ class Controller:
       explains: a lagging follower is no rival); if not, it backs off (event `yield`
       with cause "rival", funnels warm-started) and follows. The other claimant keeps the lead, as
       a tie inside a slot would have given it.
+    - No silent leader: a robot due to claim plans its manoeuvre first and, finding none from
+      where the pair stands, does not claim (it keeps waiting, abstaining: the partner's claim of
+      this election is felt and obeyed, a pull makes it yield). A leader that has no manoeuvre (the
+      initial leader's first leg, or one lost on the way) stands still and re-plans, backing off
+      (`ltlcraft.sim.leader.REPLAN_EVERY`), and after `ltlcraft.sim.leader.STUCK_PLANS` failed plans
+      (3 s, well inside any stall horizon) hands the lead over (event `yield`, cause "stuck"): the
+      follower's stall rule then re-runs the election after a sync of its own, with nobody
+      leading meanwhile. A leader standing in silence would make two leaders once the partner
+      claims by that rule.
     - Spin by feed-forward of the profile's turn rate, declared ended when the wheels' lag lets
       the tone end (`spin_delay`). Heading feedback would fight the lag and the rounded start the
       acceleration limit gives the tone: in a prototype it biased the partner's estimate by
@@ -227,7 +236,7 @@ class Controller:
         """The first step: the initial leader announces its leg; the follower opens its funnels cold."""
         if self.mode == LEAD:
             self._enter(LEAD)
-            return self._lead(obs, (self._lead_event(obs),))
+            return self._lead(obs, ((EventKind.LEAD, {"region": self._begin(obs)}),))
         g = self._g
         self.ppc.start(obs.F, obs.T, g.rho_f0, g.rho_tau0)
         self._anchor = (obs.x, obs.y, obs.theta, obs.t)
@@ -271,7 +280,11 @@ class Controller:
             self._rival.until = -math.inf        # the partner leads too: the claimant that loses ties backs off
             self.ppc.warm_start(force, torque)
             return self._yield(obs, "rival")
-        cmd = self._drive.command(t, x, y, theta, force, torque, stale)
+        drive = self._drive
+        cmd = drive.command(t, x, y, theta, force, torque, stale)
+        if drive.stuck and cmd is not None:      # no manoeuvre from here, plan after plan: hand over
+            self.ppc.warm_start(force, torque)
+            return self._yield(obs, "stuck")
         if cmd is not None:
             if stale:                            # blind: the held command, ramped to a stop
                 k = stale_scale(age)
@@ -371,13 +384,17 @@ class Controller:
             return self._yield(obs, "moved")       # pulled by a claim it did not feel: no second leader
         if self.led_last and self._claim.building and t < self._t_claim + CLAIM_DEFER:
             return self._hold(t - stamp, force, torque)   # a claim may be arriving: the partner has priority
+        region = self._begin(obs)
+        if not self._drive.planned:                # no manoeuvre from here: abstain, the partner's claim elects
+            self._t_claim = self._t_decide = math.inf
+            return self._hold(t - stamp, force, torque)
         claim = (EventKind.CLAIM, self._race)
         self._retries = 0
         if self.led_last:                          # this claim loses ties: watch for a second leader
             self._rival.start(t + RIVAL_WINDOW)
         self.n_led += 1
         self._enter(LEAD)
-        return self._lead(obs, (claim, self._lead_event(obs)))
+        return self._lead(obs, (claim, (EventKind.LEAD, {"region": region})))
 
     def _hold(self, age: float, force: float, torque: float) -> Act:
         """The waiting robot's command for a reading `age` s old: the PPC outside its deadband
@@ -405,11 +422,11 @@ class Controller:
         self._anchor = (obs.x, obs.y, obs.theta, obs.t)
         return self._ppc(obs, ((EventKind.YIELD, {"cause": cause}),))
 
-    def _lead_event(self, obs: Observation) -> Event:
-        """Announce a leg towards the next waypoint (and plan the manoeuvre to it)."""
+    def _begin(self, obs: Observation) -> str:
+        """Plan the manoeuvre towards the next waypoint; its region (for the `lead` event)."""
         region = self.waypoint().region
         self._drive.begin(obs.t, obs.x, obs.y, obs.theta, obs.F, obs.T, self._centers[region])
-        return (EventKind.LEAD, {"region": region})
+        return region
 
 
 def criterion_cap(diameter: float, protocol: ProtocolParams) -> float:

@@ -43,7 +43,11 @@ BARRIER_RATE = 3.0        # 1/s: the joint may approach the barrier at most this
 TRACK_MARGIN = 0.06       # m: how far inside the arena (beyond the footprints) the paths keep
 SAMPLE_STEP = 0.01        # m: the tracked path's sampling
 REPLAN_ERROR = 0.2        # m (lateral) or rad (heading): off the path by this much: plan again
-REPLAN_EVERY = 1.0        # s: how often a leader without a feasible plan tries again
+#: s: how long a leader without a feasible plan waits before it tries again, the wait doubling with
+#: each failure in a row (a failed search through the via grid costs ~0.6 s CPU), and the failed
+#: plans in a row (0, 1 and 3 s after the first) after which the leader is stuck (`Driver.stuck`).
+REPLAN_EVERY = 1.0
+STUCK_PLANS = 3
 CUSP_LEFT = 0.01          # m: at this distance from a cusp the next run starts
 CREEP = 0.03              # m/s: slowest approach to a cusp or the goal
 BRAKE = 0.25              # m/s²: planned deceleration towards a cusp or the goal
@@ -124,6 +128,7 @@ class Driver:
         "_every",
         "_f",
         "_f_last",
+        "_fails",
         "_gains",
         "_goal",
         "_guard",
@@ -186,6 +191,7 @@ class Driver:
         self._run = 0
         self._i = 0
         self._retry = -math.inf
+        self._fails = 0                              # plans in a row that found no manoeuvre
         self._k_e, self._k_th, self._k_phi = gains.track_lateral, gains.track_heading, gains.steer_gain
         self._guard = (gains.f_d, gains.f_d + gains.rho_f_inf, GUARD_STOP * gains.rho_f_inf,
                        (GUARD_START - GUARD_STOP) * gains.rho_f_inf)
@@ -217,6 +223,17 @@ class Driver:
         rod = theta + self._beta + _PI - phi
         return x - length * math.cos(rod), y - length * math.sin(rod), rod
 
+    @property
+    def planned(self) -> bool:
+        """Whether the last plan found a manoeuvre (a robot due to claim checks this after `begin`)."""
+        return self._fails == 0
+
+    @property
+    def stuck(self) -> bool:
+        """Whether STUCK_PLANS plans in a row found no manoeuvre: from where the pair stands the
+        leader cannot drive to its target (the agent then hands the lead over)."""
+        return self._fails >= STUCK_PLANS
+
     # -- the leg ------------------------------------------------------------------------------
     def begin(self, t: float, x: float, y: float, theta: float, force: float, torque: float,
               goal: tuple[float, float]) -> None:
@@ -238,6 +255,7 @@ class Driver:
         self.filter(force, torque)
         phi, length = self.sense()
         self._tick = 0
+        self._fails = 0
         self._plan(t, self.rear(x, y, theta, phi, length), length)
 
     def _plan(self, t: float, rear: tuple[float, float, float], length: float) -> None:
@@ -248,7 +266,12 @@ class Driver:
             self._reach = 0.5 * self._gains.arrive_radius
         self._goal = self._route[0]
         paths = plan_leg(rear, self._goal, length, self._radius, self._arena, self._reach)
-        self._retry = t + REPLAN_EVERY
+        if paths is None:                    # back off: the same search from the same place fails again
+            self._fails += 1
+            self._retry = t + REPLAN_EVERY * 2.0 ** (self._fails - 1)
+        else:
+            self._fails = 0
+            self._retry = t + REPLAN_EVERY
         self._runs = [] if paths is None else [_lists(p.sample(SAMPLE_STEP)) for p in paths]
         self._run = 0
         self._i = 0

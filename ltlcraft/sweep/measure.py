@@ -79,7 +79,7 @@ def _claim_figures(events: Sequence[Event], agents: Sequence[str]) -> tuple[int,
         elif isinstance(e, (Claim, Yield)):
             if isinstance(e, Claim) and waiting[_partner(agents, a)]:
                 claims.append((e.t, a))
-            if isinstance(e, Yield) and e.cause != "rival":   # a rival yield answers no claim
+            if isinstance(e, Yield) and e.cause not in ("rival", "stuck"):   # these answer no claim
                 yields.append((e.t, a, e.cause == "felt"))
             waiting[a] = False
     for t, a in claims:
@@ -94,10 +94,11 @@ def _claim_figures(events: Sequence[Event], agents: Sequence[str]) -> tuple[int,
 
 def _is_recovery(e: Event) -> bool:
     """A fallback rule fired: a stalled follower re-ran the election, a waiting robot yielded
-    because it was moved rather than because it felt the claim, or a new leader backed off from a
-    second one (cause "rival") (`ltlcraft.sim.agent.Controller`)."""
+    because it was moved rather than because it felt the claim, a new leader backed off from a
+    second one (cause "rival"), or a leader that found no manoeuvre handed over (cause "stuck")
+    (`ltlcraft.sim.agent.Controller`)."""
     return ((isinstance(e, SyncDetected) and bool(e.fallback))
-            or (isinstance(e, Yield) and e.cause in ("moved", "rival")))
+            or (isinstance(e, Yield) and e.cause in ("moved", "rival", "stuck")))
 
 
 def protocol_figures(events: Sequence[Event], agents: Sequence[str], end_t: float) -> ProtocolFigures:
