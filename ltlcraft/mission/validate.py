@@ -222,19 +222,27 @@ def _transitions(mission: Mission) -> Iterator[Problem]:
 
 
 def _placement(mission: Mission) -> Iterator[Problem]:
-    """With obstacles: no region centre inside one, no footprint or the rod between the starts
-    touching one, and every region an agent serves reachable from its start along the roadmap."""
+    """With obstacles: no region centre inside one or too near one for the pair to stand there
+    (`_standing`), no footprint or the rod between the starts touching one, and every region an
+    agent serves reachable from its start along the roadmap."""
     if not mission.obstacles or any(len(o.vertices) < 3 and not o.is_circle for o in mission.obstacles):
         return
     import numpy as np
 
     shapes = Shapes.of_obstacles(mission.obstacles)
     centres = np.array([r.center for r in mission.regions], dtype=float).reshape(-1, 2)
-    inside = shapes.clearance(centres[:, 0], centres[:, 1]) <= 0.0
-    for r, bad in zip(mission.regions, inside, strict=True):
+    gaps = shapes.clearance(centres[:, 0], centres[:, 1])
+    inside = gaps <= 0.0
+    close = False
+    for r, bad, gap in zip(mission.regions, inside, gaps, strict=True):
         if bad:
             yield Problem(f"regions.{r.name}.center", f"region {r.name}'s centre ({r.center[0]:g}, {r.center[1]:g}) "
                           f"is inside an obstacle ({_nearest(mission, r.center)})")
+            continue
+        problem = _standing(mission, shapes, r, float(gap))
+        if problem is not None:
+            close = True
+            yield problem
     starts = np.array([a.start[:2] for a in mission.agents], dtype=float)
     gap = shapes.clearance(starts[:, 0], starts[:, 1])
     blocked = False
@@ -247,7 +255,7 @@ def _placement(mission: Mission) -> Iterator[Problem]:
         blocked = True
         yield Problem(f"agents.{mission.agents[1].name}.start", "the object between the two start poses crosses an "
                       "obstacle")
-    if blocked or inside.any():
+    if blocked or close or inside.any():
         return
     from ltlcraft.mission.roadmap import mission_roadmap
 
@@ -260,6 +268,37 @@ def _placement(mission: Mission) -> Iterator[Problem]:
                 yield Problem(f"regions.{name}.center", f"no collision-free path for the pair reaches region {name} "
                               f"from {a.name}'s start (the route keeps {_clearance(mission):.3g} m from every "
                               "obstacle: the footprint plus the rod's off-tracking in a turn)")
+
+
+def _standing(mission: Mission, shapes: Shapes, region: Any, gap: float) -> Problem | None:
+    """Whether the pair can stand with its leader on the region's centre, by the leader's own rule
+    (`ltlcraft.sim.manoeuvre.goal_poses`, from which it plans every manoeuvre to a region): the
+    leader's footprint plus its tracking margin off every obstacle, and at some heading of the
+    object the partner's footprint plus that margin and the object that margin off too (either
+    robot may lead there: the larger footprint counts). Else the leader finds no manoeuvre and
+    never arrives; the problem names the distance, the need and the nearest obstacle."""
+    from ltlcraft.sim.leader import TRACK_MARGIN
+    from ltlcraft.sim.manoeuvre import Arena, goal_poses
+
+    radius = max(a.robot.radius for a in mission.agents)
+    need = radius + TRACK_MARGIN
+    (cx, cy), path = region.center, f"regions.{region.name}.center"
+    where = f"region {region.name}'s centre ({cx:g}, {cy:g})"
+    if gap < need:
+        return Problem(path, f"{where} is {gap:.3g} m from obstacle {_nearest(mission, region.center)}; the leader "
+                       f"stands there with its footprint (radius {radius:g} m) and its tracking margin "
+                       f"({TRACK_MARGIN:g} m) off every obstacle, so it needs {need:.3g} m")
+    obj = mission.object
+    rod = obj.length - mission.controllers.f_d / obj.stiffness
+    if gap >= rod + need:                  # no obstacle within the object's reach of the centre
+        return None
+    arena = Arena.of(mission.workspace.bounds, radius, radius, TRACK_MARGIN, shapes)
+    if goal_poses(region.center, rod, arena):
+        return None
+    return Problem(path, f"{where}: the pair cannot stand with its leader there: at every heading of the "
+                   f"object ({rod:.3g} m at the force set-point) the partner's footprint (radius {radius:g} m) "
+                   f"or the object comes within the tracking margin ({TRACK_MARGIN:g} m) of an obstacle (nearest: "
+                   f"{_nearest(mission, region.center)}) or of the workspace's edge")
 
 
 def _nearest(mission: Mission, point: tuple[float, ...]) -> str:

@@ -203,7 +203,8 @@ class Claim(Race):
 
 @dataclass(frozen=True, slots=True)
 class Yield(Event):
-    """The agent gives the lead to its partner, having felt the claim ("felt") or been pulled ("moved")."""
+    """The agent gives the lead to its partner, having felt the claim ("felt"), been pulled ("moved"),
+    seen a second leader just after its own claim ("rival") or found no manoeuvre as a leader ("stuck")."""
 
     kind: ClassVar[EventKind] = EventKind.YIELD
     cause: str = "felt"
