@@ -92,7 +92,7 @@ def problems(mission: Mission, *, executable: bool = True) -> Iterator[Problem]:
     structural = [*_agents(mission), *_protocol(mission)]
     yield from structural
     if not structural:
-        structural = list(_placement(mission))
+        structural = list(_placement(mission, executable))
         yield from structural
     if executable and not structural:   # what the robots can do, on a mission otherwise well formed
         from ltlcraft.sim.feasibility import problems as physical
@@ -221,10 +221,11 @@ def _transitions(mission: Mission) -> Iterator[Problem]:
             yield Problem(f"{path}.cost", f"expected a cost >= 0, got {t.cost:g}")
 
 
-def _placement(mission: Mission) -> Iterator[Problem]:
-    """With obstacles: no region centre inside one or too near one for the pair to stand there
-    (`_standing`), no footprint or the rod between the starts touching one, and every region an
-    agent serves reachable from its start along the roadmap."""
+def _placement(mission: Mission, executable: bool) -> Iterator[Problem]:
+    """With obstacles: no region centre inside one, with `executable` none too near one for the
+    pair to stand there (`_standing`: what the robots can do, so a recorded mission is not held to
+    it), no footprint or the rod between the starts touching one, and every region an agent
+    serves reachable from its start along the roadmap."""
     if not mission.obstacles or any(len(o.vertices) < 3 and not o.is_circle for o in mission.obstacles):
         return
     import numpy as np
@@ -239,7 +240,7 @@ def _placement(mission: Mission) -> Iterator[Problem]:
             yield Problem(f"regions.{r.name}.center", f"region {r.name}'s centre ({r.center[0]:g}, {r.center[1]:g}) "
                           f"is inside an obstacle ({_nearest(mission, r.center)})")
             continue
-        problem = _standing(mission, shapes, r, float(gap))
+        problem = _standing(mission, shapes, r, float(gap)) if executable else None
         if problem is not None:
             close = True
             yield problem
