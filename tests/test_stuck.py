@@ -72,42 +72,43 @@ def test_a_region_the_object_cannot_leave_at_any_heading_is_refused(tmp_path: Pa
     assert "Traceback" not in err
 
 
-#: A 5 × 3 m room; A leads first, to P2 beside a post; G serves P3 in the open. The race weights
-#: are small so that G's stall horizon (which elects it after A's hand-over) is ~20 s.
-STUCK = """\
+def room(regions: str, a_services: str, a_goal: str, w2: float) -> str:
+    """A 5 × 3 m room with a post at (4.0, 2.4): A leads first and serves `a_services`, G serves P3.
+    The race weights are small so that G's stall horizon is ~20 s."""
+    return f"""\
 version: 1
-name: stuck
-workspace: {bounds: [[0, 0], [5, 3]]}
+name: room
+workspace: {{bounds: [[0, 0], [5, 3]]}}
 regions:
-  P2: {center: [4.0, 1.5], radius: 0.15}
-  P3: {center: [1.0, 0.8], radius: 0.15}
-obstacles:
-  post: {circle: {center: [4.0, 2.4], radius: 0.2}}
+{regions}obstacles:
+  post: {{circle: {{center: [4.0, 2.4], radius: 0.2}}}}
 agents:
-  A:
-    start: [2.5, 1.5, 0.0]
-    leader: true
-    services: {P2: [a2]}
-    goal: "GF a2"
-  G:
-    start: [1.53, 1.5, 0.0]
-    services: {P3: [g3]}
-    goal: "GF g3"
-protocol: {f_syn: 1.0, t_syn: 3.0, w1: 0.5, w2: 2.4}
+  A: {{start: [2.5, 1.5, 0.0], leader: true, services: {a_services}, goal: "{a_goal}"}}
+  G: {{start: [1.53, 1.5, 0.0], services: {{P3: [g3]}}, goal: "GF g3"}}
+protocol: {{f_syn: 1.0, t_syn: 3.0, w1: 0.5, w2: {w2}}}
 """
 
 
-def test_a_leader_that_finds_no_manoeuvre_hands_over_within_a_bounded_time(tmp_path: Path) -> None:
-    path = write(tmp_path, STUCK)
-    valid = load_mission(path)                 # the post 0.7 m from P2: compiles
+def run_with_post_at(tmp_path: Path, text: str, post: tuple[float, float], duration: float) -> tuple[list, dict]:
+    """Plan the mission as written (it compiles), then run the agents with the post moved to `post`
+    (where compile refuses it: the agents are run directly); the events and the run-level checks."""
+    valid = load_mission(write(tmp_path, text))
     plans = synthesized(valid)
-    # the post moved to 0.1 m from P2's centre (compile refuses this; the agents are run directly)
-    mission = dataclasses.replace(valid, obstacles=(Obstacle("post", ((4.0, 1.8),), 0.2),))
+    mission = dataclasses.replace(valid, obstacles=(Obstacle("post", (post,), 0.2),))
     trace = tmp_path / "trace.jsonl"
-    events = []
+    events: list = []
     with TraceWriter(trace, header(mission, plans, 0, "cosim")) as writer:
-        outcome = simulate(mission, plans, writer, seed=0, cycles=5, duration=40.0, on_event=events.append)
+        outcome = simulate(mission, plans, writer, seed=0, cycles=5, duration=duration, on_event=events.append)
         writer.close(outcome.reason)
+    checks = {c.name: c for c in verify_trace(trace, mission, min_cycles=1).checks if c.agent is None}
+    return events, checks
+
+
+def test_a_leader_that_finds_no_manoeuvre_hands_over_within_a_bounded_time(tmp_path: Path) -> None:
+    # A's only target P2, then 0.1 m from the post: A's first leg has no manoeuvre
+    text = room("  P2: {center: [4.0, 1.5], radius: 0.15}\n  P3: {center: [1.0, 0.8], radius: 0.15}\n",
+                "{P2: [a2]}", "GF a2", 2.4)
+    events, checks = run_with_post_at(tmp_path, text, (4.0, 1.8), 40.0)
     stuck = [e for e in events if isinstance(e, Yield) and e.cause == "stuck"]
     assert stuck and stuck[0].agent == "A"
     # the first plan at t = 0, retries after 1 and 2 more seconds: the third failure hands over
@@ -120,46 +121,16 @@ def test_a_leader_that_finds_no_manoeuvre_hands_over_within_a_bounded_time(tmp_p
     claim = next(e for e in after if isinstance(e, Claim))
     assert claim.agent == "G" and claim.t >= sync.t
     assert any(isinstance(e, Lead) and e.agent == "G" and e.region == "P3" for e in after)
-    checks = {c.name: c for c in verify_trace(trace, mission, min_cycles=1).checks if c.agent is None}
     assert checks[CheckName.PROTOCOL_ONE_LEADER].ok, checks[CheckName.PROTOCOL_ONE_LEADER]
     assert checks[CheckName.PROTOCOL_SYNC_BEFORE_CHANGE].ok
 
 
-#: region_hugs_pillar's shape: A leads first to P1; its next target P2 is beside the post (once it
-#: is moved there) and A's claim comes first (P2 is near, G's P3 far, W2 small).
-ABSTAIN = """\
-version: 1
-name: abstain
-workspace: {bounds: [[0, 0], [5, 3]]}
-regions:
-  P1: {center: [2.2, 1.5], radius: 0.15}
-  P2: {center: [3.0, 1.5], radius: 0.15}
-  P3: {center: [4.5, 0.6], radius: 0.15}
-obstacles:
-  post: {circle: {center: [4.0, 2.4], radius: 0.2}}
-agents:
-  A:
-    start: [2.5, 1.5, 0.0]
-    leader: true
-    services: {P1: [a1], P2: [a2]}
-    goal: "GF a1 & GF a2"
-  G:
-    start: [1.53, 1.5, 0.0]
-    services: {P3: [g3]}
-    goal: "GF g3"
-protocol: {f_syn: 1.0, t_syn: 3.0, w1: 0.5, w2: 0.5}
-"""
-
-
 def test_a_robot_due_to_claim_with_no_manoeuvre_abstains_and_follows_its_partner(tmp_path: Path) -> None:
-    valid = load_mission(write(tmp_path, ABSTAIN))
-    plans = synthesized(valid)
-    mission = dataclasses.replace(valid, obstacles=(Obstacle("post", ((3.0, 1.8),), 0.2),))
-    trace = tmp_path / "trace.jsonl"
-    events = []
-    with TraceWriter(trace, header(mission, plans, 0, "cosim")) as writer:
-        outcome = simulate(mission, plans, writer, seed=0, cycles=5, duration=45.0, on_event=events.append)
-        writer.close(outcome.reason)
+    # region_hugs_pillar's shape: A leads first to P1; its next target P2 is 0.1 m from the post
+    # and A's claim comes first (P2 is near, G's P3 far, W2 small)
+    text = room("  P1: {center: [2.2, 1.5], radius: 0.15}\n  P2: {center: [3.0, 1.5], radius: 0.15}\n"
+                "  P3: {center: [4.5, 0.6], radius: 0.15}\n", "{P1: [a1], P2: [a2]}", "GF a1 & GF a2", 0.5)
+    events, checks = run_with_post_at(tmp_path, text, (3.0, 1.8), 45.0)
     leads = [(e.agent, e.region) for e in events if isinstance(e, Lead)]
     assert leads[:2] == [("A", "P1"), ("G", "P3")], leads   # A never claims the leg it cannot drive
     # A's slot came first (its criterion was the smaller), yet the first claim is G's, and A obeys it
@@ -167,7 +138,6 @@ def test_a_robot_due_to_claim_with_no_manoeuvre_abstains_and_follows_its_partner
     assert race["A"].claim_at < race["G"].claim_at, race
     claims = [e for e in events if isinstance(e, Claim)]
     felt = next(e for e in events if isinstance(e, Yield))
-    assert felt.agent == "A" and felt.cause == "felt" and felt.t > claims[0].t
-    checks = {c.name: c for c in verify_trace(trace, mission, min_cycles=1).checks if c.agent is None}
+    assert claims[0].agent == "G" and felt.agent == "A" and felt.cause == "felt" and felt.t > claims[0].t
     assert checks[CheckName.PROTOCOL_ONE_LEADER].ok, checks[CheckName.PROTOCOL_ONE_LEADER]
     assert checks[CheckName.PROTOCOL_SYNC_BEFORE_CHANGE].ok
