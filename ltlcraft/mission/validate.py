@@ -19,7 +19,7 @@ from typing import Any
 
 from ltlcraft.errors import SpecError
 from ltlcraft.geometry import Shapes, polygon_area, self_intersection
-from ltlcraft.mission.model import Mission
+from ltlcraft.mission.model import Mission, Region
 from ltlcraft.mission.schema import BOUNDS, SECTIONS
 
 VERSION = 1
@@ -271,7 +271,7 @@ def _placement(mission: Mission, executable: bool) -> Iterator[Problem]:
                               "obstacle: the footprint plus the rod's off-tracking in a turn)")
 
 
-def _standing(mission: Mission, shapes: Shapes, region: Any, gap: float) -> Problem | None:
+def _standing(mission: Mission, shapes: Shapes, region: Region, gap: float) -> Problem | None:
     """Whether the pair can stand with its leader on the region's centre, by the leader's own rule
     (`ltlcraft.sim.manoeuvre.goal_poses`, from which it plans every manoeuvre to a region): the
     leader's footprint plus its tracking margin off every obstacle, and at some heading of the
