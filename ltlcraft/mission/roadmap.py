@@ -56,6 +56,7 @@ _KEY = 8.0             # > 2π: a segment's sort key is its source's index · _K
 _PAIRS = 1 << 17       # sources × pieces handled per batch (bounds the candidate arrays' memory)
 _BINS = 256           # direction bins per source of the shadow pre-pass (`_Pieces._shadowed`)
 _SHADOW = 8           # the shadow pre-pass runs when segments × this ≥ sources × pieces
+_ROWS = 256            # rows per block of the dense tangent test (`Roadmap._tangent`)
 _HOPS = 256            # last hops per block of the min-plus product (a block's rows stay in the CPU cache)
 
 
@@ -373,9 +374,8 @@ class Roadmap:
         self.corners = xy[keep]
         self._prev, self._next = prev[keep], nxt[keep]
         v = len(self.corners)
-        i, j = np.triu_indices(v, 1)
-        ok = self._tangent(self.corners[j], i) & self._tangent(self.corners[i], j)
-        i, j = i[ok], j[ok]
+        tangent = self._tangent(self.corners)
+        i, j = np.nonzero(np.triu(tangent & tangent.T, 1))
         seen = ~self.pieces.crossed(self.corners, np.zeros((v, len(raw)), dtype=bool), i, j)
         self._edges = i[seen], j[seen], np.hypot(*(self.corners[i[seen]] - self.corners[j[seen]]).T)
 
@@ -401,13 +401,19 @@ class Roadmap:
                 clear[segs[touch]] = False
         return clear
 
-    def _tangent(self, p: np.ndarray, k: np.ndarray) -> np.ndarray:
-        """Whether the lines from points p to corners k leave both of k's neighbours on one side
-        (only such lines can bend round k on a shortest path)."""
-        c = self.corners[k]
-        a = _orient(p[:, 0], p[:, 1], c[:, 0], c[:, 1], self._prev[k, 0], self._prev[k, 1])
-        b = _orient(p[:, 0], p[:, 1], c[:, 0], c[:, 1], self._next[k, 0], self._next[k, 1])
-        return np.asarray(a * b >= 0)
+    def _tangent(self, p: np.ndarray) -> np.ndarray:
+        """P × V: whether the line from point p_i to corner k leaves both of k's neighbours on one
+        side (only such lines can bend round k on a shortest path). Dense, in blocks of rows: a
+        point is tangent to a fraction of the corners only, but gathering pairs costs more than
+        testing them all."""
+        c, prev, nxt = self.corners, self._prev, self._next
+        out = np.empty((len(p), len(c)), dtype=bool)
+        for lo in range(0, len(p), _ROWS):
+            px, py = p[lo:lo + _ROWS, 0, None], p[lo:lo + _ROWS, 1, None]
+            a = _orient(px, py, c[:, 0], c[:, 1], prev[:, 0], prev[:, 1])
+            b = _orient(px, py, c[:, 0], c[:, 1], nxt[:, 0], nxt[:, 1])
+            np.greater_equal(a * b, 0, out=out[lo:lo + _ROWS])
+        return out
 
     def costs(self, points: np.ndarray) -> Costs:
         """Shortest collision-free distances between every pair of `points` (P × 2).
@@ -462,9 +468,7 @@ class Roadmap:
         spoke (from a point inside a piece)."""
         v, n = len(self.corners), len(nodes) - len(self.corners)
         ins = np.vstack([np.zeros((v, ins_p.shape[1]), dtype=bool), ins_p])
-        a, c = np.divmod(np.arange(n * v), v)
-        tangent = self._tangent(nodes[v + a], c)
-        a, c = a[tangent | inner[a]], c[tangent | inner[a]]
+        a, c = np.nonzero(self._tangent(nodes[v:]) | inner[:, None])
         p1, p2 = np.triu_indices(n, 1)
         seen = self._visible(nodes, ins, np.concatenate([v + a, v + p1]), np.concatenate([c, v + p2]))
         a, c, p1, p2 = a[seen[:len(a)]], c[seen[:len(a)]], p1[seen[len(a):]], p2[seen[len(a):]]
