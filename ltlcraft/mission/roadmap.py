@@ -52,9 +52,9 @@ VERTEX_SIDES = 8       # sides of the polygon circumscribing the clearance circl
 CIRCLE_SIDES = 16      # sides of the circumscribed polygon of a grown disc
 _DEPTH = 1e-9          # m: a segment must go this deep into a piece to cross it (grazing is allowed)
 _ANGLE = 1e-9          # rad: the broad phase widens each piece's interval of directions by this
-_KEY = 8.0             # > 2π: a segment's sort key is its source's index · _KEY + its direction + π
 _PAIRS = 1 << 17       # sources × pieces handled per batch (bounds the candidate arrays' memory)
-_BINS = 256           # direction bins per source of the shadow pre-pass (`_Pieces._shadowed`)
+_BINS = 256            # direction bins per source (the shadow pre-pass and the broad phase, `_Pieces.crossed`)
+_WIDTH = 2 * math.pi / _BINS
 _SHADOW = 8           # the shadow pre-pass runs when segments × this ≥ sources × pieces
 _ROWS = 256            # rows per block of the dense tangent test (`Roadmap._tangent`)
 _HOPS = 256            # last hops per block of the min-plus product (a block's rows stay in the CPU cache)
@@ -183,12 +183,15 @@ class _Pieces:
         """Which segments xy[u_n]–xy[w_n] cross the interior of a piece neither end is inside
         (`ins`: `inside(xy)`).
 
-        All segments at once, grouped by their first end (the source) and sorted by direction.
-        Broad phase: seen from a source a piece covers an interval of directions (its enclosing
-        disc's, or its vertices' when the source is within that disc), so the segments that may
-        meet it are one slice of the sorted ones (`searchsorted`), kept if longer than the piece
-        is near. A candidate through the piece's inner disc crosses it; the candidates of the
-        segments not yet found crossing are clipped exactly (`_clip`)."""
+        All segments at once, grouped by their first end (the source). Seen from a source a
+        piece covers an interval of directions (its enclosing disc's, or its vertices' when the
+        source is within that disc); the source's directions are cut into _BINS equal bins. Where
+        there are many segments per source, a shadow pre-pass first marks those that surely cross
+        a piece with one lookup each (`_shadowed`). Broad phase for the rest: the segments that may
+        meet a piece lie in the bins its interval touches (one slice of the segments sorted by
+        source and bin), kept if their direction is in the interval and they are longer than the
+        piece is near. A candidate through the piece's inner disc crosses it; the candidates of
+        the segments not yet found crossing are clipped exactly (`_clip`)."""
         out = np.zeros(len(u), dtype=bool)
         if not len(self.offset) or not len(u):
             return out
@@ -197,23 +200,28 @@ class _Pieces:
         length, theta = np.hypot(dx, dy), np.arctan2(dy, dx)
         used = np.bincount(u, minlength=len(xy)) > 0
         src = np.flatnonzero(used)
+        at = (np.cumsum(used) - 1)[u]                   # each segment's source, as a row of the views below
+        p = xy[src]
+        cx, cy = self.disc[None, :, 0] - p[:, 0, None], self.disc[None, :, 1] - p[:, 1, None]
+        d, phi = np.hypot(cx, cy), np.arctan2(cy, cx)  # sources × pieces: the disc centres seen from each
         left = np.arange(len(u))
         if len(u) * _SHADOW >= len(src) * len(self.offset):     # else its set-up costs more than it saves
-            shadow = self._shadowed(xy, ins, src, (np.cumsum(used) - 1)[u], theta, length) & ~held[w]
+            shadow = self._shadowed(d, phi, ins[src], at, theta, length) & ~held[w]
             out[shadow] = True
             left = np.flatnonzero(~shadow)
-            u, w, dx, dy, length, theta = u[left], w[left], dx[left], dy[left], length[left], theta[left]
-            src = np.flatnonzero(np.bincount(u, minlength=len(xy)))
+            u, w, dx, dy, length, theta, at = u[left], w[left], dx[left], dy[left], length[left], theta[left], at[left]
         found = np.zeros(len(u), dtype=bool)
-        longest = np.zeros(len(xy))
-        np.maximum.at(longest, u, length)
-        key = u * _KEY + (theta + math.pi)
-        order = np.argsort(key, kind="stable")
-        key = key[order]
+        longest = np.zeros(len(src))
+        np.maximum.at(longest, at, length)
+        cell = at * _BINS + _bin(theta)
+        order = np.argsort(cell, kind="stable")
+        ptr = np.concatenate([[0], np.cumsum(np.bincount(cell, minlength=len(src) * _BINS))])
         sure = np.maximum(self.inner - 2 * _DEPTH, 0.0) ** 2
         step = max(1, _PAIRS // len(self.offset))
         for lo in range(0, len(src), step):
-            seg, piece = self._candidates(xy, ins, src[lo:lo + step], key, order, length, longest)
+            rows = slice(lo, lo + step)
+            seg, piece = self._candidates(p[rows], ins[src[rows]], d[rows], phi[rows], longest[rows], lo,
+                                          (order, ptr, theta, length))
             end = held[w[seg]]
             if end.any():                   # the target's own pieces are ignored too
                 keep = np.ones(len(seg), dtype=bool)
@@ -230,39 +238,36 @@ class _Pieces:
         out[left] = found
         return out
 
-    def _shadowed(self, xy: np.ndarray, ins: np.ndarray, src: np.ndarray, at: np.ndarray, theta: np.ndarray,
+    def _shadowed(self, d: np.ndarray, phi: np.ndarray, skip: np.ndarray, at: np.ndarray, theta: np.ndarray,
                   length: np.ndarray) -> np.ndarray:
-        """Which segments (from xy[src[at]], direction theta, length) surely cross a piece their source is
-        not inside: they pass through its inner disc (shrunk by 2·_DEPTH, as the sure hit) and are
-        longer than the disc centre is far. A sufficient test, one lookup per segment: per source
-        the directions are cut into _BINS equal bins, each holding the least centre distance of
-        the discs whose angular interval (less _ANGLE) covers the whole bin."""
-        p, skip = xy[src], ins[src]
-        cx, cy = self.disc[None, :, 0] - p[:, 0, None], self.disc[None, :, 1] - p[:, 1, None]
-        d = np.hypot(cx, cy)
+        """Which segments (from source row `at`, direction theta, length) surely cross a piece their
+        source is not inside (`skip`); `d`, `phi`: the distance and direction of each piece's disc
+        centre from each source. They pass through its inner disc (shrunk by 2·_DEPTH, as the
+        sure hit) and are longer than the disc centre is far. A sufficient test, one lookup per
+        segment: each of a source's _BINS direction bins holds the least centre distance of the
+        discs whose angular interval (less _ANGLE) covers the whole bin."""
         r = np.maximum(self.inner - 2 * _DEPTH, 0.0)[None, :]
         s, k = np.nonzero(~skip & (d > r) & (r > 0))
         dist = d[s, k]
         half = np.arcsin(r[0, k] / dist) - _ANGLE
-        phi = np.arctan2(cy[s, k], cx[s, k])
-        width = 2 * math.pi / _BINS
-        first = np.ceil((phi - half + math.pi) / width).astype(np.int64)
-        count = np.maximum(np.floor((phi + half + math.pi) / width).astype(np.int64) - first, 0)
+        mid = phi[s, k]
+        first = np.ceil((mid - half + math.pi) / _WIDTH).astype(np.int64)
+        count = np.maximum(np.floor((mid + half + math.pi) / _WIDTH).astype(np.int64) - first, 0)
         step = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
         cell = np.repeat(s * _BINS, count) + (np.repeat(first, count) + step) % _BINS
-        near = np.full(len(src) * _BINS, np.inf)
+        near = np.full(len(d) * _BINS, np.inf)
         np.minimum.at(near, cell, np.repeat(dist, count))
-        b = np.minimum(((theta + math.pi) / width).astype(np.int64), _BINS - 1)
-        return np.asarray(length > near[at * _BINS + b] * (1 + 1e-12) + 1e-12)
+        return np.asarray(length > near[at * _BINS + _bin(theta)] * (1 + 1e-12) + 1e-12)
 
-    def _candidates(self, xy: np.ndarray, ins: np.ndarray, src: np.ndarray, key: np.ndarray, order: np.ndarray,
-                    length: np.ndarray, longest: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(segment, piece) pairs that may meet, for the segments from the nodes `src` (`ins`: the
-        pieces each node is inside); `key`: the segments' source·_KEY + direction + π, sorted
-        by `order`; `longest`: per node, its longest segment."""
-        p, skip = xy[src], ins[src]
-        cx, cy = self.disc[None, :, 0] - p[:, 0, None], self.disc[None, :, 1] - p[:, 1, None]
-        d, phi, r = np.hypot(cx, cy), np.arctan2(cy, cx), self.disc[None, :, 2]
+    def _candidates(self, p: np.ndarray, skip: np.ndarray, d: np.ndarray, phi: np.ndarray, longest: np.ndarray,
+                    first: int, segs: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]) -> tuple[
+                        np.ndarray, np.ndarray]:
+        """(segment, piece) pairs that may meet, for the segments from the sources at rows first, first + 1, ...
+        (`p`: their points, `skip`: the pieces each is inside, `d`, `phi`: each piece's disc centre
+        seen from each, `longest`: each one's longest segment); `segs`: the segments' order by
+        (source row, bin), the offsets of each (row, bin) in it, their directions and lengths."""
+        order, ptr, theta, length = segs
+        r = self.disc[None, :, 2]
         half = np.arcsin(np.minimum(r / np.maximum(d, 1e-300), 1.0))
         a_lo, a_hi, near = -half, half, d - r
         ci, ck = np.nonzero((d <= r * (1 + 1e-9)) & ~skip)         # near sources: the vertices' interval
@@ -275,24 +280,25 @@ class _Pieces:
             a_lo[ci, ck] = np.where(wide, -math.pi, v_lo)
             a_hi[ci, ck] = np.where(wide, math.pi, v_hi)
         # only the pieces nearer than the source's longest segment reaches can yield a candidate
-        s, k = np.nonzero(~skip & (a_lo <= a_hi) & (near < longest[src][:, None]))
-        a_lo, a_hi, phi, near = a_lo[s, k] - _ANGLE, a_hi[s, k] + _ANGLE, phi[s, k], near[s, k]
+        s, k = np.nonzero(~skip & (a_lo <= a_hi) & (near < longest[:, None]))
+        a_lo, a_hi, mid, near = a_lo[s, k] - _ANGLE, a_hi[s, k] + _ANGLE, phi[s, k], near[s, k]
         full = a_hi - a_lo >= 2 * math.pi
-        lo = phi + a_lo
+        lo = mid + a_lo
         shift = np.floor((lo + math.pi) / (2 * math.pi)) * (2 * math.pi)
-        lo, hi = np.where(full, -math.pi, lo - shift), np.where(full, math.pi, phi + a_hi - shift)
-        base = src[s] * _KEY + math.pi
-        start = np.concatenate([np.searchsorted(key, base + lo, "left"),
-                                np.searchsorted(key, base - math.pi - _ANGLE, "left")])
-        stop = np.concatenate([np.searchsorted(key, base + np.minimum(hi, math.pi) + _ANGLE, "right"),
-                               np.searchsorted(key, base + hi - 2 * math.pi, "right")])
-        wraps = np.concatenate([np.ones(len(s), dtype=bool), hi > math.pi])       # the rest past θ = π
-        count = np.where(wraps, np.maximum(stop - start, 0), 0)
+        lo, hi = np.where(full, -math.pi, lo - shift), np.where(full, math.pi, mid + a_hi - shift)
+        # two ranges of directions: [lo, min(hi, π)] and, past θ = π, [-π, hi - 2π] (empty unless hi > π)
+        top = np.minimum(hi, math.pi) + _ANGLE
+        wrap = hi - 2 * math.pi
+        row = (first + s) * _BINS
+        start = ptr[np.concatenate([row + _bin(lo), row])]
+        stop = ptr[np.concatenate([row + _bin(top), row + _bin(wrap)]) + 1]
+        count = np.where(np.concatenate([np.ones(len(s), dtype=bool), hi > math.pi]), stop - start, 0)
         total = int(count.sum())
-        piece = np.repeat(np.tile(k, 2), count)
         seg = order[np.repeat(start - (np.cumsum(count) - count), count) + np.arange(total)]
-        keep = length[seg] > np.repeat(np.tile(near, 2), count)
-        return seg[keep], piece[keep]
+        a = theta[seg]
+        keep = (length[seg] > np.repeat(np.tile(near, 2), count)) & (a <= np.repeat(np.concatenate([top, wrap]), count))
+        keep &= a >= np.repeat(np.concatenate([lo, np.full(len(s), -math.pi)]), count)
+        return seg[keep], np.repeat(np.tile(k, 2), count)[keep]
 
     def _clip(self, p: np.ndarray, q: np.ndarray, k: np.ndarray) -> np.ndarray:
         """Whether each segment p_c–q_c goes into the interior of piece k_c (Cyrus–Beck clipping)."""
@@ -506,6 +512,11 @@ def _min_plus_into(dist: np.ndarray, reach: np.ndarray, end: np.ndarray, via: np
         cols = end[starts[g0:g1]]
         into[cols] = np.minimum(into[cols], best)
     dist[:] = into.T
+
+
+def _bin(theta: np.ndarray) -> np.ndarray:
+    """The direction bin of each angle in [-π, π] (out-of-range angles go to the first or last bin)."""
+    return np.clip(np.floor((theta + math.pi) / _WIDTH), 0, _BINS - 1).astype(np.int64)
 
 
 def _runs(keys: np.ndarray) -> list[tuple[int, int, int]]:
