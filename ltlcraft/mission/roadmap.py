@@ -206,7 +206,11 @@ class _Pieces:
         d, phi = np.hypot(cx, cy), np.arctan2(cy, cx)  # sources × pieces: the disc centres seen from each
         left = np.arange(len(u))
         if len(u) * _SHADOW >= len(src) * len(self.offset):     # else its set-up costs more than it saves
-            shadow = self._shadowed(d, phi, ins[src], at, theta, length) & ~held[w]
+            near = self._shadows(d, phi, ins[src])
+            shadow = (length > near[at * _BINS + _bin(theta)] * (1 + 1e-12) + 1e-12) & ~held[w]
+            back = np.flatnonzero(used[w] & ~shadow & ~held[u])   # seen from the other end, if that is a source
+            rev = np.where(theta > 0, theta - math.pi, theta + math.pi)[back]
+            shadow[back] = length[back] > near[(np.cumsum(used) - 1)[w[back]] * _BINS + _bin(rev)] * (1 + 1e-12) + 1e-12
             out[shadow] = True
             left = np.flatnonzero(~shadow)
             u, w, dx, dy, length, theta, at = u[left], w[left], dx[left], dy[left], length[left], theta[left], at[left]
@@ -217,6 +221,7 @@ class _Pieces:
         order = np.argsort(cell, kind="stable")
         ptr = np.concatenate([[0], np.cumsum(np.bincount(cell, minlength=len(src) * _BINS))])
         sure = np.maximum(self.inner - 2 * _DEPTH, 0.0) ** 2
+        reach = self.disc[:, 2] ** 2 * (1 + 1e-9) + 1e-18
         step = max(1, _PAIRS // len(self.offset))
         for lo in range(0, len(src), step):
             rows = slice(lo, lo + step)
@@ -231,21 +236,20 @@ class _Pieces:
             cx, cy = self.disc[piece, 0] - xy[u[seg], 0], self.disc[piece, 1] - xy[u[seg], 1]
             ex, ey = dx[seg], dy[seg]
             t = np.clip((cx * ex + cy * ey) / np.maximum(length[seg] ** 2, 1e-300), 0.0, 1.0)
-            found[seg[(cx - t * ex) ** 2 + (cy - t * ey) ** 2 < sure[piece]]] = True
-            rest = ~found[seg]
+            gap = (cx - t * ex) ** 2 + (cy - t * ey) ** 2
+            found[seg[gap < sure[piece]]] = True
+            rest = ~found[seg] & (gap < reach[piece])       # a segment outside the enclosing disc misses the piece
             seg, piece = seg[rest], piece[rest]
             found[seg[self._clip(xy[u[seg]], xy[w[seg]], piece)]] = True
         out[left] = found
         return out
 
-    def _shadowed(self, d: np.ndarray, phi: np.ndarray, skip: np.ndarray, at: np.ndarray, theta: np.ndarray,
-                  length: np.ndarray) -> np.ndarray:
-        """Which segments (from source row `at`, direction theta, length) surely cross a piece their
-        source is not inside (`skip`); `d`, `phi`: the distance and direction of each piece's disc
-        centre from each source. They pass through its inner disc (shrunk by 2·_DEPTH, as the
-        sure hit) and are longer than the disc centre is far. A sufficient test, one lookup per
-        segment: each of a source's _BINS direction bins holds the least centre distance of the
-        discs whose angular interval (less _ANGLE) covers the whole bin."""
+    def _shadows(self, d: np.ndarray, phi: np.ndarray, skip: np.ndarray) -> np.ndarray:
+        """The shadow pre-pass's table (sources × _BINS, flat): per source and direction bin, the
+        least distance of the disc centre of a piece the source is not inside (`skip`) whose inner
+        disc (shrunk by 2·_DEPTH, as the sure hit) covers the whole bin, its angular interval less
+        _ANGLE (`d`, `phi`: each piece's disc centre seen from each source). A segment in that bin
+        longer than that (with a margin) passes through the inner disc: it surely crosses the piece."""
         r = np.maximum(self.inner - 2 * _DEPTH, 0.0)[None, :]
         s, k = np.nonzero(~skip & (d > r) & (r > 0))
         dist = d[s, k]
@@ -257,7 +261,7 @@ class _Pieces:
         cell = np.repeat(s * _BINS, count) + (np.repeat(first, count) + step) % _BINS
         near = np.full(len(d) * _BINS, np.inf)
         np.minimum.at(near, cell, np.repeat(dist, count))
-        return np.asarray(length > near[at * _BINS + _bin(theta)] * (1 + 1e-12) + 1e-12)
+        return near
 
     def _candidates(self, p: np.ndarray, skip: np.ndarray, d: np.ndarray, phi: np.ndarray, longest: np.ndarray,
                     first: int, segs: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]) -> tuple[
