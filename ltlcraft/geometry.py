@@ -69,16 +69,23 @@ def segment_distance(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.ndarray)
     return np.where(proper, 0.0, _segment_distance_raw(p, q, a, b))
 
 
+def ray_crossings(x: np.ndarray, y: np.ndarray, vx: np.ndarray, vy: np.ndarray, wx: np.ndarray,
+                  wy: np.ndarray) -> np.ndarray:
+    """Whether edge v–w crosses the ray from point (x, y) towards +x (what the even-odd rule counts;
+    all arrays broadcast together)."""
+    straddle = (vy > y) != (wy > y)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        cross_x = vx + (y - vy) * (wx - vx) / np.where(wy != vy, wy - vy, 1.0)
+    return np.asarray(straddle & (x < cross_x))
+
+
 def inside_polygon(x: np.ndarray, y: np.ndarray, vertices: np.ndarray) -> np.ndarray:
     """Even-odd test of points (x, y) against one polygon (n×2 vertices); boundary points may go
     either way (callers compare clearances against a margin, where the boundary is distance 0)."""
     vx, vy = vertices[:, 0], vertices[:, 1]
     wx, wy = np.roll(vx, -1), np.roll(vy, -1)
     xs, ys = np.asarray(x, dtype=float)[..., None], np.asarray(y, dtype=float)[..., None]
-    straddle = (vy > ys) != (wy > ys)
-    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        cross_x = vx + (ys - vy) * (wx - vx) / np.where(wy != vy, wy - vy, 1.0)
-    return np.asarray((straddle & (xs < cross_x)).sum(axis=-1) % 2 == 1)
+    return np.asarray(ray_crossings(xs, ys, vx, vy, wx, wy).sum(axis=-1) % 2 == 1)
 
 
 def polygon_area(vertices: Sequence[Point]) -> float:

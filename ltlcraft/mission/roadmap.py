@@ -45,7 +45,15 @@ from functools import lru_cache
 
 import numpy as np
 
-from ltlcraft.geometry import Point, Shapes, _orient, polygon_area
+from ltlcraft.geometry import (
+    Point,
+    Shapes,
+    _orient,
+    point_segment_distance,
+    polygon_area,
+    ray_crossings,
+    segment_distance,
+)
 from ltlcraft.mission.model import Mission, Obstacle
 
 VERTEX_SIDES = 8       # sides of the polygon circumscribing the clearance circle at a vertex (45° steps)
@@ -319,6 +327,46 @@ class _Pieces:
 
 
 @dataclass(frozen=True, slots=True, eq=False)
+class _Outlines:
+    """The obstacles themselves, for the segments that ignored an obstacle's grown pieces: each
+    polygon's edges (rows x0, y0, x1, y1, `start`: each obstacle's first row, a disc's none) and
+    each disc (`disc`: cx, cy, r; r = nan for a polygon)."""
+
+    edges: np.ndarray
+    start: np.ndarray
+    disc: np.ndarray
+
+    @classmethod
+    def of(cls, obstacles: Sequence[Obstacle]) -> _Outlines:
+        rings = [np.zeros((0, 2)) if o.is_circle else np.asarray(o.vertices, dtype=float) for o in obstacles]
+        edges = [np.hstack([v, np.roll(v, -1, axis=0)]) for v in rings]
+        size = np.array([len(v) for v in rings], dtype=np.int64)
+        disc = np.array([[*o.vertices[0], o.radius] if o.is_circle else [math.nan] * 3 for o in obstacles])
+        return cls(np.vstack(edges) if edges else np.zeros((0, 4)), np.concatenate([[0], np.cumsum(size)]),
+                   disc.reshape(-1, 3))
+
+    def touch(self, p: np.ndarray, q: np.ndarray, o: np.ndarray) -> np.ndarray:
+        """Whether each segment p_c–q_c touches obstacle o_c (what `Shapes.segment_clearance` of that
+        one obstacle finds ≤ 0, with the same arithmetic, for all pairs at once)."""
+        out = np.zeros(len(o), dtype=bool)
+        ring = np.isnan(self.disc[o, 2])
+        c = np.flatnonzero(~ring)
+        cx, cy, r = self.disc[o[c], 0], self.disc[o[c], 1], self.disc[o[c], 2]
+        out[c] = ~(point_segment_distance(cx, cy, p[c, 0], p[c, 1], q[c, 0], q[c, 1]) - r > 0.0)
+        g = np.flatnonzero(ring)
+        size = self.start[o[g] + 1] - self.start[o[g]]
+        pair = np.repeat(np.arange(len(g)), size)
+        e = self.edges[np.repeat(self.start[o[g]] - np.cumsum(size) + size, size) + np.arange(int(size.sum()))]
+        a, b = p[g[pair]], q[g[pair]]
+        first = np.cumsum(size) - size
+        near = np.minimum.reduceat(segment_distance(a, b, e[:, :2], e[:, 2:]), first) if len(g) else np.zeros(0)
+        within = np.add.reduceat(ray_crossings(a[:, 0], a[:, 1], e[:, 0], e[:, 1], e[:, 2], e[:, 3]),
+                                 first) % 2 == 1 if len(g) else np.zeros(0, dtype=bool)
+        out[g] = ~(np.where(within, np.minimum(near, 0.0), near) > 0.0)
+        return out
+
+
+@dataclass(frozen=True, slots=True, eq=False)
 class Costs:
     """Shortest collision-free path lengths between given points (`dist`, P × P, inf: no path)
     and the via-points of each path (`route`).
@@ -364,7 +412,7 @@ class Roadmap:
         self.clearance = clearance
         self.shapes = Shapes.of_obstacles(obstacles)
         self._obstacles = tuple(obstacles)
-        self._each: dict[int, Shapes] = {}                 # one obstacle's Shapes, made when first needed
+        self._outlines = _Outlines.of(self._obstacles)
         per = [grown_pieces((o,), clearance) for o in obstacles]
         raw = [p for ps in per for p in ps]
         self._source = np.repeat(np.arange(len(per)), [len(ps) for ps in per])   # piece -> its obstacle
@@ -401,14 +449,8 @@ class Roadmap:
         relaxed = np.flatnonzero(clear & (some[u] | some[w]))
         if len(relaxed):
             n, o = np.nonzero(held[u[relaxed]] | held[w[relaxed]])
-            by = np.argsort(o, kind="stable")
-            n, o = n[by], o[by]
-            for ob, lo, hi in _runs(o):
-                segs = relaxed[n[lo:hi]]
-                if ob not in self._each:
-                    self._each[ob] = Shapes.of_obstacles([self._obstacles[ob]])
-                touch = ~(self._each[ob].segment_clearance(xy[u[segs]], xy[w[segs]]) > 0.0)
-                clear[segs[touch]] = False
+            segs = relaxed[n]
+            clear[segs[self._outlines.touch(xy[u[segs]], xy[w[segs]], o)]] = False
         return clear
 
     def _tangent(self, p: np.ndarray) -> np.ndarray:
@@ -521,15 +563,6 @@ def _min_plus_into(dist: np.ndarray, reach: np.ndarray, end: np.ndarray, via: np
 def _bin(theta: np.ndarray) -> np.ndarray:
     """The direction bin of each angle in [-π, π] (out-of-range angles go to the first or last bin)."""
     return np.clip(np.floor((theta + math.pi) / _WIDTH), 0, _BINS - 1).astype(np.int64)
-
-
-def _runs(keys: np.ndarray) -> list[tuple[int, int, int]]:
-    """(key, start, stop) of each run of equal values in the sorted array `keys`."""
-    if not len(keys):
-        return []
-    starts = np.flatnonzero(np.r_[True, keys[1:] != keys[:-1]])
-    stops = np.r_[starts[1:], len(keys)]
-    return [(int(keys[a]), int(a), int(b)) for a, b in zip(starts, stops, strict=True)]
 
 
 def _unique(xy: np.ndarray) -> np.ndarray:
