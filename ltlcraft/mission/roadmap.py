@@ -475,7 +475,8 @@ class Roadmap:
         every node it sees; such a point may be a bend of a path, the others never are). Dijkstra
         from each point (SciPy's, compiled) gives its distance to every corner and every point
         inside a piece; a point j outside every piece is then reached straight, or by a last hop
-        from a corner or a point inside a piece that sees it (a min-plus product over those hops)."""
+        from a corner or a point inside a piece that sees it (a min-plus product over those hops, from
+        the points before j: the matrix is symmetric, so the rest is its transpose)."""
         from scipy.sparse import csr_matrix
         from scipy.sparse.csgraph import dijkstra
 
@@ -541,9 +542,11 @@ class Roadmap:
 
 
 def _min_plus_into(dist: np.ndarray, reach: np.ndarray, end: np.ndarray, via: np.ndarray, hop: np.ndarray) -> None:
-    """dist[:, j] = min(dist[:, j], min over the hops h into j of reach[:, via_h] + hop_h), for
-    the hops sorted by their end j (in blocks of about _HOPS hops, small enough to stay in the CPU cache; on the
-    transposes, whose rows are contiguous)."""
+    """dist[i, j] = min(dist[i, j], min over the hops h into j of reach[i, via_h] + hop_h), for
+    the hops sorted by their end j (in blocks of about _HOPS hops, small enough to stay in the CPU
+    cache; on the transposes, whose rows are contiguous). Only for the sources i up to the block's
+    last end: the distances are symmetric, and the caller takes dist[j, i] for the rest (about half
+    the work; a pair found from both ends keeps the less of its two roundings)."""
     if not len(end):
         return
     across = np.ascontiguousarray(reach.T)
@@ -554,9 +557,10 @@ def _min_plus_into(dist: np.ndarray, reach: np.ndarray, end: np.ndarray, via: np
     for g0, g1 in itertools.pairwise(cut.tolist()):
         a = starts[g0]
         b = starts[g1] if g1 < len(starts) else len(end)
-        best = np.minimum.reduceat(across[via[a:b]] + hop[a:b, None], starts[g0:g1] - a, axis=0)
         cols = end[starts[g0:g1]]
-        into[cols] = np.minimum(into[cols], best)
+        top = int(cols[-1]) + 1
+        best = np.minimum.reduceat(across[via[a:b], :top] + hop[a:b, None], starts[g0:g1] - a, axis=0)
+        into[cols, :top] = np.minimum(into[cols, :top], best)
     dist[:] = into.T
 
 
