@@ -559,8 +559,10 @@ def _min_plus_into(dist: np.ndarray, reach: np.ndarray, end: np.ndarray, via: np
         b = starts[g1] if g1 < len(starts) else len(end)
         cols = end[starts[g0:g1]]
         top = int(cols[-1]) + 1
-        best = np.minimum.reduceat(across[via[a:b], :top] + hop[a:b, None], starts[g0:g1] - a, axis=0)
-        into[cols, :top] = np.minimum(into[cols, :top], best)
+        rows = across[via[a:b], :top]
+        rows += hop[a:b, None]
+        best = np.minimum.reduceat(rows, starts[g0:g1] - a, axis=0)
+        into[cols, :top] = np.minimum(into[cols, :top], best, out=best)
     dist[:] = into.T
 
 
