@@ -26,14 +26,19 @@ corner off its tangents is not searched, so a distance to or past a point inside
 longer than that graph's (on the five brute-force benchmark instances some are; the optima are
 equal).
 
-Speed (a thousand regions, a hundred obstacles): every segment is tested at once
-(`_Pieces.crossed`: where there are many segments per source, a shadow pre-pass first marks
-those that surely cross a piece with one lookup each (`_Pieces._shadowed`); then an angular
-broad phase per source over sorted directions, a sure hit through each piece's inner disc,
-exact clipping for the rest); distances come from SciPy's compiled Dijkstra from each point
-over the corners, then a min-plus product for the last hop into each point. None of this
-changes a result: the pre-pass and the sure hits are sufficient conditions of what clipping
-finds.
+Speed (a thousand regions, a hundred obstacles): the tangent test runs dense over points ×
+corners; every segment is tested at once (`_Pieces.crossed`: where there are many segments per
+source, a shadow pre-pass first marks those that surely cross a piece with one lookup each, from
+the source and, when the other end is a source too, from there (`_Pieces._shadows`); then a
+broad phase per source over the same direction bins, a sure hit through each piece's inner
+disc, exact clipping for the rest of those that pass within its enclosing disc); a segment that
+ignored an obstacle's pieces is tested against that obstacle for all pairs at once
+(`_Outlines`); distances come from SciPy's compiled Dijkstra from each point over the corners,
+then a min-plus product for the last hop into each point, from the points before it (the matrix
+is symmetric). None of this changes which segments are clear or which paths are searched: the
+pre-passes, the bins and the disc tests are sufficient conditions of what clipping finds or
+misses. A distance is the length of its path rounded once (summed from the lower-numbered end;
+it used to be the less of both ends' roundings: a change of at most a few 1e-15 m).
 """
 from __future__ import annotations
 
