@@ -4,7 +4,8 @@ A BA state is a TGBA state with a level: the number of acceptance sets already s
 on the current round. An edge advances the level past every set it carries in a row; a round
 completed lands in the accepting level. Levels only matter inside SCCs with an accepting cycle,
 and entering such an SCC may start at any level: an existing copy of the target is reused, else
-the level the target's internal in-edges all lead to.
+the level the target's internal in-edges all lead to. An automaton with at most one set whose
+marks sit on states already is one: its marked states accept.
 """
 from __future__ import annotations
 
@@ -14,6 +15,8 @@ from ltlcraft.logic.buchi import Buchi, Edge, accepting_components, normalize
 def degeneralize(aut: Buchi) -> Buchi:
     """A state-based Büchi automaton (`n_acc == 1`, `state_acc`) with the language of `aut`."""
     n = aut.n_acc
+    if n <= 1 and aut.marks_on_states:
+        return _state_based(aut)
     comps, comp_of, good = accepting_components(aut)
     cyclic = [False] * len(comps)
     for s, out in enumerate(aut.edges):
@@ -69,3 +72,14 @@ def degeneralize(aut: Buchi) -> Buchi:
     marked = tuple(tuple(Edge(e.dst, e.pos, e.neg, 1 if accepting[k] else 0) for e in out)
                    for k, out in enumerate(edges))
     return normalize(Buchi(aut.atoms, marked, 1, True, aut.name, 0))
+
+
+def _state_based(aut: Buchi) -> Buchi:
+    """`aut` (at most one acceptance set, marks on states) as a BA with the same states: a run
+    takes marked edges infinitely often iff it visits their sources infinitely often (without
+    sets every run accepts, so every state does)."""
+    if aut.n_acc == 1 and aut.state_acc:
+        return aut
+    edges = aut.edges if aut.n_acc == 1 else tuple(
+        tuple(Edge(e.dst, e.pos, e.neg, 1) for e in out) for out in aut.edges)
+    return normalize(Buchi(aut.atoms, edges, 1, True, aut.name, aut.initial))

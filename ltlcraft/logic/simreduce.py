@@ -3,8 +3,8 @@ states simulated by a sibling edge on the same letter with at least the same mar
 
 r simulates q when every edge of q (letter, marks m, target q') is matched by an edge of r
 (same letter, marks ⊇ m, target simulating q'); such a quotient keeps the language. The relation
-is the greatest fixpoint: on automata of up to MAX_PAIRWISE edges by a pairwise fixpoint over
-bitmasks of simulators (`_pairwise`), on larger ones by signature refinement (as in Spot): per
+is the greatest fixpoint: by a pairwise fixpoint over bitmasks of simulators (`_pairwise`)
+unless most pairs of states must be compared, then by signature refinement (as in Spot): per
 letter, a state's signature is the antichain of its maximal (marks, target class) pairs under
 the current order. Both give the same classes, numbered alike, so the same quotient. Labels are
 handled as truth tables over the letters (see `letters`).
@@ -22,7 +22,7 @@ MAX_EDGES = 20000   # larger automata are left as they are
 MAX_STATES = 300
 MAX_WORK = 2000000  # steps per refinement (see `_refine`): beyond, no reduction
 MAX_ORDERED = 300   # above this many classes, only equal signatures are related (no order)
-MAX_PAIRWISE = 1000  # automata with at most this many edges get the relation pairwise
+MAX_PAIRWISE_WORK = 300000  # (simulator, edge) pairs of `_pairwise`'s first pass, at most
 
 Element = tuple[int, int]               # (marks, target class)
 Signature = frozenset[tuple[frozenset[Element], int]]   # (antichain, letters) pairs
@@ -136,40 +136,86 @@ def _transposed(up: Sequence[int]) -> list[int]:
     return down
 
 
-def _lost(out: Sequence[Sequence[tuple[int, int, int]]], sim: Sequence[int], q: int) -> int:
-    """The states of `sim[q]` that fail to match some edge (letters, marks, target) of q."""
+def _grouped_edges(out: Sequence[Sequence[tuple[int, int, int]]],
+                   ) -> list[list[tuple[int, int, dict[int, int]]]]:
+    """Each state's edges (letters, marks, target) as (marks, bitmask of targets, letters per
+    target) groups, one per distinct marks value."""
+    result = []
+    for edges in out:
+        groups: dict[int, tuple[int, dict[int, int]]] = {}
+        for tt, m, d in edges:
+            targets, tables = groups.setdefault(m, (0, {}))
+            tables[d] = tables.get(d, 0) | tt
+            groups[m] = (targets | 1 << d, tables)
+        result.append([(m, targets, tables) for m, (targets, tables) in groups.items()])
+    return result
+
+
+def _lost(mine: Sequence[tuple[int, int, int]], groups: Sequence[list[tuple[int, int, dict[int, int]]]],
+          sim: Sequence[int], q: int) -> int:
+    """The states of `sim[q]` that fail to match some edge (letters, marks, target) of q.
+
+    r matches an edge when its edges with more marks to targets in `sim[target]` read all its
+    letters: found through r's targets in that set, one by one when they are few, else by a
+    scan of r's targets with those marks.
+    """
     lost = 0
-    mine = out[q]
     for r in bit_indices(sim[q] & ~(1 << q)):
-        theirs = out[r]
+        theirs = groups[r]
         for tt, m, d in mine:
             above = sim[d]
-            for tt2, m2, d2 in theirs:
-                if tt & tt2 and not m & ~m2 and above >> d2 & 1:
-                    tt &= ~tt2
-                    if not tt:
-                        break
+            for m2, targets, tables in theirs:
+                if m & ~m2:
+                    continue
+                hit = above & targets
+                if not hit:
+                    continue
+                if hit.bit_count() * 3 > len(tables):
+                    for d2, tt2 in tables.items():
+                        if tt & tt2 and above >> d2 & 1:
+                            tt &= ~tt2
+                            if not tt:
+                                break
+                else:
+                    while hit:
+                        low = hit & -hit
+                        tt &= ~tables[low.bit_length() - 1]
+                        if not tt:
+                            break
+                        hit ^= low
+                if not tt:
+                    break
             if tt:
                 lost |= 1 << r
                 break
     return lost
 
 
-def _pairwise(aut: Buchi, letters: Letters) -> tuple[list[int], list[int]]:
-    """The greatest direct simulation of a small automaton by a pairwise fixpoint on bitmasks:
-    each state's class (equivalence classes numbered by their first state, as `_refine` numbers
-    them) and, for each class, the bitmask of the classes simulating it.
+def _pairwise(aut: Buchi, letters: Letters) -> tuple[list[int], list[int]] | None:
+    """The greatest direct simulation by a pairwise fixpoint on bitmasks: each state's class
+    (equivalence classes numbered by their first state, as `_refine` numbers them) and, for
+    each class, the bitmask of the classes simulating it; None when the first pass alone
+    would compare more than MAX_PAIRWISE_WORK (candidate simulator, edge) pairs.
 
     `sim[q]` holds the states that may still simulate q; r loses q when an edge of q (letters
     tt, marks m, target d) has letters that no edge of r with marks ⊇ m and a target in
     `sim[d]` reads; then the states with an edge to q are rechecked, until none loses any.
-    On small automata this costs far less than rounds of signatures (the relation is the same
-    greatest fixpoint).
+    Unless most pairs of states stay related (`Fp1 & ... & Fp8`: the subset order), this
+    costs far less than rounds of signatures (the relation is the same greatest fixpoint).
     """
     n = aut.n_states
     out = [[(letters.table(e), e.marks, e.dst) for e in edges] for edges in aut.edges]
     support = [functools.reduce(operator.or_, (tt for tt, _, _ in edges), 0) for edges in out]
     sim = [sum(1 << r for r in range(n) if not support[q] & ~support[r]) for q in range(n)]
+    mine = []  # each state's edges, one per (marks, target) with the union of their letters
+    for edges in out:
+        merged: dict[tuple[int, int], int] = {}
+        for tt, m, d in edges:
+            merged[m, d] = merged.get((m, d), 0) | tt
+        mine.append([(tt, m, d) for (m, d), tt in merged.items()])
+    if sum(sim[q].bit_count() * len(mine[q]) for q in range(n)) > MAX_PAIRWISE_WORK:
+        return None
+    groups = _grouped_edges(out)
     preds: list[set[int]] = [set() for _ in range(n)]
     for q, edges in enumerate(out):
         for _, _, d in edges:
@@ -179,7 +225,7 @@ def _pairwise(aut: Buchi, letters: Letters) -> tuple[list[int], list[int]]:
         for q in range(n):
             if pending[q]:
                 pending[q] = False
-                lost = _lost(out, sim, q)
+                lost = _lost(mine[q], groups, sim, q)
                 if lost:
                     sim[q] &= ~lost
                     for p in preds[q]:
@@ -243,15 +289,16 @@ def _refine(aut: Buchi, letters: Letters) -> tuple[list[int], list[dict[Element,
     """The simulation fixpoint: each state's class and, for each class, its maximal edges
     (`_maximal_edges`, as (marks, target class) pairs with their letters).
 
-    Automata of at most MAX_PAIRWISE edges get the relation from `_pairwise` (a pass costs
-    pairs of edges at most: its square); larger ones by signature refinement: rounds of
-    signatures under the previous round's classes and order.
+    The relation comes from `_pairwise` unless its first pass would cost more than
+    MAX_PAIRWISE_WORK, else by signature refinement: rounds of signatures under the
+    previous round's classes and order.
     None when the refinement would take more than MAX_WORK steps (region signatures, and pairs
     of classes times signature sizes for the order, summed over the rounds): the fixpoint
     cannot be cut short soundly, so such automata are left as they are.
     """
-    if aut.n_edges <= MAX_PAIRWISE:
-        cls, up = _pairwise(aut, letters)
+    pairwise = _pairwise(aut, letters)
+    if pairwise is not None:
+        cls, up = pairwise
         firsts = {c: s for s, c in reversed(list(enumerate(cls)))}
         return cls, _maximal_edges(aut, letters, [firsts[c] for c in range(len(up))], cls, up)
     parts = [regions([letters.table(e) for e in out]) for out in aut.edges]

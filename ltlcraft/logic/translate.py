@@ -132,8 +132,8 @@ def _degeneralized(tgba: Buchi, exclusive: bool) -> Buchi:
     order (all orders for at most MAX_ORDERS_ACC sets and MAX_ORDERS_STATES states, else the
     given one): the order decides which levels a cycle passes, and so how many copies of a
     state the BA needs."""
-    if tgba.state_acc and tgba.n_acc == 1:
-        return tgba
+    if tgba.n_acc <= 1 and tgba.marks_on_states:
+        return degeneralize(tgba)  # a BA already, with the same states
     n = tgba.n_acc
     small = n <= MAX_ORDERS_ACC and tgba.n_states <= MAX_ORDERS_STATES
     orders = itertools.permutations(range(n)) if small else (tuple(range(n)),)
