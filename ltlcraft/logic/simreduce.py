@@ -3,11 +3,11 @@ states simulated by a sibling edge on the same letter with at least the same mar
 
 r simulates q when every edge of q (letter, marks m, target q') is matched by an edge of r
 (same letter, marks ⊇ m, target simulating q'); such a quotient keeps the language. The relation
-is the greatest fixpoint: by a pairwise fixpoint over bitmasks of simulators (`_pairwise`)
-unless most pairs of states must be compared, then by signature refinement (as in Spot): per
-letter, a state's signature is the antichain of its maximal (marks, target class) pairs under
-the current order. Both give the same classes, numbered alike, so the same quotient. Labels are
-handled as truth tables over the letters (see `letters`).
+is the greatest fixpoint, found pairwise over bitmasks of simulators (`_pairwise`); automata
+where most pairs of states stay related long (`Fp1 & ... & Fp8`: the subset order) would cost
+too much and are left as they are. (Signature refinement, as in Spot, was tried instead for
+those: on every benchmark and random formula it either gave up too or cost as much.) Labels
+are handled as truth tables over the letters (see `letters`).
 """
 from __future__ import annotations
 
@@ -16,124 +16,13 @@ import operator
 from collections.abc import Sequence
 
 from ltlcraft.logic.buchi import Buchi, Edge, normalize
-from ltlcraft.logic.letters import Letters, bit_indices, regions
+from ltlcraft.logic.letters import Letters, bit_indices
 
 MAX_EDGES = 20000   # larger automata are left as they are
 MAX_STATES = 300
-MAX_WORK = 2000000  # steps per refinement (see `_refine`): beyond, no reduction
-MAX_ORDERED = 300   # above this many classes, only equal signatures are related (no order)
-MAX_PAIRWISE_WORK = 300000  # (simulator, edge) pairs of `_pairwise`'s first pass, at most
+MAX_WORK = 400000   # (simulator, edge) pairs of `_pairwise`'s first pass: beyond, no reduction
 
 Element = tuple[int, int]               # (marks, target class)
-Signature = frozenset[tuple[frozenset[Element], int]]   # (antichain, letters) pairs
-
-
-def _antichain(elements: frozenset[Element], up: Sequence[int], down: Sequence[int],
-               size: Sequence[int]) -> frozenset[Element]:
-    """Maximal elements: (m, c) ≤ (m', c') when m ⊆ m' and c' simulates c.
-
-    `up[c]` and `down[c]` are bitmasks of the classes simulating c and simulated by c, `size[c]`
-    the number of bits of `up[c]`. The kept elements are grouped by marks (few distinct values),
-    each group a bitmask of target classes, so that a domination test is one AND per group.
-    """
-    kept: dict[int, int] = {}  # marks -> bitmask of kept target classes
-    order: list[Element] = []  # every element ever kept, some since dropped from `kept`
-    # Likely dominators first: many marks, targets simulated by few others.
-    for m, c in sorted(elements, key=lambda x: (-x[0].bit_count(), size[x[1]], x)):
-        above = up[c]
-        if any(m & ~m2 == 0 and targets & above for m2, targets in kept.items()):
-            continue
-        below = ~down[c]
-        for m2 in kept:
-            if m2 & ~m == 0:
-                kept[m2] &= below
-        kept[m] = kept.get(m, 0) | 1 << c
-        order.append((m, c))
-    return frozenset(x for x in order if kept[x[0]] >> x[1] & 1)
-
-
-def _grouped(chain: frozenset[Element]) -> tuple[tuple[int, int], ...]:
-    """An antichain as (marks, bitmask of target classes) pairs."""
-    groups: dict[int, int] = {}
-    for m, c in chain:
-        groups[m] = groups.get(m, 0) | 1 << c
-    return tuple(groups.items())
-
-
-def _below(a: frozenset[Element], b: tuple[tuple[int, int], ...], up: Sequence[int]) -> bool:
-    """Every element of a is dominated by one of b (`_grouped`)."""
-    return all(any(m & ~m2 == 0 and targets & up[c] for m2, targets in b) for m, c in a)
-
-
-def _order(sigs: Sequence[Signature], old_of: Sequence[int], up: Sequence[int]) -> list[int]:
-    """For each new class, the bitmask of new classes that simulate it (itself included).
-
-    The relation only shrinks from one round to the next, so y can only simulate x if y's old
-    class simulated x's old class (`old_of` maps new classes to old ones).
-    """
-    n = len(sigs)
-    if n > MAX_ORDERED:
-        return [1 << x for x in range(n)]
-    members: dict[int, list[int]] = {}
-    for y, old in enumerate(old_of):
-        members.setdefault(old, []).append(y)
-    candidates: dict[int, list[int]] = {}  # old class -> the new classes of its simulators
-    support = [functools.reduce(operator.or_, (letters for _, letters in sig), 0) for sig in sigs]
-    grouped: dict[frozenset[Element], tuple[tuple[int, int], ...]] = {}
-    memo: dict[tuple[frozenset[Element], frozenset[Element]], bool] = {}
-    result = []
-    for x in range(n):
-        above = 1 << x
-        old_x = old_of[x]
-        ys = candidates.get(old_x)
-        if ys is None:
-            ys = candidates[old_x] = [y for old in bit_indices(up[old_x])
-                                      for y in members.get(old, ())]
-        for y in ys:
-            if y == x or support[x] & ~support[y]:
-                continue
-            ok = True
-            for chain, letters in sigs[x]:
-                covered = 0
-                for chain2, letters2 in sigs[y]:
-                    if letters2 & letters:
-                        key = (chain, chain2)
-                        below = memo.get(key)
-                        if below is None:
-                            b = grouped.get(chain2)
-                            if b is None:
-                                b = grouped[chain2] = _grouped(chain2)
-                            below = memo[key] = _below(chain, b, up)
-                        if below:
-                            covered |= letters2
-                if letters & ~covered:
-                    ok = False
-                    break
-            if ok:
-                above |= 1 << y
-        result.append(above)
-    return result
-
-
-def _order_cost(sigs: Sequence[Signature], old_of: Sequence[int], up: Sequence[int]) -> int:
-    """An estimate of `_order`'s steps: candidate pairs times the sizes of both signatures."""
-    if len(sigs) > MAX_ORDERED:
-        return 0
-    count: dict[int, int] = {}
-    for old in old_of:
-        count[old] = count.get(old, 0) + 1
-    pairs = {old: sum(count.get(o, 0) for o in bit_indices(up[old])) for old in count}
-    mean = sum(map(len, sigs)) / max(1, len(sigs))
-    return int(mean * sum(len(sig) * pairs[old_of[x]] for x, sig in enumerate(sigs)))
-
-
-def _transposed(up: Sequence[int]) -> list[int]:
-    """For each class, the bitmask of the classes it simulates (the relation `up` reversed)."""
-    down = [0] * len(up)
-    for y, above in enumerate(up):
-        for x in bit_indices(above):
-            down[x] |= 1 << y
-    return down
 
 
 def _grouped_edges(out: Sequence[Sequence[tuple[int, int, int]]],
@@ -193,15 +82,13 @@ def _lost(mine: Sequence[tuple[int, int, int]], groups: Sequence[list[tuple[int,
 
 def _pairwise(aut: Buchi, letters: Letters) -> tuple[list[int], list[int]] | None:
     """The greatest direct simulation by a pairwise fixpoint on bitmasks: each state's class
-    (equivalence classes numbered by their first state, as `_refine` numbers them) and, for
-    each class, the bitmask of the classes simulating it; None when the first pass alone
-    would compare more than MAX_PAIRWISE_WORK (candidate simulator, edge) pairs.
+    (equivalence classes numbered by their first state) and, for each class, the bitmask of
+    the classes simulating it; None when the first pass alone would compare more than
+    MAX_WORK (candidate simulator, edge) pairs.
 
     `sim[q]` holds the states that may still simulate q; r loses q when an edge of q (letters
     tt, marks m, target d) has letters that no edge of r with marks ⊇ m and a target in
     `sim[d]` reads; then the states with an edge to q are rechecked, until none loses any.
-    Unless most pairs of states stay related (`Fp1 & ... & Fp8`: the subset order), this
-    costs far less than rounds of signatures (the relation is the same greatest fixpoint).
     """
     n = aut.n_states
     out = [[(letters.table(e), e.marks, e.dst) for e in edges] for edges in aut.edges]
@@ -213,7 +100,7 @@ def _pairwise(aut: Buchi, letters: Letters) -> tuple[list[int], list[int]] | Non
         for tt, m, d in edges:
             merged[m, d] = merged.get((m, d), 0) | tt
         mine.append([(tt, m, d) for (m, d), tt in merged.items()])
-    if sum(sim[q].bit_count() * len(mine[q]) for q in range(n)) > MAX_PAIRWISE_WORK:
+    if sum(sim[q].bit_count() * len(mine[q]) for q in range(n)) > MAX_WORK:
         return None
     groups = _grouped_edges(out)
     preds: list[set[int]] = [set() for _ in range(n)]
@@ -243,27 +130,6 @@ def _pairwise(aut: Buchi, letters: Letters) -> tuple[list[int], list[int]] | Non
     return cls, up
 
 
-def _signatures(aut: Buchi, parts: Sequence[list[tuple[int, list[int]]]], cls: Sequence[int],
-                up: Sequence[int]) -> list[Signature]:
-    """Each state's signature under the classes `cls` ordered by `up`: per region of letters
-    (`parts`), the antichain of its (marks, target class) pairs, regions with equal antichains
-    merged."""
-    down, size = _transposed(up), [above.bit_count() for above in up]
-    chains: dict[frozenset[Element], frozenset[Element]] = {}  # same `up` for every state
-    sigs_of_state = []
-    for s, out in enumerate(aut.edges):
-        merged: dict[frozenset[Element], int] = {}
-        targets = [(e.marks, cls[e.dst]) for e in out]
-        for region, members in parts[s]:
-            elements = frozenset([targets[i] for i in members])
-            chain = chains.get(elements)
-            if chain is None:
-                chain = chains[elements] = _antichain(elements, up, down, size)
-            merged[chain] = merged.get(chain, 0) | region
-        sigs_of_state.append(frozenset(merged.items()))
-    return sigs_of_state
-
-
 def _maximal_edges(aut: Buchi, letters: Letters, first: Sequence[int], cls: Sequence[int],
                    up: Sequence[int]) -> list[dict[Element, int]]:
     """For each class (`first[c]`: one of its states), its (marks, target class) pairs with the
@@ -286,54 +152,16 @@ def _maximal_edges(aut: Buchi, letters: Letters, first: Sequence[int], cls: Sequ
 
 
 def _refine(aut: Buchi, letters: Letters) -> tuple[list[int], list[dict[Element, int]]] | None:
-    """The simulation fixpoint: each state's class and, for each class, its maximal edges
-    (`_maximal_edges`, as (marks, target class) pairs with their letters).
-
-    The relation comes from `_pairwise` unless its first pass would cost more than
-    MAX_PAIRWISE_WORK, else by signature refinement: rounds of signatures under the
-    previous round's classes and order.
-    None when the refinement would take more than MAX_WORK steps (region signatures, and pairs
-    of classes times signature sizes for the order, summed over the rounds): the fixpoint
-    cannot be cut short soundly, so such automata are left as they are.
-    """
+    """The greatest simulation (`_pairwise`): each state's class and, for each class, its
+    maximal edges (`_maximal_edges`, as (marks, target class) pairs with their letters); None
+    when it would cost too much (the fixpoint cannot be cut short soundly, so such automata
+    are left as they are)."""
     pairwise = _pairwise(aut, letters)
-    if pairwise is not None:
-        cls, up = pairwise
-        firsts = {c: s for s, c in reversed(list(enumerate(cls)))}
-        return cls, _maximal_edges(aut, letters, [firsts[c] for c in range(len(up))], cls, up)
-    parts = [regions([letters.table(e) for e in out]) for out in aut.edges]
-    per_round = sum(map(len, parts))
-    work = 0
-    cls = [0] * aut.n_states
-    up = [1]
-    while True:
-        work += per_round
-        if work > MAX_WORK:
-            return None
-        sigs_of_state = _signatures(aut, parts, cls, up)
-        ids: dict[Signature, int] = {}
-        new_cls = [ids.setdefault(sig, len(ids)) for sig in sigs_of_state]
-        sigs = list(ids)
-        old_of = [0] * len(sigs)
-        for s, c in enumerate(new_cls):
-            old_of[c] = cls[s]
-        work += _order_cost(sigs, old_of, up)
-        if work > MAX_WORK:
-            return None
-        new_up = _order(sigs, old_of, up)
-        # Stable: the signatures' class numbers and order are those they were computed with.
-        if new_cls == cls and new_up == up:
-            return cls, [_labels(sig) for sig in sigs]
-        cls, up = new_cls, new_up
-
-
-def _labels(sig: Signature) -> dict[Element, int]:
-    """A signature's pairs, each with the union of the regions where it is maximal."""
-    groups: dict[Element, int] = {}
-    for chain, region in sig:
-        for element in chain:
-            groups[element] = groups.get(element, 0) | region
-    return groups
+    if pairwise is None:
+        return None
+    cls, up = pairwise
+    firsts = {c: s for s, c in reversed(list(enumerate(cls)))}
+    return cls, _maximal_edges(aut, letters, [firsts[c] for c in range(len(up))], cls, up)
 
 
 def too_big_to_reduce(aut: Buchi) -> bool:
