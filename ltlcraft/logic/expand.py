@@ -60,22 +60,32 @@ def _dominates(a: Term, b: Term) -> bool:
             and (a[2] | a[3]) & ~(b[2] | b[3]) == 0)
 
 
+def _weight(t: Term) -> tuple[int, int]:
+    """Obligations and promises, then literals: a term's dominators weigh no more."""
+    return (t[2] | t[3]).bit_count(), (t[0] | t[1]).bit_count()
+
+
+def _packed(t: Term, width: int) -> int:
+    """The term as one integer (literals, then obligations and promises as bits), where
+    domination is inclusion."""
+    return t[0] | t[1] << width | (t[2] | t[3]) << 2 * width
+
+
 def _prune(terms: list[Term], width: int) -> tuple[Term, ...]:
     """Drop duplicate and dominated terms (LTL2BA's transition simplification), keeping order.
 
     A dominator has strictly fewer obligations and promises, or as many and fewer literals, so
-    after a stable sort on those counts it always comes first. Each term is packed into one
-    integer (literals, then obligations and promises as bits), where domination is inclusion:
-    one integer operation per pair. `width` is the number of atoms.
+    after a stable sort on those counts (`_weight`) it always comes first. Domination is
+    inclusion of `_packed` terms: one integer operation per pair. `width` is the number of
+    atoms.
     """
-    order = sorted(dict.fromkeys(terms), key=lambda t: ((t[2] | t[3]).bit_count(),
-                                                        (t[0] | t[1]).bit_count()))
+    order = sorted(dict.fromkeys(terms), key=_weight)
     if len(order) < 2:
         return tuple(order)
     kept: list[Term] = []
     packed: list[int] = []
     for t in order:
-        key = t[0] | t[1] << width | (t[2] | t[3]) << 2 * width
+        key = _packed(t, width)
         outside = ~key
         for k in packed:  # a plain loop: this is the translator's innermost one
             if not k & outside:
@@ -137,10 +147,19 @@ class Expander:
         return got
 
     def product(self, xs: Sequence[Term], ys: Sequence[Term]) -> tuple[Term, ...]:
-        """The conjunction of two term lists: every consistent pair joined, dominated terms pruned."""
+        """The conjunction of two term lists: every consistent pair joined, dominated terms pruned.
+
+        Lists of terms are pruned already; when the two share no literal, obligation or
+        promise, a joined term dominates another only if both its parts do theirs, so no
+        joined term is dominated and sorting them as `_prune` would is enough (`Fp1 & ... &
+        Fp10`: 2^10 terms, not 4^10 comparisons).
+        """
         if not self.alphabet.exclusive:  # the cube is the union of literals, if consistent
-            return _prune([(p1 | p2, n1 | n2, x1 | x2, r1 | r2) for p1, n1, x1, r1 in xs
-                           for p2, n2, x2, r2 in ys if not (p1 | p2) & (n1 | n2)], self.width)
+            joined = [(p1 | p2, n1 | n2, x1 | x2, r1 | r2) for p1, n1, x1, r1 in xs
+                      for p2, n2, x2, r2 in ys if not (p1 | p2) & (n1 | n2)]
+            if len(joined) > 1 and not self._support(xs) & self._support(ys):
+                return tuple(sorted(joined, key=_weight))
+            return _prune(joined, self.width)
         out = []
         cube = self.alphabet.cube
         for p1, n1, x1, r1 in xs:
@@ -149,6 +168,13 @@ class Expander:
                 if c is not None:
                     out.append((c[0], c[1], x1 | x2, r1 | r2))
         return _prune(out, self.width)
+
+    def _support(self, terms: Sequence[Term]) -> int:
+        """The union of the `_packed` terms."""
+        support = 0
+        for t in terms:
+            support |= _packed(t, self.width)
+        return support
 
     def terms(self, f: Formula) -> tuple[Term, ...]:
         """The terms of `f`: a disjunction equivalent to it, one disjunct per transition."""
