@@ -22,6 +22,7 @@ from ltlcraft.logic.wdba import is_safety
 # bitmasks over the expander's formula index: formula i is bit 2i as an obligation and bit
 # 2i + 1 as a promise, so that both sets of a term fit in one integer without overlapping.
 Term = tuple[int, int, int, int]
+PRUNE_CHEAP = 16  # pruning at most this many terms costs less than proving it useless
 
 
 @dataclass(frozen=True, slots=True)
@@ -152,12 +153,12 @@ class Expander:
         Lists of terms are pruned already; when the two share no literal, obligation or
         promise, a joined term dominates another only if both its parts do theirs, so no
         joined term is dominated and sorting them as `_prune` would is enough (`Fp1 & ... &
-        Fp10`: 2^10 terms, not 4^10 comparisons).
+        Fp10`: 2^10 terms, not 4^10 comparisons). Short lists are pruned without looking.
         """
         if not self.alphabet.exclusive:  # the cube is the union of literals, if consistent
             joined = [(p1 | p2, n1 | n2, x1 | x2, r1 | r2) for p1, n1, x1, r1 in xs
                       for p2, n2, x2, r2 in ys if not (p1 | p2) & (n1 | n2)]
-            if len(joined) > 1 and not self._support(xs) & self._support(ys):
+            if len(joined) > PRUNE_CHEAP and not self._support(xs) & self._support(ys):
                 return tuple(sorted(joined, key=_weight))
             return _prune(joined, self.width)
         out = []

@@ -21,6 +21,7 @@ from ltlcraft.logic.letters import Letters, bit_indices
 MAX_EDGES = 20000   # larger automata are left as they are
 MAX_STATES = 300
 MAX_WORK = 400000   # (simulator, edge) pairs of `_pairwise`'s first pass: beyond, no reduction
+SMALL = 200         # automata with at most this many edges are matched edge by edge
 
 Element = tuple[int, int]               # (marks, target class)
 
@@ -38,6 +39,14 @@ def _grouped_edges(out: Sequence[Sequence[tuple[int, int, int]]],
             groups[m] = (targets | 1 << d, tables)
         result.append([(m, targets, tables) for m, (targets, tables) in groups.items()])
     return result
+
+
+def _merged(edges: Sequence[tuple[int, int, int]]) -> list[tuple[int, int, int]]:
+    """The edges (letters, marks, target), one per (marks, target) with the union of letters."""
+    merged: dict[tuple[int, int], int] = {}
+    for tt, m, d in edges:
+        merged[m, d] = merged.get((m, d), 0) | tt
+    return [(tt, m, d) for (m, d), tt in merged.items()]
 
 
 def _lost(mine: Sequence[tuple[int, int, int]], groups: Sequence[list[tuple[int, int, dict[int, int]]]],
@@ -94,15 +103,14 @@ def _pairwise(aut: Buchi, letters: Letters) -> tuple[list[int], list[int]] | Non
     out = [[(letters.table(e), e.marks, e.dst) for e in edges] for edges in aut.edges]
     support = [functools.reduce(operator.or_, (tt for tt, _, _ in edges), 0) for edges in out]
     sim = [sum(1 << r for r in range(n) if not support[q] & ~support[r]) for q in range(n)]
-    mine = []  # each state's edges, one per (marks, target) with the union of their letters
-    for edges in out:
-        merged: dict[tuple[int, int], int] = {}
-        for tt, m, d in edges:
-            merged[m, d] = merged.get((m, d), 0) | tt
-        mine.append([(tt, m, d) for (m, d), tt in merged.items()])
-    if sum(sim[q].bit_count() * len(mine[q]) for q in range(n)) > MAX_WORK:
-        return None
-    groups = _grouped_edges(out)
+    if aut.n_edges <= SMALL:  # indexing would cost more than it saves
+        mine = out
+        groups = [[(m, 1 << d, {d: tt}) for tt, m, d in edges] for edges in out]
+    else:
+        mine = [_merged(edges) for edges in out]
+        if sum(sim[q].bit_count() * len(mine[q]) for q in range(n)) > MAX_WORK:
+            return None
+        groups = _grouped_edges(out)
     preds: list[set[int]] = [set() for _ in range(n)]
     for q, edges in enumerate(out):
         for _, _, d in edges:
