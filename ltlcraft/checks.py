@@ -110,7 +110,6 @@ class Peak:
 
     @property
     def worst(self) -> float | None:
-        """The largest value if every value is finite, else the largest finite one (None: none is)."""
         if math.isfinite(self.top):
             return self.top
         return self.finite if self.finite > -math.inf else None
