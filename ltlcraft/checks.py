@@ -37,42 +37,13 @@ class Check:
     unit: str = ""
 
 
-class Samples:
-    """`over_samples` of violation masks given block by block, in time order: the same check as of
-    the whole run's mask. Mutable: an accumulator, one per check."""
-
-    __slots__ = ("agent", "count", "detail", "first", "last", "name")
-
-    def __init__(self, name: CheckName, agent: str | None = None) -> None:
-        self.name, self.agent = name, agent
-        self.count = 0
-        self.first = self.last = math.nan
-        self.detail = ""
-
-    def add(self, t: np.ndarray, bad: np.ndarray, describe: Callable[[int], str]) -> None:
-        """The next block's mask at the times `t`; `describe(i)` explains its bad sample i (called
-        for the run's first bad sample only)."""
-        idx = np.flatnonzero(bad)
-        if not idx.size:
-            return
-        if not self.count:
-            self.first, self.detail = float(t[idx[0]]), describe(int(idx[0]))
-        self.count += int(idx.size)
-        self.last = float(t[idx[-1]])
-
-    def check(self) -> Check:
-        """The check over every block given."""
-        if not self.count:
-            return Check(self.name, self.agent, True)
-        return Check(self.name, self.agent, False, self.count, self.first, self.last, self.detail)
-
-
 def over_samples(name: CheckName, t: np.ndarray, bad: np.ndarray, describe: Callable[[int], str],
                  agent: str | None = None) -> Check:
     """A sample check from its violation mask; `describe(i)` explains the first bad sample i."""
-    acc = Samples(name, agent)
-    acc.add(t, bad, describe)
-    return acc.check()
+    idx = np.flatnonzero(bad)
+    if not idx.size:
+        return Check(name, agent, True)
+    return Check(name, agent, False, int(idx.size), float(t[idx[0]]), float(t[idx[-1]]), describe(int(idx[0])))
 
 
 def within(name: CheckName, agent: str | None, peak: float, limit: float, tolerance: float, unit: str,

@@ -19,14 +19,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import Protocol
 
 import numpy as np
 
-from ltlcraft.checks import Bounded, Check, Peak, Samples, bounded, over_samples, within
+from ltlcraft.checks import Bounded, Check, Peak, bounded, over_samples, within
 from ltlcraft.geometry import Shapes
 from ltlcraft.mission.model import Mission, Tolerances
-from ltlcraft.sim.rod import RodState, lateral_bound, rod_blocks, rod_state, wrap
+from ltlcraft.sim.rod import RodState, lateral_bound, rod_state, wrap
 from ltlcraft.trace import AGENT_FIELDS, Columns
 from ltlcraft.vocab import CheckName
 
@@ -34,13 +33,6 @@ from ltlcraft.vocab import CheckName
 ROUNDING = 1e-6
 #: Gaps listed by place in a failing `time.gap` line (the count says how many there are).
 GAPS_SHOWN = 3
-#: Samples (rod state, geometry, contact) or intervals (kinematics) the checks take at a time. A
-#: block's temporaries (some thirty arrays of this length, 256 KiB each) are freed and reused by
-#: the next block, so they stay in the cache and are faulted in once, instead of some thirty
-#: arrays of the whole run's length first touched page by page (~70 MB on an hour's trace). Every
-#: value is the same float either way, and the accumulators (`Bounded`, `Samples`, `Agreement`)
-#: make the same checks of the blocks as of the whole run.
-BLOCK = 32768
 
 
 def derive(mission: Mission, c: Columns) -> RodState:
@@ -49,23 +41,6 @@ def derive(mission: Mission, c: Columns) -> RodState:
     a, b = c.agents
     return rod_state(mission, (a, b), (c.of("x", a), c.of("x", b)), (c.of("y", a), c.of("y", b)),
                      (c.of("theta", a), c.of("theta", b)))
-
-
-class RodConsumer(Protocol):
-    """A check made block by block of the rod state (`over_rod`)."""
-
-    def add(self, lo: int, g: RodState) -> None:
-        """The rod state of samples lo .. lo + len(g.length) - 1."""
-
-
-def over_rod(mission: Mission, c: Columns, *consumers: RodConsumer) -> None:
-    """`derive` of the whole run `BLOCK` samples at a time, each block given to every consumer in
-    turn (the same floats as `derive`, with one block's memory)."""
-    a, b = c.agents
-    for lo, g in rod_blocks(mission, (a, b), (c.of("x", a), c.of("x", b)), (c.of("y", a), c.of("y", b)),
-                            (c.of("theta", a), c.of("theta", b)), BLOCK):
-        for consumer in consumers:
-            consumer.add(lo, g)
 
 
 def joint_of(g: RodState, leader: np.ndarray, follower: bool) -> np.ndarray:
@@ -84,92 +59,70 @@ def of_role(pair: np.ndarray, leader: np.ndarray, follower: bool) -> np.ndarray:
 # Geometry
 # ------------------------------------------------------------------------------------------------
 
-#: The recorded run-level values `geometry.recorded` holds to the poses', in its order.
-GEOMETRY_FIELDS = ("L", "F", "phi_f", "phi_l", "T_f")
-
-
-class Geometry:
-    """The geometry checks (see `geometry_checks`) made block by block of the rod state (`add`)
-    and given at the end (`checks`). Mutable: an accumulator."""
-
-    __slots__ = ("c", "fields", "joints", "lateral", "mission", "recorded", "tol")
-
-    def __init__(self, mission: Mission, c: Columns, tol: Tolerances, unrecorded: frozenset[str] = frozenset()) -> None:
-        self.mission, self.c, self.tol = mission, c, tol
-        roles = "leader" not in unrecorded
-        self.fields = [f for f in GEOMETRY_FIELDS if f not in unrecorded and (roles or f == "L")]
-        self.recorded = Samples(CheckName.GEOMETRY_RECORDED)
-        self.joints = [Bounded(CheckName.GEOMETRY_JOINT, name, mission.agent(name).robot.joint_limit, tol.joint, "rad",
-                               f"|psi_{name}| (joint from the poses)") for name in c.agents]
-        self.lateral = Bounded(CheckName.GEOMETRY_LATERAL, None, lateral_bound(mission), tol.lateral, "N",
-                               "|lateral| = |T(psi_0) + T(psi_1)|/L")
-
-    def add(self, lo: int, g: RodState) -> None:
-        """The rod state of samples lo .. lo + len(g.length) - 1."""
-        c, tol, obj = self.c, self.tol, self.mission.object
-        cut = slice(lo, lo + len(g.length))
-        t, leader = c.t[cut], c.leader[cut]
-        known = (leader == 0) | (leader == 1)
-        psi_f, psi_l = joint_of(g, leader, follower=True), joint_of(g, leader, follower=False)
-        allowed_torque = np.multiply(psi_f, 3.0 * obj.kappa)   # slope·joint + rounding, the slope of T at ψ_f:
-        allowed_torque *= psi_f                                 # k_θ (1 + 3κ ψ_f²), step by step in place
-        allowed_torque += 1.0
-        allowed_torque *= obj.torsion
-        allowed_torque *= tol.joint
-        allowed_torque += ROUNDING
-        k_s = obj.stiffness
-        every = {  # field: (recorded, derived, allowed difference, unit, wrapped)
-            "L": (c.value("L")[cut], g.length, tol.length + ROUNDING, "m", False),
-            "F": (c.value("F")[cut], g.force, tol.force + k_s * tol.length + ROUNDING, "N", False),
-            "phi_f": (c.value("phi_f")[cut], psi_f, tol.joint + ROUNDING, "rad", True),
-            "phi_l": (c.value("phi_l")[cut], -psi_l, tol.joint + ROUNDING, "rad", True),
-            "T_f": (c.value("T_f")[cut], of_role(g.torque, leader, follower=True), allowed_torque, "N·m", False),
-        }
-        recorded = [(name, *every[name]) for name in self.fields]
-        bad = np.zeros(len(t), dtype=bool)
-        diffs = []
-        for name, rec, der, allowed, _, wrapped in recorded:
-            diff = np.subtract(rec, der)
-            if wrapped:
-                wrap(diff, out=diff)
-            off = ~(np.abs(diff, out=diff) <= allowed)
-            if name != "L":
-                off &= known   # role-based values: only where the sample names a leader of the mission
-            diffs.append(off)
-            bad |= off
-
-        def describe(i: int) -> str:
-            name, rec, der, _, unit, _ = next(r for r, off in zip(recorded, diffs, strict=True) if off[i])
-            return f"recorded {name} = {rec[i]:.6g} {unit} at t = {t[i]:.3f} s, the poses give {der[i]:.6g} {unit}"
-
-        self.recorded.add(t, bad, describe)
-        for col, joint in enumerate(self.joints):
-            joint.add(t, np.abs(g.psi[:, col]))
-        self.lateral.add(t, np.abs(g.lateral))
-
-    def checks(self) -> list[Check]:
-        """recorded, each agent's joint, lateral."""
-        recorded = (replace(self.recorded.check(), tolerance=self.tol.length, unit="m") if self.fields else
-                    Check(CheckName.GEOMETRY_RECORDED, None, None, detail="not recorded: L, F, T_f, phi_f, phi_l"))
-        return [recorded, *(joint.check() for joint in self.joints), self.lateral.check()]
-
-
-def geometry_checks(mission: Mission, c: Columns, g: RodState | None, tol: Tolerances,
+def geometry_checks(mission: Mission, c: Columns, g: RodState, tol: Tolerances,
                     unrecorded: frozenset[str] = frozenset()) -> list[Check]:
     """The recorded run-level values against the poses (those the source records: `unrecorded`
     names the others); each joint within its limit; the lateral force within what the joint
-    limits allow. `g`: the rod state of the whole run (None: derived here, block by block)."""
-    geometry = Geometry(mission, c, tol, unrecorded)
-    if g is None:
-        over_rod(mission, c, geometry)
-    else:
-        geometry.add(0, g)
-    return geometry.checks()
+    limits allow."""
+    t, obj = c.t, mission.object
+    leader = c.leader
+    known = (leader == 0) | (leader == 1)
+    psi_f, psi_l = joint_of(g, leader, follower=True), joint_of(g, leader, follower=False)
+    allowed_torque = np.multiply(psi_f, 3.0 * obj.kappa)   # slope·joint + rounding, the slope of T at ψ_f:
+    allowed_torque *= psi_f                                 # k_θ (1 + 3κ ψ_f²), step by step in place
+    allowed_torque += 1.0
+    allowed_torque *= obj.torsion
+    allowed_torque *= tol.joint
+    allowed_torque += ROUNDING
+    k_s = obj.stiffness
+    recorded = [  # (field, recorded, derived, allowed difference, unit, wrapped)
+        ("L", c.value("L"), g.length, tol.length + ROUNDING, "m", False),
+        ("F", c.value("F"), g.force, tol.force + k_s * tol.length + ROUNDING, "N", False),
+        ("phi_f", c.value("phi_f"), psi_f, tol.joint + ROUNDING, "rad", True),
+        ("phi_l", c.value("phi_l"), -psi_l, tol.joint + ROUNDING, "rad", True),
+        ("T_f", c.value("T_f"), of_role(g.torque, leader, follower=True), allowed_torque, "N·m", False),
+    ]
+    roles = "leader" not in unrecorded
+    recorded = [r for r in recorded if r[0] not in unrecorded and (roles or r[0] == "L")]
+    bad = np.zeros(len(t), dtype=bool)
+    diffs = []
+    for name, rec, der, allowed, _, wrapped in recorded:
+        diff = np.subtract(rec, der)
+        if wrapped:
+            wrap(diff, out=diff)
+        off = ~(np.abs(diff, out=diff) <= allowed)
+        if name != "L":
+            off &= known   # role-based values: only where the sample names a leader of the mission
+        diffs.append(off)
+        bad |= off
+
+    def describe(i: int) -> str:
+        name, rec, der, _, unit, _ = next(r for r, off in zip(recorded, diffs, strict=True) if off[i])
+        return (f"recorded {name} = {rec[i]:.6g} {unit} at t = {t[i]:.3f} s, the poses give {der[i]:.6g} {unit}")
+
+    checks = [replace(over_samples(CheckName.GEOMETRY_RECORDED, t, bad, describe), tolerance=tol.length, unit="m")
+              if recorded else Check(CheckName.GEOMETRY_RECORDED, None, None,
+                                     detail="not recorded: L, F, T_f, phi_f, phi_l")]
+    for col, name in enumerate(c.agents):
+        limit = mission.agent(name).robot.joint_limit
+        checks.append(bounded(CheckName.GEOMETRY_JOINT, name, t, np.abs(g.psi[:, col]), limit, tol.joint, "rad",
+                              f"|psi_{name}| (joint from the poses)"))
+    checks.append(bounded(CheckName.GEOMETRY_LATERAL, None, t, np.abs(g.lateral), lateral_bound(mission),
+                          tol.lateral, "N", "|lateral| = |T(psi_0) + T(psi_1)|/L"))
+    return checks
 
 
 # ------------------------------------------------------------------------------------------------
 # Kinematics
 # ------------------------------------------------------------------------------------------------
+
+#: Intervals the kinematics checks take at a time. A block's temporaries (some thirty arrays of
+#: this length, 256 KiB each) are freed and reused by the next block, so they stay in the cache and
+#: are faulted in once, not some thirty arrays of the whole run's length, each first touched page
+#: by page (45 MB on an hour's trace). Every value is the same float either way; `Bounded` and
+#: `Agreement` make the same checks of the blocks as of the whole run.
+BLOCK = 32768
+
 
 @dataclass(frozen=True, slots=True)
 class Motion:
@@ -529,14 +482,15 @@ def time_checks(c: Columns, sample_rate: float, tol: Tolerances) -> list[Check]:
 
 
 def physical_checks(mission: Mission, c: Columns, sample_rate: float, tol: Tolerances,
-                    unrecorded: frozenset[str] = frozenset(), kinematics: list[Check] | None = None,
-                    geometry: list[Check] | None = None) -> list[Check]:
+                    g: RodState | None = None, unrecorded: frozenset[str] = frozenset(),
+                    kinematics: list[Check] | None = None) -> list[Check]:
     """Every physical check: geometry, kinematics, workspace, time (`unrecorded`: what the source
-    does not record, as in `TraceHeader.unrecorded`; `kinematics`, `geometry`: `kinematics_checks`'
-    and `geometry_checks`' results when the caller made them already)."""
+    does not record, as in `TraceHeader.unrecorded`; `kinematics`: `kinematics_checks`' result when
+    the caller made it already). The kinematics come first: their arrays are freed before the rod
+    state is made, so less memory is touched at once (on a long trace fresh memory costs more than
+    the arithmetic)."""
     if kinematics is None:
         kinematics = kinematics_checks(mission, c, sample_rate, tol, unrecorded)
-    if geometry is None:
-        geometry = geometry_checks(mission, c, None, tol, unrecorded)
-    return [*geometry, *kinematics, *workspace_checks(mission, c, tol), *obstacle_checks(mission, c, tol),
-            *time_checks(c, sample_rate, tol)]
+    g = derive(mission, c) if g is None else g
+    return [*geometry_checks(mission, c, g, tol, unrecorded), *kinematics,
+            *workspace_checks(mission, c, tol), *obstacle_checks(mission, c, tol), *time_checks(c, sample_rate, tol)]

@@ -284,27 +284,19 @@ def test_real_simulator_runs_pass_every_physical_check(tmp_path: Path) -> None:
 
 
 @settings(max_examples=60, deadline=None)
-@given(steps=st.lists(st.floats(-3.0, 3.0), min_size=1, max_size=40), start=st.floats(-20.0, 20.0),
-       cuts=st.lists(st.integers(1, 40), max_size=4))
-def test_rod_unwrap_and_wrap_match_numpy(steps: list[float], start: float, cuts: list[int]) -> None:
+@given(steps=st.lists(st.floats(-3.0, 3.0), min_size=1, max_size=40), start=st.floats(-20.0, 20.0))
+def test_rod_unwrap_and_wrap_match_numpy(steps: list[float], start: float) -> None:
     """`ltlcraft.sim.rod.unwrap` is `numpy.unwrap` (steps below π, so no tie); `wrap` lands in
-    [-π, π] on the same angle; `unwrap_block` of the pieces, each continuing the one before, is
-    `unwrap` of the whole, float for float."""
+    [-π, π] on the same angle."""
     import numpy as np
 
-    from ltlcraft.sim.rod import unwrap, unwrap_block, wrap
+    from ltlcraft.sim.rod import unwrap, wrap
 
     a = np.cumsum([start, *steps])
     wrapped = wrap(a)
     assert (np.abs(wrapped) <= math.pi).all()
     assert np.allclose(np.cos(wrapped), np.cos(a)) and np.allclose(np.sin(wrapped), np.sin(a))
-    whole = unwrap(wrapped)
-    assert np.allclose(whole, np.unwrap(wrapped), rtol=0, atol=1e-9)
-    pieces, before = [], None
-    for piece in np.split(wrapped, sorted(set(cuts))):
-        out, before = unwrap_block(piece, before)
-        pieces.append(out)
-    assert np.concatenate(pieces).tobytes() == whole.tobytes()
+    assert np.allclose(unwrap(wrapped), np.unwrap(wrapped), rtol=0, atol=1e-9)
 
 
 def test_the_envelope_and_the_verifier_derive_the_same_rod(physical_trace_path: Path) -> None:
@@ -331,14 +323,13 @@ def test_the_envelope_and_the_verifier_derive_the_same_rod(physical_trace_path: 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(block=st.integers(5, 2000), window=st.sampled_from([0.0, 0.03, 0.5]),
        edits=st.lists(st.tuples(st.integers(0, 10**6), st.integers(0, 1), st.integers(0, 4),
-                                st.sampled_from([math.nan, math.inf, 5.0, -4.0, 0.2, 1e300])), max_size=6),
-       spin=st.integers(0, 10**6), times=st.lists(st.integers(0, 10**6), max_size=2), unrecorded=st.booleans())
-def test_checks_in_blocks_are_the_checks_of_the_whole_run(physical_trace_path: Path, block: int, window: float,
-                                                          edits, spin: int, times, unrecorded: bool) -> None:
-    """The checks made block by block (`verify_physics.BLOCK` samples of the rod state, intervals
-    of the kinematics) are the checks of the whole run at once: counts, first and last times,
-    worst values and detail lines, on a trace with NaN, infinite and spiking poses and velocities,
-    a robot spinning round (its joint unwrapped across the blocks) and time going back."""
+                                st.sampled_from([math.nan, math.inf, 5.0, -3.0, 0.2])), max_size=6),
+       times=st.lists(st.integers(0, 10**6), max_size=2), unrecorded=st.booleans())
+def test_kinematics_in_blocks_are_the_checks_of_the_whole_run(physical_trace_path: Path, block: int, window: float,
+                                                               edits, times, unrecorded: bool) -> None:
+    """The kinematics checks made block by block of intervals (`verify_physics.BLOCK`) are the
+    checks of the whole run at once: counts, first and last times, worst values and detail lines,
+    on a trace with NaN, infinite and spiking poses and velocities and time going back."""
     import dataclasses
 
     import numpy as np
@@ -350,24 +341,21 @@ def test_checks_in_blocks_are_the_checks_of_the_whole_run(physical_trace_path: P
     c = trace.columns
     n = len(c)
     agent, t = np.array(c.agent), np.array(c.t)
-    first = spin % (n // 2)
-    agent[first:, spin % 2, 2] += np.linspace(0.0, 400.0, n - first)   # many turns of the joint
     for at, col, field, value in edits:
         agent[at % n, col, field] += value
     for at in times:
         t[at % n] = t[(at % n) - 3]
-    trace = dataclasses.replace(trace, columns=dataclasses.replace(c, agent=np.asfortranarray(agent), t=t))
+    c = dataclasses.replace(c, agent=np.asfortranarray(agent), t=t)
     tol = Tolerances(window=window)
-    if unrecorded:
-        skip = frozenset({f"{c.agents[0]}.u", f"{c.agents[1]}.r", "phi_l"})
-        trace = dataclasses.replace(trace, header=dataclasses.replace(trace.header, unrecorded=skip))
+    skip = frozenset({f"{c.agents[0]}.u", f"{c.agents[1]}.r"}) if unrecorded else frozenset()
+    mission, rate = trace.header.mission, trace.header.sample_rate
     assert block < n <= vp.BLOCK   # (the whole run is one block, `block` cuts it in several)
     with np.errstate(all="ignore"):
-        whole = verify_trace(trace, min_cycles=1, tolerances=tol)
+        whole = vp.kinematics_checks(mission, c, rate, tol, skip)
         saved, vp.BLOCK = vp.BLOCK, block
         try:
-            blocks = verify_trace(trace, min_cycles=1, tolerances=tol)
+            blocks = vp.kinematics_checks(mission, c, rate, tol, skip)
         finally:
             vp.BLOCK = saved
-    assert repr(blocks.checks) == repr(whole.checks)   # (repr: NaN worst values compare too)
-    assert any(check.ok is False for check in whole.checks)   # (the spin alone breaks the turn rate)
+    assert repr(blocks) == repr(whole)   # (repr: NaN worst values compare too)
+    assert not all(check.ok for check in whole) or not edits   # (every edit breaks some check)

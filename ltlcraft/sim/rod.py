@@ -11,7 +11,6 @@ the rod's length. Nothing the recording says about its own physics is used.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,41 +30,19 @@ def wrap(a: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     return np.subtract(a, turns, out=out)
 
 
-@dataclass(frozen=True, slots=True)
-class Continued:
-    """Where a block of an angle's samples ended, for unwrapping the next block as part of the same
-    run: its last (wrapped) angle and the whole turns taken off there."""
-
-    last: float
-    turns: float
-
-
 def unwrap(a: np.ndarray) -> np.ndarray:
     """`a` (1-d) with the 2π jumps between consecutive elements removed (`numpy.unwrap`'s result;
     `a` itself when it never jumps, which is the rule for joint angles)."""
-    return unwrap_block(a, None)[0]
-
-
-def unwrap_block(a: np.ndarray, before: Continued | None) -> tuple[np.ndarray, Continued]:
-    """`unwrap` of `a` as the block of a run that continues where `before` ended (None: the run's
-    first), and where it ends. The same floats as `unwrap` of the whole run: the turns are summed
-    one after the other from the run's start either way."""
-    if not len(a) or (before is None and len(a) < 2):
-        return a, before or Continued(float(a[-1]) if len(a) else math.nan, 0.0)
-    turns = np.diff(a) if before is None else np.diff(a, prepend=before.last)
+    if len(a) < 2:
+        return a
+    turns = np.diff(a)
     turns *= 1.0 / TWO_PI
     np.rint(turns, out=turns)
-    end = Continued(float(a[-1]), before.turns if before is not None else 0.0)
-    if not turns.any() and not end.turns:
-        return a, end
-    if before is not None:
-        turns = np.cumsum(np.concatenate(([before.turns], turns)))[1:]
-        out = np.subtract(a, TWO_PI * turns)
-    else:
-        turns = np.cumsum(turns)
-        out = a.copy()
-        out[1:] -= TWO_PI * turns
-    return out, Continued(end.last, float(turns[-1]))
+    if not turns.any():
+        return a
+    out = a.copy()
+    out[1:] -= TWO_PI * np.cumsum(turns)
+    return out
 
 
 def torque(obj: ObjectParams, phi: np.ndarray | float) -> np.ndarray:
@@ -113,28 +90,7 @@ class RodState:
 def rod_state(mission: Mission, agents: tuple[str, str], x: tuple[np.ndarray, np.ndarray],
               y: tuple[np.ndarray, np.ndarray], theta: tuple[np.ndarray, np.ndarray]) -> RodState:
     """L, F, ψ, T(ψ) and the lateral force of every sample from the poses of `agents` (x, y, θ:
-    one 1-d array per agent, in that order) and the mission's start poses and object."""
-    return _rod_block(mission, agents, x, y, theta, None)[0]
-
-
-def rod_blocks(mission: Mission, agents: tuple[str, str], x: tuple[np.ndarray, np.ndarray],
-               y: tuple[np.ndarray, np.ndarray], theta: tuple[np.ndarray, np.ndarray],
-               block: int) -> Iterator[tuple[int, RodState]]:
-    """`rod_state` of the whole run `block` samples at a time, as (first sample, state of the
-    block): the same floats, with the memory of one block (ψ unwrapped across the blocks)."""
-    before: tuple[Continued, Continued] | None = None
-    for lo in range(0, len(x[0]), block):
-        cut = slice(lo, lo + block)
-        state, before = _rod_block(mission, agents, (x[0][cut], x[1][cut]), (y[0][cut], y[1][cut]),
-                                   (theta[0][cut], theta[1][cut]), before)
-        yield lo, state
-
-
-def _rod_block(mission: Mission, agents: tuple[str, str], x: tuple[np.ndarray, np.ndarray],
-               y: tuple[np.ndarray, np.ndarray], theta: tuple[np.ndarray, np.ndarray],
-               before: tuple[Continued, Continued] | None) -> tuple[RodState, tuple[Continued, Continued]]:
-    """`rod_state` of a block of samples continuing where `before` ended (None: the run's first),
-    and where each agent's ψ ends.
+    one 1-d array per agent, in that order) and the mission's start poses and object.
 
     Computed in place where it can be (each step the same operation on the same floats as the
     plain expression): on a long trace fresh memory costs more than the arithmetic."""
@@ -150,11 +106,9 @@ def _rod_block(mission: Mission, agents: tuple[str, str], x: tuple[np.ndarray, n
     np.subtract(bearing, theta[1], out=psi[:, 1])
     psi[:, 1] -= mount_angle(starts[1], starts[0])
     del bearing
-    ends = []
     for col in (0, 1):
         wrapped = wrap(psi[:, col], out=psi[:, col])
-        unwrapped, end = unwrap_block(wrapped, None if before is None else before[col])
-        ends.append(end)
+        unwrapped = unwrap(wrapped)
         if unwrapped is not wrapped:
             psi[:, col] = unwrapped
     tq = torque(obj, psi)
@@ -166,4 +120,4 @@ def _rod_block(mission: Mission, agents: tuple[str, str], x: tuple[np.ndarray, n
     force /= obj.max_force
     np.tanh(force, out=force)
     force *= obj.max_force
-    return RodState(length, force, psi, tq, lateral), (ends[0], ends[1])
+    return RodState(length, force, psi, tq, lateral)
