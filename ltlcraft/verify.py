@@ -291,7 +291,8 @@ def protocol_checks(mission: Mission, c: Columns, events: Sequence[Event]) -> li
 
     changes = np.flatnonzero(leader[1:] != leader[:-1]) + 1
     tc = t[changes]
-    syncs = np.sort(np.array([e.t for e in events if e.kind in SYNC_EVENTS], dtype=float))
+    # A sync before the first sample is not one the samples can place before a change.
+    syncs = np.sort(np.array([e.t for e in events if e.kind in SYNC_EVENTS and e.t >= t[0]], dtype=float))
     since = np.concatenate(([-math.inf], tc[:-1]))
     unsynced = np.searchsorted(syncs, tc, "right") - np.searchsorted(syncs, since, "right") == 0
 
@@ -347,6 +348,10 @@ def _provide_problems(mission: Mission, agent: Agent, c: Columns, e: Provide, le
     region, service, t = e.region, e.service, e.t
     if region not in {r.name for r in mission.regions}:
         return [f"the mission has no region {region!r}"]
+    t0, t1 = float(c.t[0]), float(c.t[-1])
+    if not t0 <= t <= t1:   # (NaN too) no sample on one side: where the agent was cannot be judged
+        return [f"t = {t:.3f} s lies outside the samples (t = {t0:.3f}–{t1:.3f} s): whether "
+                f"{agent.name} was in {region} and led cannot be judged"]
     problems = []
     offered = agent.labelling.get(region, ())
     if service not in offered:
@@ -357,14 +362,15 @@ def _provide_problems(mission: Mission, agent: Agent, c: Columns, e: Provide, le
     if why is not None:
         problems.append(f"{agent.name} is not in {region}: {why}")
     at = int(np.searchsorted(c.t, t, "right")) - 1
-    if leadership and at >= 0 and c.leader[at] != col:
+    if leadership and c.leader[at] != col:
         problems.append(f"{agent.name} is not the leader")
     return problems
 
 
 def validity_check(mission: Mission, agent: Agent, c: Columns, provides: Sequence[Provide],
                    unrecorded: frozenset[str] = frozenset(), position_tol: float = 0.0) -> Check:
-    """Each `provide` names a service the agent's labelling offers at that region, the agent lies
+    """Each `provide` lies within the samples' span (outside it, nothing can be judged), names a
+    service the agent's labelling offers at that region, the agent lies
     in the region then (judged from the samples around it, see `_outside`, within `position_tol`),
     and it is the leader at the last sample at or before it. Counts the invalid events; details
     the first. Not checked without events or the agent's position (`unrecorded`); without

@@ -1,7 +1,7 @@
 """Hypothesis settings for the whole suite: no per-example deadline (a loaded 2-core CI machine
 is not a correctness signal), and in CI (`CI` set) a derandomized, database-free run so a landing
 never depends on which examples happened to be drawn; locally examples stay random. Also the
-session fixture of the physically valid synthetic trace (`physical.py`)."""
+session fixture of the physically valid synthetic trace (`physical.py`) and of a real run's trace."""
 from __future__ import annotations
 
 import os
@@ -21,3 +21,14 @@ def physical_trace_path(tmp_path_factory: pytest.TempPathFactory) -> Path:
     from physical import physical_trace
 
     return physical_trace(tmp_path_factory.mktemp("physical") / "shuttle.jsonl")
+
+
+@pytest.fixture(scope="session")
+def trace(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """One real run of the paper's mission, one suffix cycle per agent (about 95 s simulated)."""
+    from ltlcraft.cli import main
+
+    out = tmp_path_factory.mktemp("run")
+    spec = Path(__file__).parents[1] / "specs" / "paper.yaml"
+    assert main(["run", str(spec), "-o", str(out), "--cycles", "1", "--no-report"]) == 0
+    return out / "trace.jsonl"

@@ -28,14 +28,6 @@ SPEC = Path(__file__).parents[1] / "specs" / "paper.yaml"
 Records = list[dict]
 
 
-@pytest.fixture(scope="session")
-def trace(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """One real run of the paper's mission, one suffix cycle per agent (about 95 s simulated)."""
-    out = tmp_path_factory.mktemp("run")
-    assert main(["run", str(SPEC), "-o", str(out), "--cycles", "1", "--no-report"]) == 0
-    return out / "trace.jsonl"
-
-
 def records(path: Path) -> Records:
     return [json.loads(line) for line in path.read_text().splitlines()]
 
