@@ -60,9 +60,13 @@ def bounded(name: CheckName, agent: str | None, t: np.ndarray, value: np.ndarray
             tolerance: float, unit: str, what: str, allowance: np.ndarray | float = 0.0) -> Check:
     """`value` (≥ 0, one per time in `t`) must stay at or below `limit + allowance + tolerance`;
     NaN counts as a violation. `what` names the value in the failure line; `allowance` is a
-    per-sample addition the model itself justifies (stated in `what`)."""
+    per-sample addition the model itself justifies (stated in `what`). No values at all (too few
+    samples for the quantity) is `not checked`, never a pass."""
+    if not value.size:
+        return Check(name, agent, None, detail=f"too few samples for {what}", limit=limit, tolerance=tolerance,
+                     unit=unit)
     bound = limit + allowance + tolerance
-    peak = float(value.max()) if value.size else math.nan   # NaN if any is NaN
+    peak = float(value.max())   # NaN if any is NaN
     if math.isfinite(peak):
         worst: float | None = peak
         if isinstance(bound, float):   # the common case: one pass over the values

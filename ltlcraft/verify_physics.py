@@ -206,7 +206,7 @@ def kinematics_checks(mission: Mission, c: Columns, sample_rate: float, tol: Tol
     t = c.t
     checks: list[Check] = []
     if len(t) <= k:
-        return checks
+        return unjudged(KINEMATICS, c.agents, f"too few samples: {len(t)}, a velocity needs {k + 1}")
     dt = np.subtract(t[k:], t[:-k])
     with np.errstate(divide="ignore", invalid="ignore"):
         per_s = np.divide(1.0, dt)
@@ -242,6 +242,17 @@ def kinematics_checks(mission: Mission, c: Columns, sample_rate: float, tol: Tol
         checks.append(_agreement(name, m, du, dr, over_u, over_r, tol))
         del m, posed, both, du, dr, over_u, over_r   # freed: the next agent reuses their memory
     return checks
+
+
+#: The per-agent kinematics checks, in the order `kinematics_checks` gives them.
+KINEMATICS = (CheckName.KINEMATICS_SPEED, CheckName.KINEMATICS_TURN_RATE, CheckName.KINEMATICS_ACCEL,
+              CheckName.KINEMATICS_TURN_ACCEL, CheckName.KINEMATICS_SIDEWAYS, CheckName.KINEMATICS_VELOCITY)
+
+
+def unjudged(names: tuple[CheckName, ...], agents: tuple[str | None, ...], why: str) -> list[Check]:
+    """Each check of `names` for each of `agents` as `not checked` because of `why`: a check
+    that cannot run is reported (and fails --strict), never left out."""
+    return [Check(name, agent, None, detail=why) for agent in agents for name in names]
 
 
 def _change_over(v: np.ndarray, k: int, interval: np.ndarray) -> np.ndarray:
@@ -339,9 +350,11 @@ def workspace_checks(mission: Mission, c: Columns, tol: Tolerances) -> list[Chec
 
 def obstacle_checks(mission: Mission, c: Columns, tol: Tolerances) -> list[Check]:
     """With obstacles: per agent, the footprint off every obstacle (its depth inside one at most
-    `position`); over the run, the rod (the segment between the two poses) crossing none."""
+    `position`); over the run, the rod (the segment between the two poses) crossing none. Without
+    obstacles each holds, and says so: the report lists the same checks whatever the mission."""
     if not mission.obstacles:
-        return []
+        return [Check(CheckName.OBSTACLES, agent, True, detail="the mission has no obstacles")
+                for agent in (*c.agents, None)]
     shapes = Shapes.of_obstacles(mission.obstacles)
     checks = []
     for col, name in enumerate(c.agents):
@@ -368,6 +381,9 @@ def time_checks(c: Columns, sample_rate: float, tol: Tolerances) -> list[Check]:
     1/sample_rate by more than `time`·period (`time.gap`, each place given), and none shorter
     (`time.rate`; the last may be: a run ends between two sample times)."""
     t = c.t
+    if len(t) < 2:
+        return unjudged((CheckName.TIME_ORDER, CheckName.TIME_RATE, CheckName.TIME_GAP), (None,),
+                        "too few samples: 1, an interval needs 2")
     period = 1.0 / sample_rate
     dts = np.diff(t)
     repeat = ~(dts > 0)   # NaN too

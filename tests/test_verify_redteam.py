@@ -7,6 +7,7 @@ from pathlib import Path
 
 from test_verify_tamper import SPEC, Records, check_line, provides, records, tamper, verify
 
+from ltlcraft.mission.model import Tolerances
 from ltlcraft.mission.spec import load_mission
 from ltlcraft.verify import verify_trace
 
@@ -43,3 +44,39 @@ def test_provides_before_the_first_or_after_the_last_sample_are_invalid(trace: P
     code, out = verify(capsys, str(bad), "--strict", "--min-cycles", "1", "--spec", str(SPEC))
     assert code == 1 and "FAIL" in check_line(out, "validity", "A")
 
+
+# -- F2: a check that cannot run is `not checked`, never dropped -------------------------------------------
+
+def check_set(path: Path, *args: str) -> dict[tuple[str, str | None], bool | None]:
+    tol = Tolerances(**dict((k, float(v)) for k, v in (a.split("=") for a in args)))
+    result = verify_trace(path, load_mission(SPEC), min_cycles=1, tolerances=tol)
+    return {(c.name, c.agent): c.ok for c in result.checks}
+
+
+def test_checks_that_cannot_run_are_not_checked_and_the_set_of_checks_is_fixed(trace: Path, tmp_path: Path,
+                                                                             capsys) -> None:
+    whole = check_set(trace)
+    assert all(whole.values()), whole
+
+    def cut(rs: Records) -> None:   # the first two samples and what happens up to the second
+        t1 = samples(rs)[1]["t"]
+        rs[1:-1] = [r for r in rs[1:-1] if r["t"] <= t1]
+
+    short = tamper(trace, tmp_path / "short.jsonl", cut)
+    two = check_set(short)
+    assert two.keys() == whole.keys()
+    assert two[("kinematics.speed", "A")] is True and two[("time.order", None)] is True
+    wide = check_set(trace, "window=1000000")
+    assert wide.keys() == whole.keys()
+    assert {k for k, ok in wide.items() if ok is None} == {(n, a) for n in (
+        "kinematics.speed", "kinematics.turn_rate", "kinematics.accel", "kinematics.turn_accel",
+        "kinematics.sideways", "kinematics.velocity") for a in ("A", "G")}
+
+    def one(rs: Records) -> None:
+        rs[1:-1] = [r for r in rs[1:-1] if r["t"] <= samples(rs)[0]["t"]]
+
+    single = check_set(tamper(trace, tmp_path / "one.jsonl", one))
+    assert single.keys() == whole.keys()
+    assert single[("time.gap", None)] is None and single[("kinematics.velocity", "G")] is None
+    code, out = verify(capsys, str(tmp_path / "one.jsonl"), "--strict", "--min-cycles", "1")
+    assert code == 1 and "not checked" in check_line(out, "kinematics.accel", "A")
