@@ -92,6 +92,10 @@ class VerifyResult:
     agents: tuple[AgentVerdict, ...]
     checks: tuple[Check, ...]
     tolerances: Tolerances = dataclasses.field(default_factory=Tolerances)
+    # What the trace's header says its source does not record, and how far a recorded position
+    # may be off (m): trusted from the header (a simulated trace may state neither), so shown.
+    unrecorded: tuple[str, ...] = ()
+    position_tolerance: float = 0.0
 
     @property
     def violated(self) -> bool:
@@ -384,7 +388,8 @@ def validity_check(mission: Mission, agent: Agent, c: Columns, provides: Sequenc
         return Check(CheckName.VALIDITY, agent.name, None, detail=f"{len(provides)} provide events offered "
                      "and inside their regions; not recorded: leader")
     if not bad:
-        return Check(CheckName.VALIDITY, agent.name, True, detail=f"{len(provides)} provide events valid")
+        widened = f" (regions widened by the header's position_tolerance {position_tol:g} m)" if position_tol else ""
+        return Check(CheckName.VALIDITY, agent.name, True, detail=f"{len(provides)} provide events valid{widened}")
     (e, why), last = bad[0], bad[-1][0]
     detail = f"provide {e.service!r} at {e.region} (t = {e.t:.3f} s): {'; '.join(why)}"
     return Check(CheckName.VALIDITY, agent.name, False, len(bad), e.t, last.t, detail)
@@ -511,4 +516,5 @@ def verify_trace(trace: str | os.PathLike[str] | Trace, mission: Mission | None 
     checks += [_not_checked(k, unrecorded) for k in physical_checks(mission, c, trace.header.sample_rate, tol,
                                                                     derived, unrecorded, kinematics)]
     return VerifyResult(str(path), mission.name, len(c), len(trace.events), (float(c.t[0]), float(c.t[-1])),
-                        str(trace.end.reason), min_cycles, infer, tuple(verdicts), tuple(checks), tol)
+                        str(trace.end.reason), min_cycles, infer, tuple(verdicts), tuple(checks), tol,
+                        tuple(sorted(unrecorded)), trace.header.position_tolerance)

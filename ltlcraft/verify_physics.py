@@ -100,7 +100,9 @@ def geometry_checks(mission: Mission, c: Columns, g: RodState, tol: Tolerances,
         name, rec, der, _, unit, _ = next(r for r, off in zip(recorded, diffs, strict=True) if off[i])
         return (f"recorded {name} = {rec[i]:.6g} {unit} at t = {t[i]:.3f} s, the poses give {der[i]:.6g} {unit}")
 
-    checks = [replace(over_samples(CheckName.GEOMETRY_RECORDED, t, bad, describe), tolerance=tol.length, unit="m")
+    skipped = [name for name in ("L", "F", "phi_f", "phi_l", "T_f") if name not in {r[0] for r in recorded}]
+    checks = [_skipping(replace(over_samples(CheckName.GEOMETRY_RECORDED, t, bad, describe), tolerance=tol.length,
+                                unit="m"), skipped)
               if recorded else Check(CheckName.GEOMETRY_RECORDED, None, None,
                                      detail="not recorded: L, F, T_f, phi_f, phi_l")]
     for col, name in enumerate(c.agents):
@@ -110,6 +112,14 @@ def geometry_checks(mission: Mission, c: Columns, g: RodState, tol: Tolerances,
     checks.append(bounded(CheckName.GEOMETRY_LATERAL, None, t, np.abs(g.lateral), lateral_bound(mission),
                           tol.lateral, "N", "|lateral| = |T(psi_0) + T(psi_1)|/L"))
     return checks
+
+
+def _skipping(check: Check, skipped: list[str]) -> Check:
+    """`check` whose detail also names the quantities it did not compare (not recorded)."""
+    if not skipped:
+        return check
+    note = f"not compared (not recorded): {', '.join(skipped)}"
+    return replace(check, detail=f"{check.detail}; {note}" if check.detail else note)
 
 
 # ------------------------------------------------------------------------------------------------

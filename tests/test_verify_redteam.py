@@ -80,3 +80,28 @@ def test_checks_that_cannot_run_are_not_checked_and_the_set_of_checks_is_fixed(t
     assert single[("time.gap", None)] is None and single[("kinematics.velocity", "G")] is None
     code, out = verify(capsys, str(tmp_path / "one.jsonl"), "--strict", "--min-cycles", "1")
     assert code == 1 and "not checked" in check_line(out, "kinematics.accel", "A")
+
+
+# -- F3/F6: what the header widens or leaves out ----------------------------------------------------------
+
+def test_a_simulated_trace_may_not_widen_or_skip_and_another_backend_says_so(trace: Path, tmp_path: Path,
+                                                                           capsys) -> None:
+    for key, value in (("position_tolerance", 100.0), ("unrecorded", ["L", "phi_l"])):
+        bad = tamper(trace, tmp_path / "t.jsonl", lambda rs, k=key, v=value: rs[0].update({k: v}))
+        code, out = verify(capsys, str(bad), "--spec", str(SPEC))
+        assert code == 2 and f"co-simulation trace (backend 'cosim') has {key}" in out, out
+    bad = tamper(trace, tmp_path / "t.jsonl", lambda rs: rs[0].update(unrecorded=["Z.x"], backend="bridge"))
+    code, out = verify(capsys, str(bad))
+    assert code == 2 and "header unrecorded: 'Z.x' is no recorded quantity" in out
+
+    def other(rs: Records) -> None:
+        rs[0].update(backend="bridge", position_tolerance=0.5, unrecorded=["L", "phi_l"])
+        for s in samples(rs):
+            s["L"] = 1.9
+
+    code, out = verify(capsys, str(tamper(trace, tmp_path / "t.jsonl", other)), "--min-cycles", "1")
+    assert "header position_tolerance: 0.5 m" in out and "header unrecorded: L, phi_l" in out
+    recorded = check_line(out, "geometry.recorded", "run")
+    assert " ok " in recorded and "not compared (not recorded): L, phi_l" in recorded
+    assert "widened by the header's position_tolerance 0.5 m" in check_line(out, "validity", "A")
+

@@ -185,6 +185,17 @@ def tolerance_text(tol: Tolerances) -> str:
     return ", ".join(f"{f.name}={getattr(tol, f.name):g} {TOLERANCE_UNITS[f.name]}" for f in dataclasses.fields(tol))
 
 
+def header_text(result: VerifyResult) -> str:
+    """What the trace's header itself widens or leaves out (empty when it states neither), as
+    lines to print after the tolerances: these come from the trace, not from the checker."""
+    lines = []
+    if result.position_tolerance:
+        lines.append(f"\nheader position_tolerance: {result.position_tolerance:g} m (widens every region in validity)")
+    if result.unrecorded:
+        lines.append(f"\nheader unrecorded: {', '.join(result.unrecorded)} (the checks needing them are not checked)")
+    return "".join(lines)
+
+
 def render(result: VerifyResult, strict: bool = False, unchecked: Sequence[str] = ()) -> str:
     """The human report: a line on the trace, the agents' verdicts, the checks, the outcome
     (`unchecked`: the checks --strict lets be not checked)."""
@@ -195,7 +206,7 @@ def render(result: VerifyResult, strict: bool = False, unchecked: Sequence[str] 
     agents = _table(["agent", "verdict", "word", lasso, "evidence"], [_agent_row(a) for a in result.agents])
     checks = _table(["check", "scope", "result", "count", "first s", "last s", "worst", "limit", "tol", "detail"],
                     [_check_row(c) for c in result.checks])
-    tolerances = f"tolerances: {tolerance_text(result.tolerances)}"
+    tolerances = f"tolerances: {tolerance_text(result.tolerances)}" + header_text(result)
     return f"{head}\n\n{agents}\n\n{tolerances}\n{checks}\n\n{summary(result, strict, unchecked)}"
 
 

@@ -21,7 +21,8 @@ from ltlcraft.mission.plan import Plan
 from ltlcraft.sim.faults import Fault, describe
 from ltlcraft.sim.outcome import Outcome
 from ltlcraft.sim.world import simulate
-from ltlcraft.trace import Event, TraceHeader, TraceWriter
+from ltlcraft.trace import TraceWriter
+from ltlcraft.trace.model import SIMULATED, Event, TraceHeader
 from ltlcraft.vocab import EndReason
 
 if TYPE_CHECKING:
@@ -43,7 +44,7 @@ class RunOptions:
     duration: float | None = None
     progress: Callable[[float, int], None] | None = None
     on_event: Callable[[Event], None] | None = None
-    backend: str = "cosim"
+    backend: str = SIMULATED
     faults: tuple[Fault, ...] = ()
     keep: bool = False
 
@@ -81,7 +82,7 @@ def cosim(mission: Mission, plans: Mapping[str, Plan], options: RunOptions) -> O
     if not math.isfinite(duration) or duration <= 0:
         msg = f"duration must be a positive number of seconds, got {duration}"
         raise SpecError(msg)
-    with TraceWriter(options.out, header(mission, plans, seed, "cosim", options.faults), keep=options.keep) as writer:
+    with TraceWriter(options.out, header(mission, plans, seed, SIMULATED, options.faults), keep=options.keep) as writer:
         outcome = simulate(mission, plans, writer, seed=seed, cycles=cycles, duration=duration,
                            progress=options.progress, faults=options.faults, on_event=options.on_event)
         writer.close(outcome.reason)
@@ -90,7 +91,7 @@ def cosim(mission: Mission, plans: Mapping[str, Plan], options: RunOptions) -> O
 
 
 #: Registered executors by name; `RunOptions.backend` picks one.
-BACKENDS: dict[str, Backend] = {"cosim": cosim}
+BACKENDS: dict[str, Backend] = {SIMULATED: cosim}
 
 
 def run(mission: Mission, plans: Mapping[str, Plan], options: RunOptions) -> Outcome:

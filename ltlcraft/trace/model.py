@@ -19,6 +19,8 @@ from ltlcraft.vocab import EndReason, EventKind
 
 FORMAT = "ltlcraft-trace"
 VERSION = 1
+#: The backend name of the built-in co-simulation, whose traces record every quantity exactly.
+SIMULATED = "cosim"
 
 # ------------------------------------------------------------------------------------------------
 # Samples: the one field table
@@ -38,6 +40,13 @@ RUN_LAYOUT: tuple[tuple[str, str], ...] = (
 #: run-level values (`violations`, a running count of PPC steps with |ξ| ≥ 1, is not a column).
 AGENT_FIELDS = tuple(name for name, _ in AGENT_LAYOUT if name != "mode")
 RUN_FIELDS = tuple(name for name, _ in RUN_LAYOUT if name != "violations")
+
+
+def recordable(agents: set[str]) -> frozenset[str]:
+    """Every name a header's `unrecorded` may list for a mission with these agents."""
+    per_agent = {f"{a}.{f}" for a in agents for f in AGENT_FIELDS}
+    return frozenset({*RUN_FIELDS, *per_agent, "leader", "mode", "events"})
+
 
 # ------------------------------------------------------------------------------------------------
 # Header
@@ -111,8 +120,16 @@ class TraceHeader:
         if not isinstance(backend, str) or not (isinstance(faults, list) and all(isinstance(f, dict) for f in faults)):
             raise TraceError("header 'backend' must be a string and 'faults' a list of objects")
         unrecorded, tol = rec.get("unrecorded", []), rec.get("position_tolerance", 0.0)
+        if backend == SIMULATED and ("unrecorded" in rec or "position_tolerance" in rec):
+            raise TraceError(f"header of a co-simulation trace (backend {SIMULATED!r}) has "
+                             f"{' and '.join(k for k in ('unrecorded', 'position_tolerance') if k in rec)}: "
+                             "a simulated trace records everything exactly and writes neither")
         if not (isinstance(unrecorded, list) and all(isinstance(x, str) for x in unrecorded)):
             raise TraceError("header 'unrecorded' must be a list of names")
+        unknown = sorted(set(unrecorded) - recordable(names))
+        if unknown:
+            raise TraceError(f"header unrecorded: {', '.join(map(repr, unknown))} is no recorded quantity "
+                             "(a run-level field, AGENT.FIELD, leader, mode or events)")
         if not isinstance(tol, (int, float)) or isinstance(tol, bool) or not 0 <= tol < float("inf"):
             raise TraceError(f"header position_tolerance: expected a number >= 0, got {tol!r}")
         return cls(mission, out, seed, float(dt), float(rate), backend, tuple(faults),  # type: ignore[arg-type]
