@@ -26,6 +26,7 @@ from ltlcraft.mission.codec import mission_to_json
 from ltlcraft.mission.model import Agent, Mission, Tolerances
 from ltlcraft.mission.plan import Plan
 from ltlcraft.sim.fairness import fairness_bound as n_star
+from ltlcraft.sim.physics import CRUSH_SHARE
 from ltlcraft.sim.rod import RodState
 from ltlcraft.trace import MODES, Columns, Event, Provide, Trace, read_trace
 from ltlcraft.verify_physics import derive, joint_of, kinematics_checks, physical_checks
@@ -212,13 +213,14 @@ def _plan_check(plan: Plan, agent: Agent) -> Check:
 
 def contact_checks(mission: Mission, c: Columns, events: Sequence[Event], derived: RodState | None = None,
                    tolerances: Tolerances | None = None) -> list[Check]:
-    """F in (0, F̄), recorded and from the poses (the rod's L; within `tolerances.force` of 0), and
+    """F in (0, CRUSH_SHARE·F̄) (the simulator calls a larger F crushed), recorded and from the poses
+    (the rod's L; within `tolerances.force` of 0), and
     |φ_f| < π/2, recorded and from the poses, on every sample; the follower's funnel
     0 < F − F_d < ρ_f, |T_f| < ρ_τ on every sample where some agent is in mode `follow`; no
     contact_lost event. (`geometry.recorded` holds the recorded values to the poses'.)"""
     g = derive(mission, c) if derived is None else derived
     tol = mission.verify if tolerances is None else tolerances
-    t, f_max = c.t, mission.object.max_force
+    t, crush = c.t, CRUSH_SHARE * mission.object.max_force   # the simulator stops a run as crushed there
     force, phi = c.value("F"), c.value("phi_f")
     leader = c.leader
     phi_pose = joint_of(g, leader, follower=True)
@@ -230,12 +232,13 @@ def contact_checks(mission: Mission, c: Columns, events: Sequence[Event], derive
     def at(i: int) -> str:
         return f"at t = {t[i]:.3f} s"
 
-    bad_force = ~((force > 0) & (force < f_max) & (g.force > -tol.force) & (g.force < f_max))
+    bad_force = ~((force > 0) & (force < crush) & (g.force > -tol.force) & (g.force < crush))
+    limit = f"outside (0, {crush:.6g}): crushed from {CRUSH_SHARE:g} F̄"
     bad_phi = ~((np.abs(phi) < math.pi / 2) & (np.abs(phi_pose) < math.pi / 2))
 
     def force_text(i: int) -> str:
-        return (f"F = {force[i]:.4g} N {at(i)}, outside (0, {f_max:g})" if not 0 < force[i] < f_max else
-                f"F = {g.force[i]:.4g} N from the poses (L = {g.length[i]:.6g} m) {at(i)}, outside (0, {f_max:g})")
+        return (f"F = {force[i]:.4g} N {at(i)}, {limit}" if not 0 < force[i] < crush else
+                f"F = {g.force[i]:.4g} N from the poses (L = {g.length[i]:.6g} m) {at(i)}, {limit}")
 
     def phi_text(i: int) -> str:
         value, source = (phi[i], "") if not abs(phi[i]) < math.pi / 2 else (phi_pose[i], " from the poses")

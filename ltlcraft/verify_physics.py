@@ -9,7 +9,7 @@ mission's `Tolerances` (or the caller's). Everything is vectorised over the colu
 
 Checks: `geometry.recorded` (the recorded L, F, T_f, φ_f, φ_l agree with the poses), per agent
 `geometry.joint` (|ψ_i| ≤ joint_limit), `geometry.lateral` (|T(ψ_0) + T(ψ_1)|/L ≤
-(T(φ̄_0) + T(φ̄_1))/L_min, L_min = L0 − F̄/k_s), per agent `kinematics.*` (speed, turn rate,
+(T(φ̄_0) + T(φ̄_1))/L_min, L_min = L0 − F̄/k_s), `geometry.clearance` (the footprints apart), per agent `kinematics.*` (speed, turn rate,
 accelerations, no sideways motion, recorded (u, r) agree with the poses) and `workspace` (the
 footprint inside the bounds), with obstacles `obstacles` (per agent the footprint, over the run
 the rod segment between the two poses, off every obstacle), and `time.*` (strictly increasing,
@@ -112,6 +112,16 @@ def geometry_checks(mission: Mission, c: Columns, g: RodState, tol: Tolerances,
     checks.append(bounded(CheckName.GEOMETRY_LATERAL, None, t, np.abs(g.lateral), lateral_bound(mission),
                           tol.lateral, "N", "|lateral| = |T(psi_0) + T(psi_1)|/L"))
     return checks
+
+
+def clearance_check(mission: Mission, c: Columns, g: RodState, tol: Tolerances) -> Check:
+    """`geometry.clearance`: the two robots' footprints (discs of their radii round their poses)
+    never overlap: the distance between the poses (the rod's L) at least the sum of the radii."""
+    a, b = (mission.agent(name).robot.radius for name in c.agents)
+    overlap = np.subtract(a + b, g.length)
+    np.maximum(overlap, 0.0, out=overlap)   # (NaN stays NaN: a violation)
+    return bounded(CheckName.GEOMETRY_CLEARANCE, None, c.t, overlap, 0.0, tol.position, "m",
+                   f"the footprints (radii {a:g} + {b:g} m) overlap by")
 
 
 def _skipping(check: Check, skipped: list[str]) -> Check:
@@ -441,5 +451,5 @@ def physical_checks(mission: Mission, c: Columns, sample_rate: float, tol: Toler
     if kinematics is None:
         kinematics = kinematics_checks(mission, c, sample_rate, tol, unrecorded)
     g = derive(mission, c) if g is None else g
-    return [*geometry_checks(mission, c, g, tol, unrecorded), *kinematics,
+    return [*geometry_checks(mission, c, g, tol, unrecorded), clearance_check(mission, c, g, tol), *kinematics,
             *workspace_checks(mission, c, tol), *obstacle_checks(mission, c, tol), *time_checks(c, sample_rate, tol)]

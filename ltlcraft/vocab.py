@@ -79,6 +79,7 @@ class CheckName(StrEnum):
     GEOMETRY_RECORDED = "geometry.recorded"
     GEOMETRY_JOINT = "geometry.joint"
     GEOMETRY_LATERAL = "geometry.lateral"
+    GEOMETRY_CLEARANCE = "geometry.clearance"
     KINEMATICS_SPEED = "kinematics.speed"
     KINEMATICS_TURN_RATE = "kinematics.turn_rate"
     KINEMATICS_ACCEL = "kinematics.accel"

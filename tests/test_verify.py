@@ -248,7 +248,7 @@ def test_contact_violations_are_counted_and_located() -> None:
     bad = failing(contact_checks(PAPER, columns(F=force), []))
     c = bad["contact.force"]
     assert (c.count, c.first, c.last) == (3, pytest.approx(0.1), pytest.approx(0.5))
-    assert "F = 0 N at t = 0.100 s, outside (0, 30)" in c.detail
+    assert "F = 0 N at t = 0.100 s, outside (0, 29.97)" in c.detail
     phi = failing(contact_checks(PAPER, columns(phi_f=[0, 0, 1.6, 0, -1.58, 0]), []))["contact.phi_f"]
     assert (phi.count, phi.first, phi.last) == (2, pytest.approx(0.2), pytest.approx(0.4))
 

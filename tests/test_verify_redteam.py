@@ -105,3 +105,24 @@ def test_a_simulated_trace_may_not_widen_or_skip_and_another_backend_says_so(tra
     assert " ok " in recorded and "not compared (not recorded): L, phi_l" in recorded
     assert "widened by the header's position_tolerance 0.5 m" in check_line(out, "validity", "A")
 
+
+# -- F4: the crushed object and overlapping robots ------------------------------------------------------
+
+def squeeze(rs: Records, at: int, length: float) -> None:
+    """Move G along the rod towards A on one sample until the poses are `length` apart."""
+    s = samples(rs)[at]
+    a, g = s["agents"]["A"], s["agents"]["G"]
+    d = ((g["x"] - a["x"]) ** 2 + (g["y"] - a["y"]) ** 2) ** 0.5
+    g["x"] = round(a["x"] + (g["x"] - a["x"]) * length / d, 6)
+    g["y"] = round(a["y"] + (g["y"] - a["y"]) * length / d, 6)
+
+
+def test_crush_threshold_and_robot_clearance(trace: Path, tmp_path: Path) -> None:
+    crushed = failed(tamper(trace, tmp_path / "c.jsonl", lambda rs: squeeze(rs, 500, 0.45)))
+    force = crushed[("contact.force", None)]
+    assert force.count == 1 and "from the poses (L = 0.45 m)" in force.detail and "crushed from 0.999" in force.detail
+    assert ("geometry.clearance", None) not in crushed   # 0.45 m > 0.2 + 0.2 m
+    overlap = failed(tamper(trace, tmp_path / "o.jsonl", lambda rs: squeeze(rs, 500, 0.3)))
+    clearance = overlap[("geometry.clearance", None)]
+    assert clearance.count == 1 and abs(clearance.worst - 0.1) < 1e-5 and "radii 0.2 + 0.2 m" in clearance.detail
+    assert ("contact.force", None) in overlap

@@ -197,7 +197,7 @@ def test_force_not_positive_on_one_sample(trace: Path, tmp_path: Path) -> None:
     r = verify_trace(tamper(trace, tmp_path / "t.jsonl", crush), min_cycles=1)
     force = next(c for c in r.checks if c.name == "contact.force")
     assert (force.ok, force.count, force.first, force.last) == (False, 1, samples_at[0], samples_at[0])
-    assert f"F = 0 N at t = {samples_at[0]:.3f} s, outside (0, 30)" in force.detail
+    assert f"F = 0 N at t = {samples_at[0]:.3f} s, outside (0, 29.97)" in force.detail
     assert r.exit_code() == 1
 
 
