@@ -349,16 +349,18 @@ def _outside(c: Columns, col: int, t: float, center: tuple[float, float], radius
 
 
 def _provide_problems(mission: Mission, agent: Agent, c: Columns, e: Provide, leadership: bool,
-                      tol: float) -> list[str]:
+                      tol: float, period: float) -> list[str]:
     """What is wrong with one `provide` event of `agent` (nothing: a valid step of its behaviour);
-    without `leadership` (not recorded) whether it leads is not judged."""
+    without `leadership` (not recorded) whether it leads is not judged. Beyond the samples by more
+    than one sample `period` (the gap the drive allowance covers between two samples) nothing can
+    be judged: the event is invalid."""
     region, service, t = e.region, e.service, e.t
     if region not in {r.name for r in mission.regions}:
         return [f"the mission has no region {region!r}"]
     t0, t1 = float(c.t[0]), float(c.t[-1])
-    if not t0 <= t <= t1:   # (NaN too) no sample on one side: where the agent was cannot be judged
-        return [f"t = {t:.3f} s lies outside the samples (t = {t0:.3f}–{t1:.3f} s): whether "
-                f"{agent.name} was in {region} and led cannot be judged"]
+    if not t0 - period <= t <= t1 + period:   # (NaN too)
+        return [f"t = {t:.3f} s lies outside the samples (t = {t0:.3f}–{t1:.3f} s, one period {period:g} s "
+                f"either side): whether {agent.name} was in {region} and led cannot be judged"]
     problems = []
     offered = agent.labelling.get(region, ())
     if service not in offered:
@@ -368,15 +370,16 @@ def _provide_problems(mission: Mission, agent: Agent, c: Columns, e: Provide, le
     why = _outside(c, col, t, reg.center, reg.radius, mission.controllers.u_max, tol)
     if why is not None:
         problems.append(f"{agent.name} is not in {region}: {why}")
-    at = int(np.searchsorted(c.t, t, "right")) - 1
+    at = max(int(np.searchsorted(c.t, t, "right")) - 1, 0)
     if leadership and c.leader[at] != col:
         problems.append(f"{agent.name} is not the leader")
     return problems
 
 
 def validity_check(mission: Mission, agent: Agent, c: Columns, provides: Sequence[Provide],
-                   unrecorded: frozenset[str] = frozenset(), position_tol: float = 0.0) -> Check:
-    """Each `provide` lies within the samples' span (outside it, nothing can be judged), names a
+                   unrecorded: frozenset[str] = frozenset(), position_tol: float = 0.0, period: float = 0.0) -> Check:
+    """Each `provide` lies within the samples' span, up to one sample `period` either side
+    (beyond it, nothing can be judged), names a
     service the agent's labelling offers at that region, the agent lies
     in the region then (judged from the samples around it, see `_outside`, within `position_tol`),
     and it is the leader at the last sample at or before it. Counts the invalid events; details
@@ -386,7 +389,8 @@ def validity_check(mission: Mission, agent: Agent, c: Columns, provides: Sequenc
     if missing:
         return Check(CheckName.VALIDITY, agent.name, None, detail=f"not recorded: {', '.join(missing)}")
     leadership = "leader" not in unrecorded
-    bad = [(e, why) for e in provides if (why := _provide_problems(mission, agent, c, e, leadership, position_tol))]
+    bad = [(e, why) for e in provides if (why := _provide_problems(mission, agent, c, e, leadership, position_tol,
+                                                                         period))]
     if not bad and not leadership:
         return Check(CheckName.VALIDITY, agent.name, None, detail=f"{len(provides)} provide events offered "
                      "and inside their regions; not recorded: leader")
@@ -463,7 +467,8 @@ def _judge_agent(mission: Mission, agent: Agent, trace: Trace, min_cycles: int,
     """One agent's validity and plan checks, and its LTL verdict on the plan's or inferred lasso."""
     c, header, plan = trace.columns, trace.header, trace.header.plans.get(agent.name)
     provides = [e for e in trace.events if isinstance(e, Provide) and e.agent == agent.name]
-    checks = [validity_check(mission, agent, c, provides, header.unrecorded, header.position_tolerance)]
+    checks = [validity_check(mission, agent, c, provides, header.unrecorded, header.position_tolerance,
+                             1.0 / header.sample_rate)]
     if plan is not None:
         checks.append(_plan_check(plan, agent))
     plan_ok = plan is not None and checks[-1].ok

@@ -9,11 +9,11 @@ mission's `Tolerances` (or the caller's). Everything is vectorised over the colu
 
 Checks: `geometry.recorded` (the recorded L, F, T_f, φ_f, φ_l agree with the poses), per agent
 `geometry.joint` (|ψ_i| ≤ joint_limit), `geometry.lateral` (|T(ψ_0) + T(ψ_1)|/L ≤
-(T(φ̄_0) + T(φ̄_1))/L_min, L_min = L0 − F̄/k_s), `geometry.clearance` (the footprints apart), per agent `kinematics.*` (speed, turn rate,
-accelerations, no sideways motion, recorded (u, r) agree with the poses) and `workspace` (the
-footprint inside the bounds), with obstacles `obstacles` (per agent the footprint, over the run
-the rod segment between the two poses, off every obstacle), and `time.*` (strictly increasing,
-at the header's sample rate, no gaps).
+(T(φ̄_0) + T(φ̄_1))/L_min, L_min = L0 − F̄/k_s), `geometry.clearance` (the footprints apart), per
+agent `kinematics.*` (speed, turn rate, accelerations, no sideways motion, recorded (u, r) agree
+with the poses) and `workspace` (the footprint inside the bounds), with obstacles `obstacles`
+(per agent the footprint, over the run the rod segment between the two poses, off every
+obstacle), and `time.*` (strictly increasing, at the header's sample rate, no gaps).
 """
 from __future__ import annotations
 

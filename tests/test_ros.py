@@ -31,7 +31,7 @@ UNRECORDED_IN_LOGS = {"contact.phi_f", "contact.funnel_force", "contact.funnel_t
 # The physical checks (issue 13) judge the recording itself (its rate, jitter and noise, with the
 # log's real-log tolerances): a log and its trace need not agree on them, and today's simulator
 # fails them (issue 12), so the comparisons here leave them out until the simulator respects them.
-PHYSICAL = ("geometry.", "kinematics.", "workspace", "time.")
+PHYSICAL = ("geometry.", "kinematics.", "workspace", "obstacles", "time.")
 
 
 def _physical(name: str) -> bool:
@@ -97,7 +97,7 @@ def run(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def _recorded(trace_path: Path, seed: int = 15) -> list[Message]:
     """The run as a robot's recorder would log it: each pose at 50 Hz with ±2 ms stamp jitter
-    (the pose at the stamped time), each wrench at 100 Hz, every event as JSON."""
+    (the pose at the stamped time) and the final pose, each wrench at 100 Hz, every event as JSON."""
     trace = read_trace(trace_path)
     c, rng = trace.columns, np.random.default_rng(seed)
     out: list[Message] = []
@@ -105,7 +105,9 @@ def _recorded(trace_path: Path, seed: int = 15) -> list[Message]:
         x, y, th = (c.per_agent(f)[:, j] for f in ("x", "y", "theta"))
         th = np.unwrap(th)
         stamps = np.arange(c.t[0], c.t[-1], 0.02) + rng.uniform(-0.002, 0.002, len(np.arange(c.t[0], c.t[-1], 0.02)))
-        stamps = np.clip(stamps, c.t[0], c.t[-1])
+        # (the recorder runs until the run ends: its last pose is the final one, which the last
+        # events need, since the verifier judges nothing beyond the samples)
+        stamps = np.append(np.clip(stamps, c.t[0], c.t[-1]), c.t[-1])
         kind, topic = ("pose", "/A/pose") if name == "A" else ("odom", "/G/odom")
         for s in stamps:
             out.append(Message(topic, kind, float(s), (float(np.interp(s, c.t, x)), float(np.interp(s, c.t, y)),
