@@ -26,16 +26,21 @@ from ltlcraft.mission.codec import mission_to_json
 from ltlcraft.mission.model import Agent, Mission, Tolerances
 from ltlcraft.mission.plan import Plan
 from ltlcraft.sim.fairness import fairness_bound as n_star
+from ltlcraft.sim.follower import WARM_SHARE
 from ltlcraft.sim.physics import CRUSH_SHARE
-from ltlcraft.sim.rod import RodState
+from ltlcraft.sim.rod import RodState, torque
 from ltlcraft.trace import MODES, Columns, Event, Provide, Trace, read_trace
-from ltlcraft.verify_physics import derive, joint_of, kinematics_checks, physical_checks
+from ltlcraft.verify_physics import ROUNDING, derive, joint_of, kinematics_checks, physical_checks
 from ltlcraft.vocab import CheckName, EventKind, Mode, Verdict
 
 __all__ = ["AgentVerdict", "Check", "VerifyResult", "contact_checks", "fairness_bound", "ltl_verdict",
            "protocol_checks", "require_same_mission", "validity_check", "verify_trace"]
 
 SYNC_EVENTS = (EventKind.SYNC_DETECTED, EventKind.SPIN_END)
+# The only ways into `wait` (sim/agent.py `_enter_wait`), each marked by the agent's own event:
+# a follower that detected the sync (or stalled), a leader whose spin ended. Out of `follow` a
+# robot leaves its funnel, so a `wait` no event explains would hide the follower's funnel.
+INTO_WAIT = {Mode.FOLLOW: EventKind.SYNC_DETECTED, Mode.SPIN: EventKind.SPIN_END}
 # Mission fields a spec may legitimately differ in from the trace: where it was read from, run
 # settings that `ltlcraft run` options (--cycles, --duration, --seed) override, and the verifier's
 # tolerances (the spec's, when given, are the ones applied).
@@ -60,6 +65,7 @@ NEEDS: dict[CheckName, tuple[str, ...]] = {
     CheckName.PROTOCOL_FIRST_LEADER: ("leader",),
     CheckName.PROTOCOL_SYNC_BEFORE_CHANGE: ("leader", "events"),
     CheckName.PROTOCOL_FAIRNESS: ("leader", "events"),
+    CheckName.PROTOCOL_MODES: ("mode", "events"),
     CheckName.KINEMATICS_VELOCITY: ("AGENT.u", "AGENT.r"),
 }
 
@@ -216,17 +222,13 @@ def contact_checks(mission: Mission, c: Columns, events: Sequence[Event], derive
     """F in (0, CRUSH_SHARE·F̄) (the simulator calls a larger F crushed), recorded and from the poses
     (the rod's L; within `tolerances.force` of 0), and
     |φ_f| < π/2, recorded and from the poses, on every sample; the follower's funnel
-    0 < F − F_d < ρ_f, |T_f| < ρ_τ on every sample where some agent is in mode `follow`; no
-    contact_lost event. (`geometry.recorded` holds the recorded values to the poses'.)"""
+    (`funnel_checks`); no contact_lost event. (`geometry.recorded` holds the recorded values to the poses'.)"""
     g = derive(mission, c) if derived is None else derived
     tol = mission.verify if tolerances is None else tolerances
     t, crush = c.t, CRUSH_SHARE * mission.object.max_force   # the simulator stops a run as crushed there
     force, phi = c.value("F"), c.value("phi_f")
     leader = c.leader
     phi_pose = joint_of(g, leader, follower=True)
-    err, rho_f = force - c.value("F_d"), c.value("rho_f")
-    torque, rho_tau = c.value("T_f"), c.value("rho_tau")
-    follower = (c.mode == MODES.index(Mode.FOLLOW)).any(axis=1)
     lost = [e for e in events if e.kind is EventKind.CONTACT_LOST]
 
     def at(i: int) -> str:
@@ -248,14 +250,60 @@ def contact_checks(mission: Mission, c: Columns, events: Sequence[Event], derive
         dataclasses.replace(over_samples(CheckName.CONTACT_FORCE, t, bad_force, force_text),
                             tolerance=tol.force, unit="N"),
         over_samples(CheckName.CONTACT_PHI_F, t, bad_phi, phi_text),
-        over_samples(CheckName.CONTACT_FUNNEL_FORCE, t, follower & ~((err > 0) & (err < rho_f)),
-                     lambda i: f"F - F_d = {err[i]:.4g} N {at(i)}, outside (0, rho_f = {rho_f[i]:.4g})"),
-        over_samples(CheckName.CONTACT_FUNNEL_TORQUE, t, follower & ~(np.abs(torque) < rho_tau),
-                     lambda i: f"|T_f| = {abs(torque[i]):.4g} N·m {at(i)}, not below rho_tau = {rho_tau[i]:.4g}"),
+        *funnel_checks(mission, c),
         Check(CheckName.CONTACT_KEPT, None, not lost, len(lost),
               lost[0].t if lost else None, lost[-1].t if lost else None,
               f"contact_lost event at t = {lost[0].t:.3f} s ({getattr(lost[0], 'reason', '') or 'no reason'})"
               if lost else ""),
+    ]
+
+
+def widest_funnels(mission: Mission) -> tuple[float, float]:
+    """The widest (ρ_f, ρ_τ) a follower's funnels can have, from the mission: each decays towards
+    ρ∞ from a (re)start at ρ0 or, when an ex-leader joins, at the sensed error over WARM_SHARE
+    (`ltlcraft.sim.follower`), an error below F̄ − f_d and T(φ̄) plus six sensor-noise σ. (A
+    narrower width only makes the funnel check stricter.)"""
+    g, obj, noise = mission.controllers, mission.object, mission.simulation.noise
+    joint = max(a.robot.joint_limit for a in mission.agents)
+    force_top = max(g.rho_f0, (obj.max_force - g.f_d + 6 * noise.force) / WARM_SHARE)
+    torque_top = max(g.rho_tau0, (float(torque(obj, joint)) + 6 * noise.torque) / WARM_SHARE)
+    return force_top, torque_top
+
+
+def funnel_checks(mission: Mission, c: Columns) -> list[Check]:
+    """The follower's funnel 0 < F − f_d < ρ_f and |T_f| < ρ_τ on every sample where some agent is
+    in mode `follow` (the modes are held to the protocol by `protocol.modes`), with f_d the
+    mission's (the recorded F_d must be it on every sample) and the recorded widths no wider
+    than the mission admits (`widest_funnels`); how each width decays below that is trusted."""
+    t, f_d = c.t, mission.controllers.f_d
+    f_hi, tau_hi = widest_funnels(mission)
+    force, f_rec, rho_f = c.value("F"), c.value("F_d"), c.value("rho_f")
+    torque_f, rho_tau = c.value("T_f"), c.value("rho_tau")
+    follower = (c.mode == MODES.index(Mode.FOLLOW)).any(axis=1)
+    err = force - f_d
+    bad_fd = ~(np.abs(f_rec - f_d) <= ROUNDING)
+    bad_rho_f = ~(rho_f <= f_hi + ROUNDING)
+    bad_rho_tau = ~(rho_tau <= tau_hi + ROUNDING)
+
+    def force_text(i: int) -> str:
+        if bad_fd[i]:
+            return f"recorded F_d = {f_rec[i]:.6g} N at t = {t[i]:.3f} s, the mission's f_d is {f_d:g} N"
+        if bad_rho_f[i]:
+            return (f"recorded rho_f = {rho_f[i]:.6g} N at t = {t[i]:.3f} s, wider than the {f_hi:.4g} N "
+                    "the mission's controllers admit")
+        return f"F - f_d = {err[i]:.4g} N at t = {t[i]:.3f} s, outside (0, rho_f = {rho_f[i]:.4g})"
+
+    def torque_text(i: int) -> str:
+        if bad_rho_tau[i]:
+            return (f"recorded rho_tau = {rho_tau[i]:.6g} N·m at t = {t[i]:.3f} s, wider than the {tau_hi:.4g} N·m "
+                    "the mission's controllers admit")
+        return f"|T_f| = {abs(torque_f[i]):.4g} N·m at t = {t[i]:.3f} s, not below rho_tau = {rho_tau[i]:.4g}"
+
+    outside_f = bad_rho_f | ~((err > 0) & (err < rho_f))
+    return [
+        over_samples(CheckName.CONTACT_FUNNEL_FORCE, t, bad_fd | (follower & outside_f), force_text),
+        over_samples(CheckName.CONTACT_FUNNEL_TORQUE, t, follower & (bad_rho_tau | ~(np.abs(torque_f) < rho_tau)),
+                     torque_text),
     ]
 
 
@@ -323,7 +371,42 @@ def protocol_checks(mission: Mission, c: Columns, events: Sequence[Event]) -> li
         CheckName.PROTOCOL_FAIRNESS, lead_t, over,
         lambda k: f"{leads[k].agent} starts its leg {runs[k]} in a row at t = {lead_t[k]:.3f} s; "
         f"the bound floor(W1*D/W2) + 1 is {bound}"))
+    checks.append(mode_check(mission, c, events))
     return checks
+
+
+def mode_check(mission: Mission, c: Columns, events: Sequence[Event]) -> Check:
+    """`protocol.modes`: the first sample has the mission's first leader in `lead` and the other
+    in `follow` (as every run starts), and an agent enters `wait` only from `follow` or `spin`
+    with its own marking event (`INTO_WAIT`) between the two samples; the first offence is given."""
+    t, names = c.t, c.agents
+    wait = MODES.index(Mode.WAIT)
+    first = next((a.name for a in mission.agents if a.leader), None)
+    problems: list[tuple[float, str]] = []
+    if first is not None:
+        start = [MODES[m] if 0 <= m < len(MODES) else "?" for m in c.mode[0]]
+        want = [Mode.LEAD if name == first else Mode.FOLLOW for name in names]
+        if start != want:
+            problems.append((float(t[0]), "the first sample has " + ", ".join(
+                f"{n} in {m}" for n, m in zip(names, start, strict=True)) + " (a run starts with " + ", ".join(
+                f"{n} in {m}" for n, m in zip(names, want, strict=True)) + ")"))
+    marks = {(name, kind): np.array([e.t for e in events if e.kind is kind and e.agent == name], dtype=float)
+             for name in names for kind in INTO_WAIT.values()}   # (events are in time order)
+    for col, name in enumerate(names):
+        mode = c.mode[:, col]
+        into = np.flatnonzero((mode[1:] == wait) & (mode[:-1] != wait)) + 1
+        for i in into:
+            before = MODES[mode[i - 1]] if 0 <= mode[i - 1] < len(MODES) else None
+            kind = INTO_WAIT.get(before) if before is not None else None
+            at = marks[(name, kind)] if kind is not None else np.empty(0)
+            if not np.searchsorted(at, t[i], "right") > np.searchsorted(at, t[i - 1], "left"):
+                why = f"without its {kind} event" if kind is not None else "(only follow or spin lead to wait)"
+                problems.append((float(t[i]), f"{name} goes from {before or '?'} to wait at t = {t[i]:.3f} s {why}"))
+    if not problems:
+        return Check(CheckName.PROTOCOL_MODES, None, True)
+    problems.sort()
+    return Check(CheckName.PROTOCOL_MODES, None, False, len(problems), problems[0][0], problems[-1][0],
+                 problems[0][1])
 
 
 # ------------------------------------------------------------------------------------------------

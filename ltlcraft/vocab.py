@@ -76,6 +76,7 @@ class CheckName(StrEnum):
     PROTOCOL_FIRST_LEADER = "protocol.first_leader"
     PROTOCOL_SYNC_BEFORE_CHANGE = "protocol.sync_before_change"
     PROTOCOL_FAIRNESS = "protocol.fairness"
+    PROTOCOL_MODES = "protocol.modes"
     GEOMETRY_RECORDED = "geometry.recorded"
     GEOMETRY_JOINT = "geometry.joint"
     GEOMETRY_LATERAL = "geometry.lateral"

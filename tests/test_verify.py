@@ -21,7 +21,7 @@ from ltlcraft.mission.codec import mission_from_json, mission_to_json
 from ltlcraft.mission.model import Agent, Region
 from ltlcraft.mission.spec import load_mission
 from ltlcraft.monitor import Monitor
-from ltlcraft.trace import AGENT_FIELDS, MODES, RUN_FIELDS, Columns, ContactLost, Lead, Provide, SyncDetected
+from ltlcraft.trace import AGENT_FIELDS, MODES, RUN_FIELDS, Columns, ContactLost, Lead, Provide, SpinEnd, SyncDetected
 from ltlcraft.verify import (
     contact_checks, fairness_bound, ltl_verdict, protocol_checks, require_same_mission, validity_check,
 )
@@ -285,7 +285,7 @@ def test_two_leaders_and_unsynced_changes_are_protocol_violations() -> None:
 def test_a_change_after_a_sync_is_fine_but_each_sync_serves_once() -> None:
     modes = [["lead", "follow"], ["spin", "follow"], ["wait", "wait"], ["follow", "lead"], ["follow", "lead"],
              ["lead", "follow"]]
-    sync = [SyncDetected(0.15, "G")]
+    sync = [SpinEnd(0.15, "A"), SyncDetected(0.15, "G")]   # (each marks its agent's way into wait)
     checks = failing(protocol_checks(PAPER, columns(leader=[0, 0, 0, 1, 1, 0], modes=modes), sync))
     assert set(checks) == {"protocol.sync_before_change"}
     assert checks["protocol.sync_before_change"].count == 1
@@ -295,7 +295,8 @@ def test_a_change_after_a_sync_is_fine_but_each_sync_serves_once() -> None:
 def test_first_leader_must_be_the_missions() -> None:
     modes = [["follow", "lead"]] * 6
     bad = failing(protocol_checks(PAPER, columns(leader=[1] * 6, modes=modes), []))
-    assert set(bad) == {"protocol.first_leader"}
+    assert set(bad) == {"protocol.first_leader", "protocol.modes"}   # (and a run starts with A leading)
+    assert "the first sample has A in follow, G in lead" in bad["protocol.modes"].detail
 
 
 def test_fairness_bound_counts_consecutive_legs() -> None:

@@ -3,12 +3,15 @@ copy of a real `ltlcraft run` trace that the verifier certified before must now 
 right reason (or be refused as bad input), and the untampered trace must still pass."""
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 from test_verify_tamper import SPEC, Records, check_line, provides, records, tamper, verify
 
+from ltlcraft.cli import main
 from ltlcraft.mission.model import Tolerances
 from ltlcraft.mission.spec import load_mission
+from ltlcraft.trace.columnar import read_npz, write_npz
 from ltlcraft.verify import verify_trace
 
 
@@ -126,3 +129,68 @@ def test_crush_threshold_and_robot_clearance(trace: Path, tmp_path: Path) -> Non
     clearance = overlap[("geometry.clearance", None)]
     assert clearance.count == 1 and abs(clearance.worst - 0.1) < 1e-5 and "radii 0.2 + 0.2 m" in clearance.detail
     assert ("contact.force", None) in overlap
+
+
+# -- F5: the funnel from the mission, the modes held to the protocol ------------------------------------
+
+def test_recorded_funnel_values_are_held_to_the_missions_controllers(trace: Path, tmp_path: Path) -> None:
+    def loosen(rs: Records) -> None:
+        for s in samples(rs):
+            s.update(F_d=-1000.0, rho_f=1e6, rho_tau=1e6)
+
+    fails = failed(tamper(trace, tmp_path / "t.jsonl", loosen))
+    assert "recorded F_d = -1000 N" in fails[("contact.funnel_force", None)].detail
+    assert "the mission's f_d is 5 N" in fails[("contact.funnel_force", None)].detail
+    assert "recorded rho_tau = 1e+06 N·m" in fails[("contact.funnel_torque", None)].detail
+
+    def widen_f(rs: Records) -> None:
+        for s in samples(rs):
+            s["rho_f"] = 1e6
+
+    assert "wider than the 32 N the mission" in failed(tamper(trace, tmp_path / "t.jsonl", widen_f))[
+        ("contact.funnel_force", None)].detail
+
+
+def test_a_follower_relabelled_to_wait_or_a_start_in_wait_fails_the_modes(trace: Path, tmp_path: Path) -> None:
+    recs = records(trace)
+    following = [k for k, s in enumerate(samples(recs)) if s["agents"]["A"]["mode"] == "follow"]
+    start = following[len(following) // 2]
+
+    def relabel(rs: Records) -> None:   # one second of A's following relabelled as waiting
+        for s in samples(rs)[start:start + 100]:
+            s["agents"]["A"]["mode"] = "wait"
+
+    modes = failed(tamper(trace, tmp_path / "t.jsonl", relabel))[("protocol.modes", None)]
+    at = samples(recs)[start]["t"]
+    assert modes.first == at
+    assert f"A goes from follow to wait at t = {at:.3f} s without its sync_detected" in modes.detail
+
+    def all_wait(rs: Records) -> None:
+        for s in samples(rs):
+            for a in ("A", "G"):
+                s["agents"][a]["mode"] = "wait"
+
+    modes = failed(tamper(trace, tmp_path / "t.jsonl", all_wait))[("protocol.modes", None)]
+    assert "the first sample has A in wait, G in wait (a run starts with A in lead, G in follow)" in modes.detail
+
+
+def test_unknown_modes_and_codes_out_of_range_are_bad_input(trace: Path, tmp_path: Path, capsys) -> None:
+    def dance(rs: Records) -> None:
+        samples(rs)[3]["agents"]["G"]["mode"] = "dancing"
+
+    bad = tamper(trace, tmp_path / "t.jsonl", dance)
+    line = next(k for k, text in enumerate(bad.read_text().splitlines(), 1) if '"dancing"' in text)
+    code, out = verify(capsys, str(bad))
+    assert code == 2 and f"t.jsonl:{line}: sample 4: agents.G.mode is 'dancing', not one of lead," in out
+    packed = tmp_path / "t.npz"
+    assert main(["convert", str(trace), str(packed)]) == 0
+    stored = read_npz(packed)
+    for field, value, words in (("leader", 5, "leader code 5 is out of range (-1 .. 1)"),
+                                ("mode", -4, "mode code [-4, 4] is out of range (0 .. 4)")):
+        columns = dataclasses.replace(stored.columns, **{field: getattr(stored.columns, field).copy()})
+        getattr(columns, field)[7] = value if field == "leader" else [value, 4]
+        with (tmp_path / "bad.npz").open("wb") as fh:
+            write_npz(fh, dataclasses.replace(stored, columns=columns))
+        code, out = verify(capsys, str(tmp_path / "bad.npz"))
+        assert code == 2 and f"sample 8 (t = {stored.columns.t[7]:.6g} s): {words}" in out, out
+

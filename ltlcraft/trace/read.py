@@ -321,11 +321,19 @@ def read_exact(p: Path) -> Trace:
     if not t:
         raise TraceError(f"{p}: the trace holds no samples")
     n, m = len(t), len(agents)
+    mode = _codes(modes, MODES).reshape(n, m)
+    unknown = np.flatnonzero((mode < 0).any(axis=1))
+    if unknown.size:
+        i = int(unknown[0])
+        a = int(np.flatnonzero(mode[i] < 0)[0])
+        msg = (f"{p}:{lines[i]}: sample {i + 1}: agents.{agents[a]}.mode is {reprlib.repr(modes[i * m + a])}, "
+               f"not one of {', '.join(MODES)}")
+        raise TraceError(msg)
     columns = Columns(
         agents=agents,
         t=np.asarray(t, dtype=float),
         leader=_codes(leaders, agents),
-        mode=_codes(modes, MODES).reshape(n, m),
+        mode=mode,
         run=_floats(p, run_rows, lines, 1, len(RUN_FIELDS)),
         agent=_floats(p, agent_rows, lines, m, len(AGENT_FIELDS)).reshape(n, m, len(AGENT_FIELDS)),
     )
@@ -345,6 +353,7 @@ def trace_from_stored(p: Path, stored: Stored, header: TraceHeader | None = None
         raise TraceError(f"{p}: the trace holds no samples")
     if set(agents) != names or len(agents) != len(names):
         raise TraceError(f"{p}: samples record agents {sorted(agents)}, the mission has {sorted(names)}")
+    _check_codes(p, stored.columns)
     events: list[Event] = []
     last_t = float("-inf")
     for k, line in enumerate(stored.events):
@@ -379,6 +388,17 @@ def trace_from_stored(p: Path, stored: Stored, header: TraceHeader | None = None
         raise TraceError(f"{p}: end record counts {end.samples} samples and {end.events} events, "
                          f"file holds {n} and {len(events)}")
     return Trace(p, header, stored.columns, tuple(events), end)
+
+
+def _check_codes(p: Path, c: Columns) -> None:
+    """Stored leader codes must name an agent or none (-1), mode codes a mode: TraceError naming
+    the first sample that does not."""
+    for name, codes, top, lowest in (("leader", c.leader, len(c.agents), -1), ("mode", c.mode, len(MODES), 0)):
+        bad = np.flatnonzero(((codes < lowest) | (codes >= top)).reshape(len(codes), -1).any(axis=1))
+        if bad.size:
+            i = int(bad[0])
+            raise TraceError(f"{p}: sample {i + 1} (t = {c.t[i]:.6g} s): {name} code "
+                             f"{reprlib.repr(codes[i].tolist())} is out of range ({lowest} .. {top - 1})")
 
 
 def _header(p: Path, rec: Mapping[str, Any]) -> TraceHeader:
