@@ -59,6 +59,11 @@ def check_writable(path: str | os.PathLike[str]) -> Path:
 
 
 def _same_file(a: Path, b: Path) -> bool:
+    """Do `a` and `b` name one file, now or once `a`'s missing folders exist? The same inode, or
+    the same normalised absolute path with every existing symlink resolved (`DIR/../input` is
+    the input even while DIR is missing: `write_atomic` creates DIR, then writes through it)."""
+    if os.path.realpath(a) == os.path.realpath(b):
+        return True
     try:
         return a.samefile(b)
     except OSError:  # one of them does not exist (yet)

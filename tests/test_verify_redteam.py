@@ -194,3 +194,25 @@ def test_unknown_modes_and_codes_out_of_range_are_bad_input(trace: Path, tmp_pat
         code, out = verify(capsys, str(tmp_path / "bad.npz"))
         assert code == 2 and f"sample 8 (t = {stored.columns.t[7]:.6g} s): {words}" in out, out
 
+
+# -- F9: an output path through a missing folder back to the input ---------------------------------------
+
+def test_no_command_overwrites_its_input_through_a_missing_folder(trace: Path, tmp_path: Path, capsys) -> None:
+    """(`export` writes only *.mcap, never a trace: the suffix keeps it off its input.)"""
+    src = tmp_path / "trace.jsonl"
+    src.write_bytes(trace.read_bytes())
+    spec = tmp_path / "paper.yaml"
+    spec.write_bytes(SPEC.read_bytes())
+    formulas = tmp_path / "formulas.txt"
+    formulas.write_text("G F a\n")
+    for argv, victim in (
+            (["verify", str(src), "--junit", str(tmp_path / "new" / ".." / "trace.jsonl")], src),
+            (["convert", str(src), str(tmp_path / "a" / "b" / ".." / ".." / "trace.jsonl")], src),
+            (["compile", str(spec), "--out", str(tmp_path / "new" / ".." / "paper.yaml")], spec),
+            (["cross", "-F", str(formulas), "--csv", str(tmp_path / "new" / ".." / "formulas.txt")], formulas)):
+        before = victim.read_bytes()
+        code = main(argv)
+        err = capsys.readouterr().err
+        assert code == 2 and "refusing to overwrite the input file" in err, (argv, err)
+        assert victim.read_bytes() == before and not (tmp_path / "new").exists() and not (tmp_path / "a").exists()
+
