@@ -152,8 +152,10 @@ class Motion:
 
 
 def stride(sample_rate: float, tol: Tolerances) -> int:
-    """Samples between the two poses a velocity is taken from: window · rate, at least 1."""
-    return max(1, round(tol.window * sample_rate))
+    """Samples between the two poses a velocity is taken from: window · rate, at least 1 (a
+    window beyond float range: more samples than any trace holds)."""
+    span = tol.window * sample_rate
+    return max(1, round(span)) if span < 2.0**62 else 2**62
 
 
 def _mean(v: np.ndarray, t: np.ndarray, k: int) -> np.ndarray:

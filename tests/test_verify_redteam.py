@@ -216,3 +216,43 @@ def test_no_command_overwrites_its_input_through_a_missing_folder(trace: Path, t
         assert code == 2 and "refusing to overwrite the input file" in err, (argv, err)
         assert victim.read_bytes() == before and not (tmp_path / "new").exists() and not (tmp_path / "a").exists()
 
+
+# -- F10: inputs that crashed the verifier ---------------------------------------------------------------
+
+def test_numbers_beyond_float_range_and_a_missing_agent_are_bad_input(trace: Path, tmp_path: Path, capsys) -> None:
+    def header(path: tuple, value: object):
+        def edit(rs: Records) -> None:
+            node = rs[0]["mission"]
+            for key in path[:-1]:
+                node = node[key]
+            node[path[-1]] = value
+        return edit
+
+    def rename(rs: Records) -> None:
+        s = samples(rs)[5]
+        s["agents"] = {"A": s["agents"]["A"], "Z": s["agents"]["G"]}
+
+    for edit, fragment in (
+            (header(("protocol", "f_syn"), 1e308), "t_syn * f_syn must be a whole number of spin cycles"),
+            (rename, "sample 6 lacks field 'agents.G'")):
+        code, out = verify(capsys, str(tamper(trace, tmp_path / "t.jsonl", edit)))
+        assert code == 2 and fragment in out and "internal error" not in out, out
+    for edit in (header(("protocol", "w1"), 1e308), header(("workspace", "bounds"), [[-1e308, 0.0], [4.6, 4.0]])):
+        code, out = verify(capsys, str(tamper(trace, tmp_path / "t.jsonl", edit)))   # no finite fairness bound
+        assert code in (0, 1) and "internal error" not in out, out
+    code, out = verify(capsys, str(trace), "--tolerance", "window=1e308")
+    assert code == 0 and "internal error" not in out and "not checked" in check_line(out, "kinematics.speed", "A")
+
+    text = tamper(trace, tmp_path / "t.jsonl", lambda rs: None).read_text().splitlines()
+    sample = next(k for k, line in enumerate(text) if '"agents"' in line and k > 10)
+    event = next(k for k, line in enumerate(text) if '"event"' in line and k > 10)
+    for k, old, new, fragment in (
+            (sample, '{"t": ', '{"t": 1' + "0" * 400 + ", \"was\": ", "time 't' = 1000"),
+            (event, '{"t": ', '{"t": 1' + "0" * 400 + ", \"was\": ", "time 't' = 1000"),
+            (sample, '"x": ', '"x": 1e999, "was": ', "'1e999' is beyond float range")):
+        lines = list(text)
+        lines[k] = lines[k].replace(old, new, 1)
+        bad = tmp_path / "big.jsonl"
+        bad.write_text("\n".join(lines) + "\n")
+        code, out = verify(capsys, str(bad))
+        assert code == 2 and f"big.jsonl:{k + 1}: " in out and fragment in out, out

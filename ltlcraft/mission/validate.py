@@ -170,7 +170,7 @@ def _agents(mission: Mission) -> Iterator[Problem]:
 def _protocol(mission: Mission) -> Iterator[Problem]:
     p = mission.protocol
     cycles = p.f_syn * p.t_syn
-    if abs(cycles - round(cycles)) > 1e-9 or cycles < MIN_SPIN_CYCLES:
+    if not math.isfinite(cycles) or abs(cycles - round(cycles)) > 1e-9 or cycles < MIN_SPIN_CYCLES:
         yield Problem("protocol.t_syn", f"t_syn * f_syn must be a whole number of spin cycles "
                       f"(>= {MIN_SPIN_CYCLES}), got {p.t_syn:g} * {p.f_syn:g} = {cycles:g}")
     sim = mission.simulation

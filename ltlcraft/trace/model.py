@@ -257,7 +257,11 @@ def event_from_json(rec: Mapping[str, Any]) -> Event:
     """The typed event of an event record (extra fields are ignored); ValueError says what is wrong."""
     kind = EventKind(rec["event"])
     cls = EVENT_TYPES[kind]
-    values: dict[str, Any] = {"t": float(rec["t"]), "agent": rec.get("agent")}
+    try:
+        t = float(rec["t"])
+    except (TypeError, OverflowError):
+        raise ValueError(f"time 't' = {rec['t']!r:.40} is not a number of float range") from None
+    values: dict[str, Any] = {"t": t, "agent": rec.get("agent")}
     for name, types in _PAYLOADS[cls]:
         value = rec.get(name)
         if value is None:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import gzip
 import json
+import math
 import os
 import reprlib
 import zlib
@@ -54,7 +55,28 @@ def _no_constant(name: str) -> None:
     raise _BadValue(msg)
 
 
-DECODER = json.JSONDecoder(parse_constant=_no_constant)  # one instance: `json.loads(kw=...)` builds one per call
+def _finite_float(text: str) -> float:
+    """`json.loads` hook: a float literal beyond float range (1e999) would read as infinity,
+    which the writer never emits; refused like the Infinity literal."""
+    value = float(text)
+    if not math.isfinite(value):
+        msg = f"{reprlib.repr(text)} is beyond float range (not a valid trace value)"
+        raise _BadValue(msg)
+    return value
+
+
+def finite_number(value: Any) -> bool:
+    """Is `value` a JSON number (not a boolean) that converts to a finite float?"""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    try:
+        return math.isfinite(float(value))
+    except OverflowError:   # an integer of hundreds of digits
+        return False
+
+
+# One instance: `json.loads(kw=...)` builds one per call.
+DECODER = json.JSONDecoder(parse_constant=_no_constant, parse_float=_finite_float)
 
 
 def iter_records(path: str | os.PathLike[str]) -> Iterator[tuple[int, dict[str, Any]]]:
@@ -138,6 +160,9 @@ def checked_records(p: Path) -> Iterator[tuple[int, str, dict[str, Any]]]:
         t = rec.get("t")
         if not isinstance(t, (int, float)) or isinstance(t, bool):
             msg = f"{p}:{lineno}: record has no numeric time 't'"
+            raise TraceError(msg)
+        if not finite_number(t):
+            msg = f"{p}:{lineno}: time 't' = {reprlib.repr(t)} is beyond float range"
             raise TraceError(msg)
         if "event" in rec:
             if t < last_t:
@@ -226,6 +251,8 @@ def _missing(rec: Mapping[str, Any], agents: tuple[str, ...]) -> str:
         if name not in rec:
             return name
     for a in agents:
+        if a not in rec["agents"]:
+            return f"agents.{a}"
         for name in (*AGENT_FIELDS, "mode"):
             if name not in rec["agents"][a]:
                 return f"agents.{a}.{name}"
@@ -363,9 +390,9 @@ def trace_from_stored(p: Path, stored: Stored, header: TraceHeader | None = None
             raise TraceError(f"{p}: event {k + 1} is not valid JSON ({err})") from None
         if not isinstance(rec, dict) or rec.get("event") not in _KINDS:
             raise TraceError(f"{p}: event {k + 1} is not an event record of a known kind")
-        t = rec.get("t")
-        if not isinstance(t, (int, float)) or isinstance(t, bool):
-            raise TraceError(f"{p}: event {k + 1} has no numeric time 't'")
+        if not finite_number(rec.get("t")):
+            raise TraceError(f"{p}: event {k + 1} has no numeric time 't' of float range")
+        t = float(rec["t"])
         if t < last_t:
             raise TraceError(f"{p}: event {k + 1}: event time goes backwards ({t} after {last_t})")
         last_t = t
