@@ -151,6 +151,27 @@ class Motion:
     r_rec: np.ndarray
 
 
+@dataclass(frozen=True, slots=True)
+class RoundingSlack:
+    """What the trace's rounding of every value to ROUNDING (each off by at most ROUNDING/2) can
+    add to a quantity derived over an interval h: a coordinate difference is off by ROUNDING, so a
+    velocity from the poses by 2·ROUNDING/h (x and y), a turn rate by ROUNDING/h, an acceleration
+    from the poses' velocities by 4·ROUNDING/h² (2·ROUNDING/h² turning), one from the recorded
+    velocities by ROUNDING/h. Negligible at 100 Hz (2e-4 m/s), not at 1 kHz (4 m/s² on an
+    acceleration: positions to a micrometre cannot resolve it)."""
+
+    speed: float
+    turn_rate: float
+    accel: float
+    turn_accel: float
+    recorded_accel: float
+
+    @classmethod
+    def over(cls, h: float) -> RoundingSlack:
+        """The slacks over an interval of h seconds."""
+        return cls(2 * ROUNDING / h, ROUNDING / h, 4 * ROUNDING / h**2, 2 * ROUNDING / h**2, ROUNDING / h)
+
+
 def stride(sample_rate: float, tol: Tolerances) -> int:
     """Samples between the two poses a velocity is taken from: window · rate, at least 1 (a
     window beyond float range: more samples than any trace holds)."""
@@ -236,31 +257,39 @@ def kinematics_checks(mission: Mission, c: Columns, sample_rate: float, tol: Tol
     every = bool(ok.all())
     centres = np.add(dt[k:], dt[:-k])   # means over adjacent intervals
     centres *= 0.5
+    rs = RoundingSlack.over(k / sample_rate)   # (the nominal interval: `time.*` hold the real ones to it)
     for col, name in enumerate(c.agents):
         lim = mission.agent(name).robot
         m = motion(c, col, k, dt, per_s)
         u_rec = _recorded(c, col, "u", unrecorded)
         r_rec = _recorded(c, col, "r", unrecorded)
         checks.append(bounded(CheckName.KINEMATICS_SPEED, name, m.t, _peak(ok, every, m.u, u_rec, k), lim.max_speed,
-                              tol.speed, "m/s", "|u| (from the poses and as recorded)"))
+                              tol.speed, "m/s", "|u| (from the poses and as recorded; + their rounding)", rs.speed))
         checks.append(bounded(CheckName.KINEMATICS_TURN_RATE, name, m.t, _peak(ok, every, m.r, r_rec, k),
-                              lim.max_turn_rate, tol.turn_rate, "rad/s", "|r| (from the poses and as recorded)"))
-        for check, pose, rec, limit, slack, unit in (
-                (CheckName.KINEMATICS_ACCEL, m.u, u_rec, lim.max_accel, tol.accel, "m/s²"),
-                (CheckName.KINEMATICS_TURN_ACCEL, m.r, r_rec, lim.max_turn_accel, tol.turn_accel, "rad/s²")):
+                              lim.max_turn_rate, tol.turn_rate, "rad/s",
+                              "|r| (from the poses and as recorded; + their rounding)", rs.turn_rate))
+        for check, pose, rec, limit, slack, unit, pose_round in (
+                (CheckName.KINEMATICS_ACCEL, m.u, u_rec, lim.max_accel, tol.accel, "m/s²", rs.accel),
+                (CheckName.KINEMATICS_TURN_ACCEL, m.r, r_rec, lim.max_turn_accel, tol.turn_accel, "rad/s²",
+                 rs.turn_accel)):
             with np.errstate(divide="ignore", invalid="ignore"):
                 posed = _change_over(pose, k, centres)
                 both = (_where(ok, every, _change_over(rec, k, m.dt))   # the recorded actual velocities
                         if rec is not None else np.zeros_like(m.dt))
+            # Each source against its own rounding: the poses' value less the part of their
+            # rounding beyond the recorded velocities', so one allowance serves both.
+            posed -= pose_round - rs.recorded_accel
             np.fmax(both[:-k], posed if every else np.where(ok[k:] & ok[:-k], posed, 0.0), out=both[:-k])
             checks.append(bounded(check, name, m.t, both, limit, slack, unit,
-                                  "the acceleration (of the recorded velocities and of the poses')"))
+                                  f"the acceleration (of the recorded velocities, and of the poses' less "
+                                  f"{pose_round - rs.recorded_accel:.3g} of rounding; + their rounding)",
+                                  rs.recorded_accel))
         checks.append(bounded(CheckName.KINEMATICS_SIDEWAYS, name, m.t, _where(ok, every, np.abs(m.side)), 0.0,
-                              tol.sideways, "m/s", "the velocity across the heading"))
+                              tol.sideways, "m/s", "the velocity across the heading (+ the poses' rounding)", rs.speed))
         du = _where(ok, every, _distance(m.u, m.u_rec))
         dr = _where(ok, every, _distance(m.r, m.r_rec))
-        over_u = _excess(du, 0.5 * lim.max_accel, m.dt, tol.speed)
-        over_r = _excess(dr, 0.5 * lim.max_turn_accel, m.dt, tol.turn_rate)
+        over_u = _excess(du, 0.5 * lim.max_accel, m.dt, tol.speed + rs.speed + ROUNDING)
+        over_r = _excess(dr, 0.5 * lim.max_turn_accel, m.dt, tol.turn_rate + rs.turn_rate + ROUNDING)
         checks.append(_agreement(name, m, du, dr, over_u, over_r, tol))
         del m, posed, both, du, dr, over_u, over_r   # freed: the next agent reuses their memory
     return checks

@@ -256,3 +256,22 @@ def test_numbers_beyond_float_range_and_a_missing_agent_are_bad_input(trace: Pat
         bad.write_text("\n".join(lines) + "\n")
         code, out = verify(capsys, str(bad))
         assert code == 2 and f"big.jsonl:{k + 1}: " in out and fragment in out, out
+
+
+# -- F11: every sample rate the spec validator accepts verifies -----------------------------------------
+
+def test_sample_rates_off_the_step_grid_are_refused_and_1khz_traces_pass(tmp_path: Path, capsys) -> None:
+    text = SPEC.read_text()
+    assert "sample_rate: 100," in text
+    (tmp_path / "r30.yaml").write_text(text.replace("sample_rate: 100,", "sample_rate: 30,"))
+    assert main(["run", str(tmp_path / "r30.yaml"), "-o", str(tmp_path / "r30"), "--no-report"]) == 2
+    line = next(k for k, row in enumerate(text.splitlines(), 1) if "sample_rate: 100," in row)
+    err = capsys.readouterr().err
+    assert f"r30.yaml:{line}:" in err and "is not a whole number of simulation steps" in err
+    (tmp_path / "r1000.yaml").write_text(text.replace("sample_rate: 100,", "sample_rate: 1000,"))
+    assert main(["run", str(tmp_path / "r1000.yaml"), "-o", str(tmp_path / "r1000"), "--no-report",
+                 "--duration", "4"]) == 0
+    result = verify_trace(tmp_path / "r1000" / "trace.jsonl", min_cycles=1)
+    assert result.samples > 3900 and all(c.ok for c in result.checks if c.name != "validity"), [
+        c for c in result.checks if not c.ok]
+

@@ -174,9 +174,17 @@ def _protocol(mission: Mission) -> Iterator[Problem]:
         yield Problem("protocol.t_syn", f"t_syn * f_syn must be a whole number of spin cycles "
                       f"(>= {MIN_SPIN_CYCLES}), got {p.t_syn:g} * {p.f_syn:g} = {cycles:g}")
     sim = mission.simulation
+    steps = 1.0 / (sim.sample_rate * sim.dt)
     if sim.sample_rate * sim.dt > 1.0 + 1e-9:
         yield Problem("simulation.sample_rate", f"the trace sample rate {sim.sample_rate:g} Hz exceeds the "
                       f"simulation rate 1/dt = {1.0 / sim.dt:g} Hz")
+    elif not abs(steps - round(steps)) <= 1e-9 * steps:
+        # Samples fall on the step grid: an uneven period would make the intervals alternate
+        # (33 and 34 ms at 30 Hz), which no trace at the stated rate has.
+        yield Problem("simulation.sample_rate", f"the sample period 1/{sim.sample_rate:g} Hz = "
+                      f"{1.0 / sim.sample_rate:.6g} s is not a whole number of simulation steps "
+                      f"(dt = {sim.dt:g} s, {steps:.4g} steps; the nearest rate that is: "
+                      f"{1.0 / (max(1, round(steps)) * sim.dt):.6g} Hz)")
 
 
 def _obstacles(mission: Mission) -> Iterator[Problem]:
