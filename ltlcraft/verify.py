@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from ltlcraft.checks import Check, over_samples
-from ltlcraft.errors import SpecError
+from ltlcraft.errors import SpecError, TraceError
 from ltlcraft.logic.lasso import holds
 from ltlcraft.logic.words import LassoWord, infer_lasso, letters
 from ltlcraft.mission.codec import mission_to_json
@@ -66,7 +66,9 @@ NEEDS: dict[CheckName, tuple[str, ...]] = {
     CheckName.PROTOCOL_SYNC_BEFORE_CHANGE: ("leader", "events"),
     CheckName.PROTOCOL_FAIRNESS: ("leader", "events"),
     CheckName.PROTOCOL_MODES: ("mode", "events"),
+    CheckName.PROTOCOL_LEADS: ("leader", "events"),
     CheckName.KINEMATICS_VELOCITY: ("AGENT.u", "AGENT.r"),
+    CheckName.TIME_START: ("start",),
 }
 
 
@@ -375,10 +377,60 @@ def protocol_checks(mission: Mission, c: Columns, events: Sequence[Event]) -> li
     return checks
 
 
+def event_times(events: Sequence[Event], kinds: Sequence[EventKind]) -> dict[tuple[str, EventKind], np.ndarray]:
+    """The times of each agent's events of each kind, in time order (as the trace holds them)."""
+    out: dict[tuple[str, EventKind], list[float]] = {}
+    for e in events:
+        if e.kind in kinds:
+            out.setdefault((e.agent, e.kind), []).append(e.t)
+    return {key: np.array(times, dtype=float) for key, times in out.items()}
+
+
+def between(times: np.ndarray, lo: float, hi: float) -> bool:
+    """Does some time of the sorted `times` lie in [lo, hi]?"""
+    return bool(np.searchsorted(times, hi, "right") > np.searchsorted(times, lo, "left"))
+
+
+def lead_check(mission: Mission, c: Columns, events: Sequence[Event], period: float) -> Check:
+    """`protocol.leads`: the lead events agree with the samples' leader field: every change of
+    leader has the new leader's lead event between the two samples, every lead event names the
+    leader of the first sample at or after it (and lies within one `period` of the samples), and
+    lead and arrive events name regions of the mission."""
+    t, leader, names = c.t, c.leader, c.agents
+    regions = {r.name for r in mission.regions}
+    problems: list[tuple[float, str]] = []
+    leads = event_times(events, (EventKind.LEAD,))
+    for i in np.flatnonzero(leader[1:] != leader[:-1]) + 1:
+        new = names[leader[i]] if 0 <= leader[i] < len(names) else None
+        if new is not None and not between(leads.get((new, EventKind.LEAD), np.empty(0)), t[i - 1], t[i]):
+            problems.append((float(t[i]), f"the leader becomes {new} at t = {t[i]:.3f} s without its lead event"))
+    for e in events:
+        if e.kind not in (EventKind.LEAD, EventKind.ARRIVE):
+            continue
+        region = getattr(e, "region", None)
+        if region is not None and region not in regions:
+            problems.append((e.t, f"{e.kind} event of {e.agent} at t = {e.t:.3f} s names region {region!r}, "
+                             "not one of the mission's"))
+        if e.kind is EventKind.LEAD:
+            j = min(int(np.searchsorted(t, e.t, "left")), len(t) - 1)
+            named = names[leader[j]] if 0 <= leader[j] < len(names) else None
+            if not t[0] - period <= e.t <= t[-1] + period:
+                problems.append((e.t, f"lead event of {e.agent} at t = {e.t:.3f} s outside the samples"))
+            elif named != e.agent:
+                problems.append((e.t, f"lead event of {e.agent} at t = {e.t:.3f} s, but the next sample names "
+                                 f"{named or 'no agent'} leader"))
+    if not problems:
+        return Check(CheckName.PROTOCOL_LEADS, None, True)
+    problems.sort()
+    return Check(CheckName.PROTOCOL_LEADS, None, False, len(problems), problems[0][0], problems[-1][0],
+                 problems[0][1])
+
+
 def mode_check(mission: Mission, c: Columns, events: Sequence[Event]) -> Check:
     """`protocol.modes`: the first sample has the mission's first leader in `lead` and the other
-    in `follow` (as every run starts), and an agent enters `wait` only from `follow` or `spin`
-    with its own marking event (`INTO_WAIT`) between the two samples; the first offence is given."""
+    in `follow` (as every run starts), an agent enters `wait` only from `follow` or `spin` with
+    its own marking event (`INTO_WAIT`) and `lead` only with its own `lead` event, between the
+    two samples; the first offence is given."""
     t, names = c.t, c.agents
     wait = MODES.index(Mode.WAIT)
     first = next((a.name for a in mission.agents if a.leader), None)
@@ -390,18 +442,19 @@ def mode_check(mission: Mission, c: Columns, events: Sequence[Event]) -> Check:
             problems.append((float(t[0]), "the first sample has " + ", ".join(
                 f"{n} in {m}" for n, m in zip(names, start, strict=True)) + " (a run starts with " + ", ".join(
                 f"{n} in {m}" for n, m in zip(names, want, strict=True)) + ")"))
-    marks = {(name, kind): np.array([e.t for e in events if e.kind is kind and e.agent == name], dtype=float)
-             for name in names for kind in INTO_WAIT.values()}   # (events are in time order)
+    marks = event_times(events, (*INTO_WAIT.values(), EventKind.LEAD))
+    lead = MODES.index(Mode.LEAD)
     for col, name in enumerate(names):
         mode = c.mode[:, col]
-        into = np.flatnonzero((mode[1:] == wait) & (mode[:-1] != wait)) + 1
+        into = np.flatnonzero(((mode[1:] == wait) | (mode[1:] == lead)) & (mode[1:] != mode[:-1])) + 1
         for i in into:
             before = MODES[mode[i - 1]] if 0 <= mode[i - 1] < len(MODES) else None
-            kind = INTO_WAIT.get(before) if before is not None else None
-            at = marks[(name, kind)] if kind is not None else np.empty(0)
-            if not np.searchsorted(at, t[i], "right") > np.searchsorted(at, t[i - 1], "left"):
+            after = MODES[mode[i]]
+            kind = EventKind.LEAD if after is Mode.LEAD else INTO_WAIT.get(before) if before is not None else None
+            at = marks.get((name, kind), np.empty(0)) if kind is not None else np.empty(0)
+            if not between(at, t[i - 1], t[i]):
                 why = f"without its {kind} event" if kind is not None else "(only follow or spin lead to wait)"
-                problems.append((float(t[i]), f"{name} goes from {before or '?'} to wait at t = {t[i]:.3f} s {why}"))
+                problems.append((float(t[i]), f"{name} goes from {before or '?'} to {after} at t = {t[i]:.3f} s {why}"))
     if not problems:
         return Check(CheckName.PROTOCOL_MODES, None, True)
     problems.sort()
@@ -589,6 +642,12 @@ def verify_trace(trace: str | os.PathLike[str] | Trace, mission: Mission | None 
         require_same_mission(recorded, mission, str(path))
     else:
         mission = recorded
+    rate = mission.simulation.sample_rate
+    if trace.header.sample_rate != rate:   # (the time and kinematics checks take the header's)
+        where = "the spec" if mission is not recorded else "the trace's mission"
+        error = SpecError if mission is not recorded else TraceError
+        raise error(f"{path}: header sample_rate {trace.header.sample_rate:g} Hz differs from {where}'s "
+                    f"simulation.sample_rate {rate:g} Hz")
     c = trace.columns
     checks: list[Check] = []
     verdicts: list[AgentVerdict] = []
@@ -602,8 +661,10 @@ def verify_trace(trace: str | os.PathLike[str] | Trace, mission: Mission | None 
     # touched at once: 44 MB instead of 64 MB on the 365,294-sample bench trace).
     kinematics = kinematics_checks(mission, c, trace.header.sample_rate, tol, unrecorded)
     derived = derive(mission, c)
+    period = 1.0 / trace.header.sample_rate
     checks += [_not_checked(k, unrecorded) for k in (*contact_checks(mission, c, trace.events, derived, tol),
-                                                     *protocol_checks(mission, c, trace.events))]
+                                                     *protocol_checks(mission, c, trace.events),
+                                                     lead_check(mission, c, trace.events, period))]
     checks += [_not_checked(k, unrecorded) for k in physical_checks(mission, c, trace.header.sample_rate, tol,
                                                                     derived, unrecorded, kinematics)]
     return VerifyResult(str(path), mission.name, len(c), len(trace.events), (float(c.t[0]), float(c.t[-1])),

@@ -471,6 +471,30 @@ def time_checks(c: Columns, sample_rate: float, tol: Tolerances) -> list[Check]:
     return [order, rate, gap]
 
 
+def start_check(mission: Mission, c: Columns, sample_rate: float, tol: Tolerances) -> Check:
+    """`time.start`: the first sample is the mission's start: at t = 0 within one period (and the
+    `time` share of it), each agent at its start pose within `position` (heading: `joint`) plus
+    what its limits let it drive or turn by then."""
+    t0 = float(c.t[0])
+    period = 1.0 / sample_rate
+    if not abs(t0) <= period * (1.0 + tol.time):
+        return Check(CheckName.TIME_START, None, False, 1, t0, t0, f"the first sample is at t = {t0:.6g} s, not "
+                     f"within one period ({period:g} s) of the mission's start t = 0", abs(t0), period,
+                     period * tol.time, "s")
+    worst = 0.0
+    for col, name in enumerate(c.agents):
+        agent = mission.agent(name)
+        x, y, th = (float(c.agent[0, col, k]) for k in range(3))
+        off = math.hypot(x - agent.start[0], y - agent.start[1]) - agent.robot.max_speed * abs(t0)
+        turn = abs(float(wrap(np.array([th - agent.start[2]]))[0])) - agent.robot.max_turn_rate * abs(t0)
+        worst = max(worst, off)
+        if not (off <= tol.position and turn <= tol.joint):
+            return Check(CheckName.TIME_START, None, False, 1, t0, t0, f"{name}'s first pose ({x:.6g}, {y:.6g}, "
+                         f"{th:.6g}) at t = {t0:.6g} s is not its start pose {tuple(agent.start)}", off, 0.0,
+                         tol.position, "m")
+    return Check(CheckName.TIME_START, None, True, worst=worst, limit=0.0, tolerance=tol.position, unit="m")
+
+
 def physical_checks(mission: Mission, c: Columns, sample_rate: float, tol: Tolerances,
                     g: RodState | None = None, unrecorded: frozenset[str] = frozenset(),
                     kinematics: list[Check] | None = None) -> list[Check]:
@@ -483,4 +507,5 @@ def physical_checks(mission: Mission, c: Columns, sample_rate: float, tol: Toler
         kinematics = kinematics_checks(mission, c, sample_rate, tol, unrecorded)
     g = derive(mission, c) if g is None else g
     return [*geometry_checks(mission, c, g, tol, unrecorded), clearance_check(mission, c, g, tol), *kinematics,
-            *workspace_checks(mission, c, tol), *obstacle_checks(mission, c, tol), *time_checks(c, sample_rate, tol)]
+            *workspace_checks(mission, c, tol), *obstacle_checks(mission, c, tol), *time_checks(c, sample_rate, tol),
+            start_check(mission, c, sample_rate, tol)]

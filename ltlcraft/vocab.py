@@ -77,6 +77,7 @@ class CheckName(StrEnum):
     PROTOCOL_SYNC_BEFORE_CHANGE = "protocol.sync_before_change"
     PROTOCOL_FAIRNESS = "protocol.fairness"
     PROTOCOL_MODES = "protocol.modes"
+    PROTOCOL_LEADS = "protocol.leads"
     GEOMETRY_RECORDED = "geometry.recorded"
     GEOMETRY_JOINT = "geometry.joint"
     GEOMETRY_LATERAL = "geometry.lateral"
@@ -92,3 +93,4 @@ class CheckName(StrEnum):
     TIME_ORDER = "time.order"
     TIME_RATE = "time.rate"
     TIME_GAP = "time.gap"
+    TIME_START = "time.start"

@@ -134,14 +134,15 @@ def test_a_recorded_run_verifies_as_its_trace(run: Path, tmp_path: Path, capsys)
     strict = ["--topics", str(tmp_path / "map.yaml"), *args, "--strict"]
     assert _verify(capsys, str(bag), *strict)[0] == 1
     # a log records no funnels (contact.*) and no wheel velocities (kinematics.velocity)
-    allowed = ["--allow-unchecked", "contact", "--allow-unchecked", "kinematics.velocity"]
+    allowed = ["--allow-unchecked", "contact", "--allow-unchecked", "kinematics.velocity", "--allow-unchecked",
+               "time.start"]   # (nor whether the log begins at the mission's start)
     assert _verify(capsys, str(bag), *strict, "--allow-unchecked", "contact")[0] == 1
     assert _verify(capsys, str(bag), *strict, *allowed)[0] == 0
     code, _, err = _verify(capsys, str(bag), *strict, "--allow-unchecked", "contakt")
     assert code == 2 and "--allow-unchecked contakt: no such check" in err
     result = _result(log)
     assert result.exit_code(True, ["contact.phi_f"]) == 1
-    assert result.exit_code(True, sorted(UNRECORDED_IN_LOGS | {"kinematics.velocity"})) == 0
+    assert result.exit_code(True, sorted(UNRECORDED_IN_LOGS | {"kinematics.velocity", "time.start"})) == 0
 
 
 @needs_rosbags

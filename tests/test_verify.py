@@ -273,8 +273,9 @@ def test_contact_lost_event_fails_the_run() -> None:
 def test_two_leaders_and_unsynced_changes_are_protocol_violations() -> None:
     modes = [["lead", "follow"]] * 3 + [["lead", "lead"]] + [["lead", "follow"]] * 2
     bad = failing(protocol_checks(PAPER, columns(modes=modes), []))
-    assert set(bad) == {"protocol.one_leader"}
+    assert set(bad) == {"protocol.one_leader", "protocol.modes"}
     assert "A in lead, G in lead" in bad["protocol.one_leader"].detail
+    assert "G goes from follow to lead at t = 0.300 s without its lead event" in bad["protocol.modes"].detail
     # One sample names G the leader while A still leads: two changes, neither after a sync.
     bad = failing(protocol_checks(PAPER, columns(leader=[0, 0, 1, 0, 0, 0]), []))
     assert set(bad) == {"protocol.one_leader", "protocol.sync_before_change"}
@@ -285,7 +286,8 @@ def test_two_leaders_and_unsynced_changes_are_protocol_violations() -> None:
 def test_a_change_after_a_sync_is_fine_but_each_sync_serves_once() -> None:
     modes = [["lead", "follow"], ["spin", "follow"], ["wait", "wait"], ["follow", "lead"], ["follow", "lead"],
              ["lead", "follow"]]
-    sync = [SpinEnd(0.15, "A"), SyncDetected(0.15, "G")]   # (each marks its agent's way into wait)
+    # (each marks its agent's way into wait or lead)
+    sync = [SpinEnd(0.15, "A"), SyncDetected(0.15, "G"), Lead(0.3, "G"), Lead(0.5, "A")]
     checks = failing(protocol_checks(PAPER, columns(leader=[0, 0, 0, 1, 1, 0], modes=modes), sync))
     assert set(checks) == {"protocol.sync_before_change"}
     assert checks["protocol.sync_before_change"].count == 1

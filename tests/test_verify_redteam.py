@@ -275,3 +275,36 @@ def test_sample_rates_off_the_step_grid_are_refused_and_1khz_traces_pass(tmp_pat
     assert result.samples > 3900 and all(c.ok for c in result.checks if c.name != "validity"), [
         c for c in result.checks if not c.ok]
 
+
+# -- F8: the trace's rate, start and lead events against the mission and the samples ----------------------
+
+def test_rate_start_and_lead_events_are_held_to_the_mission_and_the_samples(trace: Path, tmp_path: Path,
+                                                                          capsys) -> None:
+    def half_rate(rs: Records) -> None:
+        rs[0]["sample_rate"] = 50.0
+        rs[0]["mission"]["simulation"]["sample_rate"] = 50.0
+        every = [r for r in rs[1:-1] if "agents" in r]
+        rs[1:-1] = [r for r in rs[1:-1] if "agents" not in r or every.index(r) % 2 == 0]
+
+    code, out = verify(capsys, str(tamper(trace, tmp_path / "t.jsonl", half_rate)), "--spec", str(SPEC))
+    assert code == 2 and "header sample_rate 50 Hz differs from the spec's simulation.sample_rate 100 Hz" in out
+
+    def late(rs: Records) -> None:
+        rs[1:-1] = [r for r in rs[1:-1] if r["t"] >= 1.5]
+
+    start = failed(tamper(trace, tmp_path / "t.jsonl", late))[("time.start", None)]
+    assert "the first sample is at t = 1.5 s, not within one period (0.01 s)" in start.detail
+
+    def no_leads(rs: Records) -> None:
+        rs[1:-1] = [r for r in rs[1:-1] if r.get("event") != "lead"]
+
+    fails = failed(tamper(trace, tmp_path / "t.jsonl", no_leads))
+    assert "without its lead event" in fails[("protocol.leads", None)].detail
+    assert "to lead at t = " in fails[("protocol.modes", None)].detail
+
+    def atlantis(rs: Records) -> None:
+        next(r for r in rs if r.get("event") == "lead")["region"] = "Atlantis"
+
+    leads = failed(tamper(trace, tmp_path / "t.jsonl", atlantis))[("protocol.leads", None)]
+    assert leads.count == 1 and "names region 'Atlantis', not one of the mission's" in leads.detail
+

@@ -267,7 +267,8 @@ def violated_trace(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A synthetic trace in which A (goal: never pA5) leads every leg and provides WORD."""
     paper = load_mission(SPEC)
     a = dataclasses.replace(paper.agents[0], goal=SAFE_GOAL)
-    mission = dataclasses.replace(paper, agents=(a, paper.agents[1]))
+    mission = dataclasses.replace(paper, agents=(a, paper.agents[1]),   # (one sample a second)
+                                  simulation=dataclasses.replace(paper.simulation, sample_rate=1.0))
     plans = synthesize(mission)
     header = {"mission": mission_to_json(mission), "plans": {n: plan_to_json(p) for n, p in plans.items()},
               "seed": 0, "dt": 0.001, "sample_rate": 1.0, "backend": "synthetic"}

@@ -93,7 +93,8 @@ def trace_from_log(raw: RawLog, mission: Mission, log: Path) -> Trace:
     rate = mission.simulation.sample_rate
     t = grid([*raw.poses.values(), *raw.wrenches.values()], rate, str(log))
     n, m = len(t), len(names)
-    unrecorded = set(NEVER_RECORDED_RUN) | {f"{a}.{f}" for a in names for f in NEVER_RECORDED_AGENT}
+    # (and "start": a log's clock and first poses need not be the mission's start, a recorder may begin late)
+    unrecorded = {*NEVER_RECORDED_RUN, "start"} | {f"{a}.{f}" for a in names for f in NEVER_RECORDED_AGENT}
 
     agent = np.full((n, m, len(AGENT_FIELDS)), np.nan)
     for j, name in enumerate(names):

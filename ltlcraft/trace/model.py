@@ -45,7 +45,7 @@ RUN_FIELDS = tuple(name for name, _ in RUN_LAYOUT if name != "violations")
 def recordable(agents: set[str]) -> frozenset[str]:
     """Every name a header's `unrecorded` may list for a mission with these agents."""
     per_agent = {f"{a}.{f}" for a in agents for f in AGENT_FIELDS}
-    return frozenset({*RUN_FIELDS, *per_agent, "leader", "mode", "events"})
+    return frozenset({*RUN_FIELDS, *per_agent, "leader", "mode", "events", "start"})
 
 
 # ------------------------------------------------------------------------------------------------
@@ -60,7 +60,8 @@ class TraceHeader:
     (each as `ltlcraft.sim.faults.describe` writes it).
 
     A trace built from a robot log (`ltlcraft.ros.log`) also says what its source does not record
-    (`unrecorded`: column names, "AGENT.FIELD", "leader", "mode", "events"; the checks needing
+    (`unrecorded`: column names, "AGENT.FIELD", "leader", "mode", "events", "start" (the mission's
+    start at t = 0 and the start poses); the checks needing
     them are not checked) and how far (m) a recorded position may be off (`position_tolerance`);
     a simulated trace records everything exactly, and writes neither."""
 
@@ -129,7 +130,7 @@ class TraceHeader:
         unknown = sorted(set(unrecorded) - recordable(names))
         if unknown:
             raise TraceError(f"header unrecorded: {', '.join(map(repr, unknown))} is no recorded quantity "
-                             "(a run-level field, AGENT.FIELD, leader, mode or events)")
+                             "(a run-level field, AGENT.FIELD, leader, mode, events or start)")
         if not isinstance(tol, (int, float)) or isinstance(tol, bool) or not 0 <= tol < float("inf"):
             raise TraceError(f"header position_tolerance: expected a number >= 0, got {tol!r}")
         return cls(mission, out, seed, float(dt), float(rate), backend, tuple(faults),  # type: ignore[arg-type]
