@@ -308,3 +308,12 @@ def test_rate_start_and_lead_events_are_held_to_the_mission_and_the_samples(trac
     leads = failed(tamper(trace, tmp_path / "t.jsonl", atlantis))[("protocol.leads", None)]
     assert leads.count == 1 and "names region 'Atlantis', not one of the mission's" in leads.detail
 
+
+# -- F7: without --spec the trace's own header is the yardstick, and verify says so --------------------
+
+def test_verify_warns_when_no_spec_makes_the_limits_independent_of_the_trace(trace: Path, capsys) -> None:
+    assert main(["verify", str(trace), "--min-cycles", "1"]) == 0
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "warning: no --spec" in err and "give the mission file with --spec" in err
+    assert main(["verify", str(trace), "--min-cycles", "1", "--spec", str(SPEC)]) == 0
+    assert capsys.readouterr().err == ""

@@ -219,8 +219,8 @@ def test_leader_changed_without_a_sync(trace: Path, tmp_path: Path, capsys) -> N
 # -- output formats -------------------------------------------------------------------------------------
 
 def test_json_output_is_the_full_result(physical_trace_path: Path, capsys) -> None:
-    code, out = verify(capsys, str(physical_trace_path), "--json")
-    doc = json.loads(out)
+    code = main(["verify", str(physical_trace_path), "--json"])
+    doc = json.loads(capsys.readouterr().out)   # (stderr holds the warning that no --spec was given)
     assert code == 0 and doc["certified"] and not doc["violated"]
     assert [a["lasso"] for a in doc["agents"]] == [{"prefix": [], "loop": ["a1"]}, {"prefix": [], "loop": ["g2"]}]
     assert {c["name"] for c in doc["checks"]} >= {"validity", "plan", "contact.force", "protocol.fairness",

@@ -6,6 +6,7 @@ import dataclasses
 import io
 import json
 import math
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -103,6 +104,10 @@ def run(args: argparse.Namespace) -> int:
             raise LtlcraftError(f"--allow-unchecked {name}: no such check; the checks are {', '.join(CheckName)}")
     if args.topics and not args.spec:
         raise LtlcraftError("a robot log holds no mission: give the mission file with --spec SPEC")
+    if not args.spec:
+        print("ltlcraft verify: warning: no --spec: the mission, its limits, tolerances and goals are the "
+              "trace header's own; give the mission file with --spec to judge the trace independently of it",
+              file=sys.stderr)
     mission = None
     if args.spec:   # (the YAML loader only when a spec is given: it is a tenth of a second of imports)
         from ltlcraft.mission.spec import load_mission
