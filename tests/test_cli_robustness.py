@@ -224,8 +224,9 @@ def agent_sample(x: float, y: float, mode: str) -> dict:
 
 def write_trace(path: Path) -> list[str]:
     """A short, well-formed trace of the `until` mission (no plans); returns its lines."""
-    header = {"mission": json.loads(json.dumps(mission_to_json(MISSION))), "seed": 1, "dt": 0.01,
-              "sample_rate": 10}
+    mission = json.loads(json.dumps(mission_to_json(MISSION)))
+    mission["simulation"]["sample_rate"] = 10   # (the header's rate is the mission's)
+    header = {"mission": mission, "seed": 1, "dt": 0.01, "sample_rate": 10}
     with TraceWriter(path, header) as w:
         w.event(0.0, "lead", "A", region="U1")
         for i in range(4):
@@ -291,7 +292,7 @@ def test_harmless_variants_of_a_trace_verify_like_the_original(here: Path, capsy
     path = here / f"t{suffix}"
     path.write_bytes(edit(write_trace(here / "ref.jsonl")))
     code, out, err = cli(capsys, "verify", path.name, "--json")
-    assert err == "" and code == reference[0]
+    assert err.startswith("ltlcraft verify: warning: no --spec") and err.count("\n") == 1 and code == reference[0]
     assert {**json.loads(out), "trace": ""} == {**json.loads(reference[1]), "trace": ""}
 
 
