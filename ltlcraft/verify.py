@@ -315,7 +315,7 @@ def fairness_bound(mission: Mission) -> int | None:
     return n_star(p.w1, p.w2, mission.workspace.diameter)
 
 
-def protocol_checks(mission: Mission, c: Columns, events: Sequence[Event]) -> list[Check]:
+def protocol_checks(mission: Mission, c: Columns, events: Sequence[Event], slack: float = 0.0) -> list[Check]:
     """One leader at every sample, the mission's first leader first, leadership changes only after a
     sync, and no run of consecutive `lead` legs of one agent beyond the fairness bound."""
     t, leader, names = c.t, c.leader, c.agents
@@ -373,7 +373,7 @@ def protocol_checks(mission: Mission, c: Columns, events: Sequence[Event]) -> li
         CheckName.PROTOCOL_FAIRNESS, lead_t, over,
         lambda k: f"{leads[k].agent} starts its leg {runs[k]} in a row at t = {lead_t[k]:.3f} s; "
         f"the bound floor(W1*D/W2) + 1 is {bound}"))
-    checks.append(mode_check(mission, c, events))
+    checks.append(mode_check(mission, c, events, slack))
     return checks
 
 
@@ -386,23 +386,24 @@ def event_times(events: Sequence[Event], kinds: Sequence[EventKind]) -> dict[tup
     return {key: np.array(times, dtype=float) for key, times in out.items()}
 
 
-def between(times: np.ndarray, lo: float, hi: float) -> bool:
-    """Does some time of the sorted `times` lie in [lo, hi]?"""
-    return bool(np.searchsorted(times, hi, "right") > np.searchsorted(times, lo, "left"))
+def between(times: np.ndarray, lo: float, hi: float, slack: float = 0.0) -> bool:
+    """Does some time of the sorted `times` lie in [lo − slack, hi + slack]?"""
+    return bool(np.searchsorted(times, hi + slack, "right") > np.searchsorted(times, lo - slack, "left"))
 
 
-def lead_check(mission: Mission, c: Columns, events: Sequence[Event], period: float) -> Check:
+def lead_check(mission: Mission, c: Columns, events: Sequence[Event], period: float, slack: float = 0.0) -> Check:
     """`protocol.leads`: the lead events agree with the samples' leader field: every change of
     leader has the new leader's lead event between the two samples, every lead event names the
     leader of the first sample at or after it (and lies within one `period` of the samples), and
-    lead and arrive events name regions of the mission."""
+    lead and arrive events name regions of the mission. `slack`: how far a sample time may be off
+    (the `time` tolerance's share of the period), so an event and a sample may swap by that much."""
     t, leader, names = c.t, c.leader, c.agents
     regions = {r.name for r in mission.regions}
     problems: list[tuple[float, str]] = []
     leads = event_times(events, (EventKind.LEAD,))
     for i in np.flatnonzero(leader[1:] != leader[:-1]) + 1:
         new = names[leader[i]] if 0 <= leader[i] < len(names) else None
-        if new is not None and not between(leads.get((new, EventKind.LEAD), np.empty(0)), t[i - 1], t[i]):
+        if new is not None and not between(leads.get((new, EventKind.LEAD), np.empty(0)), t[i - 1], t[i], slack):
             problems.append((float(t[i]), f"the leader becomes {new} at t = {t[i]:.3f} s without its lead event"))
     for e in events:
         if e.kind not in (EventKind.LEAD, EventKind.ARRIVE):
@@ -412,7 +413,7 @@ def lead_check(mission: Mission, c: Columns, events: Sequence[Event], period: fl
             problems.append((e.t, f"{e.kind} event of {e.agent} at t = {e.t:.3f} s names region {region!r}, "
                              "not one of the mission's"))
         if e.kind is EventKind.LEAD:
-            j = min(int(np.searchsorted(t, e.t, "left")), len(t) - 1)
+            j = min(int(np.searchsorted(t, e.t - slack, "left")), len(t) - 1)
             named = names[leader[j]] if 0 <= leader[j] < len(names) else None
             if not t[0] - period <= e.t <= t[-1] + period:
                 problems.append((e.t, f"lead event of {e.agent} at t = {e.t:.3f} s outside the samples"))
@@ -426,11 +427,11 @@ def lead_check(mission: Mission, c: Columns, events: Sequence[Event], period: fl
                  problems[0][1])
 
 
-def mode_check(mission: Mission, c: Columns, events: Sequence[Event]) -> Check:
+def mode_check(mission: Mission, c: Columns, events: Sequence[Event], slack: float = 0.0) -> Check:
     """`protocol.modes`: the first sample has the mission's first leader in `lead` and the other
     in `follow` (as every run starts), an agent enters `wait` only from `follow` or `spin` with
     its own marking event (`INTO_WAIT`) and `lead` only with its own `lead` event, between the
-    two samples; the first offence is given."""
+    two samples (widened by `slack`, as in `lead_check`); the first offence is given."""
     t, names = c.t, c.agents
     wait = MODES.index(Mode.WAIT)
     first = next((a.name for a in mission.agents if a.leader), None)
@@ -452,7 +453,7 @@ def mode_check(mission: Mission, c: Columns, events: Sequence[Event]) -> Check:
             after = MODES[mode[i]]
             kind = EventKind.LEAD if after is Mode.LEAD else INTO_WAIT.get(before) if before is not None else None
             at = marks.get((name, kind), np.empty(0)) if kind is not None else np.empty(0)
-            if not between(at, t[i - 1], t[i]):
+            if not between(at, t[i - 1], t[i], slack):
                 why = f"without its {kind} event" if kind is not None else "(only follow or spin lead to wait)"
                 problems.append((float(t[i]), f"{name} goes from {before or '?'} to {after} at t = {t[i]:.3f} s {why}"))
     if not problems:
@@ -662,9 +663,10 @@ def verify_trace(trace: str | os.PathLike[str] | Trace, mission: Mission | None 
     kinematics = kinematics_checks(mission, c, trace.header.sample_rate, tol, unrecorded)
     derived = derive(mission, c)
     period = 1.0 / trace.header.sample_rate
+    slack = tol.time * period   # how far a sample time may be off
     checks += [_not_checked(k, unrecorded) for k in (*contact_checks(mission, c, trace.events, derived, tol),
-                                                     *protocol_checks(mission, c, trace.events),
-                                                     lead_check(mission, c, trace.events, period))]
+                                                     *protocol_checks(mission, c, trace.events, slack),
+                                                     lead_check(mission, c, trace.events, period, slack))]
     checks += [_not_checked(k, unrecorded) for k in physical_checks(mission, c, trace.header.sample_rate, tol,
                                                                     derived, unrecorded, kinematics)]
     return VerifyResult(str(path), mission.name, len(c), len(trace.events), (float(c.t[0]), float(c.t[-1])),

@@ -317,3 +317,16 @@ def test_verify_warns_when_no_spec_makes_the_limits_independent_of_the_trace(tra
     assert err.count("\n") == 1 and "warning: no --spec" in err and "give the mission file with --spec" in err
     assert main(["verify", str(trace), "--min-cycles", "1", "--spec", str(SPEC)]) == 0
     assert capsys.readouterr().err == ""
+
+
+def test_sample_times_jittering_within_the_time_tolerance_still_pass(trace: Path, tmp_path: Path) -> None:
+    """The event checks (protocol.modes, protocol.leads) allow a sample time off by the `time`
+    tolerance, as the time checks do: an event and a sample may swap by that much."""
+    slack = 1e-3 * 0.01   # the default `time` tolerance's share of the 100 Hz period
+
+    def jitter(rs: Records) -> None:
+        for k, s in enumerate(samples(rs)[1:-1]):
+            s["t"] = round(s["t"] + (0.49 if k % 2 else -0.49) * slack, 9)
+
+    result = verify_trace(tamper(trace, tmp_path / "t.jsonl", jitter), load_mission(SPEC), min_cycles=1)
+    assert result.certified, [c for c in result.checks if not c.ok]
