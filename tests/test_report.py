@@ -161,6 +161,7 @@ def write_trace(path: Path, *, script: tuple[tuple[str, str], ...] = SCRIPT, rat
     spin, sync detection, election (claim by the next leader, yield by the other); the run stops
     with `contact_lost` at time `lose_contact_at`."""
     mission = mission or synthetic_mission()
+    mission = dataclasses.replace(mission, simulation=dataclasses.replace(mission.simulation, sample_rate=rate))
     services = {a.name: a.labelling for a in mission.agents}
     goals = {a.name: [g for who, g in script if who == a.name] or [a.services[0][0]] for a in mission.agents}
     plans = {a: {"agent": a, "prefix": [], "suffix": [{"region": g, "service": services[a][g][0]} for g in gs],
