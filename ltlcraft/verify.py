@@ -19,22 +19,28 @@ from typing import Any
 import numpy as np
 
 from ltlcraft.checks import Check, over_samples
-from ltlcraft.errors import SpecError
+from ltlcraft.errors import SpecError, TraceError
 from ltlcraft.logic.lasso import holds
 from ltlcraft.logic.words import LassoWord, infer_lasso, letters
 from ltlcraft.mission.codec import mission_to_json
 from ltlcraft.mission.model import Agent, Mission, Tolerances
 from ltlcraft.mission.plan import Plan
 from ltlcraft.sim.fairness import fairness_bound as n_star
-from ltlcraft.sim.rod import RodState
+from ltlcraft.sim.follower import WARM_SHARE
+from ltlcraft.sim.physics import CRUSH_SHARE
+from ltlcraft.sim.rod import RodState, torque
 from ltlcraft.trace import MODES, Columns, Event, Provide, Trace, read_trace
-from ltlcraft.verify_physics import derive, joint_of, kinematics_checks, physical_checks
+from ltlcraft.verify_physics import ROUNDING, derive, joint_of, kinematics_checks, physical_checks
 from ltlcraft.vocab import CheckName, EventKind, Mode, Verdict
 
 __all__ = ["AgentVerdict", "Check", "VerifyResult", "contact_checks", "fairness_bound", "ltl_verdict",
            "protocol_checks", "require_same_mission", "validity_check", "verify_trace"]
 
 SYNC_EVENTS = (EventKind.SYNC_DETECTED, EventKind.SPIN_END)
+# The only ways into `wait` (sim/agent.py `_enter_wait`), each marked by the agent's own event:
+# a follower that detected the sync (or stalled), a leader whose spin ended. Out of `follow` a
+# robot leaves its funnel, so a `wait` no event explains would hide the follower's funnel.
+INTO_WAIT = {Mode.FOLLOW: EventKind.SYNC_DETECTED, Mode.SPIN: EventKind.SPIN_END}
 # Mission fields a spec may legitimately differ in from the trace: where it was read from, run
 # settings that `ltlcraft run` options (--cycles, --duration, --seed) override, and the verifier's
 # tolerances (the spec's, when given, are the ones applied).
@@ -59,7 +65,10 @@ NEEDS: dict[CheckName, tuple[str, ...]] = {
     CheckName.PROTOCOL_FIRST_LEADER: ("leader",),
     CheckName.PROTOCOL_SYNC_BEFORE_CHANGE: ("leader", "events"),
     CheckName.PROTOCOL_FAIRNESS: ("leader", "events"),
+    CheckName.PROTOCOL_MODES: ("mode", "events"),
+    CheckName.PROTOCOL_LEADS: ("leader", "events"),
     CheckName.KINEMATICS_VELOCITY: ("AGENT.u", "AGENT.r"),
+    CheckName.TIME_START: ("start",),
 }
 
 
@@ -92,6 +101,10 @@ class VerifyResult:
     agents: tuple[AgentVerdict, ...]
     checks: tuple[Check, ...]
     tolerances: Tolerances = dataclasses.field(default_factory=Tolerances)
+    # What the trace's header says its source does not record, and how far a recorded position
+    # may be off (m): trusted from the header (a simulated trace may state neither), so shown.
+    unrecorded: tuple[str, ...] = ()
+    position_tolerance: float = 0.0
 
     @property
     def violated(self) -> bool:
@@ -208,30 +221,28 @@ def _plan_check(plan: Plan, agent: Agent) -> Check:
 
 def contact_checks(mission: Mission, c: Columns, events: Sequence[Event], derived: RodState | None = None,
                    tolerances: Tolerances | None = None) -> list[Check]:
-    """F in (0, F̄), recorded and from the poses (the rod's L; within `tolerances.force` of 0), and
+    """F in (0, CRUSH_SHARE·F̄) (the simulator calls a larger F crushed), recorded and from the poses
+    (the rod's L; within `tolerances.force` of 0), and
     |φ_f| < π/2, recorded and from the poses, on every sample; the follower's funnel
-    0 < F − F_d < ρ_f, |T_f| < ρ_τ on every sample where some agent is in mode `follow`; no
-    contact_lost event. (`geometry.recorded` holds the recorded values to the poses'.)"""
+    (`funnel_checks`); no contact_lost event. (`geometry.recorded` holds the recorded values to the poses'.)"""
     g = derive(mission, c) if derived is None else derived
     tol = mission.verify if tolerances is None else tolerances
-    t, f_max = c.t, mission.object.max_force
+    t, crush = c.t, CRUSH_SHARE * mission.object.max_force   # the simulator stops a run as crushed there
     force, phi = c.value("F"), c.value("phi_f")
     leader = c.leader
     phi_pose = joint_of(g, leader, follower=True)
-    err, rho_f = force - c.value("F_d"), c.value("rho_f")
-    torque, rho_tau = c.value("T_f"), c.value("rho_tau")
-    follower = (c.mode == MODES.index(Mode.FOLLOW)).any(axis=1)
     lost = [e for e in events if e.kind is EventKind.CONTACT_LOST]
 
     def at(i: int) -> str:
         return f"at t = {t[i]:.3f} s"
 
-    bad_force = ~((force > 0) & (force < f_max) & (g.force > -tol.force) & (g.force < f_max))
+    bad_force = ~((force > 0) & (force < crush) & (g.force > -tol.force) & (g.force < crush))
+    limit = f"outside (0, {crush:.6g}): crushed from {CRUSH_SHARE:g} F̄"
     bad_phi = ~((np.abs(phi) < math.pi / 2) & (np.abs(phi_pose) < math.pi / 2))
 
     def force_text(i: int) -> str:
-        return (f"F = {force[i]:.4g} N {at(i)}, outside (0, {f_max:g})" if not 0 < force[i] < f_max else
-                f"F = {g.force[i]:.4g} N from the poses (L = {g.length[i]:.6g} m) {at(i)}, outside (0, {f_max:g})")
+        return (f"F = {force[i]:.4g} N {at(i)}, {limit}" if not 0 < force[i] < crush else
+                f"F = {g.force[i]:.4g} N from the poses (L = {g.length[i]:.6g} m) {at(i)}, {limit}")
 
     def phi_text(i: int) -> str:
         value, source = (phi[i], "") if not abs(phi[i]) < math.pi / 2 else (phi_pose[i], " from the poses")
@@ -241,14 +252,60 @@ def contact_checks(mission: Mission, c: Columns, events: Sequence[Event], derive
         dataclasses.replace(over_samples(CheckName.CONTACT_FORCE, t, bad_force, force_text),
                             tolerance=tol.force, unit="N"),
         over_samples(CheckName.CONTACT_PHI_F, t, bad_phi, phi_text),
-        over_samples(CheckName.CONTACT_FUNNEL_FORCE, t, follower & ~((err > 0) & (err < rho_f)),
-                     lambda i: f"F - F_d = {err[i]:.4g} N {at(i)}, outside (0, rho_f = {rho_f[i]:.4g})"),
-        over_samples(CheckName.CONTACT_FUNNEL_TORQUE, t, follower & ~(np.abs(torque) < rho_tau),
-                     lambda i: f"|T_f| = {abs(torque[i]):.4g} N·m {at(i)}, not below rho_tau = {rho_tau[i]:.4g}"),
+        *funnel_checks(mission, c),
         Check(CheckName.CONTACT_KEPT, None, not lost, len(lost),
               lost[0].t if lost else None, lost[-1].t if lost else None,
               f"contact_lost event at t = {lost[0].t:.3f} s ({getattr(lost[0], 'reason', '') or 'no reason'})"
               if lost else ""),
+    ]
+
+
+def widest_funnels(mission: Mission) -> tuple[float, float]:
+    """The widest (ρ_f, ρ_τ) a follower's funnels can have, from the mission: each decays towards
+    ρ∞ from a (re)start at ρ0 or, when an ex-leader joins, at the sensed error over WARM_SHARE
+    (`ltlcraft.sim.follower`), an error below F̄ − f_d and T(φ̄) plus six sensor-noise σ. (A
+    narrower width only makes the funnel check stricter.)"""
+    g, obj, noise = mission.controllers, mission.object, mission.simulation.noise
+    joint = max(a.robot.joint_limit for a in mission.agents)
+    force_top = max(g.rho_f0, (obj.max_force - g.f_d + 6 * noise.force) / WARM_SHARE)
+    torque_top = max(g.rho_tau0, (float(torque(obj, joint)) + 6 * noise.torque) / WARM_SHARE)
+    return force_top, torque_top
+
+
+def funnel_checks(mission: Mission, c: Columns) -> list[Check]:
+    """The follower's funnel 0 < F − f_d < ρ_f and |T_f| < ρ_τ on every sample where some agent is
+    in mode `follow` (the modes are held to the protocol by `protocol.modes`), with f_d the
+    mission's (the recorded F_d must be it on every sample) and the recorded widths no wider
+    than the mission admits (`widest_funnels`); how each width decays below that is trusted."""
+    t, f_d = c.t, mission.controllers.f_d
+    f_hi, tau_hi = widest_funnels(mission)
+    force, f_rec, rho_f = c.value("F"), c.value("F_d"), c.value("rho_f")
+    torque_f, rho_tau = c.value("T_f"), c.value("rho_tau")
+    follower = (c.mode == MODES.index(Mode.FOLLOW)).any(axis=1)
+    err = force - f_d
+    bad_fd = ~(np.abs(f_rec - f_d) <= ROUNDING)
+    bad_rho_f = ~(rho_f <= f_hi + ROUNDING)
+    bad_rho_tau = ~(rho_tau <= tau_hi + ROUNDING)
+
+    def force_text(i: int) -> str:
+        if bad_fd[i]:
+            return f"recorded F_d = {f_rec[i]:.6g} N at t = {t[i]:.3f} s, the mission's f_d is {f_d:g} N"
+        if bad_rho_f[i]:
+            return (f"recorded rho_f = {rho_f[i]:.6g} N at t = {t[i]:.3f} s, wider than the {f_hi:.4g} N "
+                    "the mission's controllers admit")
+        return f"F - f_d = {err[i]:.4g} N at t = {t[i]:.3f} s, outside (0, rho_f = {rho_f[i]:.4g})"
+
+    def torque_text(i: int) -> str:
+        if bad_rho_tau[i]:
+            return (f"recorded rho_tau = {rho_tau[i]:.6g} N·m at t = {t[i]:.3f} s, wider than the {tau_hi:.4g} N·m "
+                    "the mission's controllers admit")
+        return f"|T_f| = {abs(torque_f[i]):.4g} N·m at t = {t[i]:.3f} s, not below rho_tau = {rho_tau[i]:.4g}"
+
+    outside_f = bad_rho_f | ~((err > 0) & (err < rho_f))
+    return [
+        over_samples(CheckName.CONTACT_FUNNEL_FORCE, t, bad_fd | (follower & outside_f), force_text),
+        over_samples(CheckName.CONTACT_FUNNEL_TORQUE, t, follower & (bad_rho_tau | ~(np.abs(torque_f) < rho_tau)),
+                     torque_text),
     ]
 
 
@@ -258,7 +315,7 @@ def fairness_bound(mission: Mission) -> int | None:
     return n_star(p.w1, p.w2, mission.workspace.diameter)
 
 
-def protocol_checks(mission: Mission, c: Columns, events: Sequence[Event]) -> list[Check]:
+def protocol_checks(mission: Mission, c: Columns, events: Sequence[Event], slack: float = 0.0) -> list[Check]:
     """One leader at every sample, the mission's first leader first, leadership changes only after a
     sync, and no run of consecutive `lead` legs of one agent beyond the fairness bound."""
     t, leader, names = c.t, c.leader, c.agents
@@ -291,7 +348,8 @@ def protocol_checks(mission: Mission, c: Columns, events: Sequence[Event]) -> li
 
     changes = np.flatnonzero(leader[1:] != leader[:-1]) + 1
     tc = t[changes]
-    syncs = np.sort(np.array([e.t for e in events if e.kind in SYNC_EVENTS], dtype=float))
+    # A sync before the first sample is not one the samples can place before a change.
+    syncs = np.sort(np.array([e.t for e in events if e.kind in SYNC_EVENTS and e.t >= t[0]], dtype=float))
     since = np.concatenate(([-math.inf], tc[:-1]))
     unsynced = np.searchsorted(syncs, tc, "right") - np.searchsorted(syncs, since, "right") == 0
 
@@ -315,7 +373,94 @@ def protocol_checks(mission: Mission, c: Columns, events: Sequence[Event]) -> li
         CheckName.PROTOCOL_FAIRNESS, lead_t, over,
         lambda k: f"{leads[k].agent} starts its leg {runs[k]} in a row at t = {lead_t[k]:.3f} s; "
         f"the bound floor(W1*D/W2) + 1 is {bound}"))
+    checks.append(mode_check(mission, c, events, slack))
     return checks
+
+
+def event_times(events: Sequence[Event], kinds: Sequence[EventKind]) -> dict[tuple[str, EventKind], np.ndarray]:
+    """The times of each agent's events of each kind, in time order (as the trace holds them)."""
+    out: dict[tuple[str, EventKind], list[float]] = {}
+    for e in events:
+        if e.kind in kinds:
+            out.setdefault((e.agent, e.kind), []).append(e.t)
+    return {key: np.array(times, dtype=float) for key, times in out.items()}
+
+
+def between(times: np.ndarray, lo: float, hi: float, slack: float = 0.0) -> bool:
+    """Does some time of the sorted `times` lie in [lo − slack, hi + slack]?"""
+    return bool(np.searchsorted(times, hi + slack, "right") > np.searchsorted(times, lo - slack, "left"))
+
+
+def lead_check(mission: Mission, c: Columns, events: Sequence[Event], period: float, slack: float = 0.0) -> Check:
+    """`protocol.leads`: the lead events agree with the samples' leader field: every change of
+    leader has the new leader's lead event between the two samples, every lead event names the
+    leader of the first sample at or after it (and lies within one `period` of the samples), and
+    lead and arrive events name regions of the mission. `slack`: how far a sample time may be off
+    (the `time` tolerance's share of the period), so an event and a sample may swap by that much."""
+    t, leader, names = c.t, c.leader, c.agents
+    regions = {r.name for r in mission.regions}
+    problems: list[tuple[float, str]] = []
+    leads = event_times(events, (EventKind.LEAD,))
+    for i in np.flatnonzero(leader[1:] != leader[:-1]) + 1:
+        new = names[leader[i]] if 0 <= leader[i] < len(names) else None
+        if new is not None and not between(leads.get((new, EventKind.LEAD), np.empty(0)), t[i - 1], t[i], slack):
+            problems.append((float(t[i]), f"the leader becomes {new} at t = {t[i]:.3f} s without its lead event"))
+    for e in events:
+        if e.kind not in (EventKind.LEAD, EventKind.ARRIVE):
+            continue
+        region = getattr(e, "region", None)
+        if region is not None and region not in regions:
+            problems.append((e.t, f"{e.kind} event of {e.agent} at t = {e.t:.3f} s names region {region!r}, "
+                             "not one of the mission's"))
+        if e.kind is EventKind.LEAD:
+            j = min(int(np.searchsorted(t, e.t - slack, "left")), len(t) - 1)
+            named = names[leader[j]] if 0 <= leader[j] < len(names) else None
+            if not t[0] - period <= e.t <= t[-1] + period:
+                problems.append((e.t, f"lead event of {e.agent} at t = {e.t:.3f} s outside the samples"))
+            elif named != e.agent:
+                problems.append((e.t, f"lead event of {e.agent} at t = {e.t:.3f} s, but the next sample names "
+                                 f"{named or 'no agent'} leader"))
+    if not problems:
+        return Check(CheckName.PROTOCOL_LEADS, None, True)
+    problems.sort()
+    return Check(CheckName.PROTOCOL_LEADS, None, False, len(problems), problems[0][0], problems[-1][0],
+                 problems[0][1])
+
+
+def mode_check(mission: Mission, c: Columns, events: Sequence[Event], slack: float = 0.0) -> Check:
+    """`protocol.modes`: the first sample has the mission's first leader in `lead` and the other
+    in `follow` (as every run starts), an agent enters `wait` only from `follow` or `spin` with
+    its own marking event (`INTO_WAIT`) and `lead` only with its own `lead` event, between the
+    two samples (widened by `slack`, as in `lead_check`); the first offence is given."""
+    t, names = c.t, c.agents
+    wait = MODES.index(Mode.WAIT)
+    first = next((a.name for a in mission.agents if a.leader), None)
+    problems: list[tuple[float, str]] = []
+    if first is not None:
+        start = [MODES[m] if 0 <= m < len(MODES) else "?" for m in c.mode[0]]
+        want = [Mode.LEAD if name == first else Mode.FOLLOW for name in names]
+        if start != want:
+            problems.append((float(t[0]), "the first sample has " + ", ".join(
+                f"{n} in {m}" for n, m in zip(names, start, strict=True)) + " (a run starts with " + ", ".join(
+                f"{n} in {m}" for n, m in zip(names, want, strict=True)) + ")"))
+    marks = event_times(events, (*INTO_WAIT.values(), EventKind.LEAD))
+    lead = MODES.index(Mode.LEAD)
+    for col, name in enumerate(names):
+        mode = c.mode[:, col]
+        into = np.flatnonzero(((mode[1:] == wait) | (mode[1:] == lead)) & (mode[1:] != mode[:-1])) + 1
+        for i in into:
+            before = MODES[mode[i - 1]] if 0 <= mode[i - 1] < len(MODES) else None
+            after = MODES[mode[i]]
+            kind = EventKind.LEAD if after is Mode.LEAD else INTO_WAIT.get(before) if before is not None else None
+            at = marks.get((name, kind), np.empty(0)) if kind is not None else np.empty(0)
+            if not between(at, t[i - 1], t[i], slack):
+                why = f"without its {kind} event" if kind is not None else "(only follow or spin lead to wait)"
+                problems.append((float(t[i]), f"{name} goes from {before or '?'} to {after} at t = {t[i]:.3f} s {why}"))
+    if not problems:
+        return Check(CheckName.PROTOCOL_MODES, None, True)
+    problems.sort()
+    return Check(CheckName.PROTOCOL_MODES, None, False, len(problems), problems[0][0], problems[-1][0],
+                 problems[0][1])
 
 
 # ------------------------------------------------------------------------------------------------
@@ -341,12 +486,18 @@ def _outside(c: Columns, col: int, t: float, center: tuple[float, float], radius
 
 
 def _provide_problems(mission: Mission, agent: Agent, c: Columns, e: Provide, leadership: bool,
-                      tol: float) -> list[str]:
+                      tol: float, period: float) -> list[str]:
     """What is wrong with one `provide` event of `agent` (nothing: a valid step of its behaviour);
-    without `leadership` (not recorded) whether it leads is not judged."""
+    without `leadership` (not recorded) whether it leads is not judged. Beyond the samples by more
+    than one sample `period` (the gap the drive allowance covers between two samples) nothing can
+    be judged: the event is invalid."""
     region, service, t = e.region, e.service, e.t
     if region not in {r.name for r in mission.regions}:
         return [f"the mission has no region {region!r}"]
+    t0, t1 = float(c.t[0]), float(c.t[-1])
+    if not t0 - period <= t <= t1 + period:   # (NaN too)
+        return [f"t = {t:.3f} s lies outside the samples (t = {t0:.3f}–{t1:.3f} s, one period {period:g} s "
+                f"either side): whether {agent.name} was in {region} and led cannot be judged"]
     problems = []
     offered = agent.labelling.get(region, ())
     if service not in offered:
@@ -356,15 +507,17 @@ def _provide_problems(mission: Mission, agent: Agent, c: Columns, e: Provide, le
     why = _outside(c, col, t, reg.center, reg.radius, mission.controllers.u_max, tol)
     if why is not None:
         problems.append(f"{agent.name} is not in {region}: {why}")
-    at = int(np.searchsorted(c.t, t, "right")) - 1
-    if leadership and at >= 0 and c.leader[at] != col:
+    at = max(int(np.searchsorted(c.t, t, "right")) - 1, 0)
+    if leadership and c.leader[at] != col:
         problems.append(f"{agent.name} is not the leader")
     return problems
 
 
 def validity_check(mission: Mission, agent: Agent, c: Columns, provides: Sequence[Provide],
-                   unrecorded: frozenset[str] = frozenset(), position_tol: float = 0.0) -> Check:
-    """Each `provide` names a service the agent's labelling offers at that region, the agent lies
+                   unrecorded: frozenset[str] = frozenset(), position_tol: float = 0.0, period: float = 0.0) -> Check:
+    """Each `provide` lies within the samples' span, up to one sample `period` either side
+    (beyond it, nothing can be judged), names a
+    service the agent's labelling offers at that region, the agent lies
     in the region then (judged from the samples around it, see `_outside`, within `position_tol`),
     and it is the leader at the last sample at or before it. Counts the invalid events; details
     the first. Not checked without events or the agent's position (`unrecorded`); without
@@ -373,12 +526,14 @@ def validity_check(mission: Mission, agent: Agent, c: Columns, provides: Sequenc
     if missing:
         return Check(CheckName.VALIDITY, agent.name, None, detail=f"not recorded: {', '.join(missing)}")
     leadership = "leader" not in unrecorded
-    bad = [(e, why) for e in provides if (why := _provide_problems(mission, agent, c, e, leadership, position_tol))]
+    bad = [(e, why) for e in provides if (why := _provide_problems(mission, agent, c, e, leadership, position_tol,
+                                                                         period))]
     if not bad and not leadership:
         return Check(CheckName.VALIDITY, agent.name, None, detail=f"{len(provides)} provide events offered "
                      "and inside their regions; not recorded: leader")
     if not bad:
-        return Check(CheckName.VALIDITY, agent.name, True, detail=f"{len(provides)} provide events valid")
+        widened = f" (regions widened by the header's position_tolerance {position_tol:g} m)" if position_tol else ""
+        return Check(CheckName.VALIDITY, agent.name, True, detail=f"{len(provides)} provide events valid{widened}")
     (e, why), last = bad[0], bad[-1][0]
     detail = f"provide {e.service!r} at {e.region} (t = {e.t:.3f} s): {'; '.join(why)}"
     return Check(CheckName.VALIDITY, agent.name, False, len(bad), e.t, last.t, detail)
@@ -449,7 +604,8 @@ def _judge_agent(mission: Mission, agent: Agent, trace: Trace, min_cycles: int,
     """One agent's validity and plan checks, and its LTL verdict on the plan's or inferred lasso."""
     c, header, plan = trace.columns, trace.header, trace.header.plans.get(agent.name)
     provides = [e for e in trace.events if isinstance(e, Provide) and e.agent == agent.name]
-    checks = [validity_check(mission, agent, c, provides, header.unrecorded, header.position_tolerance)]
+    checks = [validity_check(mission, agent, c, provides, header.unrecorded, header.position_tolerance,
+                             1.0 / header.sample_rate)]
     if plan is not None:
         checks.append(_plan_check(plan, agent))
     plan_ok = plan is not None and checks[-1].ok
@@ -487,6 +643,12 @@ def verify_trace(trace: str | os.PathLike[str] | Trace, mission: Mission | None 
         require_same_mission(recorded, mission, str(path))
     else:
         mission = recorded
+    rate = mission.simulation.sample_rate
+    if trace.header.sample_rate != rate:   # (the time and kinematics checks take the header's)
+        where = "the spec" if mission is not recorded else "the trace's mission"
+        error = SpecError if mission is not recorded else TraceError
+        raise error(f"{path}: header sample_rate {trace.header.sample_rate:g} Hz differs from {where}'s "
+                    f"simulation.sample_rate {rate:g} Hz")
     c = trace.columns
     checks: list[Check] = []
     verdicts: list[AgentVerdict] = []
@@ -500,9 +662,13 @@ def verify_trace(trace: str | os.PathLike[str] | Trace, mission: Mission | None 
     # touched at once: 44 MB instead of 64 MB on the 365,294-sample bench trace).
     kinematics = kinematics_checks(mission, c, trace.header.sample_rate, tol, unrecorded)
     derived = derive(mission, c)
+    period = 1.0 / trace.header.sample_rate
+    slack = tol.time * period   # how far a sample time may be off
     checks += [_not_checked(k, unrecorded) for k in (*contact_checks(mission, c, trace.events, derived, tol),
-                                                     *protocol_checks(mission, c, trace.events))]
+                                                     *protocol_checks(mission, c, trace.events, slack),
+                                                     lead_check(mission, c, trace.events, period, slack))]
     checks += [_not_checked(k, unrecorded) for k in physical_checks(mission, c, trace.header.sample_rate, tol,
                                                                     derived, unrecorded, kinematics)]
     return VerifyResult(str(path), mission.name, len(c), len(trace.events), (float(c.t[0]), float(c.t[-1])),
-                        str(trace.end.reason), min_cycles, infer, tuple(verdicts), tuple(checks), tol)
+                        str(trace.end.reason), min_cycles, infer, tuple(verdicts), tuple(checks), tol,
+                        tuple(sorted(unrecorded)), trace.header.position_tolerance)

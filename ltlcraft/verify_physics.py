@@ -9,11 +9,11 @@ mission's `Tolerances` (or the caller's). Everything is vectorised over the colu
 
 Checks: `geometry.recorded` (the recorded L, F, T_f, φ_f, φ_l agree with the poses), per agent
 `geometry.joint` (|ψ_i| ≤ joint_limit), `geometry.lateral` (|T(ψ_0) + T(ψ_1)|/L ≤
-(T(φ̄_0) + T(φ̄_1))/L_min, L_min = L0 − F̄/k_s), per agent `kinematics.*` (speed, turn rate,
-accelerations, no sideways motion, recorded (u, r) agree with the poses) and `workspace` (the
-footprint inside the bounds), with obstacles `obstacles` (per agent the footprint, over the run
-the rod segment between the two poses, off every obstacle), and `time.*` (strictly increasing,
-at the header's sample rate, no gaps).
+(T(φ̄_0) + T(φ̄_1))/L_min, L_min = L0 − F̄/k_s), `geometry.clearance` (the footprints apart), per
+agent `kinematics.*` (speed, turn rate, accelerations, no sideways motion, recorded (u, r) agree
+with the poses) and `workspace` (the footprint inside the bounds), with obstacles `obstacles`
+(per agent the footprint, over the run the rod segment between the two poses, off every
+obstacle), and `time.*` (strictly increasing, at the header's sample rate, no gaps).
 """
 from __future__ import annotations
 
@@ -100,7 +100,9 @@ def geometry_checks(mission: Mission, c: Columns, g: RodState, tol: Tolerances,
         name, rec, der, _, unit, _ = next(r for r, off in zip(recorded, diffs, strict=True) if off[i])
         return (f"recorded {name} = {rec[i]:.6g} {unit} at t = {t[i]:.3f} s, the poses give {der[i]:.6g} {unit}")
 
-    checks = [replace(over_samples(CheckName.GEOMETRY_RECORDED, t, bad, describe), tolerance=tol.length, unit="m")
+    skipped = [name for name in ("L", "F", "phi_f", "phi_l", "T_f") if name not in {r[0] for r in recorded}]
+    checks = [_skipping(replace(over_samples(CheckName.GEOMETRY_RECORDED, t, bad, describe), tolerance=tol.length,
+                                unit="m"), skipped)
               if recorded else Check(CheckName.GEOMETRY_RECORDED, None, None,
                                      detail="not recorded: L, F, T_f, phi_f, phi_l")]
     for col, name in enumerate(c.agents):
@@ -110,6 +112,24 @@ def geometry_checks(mission: Mission, c: Columns, g: RodState, tol: Tolerances,
     checks.append(bounded(CheckName.GEOMETRY_LATERAL, None, t, np.abs(g.lateral), lateral_bound(mission),
                           tol.lateral, "N", "|lateral| = |T(psi_0) + T(psi_1)|/L"))
     return checks
+
+
+def clearance_check(mission: Mission, c: Columns, g: RodState, tol: Tolerances) -> Check:
+    """`geometry.clearance`: the two robots' footprints (discs of their radii round their poses)
+    never overlap: the distance between the poses (the rod's L) at least the sum of the radii."""
+    a, b = (mission.agent(name).robot.radius for name in c.agents)
+    overlap = np.subtract(a + b, g.length)
+    np.maximum(overlap, 0.0, out=overlap)   # (NaN stays NaN: a violation)
+    return bounded(CheckName.GEOMETRY_CLEARANCE, None, c.t, overlap, 0.0, tol.position, "m",
+                   f"the footprints (radii {a:g} + {b:g} m) overlap by")
+
+
+def _skipping(check: Check, skipped: list[str]) -> Check:
+    """`check` whose detail also names the quantities it did not compare (not recorded)."""
+    if not skipped:
+        return check
+    note = f"not compared (not recorded): {', '.join(skipped)}"
+    return replace(check, detail=f"{check.detail}; {note}" if check.detail else note)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -131,9 +151,32 @@ class Motion:
     r_rec: np.ndarray
 
 
+@dataclass(frozen=True, slots=True)
+class RoundingSlack:
+    """What the trace's rounding of every value to ROUNDING (each off by at most ROUNDING/2) can
+    add to a quantity derived over an interval h: a coordinate difference is off by ROUNDING, so a
+    velocity from the poses by 2·ROUNDING/h (x and y), a turn rate by ROUNDING/h, an acceleration
+    from the poses' velocities by 4·ROUNDING/h² (2·ROUNDING/h² turning), one from the recorded
+    velocities by ROUNDING/h. Negligible at 100 Hz (2e-4 m/s), not at 1 kHz (4 m/s² on an
+    acceleration: positions to a micrometre cannot resolve it)."""
+
+    speed: float
+    turn_rate: float
+    accel: float
+    turn_accel: float
+    recorded_accel: float
+
+    @classmethod
+    def over(cls, h: float) -> RoundingSlack:
+        """The slacks over an interval of h seconds."""
+        return cls(2 * ROUNDING / h, ROUNDING / h, 4 * ROUNDING / h**2, 2 * ROUNDING / h**2, ROUNDING / h)
+
+
 def stride(sample_rate: float, tol: Tolerances) -> int:
-    """Samples between the two poses a velocity is taken from: window · rate, at least 1."""
-    return max(1, round(tol.window * sample_rate))
+    """Samples between the two poses a velocity is taken from: window · rate, at least 1 (a
+    window beyond float range: more samples than any trace holds)."""
+    span = tol.window * sample_rate
+    return max(1, round(span)) if span < 2.0**62 else 2**62
 
 
 def _mean(v: np.ndarray, t: np.ndarray, k: int) -> np.ndarray:
@@ -206,7 +249,7 @@ def kinematics_checks(mission: Mission, c: Columns, sample_rate: float, tol: Tol
     t = c.t
     checks: list[Check] = []
     if len(t) <= k:
-        return checks
+        return unjudged(KINEMATICS, c.agents, f"too few samples: {len(t)}, a velocity needs {k + 1}")
     dt = np.subtract(t[k:], t[:-k])
     with np.errstate(divide="ignore", invalid="ignore"):
         per_s = np.divide(1.0, dt)
@@ -214,34 +257,53 @@ def kinematics_checks(mission: Mission, c: Columns, sample_rate: float, tol: Tol
     every = bool(ok.all())
     centres = np.add(dt[k:], dt[:-k])   # means over adjacent intervals
     centres *= 0.5
+    rs = RoundingSlack.over(k / sample_rate)   # (the nominal interval: `time.*` hold the real ones to it)
     for col, name in enumerate(c.agents):
         lim = mission.agent(name).robot
         m = motion(c, col, k, dt, per_s)
         u_rec = _recorded(c, col, "u", unrecorded)
         r_rec = _recorded(c, col, "r", unrecorded)
         checks.append(bounded(CheckName.KINEMATICS_SPEED, name, m.t, _peak(ok, every, m.u, u_rec, k), lim.max_speed,
-                              tol.speed, "m/s", "|u| (from the poses and as recorded)"))
+                              tol.speed, "m/s", "|u| (from the poses and as recorded; + their rounding)", rs.speed))
         checks.append(bounded(CheckName.KINEMATICS_TURN_RATE, name, m.t, _peak(ok, every, m.r, r_rec, k),
-                              lim.max_turn_rate, tol.turn_rate, "rad/s", "|r| (from the poses and as recorded)"))
-        for check, pose, rec, limit, slack, unit in (
-                (CheckName.KINEMATICS_ACCEL, m.u, u_rec, lim.max_accel, tol.accel, "m/s²"),
-                (CheckName.KINEMATICS_TURN_ACCEL, m.r, r_rec, lim.max_turn_accel, tol.turn_accel, "rad/s²")):
+                              lim.max_turn_rate, tol.turn_rate, "rad/s",
+                              "|r| (from the poses and as recorded; + their rounding)", rs.turn_rate))
+        for check, pose, rec, limit, slack, unit, pose_round in (
+                (CheckName.KINEMATICS_ACCEL, m.u, u_rec, lim.max_accel, tol.accel, "m/s²", rs.accel),
+                (CheckName.KINEMATICS_TURN_ACCEL, m.r, r_rec, lim.max_turn_accel, tol.turn_accel, "rad/s²",
+                 rs.turn_accel)):
             with np.errstate(divide="ignore", invalid="ignore"):
                 posed = _change_over(pose, k, centres)
                 both = (_where(ok, every, _change_over(rec, k, m.dt))   # the recorded actual velocities
                         if rec is not None else np.zeros_like(m.dt))
+            # Each source against its own rounding: the poses' value less the part of their
+            # rounding beyond the recorded velocities', so one allowance serves both.
+            posed -= pose_round - rs.recorded_accel
             np.fmax(both[:-k], posed if every else np.where(ok[k:] & ok[:-k], posed, 0.0), out=both[:-k])
             checks.append(bounded(check, name, m.t, both, limit, slack, unit,
-                                  "the acceleration (of the recorded velocities and of the poses')"))
+                                  f"the acceleration (of the recorded velocities, and of the poses' less "
+                                  f"{pose_round - rs.recorded_accel:.3g} of rounding; + their rounding)",
+                                  rs.recorded_accel))
         checks.append(bounded(CheckName.KINEMATICS_SIDEWAYS, name, m.t, _where(ok, every, np.abs(m.side)), 0.0,
-                              tol.sideways, "m/s", "the velocity across the heading"))
+                              tol.sideways, "m/s", "the velocity across the heading (+ the poses' rounding)", rs.speed))
         du = _where(ok, every, _distance(m.u, m.u_rec))
         dr = _where(ok, every, _distance(m.r, m.r_rec))
-        over_u = _excess(du, 0.5 * lim.max_accel, m.dt, tol.speed)
-        over_r = _excess(dr, 0.5 * lim.max_turn_accel, m.dt, tol.turn_rate)
+        over_u = _excess(du, 0.5 * lim.max_accel, m.dt, tol.speed + rs.speed + ROUNDING)
+        over_r = _excess(dr, 0.5 * lim.max_turn_accel, m.dt, tol.turn_rate + rs.turn_rate + ROUNDING)
         checks.append(_agreement(name, m, du, dr, over_u, over_r, tol))
         del m, posed, both, du, dr, over_u, over_r   # freed: the next agent reuses their memory
     return checks
+
+
+#: The per-agent kinematics checks, in the order `kinematics_checks` gives them.
+KINEMATICS = (CheckName.KINEMATICS_SPEED, CheckName.KINEMATICS_TURN_RATE, CheckName.KINEMATICS_ACCEL,
+              CheckName.KINEMATICS_TURN_ACCEL, CheckName.KINEMATICS_SIDEWAYS, CheckName.KINEMATICS_VELOCITY)
+
+
+def unjudged(names: tuple[CheckName, ...], agents: tuple[str | None, ...], why: str) -> list[Check]:
+    """Each check of `names` for each of `agents` as `not checked` because of `why`: a check
+    that cannot run is reported (and fails --strict), never left out."""
+    return [Check(name, agent, None, detail=why) for agent in agents for name in names]
 
 
 def _change_over(v: np.ndarray, k: int, interval: np.ndarray) -> np.ndarray:
@@ -339,9 +401,11 @@ def workspace_checks(mission: Mission, c: Columns, tol: Tolerances) -> list[Chec
 
 def obstacle_checks(mission: Mission, c: Columns, tol: Tolerances) -> list[Check]:
     """With obstacles: per agent, the footprint off every obstacle (its depth inside one at most
-    `position`); over the run, the rod (the segment between the two poses) crossing none."""
+    `position`); over the run, the rod (the segment between the two poses) crossing none. Without
+    obstacles each holds, and says so: the report lists the same checks whatever the mission."""
     if not mission.obstacles:
-        return []
+        return [Check(CheckName.OBSTACLES, agent, True, detail="the mission has no obstacles")
+                for agent in (*c.agents, None)]
     shapes = Shapes.of_obstacles(mission.obstacles)
     checks = []
     for col, name in enumerate(c.agents):
@@ -368,6 +432,9 @@ def time_checks(c: Columns, sample_rate: float, tol: Tolerances) -> list[Check]:
     1/sample_rate by more than `time`·period (`time.gap`, each place given), and none shorter
     (`time.rate`; the last may be: a run ends between two sample times)."""
     t = c.t
+    if len(t) < 2:
+        return unjudged((CheckName.TIME_ORDER, CheckName.TIME_RATE, CheckName.TIME_GAP), (None,),
+                        "too few samples: 1, an interval needs 2")
     period = 1.0 / sample_rate
     dts = np.diff(t)
     repeat = ~(dts > 0)   # NaN too
@@ -404,6 +471,30 @@ def time_checks(c: Columns, sample_rate: float, tol: Tolerances) -> list[Check]:
     return [order, rate, gap]
 
 
+def start_check(mission: Mission, c: Columns, sample_rate: float, tol: Tolerances) -> Check:
+    """`time.start`: the first sample is the mission's start: at t = 0 within one period (and the
+    `time` share of it), each agent at its start pose within `position` (heading: `joint`) plus
+    what its limits let it drive or turn by then."""
+    t0 = float(c.t[0])
+    period = 1.0 / sample_rate
+    if not abs(t0) <= period * (1.0 + tol.time):
+        return Check(CheckName.TIME_START, None, False, 1, t0, t0, f"the first sample is at t = {t0:.6g} s, not "
+                     f"within one period ({period:g} s) of the mission's start t = 0", abs(t0), period,
+                     period * tol.time, "s")
+    worst = 0.0
+    for col, name in enumerate(c.agents):
+        agent = mission.agent(name)
+        x, y, th = (float(c.agent[0, col, k]) for k in range(3))
+        off = math.hypot(x - agent.start[0], y - agent.start[1]) - agent.robot.max_speed * abs(t0)
+        turn = abs(float(wrap(np.array([th - agent.start[2]]))[0])) - agent.robot.max_turn_rate * abs(t0)
+        worst = max(worst, off)
+        if not (off <= tol.position and turn <= tol.joint):
+            return Check(CheckName.TIME_START, None, False, 1, t0, t0, f"{name}'s first pose ({x:.6g}, {y:.6g}, "
+                         f"{th:.6g}) at t = {t0:.6g} s is not its start pose {tuple(agent.start)}", off, 0.0,
+                         tol.position, "m")
+    return Check(CheckName.TIME_START, None, True, worst=worst, limit=0.0, tolerance=tol.position, unit="m")
+
+
 def physical_checks(mission: Mission, c: Columns, sample_rate: float, tol: Tolerances,
                     g: RodState | None = None, unrecorded: frozenset[str] = frozenset(),
                     kinematics: list[Check] | None = None) -> list[Check]:
@@ -415,5 +506,6 @@ def physical_checks(mission: Mission, c: Columns, sample_rate: float, tol: Toler
     if kinematics is None:
         kinematics = kinematics_checks(mission, c, sample_rate, tol, unrecorded)
     g = derive(mission, c) if g is None else g
-    return [*geometry_checks(mission, c, g, tol, unrecorded), *kinematics,
-            *workspace_checks(mission, c, tol), *obstacle_checks(mission, c, tol), *time_checks(c, sample_rate, tol)]
+    return [*geometry_checks(mission, c, g, tol, unrecorded), clearance_check(mission, c, g, tol), *kinematics,
+            *workspace_checks(mission, c, tol), *obstacle_checks(mission, c, tol), *time_checks(c, sample_rate, tol),
+            start_check(mission, c, sample_rate, tol)]

@@ -21,7 +21,7 @@ from ltlcraft.mission.codec import mission_from_json, mission_to_json
 from ltlcraft.mission.model import Agent, Region
 from ltlcraft.mission.spec import load_mission
 from ltlcraft.monitor import Monitor
-from ltlcraft.trace import AGENT_FIELDS, MODES, RUN_FIELDS, Columns, ContactLost, Lead, Provide, SyncDetected
+from ltlcraft.trace import AGENT_FIELDS, MODES, RUN_FIELDS, Columns, ContactLost, Lead, Provide, SpinEnd, SyncDetected
 from ltlcraft.verify import (
     contact_checks, fairness_bound, ltl_verdict, protocol_checks, require_same_mission, validity_check,
 )
@@ -248,7 +248,7 @@ def test_contact_violations_are_counted_and_located() -> None:
     bad = failing(contact_checks(PAPER, columns(F=force), []))
     c = bad["contact.force"]
     assert (c.count, c.first, c.last) == (3, pytest.approx(0.1), pytest.approx(0.5))
-    assert "F = 0 N at t = 0.100 s, outside (0, 30)" in c.detail
+    assert "F = 0 N at t = 0.100 s, outside (0, 29.97)" in c.detail
     phi = failing(contact_checks(PAPER, columns(phi_f=[0, 0, 1.6, 0, -1.58, 0]), []))["contact.phi_f"]
     assert (phi.count, phi.first, phi.last) == (2, pytest.approx(0.2), pytest.approx(0.4))
 
@@ -273,8 +273,9 @@ def test_contact_lost_event_fails_the_run() -> None:
 def test_two_leaders_and_unsynced_changes_are_protocol_violations() -> None:
     modes = [["lead", "follow"]] * 3 + [["lead", "lead"]] + [["lead", "follow"]] * 2
     bad = failing(protocol_checks(PAPER, columns(modes=modes), []))
-    assert set(bad) == {"protocol.one_leader"}
+    assert set(bad) == {"protocol.one_leader", "protocol.modes"}
     assert "A in lead, G in lead" in bad["protocol.one_leader"].detail
+    assert "G goes from follow to lead at t = 0.300 s without its lead event" in bad["protocol.modes"].detail
     # One sample names G the leader while A still leads: two changes, neither after a sync.
     bad = failing(protocol_checks(PAPER, columns(leader=[0, 0, 1, 0, 0, 0]), []))
     assert set(bad) == {"protocol.one_leader", "protocol.sync_before_change"}
@@ -285,7 +286,8 @@ def test_two_leaders_and_unsynced_changes_are_protocol_violations() -> None:
 def test_a_change_after_a_sync_is_fine_but_each_sync_serves_once() -> None:
     modes = [["lead", "follow"], ["spin", "follow"], ["wait", "wait"], ["follow", "lead"], ["follow", "lead"],
              ["lead", "follow"]]
-    sync = [SyncDetected(0.15, "G")]
+    # (each marks its agent's way into wait or lead)
+    sync = [SpinEnd(0.15, "A"), SyncDetected(0.15, "G"), Lead(0.3, "G"), Lead(0.5, "A")]
     checks = failing(protocol_checks(PAPER, columns(leader=[0, 0, 0, 1, 1, 0], modes=modes), sync))
     assert set(checks) == {"protocol.sync_before_change"}
     assert checks["protocol.sync_before_change"].count == 1
@@ -295,7 +297,8 @@ def test_a_change_after_a_sync_is_fine_but_each_sync_serves_once() -> None:
 def test_first_leader_must_be_the_missions() -> None:
     modes = [["follow", "lead"]] * 6
     bad = failing(protocol_checks(PAPER, columns(leader=[1] * 6, modes=modes), []))
-    assert set(bad) == {"protocol.first_leader"}
+    assert set(bad) == {"protocol.first_leader", "protocol.modes"}   # (and a run starts with A leading)
+    assert "the first sample has A in follow, G in lead" in bad["protocol.modes"].detail
 
 
 def test_fairness_bound_counts_consecutive_legs() -> None:

@@ -28,14 +28,6 @@ SPEC = Path(__file__).parents[1] / "specs" / "paper.yaml"
 Records = list[dict]
 
 
-@pytest.fixture(scope="session")
-def trace(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """One real run of the paper's mission, one suffix cycle per agent (about 95 s simulated)."""
-    out = tmp_path_factory.mktemp("run")
-    assert main(["run", str(SPEC), "-o", str(out), "--cycles", "1", "--no-report"]) == 0
-    return out / "trace.jsonl"
-
-
 def records(path: Path) -> Records:
     return [json.loads(line) for line in path.read_text().splitlines()]
 
@@ -205,7 +197,7 @@ def test_force_not_positive_on_one_sample(trace: Path, tmp_path: Path) -> None:
     r = verify_trace(tamper(trace, tmp_path / "t.jsonl", crush), min_cycles=1)
     force = next(c for c in r.checks if c.name == "contact.force")
     assert (force.ok, force.count, force.first, force.last) == (False, 1, samples_at[0], samples_at[0])
-    assert f"F = 0 N at t = {samples_at[0]:.3f} s, outside (0, 30)" in force.detail
+    assert f"F = 0 N at t = {samples_at[0]:.3f} s, outside (0, 29.97)" in force.detail
     assert r.exit_code() == 1
 
 
@@ -227,8 +219,8 @@ def test_leader_changed_without_a_sync(trace: Path, tmp_path: Path, capsys) -> N
 # -- output formats -------------------------------------------------------------------------------------
 
 def test_json_output_is_the_full_result(physical_trace_path: Path, capsys) -> None:
-    code, out = verify(capsys, str(physical_trace_path), "--json")
-    doc = json.loads(out)
+    code = main(["verify", str(physical_trace_path), "--json"])
+    doc = json.loads(capsys.readouterr().out)   # (stderr holds the warning that no --spec was given)
     assert code == 0 and doc["certified"] and not doc["violated"]
     assert [a["lasso"] for a in doc["agents"]] == [{"prefix": [], "loop": ["a1"]}, {"prefix": [], "loop": ["g2"]}]
     assert {c["name"] for c in doc["checks"]} >= {"validity", "plan", "contact.force", "protocol.fairness",
@@ -275,7 +267,8 @@ def violated_trace(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A synthetic trace in which A (goal: never pA5) leads every leg and provides WORD."""
     paper = load_mission(SPEC)
     a = dataclasses.replace(paper.agents[0], goal=SAFE_GOAL)
-    mission = dataclasses.replace(paper, agents=(a, paper.agents[1]))
+    mission = dataclasses.replace(paper, agents=(a, paper.agents[1]),   # (one sample a second)
+                                  simulation=dataclasses.replace(paper.simulation, sample_rate=1.0))
     plans = synthesize(mission)
     header = {"mission": mission_to_json(mission), "plans": {n: plan_to_json(p) for n, p in plans.items()},
               "seed": 0, "dt": 0.001, "sample_rate": 1.0, "backend": "synthetic"}

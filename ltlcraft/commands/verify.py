@@ -6,6 +6,7 @@ import dataclasses
 import io
 import json
 import math
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -103,6 +104,10 @@ def run(args: argparse.Namespace) -> int:
             raise LtlcraftError(f"--allow-unchecked {name}: no such check; the checks are {', '.join(CheckName)}")
     if args.topics and not args.spec:
         raise LtlcraftError("a robot log holds no mission: give the mission file with --spec SPEC")
+    if not args.spec:
+        print("ltlcraft verify: warning: no --spec: the mission, its limits, tolerances and goals are the "
+              "trace header's own; give the mission file with --spec to judge the trace independently of it",
+              file=sys.stderr)
     mission = None
     if args.spec:   # (the YAML loader only when a spec is given: it is a tenth of a second of imports)
         from ltlcraft.mission.spec import load_mission
@@ -185,6 +190,17 @@ def tolerance_text(tol: Tolerances) -> str:
     return ", ".join(f"{f.name}={getattr(tol, f.name):g} {TOLERANCE_UNITS[f.name]}" for f in dataclasses.fields(tol))
 
 
+def header_text(result: VerifyResult) -> str:
+    """What the trace's header itself widens or leaves out (empty when it states neither), as
+    lines to print after the tolerances: these come from the trace, not from the checker."""
+    lines = []
+    if result.position_tolerance:
+        lines.append(f"\nheader position_tolerance: {result.position_tolerance:g} m (widens every region in validity)")
+    if result.unrecorded:
+        lines.append(f"\nheader unrecorded: {', '.join(result.unrecorded)} (the checks needing them are not checked)")
+    return "".join(lines)
+
+
 def render(result: VerifyResult, strict: bool = False, unchecked: Sequence[str] = ()) -> str:
     """The human report: a line on the trace, the agents' verdicts, the checks, the outcome
     (`unchecked`: the checks --strict lets be not checked)."""
@@ -195,7 +211,7 @@ def render(result: VerifyResult, strict: bool = False, unchecked: Sequence[str] 
     agents = _table(["agent", "verdict", "word", lasso, "evidence"], [_agent_row(a) for a in result.agents])
     checks = _table(["check", "scope", "result", "count", "first s", "last s", "worst", "limit", "tol", "detail"],
                     [_check_row(c) for c in result.checks])
-    tolerances = f"tolerances: {tolerance_text(result.tolerances)}"
+    tolerances = f"tolerances: {tolerance_text(result.tolerances)}" + header_text(result)
     return f"{head}\n\n{agents}\n\n{tolerances}\n{checks}\n\n{summary(result, strict, unchecked)}"
 
 

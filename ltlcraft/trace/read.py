@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import gzip
 import json
+import math
 import os
 import reprlib
 import zlib
@@ -54,7 +55,28 @@ def _no_constant(name: str) -> None:
     raise _BadValue(msg)
 
 
-DECODER = json.JSONDecoder(parse_constant=_no_constant)  # one instance: `json.loads(kw=...)` builds one per call
+def _finite_float(text: str) -> float:
+    """`json.loads` hook: a float literal beyond float range (1e999) would read as infinity,
+    which the writer never emits; refused like the Infinity literal."""
+    value = float(text)
+    if not math.isfinite(value):
+        msg = f"{reprlib.repr(text)} is beyond float range (not a valid trace value)"
+        raise _BadValue(msg)
+    return value
+
+
+def finite_number(value: Any) -> bool:
+    """Is `value` a JSON number (not a boolean) that converts to a finite float?"""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    try:
+        return math.isfinite(float(value))
+    except OverflowError:   # an integer of hundreds of digits
+        return False
+
+
+# One instance: `json.loads(kw=...)` builds one per call.
+DECODER = json.JSONDecoder(parse_constant=_no_constant, parse_float=_finite_float)
 
 
 def iter_records(path: str | os.PathLike[str]) -> Iterator[tuple[int, dict[str, Any]]]:
@@ -138,6 +160,9 @@ def checked_records(p: Path) -> Iterator[tuple[int, str, dict[str, Any]]]:
         t = rec.get("t")
         if not isinstance(t, (int, float)) or isinstance(t, bool):
             msg = f"{p}:{lineno}: record has no numeric time 't'"
+            raise TraceError(msg)
+        if not finite_number(t):
+            msg = f"{p}:{lineno}: time 't' = {reprlib.repr(t)} is beyond float range"
             raise TraceError(msg)
         if "event" in rec:
             if t < last_t:
@@ -226,6 +251,8 @@ def _missing(rec: Mapping[str, Any], agents: tuple[str, ...]) -> str:
         if name not in rec:
             return name
     for a in agents:
+        if a not in rec["agents"]:
+            return f"agents.{a}"
         for name in (*AGENT_FIELDS, "mode"):
             if name not in rec["agents"][a]:
                 return f"agents.{a}.{name}"
@@ -321,11 +348,19 @@ def read_exact(p: Path) -> Trace:
     if not t:
         raise TraceError(f"{p}: the trace holds no samples")
     n, m = len(t), len(agents)
+    mode = _codes(modes, MODES).reshape(n, m)
+    unknown = np.flatnonzero((mode < 0).any(axis=1))
+    if unknown.size:
+        i = int(unknown[0])
+        a = int(np.flatnonzero(mode[i] < 0)[0])
+        msg = (f"{p}:{lines[i]}: sample {i + 1}: agents.{agents[a]}.mode is {reprlib.repr(modes[i * m + a])}, "
+               f"not one of {', '.join(MODES)}")
+        raise TraceError(msg)
     columns = Columns(
         agents=agents,
         t=np.asarray(t, dtype=float),
         leader=_codes(leaders, agents),
-        mode=_codes(modes, MODES).reshape(n, m),
+        mode=mode,
         run=_floats(p, run_rows, lines, 1, len(RUN_FIELDS)),
         agent=_floats(p, agent_rows, lines, m, len(AGENT_FIELDS)).reshape(n, m, len(AGENT_FIELDS)),
     )
@@ -345,6 +380,7 @@ def trace_from_stored(p: Path, stored: Stored, header: TraceHeader | None = None
         raise TraceError(f"{p}: the trace holds no samples")
     if set(agents) != names or len(agents) != len(names):
         raise TraceError(f"{p}: samples record agents {sorted(agents)}, the mission has {sorted(names)}")
+    _check_codes(p, stored.columns)
     events: list[Event] = []
     last_t = float("-inf")
     for k, line in enumerate(stored.events):
@@ -354,9 +390,9 @@ def trace_from_stored(p: Path, stored: Stored, header: TraceHeader | None = None
             raise TraceError(f"{p}: event {k + 1} is not valid JSON ({err})") from None
         if not isinstance(rec, dict) or rec.get("event") not in _KINDS:
             raise TraceError(f"{p}: event {k + 1} is not an event record of a known kind")
-        t = rec.get("t")
-        if not isinstance(t, (int, float)) or isinstance(t, bool):
-            raise TraceError(f"{p}: event {k + 1} has no numeric time 't'")
+        if not finite_number(rec.get("t")):
+            raise TraceError(f"{p}: event {k + 1} has no numeric time 't' of float range")
+        t = float(rec["t"])
         if t < last_t:
             raise TraceError(f"{p}: event {k + 1}: event time goes backwards ({t} after {last_t})")
         last_t = t
@@ -379,6 +415,17 @@ def trace_from_stored(p: Path, stored: Stored, header: TraceHeader | None = None
         raise TraceError(f"{p}: end record counts {end.samples} samples and {end.events} events, "
                          f"file holds {n} and {len(events)}")
     return Trace(p, header, stored.columns, tuple(events), end)
+
+
+def _check_codes(p: Path, c: Columns) -> None:
+    """Stored leader codes must name an agent or none (-1), mode codes a mode: TraceError naming
+    the first sample that does not."""
+    for name, codes, top, lowest in (("leader", c.leader, len(c.agents), -1), ("mode", c.mode, len(MODES), 0)):
+        bad = np.flatnonzero(((codes < lowest) | (codes >= top)).reshape(len(codes), -1).any(axis=1))
+        if bad.size:
+            i = int(bad[0])
+            raise TraceError(f"{p}: sample {i + 1} (t = {c.t[i]:.6g} s): {name} code "
+                             f"{reprlib.repr(codes[i].tolist())} is out of range ({lowest} .. {top - 1})")
 
 
 def _header(p: Path, rec: Mapping[str, Any]) -> TraceHeader:
