@@ -413,13 +413,15 @@ def lead_check(mission: Mission, c: Columns, events: Sequence[Event], period: fl
             problems.append((e.t, f"{e.kind} event of {e.agent} at t = {e.t:.3f} s names region {region!r}, "
                              "not one of the mission's"))
         if e.kind is EventKind.LEAD:
-            j = min(int(np.searchsorted(t, e.t - slack, "left")), len(t) - 1)
-            named = names[leader[j]] if 0 <= leader[j] < len(names) else None
+            # the first sample at or after the event, or (a sample time may be off by `slack`) the
+            # first at or after e.t − slack: one of them must name the event's agent
+            at = sorted({min(int(np.searchsorted(t, e.t - s, "left")), len(t) - 1) for s in (0.0, slack)})
+            named = [names[leader[j]] if 0 <= leader[j] < len(names) else None for j in at]
             if not t[0] - period <= e.t <= t[-1] + period:
                 problems.append((e.t, f"lead event of {e.agent} at t = {e.t:.3f} s outside the samples"))
-            elif named != e.agent:
+            elif e.agent not in named:
                 problems.append((e.t, f"lead event of {e.agent} at t = {e.t:.3f} s, but the next sample names "
-                                 f"{named or 'no agent'} leader"))
+                                 f"{named[-1] or 'no agent'} leader"))
     if not problems:
         return Check(CheckName.PROTOCOL_LEADS, None, True)
     problems.sort()
