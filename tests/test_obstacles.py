@@ -96,6 +96,8 @@ BAD = [
      "obstacles.pillar: expected exactly one of polygon, box, circle"),
     ("{polygon: [[2.9, 0.0], [3.1, 0.0], [3.1, 2.2], [2.9, 2.2]]}", "{polygon: [[2.9, 0.0], [3.1, 0.0]]}", "9:21",
      "obstacles.wall.polygon: expected a list of at least 3 vertices"),
+    ("{polygon: [[2.9, 0.0], [3.1, 0.0], [3.1, 2.2], [2.9, 2.2]]}", "{polygon: [[2.9, 0.0], [3.0, 1.0], [3.1, 2.0]]}",
+     "9:21", "obstacles.wall.polygon: the polygon has no area: its vertices lie on one line"),
     ("agents:", "transitions: [[P1, P2], [P2, P9]]\nagents:", "12:25", "unknown region 'P9'"),
     ("agents:", "transitions: [[P1, P2, -3]]\nagents:", "12:24", "transitions[0].cost: expected a cost >= 0"),
     ("start: [1.6, 1.8, 0.0]", "start: [3.47, 1.0, 0.0]", "19:12",

@@ -206,7 +206,9 @@ def _obstacles(mission: Mission) -> Iterator[Problem]:
                           f"vertices and radius {o.radius:g}")
             continue
         crossing = self_intersection(o.vertices)
-        if crossing is not None:
+        if _collinear(o.vertices):   # (its edges overlap too, which is not what is wrong)
+            yield Problem(f"{path}.polygon", "the polygon has no area: its vertices lie on one line")
+        elif crossing is not None:
             i, j = crossing
             n = len(o.vertices)
             what = (f"vertex {i} repeats vertex {(i + 1) % n}" if i == j else
@@ -214,6 +216,15 @@ def _obstacles(mission: Mission) -> Iterator[Problem]:
             yield Problem(f"{path}.polygon", f"the polygon intersects itself ({what}; vertices counted from 0)")
         elif abs(polygon_area(o.vertices)) < 1e-12:
             yield Problem(f"{path}.polygon", "the polygon has no area")
+
+
+def _collinear(vertices: tuple[tuple[float, float], ...]) -> bool:
+    """Whether every vertex lies on the line through the first and the farthest from it."""
+    x0, y0 = vertices[0]
+    far = max(vertices, key=lambda v: math.hypot(v[0] - x0, v[1] - y0))
+    dx, dy = far[0] - x0, far[1] - y0
+    scale = math.hypot(dx, dy)
+    return scale == 0 or all(abs(dx * (y - y0) - dy * (x - x0)) <= 1e-12 * scale * (1 + scale) for x, y in vertices)
 
 
 def _transitions(mission: Mission) -> Iterator[Problem]:
