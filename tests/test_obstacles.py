@@ -100,6 +100,7 @@ BAD = [
      "9:21", "obstacles.wall.polygon: the polygon has no area: its vertices lie on one line"),
     ("agents:", "transitions: [[P1, P2], [P2, P9]]\nagents:", "12:25", "unknown region 'P9'"),
     ("agents:", "transitions: [[P1, P2, -3]]\nagents:", "12:24", "transitions[0].cost: expected a cost >= 0"),
+    ("agents:", "transitions: []\nagents:", "12:14", "transitions: expected at least one [region, region] edge"),
     ("start: [1.6, 1.8, 0.0]", "start: [3.47, 1.0, 0.0]", "19:12",
      "agents.G.start: the object between the two start poses crosses an obstacle"),
 ]

@@ -111,7 +111,8 @@ def mission_schema() -> dict[str, Any]:
     props["obstacles"] = {"type": "object", "additionalProperties": {"oneOf": shapes}, "description":
                           "space the robots, their footprints and the object keep clear of; no region centre "
                           "or start footprint inside one, every served region reachable around them"}
-    props["transitions"] = {"type": "array", "description": "explicit transition-system edges, both ways: "
+    props["transitions"] = {"type": "array", "minItems": 1,
+                            "description": "explicit transition-system edges, both ways: "
                             "[A, B] (cost: the collision-free path length) or [A, B, cost]; without this section "
                             "every pair of regions is joined", "items": {
                                 "type": "array", "minItems": 2, "maxItems": 3,

@@ -196,6 +196,9 @@ class _Reader(NodeReader):
         if not isinstance(node, yaml.SequenceNode):
             self.fail(node, "transitions", f"expected a list of [region, region] or [region, region, cost], "
                       f"got {self.describe(node)}")
+        if not node.value:   # an empty system would connect nothing; the roadmap is what omitting it gives
+            self.fail(node, "transitions", "expected at least one [region, region] edge, got an empty list (omit "
+                      "`transitions:` to let the roadmap connect the regions)")
         out = []
         for i, item in enumerate(node.value):
             path = f"transitions[{i}]"
