@@ -11,7 +11,7 @@ from ltlcraft.mission.model import Gains, ObjectParams, RobotLimits
 from ltlcraft.sim.follower import PPC
 from ltlcraft.sim.leader import CONTROL_PERIOD, Driver, JointBarrier, joint_angle, rod_length
 from ltlcraft.sim.physics import axial_force, joint_torque
-from ltlcraft.sim.racing import ClaimDetector, claim_time, criterion
+from ltlcraft.sim.racing import TIE_OFFSET, ClaimDetector, claim_time, criterion
 from ltlcraft.sim.sync import ToneDetector
 
 G = Gains()
@@ -145,14 +145,14 @@ def test_claim_is_felt_quickly_and_not_from_noise_or_before_arming():
     assert _claim_run(0.5, -75.0, arm=math.inf) is None
 
 
-def test_claim_slots_half_offset_and_tie_rule():
+def test_claim_slots_offset_and_tie_rule():
     c = criterion(2.0, 2.4, 1.4, 1)
     assert c == pytest.approx(5.2)
     assert claim_time(10.0, c, 1.5, 1.0, led_last=False) == pytest.approx(17.5)
-    assert claim_time(10.0, c, 1.5, 1.0, led_last=True) == pytest.approx(18.0)
+    assert claim_time(10.0, c, 1.5, 1.0, led_last=True) == pytest.approx(17.5 + TIE_OFFSET)
     # Within one slot the agent that did not lead last claims first, whatever the exact C.
     assert claim_time(0.0, 5.9, 1.5, 1.0, False) < claim_time(0.0, 5.1, 1.5, 1.0, True)
-    # A slot apart, the smaller criterion wins even against the half-slot offset.
+    # A slot apart, the smaller criterion wins even against the offset.
     assert claim_time(0.0, 4.9, 1.5, 1.0, True) < claim_time(0.0, 5.9, 1.5, 1.0, False)
 
 

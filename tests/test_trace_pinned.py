@@ -16,11 +16,12 @@ ROOT = Path(__file__).resolve().parents[1]
 # Re-pinned for issue 12 (physics): actuators, the joint-aware leader, u_cmd/r_cmd, robot limits;
 # and for issue 13: the header records the verifier's tolerances (samples and events unchanged);
 # and for issue 14 (combined run 571): the leader's force guard brakes for where its F is going
-# (own dF/dt), a behaviour change (the leader's speed differs where F moves towards a funnel edge).
+# (own dF/dt), a behaviour change (the leader's speed differs where F moves towards a funnel edge);
+# and for issue 14 (two leaders): the last leader claims TIE_OFFSET = 0.6 of a slot late, not 0.5.
 DIGESTS = {
-    0: "9c4e2e0d12fc402ae8484f2fc2f0d735d687151003b9998907b67e87fa0d975d",
-    1: "10f8332af1310b10769e538f1b5d5de572894695810d1b3cd8c8d26470dd15af",
-    2: "7a80dba8fef201b63b11f0349ac84cda8c8846684a6298a70e871f549c902b21",
+    0: "d4371297fee97979f87f4705d424a3456075af98024592e4f569481190261aed",
+    1: "1d0757e8f73741a97f17490d3a13f5f4d6d9bfb8e40c16615071cb15a0f04b3a",
+    2: "69caf40ecad4ea6917b018d49fb1a45552490a414fc5d62ab172b0fd26e4bef4",
 }
 
 

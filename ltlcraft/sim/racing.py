@@ -1,7 +1,7 @@
 """Leadership re-election by racing (eq. 10), and the implicit claim detector (sim-notes §5).
 
 Each agent waits C_i = W1‖q_i − q_next‖ + W2 N_i after its own sync instant, rounded up to a claim
-slot, plus half a slot if it led last; the first to claim leads. The waiting partner feels the
+slot, plus `TIE_OFFSET` of a slot if it led last; the first to claim leads. The waiting partner feels the
 claim as a fast change of its own force/torque/lateral-force readings. Two claims closer than that
 change takes to show (a late sync estimate) make two leaders; `RivalWatch` lets the claimant that
 loses ties see the other leader from its own readings, so that it backs off.
@@ -20,10 +20,21 @@ def criterion(w1: float, w2: float, distance: float, n_led: int) -> float:
     return w1 * distance + w2 * n_led
 
 
+#: The last leader's claim offset, in slots (sim-notes §5 has 1/2). Only the partner's sync instant
+#: is an estimate (the spinner knows its own), and that estimate errs late more than early: over
+#: 469 spins of replayed dropout, burst and combined fault runs it was −0.15 to +0.38 s off. With
+#: accurate syncs the partner's claim comes TIE_OFFSET·Δ before the last leader's in a shared slot
+#: and (1 − TIE_OFFSET)·Δ after it from the next slot; a late estimate e shrinks the first gap, an
+#: early one the second. 0.6 leaves ~0.22 s on both sides at those extremes, the time a claim takes
+#: to be felt; 1/2 left 0.12 s on the late side, and claims closer than that made two leaders.
+TIE_OFFSET = 0.6
+
+
 def claim_time(t_sync: float, c: float, c0: float, slot: float, led_last: bool) -> float:
-    """t_sync + C0 + Δ⌈C/Δ⌉ + Δ/2 [led last]: claims of the two agents are ≥ Δ/2 apart and a
-    tie inside one slot goes to the agent that did not lead last."""
-    return t_sync + c0 + slot * math.ceil(c / slot - 1e-12) + (0.5 * slot if led_last else 0.0)
+    """t_sync + C0 + Δ⌈C/Δ⌉ + TIE_OFFSET·Δ [led last]: claims of the two agents are at least
+    min(TIE_OFFSET, 1 − TIE_OFFSET)·Δ apart and a tie inside one slot goes to the agent that did
+    not lead last."""
+    return t_sync + c0 + slot * math.ceil(c / slot - 1e-12) + (TIE_OFFSET * slot if led_last else 0.0)
 
 
 class ClaimDetector:

@@ -90,7 +90,7 @@ class ToneDetector:
 
     __slots__ = ("block", "n", "rate", "_rot", "_c_min", "_ratio", "_confirm", "_drop", "_acc", "_m",
                  "_k", "_win", "_z", "_s1", "_s2", "_d2", "_phase", "_back", "_dt", "_cand_c", "_cand_t", "_armed",
-                 "_cfar", "_dip", "_hist", "c", "share", "noise")
+                 "_cfar", "_dip", "_hist", "_cycle", "_sc", "c", "share", "noise")
 
     def __init__(self, f_syn: float, t_syn: float, dt: float, a_min: float, ratio: float, confirm: float,
                  block_period: float = BLOCK_PERIOD, drop: float = PEAK_DROP) -> None:
@@ -103,6 +103,7 @@ class ToneDetector:
         self._ratio = ratio
         self._confirm = confirm
         self._drop = drop
+        self._cycle = min(self.n, max(1, round(self.rate / f_syn)))   # blocks in one tone period
         self._cfar = -2.0 * math.log(FALSE_ALARM)
         self._dip = 6.0 * math.sqrt(2.0 * confirm * self.rate / self.n)   # 3 σ of the change in C: × √(σ̂² C)
         self.reset()
@@ -115,6 +116,7 @@ class ToneDetector:
         self._win: deque[float] = deque()
         self._z = 0j                 # Σ f_j e^{−iωj} over the window, j absolute block index
         self._s1 = self._s2 = 0.0
+        self._sc = 0.0               # Σ f over the window's last tone period (`_cycle` blocks)
         self._d2 = 0.0               # Σ (f_k − f_{k−1})² over consecutive blocks of the window
         self._phase = 1 + 0j         # e^{−iωk}
         self._cand_c = 0.0
@@ -128,12 +130,16 @@ class ToneDetector:
     def push(self, t: float, value: float, fresh: bool = True) -> float | None:
         """Add one sample taken at time t; return the spin-end estimate when a peak is confirmed.
         A block stands for the interval its samples cover, so it is stamped t + dt. A sample that
-        is not `fresh` (a sensor holding an old reading) enters as the window's mean: it adds no
-        energy at ω_syn and none elsewhere, where a held noisy raw sample would add its noise
-        for the whole hold (at 8× noise two 0.1 s holds took the tone's share from 0.95 to 0.72)."""
+        is not `fresh` (a sensor holding an old reading) enters as the mean of the last tone period
+        of blocks: the local level with the tone averaged out, so it adds no energy at ω_syn and
+        no noise, where a held noisy raw sample would add its noise for the whole hold (at 8×
+        noise two 0.1 s holds took the tone's share from 0.95 to 0.72). The whole window's mean,
+        used before, is the level of up to T_syn ago: when the leg before the spin left a
+        different lateral force, each hold became a pulse of that difference, which shifted the
+        peak of C by up to 0.6 s under dropout (two claims too close to tell apart: two leaders)."""
         if not fresh:
-            win = self._win
-            value = self._s1 / len(win) if win else 0.0
+            m = min(len(self._win), self._cycle)
+            value = self._sc / m if m else 0.0
         self._acc += value
         m = self._m = self._m + 1
         if m < self.block:
@@ -148,6 +154,9 @@ class ToneDetector:
         if win:
             self._d2 += (f - win[-1]) ** 2
         win.append(f)
+        self._sc += f
+        if len(win) > self._cycle:
+            self._sc -= win[-self._cycle - 1]
         self._z += f * self._phase
         self._s1 += f
         self._s2 += f * f
@@ -210,5 +219,6 @@ class ToneDetector:
         self._z = z
         self._s1 = sum(self._win)
         self._s2 = sum(f * f for f in self._win)
+        self._sc = sum(list(self._win)[-self._cycle:])
         w = list(self._win)
         self._d2 = sum((b - a) ** 2 for a, b in zip(w, w[1:], strict=False))
