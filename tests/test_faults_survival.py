@@ -303,27 +303,28 @@ def test_tied_claims_10_ms_apart_leave_one_leader(paper: Mission, tmp_path: Path
     assert {e.agent for e in rivals} == {"A", "G"}          # the lead alternates
 
 
-def test_a_replayed_combined_fault_run_backs_off_from_a_second_leader(paper: Mission, tmp_path: Path) -> None:
-    """Run 113 of the combined campaign (seed 0, noise 1-3x, dropout + burst x5 + lag 0.05 s): A
-    claims at t = 202.95 s and G, which does not feel it, claims too, within 0.2 s. (Run 222 showed
-    this first, the object falling at t = 174.2 s before the rival rule; since the leader's force
-    guard brakes on its own dF/dt its history differs and the claims no longer collide there.) G
-    backs off within a second of its claim and A alone leads its leg with the object held."""
+def test_a_replayed_combined_fault_run_has_one_leader_at_every_sample(paper: Mission, tmp_path: Path) -> None:
+    """Run 113 of the combined campaign (seed 0, noise 1-3x, dropout + burst x5 + lag 0.05 s). Its
+    dropout holds once put A's sync estimate 0.41 s late, so A and G claimed 0.1 s apart at
+    t = 203 s, neither felt the other, and both led for 0.55 s until G's rival watch backed it
+    off (`protocol.one_leader` failed). With stale readings entering the tone detector as the
+    last tone period's mean and the last leader's claim 0.6 of a slot late, every pair of claims
+    by the two robots is far enough apart to be felt: nobody backs off as a rival, at most one
+    robot is in a leading mode at any sample, and every check of the verifier passes."""
     faults = (Dropout(rate=0.5, length=0.1), Burst(factor=5.0), Lag(None, 0.05))
     trace = tmp_path / "r113.jsonl"
-    rec = run_task(Task(short(paper, 207.0, cycles=2), 113, run_seed(0, 113),
+    rec = run_task(Task(short(paper, 215.0, cycles=2), 113, run_seed(0, 113),
                         (parse_vary("simulation.noise.scale=1:3"),), faults, trace=str(trace)))
-    assert rec.outcome == "timeout", rec                    # the object is held to the horizon
-    events = [e for e in read_trace(trace).events if e.t > 200.0]
+    assert rec.outcome == "completed" and not rec.checks_failed, rec    # every check of verify passes
+    events = read_trace(trace).events
     claims = [e for e in events if isinstance(e, Claim)]
-    assert [c.agent for c in claims] == ["A", "G"] and claims[1].t - claims[0].t < 0.2   # the unfelt claim
-    (back,) = [e for e in events if isinstance(e, Yield)]
-    assert back.agent == "G" and back.cause == "rival" and back.t - claims[1].t < 1.0
+    assert len(claims) >= 10
+    close = [(a.t, b.t) for a, b in zip(claims, claims[1:], strict=False) if a.agent != b.agent and b.t - a.t < 0.3]
+    assert not close
+    assert not [e for e in events if isinstance(e, Yield) and e.cause == "rival"]
     c = read_trace(trace).columns
-    after = c.t > back.t + 0.01
-    a, g = c.agents.index("A"), c.agents.index("G")
-    assert np.all(c.mode[after, a] == MODES.index("lead")) and np.all(c.mode[after, g] == MODES.index("follow"))
-    assert np.all(c.leader[after] == a)                     # A leads on, alone, and the trace says so
+    leading = np.isin(c.mode, [MODES.index(m) for m in MODES if m.leading])
+    assert leading.sum(axis=1).max() == 1
 
 
 def test_a_replayed_combined_fault_run_keeps_the_object_through_a_blind_follower(paper: Mission,
