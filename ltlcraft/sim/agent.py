@@ -106,7 +106,7 @@ class Controller:
       ex-leader, feeling no claim, claims again at its own slot.
     - Sensor health from timestamps: a reading whose `stamp` is older than the step is stale
       (equal values say nothing: a quantised sensor repeats them). On stale data the PPC repeats
-      its last fresh command for a bounded time, then ramps to a stop (`PPC.coast`); the leader
+      its recent fresh commands' average for a bounded time, then ramps to a stop (`PPC.coast`); the leader
       does the same with its own driving command; the claim detector takes fresh samples only.
     - Claims discount own motion: the claim detector sees F − k′·d, T + T′·Δθ and f_n + T′Δθ/L,
       d and Δθ the robot's own displacement towards its partner and own turn since it began to

@@ -6,9 +6,12 @@ The inputs are low-passed (5 ms), ξ is clipped to ±(1 − 1e−6) and the outp
 sample with |ξ| ≥ 1 is counted as a funnel violation, never hidden (sim-notes §3).
 
 On stale data (a sensor that delivers nothing new, judged from the reading's own timestamp) the
-law is not applied to the held sample: `coast` repeats the last command computed from fresh data
-for STALE_HOLD s, then ramps it linearly to zero over STALE_RAMP s (`stale_scale`). A high-gain
-law acting on a frozen error would run the robot into or away from its partner.
+law is not applied to the held sample: `coast` repeats the command fresh data gave, averaged
+over the last COAST_TAU s, for STALE_HOLD s, then ramps it linearly to zero over STALE_RAMP s
+(`stale_scale`). A high-gain law acting on a frozen error would run the robot into or away from
+its partner; the last single command, repeated instead of the average, carries the noise of one
+5 ms-filtered reading for the whole hold (under a ×5 noise burst during a spin, a held 0.9 rad/s
+turned a still follower 0.1 rad and out of its torque funnel).
 """
 from __future__ import annotations
 
@@ -24,6 +27,8 @@ WARM_SHARE = 0.8
 STALE_HOLD = 0.15
 #: ... then ramped to zero over this long (s): a sensor dead for 0.3 s leaves the robot at rest.
 STALE_RAMP = 0.15
+#: The time constant (s) of the average of fresh commands that a coast repeats: a third of the hold.
+COAST_TAU = 0.05
 
 
 def stale_scale(age: float) -> float:
@@ -41,7 +46,7 @@ class PPC:
     """
 
     __slots__ = ("f_d", "k_f", "k_tau", "uf_max", "rf_max", "rho_f_inf", "rho_tau_inf", "_rho_f_span",
-                 "_rho_tau_span", "_decay", "_a", "f", "tq", "rho_f", "rho_tau", "violations", "xi_max", "_law",
+                 "_rho_tau_span", "_decay", "_a", "_b", "f", "tq", "rho_f", "rho_tau", "violations", "xi_max", "_law",
                  "_fresh")
 
     def __init__(self, g: Gains, dt: float) -> None:
@@ -50,13 +55,14 @@ class PPC:
         self.rho_f_inf, self.rho_tau_inf = g.rho_f_inf, g.rho_tau_inf
         self._decay = math.exp(-g.funnel_rate * dt)   # e^{−λ dt}: the funnel decays by one product a step
         self._a = 1.0 - math.exp(-dt / g.filter_tau)  # exact first-order low-pass coefficient
+        self._b = 1.0 - math.exp(-dt / COAST_TAU)     # ... of the fresh commands' average
         self._rho_f_span = 0.0
         self._rho_tau_span = 0.0
         self.f = self.tq = 0.0
         self.rho_f, self.rho_tau = g.rho_f_inf, g.rho_tau_inf
         self.violations = 0
         self.xi_max = 0.0
-        self._fresh = (0.0, 0.0)     # the last command computed from a fresh reading
+        self._fresh = (0.0, 0.0)     # the average of the commands computed from fresh readings
         # `command`'s gains, fixed at construction, in one tuple (one attribute read a step, not ten;
         # the saturation bounds negated once: −x is exact)
         self._law = (self.f_d, -2.0 * self.k_f, 2.0 * self.k_tau, self.uf_max, -self.uf_max, self.rf_max,
@@ -79,7 +85,7 @@ class PPC:
     def command(self, force: float, torque: float) -> tuple[float, float]:
         """(u^e, r) for this sample; advances the filter and the funnels by one step.
         Called every step: constants unpacked from one tuple, each attribute read once, each |ξ|
-        taken once, one tuple both kept and returned."""
+        taken once."""
         f_d, gain_u, gain_r, um, n_um, rm, n_rm, d, rho_f_inf, rho_tau_inf = self._law
         a, f, tq = self._a, self.f, self.tq
         f = self.f = f + a * (force - f)
@@ -102,12 +108,14 @@ class PPC:
         span_tau = self._rho_tau_span = self._rho_tau_span * d
         self.rho_f = rho_f_inf + span_f
         self.rho_tau = rho_tau_inf + span_tau
-        fresh = self._fresh = (u, r)
-        return fresh
+        b = self._b
+        uf, rf = self._fresh
+        self._fresh = (uf + b * (u - uf), rf + b * (r - rf))
+        return u, r
 
     def coast(self, age: float) -> tuple[float, float]:
-        """(u^e, r) on stale data, the newest reading `age` s old: the last fresh command scaled by
-        `stale_scale`; the funnels keep shrinking with time, the filter and ξ wait for fresh data."""
+        """(u^e, r) on stale data, the newest reading `age` s old: the fresh commands' average
+        scaled by `stale_scale`; the funnels keep shrinking with time, the filter and ξ wait for fresh data."""
         d = self._decay
         self._rho_f_span *= d
         self._rho_tau_span *= d
