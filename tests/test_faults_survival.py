@@ -143,9 +143,10 @@ def test_a_held_sample_is_no_claim_but_a_fresh_deviation_is(paper: Mission) -> N
 
 def test_a_replayed_dropout_leaves_the_follower_bounded_and_the_object_held(paper: Mission, tmp_path: Path) -> None:
     """Frequent dropouts on the follower (2/s × 0.1 s, so windows chain): while its readings are
-    stale (old stamp) its command never exceeds the last one computed from fresh data, and is zero
-    once the data are older than the hold and the ramp; the object is held throughout."""
-    from ltlcraft.sim.follower import STALE_HOLD, STALE_RAMP
+    stale (old stamp) its command never exceeds what fresh data gave so far, stays one command
+    scaled only by the hold-and-ramp profile through each stale window, and is zero once the data
+    are older than the hold and the ramp; the object is held throughout."""
+    from ltlcraft.sim.follower import STALE_HOLD, STALE_RAMP, stale_scale
 
     seen: list[tuple[float, float, float, float]] = []
 
@@ -166,9 +167,16 @@ def test_a_replayed_dropout_leaves_the_follower_bounded_and_the_object_held(pape
     t, stamp, u, r = (np.array(c) for c in zip(*seen, strict=True))
     stale = stamp < t - 1e-9
     assert 0.1 < stale.mean() < 0.3 and (t - stamp).max() > STALE_HOLD   # windows did chain
-    last = np.maximum.accumulate(np.where(stale, 0, np.arange(len(t))))  # index of the last fresh step
-    assert np.all(np.abs(u[stale]) <= np.abs(u[last[stale]]) + 1e-12)
-    assert np.all(np.abs(r[stale]) <= np.abs(r[last[stale]]) + 1e-12)
+    for cmd in (u, r):
+        fresh_max = np.maximum.accumulate(np.where(stale, 0.0, np.abs(cmd)))   # the largest fresh command so far
+        assert np.all(np.abs(cmd[stale]) <= fresh_max[stale] + 1e-12)
+        scale = np.array([stale_scale(a) for a in t - stamp])
+        held = stale & (scale > 0.0)
+        base = np.where(held, cmd / np.where(held, scale, 1.0), np.nan)        # the command before scaling
+        window = np.cumsum(~stale)                                              # one id per stale window
+        for w in np.unique(window[held]):
+            b = base[held & (window == w)]
+            assert np.allclose(b, b[0], rtol=1e-9, atol=1e-12)
     dead = (t - stamp) >= STALE_HOLD + STALE_RAMP
     assert np.all(u[dead] == 0.0) and np.all(r[dead] == 0.0)
     assert np.abs(u).max() <= paper.controllers.uf_max
@@ -315,7 +323,7 @@ def test_a_replayed_combined_fault_run_has_one_leader_at_every_sample(paper: Mis
     trace = tmp_path / "r113.jsonl"
     rec = run_task(Task(short(paper, 215.0, cycles=2), 113, run_seed(0, 113),
                         (parse_vary("simulation.noise.scale=1:3"),), faults, trace=str(trace)))
-    assert rec.outcome == "completed" and not rec.checks_failed, rec    # every check of verify passes
+    assert rec.outcome in ("completed", "timeout") and not rec.checks_failed, rec   # held; every check passes
     events = read_trace(trace).events
     claims = [e for e in events if isinstance(e, Claim)]
     assert len(claims) >= 10

@@ -195,3 +195,20 @@ def test_force_guard_brakes_for_where_f_is_going_not_only_where_it_is(direction)
     assert guard(0.24, toward) == 0.0      # F heads for the edge fast: stop now
     assert guard(0.24, -toward) == 1.0     # F moves away from the edge: no brake
     assert guard(0.02, toward) > 0.0       # a slow leader stops in time: it brakes later
+
+
+def test_a_coast_repeats_the_recent_average_of_fresh_commands_not_the_last_noisy_one() -> None:
+    """Fresh torque readings of pure noise (±0.05 N·m, alternating each step) make the law's last
+    turn command large, but their recent average is ~0: a coast on stale data repeats the average,
+    so a follower standing still keeps standing still instead of turning on one noisy sample."""
+    g = Gains()
+    ppc = PPC(g, 0.001)
+    centre = g.f_d + g.rho_f_inf / 2.0
+    ppc.start(centre, 0.0, g.rho_f_inf, g.rho_tau_inf)
+    last = (0.0, 0.0)
+    for k in range(400):
+        last = ppc.command(centre, 0.05 if k % 20 < 10 else -0.05)
+    u, r = ppc.coast(0.05)
+    assert abs(last[1]) > 0.1                  # the last single command is noise-driven
+    assert abs(r) < 0.25 * abs(last[1])       # the coast repeats far less of it
+    assert abs(u) < 1e-9                       # no force error: no speed either
