@@ -3,8 +3,9 @@
 Each class runs specs/paper.yaml at noise 1×–3× (`--vary simulation.noise.scale=1:3`) under its
 faults; the table gives, per class, the runs, the share of successful runs (both agents certified,
 object kept, no deadlock) with its 95 % Clopper–Pearson interval, dropped/crushed objects,
-deadlocks, runs with a false claim, missed syncs, and the mission time (median, max) of completed
-runs. Each class's summary.json and success.png stay in OUT/<class>/.
+deadlocks, runs that pass every check of `verify` (what `verify --strict` certifies), runs with a
+false claim, missed syncs, and the mission time (median, max) of completed runs. Each class's
+summary.json and success.png stay in OUT/<class>/.
 
     python bench/faults.py [--runs 200] [--combined-runs 1000] [--workers 2] [--out reports/faults]
                            [--only combined dropout ...]
@@ -48,9 +49,11 @@ def row(name: str, s: dict) -> str:
     ok = r["success"]
     lo, hi = ok.get("ci95", [float("nan")] * 2)
     mt = s["mission_time"]
+    strict = sum(1 for rec in s["records"] if rec["outcome"] != "error" and not rec["checks_failed"])
     return (f"{name:<14} {s['runs']:>5} {ok['count']:>5} {100 * ok.get('rate', 0):6.1f}%"
             f" [{100 * lo:5.1f}, {100 * hi:5.1f}]"
-            f" {r['dropped_or_crushed']['count']:>5} {r['deadlocks']['count']:>5} {r['claims_false']['count']:>5}"
+            f" {r['dropped_or_crushed']['count']:>5} {r['deadlocks']['count']:>5} {strict:>6}"
+            f" {r['claims_false']['count']:>5}"
             f" {s['sync_missed']['events']:>6} {mt.get('q50', float('nan')):7.1f} {mt.get('q100', float('nan')):7.1f}")
 
 
@@ -64,8 +67,8 @@ def main() -> None:
     ap.add_argument("--only", nargs="+", choices=sorted(CLASSES), help="run only these classes")
     args = ap.parse_args()
     names = args.only or list(CLASSES)   # the combined class first: the largest claim
-    print(f"{'class':<14} {'runs':>5} {'ok':>5} {'success [95 % CP]':>22} {'drop':>5} {'dead':>5} {'fclm':>5}"
-          f" {'msync':>6} {'t_med':>7} {'t_max':>7}")
+    print(f"{'class':<14} {'runs':>5} {'ok':>5} {'success [95 % CP]':>22} {'drop':>5} {'dead':>5} {'strict':>6}"
+          f" {'fclm':>5} {'msync':>6} {'t_med':>7} {'t_max':>7}")
     for name in names:
         runs = args.combined_runs if name == "combined" else args.runs
         print(row(name, sweep(name, runs, args.workers, args.out, args.spec)), flush=True)
