@@ -42,7 +42,7 @@ STALL_MARGIN = 10.0   # s: ... for the longest legitimate pause plus this margin
 SYNC_RETRIES = 2      # spins a leader at the fairness bound repeats before it stops claiming ...
 ALIGN_BUDGET = 3.0    # s: ... each only if an align (this long at most) and the spin end ...
 RETRY_MARGIN = 2.0    # s: ... this long before the partner's stall rule may fire (its clock may start ~1 s earlier)
-CLAIM_DEFER = 0.15    # s: a robot that led last holds its claim at most this long while a claim builds
+CLAIM_DEFER = 0.15    # s: a robot due to claim holds its claim at most this long while a claim builds
 RIVAL_WINDOW = 3.0    # s: after a claim made having led last, how long the claimant watches for a second leader
 
 
@@ -121,11 +121,14 @@ class Controller:
       moved. No robot leads more than n* legs in a row.
     - Driven robots do not claim: the stall rule counts a turn of STALL_TURN as motion (a leader
       turning in place drives the rod), and a stall election still ends in a yield when moved.
-    - Late partner: claims are Δ/2 apart only if the partner's sync estimate is good to ~0.3 s
-      (claim-detection latency ~0.2 s); at 8× noise it was 0.26 s late once, both claimed, and the
-      object fell. A robot that led last (the tie goes to the other) therefore holds its claim, by
-      at most CLAIM_DEFER, while its claim detector sees a deviation that is not yet held long
-      enough to count (≤ 50 ms): a claim under way is felt and obeyed instead of answered.
+    - Late partner: claims are ≥ 0.4 Δ apart only if the partner's sync estimate is good to
+      ~0.2 s (claim-detection latency ~0.2 s, longer for a claimer that first turns in place);
+      at 8× noise it was 0.26 s late once, both claimed, and the object fell. A robot due to
+      claim therefore holds its claim, by at most CLAIM_DEFER, while its claim detector sees a
+      deviation that is not yet held long enough to count (≤ 50 ms): a claim under way is felt
+      and obeyed instead of answered. This held only for the robot that led last at first; under
+      burst ×7 the other claimed 0.29 s after a partner that began by turning in place, its
+      detector building, and both led for 0.67 s.
     - Second leader: two claims closer than the ~0.25 s a claim takes to be felt both stand (a
       sync estimate 0.3-0.6 s late under a noise burst brought the Δ/2 claim spacing down to
       0.05-0.17 s; both then led, and the object fell). The claimant that loses ties, the one that
@@ -382,8 +385,8 @@ class Controller:
             return self._hold(t - stamp, force, torque)
         if self._moved or math.hypot(x - ax, y - ay) > WAIT_MOVED:
             return self._yield(obs, "moved")       # pulled by a claim it did not feel: no second leader
-        if self.led_last and self._claim.building and t < self._t_claim + CLAIM_DEFER:
-            return self._hold(t - stamp, force, torque)   # a claim may be arriving: the partner has priority
+        if self._claim.building and t < self._t_claim + CLAIM_DEFER:
+            return self._hold(t - stamp, force, torque)   # a claim may be arriving: feel it first
         region = self._begin(obs)
         if not self._drive.planned:                # no manoeuvre from here: abstain, the partner's claim elects
             self._t_claim = self._t_decide = math.inf
