@@ -335,6 +335,24 @@ def test_a_replayed_combined_fault_run_has_one_leader_at_every_sample(paper: Mis
     assert leading.sum(axis=1).max() == 1
 
 
+def test_a_claimant_with_priority_feels_a_building_claim_before_claiming(paper: Mission, tmp_path: Path) -> None:
+    """Run 70 of the burst x7 class (seed 0, noise 1-3x). At t = 58.58 s G, which led last, claims
+    by turning in place, which shows slowly in the partner's readings; A's own claim falls due 0.29 s
+    later with A's claim detector already building. A claimant with priority used to claim anyway
+    and both led for 0.67 s (G backed off as a rival). Now A holds its claim while the deviation
+    builds, feels G's claim and yields: one leader at every sample, every verify check passing."""
+    trace = tmp_path / "b70.jsonl"
+    rec = run_task(Task(short(paper, 62.0), 70, run_seed(0, 70), (parse_vary("simulation.noise.scale=1:3"),),
+                        (Burst(factor=7.0),), trace=str(trace)))
+    assert rec.outcome in ("completed", "timeout") and not rec.checks_failed, rec
+    events = [e for e in read_trace(trace).events if 58.0 < e.t < 62.0]
+    assert [c.agent for c in events if isinstance(c, Claim)] == ["G"]
+    assert [(y.agent, y.cause) for y in events if isinstance(y, Yield)] == [("A", "felt")]
+    c = read_trace(trace).columns
+    leading = np.isin(c.mode, [MODES.index(m) for m in MODES if m.leading])
+    assert leading.sum(axis=1).max() == 1
+
+
 def test_a_replayed_combined_fault_run_keeps_the_object_through_a_blind_follower(paper: Mission,
                                                                                  tmp_path: Path) -> None:
     """Run 571 of the combined campaign (seed 0, noise 1-3x, dropout + burst x5 + lag 0.05 s): G
