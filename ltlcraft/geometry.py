@@ -24,9 +24,11 @@ def point_segment_distance(px: np.ndarray, py: np.ndarray, ax: np.ndarray, ay: n
     """Distance from points p to segments a–b (all arrays broadcast together)."""
     dx, dy = bx - ax, by - ay
     den = dx * dx + dy * dy
+    num = (px - ax) * dx + (py - ay) * dy
+    s = np.zeros(np.broadcast(num, den).shape)
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        s = np.where(den > 0, ((px - ax) * dx + (py - ay) * dy) / np.where(den > 0, den, 1.0), 0.0)
-    s = np.clip(s, 0.0, 1.0)
+        np.divide(num, den, out=s, where=den > 0)     # a point-like segment: its one point
+    np.minimum(np.maximum(s, 0.0, out=s), 1.0, out=s)
     return np.hypot(px - (ax + s * dx), py - (ay + s * dy))
 
 
@@ -42,8 +44,8 @@ def _crossing(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.ndarray) -> tup
     o2 = _orient(p[..., 0], p[..., 1], q[..., 0], q[..., 1], b[..., 0], b[..., 1])
     o3 = _orient(a[..., 0], a[..., 1], b[..., 0], b[..., 1], p[..., 0], p[..., 1])
     o4 = _orient(a[..., 0], a[..., 1], b[..., 0], b[..., 1], q[..., 0], q[..., 1])
-    proper = (((o1 > 0) & (o2 < 0)) | ((o1 < 0) & (o2 > 0))) & (((o3 > 0) & (o4 < 0)) | ((o3 < 0) & (o4 > 0)))
-    return proper, (o1 == 0) | (o2 == 0) | (o3 == 0) | (o4 == 0)
+    s1, s2, s3, s4 = np.sign(o1), np.sign(o2), np.sign(o3), np.sign(o4)     # exactly −1, 0 or 1
+    return (s1 * s2 < 0) & (s3 * s4 < 0), (o1 == 0) | (o2 == 0) | (o3 == 0) | (o4 == 0)
 
 
 def _segment_distance_raw(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -79,15 +81,6 @@ def ray_crossings(x: np.ndarray, y: np.ndarray, vx: np.ndarray, vy: np.ndarray, 
     return np.asarray(straddle & (x < cross_x))
 
 
-def inside_polygon(x: np.ndarray, y: np.ndarray, vertices: np.ndarray) -> np.ndarray:
-    """Even-odd test of points (x, y) against one polygon (n×2 vertices); boundary points may go
-    either way (callers compare clearances against a margin, where the boundary is distance 0)."""
-    vx, vy = vertices[:, 0], vertices[:, 1]
-    wx, wy = np.roll(vx, -1), np.roll(vy, -1)
-    xs, ys = np.asarray(x, dtype=float)[..., None], np.asarray(y, dtype=float)[..., None]
-    return np.asarray(ray_crossings(xs, ys, vx, vy, wx, wy).sum(axis=-1) % 2 == 1)
-
-
 def polygon_area(vertices: Sequence[Point]) -> float:
     """Signed area (> 0: counter-clockwise)."""
     v = np.asarray(vertices, dtype=float)
@@ -120,20 +113,24 @@ def self_intersection(vertices: Sequence[Point]) -> tuple[int, int] | None:
 
 @dataclass(frozen=True, slots=True, eq=False)
 class Shapes:
-    """A set of obstacles as arrays: polygon edges (E×4) with the index of their polygon, each
-    polygon's vertices (for the inside test) and discs (C×3: cx, cy, r)."""
+    """A set of obstacles as arrays: polygon edges (E×4, polygon after polygon; `first`: each
+    polygon's first row), each polygon's vertices and discs (C×3: cx, cy, r). Every query tests
+    all edges at once (one even-odd count per polygon), so a call costs a few array operations
+    whatever the number of obstacles: the leader asks for one pose at a time."""
 
     edges: np.ndarray
     polygons: tuple[np.ndarray, ...]
     circles: np.ndarray
+    first: np.ndarray
 
     @classmethod
     def of(cls, polygons: Sequence[Sequence[Point]], circles: Sequence[tuple[float, float, float]]) -> Shapes:
         """Pack polygons (vertex lists) and discs (cx, cy, r)."""
         polys = tuple(np.asarray(p, dtype=float).reshape(-1, 2) for p in polygons)
         edges = [np.hstack([p, np.roll(p, -1, axis=0)]) for p in polys]
+        size = np.array([len(p) for p in polys], dtype=np.int64)
         return cls(np.vstack(edges) if edges else np.zeros((0, 4)), polys,
-                   np.asarray(circles, dtype=float).reshape(-1, 3))
+                   np.asarray(circles, dtype=float).reshape(-1, 3), np.cumsum(size) - size)
 
     @classmethod
     def of_obstacles(cls, obstacles: Sequence[Any]) -> Shapes:
@@ -146,16 +143,25 @@ class Shapes:
     def empty(self) -> bool:
         return not len(self.edges) and not len(self.circles)
 
+    def _inside(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Whether each point lies inside some polygon by the even-odd rule (the ray crossings of
+        all edges at once, their parity per polygon; a boundary point may go either way: callers
+        compare clearances against a margin, where the boundary is distance 0)."""
+        e = self.edges
+        cross = ray_crossings(x[..., None], y[..., None], e[:, 0], e[:, 1], e[:, 2], e[:, 3])
+        odd = np.bitwise_xor.reduceat(cross.view(np.uint8), self.first, axis=-1)
+        return np.asarray(odd.any(axis=-1))
+
     def clearance(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """For each point, the distance to the nearest obstacle (≤ 0 inside one)."""
         x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
         out = np.full(np.broadcast(x, y).shape, np.inf)
         if len(self.edges):
+            x, y = np.broadcast_arrays(x, y)
             e = self.edges
             d = point_segment_distance(x[..., None], y[..., None], e[:, 0], e[:, 1], e[:, 2], e[:, 3])
             out = np.minimum(out, d.min(axis=-1))
-            for poly in self.polygons:
-                out = np.where(inside_polygon(x, y, poly), np.minimum(out, 0.0), out)
+            out = np.where(self._inside(x, y), np.minimum(out, 0.0), out)
         if len(self.circles):
             c = self.circles
             d = np.hypot(x[..., None] - c[:, 0], y[..., None] - c[:, 1]) - c[:, 2]
@@ -171,8 +177,8 @@ class Shapes:
             e = self.edges
             d = segment_distance(p[:, None, :], q[:, None, :], e[None, :, :2], e[None, :, 2:])
             out = np.minimum(out, d.min(axis=1))
-            for poly in self.polygons:     # a segment wholly inside a polygon meets no edge
-                out = np.where(inside_polygon(p[:, 0], p[:, 1], poly), np.minimum(out, 0.0), out)
+            # a segment wholly inside a polygon meets no edge
+            out = np.where(self._inside(p[:, 0], p[:, 1]), np.minimum(out, 0.0), out)
         if len(self.circles):
             c = self.circles
             d = point_segment_distance(c[None, :, 0], c[None, :, 1], p[:, None, 0], p[:, None, 1],

@@ -35,6 +35,7 @@ from ltlcraft.logic.formula import Formula
 from ltlcraft.logic.lasso import holds
 from ltlcraft.logic.parse import parse
 from ltlcraft.logic.translate import translate
+from ltlcraft.mission.drivable import refuse_stuck
 from ltlcraft.mission.model import Mission, Obstacle
 from ltlcraft.mission.plan import (
     Plan,
@@ -354,10 +355,12 @@ class _Slot:
     center: tuple[float, float]
 
 
-def synthesize(mission: Mission) -> dict[str, Plan]:
+def synthesize(mission: Mission, *, drivable: bool = True) -> dict[str, Plan]:
     """Certified cost-optimal plans for every agent; UnsatisfiableError when a goal has none. With
     obstacles or explicit transitions a step costs its path's length on the roadmap (or over the
-    transitions) and the plan carries the via-points of each step (`ltlcraft.mission.routes`)."""
+    transitions) and the plan carries the via-points of each step (`ltlcraft.mission.routes`).
+    With obstacles and `drivable`, a plan step the pair cannot drive is refused (SpecError,
+    `ltlcraft.mission.drivable`; False: the plans as found, for runs that show what happens then)."""
     where = {r.name: r.center for r in mission.regions}
     plans = {}
     for agent in mission.agents:
@@ -368,6 +371,8 @@ def synthesize(mission: Mission) -> dict[str, Plan]:
         if not certify(plan, mission):
             raise InternalError(f"the plan for agent {agent.name} failed certification: {plan}")
         plans[agent.name] = dataclasses.replace(plan, certified=True)
+    if drivable:
+        refuse_stuck(mission, plans)
     return plans
 
 

@@ -47,6 +47,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 
@@ -376,17 +377,17 @@ class Costs:
     """Shortest collision-free path lengths between given points (`dist`, P × P, inf: no path)
     and the via-points of each path (`route`).
 
-    Kept to rebuild the paths: the nodes (the roadmap's V corners, then the points), the
-    shortest-path trees from each point over the corners and the points inside a piece (`_reach`,
-    `_pred`: P × nodes), which pairs see each other straight (`_seen`) and, per point j outside
+    Kept to rebuild the paths: the nodes (the roadmap's V corners, then the points), the graph
+    the distances were searched on (`_graph`: a path's shortest-path tree is searched again from
+    its first point when asked, with the same Dijkstra, so the all-pairs search need not keep P ×
+    nodes predecessors), which pairs see each other straight (`_seen`) and, per point j outside
     every piece, the nodes a path may reach it from with the length of that last hop (`_last`:
     CSR offsets, nodes, lengths)."""
 
     points: np.ndarray
     dist: np.ndarray
     _nodes: np.ndarray
-    _reach: np.ndarray
-    _pred: np.ndarray
+    _graph: Any
     _seen: np.ndarray
     _inner: np.ndarray
     _last: tuple[np.ndarray, np.ndarray, np.ndarray]
@@ -395,17 +396,20 @@ class Costs:
         """The via-points (corners and passed points) of the shortest path from point i to j."""
         if i == j or not math.isfinite(self.dist[i, j]) or self._seen[i, j]:
             return ()
+        from scipy.sparse.csgraph import dijkstra
+
         first = len(self._nodes) - len(self.points)
+        reach, pred = dijkstra(self._graph, directed=True, indices=first + i, return_predecessors=True)
         if self._inner[j]:
-            node = int(self._pred[i, first + j])
+            node = int(pred[first + j])
         else:
             ptr, via, hop = self._last
-            cand = self._reach[i, via[ptr[j]:ptr[j + 1]]] + hop[ptr[j]:ptr[j + 1]]
+            cand = reach[via[ptr[j]:ptr[j + 1]]] + hop[ptr[j]:ptr[j + 1]]
             node = int(via[ptr[j] + int(np.argmin(cand))])
         chain = []
         while node != first + i:
             chain.append(node)
-            node = int(self._pred[i, node])
+            node = int(pred[node])
         return tuple((float(self._nodes[k][0]), float(self._nodes[k][1])) for k in reversed(chain))
 
 
@@ -496,7 +500,7 @@ class Roadmap:
         cols = np.concatenate([cj, ci, c, v + a[inner[a]], v + p2[into2], v + p1[into1]])
         wts = np.concatenate([cw, cw, att, att[inner[a]], direct[into2], direct[into1]])
         graph = csr_matrix((wts, (rows, cols)), shape=(v + n, v + n))
-        reach, pred = dijkstra(graph, directed=True, indices=v + np.arange(n), return_predecessors=True)
+        reach = dijkstra(graph, directed=True, indices=v + np.arange(n))
         # the last hop into each point outside every piece: from a corner, or from a point inside a piece
         out2, out1 = into1 & ~into2, into2 & ~into1
         end = np.concatenate([a, p2[out2], p1[out1]])
@@ -515,7 +519,7 @@ class Roadmap:
         dist = np.minimum(dist, dist.T)
         np.fill_diagonal(dist, 0.0)
         ptr = np.searchsorted(end, np.arange(n + 1))
-        return Costs(pts, dist, nodes, reach, pred, line, inner, (ptr, via, hop))
+        return Costs(pts, dist, nodes, graph, line, inner, (ptr, via, hop))
 
     def _links(self, nodes: np.ndarray, ins_p: np.ndarray, inner: np.ndarray) -> tuple[
             tuple[np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray],

@@ -64,6 +64,22 @@ def load_spec(path: str | Path) -> LoadedSpec:
     return _Reader(str(path), text).mission()
 
 
+def located(mission: Mission, path: str) -> str:
+    """Where a dotted path of a loaded mission's file is, for a message about the mission found
+    after loading (a plan step the pair cannot drive): "file:line:col" of the node it was read from
+    (the file read again), the source alone when the file no longer reads as that mission, the
+    mission's name when it has no file."""
+    if not mission.source:
+        return mission.name
+    try:
+        reader = _Reader(mission.source, read_text(Path(mission.source), "a mission file"))
+        if reader.mission().mission != mission:
+            return mission.source
+    except SpecError:
+        return mission.source
+    return reader.where(reader.locate(path))
+
+
 class _Reader(NodeReader):
     """Walks the composed YAML of a mission file, building model objects and raising located errors."""
 

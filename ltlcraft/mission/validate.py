@@ -257,7 +257,7 @@ def _placement(mission: Mission, executable: bool) -> Iterator[Problem]:
     for r, bad, gap in zip(mission.regions, inside, gaps, strict=True):
         if bad:
             yield Problem(f"regions.{r.name}.center", f"region {r.name}'s centre ({r.center[0]:g}, {r.center[1]:g}) "
-                          f"is inside an obstacle ({_nearest(mission, r.center)})")
+                          f"is inside an obstacle ({nearest(mission, r.center)})")
             continue
         problem = _standing(mission, shapes, r, float(gap)) if executable else None
         if problem is not None:
@@ -270,7 +270,7 @@ def _placement(mission: Mission, executable: bool) -> Iterator[Problem]:
         if g < a.robot.radius:
             blocked = True
             yield Problem(f"agents.{a.name}.start", f"robot {a.name}'s footprint (radius {a.robot.radius:g} m) at "
-                          f"({a.start[0]:g}, {a.start[1]:g}) touches an obstacle ({_nearest(mission, a.start[:2])})")
+                          f"({a.start[0]:g}, {a.start[1]:g}) touches an obstacle ({nearest(mission, a.start[:2])})")
     if not blocked and shapes.segment_clearance(starts[:1], starts[1:])[0] <= 0.0:
         blocked = True
         yield Problem(f"agents.{mission.agents[1].name}.start", "the object between the two start poses crosses an "
@@ -305,7 +305,7 @@ def _standing(mission: Mission, shapes: Shapes, region: Region, gap: float) -> P
     (cx, cy), path = region.center, f"regions.{region.name}.center"
     where = f"region {region.name}'s centre ({cx:g}, {cy:g})"
     if gap < need:
-        return Problem(path, f"{where} is {gap:.3g} m from obstacle {_nearest(mission, region.center)}; the leader "
+        return Problem(path, f"{where} is {gap:.3g} m from obstacle {nearest(mission, region.center)}; the leader "
                        f"stands there with its footprint (radius {radius:g} m) and its tracking margin "
                        f"({TRACK_MARGIN:g} m) off every obstacle, so it needs {need:.3g} m")
     obj = mission.object
@@ -318,10 +318,10 @@ def _standing(mission: Mission, shapes: Shapes, region: Region, gap: float) -> P
     return Problem(path, f"{where}: the pair cannot stand with its leader there: at every heading of the "
                    f"object ({rod:.3g} m at the force set-point) the partner's footprint (radius {radius:g} m) "
                    f"or the object comes within the tracking margin ({TRACK_MARGIN:g} m) of an obstacle (nearest: "
-                   f"{_nearest(mission, region.center)}) or of the workspace's edge")
+                   f"{nearest(mission, region.center)}) or of the workspace's edge")
 
 
-def _nearest(mission: Mission, point: tuple[float, ...]) -> str:
+def nearest(mission: Mission, point: tuple[float, ...]) -> str:
     """The obstacle nearest a point, named for a message."""
     import numpy as np
 
