@@ -148,17 +148,16 @@ def stuck_steps(mission: Mission, plans: Mapping[str, Plan]) -> list[Stuck]:
             route = [*via, where[b]]
             done, end = leader.drive(pose, route, rod)
             if done < len(route):
-                out.append(Stuck(name, a, b, tuple(via), done, route[done], pose))
+                out.append(Stuck(name, a, b, tuple(via), done, route[done], end))
                 break
             pose, rod = end, leader.rod      # the follower holds its force set-point after a leg
     return out
 
 
-
 def refuse_stuck(mission: Mission, plans: Mapping[str, Plan]) -> None:
     """Raise SpecError (exit 2) at the region of the first plan step the pair cannot drive, if any:
     it is a property of the mission file, of where its regions and obstacles are (README,
-    "Among obstacles")."""
+    "Drivable plans")."""
     for stuck in stuck_steps(mission, plans):
         from ltlcraft.mission.spec import located
         from ltlcraft.mission.validate import nearest
