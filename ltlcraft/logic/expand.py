@@ -16,6 +16,7 @@ from ltlcraft.errors import InternalError
 from ltlcraft.logic.buchi import Buchi, Edge, normalize, scc_map
 from ltlcraft.logic.formula import FALSE, TRUE, And, Formula, Op, Or, X
 from ltlcraft.logic.implies import implies
+from ltlcraft.logic.letters import bit_indices
 from ltlcraft.logic.wdba import is_safety
 
 # A term: (pos, neg, next obligations, promised eventualities). Obligations and promises are
@@ -23,6 +24,7 @@ from ltlcraft.logic.wdba import is_safety
 # 2i + 1 as a promise, so that both sets of a term fit in one integer without overlapping.
 Term = tuple[int, int, int, int]
 PRUNE_CHEAP = 16  # pruning at most this many terms costs less than proving it useless
+JOIN_INDEXED = 24  # products with at least this many right-hand terms find consistent pairs by index
 
 
 @dataclass(frozen=True, slots=True)
@@ -108,9 +110,10 @@ class Expander:
         self.index: dict[Formula, int] = {}  # formula -> i (bits 2i, 2i + 1 of term masks)
         self.formulas: list[Formula] = []
         self.decoded: dict[int, tuple[Formula, ...]] = {}
-        self.cover_memo: dict[tuple[Formula, Formula], bool] = {}
+        self.subsumed_memo: dict[tuple[Formula, Formula], bool] = {}
         self.state_memo: dict[int, Formula] = {}
         self.meet_memo: dict[tuple[Formula, Formula], bool] = {}
+        self.literal_memo: dict[int, tuple[Sequence[Term], list[int], list[int]]] = {}
 
     def obligation(self, f: Formula) -> int:
         """The mask of obligation f (bit 2i for the formula's index i)."""
@@ -156,8 +159,11 @@ class Expander:
         Fp10`: 2^10 terms, not 4^10 comparisons). Short lists are pruned without looking.
         """
         if not self.alphabet.exclusive:  # the cube is the union of literals, if consistent
-            joined = [(p1 | p2, n1 | n2, x1 | x2, r1 | r2) for p1, n1, x1, r1 in xs
-                      for p2, n2, x2, r2 in ys if not (p1 | p2) & (n1 | n2)]
+            if len(ys) >= JOIN_INDEXED:
+                joined = self._indexed_join(xs, ys)
+            else:
+                joined = [(p1 | p2, n1 | n2, x1 | x2, r1 | r2) for p1, n1, x1, r1 in xs
+                          for p2, n2, x2, r2 in ys if not (p1 | p2) & (n1 | n2)]
             if len(joined) > PRUNE_CHEAP and not self._support(xs) & self._support(ys):
                 return tuple(sorted(joined, key=_weight))
             return _prune(joined, self.width)
@@ -169,6 +175,44 @@ class Expander:
                 if c is not None:
                     out.append((c[0], c[1], x1 | x2, r1 | r2))
         return _prune(out, self.width)
+
+    def _indexed_join(self, xs: Sequence[Term], ys: Sequence[Term]) -> list[Term]:
+        """The consistent pairs of `product` joined, in the same order, finding each x's
+        consistent ys through bitmasks over ys' positions (`_literal_index`) instead of
+        testing every pair: a long list of an invariant's cubes meets most terms in a few."""
+        positive, negative = self._literal_index(ys)
+        every = (1 << len(ys)) - 1
+        joined = []
+        for p1, n1, x1, r1 in xs:
+            clash, rest = 0, p1
+            while rest:  # a term has few literals: bit by bit
+                low = rest & -rest
+                clash |= negative[low.bit_length() - 1]
+                rest ^= low
+            rest = n1
+            while rest:
+                low = rest & -rest
+                clash |= positive[low.bit_length() - 1]
+                rest ^= low
+            for j in bit_indices(every & ~clash):
+                p2, n2, x2, r2 = ys[j]
+                joined.append((p1 | p2, n1 | n2, x1 | x2, r1 | r2))
+        return joined
+
+    def _literal_index(self, ys: Sequence[Term]) -> tuple[list[int], list[int]]:
+        """For each atom i, the positions of the terms of `ys` with literal i, and with !i, as
+        bitmasks (memoised per list: term lists are memoised, so they stay alive)."""
+        got = self.literal_memo.get(id(ys))
+        if got is not None and got[0] is ys:
+            return got[1], got[2]
+        positive, negative = [0] * self.width, [0] * self.width
+        for j, (p2, n2, _, _) in enumerate(ys):
+            for i in bit_indices(p2):
+                positive[i] |= 1 << j
+            for i in bit_indices(n2):
+                negative[i] |= 1 << j
+        self.literal_memo[id(ys)] = (ys, positive, negative)
+        return positive, negative
 
     def _support(self, terms: Sequence[Term]) -> int:
         """The union of the `_packed` terms."""
@@ -186,13 +230,8 @@ class Expander:
 
     def covers(self, c: Formula, d: Formula) -> bool:
         """Every term of d is dominated by a term of c, so `c & d` expands exactly like d."""
-        key = (c, d)
-        got = self.cover_memo.get(key)
-        if got is None:
-            tc = self.terms(c)
-            got = self.cover_memo[key] = all(any(_dominates(x, y) for x in tc)
-                                             for y in self.terms(d))
-        return got
+        tc = self.terms(c)
+        return all(any(_dominates(x, y) for x in tc) for y in self.terms(d))
 
     def state(self, nxt: int) -> Formula:
         """The state for the obligations of mask `nxt`, without conjuncts another one covers or
@@ -201,11 +240,21 @@ class Expander:
         if got is not None:
             return got
         kept: list[Formula] = []
+        subsumed = self._subsumed
         for c in sorted(self.decode(nxt), key=lambda g: g.sort_key, reverse=True):
-            if not any(self.covers(c, d) or _redundant(c, d) for d in kept):
-                kept = [d for d in kept if not (self.covers(d, c) or _redundant(d, c))]
+            if not any(subsumed(c, d) for d in kept):
+                kept = [d for d in kept if not subsumed(d, c)]
                 kept.append(c)
         got = self.state_memo[nxt] = self._bounded(kept)
+        return got
+
+    def _subsumed(self, c: Formula, d: Formula) -> bool:
+        """Whether a state keeping d may drop its conjunct c (`covers` or `_redundant`),
+        memoised: states share most of their conjuncts."""
+        key = (c, d)
+        got = self.subsumed_memo.get(key)
+        if got is None:
+            got = self.subsumed_memo[key] = self.covers(c, d) or _redundant(c, d)
         return got
 
     def _bounded(self, conjuncts: list[Formula]) -> Formula:

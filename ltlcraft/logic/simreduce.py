@@ -148,11 +148,16 @@ def _maximal_edges(aut: Buchi, letters: Letters, first: Sequence[int], cls: Sequ
         for e in aut.edges[s]:
             x = (e.marks, cls[e.dst])
             labels[x] = labels.get(x, 0) | letters.table(e)
+        by_target: dict[int, list[tuple[int, int]]] = {}  # target class -> (marks, letters)
+        for (m, c), tt in labels.items():
+            by_target.setdefault(c, []).append((m, tt))
+        present = sum(1 << c for c in by_target)
         kept = {}
         for (m, c), tt in labels.items():
-            for (m2, c2), tt2 in labels.items():
-                if tt & tt2 and not m & ~m2 and up[c] >> c2 & 1 and (m2, c2) != (m, c):
-                    tt &= ~tt2
+            for c2 in bit_indices(up[c] & present):  # only pairs to classes above c can dominate
+                for m2, tt2 in by_target[c2]:
+                    if tt & tt2 and not m & ~m2 and (m2, c2) != (m, c):
+                        tt &= ~tt2
             if tt:
                 kept[(m, c)] = tt
         result.append(kept)
@@ -232,10 +237,10 @@ def reduce_direct_cosim(aut: Buchi, exclusive: bool = False) -> Buchi:
     letters = Letters(back, exclusive)
     if _too_big(back, letters):
         return aut
-    refined = _refine(back, letters)
-    if refined is None:
+    pairwise = _pairwise(back, letters)  # the classes only: the edges are aut's, merged
+    if pairwise is None:
         return aut
-    cls = refined[0]
+    cls = pairwise[0]
     # Merged states' edges to one class with the same marks become one cover of their labels.
     groups: list[dict[tuple[int, int], int]] = [{} for _ in range(max(cls[:aut.n_states], default=-1) + 1)]
     for s, out in enumerate(aut.edges):
