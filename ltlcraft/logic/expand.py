@@ -240,11 +240,20 @@ class Expander:
         if got is not None:
             return got
         kept: list[Formula] = []
-        subsumed = self._subsumed
+        memo, subsumed = self.subsumed_memo, self._subsumed
         for c in sorted(self.decode(nxt), key=lambda g: g.sort_key, reverse=True):
-            if not any(subsumed(c, d) for d in kept):
-                kept = [d for d in kept if not subsumed(d, c)]
-                kept.append(c)
+            for d in kept:  # plain loops through the memo: the tableau's hottest test
+                drop = memo.get((c, d))
+                if drop or (drop is None and subsumed(c, d)):
+                    break
+            else:
+                rest = []
+                for d in kept:
+                    drop = memo.get((d, c))
+                    if not (drop or (drop is None and subsumed(d, c))):
+                        rest.append(d)
+                rest.append(c)
+                kept = rest
         got = self.state_memo[nxt] = self._bounded(kept)
         return got
 
@@ -416,6 +425,8 @@ def _horizon(f: Formula) -> int:
 
 def _merge_cubes(cubes: set[tuple[int, int]]) -> list[tuple[int, int]]:
     """A smaller equivalent set of cubes: drop subsumed ones, join `c & x` with `c & !x`."""
+    if len(cubes) == 1:  # most (target, marks) groups
+        return list(cubes)
     work = set(cubes)
     changed = True
     while changed:
@@ -499,7 +510,12 @@ def expand_bounded(f: Formula, alphabet: Alphabet, max_states: int | None) -> Bu
         for target, pos, neg, prom in out:
             marks = marks_of.get(prom)
             if marks is None:
-                marks = marks_of[prom] = full & ~sum(m for b, m in bit.items() if prom & b)
+                postponed, rest = 0, prom
+                while rest:
+                    low = rest & -rest
+                    postponed |= bit[low]
+                    rest ^= low
+                marks = marks_of[prom] = full & ~postponed
             groups.setdefault((target, marks), set()).add((pos, neg))
         edges.append(tuple(Edge(target, p, n, marks) for (target, marks), cubes in groups.items()
                            for p, n in _merge_cubes(cubes)))

@@ -95,7 +95,7 @@ def scc_filter(aut: Buchi) -> Buchi:
                 marks = 0 if partial else _compress(e.marks, keep)
             else:
                 marks = 0
-            new.append(Edge(e.dst, e.pos, e.neg, marks))
+            new.append(e if marks == e.marks else Edge(e.dst, e.pos, e.neg, marks))
         edges.append(tuple(new))
     return normalize(Buchi(aut.atoms, tuple(edges), len(keep), aut.state_acc, aut.name,
                            aut.initial))

@@ -231,8 +231,8 @@ def reduce_direct_cosim(aut: Buchi, exclusive: bool = False) -> Buchi:
     merging co-simulation-equivalent states keeps the language (Spot's `reduce_direct_cosim`).
     In a state-based automaton, r must also accept if q does, so merged states agree on it.
     """
-    if aut.n_states < 2:
-        return aut  # nothing to merge
+    if aut.n_states < 2 or too_big_to_reduce(aut):
+        return aut  # nothing to merge, or beyond the budget (the reversal is larger still)
     back = _reversed(aut)
     letters = Letters(back, exclusive)
     if _too_big(back, letters):
