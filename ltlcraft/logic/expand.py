@@ -82,13 +82,18 @@ def _prune(terms: list[Term], width: int) -> tuple[Term, ...]:
     inclusion of `_packed` terms: one integer operation per pair. `width` is the number of
     atoms.
     """
-    order = sorted(dict.fromkeys(terms), key=_weight)
-    if len(order) < 2:
-        return tuple(order)
+    unique = list(dict.fromkeys(terms))
+    if len(unique) < 2:
+        return tuple(unique)
+    # `_weight` and `_packed` inlined, sorting (weight, position) pairs: the same stable order
+    shift = 2 * width
+    order = sorted([((t[2] | t[3]).bit_count(), (t[0] | t[1]).bit_count(), i)
+                    for i, t in enumerate(unique)])
     kept: list[Term] = []
     packed: list[int] = []
-    for t in order:
-        key = _packed(t, width)
+    for _, _, i in order:
+        t = unique[i]
+        key = t[0] | t[1] << width | (t[2] | t[3]) << shift
         outside = ~key
         for k in packed:  # a plain loop: this is the translator's innermost one
             if not k & outside:

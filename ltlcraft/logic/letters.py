@@ -46,6 +46,7 @@ class Letters:
             self.vars = _var_tables(len(self.bits)) if len(self.bits) <= MAX_ATOMS else ()
         self.full = (1 << self.size) - 1
         self._tables: dict[tuple[int, int], int] = {}
+        self._cubes: dict[int, tuple[tuple[int, int], ...]] = {}
 
     @property
     def feasible(self) -> bool:
@@ -77,11 +78,17 @@ class Letters:
             return frozenset((self.names[first],))
         return frozenset(self.names[j] for j in range(len(self.bits)) if first >> j & 1)
 
-    def cubes(self, tt: int) -> list[tuple[int, int]]:
-        """Cubes (pos, neg) whose union is exactly the letters of `tt` (an irredundant cover)."""
-        if self.exclusive:
-            return [(b, 0) for i, b in enumerate(self.bits) if tt >> i & 1]
-        return [self._lift(c) for c in _cover(len(self.bits), tt)]
+    def cubes(self, tt: int) -> tuple[tuple[int, int], ...]:
+        """Cubes (pos, neg) whose union is exactly the letters of `tt` (an irredundant cover),
+        memoised per table: a reduction asks for the same labels on many states."""
+        got = self._cubes.get(tt)
+        if got is None:
+            if self.exclusive:
+                got = tuple((b, 0) for i, b in enumerate(self.bits) if tt >> i & 1)
+            else:
+                got = tuple(self._lift(c) for c in _cover(len(self.bits), tt))
+            self._cubes[tt] = got
+        return got
 
     def _lift(self, cube: tuple[int, int]) -> tuple[int, int]:
         pos, neg = cube

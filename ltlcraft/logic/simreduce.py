@@ -65,7 +65,12 @@ def _lost(mine: Sequence[tuple[int, int, int]], groups: Sequence[list[tuple[int,
             for m2, targets, tables in theirs:
                 if m & ~m2:
                     continue
-                hit = above & targets
+                same = tables.get(d)  # an edge to d itself: most matches end here
+                if same is not None:
+                    tt &= ~same
+                    if not tt:
+                        break
+                hit = above & targets & ~(1 << d)
                 if not hit:
                     continue
                 if hit.bit_count() * 3 > len(tables):
@@ -102,7 +107,12 @@ def _pairwise(aut: Buchi, letters: Letters) -> tuple[list[int], list[int]] | Non
     n = aut.n_states
     out = [[(letters.table(e), e.marks, e.dst) for e in edges] for edges in aut.edges]
     support = [functools.reduce(operator.or_, (tt for tt, _, _ in edges), 0) for edges in out]
-    sim = [sum(1 << r for r in range(n) if not support[q] & ~support[r]) for q in range(n)]
+    having: dict[int, int] = {}  # each distinct support -> the states with it
+    for r, sup in enumerate(support):
+        having[sup] = having.get(sup, 0) | 1 << r
+    wider = {sup: functools.reduce(operator.or_, (m for s2, m in having.items() if not sup & ~s2), 0)
+             for sup in having}
+    sim = [wider[sup] for sup in support]  # r may simulate q only if it reads q's letters
     if aut.n_edges <= SMALL:  # indexing would cost more than it saves
         mine = out
         groups = [[(m, 1 << d, {d: tt}) for tt, m, d in edges] for edges in out]
@@ -111,6 +121,10 @@ def _pairwise(aut: Buchi, letters: Letters) -> tuple[list[int], list[int]] | Non
         if sum(sim[q].bit_count() * len(mine[q]) for q in range(n)) > MAX_WORK:
             return None
         groups = _grouped_edges(out)
+    # Most candidates fail some edge: try first the edges hardest to match (targets with the
+    # fewest simulators, then the most marks), so that failing candidates fail early.
+    fewest = [sim[d].bit_count() for d in range(n)]
+    mine = [sorted(edges, key=lambda e: (fewest[e[2]], -e[1].bit_count())) for edges in mine]
     preds: list[set[int]] = [set() for _ in range(n)]
     for q, edges in enumerate(out):
         for _, _, d in edges:
