@@ -169,16 +169,19 @@ def normalize(aut: Buchi) -> Buchi:
     """
     order = reachable(aut)
     if order == list(range(aut.n_states)):  # numbered already (most calls): keep the edges
-        edges = [tuple(sorted(set(out), key=_edge_order)) for out in aut.edges]
+        edges = [_sorted_unique(out) for out in aut.edges]
     else:
         new = {s: i for i, s in enumerate(order)}
-        edges = [tuple(sorted({Edge(new[e.dst], e.pos, e.neg, e.marks) for e in aut.edges[s]},
-                              key=_edge_order)) for s in order]
+        edges = [_sorted_unique([Edge(new[e.dst], e.pos, e.neg, e.marks) for e in aut.edges[s]])
+                 for s in order]
     return Buchi(aut.atoms, tuple(edges), aut.n_acc, aut.state_acc, aut.name, 0)
 
 
-def _edge_order(e: Edge) -> tuple[int, int, int, int]:
-    return (e.dst, e.marks, e.pos, e.neg)
+def _sorted_unique(out: Sequence[Edge]) -> tuple[Edge, ...]:
+    """The distinct edges by (destination, marks, pos, neg), keyed by plain tuples: hashing and
+    comparing those costs less than hashing edges and sorting them through a key function."""
+    keyed = {(e.dst, e.marks, e.pos, e.neg): e for e in out}
+    return tuple(keyed[k] for k in sorted(keyed))
 
 
 # --------------------------------------------------------------------------------------------
