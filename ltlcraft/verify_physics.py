@@ -24,7 +24,7 @@ import numpy as np
 
 from ltlcraft.checks import Check, bounded, over_samples, within
 from ltlcraft.geometry import Shapes
-from ltlcraft.mission.model import Mission, Tolerances
+from ltlcraft.mission.model import Mission, RobotLimits, Tolerances
 from ltlcraft.sim.rod import RodState, lateral_bound, rod_state, wrap
 from ltlcraft.trace import AGENT_FIELDS, Columns
 from ltlcraft.vocab import CheckName
@@ -285,7 +285,9 @@ def kinematics_checks(mission: Mission, c: Columns, sample_rate: float, tol: Tol
                                   f"{pose_round - rs.recorded_accel:.3g} of rounding; + their rounding)",
                                   rs.recorded_accel))
         checks.append(bounded(CheckName.KINEMATICS_SIDEWAYS, name, m.t, _where(ok, every, np.abs(m.side)), 0.0,
-                              tol.sideways, "m/s", "the velocity across the heading (+ the poses' rounding)", rs.speed))
+                              tol.sideways, "m/s", "the velocity across the heading (+ the poses' rounding and "
+                              "what a changing (u, r) moves off the chord: (u_max turn_accel + accel |r|) dt²/12)",
+                              _off_chord(m, lim, rs.speed)))
         du = _where(ok, every, _distance(m.u, m.u_rec))
         dr = _where(ok, every, _distance(m.r, m.r_rec))
         over_u = _excess(du, 0.5 * lim.max_accel, m.dt, tol.speed + rs.speed + ROUNDING)
@@ -304,6 +306,29 @@ def unjudged(names: tuple[CheckName, ...], agents: tuple[str | None, ...], why: 
     """Each check of `names` for each of `agents` as `not checked` because of `why`: a check
     that cannot run is reported (and fails --strict), never left out."""
     return [Check(name, agent, None, detail=why) for agent in agents for name in names]
+
+
+def _off_chord(m: Motion, lim: RobotLimits, rounding: float) -> np.ndarray:
+    """Per interval, how fast a unicycle within its limits can move across the chord's heading
+    (`Motion.side` is taken across the mid heading θm = (θ0 + θ1)/2), plus `rounding`.
+
+    Over an interval of length h, with φ(t) = θ(t) − θm and s = t − h/2, the sideways
+    displacement is S = ∫ u sin φ dt. At constant (u, r) the path is an arc, φ = r̄ s is odd about
+    the middle and S = 0: the chord of an arc lies along its mid heading. A turn rate changing
+    within the limit α (max_turn_accel) bends θ off its straight line between the ends by at most
+    |e(t)| ≤ α t (h − t)/2, and |sin(φ_lin + e) − sin φ_lin| ≤ |e|: at most u_max α h³/12 over the
+    interval. A speed changing within a (max_accel), u = u(h/2) + δ with |δ| ≤ a |s|, adds
+    |∫ δ sin(r̄ s) ds| ≤ a |r̄| h³/12 (r̄ = (θ1 − θ0)/h, the pose turn rate). So
+    |S|/h ≤ (u_max α + a |r̄|) h²/12: 6e-5 m/s at 100 Hz on the default limits, 0.02 m/s at 5 Hz."""
+    out = np.abs(m.r)
+    out *= lim.max_accel
+    out += lim.max_speed * lim.max_turn_accel
+    h2 = np.square(m.dt)
+    out *= h2
+    del h2
+    out *= 1.0 / 12.0
+    out += rounding
+    return out
 
 
 def _change_over(v: np.ndarray, k: int, interval: np.ndarray) -> np.ndarray:

@@ -4,6 +4,8 @@ right reason (or be refused as bad input), and the untampered trace must still p
 from __future__ import annotations
 
 import dataclasses
+import math
+from collections.abc import Callable
 from pathlib import Path
 
 from test_verify_tamper import SPEC, Records, check_line, provides, records, tamper, verify
@@ -330,3 +332,38 @@ def test_sample_times_jittering_within_the_time_tolerance_still_pass(trace: Path
 
     result = verify_trace(tamper(trace, tmp_path / "t.jsonl", jitter), load_mission(SPEC), min_cycles=1)
     assert result.certified, [c for c in result.checks if not c.ok]
+
+
+# -- leftovers: a turning arc sampled slowly, and a slide at that rate ---------------------------------------
+
+def decimate(every: int) -> Callable[[Records], None]:
+    """Keep every `every`-th sample (all events), the header's and the mission's rate divided by it."""
+    def edit(rs: Records) -> None:
+        rate = rs[0]["sample_rate"] / every
+        rs[0]["sample_rate"] = rate
+        rs[0]["mission"]["simulation"]["sample_rate"] = rate
+        kept = {id(s) for s in samples(rs)[::every]}
+        rs[1:-1] = [r for r in rs[1:-1] if "agents" not in r or id(r) in kept]
+    return edit
+
+
+def test_a_real_run_sampled_at_5_hz_passes_and_a_slide_at_5_hz_still_fails(trace: Path, tmp_path: Path) -> None:
+    """At 5 Hz the chord of an interval on which (u, r) change lies off the mid heading by up to
+    (u_max turn_accel + accel |r|) dt²/12 of velocity (4 mm/s here): allowed, and said; a slide of
+    0.1 m/s across the heading is not."""
+    slow = tamper(trace, tmp_path / "five.jsonl", decimate(20))
+    result = verify_trace(slow, min_cycles=1)
+    assert result.samples < 600 and result.certified, [c for c in result.checks if not c.ok]
+    side = {c.agent: c for c in result.checks if c.name == "kinematics.sideways"}
+    assert all(0.001 < c.worst < 0.02 for c in side.values()), side   # beyond the tolerance alone
+
+    def slide(rs: Records) -> None:   # A drifts 2 cm a sample (0.1 m/s) across its heading, ten samples
+        for k, r in enumerate(samples(rs)[100:]):
+            a = r["agents"]["A"]
+            step = 0.02 * min(k, 10)
+            a["x"] -= step * math.sin(a["theta"])
+            a["y"] += step * math.cos(a["theta"])
+
+    fails = failed(tamper(slow, tmp_path / "slide.jsonl", slide), spec=False)
+    assert fails[("kinematics.sideways", "A")].count == 10, fails
+    assert "(u_max turn_accel + accel |r|) dt²/12" in fails[("kinematics.sideways", "A")].detail
