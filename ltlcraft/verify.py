@@ -30,6 +30,7 @@ from ltlcraft.sim.follower import WARM_SHARE
 from ltlcraft.sim.physics import CRUSH_SHARE
 from ltlcraft.sim.rod import RodState, torque
 from ltlcraft.trace import MODES, Columns, Event, Provide, Trace, read_trace
+from ltlcraft.trace.read import sample_line
 from ltlcraft.verify_physics import ROUNDING, derive, joint_of, kinematics_checks, physical_checks
 from ltlcraft.vocab import CheckName, EventKind, Mode, Verdict
 
@@ -626,6 +627,35 @@ def _judge_agent(mission: Mission, agent: Agent, trace: Trace, min_cycles: int,
     return checks, ltl_verdict(agent, word, times, lasso, source, missing, min_cycles)
 
 
+#: What every physical check is derived from: the sample times and each agent's pose.
+POSE_FIELDS = ("x", "y", "theta")
+
+
+def require_finite(c: Columns, unrecorded: frozenset[str], path: str) -> None:
+    """Raise TraceError when a sample time or a recorded pose value is missing (null, read as NaN)
+    or not finite: bad input, said once. Left to the checks, one such value would fail most of
+    them at once, and for the rest of the run (the joint angles unwrap the headings cumulatively)."""
+    fields = [("t", c.t), *((f"{a}.{f}", c.of(f, a)) for a in c.agents for f in POSE_FIELDS
+                            if f"{a}.{f}" not in unrecorded)]
+    if all(math.isfinite(float(np.add.reduce(v))) for _, v in fields):   # (the usual case: one sum per column)
+        return
+    bad = np.zeros(len(c), dtype=bool)
+    for _, v in fields:
+        bad |= ~np.isfinite(v)
+    idx = np.flatnonzero(bad)
+    if not idx.size:   # (finite values whose sum overflows)
+        return
+    i = int(idx[0])
+    names = ", ".join(name for name, v in fields if not math.isfinite(float(v[i])))
+    when = f"t = {c.t[i]:.3f} s" if math.isfinite(float(c.t[i])) else (
+        f"after t = {c.t[i - 1]:.3f} s" if i and math.isfinite(float(c.t[i - 1])) else "its time missing")
+    more = f"; {idx.size} samples have one, the last is sample {int(idx[-1]) + 1}" if idx.size > 1 else ""
+    line = sample_line(path, i)
+    where = f"{path}:" if line is None else f"{path}:{line}:"
+    raise TraceError(f"{where} sample {i + 1} ({when}) has no finite {names} (null, NaN or infinite): every "
+                     f"sample needs a number for its time and each recorded pose{more}")
+
+
 def verify_trace(trace: str | os.PathLike[str] | Trace, mission: Mission | None = None, *,
                  min_cycles: int = 2, infer: bool = False, tolerances: Tolerances | None = None) -> VerifyResult:
     """Verify a trace (a path, or a `Trace` already read) against its own mission or, if given,
@@ -652,6 +682,7 @@ def verify_trace(trace: str | os.PathLike[str] | Trace, mission: Mission | None 
         raise error(f"{path}: header sample_rate {trace.header.sample_rate:g} Hz differs from {where}'s "
                     f"simulation.sample_rate {rate:g} Hz")
     c = trace.columns
+    require_finite(c, trace.header.unrecorded, str(path))
     checks: list[Check] = []
     verdicts: list[AgentVerdict] = []
     for agent in mission.agents:

@@ -238,21 +238,23 @@ def motion(c: Columns, col: int, k: int, dt: np.ndarray, per_s: np.ndarray) -> M
     return Motion(t[:-k], dt, u, r, side, _mean(u_rec, t, k), _mean(r_rec, t, k))
 
 
+@np.errstate(divide="ignore", invalid="ignore")
 def kinematics_checks(mission: Mission, c: Columns, sample_rate: float, tol: Tolerances,
                       unrecorded: frozenset[str] = frozenset()) -> list[Check]:
     """Per agent: speed and turn rate within the limits (from the poses and as recorded), the
     accelerations within theirs (from the recorded actual velocities and from the poses), no
     sideways velocity, and the recorded (u, r) agreeing with the pose differences (up to what the
     acceleration limits let a velocity change inside one interval: a·Δt/2). Velocities a source
-    does not record (`unrecorded`: "AGENT.u", "AGENT.r") are left out; the poses still count."""
+    does not record (`unrecorded`: "AGENT.u", "AGENT.r") are left out; the poses still count.
+    An interval of no time (a repeated sample time: `time.order`'s failure) gives inf and NaN,
+    without numpy's warnings: those intervals are left out (`ok`)."""
     k = stride(sample_rate, tol)
     t = c.t
     checks: list[Check] = []
     if len(t) <= k:
         return unjudged(KINEMATICS, c.agents, f"too few samples: {len(t)}, a velocity needs {k + 1}")
     dt = np.subtract(t[k:], t[:-k])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        per_s = np.divide(1.0, dt)
+    per_s = np.divide(1.0, dt)
     ok = dt > 0          # a non-increasing time is `time.order`'s failure, not a speed
     every = bool(ok.all())
     centres = np.add(dt[k:], dt[:-k])   # means over adjacent intervals
@@ -272,10 +274,9 @@ def kinematics_checks(mission: Mission, c: Columns, sample_rate: float, tol: Tol
                 (CheckName.KINEMATICS_ACCEL, m.u, u_rec, lim.max_accel, tol.accel, "m/s²", rs.accel),
                 (CheckName.KINEMATICS_TURN_ACCEL, m.r, r_rec, lim.max_turn_accel, tol.turn_accel, "rad/s²",
                  rs.turn_accel)):
-            with np.errstate(divide="ignore", invalid="ignore"):
-                posed = _change_over(pose, k, centres)
-                both = (_where(ok, every, _change_over(rec, k, m.dt))   # the recorded actual velocities
-                        if rec is not None else np.zeros_like(m.dt))
+            posed = _change_over(pose, k, centres)
+            both = (_where(ok, every, _change_over(rec, k, m.dt))   # the recorded actual velocities
+                    if rec is not None else np.zeros_like(m.dt))
             # Each source against its own rounding: the poses' value less the part of their
             # rounding beyond the recorded velocities', so one allowance serves both.
             posed -= pose_round - rs.recorded_accel
@@ -287,7 +288,7 @@ def kinematics_checks(mission: Mission, c: Columns, sample_rate: float, tol: Tol
         checks.append(bounded(CheckName.KINEMATICS_SIDEWAYS, name, m.t, _where(ok, every, np.abs(m.side)), 0.0,
                               tol.sideways, "m/s", "the velocity across the heading (+ the poses' rounding and "
                               "what a changing (u, r) moves off the chord: (u_max turn_accel + accel |r|) dt²/12)",
-                              _off_chord(m, lim, rs.speed)))
+                              _where(ok, every, _off_chord(m, lim, rs.speed))))
         du = _where(ok, every, _distance(m.u, m.u_rec))
         dr = _where(ok, every, _distance(m.r, m.r_rec))
         over_u = _excess(du, 0.5 * lim.max_accel, m.dt, tol.speed + rs.speed + ROUNDING)

@@ -3,6 +3,7 @@ copy of a real `ltlcraft run` trace that the verifier certified before must now 
 right reason (or be refused as bad input), and the untampered trace must still pass."""
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 from collections.abc import Callable
@@ -367,3 +368,44 @@ def test_a_real_run_sampled_at_5_hz_passes_and_a_slide_at_5_hz_still_fails(trace
     fails = failed(tamper(slow, tmp_path / "slide.jsonl", slide), spec=False)
     assert fails[("kinematics.sideways", "A")].count == 10, fails
     assert "(u_max turn_accel + accel |r|) dt²/12" in fails[("kinematics.sideways", "A")].detail
+
+
+# -- leftovers: messages on missing values, a repeated time, a byte-order mark --------------------------------
+
+def test_a_missing_pose_or_time_is_one_message_naming_the_sample(trace: Path, tmp_path: Path, capsys) -> None:
+    def null_x(rs: Records) -> None:
+        samples(rs)[500]["agents"]["A"]["x"] = None
+
+    bad = tamper(trace, tmp_path / "t.jsonl", null_x)
+    line = next(k for k, text in enumerate(bad.read_text().splitlines(), 1) if '"x": null' in text)
+    code, out = verify(capsys, str(bad), "--spec", str(SPEC))
+    assert code == 2 and out.count("\n") == 1, out   # one line, no table of failing checks
+    assert f"t.jsonl:{line}: sample 501 (t = 5.000 s) has no finite A.x (null, NaN or infinite)" in out, out
+    packed = tmp_path / "t.npz"
+    assert main(["convert", str(trace), str(packed)]) == 0
+    capsys.readouterr()
+    stored = read_npz(packed)
+    columns = dataclasses.replace(stored.columns, t=stored.columns.t.copy())
+    columns.t[7] = float("nan")
+    with (tmp_path / "nan.npz").open("wb") as fh:
+        write_npz(fh, dataclasses.replace(stored, columns=columns))
+    code, out = verify(capsys, str(tmp_path / "nan.npz"), "--spec", str(SPEC))
+    assert code == 2 and out.count("\n") == 1 and "nan.npz: sample 8 (after t = 0.060 s) has no finite t" in out, out
+
+
+def test_a_repeated_time_fails_time_order_alone_without_numpy_warnings(trace: Path, tmp_path: Path, capsys) -> None:
+    def repeat(rs: Records) -> None:   # (pytest turns any warning into an error: exit 3, were there one)
+        at = rs.index(samples(rs)[300])
+        rs.insert(at + 1, copy.deepcopy(rs[at]))   # the same sample twice
+
+    code, out = verify(capsys, str(tamper(trace, tmp_path / "t.jsonl", repeat)), "--spec", str(SPEC),
+                       "--min-cycles", "1")
+    assert code == 1 and "Warning" not in out
+    assert "FAIL" in check_line(out, "time.order", "run") and "1 of 41 checks failed" in out, out
+
+
+def test_a_byte_order_mark_before_a_json_lines_trace_is_skipped(trace: Path, tmp_path: Path) -> None:
+    marked = tmp_path / "bom.jsonl"
+    marked.write_bytes(b"\xef\xbb\xbf" + trace.read_bytes())
+    assert verify_trace(marked, min_cycles=1).to_json() | {"trace": ""} == verify_trace(
+        trace, min_cycles=1).to_json() | {"trace": ""}

@@ -75,6 +75,9 @@ def finite_number(value: Any) -> bool:
         return False
 
 
+#: The UTF-8 byte-order mark some editors put first in a text file; JSON allows a reader to skip
+#: it (RFC 8259, 8.1), and the exact reader does (the fast one leaves such a file to it).
+BOM = "\ufeff"
 # One instance: `json.loads(kw=...)` builds one per call.
 DECODER = json.JSONDecoder(parse_constant=_no_constant, parse_float=_finite_float)
 
@@ -85,6 +88,8 @@ def iter_records(path: str | os.PathLike[str]) -> Iterator[tuple[int, dict[str, 
     try:
         with open_text(p, "r") as fh:
             for lineno, line in enumerate(fh, 1):
+                if lineno == 1 and line.startswith(BOM):
+                    line = line[len(BOM):]   # (an editor's byte-order mark: no part of the JSON)
                 if not line.strip():
                     continue  # a blank line (an editor's trailing newline) holds no record
                 if not line.endswith("\n"):
@@ -194,6 +199,24 @@ def checked_records(p: Path) -> Iterator[tuple[int, str, dict[str, Any]]]:
                f"file holds {n_samples} and {n_events}")
         raise TraceError(msg)
     yield 0, "end", end
+
+
+def sample_line(path: str | os.PathLike[str], index: int) -> int | None:
+    """The line of sample `index` (from 0) of a JSON Lines trace, for a message about it; None for
+    any other file (a columnar trace, a robot log: no lines) or when it does not hold that sample."""
+    p = Path(path)
+    if not p.name.endswith((".jsonl", ".jsonl.gz")):
+        return None
+    seen = 0
+    try:
+        for lineno, kind, _ in checked_records(p):
+            if kind == "sample":
+                if seen == index:
+                    return lineno
+                seen += 1
+    except TraceError:
+        return None
+    return None
 
 
 @dataclass(frozen=True, slots=True, eq=False)
