@@ -1,4 +1,4 @@
 """`python -m ltlcraft`: the same entry point as the console script."""
-from ltlcraft.cli import main
+from ltlcraft.cli import entrypoint
 
-raise SystemExit(main())
+entrypoint()

@@ -5,6 +5,7 @@ Exit codes follow Spot: 0 success, 1 negative verdict (no plan, violated trace),
 from __future__ import annotations
 
 import argparse
+import atexit
 import importlib
 import os
 import sys
@@ -112,6 +113,24 @@ def _describe(err: Exception) -> tuple[str, int]:
     return bug, 3
 
 
+# Commands whose process ends as soon as their output is out (see `entrypoint`): their work
+# leaves nothing behind but what they printed and the files they wrote atomically before returning.
+QUICK_EXIT = frozenset({"verify"})
+
+
 def entrypoint() -> None:
-    """Console-script target."""
-    raise SystemExit(main())
+    """Console-script and `python -m ltlcraft` target. For the commands of QUICK_EXIT the process
+    exits without the interpreter's teardown (freeing every module, object and array one by one:
+    ~0.045 s CPU after `ltlcraft verify` of an hour's trace, a tenth of its work) once stdout and
+    stderr are flushed and the exit handlers have run: nothing is lost. Should a flush fail (a
+    closed pipe), the ordinary exit reports it as it always does."""
+    code = main()
+    if _chosen(sys.argv[1:]) in QUICK_EXIT:
+        try:
+            sys.stdout.flush()
+            sys.stderr.flush()
+        except Exception:   # (the ordinary exit below meets the same failure and reports it)
+            raise SystemExit(code) from None
+        atexit._run_exitfuncs()
+        os._exit(code)
+    raise SystemExit(code)

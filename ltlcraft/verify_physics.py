@@ -285,10 +285,15 @@ def kinematics_checks(mission: Mission, c: Columns, sample_rate: float, tol: Tol
                                   f"the acceleration (of the recorded velocities, and of the poses' less "
                                   f"{pose_round - rs.recorded_accel:.3g} of rounding; + their rounding)",
                                   rs.recorded_accel))
-        checks.append(bounded(CheckName.KINEMATICS_SIDEWAYS, name, m.t, _where(ok, every, np.abs(m.side)), 0.0,
-                              tol.sideways, "m/s", "the velocity across the heading (+ the poses' rounding and "
-                              "what a changing (u, r) moves off the chord: (u_max turn_accel + accel |r|) dt²/12)",
-                              _where(ok, every, _off_chord(m, lim, rs.speed))))
+        side = _where(ok, every, np.abs(m.side))
+        # (the per-interval allowance only when some value needs more than the rounding: else the
+        # check passes either way, and the same Check comes without the array)
+        off = (rs.speed if side.size and float(side.max()) <= rs.speed + tol.sideways else
+               _where(ok, every, _off_chord(m, lim, rs.speed)))
+        checks.append(bounded(CheckName.KINEMATICS_SIDEWAYS, name, m.t, side, 0.0, tol.sideways, "m/s",
+                              "the velocity across the heading (+ the poses' rounding and what a changing (u, r) "
+                              "moves off the chord: (u_max turn_accel + accel |r|) dt²/12)", off))
+        del side, off
         du = _where(ok, every, _distance(m.u, m.u_rec))
         dr = _where(ok, every, _distance(m.r, m.r_rec))
         over_u = _excess(du, 0.5 * lim.max_accel, m.dt, tol.speed + rs.speed + ROUNDING)

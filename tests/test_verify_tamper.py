@@ -5,8 +5,12 @@ from __future__ import annotations
 
 import dataclasses
 import gzip
+import io
 import json
+import os
 import re
+import subprocess
+import sys
 import xml.etree.ElementTree as ET
 from collections.abc import Callable
 from pathlib import Path
@@ -228,6 +232,20 @@ def test_json_output_is_the_full_result(physical_trace_path: Path, capsys) -> No
     assert doc["tolerances"]["speed"] == 1e-3
     speed = next(c for c in doc["checks"] if c["name"] == "kinematics.speed")
     assert (speed["limit"], speed["tolerance"], speed["unit"]) == (0.6, 1e-3, "m/s")
+
+
+def test_the_verify_process_exits_quickly_with_all_its_output(physical_trace_path: Path, tmp_path: Path) -> None:
+    """`python -m ltlcraft verify` skips the interpreter's teardown (`cli.entrypoint`): its buffered
+    stdout (more than one buffer of it) and stderr, its JUnit file and its exit code are all there."""
+    bad = tamper(physical_trace_path, tmp_path / "t.jsonl", lambda rs: rs[provides(rs, "A")[1]].update(region="R2"))
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}   # (buffered, as by default)
+    for path, code in ((physical_trace_path, 0), (bad, 1)):
+        junit = tmp_path / f"{code}.xml"
+        done = subprocess.run([sys.executable, "-m", "ltlcraft", "verify", str(path), "--json", "--junit", str(junit)],
+                              capture_output=True, text=True, env=env, cwd=Path(__file__).parents[1], check=False)
+        assert done.returncode == code and len(done.stdout) > io.DEFAULT_BUFFER_SIZE, done.stderr
+        assert json.loads(done.stdout)["violated"] is bool(code) and "warning: no --spec" in done.stderr
+        assert ET.parse(junit).getroot().get("failures") == str(code)
 
 
 def test_junit_has_a_case_per_agent_per_check_and_marks_failures(physical_trace_path: Path, tmp_path: Path,
