@@ -22,7 +22,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ltlcraft.checks import Check, bounded, over_samples, within
+from ltlcraft.checks import Bounded, Check, Peak, bounded, over_samples, within
 from ltlcraft.geometry import Shapes
 from ltlcraft.mission.model import Mission, RobotLimits, Tolerances
 from ltlcraft.sim.rod import RodState, lateral_bound, rod_state, wrap
@@ -136,11 +136,20 @@ def _skipping(check: Check, skipped: list[str]) -> Check:
 # Kinematics
 # ------------------------------------------------------------------------------------------------
 
+#: Intervals the kinematics checks take at a time. A block's temporaries (some thirty arrays of
+#: this length, 256 KiB each) are freed and reused by the next block, so they stay in the cache and
+#: are faulted in once, not some thirty arrays of the whole run's length, each first touched page
+#: by page (45 MB on an hour's trace). Every value is the same float either way; `Bounded` and
+#: `Agreement` make the same checks of the blocks as of the whole run.
+BLOCK = 32768
+
+
 @dataclass(frozen=True, slots=True)
 class Motion:
-    """One agent's motion between samples i and i + k (k from `Tolerances.window`), from its
-    poses: start time, interval, forward speed along the mean heading (arc-corrected), turn rate,
-    sideways speed, and the recorded (u, r) averaged over the interval (trapezoid)."""
+    """One agent's motion over the intervals from sample i to i + k (k from `Tolerances.window`)
+    of a run of samples, from its poses: start time, interval, forward speed along the mean
+    heading (arc-corrected), turn rate, sideways speed, and the recorded (u, r) averaged over
+    the interval (trapezoid)."""
 
     t: np.ndarray
     dt: np.ndarray
@@ -179,13 +188,18 @@ def stride(sample_rate: float, tol: Tolerances) -> int:
     return max(1, round(span)) if span < 2.0**62 else 2**62
 
 
-def _mean(v: np.ndarray, t: np.ndarray, k: int) -> np.ndarray:
-    """The trapezoid mean of v over [t_i, t_{i+k}] for every i (k = 1: the two ends' mean)."""
-    if k == 1:
+def _area(v: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """The trapezoid integral of v from t_0 to each t_i (0 at i = 0)."""
+    return np.concatenate(([0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(t))))
+
+
+def _mean(v: np.ndarray, t: np.ndarray, k: int, area: np.ndarray | None) -> np.ndarray:
+    """The trapezoid mean of v over [t_i, t_{i+k}] for every i: for k = 1 the two ends' mean,
+    else from `area` (`_area` of v, at the same samples)."""
+    if area is None:
         mean = np.add(v[1:], v[:-1])
         mean *= 0.5
         return mean
-    area = np.concatenate(([0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(t))))
     with np.errstate(divide="ignore", invalid="ignore"):
         return (area[k:] - area[:-k]) / (t[k:] - t[:-k])
 
@@ -208,14 +222,15 @@ def _arc_over_chord(half: np.ndarray) -> np.ndarray:
     return arc
 
 
-def motion(c: Columns, col: int, k: int, dt: np.ndarray, per_s: np.ndarray) -> Motion:
-    """The motion of agent column `col` over every stride of k samples (`dt`: the strides'
-    intervals, `per_s`: their reciprocals, the same for every agent). In place where it can be,
-    each step the operation of the plain formula on the same floats: fresh memory costs more than
-    the arithmetic on a long trace."""
-    t = c.t
-    x, y, th = c.agent[:, col, 0], c.agent[:, col, 1], c.agent[:, col, 2]
-    u_rec, r_rec = c.agent[:, col, 3], c.agent[:, col, 4]
+def motion(t: np.ndarray, pose: np.ndarray, k: int, dt: np.ndarray, per_s: np.ndarray,
+           areas: tuple[np.ndarray, np.ndarray] | None = None) -> Motion:
+    """The motion of one agent over every stride of k samples: `pose` (len(t), AGENT_FIELDS) its
+    fields at the times `t`, `dt` the strides' intervals and `per_s` their reciprocals (the same
+    for every agent), `areas` `_area` of its recorded u and r at these samples (None for k = 1).
+    In place where it can be, each step the operation of the plain formula on the same floats:
+    fresh memory costs more than the arithmetic."""
+    x, y, th = pose[:, 0], pose[:, 1], pose[:, 2]
+    u_rec, r_rec = pose[:, 3], pose[:, 4]
     dx, dy = np.subtract(x[k:], x[:-k]), np.subtract(y[k:], y[:-k])
     dth = np.subtract(th[k:], th[:-k])
     wrap(dth, out=dth)
@@ -235,7 +250,81 @@ def motion(c: Columns, col: int, k: int, dt: np.ndarray, per_s: np.ndarray) -> M
     u *= _arc_over_chord(half)
     u *= per_s
     r = np.multiply(dth, per_s, out=dth)
-    return Motion(t[:-k], dt, u, r, side, _mean(u_rec, t, k), _mean(r_rec, t, k))
+    u_area, r_area = areas if areas is not None else (None, None)
+    return Motion(t[:-k], dt, u, r, side, _mean(u_rec, t, k, u_area), _mean(r_rec, t, k, r_area))
+
+
+class Kinematics:
+    """One agent's kinematics checks (see `kinematics_checks`), made block by block of intervals
+    (`add`) and given at the end (`checks`). Mutable: an accumulator."""
+
+    __slots__ = ("accel", "agree", "areas", "k", "lim", "pose", "rec", "rs", "sideways", "speed", "tol", "turn_accel",
+                 "turn_rate")
+
+    def __init__(self, mission: Mission, c: Columns, col: int, k: int, tol: Tolerances, rs: RoundingSlack,
+                 unrecorded: frozenset[str]) -> None:
+        name = c.agents[col]
+        lim = self.lim = mission.agent(name).robot
+        self.k, self.tol, self.rs = k, tol, rs
+        self.pose = c.agent[:, col, :]
+        self.rec = (_recorded(c, col, "u", unrecorded), _recorded(c, col, "r", unrecorded))
+        self.areas = None if k == 1 else (_area(self.pose[:, 3], c.t), _area(self.pose[:, 4], c.t))
+        self.speed = Bounded(CheckName.KINEMATICS_SPEED, name, lim.max_speed, tol.speed, "m/s",
+                             "|u| (from the poses and as recorded; + their rounding)")
+        self.turn_rate = Bounded(CheckName.KINEMATICS_TURN_RATE, name, lim.max_turn_rate, tol.turn_rate, "rad/s",
+                                 "|r| (from the poses and as recorded; + their rounding)")
+        self.accel, self.turn_accel = (
+            Bounded(check, name, limit, slack, unit, f"the acceleration (of the recorded velocities, and of the "
+                    f"poses' less {pose_round - rs.recorded_accel:.3g} of rounding; + their rounding)")
+            for check, limit, slack, unit, pose_round in (
+                (CheckName.KINEMATICS_ACCEL, lim.max_accel, tol.accel, "m/s²", rs.accel),
+                (CheckName.KINEMATICS_TURN_ACCEL, lim.max_turn_accel, tol.turn_accel, "rad/s²", rs.turn_accel)))
+        self.sideways = Bounded(CheckName.KINEMATICS_SIDEWAYS, name, 0.0, tol.sideways, "m/s",
+                                "the velocity across the heading (+ the poses' rounding and what a changing (u, r) "
+                                "moves off the chord: (u_max turn_accel + accel |r|) dt²/12)")
+        self.agree = Agreement(name, tol)
+
+    def add(self, lo: int, n: int, t: np.ndarray, dt: np.ndarray, per_s: np.ndarray) -> None:
+        """The intervals lo .. lo + n - 1: `t` the times of samples lo on, through lo + n - 1 + 2k
+        where the run has them (the accelerations of the block's last intervals need the next k),
+        `dt` and `per_s` the intervals from each of them but the last k and their reciprocals."""
+        k, lim, tol, rs = self.k, self.lim, self.tol, self.rs
+        hi = lo + len(t)
+        areas = None if self.areas is None else (self.areas[0][lo:hi], self.areas[1][lo:hi])
+        whole = motion(t, self.pose[lo:hi], k, dt, per_s, areas)
+        ok = dt > 0          # a non-increasing time is `time.order`'s failure, not a speed
+        every = bool(ok.all())
+        m = Motion(*(v[:n] for v in (whole.t, whole.dt, whole.u, whole.r, whole.side, whole.u_rec, whole.r_rec)))
+        u_rec, r_rec = (None if v is None else v[lo:lo + n + k] for v in self.rec)
+        self.speed.add(m.t, _peak(ok[:n], every, m.u, u_rec, k), rs.speed)
+        self.turn_rate.add(m.t, _peak(ok[:n], every, m.r, r_rec, k), rs.turn_rate)
+        centres = np.add(dt[k:], dt[:-k])   # means over adjacent intervals
+        centres *= 0.5
+        for acc, pose, rec, pose_round in ((self.accel, whole.u, u_rec, rs.accel),
+                                           (self.turn_accel, whole.r, r_rec, rs.turn_accel)):
+            posed = _change_over(pose, k, centres)   # (up to n values: the run's last k have none)
+            both = (_where(ok[:n], every, _change_over(rec, k, m.dt))   # the recorded actual velocities
+                    if rec is not None else np.zeros_like(m.dt))
+            # Each source against its own rounding: the poses' value less the part of their
+            # rounding beyond the recorded velocities', so one allowance serves both.
+            posed -= pose_round - rs.recorded_accel
+            head = both[:len(posed)]
+            np.fmax(head, posed if every else np.where(ok[k:] & ok[:-k], posed, 0.0), out=head)
+            acc.add(m.t, both, rs.recorded_accel)
+        side = _where(ok[:n], every, np.abs(m.side))
+        # (the per-interval allowance only when some value needs more than the rounding: else the
+        # check passes either way, and the same Check comes without the array)
+        off = (rs.speed if side.size and float(side.max()) <= rs.speed + tol.sideways else
+               _where(ok[:n], every, _off_chord(m, lim, rs.speed)))
+        self.sideways.add(m.t, side, off)
+        du = _where(ok[:n], every, _distance(m.u, m.u_rec))
+        dr = _where(ok[:n], every, _distance(m.r, m.r_rec))
+        self.agree.add(m, du, dr, _excess(du, 0.5 * lim.max_accel, m.dt, tol.speed + rs.speed + ROUNDING),
+                       _excess(dr, 0.5 * lim.max_turn_accel, m.dt, tol.turn_rate + rs.turn_rate + ROUNDING))
+
+    def checks(self) -> list[Check]:
+        """speed, turn rate, acceleration, turn acceleration, sideways, velocity agreement."""
+        return [a.check() for a in (self.speed, self.turn_rate, self.accel, self.turn_accel, self.sideways, self.agree)]
 
 
 @np.errstate(divide="ignore", invalid="ignore")
@@ -247,60 +336,23 @@ def kinematics_checks(mission: Mission, c: Columns, sample_rate: float, tol: Tol
     acceleration limits let a velocity change inside one interval: a·Δt/2). Velocities a source
     does not record (`unrecorded`: "AGENT.u", "AGENT.r") are left out; the poses still count.
     An interval of no time (a repeated sample time: `time.order`'s failure) gives inf and NaN,
-    without numpy's warnings: those intervals are left out (`ok`)."""
+    without numpy's warnings: those intervals are left out (`ok`). Made over `BLOCK` intervals at
+    a time."""
     k = stride(sample_rate, tol)
     t = c.t
-    checks: list[Check] = []
     if len(t) <= k:
         return unjudged(KINEMATICS, c.agents, f"too few samples: {len(t)}, a velocity needs {k + 1}")
-    dt = np.subtract(t[k:], t[:-k])
-    per_s = np.divide(1.0, dt)
-    ok = dt > 0          # a non-increasing time is `time.order`'s failure, not a speed
-    every = bool(ok.all())
-    centres = np.add(dt[k:], dt[:-k])   # means over adjacent intervals
-    centres *= 0.5
+    n = len(t) - k   # intervals
     rs = RoundingSlack.over(k / sample_rate)   # (the nominal interval: `time.*` hold the real ones to it)
-    for col, name in enumerate(c.agents):
-        lim = mission.agent(name).robot
-        m = motion(c, col, k, dt, per_s)
-        u_rec = _recorded(c, col, "u", unrecorded)
-        r_rec = _recorded(c, col, "r", unrecorded)
-        checks.append(bounded(CheckName.KINEMATICS_SPEED, name, m.t, _peak(ok, every, m.u, u_rec, k), lim.max_speed,
-                              tol.speed, "m/s", "|u| (from the poses and as recorded; + their rounding)", rs.speed))
-        checks.append(bounded(CheckName.KINEMATICS_TURN_RATE, name, m.t, _peak(ok, every, m.r, r_rec, k),
-                              lim.max_turn_rate, tol.turn_rate, "rad/s",
-                              "|r| (from the poses and as recorded; + their rounding)", rs.turn_rate))
-        for check, pose, rec, limit, slack, unit, pose_round in (
-                (CheckName.KINEMATICS_ACCEL, m.u, u_rec, lim.max_accel, tol.accel, "m/s²", rs.accel),
-                (CheckName.KINEMATICS_TURN_ACCEL, m.r, r_rec, lim.max_turn_accel, tol.turn_accel, "rad/s²",
-                 rs.turn_accel)):
-            posed = _change_over(pose, k, centres)
-            both = (_where(ok, every, _change_over(rec, k, m.dt))   # the recorded actual velocities
-                    if rec is not None else np.zeros_like(m.dt))
-            # Each source against its own rounding: the poses' value less the part of their
-            # rounding beyond the recorded velocities', so one allowance serves both.
-            posed -= pose_round - rs.recorded_accel
-            np.fmax(both[:-k], posed if every else np.where(ok[k:] & ok[:-k], posed, 0.0), out=both[:-k])
-            checks.append(bounded(check, name, m.t, both, limit, slack, unit,
-                                  f"the acceleration (of the recorded velocities, and of the poses' less "
-                                  f"{pose_round - rs.recorded_accel:.3g} of rounding; + their rounding)",
-                                  rs.recorded_accel))
-        side = _where(ok, every, np.abs(m.side))
-        # (the per-interval allowance only when some value needs more than the rounding: else the
-        # check passes either way, and the same Check comes without the array)
-        off = (rs.speed if side.size and float(side.max()) <= rs.speed + tol.sideways else
-               _where(ok, every, _off_chord(m, lim, rs.speed)))
-        checks.append(bounded(CheckName.KINEMATICS_SIDEWAYS, name, m.t, side, 0.0, tol.sideways, "m/s",
-                              "the velocity across the heading (+ the poses' rounding and what a changing (u, r) "
-                              "moves off the chord: (u_max turn_accel + accel |r|) dt²/12)", off))
-        del side, off
-        du = _where(ok, every, _distance(m.u, m.u_rec))
-        dr = _where(ok, every, _distance(m.r, m.r_rec))
-        over_u = _excess(du, 0.5 * lim.max_accel, m.dt, tol.speed + rs.speed + ROUNDING)
-        over_r = _excess(dr, 0.5 * lim.max_turn_accel, m.dt, tol.turn_rate + rs.turn_rate + ROUNDING)
-        checks.append(_agreement(name, m, du, dr, over_u, over_r, tol))
-        del m, posed, both, du, dr, over_u, over_r   # freed: the next agent reuses their memory
-    return checks
+    agents = [Kinematics(mission, c, col, k, tol, rs, unrecorded) for col in range(len(c.agents))]
+    for lo in range(0, n, BLOCK):
+        size = min(BLOCK, n - lo)
+        tb = t[lo:lo + size + 2 * k]
+        dt = np.subtract(tb[k:], tb[:-k])
+        per_s = np.divide(1.0, dt)
+        for agent in agents:
+            agent.add(lo, size, tb, dt, per_s)
+    return [check for agent in agents for check in agent.checks()]
 
 
 #: The per-agent kinematics checks, in the order `kinematics_checks` gives them.
@@ -370,7 +422,8 @@ def _where(ok: np.ndarray, every: bool, v: np.ndarray) -> np.ndarray:
 
 
 def _peak(ok: np.ndarray, every: bool, pose: np.ndarray, rec: np.ndarray | None, k: int) -> np.ndarray:
-    """Per interval the largest |velocity|: from the poses, or recorded at either end (0 where not `ok`)."""
+    """Per interval the largest |velocity|: from the poses, or recorded at either end (0 where not
+    `ok`); `rec` holds the recorded velocities from each interval's start through the last's end."""
     peak = np.abs(pose)
     if rec is not None:
         a = np.abs(rec)
@@ -379,27 +432,49 @@ def _peak(ok: np.ndarray, every: bool, pose: np.ndarray, rec: np.ndarray | None,
     return _where(ok, every, peak)
 
 
-def _agreement(name: str, m: Motion, du: np.ndarray, dr: np.ndarray, over_u: np.ndarray, over_r: np.ndarray,
-               tol: Tolerances) -> Check:
-    """`kinematics.velocity`: the recorded (u, r) against the pose differences."""
-    peak = float(du.max()) if du.size else np.nan
-    worst: float | None = peak
-    if not np.isfinite(peak):
-        finite = du[np.isfinite(du)]
-        worst = float(finite.max()) if finite.size else None
-    base = Check(CheckName.KINEMATICS_VELOCITY, name, True, worst=worst, limit=0.0, tolerance=tol.speed, unit="m/s")
-    if over_u.max(initial=-np.inf) <= 0 and over_r.max(initial=-np.inf) <= 0:   # (NaN fails both)
-        return base
-    bad = ~(over_u <= 0) | ~(over_r <= 0)
-    idx = np.flatnonzero(bad)
-    i = int(idx[0])
-    which = "u" if not over_u[i] <= 0 else "r"
-    pose, rec, unit = (m.u, m.u_rec, "m/s") if which == "u" else (m.r, m.r_rec, "rad/s")
-    detail = (f"at t = {m.t[i]:.3f} s the poses move at {which} = {pose[i]:.4g} {unit}, the recorded {which} "
-              f"averages {rec[i]:.4g} {unit} over the {m.dt[i]:.3g} s interval (allowed: a·dt/2 + "
-              f"{tol.speed if which == 'u' else tol.turn_rate:g})")
-    return Check(CheckName.KINEMATICS_VELOCITY, name, False, int(idx.size), float(m.t[i]), float(m.t[idx[-1]]), detail,
-                 float(np.max(np.where(bad & np.isfinite(du), du, 0.0))), 0.0, tol.speed, "m/s")
+class Agreement:
+    """`kinematics.velocity` of one agent, the recorded (u, r) against the pose differences, made
+    block by block of intervals (`add`; the same check as of all at once). Mutable: an accumulator."""
+
+    __slots__ = ("count", "detail", "first", "last", "name", "peak", "tol", "worst")
+
+    def __init__(self, name: str, tol: Tolerances) -> None:
+        self.name, self.tol = name, tol
+        self.peak = Peak()
+        self.count = 0
+        self.first = self.last = math.nan
+        self.detail = ""
+        self.worst = 0.0   # the largest finite |u − u_rec| where the check fails (0 if there is none)
+
+    def add(self, m: Motion, du: np.ndarray, dr: np.ndarray, over_u: np.ndarray, over_r: np.ndarray) -> None:
+        """The next intervals: their motion, |u − u_rec| and |r − r_rec|, and how far each lies beyond
+        what the interval allows (`_excess`; > 0 or NaN fails)."""
+        self.peak.add(du)
+        if over_u.max(initial=-np.inf) <= 0 and over_r.max(initial=-np.inf) <= 0:   # (NaN fails both)
+            return
+        bad = ~(over_u <= 0) | ~(over_r <= 0)
+        idx = np.flatnonzero(bad)
+        if not self.count:
+            i = int(idx[0])
+            which = "u" if not over_u[i] <= 0 else "r"
+            pose, rec, unit = (m.u, m.u_rec, "m/s") if which == "u" else (m.r, m.r_rec, "rad/s")
+            tol = self.tol
+            self.first = float(m.t[i])
+            self.detail = (f"at t = {m.t[i]:.3f} s the poses move at {which} = {pose[i]:.4g} {unit}, the recorded "
+                           f"{which} averages {rec[i]:.4g} {unit} over the {m.dt[i]:.3g} s interval (allowed: a·dt/2 "
+                           f"+ {tol.speed if which == 'u' else tol.turn_rate:g})")
+        self.count += int(idx.size)
+        self.last = float(m.t[idx[-1]])
+        self.worst = max(self.worst, float(np.max(np.where(bad & np.isfinite(du), du, 0.0))))
+
+    def check(self) -> Check:
+        """The check over every interval given."""
+        tol = self.tol.speed
+        if not self.count:
+            return Check(CheckName.KINEMATICS_VELOCITY, self.name, True, worst=self.peak.worst, limit=0.0,
+                         tolerance=tol, unit="m/s")
+        return Check(CheckName.KINEMATICS_VELOCITY, self.name, False, self.count, self.first, self.last, self.detail,
+                     self.worst, 0.0, tol, "m/s")
 
 
 # ------------------------------------------------------------------------------------------------

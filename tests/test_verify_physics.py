@@ -318,3 +318,44 @@ def test_the_envelope_and_the_verifier_derive_the_same_rod(physical_trace_path: 
     assert np.array_equal(env.lateral, state.lateral)
     assert env.lateral_bound(mission) == lateral_bound(mission)
     assert np.abs(state.lateral).max() <= lateral_bound(mission)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(block=st.integers(5, 2000), window=st.sampled_from([0.0, 0.03, 0.5]),
+       edits=st.lists(st.tuples(st.integers(0, 10**6), st.integers(0, 1), st.integers(0, 4),
+                                st.sampled_from([math.nan, math.inf, 5.0, -3.0, 0.2])), max_size=6),
+       times=st.lists(st.integers(0, 10**6), max_size=2), unrecorded=st.booleans())
+def test_kinematics_in_blocks_are_the_checks_of_the_whole_run(physical_trace_path: Path, block: int, window: float,
+                                                               edits, times, unrecorded: bool) -> None:
+    """The kinematics checks made block by block of intervals (`verify_physics.BLOCK`) are the
+    checks of the whole run at once: counts, first and last times, worst values and detail lines,
+    on a trace with NaN, infinite and spiking poses and velocities and time going back."""
+    import dataclasses
+
+    import numpy as np
+
+    import ltlcraft.verify_physics as vp
+    from ltlcraft.trace import read_trace
+
+    trace = read_trace(physical_trace_path)
+    c = trace.columns
+    n = len(c)
+    agent, t = np.array(c.agent), np.array(c.t)
+    for at, col, field, value in edits:
+        agent[at % n, col, field] += value
+    for at in times:
+        t[at % n] = t[(at % n) - 3]
+    c = dataclasses.replace(c, agent=np.asfortranarray(agent), t=t)
+    tol = Tolerances(window=window)
+    skip = frozenset({f"{c.agents[0]}.u", f"{c.agents[1]}.r"}) if unrecorded else frozenset()
+    mission, rate = trace.header.mission, trace.header.sample_rate
+    assert block < n <= vp.BLOCK   # (the whole run is one block, `block` cuts it in several)
+    with np.errstate(all="ignore"):
+        whole = vp.kinematics_checks(mission, c, rate, tol, skip)
+        saved, vp.BLOCK = vp.BLOCK, block
+        try:
+            blocks = vp.kinematics_checks(mission, c, rate, tol, skip)
+        finally:
+            vp.BLOCK = saved
+    assert repr(blocks) == repr(whole)   # (repr: NaN worst values compare too)
+    assert not all(check.ok for check in whole) or not edits   # (every edit breaks some check)
