@@ -419,13 +419,13 @@ def trace_from_stored(p: Path, stored: Stored, header: TraceHeader | None = None
         if t < last_t:
             raise TraceError(f"{p}: event {k + 1}: event time goes backwards ({t} after {last_t})")
         last_t = t
-        where = f"event {k + 1} ({rec['event']} at t = {t})"
         if not isinstance(rec.get("agent"), str) or rec["agent"] not in names:
-            raise TraceError(f"{p}: {where} names agent {rec.get('agent')!r}, not one of the mission's {sorted(names)}")
+            raise TraceError(f"{p}: {_where(k, rec, t)} names agent {rec.get('agent')!r}, not one of the mission's "
+                             f"{sorted(names)}")
         try:
             events.append(event_from_json(rec))
         except ValueError as err:
-            raise TraceError(f"{p}: {where} {err}") from None
+            raise TraceError(f"{p}: {_where(k, rec, t)} {err}") from None
     end_rec = stored.end
     try:
         end = TraceEnd(EndReason(str(end_rec.get("reason"))), int(end_rec.get("samples", -1)),
@@ -440,10 +440,17 @@ def trace_from_stored(p: Path, stored: Stored, header: TraceHeader | None = None
     return Trace(p, header, stored.columns, tuple(events), end)
 
 
+def _where(k: int, rec: Mapping[str, Any], t: float) -> str:
+    """Which stored event a message is about (k from 0)."""
+    return f"event {k + 1} ({rec['event']} at t = {t})"
+
+
 def _check_codes(p: Path, c: Columns) -> None:
     """Stored leader codes must name an agent or none (-1), mode codes a mode: TraceError naming
-    the first sample that does not."""
+    the first sample that does not (looked for only when the least or the largest code is out)."""
     for name, codes, top, lowest in (("leader", c.leader, len(c.agents), -1), ("mode", c.mode, len(MODES), 0)):
+        if not codes.size or (int(codes.min()) >= lowest and int(codes.max()) < top):
+            continue
         bad = np.flatnonzero(((codes < lowest) | (codes >= top)).reshape(len(codes), -1).any(axis=1))
         if bad.size:
             i = int(bad[0])
