@@ -37,13 +37,39 @@ class Check:
     unit: str = ""
 
 
+class Samples:
+    """`over_samples` of a violation mask given block by block, in sample order: the same check as
+    of the whole mask at once. Mutable: an accumulator, one per check."""
+
+    __slots__ = ("count", "first", "last")
+
+    def __init__(self) -> None:
+        self.count = 0
+        self.first = self.last = -1   # the first and last bad sample (-1: none yet)
+
+    def add(self, lo: int, bad: np.ndarray) -> None:
+        """The mask of samples lo, lo + 1, ... (True: the sample breaks the check)."""
+        idx = np.flatnonzero(bad)
+        if idx.size:
+            if self.first < 0:
+                self.first = lo + int(idx[0])
+            self.count += int(idx.size)
+            self.last = lo + int(idx[-1])
+
+    def check(self, name: CheckName, t: np.ndarray, describe: Callable[[int], str], agent: str | None = None) -> Check:
+        """The check over every sample given; `describe(i)` explains the first bad sample i."""
+        if self.first < 0:
+            return Check(name, agent, True)
+        return Check(name, agent, False, self.count, float(t[self.first]), float(t[self.last]),
+                     describe(self.first))
+
+
 def over_samples(name: CheckName, t: np.ndarray, bad: np.ndarray, describe: Callable[[int], str],
                  agent: str | None = None) -> Check:
     """A sample check from its violation mask; `describe(i)` explains the first bad sample i."""
-    idx = np.flatnonzero(bad)
-    if not idx.size:
-        return Check(name, agent, True)
-    return Check(name, agent, False, int(idx.size), float(t[idx[0]]), float(t[idx[-1]]), describe(int(idx[0])))
+    acc = Samples()
+    acc.add(0, bad)
+    return acc.check(name, t, describe, agent)
 
 
 def within(name: CheckName, agent: str | None, peak: float, limit: float, tolerance: float, unit: str,

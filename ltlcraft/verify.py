@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from ltlcraft.checks import Check, over_samples
+from ltlcraft.checks import Check, Samples, over_samples
 from ltlcraft.errors import SpecError, TraceError
 from ltlcraft.logic.lasso import holds
 from ltlcraft.logic.words import LassoWord, infer_lasso, letters
@@ -31,7 +31,7 @@ from ltlcraft.sim.physics import CRUSH_SHARE
 from ltlcraft.sim.rod import RodState, torque
 from ltlcraft.trace import MODES, Columns, Event, Provide, Trace, read_trace
 from ltlcraft.trace.read import sample_line
-from ltlcraft.verify_physics import ROUNDING, derive, joint_of, kinematics_checks, physical_checks
+from ltlcraft.verify_physics import BLOCK, ROUNDING, derive, kinematics_checks, of_role, physical_checks
 from ltlcraft.vocab import CheckName, EventKind, Mode, Verdict
 
 __all__ = ["AgentVerdict", "Check", "VerifyResult", "contact_checks", "fairness_bound", "ltl_verdict",
@@ -230,29 +230,33 @@ def contact_checks(mission: Mission, c: Columns, events: Sequence[Event], derive
     tol = mission.verify if tolerances is None else tolerances
     t, crush = c.t, CRUSH_SHARE * mission.object.max_force   # the simulator stops a run as crushed there
     force, phi = c.value("F"), c.value("phi_f")
-    leader = c.leader
-    phi_pose = joint_of(g, leader, follower=True)
     lost = [e for e in events if e.kind is EventKind.CONTACT_LOST]
+
+    def phi_pose(lo: int, hi: int) -> np.ndarray:
+        return of_role(g.psi[lo:hi], c.leader[lo:hi], follower=True)
 
     def at(i: int) -> str:
         return f"at t = {t[i]:.3f} s"
 
-    bad_force = ~((force > 0) & (force < crush) & (g.force > -tol.force) & (g.force < crush))
+    bad_force, bad_phi = Samples(), Samples()
+    for lo in range(0, len(t), BLOCK):   # (a block at a time: see verify_physics.BLOCK)
+        hi = min(lo + BLOCK, len(t))
+        f, f_pose = force[lo:hi], g.force[lo:hi]
+        bad_force.add(lo, ~((f > 0) & (f < crush) & (f_pose > -tol.force) & (f_pose < crush)))
+        bad_phi.add(lo, ~((np.abs(phi[lo:hi]) < math.pi / 2) & (np.abs(phi_pose(lo, hi)) < math.pi / 2)))
     limit = f"outside (0, {crush:.6g}): crushed from {CRUSH_SHARE:g} F̄"
-    bad_phi = ~((np.abs(phi) < math.pi / 2) & (np.abs(phi_pose) < math.pi / 2))
 
     def force_text(i: int) -> str:
         return (f"F = {force[i]:.4g} N {at(i)}, {limit}" if not 0 < force[i] < crush else
                 f"F = {g.force[i]:.4g} N from the poses (L = {g.length[i]:.6g} m) {at(i)}, {limit}")
 
     def phi_text(i: int) -> str:
-        value, source = (phi[i], "") if not abs(phi[i]) < math.pi / 2 else (phi_pose[i], " from the poses")
+        value, source = (phi[i], "") if not abs(phi[i]) < math.pi / 2 else (phi_pose(i, i + 1)[0], " from the poses")
         return f"|phi_f| = {abs(value):.4g} rad{source} {at(i)}, not below pi/2"
 
     return [
-        dataclasses.replace(over_samples(CheckName.CONTACT_FORCE, t, bad_force, force_text),
-                            tolerance=tol.force, unit="N"),
-        over_samples(CheckName.CONTACT_PHI_F, t, bad_phi, phi_text),
+        dataclasses.replace(bad_force.check(CheckName.CONTACT_FORCE, t, force_text), tolerance=tol.force, unit="N"),
+        bad_phi.check(CheckName.CONTACT_PHI_F, t, phi_text),
         *funnel_checks(mission, c),
         Check(CheckName.CONTACT_KEPT, None, not lost, len(lost),
               lost[0].t if lost else None, lost[-1].t if lost else None,
@@ -282,32 +286,36 @@ def funnel_checks(mission: Mission, c: Columns) -> list[Check]:
     f_hi, tau_hi = widest_funnels(mission)
     force, f_rec, rho_f = c.value("F"), c.value("F_d"), c.value("rho_f")
     torque_f, rho_tau = c.value("T_f"), c.value("rho_tau")
-    follower = (c.mode == MODES.index(Mode.FOLLOW)).any(axis=1)
-    err = force - f_d
-    bad_fd = ~(np.abs(f_rec - f_d) <= ROUNDING)
-    bad_rho_f = ~(rho_f <= f_hi + ROUNDING)
-    bad_rho_tau = ~(rho_tau <= tau_hi + ROUNDING)
+    follow = MODES.index(Mode.FOLLOW)
+    bad_force, bad_torque = Samples(), Samples()
+    for lo in range(0, len(t), BLOCK):   # (a block at a time: see verify_physics.BLOCK)
+        hi = min(lo + BLOCK, len(t))
+        follower = (c.mode[lo:hi] == follow).any(axis=1)
+        err = force[lo:hi] - f_d
+        bad_fd = ~(np.abs(f_rec[lo:hi] - f_d) <= ROUNDING)
+        rho = rho_f[lo:hi]
+        outside_f = ~(rho <= f_hi + ROUNDING) | ~((err > 0) & (err < rho))
+        bad_force.add(lo, bad_fd | (follower & outside_f))
+        bad_rho_tau = ~(rho_tau[lo:hi] <= tau_hi + ROUNDING)
+        bad_torque.add(lo, follower & (bad_rho_tau | ~(np.abs(torque_f[lo:hi]) < rho_tau[lo:hi])))
 
     def force_text(i: int) -> str:
-        if bad_fd[i]:
+        err = force[i] - f_d
+        if not abs(f_rec[i] - f_d) <= ROUNDING:
             return f"recorded F_d = {f_rec[i]:.6g} N at t = {t[i]:.3f} s, the mission's f_d is {f_d:g} N"
-        if bad_rho_f[i]:
+        if not rho_f[i] <= f_hi + ROUNDING:
             return (f"recorded rho_f = {rho_f[i]:.6g} N at t = {t[i]:.3f} s, wider than the {f_hi:.4g} N "
                     "the mission's controllers admit")
-        return f"F - f_d = {err[i]:.4g} N at t = {t[i]:.3f} s, outside (0, rho_f = {rho_f[i]:.4g})"
+        return f"F - f_d = {err:.4g} N at t = {t[i]:.3f} s, outside (0, rho_f = {rho_f[i]:.4g})"
 
     def torque_text(i: int) -> str:
-        if bad_rho_tau[i]:
+        if not rho_tau[i] <= tau_hi + ROUNDING:
             return (f"recorded rho_tau = {rho_tau[i]:.6g} N·m at t = {t[i]:.3f} s, wider than the {tau_hi:.4g} N·m "
                     "the mission's controllers admit")
         return f"|T_f| = {abs(torque_f[i]):.4g} N·m at t = {t[i]:.3f} s, not below rho_tau = {rho_tau[i]:.4g}"
 
-    outside_f = bad_rho_f | ~((err > 0) & (err < rho_f))
-    return [
-        over_samples(CheckName.CONTACT_FUNNEL_FORCE, t, bad_fd | (follower & outside_f), force_text),
-        over_samples(CheckName.CONTACT_FUNNEL_TORQUE, t, follower & (bad_rho_tau | ~(np.abs(torque_f) < rho_tau)),
-                     torque_text),
-    ]
+    return [bad_force.check(CheckName.CONTACT_FUNNEL_FORCE, t, force_text),
+            bad_torque.check(CheckName.CONTACT_FUNNEL_TORQUE, t, torque_text)]
 
 
 def fairness_bound(mission: Mission) -> int | None:
@@ -320,7 +328,7 @@ def protocol_checks(mission: Mission, c: Columns, events: Sequence[Event], slack
     """One leader at every sample, the mission's first leader first, leadership changes only after a
     sync, and no run of consecutive `lead` legs of one agent beyond the fairness bound."""
     t, leader, names = c.t, c.leader, c.agents
-    leading = np.zeros(c.mode.shape, dtype=bool)
+    leading = np.zeros_like(c.mode, dtype=bool)   # (in the modes' memory order: a mixed one is 5x slower)
     for code in (MODES.index(m) for m in MODES if m.leading):
         leading |= c.mode == code
     # Column by column (a reduction along the short agent axis is a slow loop per row): how many

@@ -22,7 +22,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ltlcraft.checks import Bounded, Check, Peak, bounded, over_samples, within
+from ltlcraft.checks import Bounded, Check, Peak, Samples, bounded, over_samples, within
 from ltlcraft.geometry import Shapes
 from ltlcraft.mission.model import Mission, RobotLimits, Tolerances
 from ltlcraft.sim.rod import RodState, lateral_bound, rod_state, wrap
@@ -43,12 +43,6 @@ def derive(mission: Mission, c: Columns) -> RodState:
                      (c.of("theta", a), c.of("theta", b)))
 
 
-def joint_of(g: RodState, leader: np.ndarray, follower: bool) -> np.ndarray:
-    """ψ of the follower (`follower`) or of the leader at each sample, by the sample's leader code
-    (0 or 1, the agent columns of `g`); agent column 0's where it names neither."""
-    return of_role(g.psi, leader, follower)
-
-
 def of_role(pair: np.ndarray, leader: np.ndarray, follower: bool) -> np.ndarray:
     """The follower's (`follower`) or the leader's column of `pair` (n, 2: agent columns) at each
     sample, by the sample's leader code; agent column 0's where it names neither."""
@@ -59,15 +53,14 @@ def of_role(pair: np.ndarray, leader: np.ndarray, follower: bool) -> np.ndarray:
 # Geometry
 # ------------------------------------------------------------------------------------------------
 
-def geometry_checks(mission: Mission, c: Columns, g: RodState, tol: Tolerances,
-                    unrecorded: frozenset[str] = frozenset()) -> list[Check]:
-    """The recorded run-level values against the poses (those the source records: `unrecorded`
-    names the others); each joint within its limit; the lateral force within what the joint
-    limits allow."""
-    t, obj = c.t, mission.object
-    leader = c.leader
-    known = (leader == 0) | (leader == 1)
-    psi_f, psi_l = joint_of(g, leader, follower=True), joint_of(g, leader, follower=False)
+def _recorded_values(mission: Mission, c: Columns, g: RodState, tol: Tolerances, unrecorded: frozenset[str],
+              lo: int, hi: int) -> list[tuple[str, np.ndarray, np.ndarray, np.ndarray | float, str, bool]]:
+    """For samples lo .. hi - 1, each recorded run-level value the source records (`unrecorded`
+    names the others) against the poses': (field, recorded, derived, allowed difference, unit,
+    wrapped). Role-based values need the leader recorded."""
+    obj, leader = mission.object, c.leader[lo:hi]
+    psi = g.psi[lo:hi]
+    psi_f, psi_l = of_role(psi, leader, follower=True), of_role(psi, leader, follower=False)
     allowed_torque = np.multiply(psi_f, 3.0 * obj.kappa)   # slope·joint + rounding, the slope of T at ψ_f:
     allowed_torque *= psi_f                                 # k_θ (1 + 3κ ψ_f²), step by step in place
     allowed_torque += 1.0
@@ -75,43 +68,70 @@ def geometry_checks(mission: Mission, c: Columns, g: RodState, tol: Tolerances,
     allowed_torque *= tol.joint
     allowed_torque += ROUNDING
     k_s = obj.stiffness
-    recorded = [  # (field, recorded, derived, allowed difference, unit, wrapped)
-        ("L", c.value("L"), g.length, tol.length + ROUNDING, "m", False),
-        ("F", c.value("F"), g.force, tol.force + k_s * tol.length + ROUNDING, "N", False),
-        ("phi_f", c.value("phi_f"), psi_f, tol.joint + ROUNDING, "rad", True),
-        ("phi_l", c.value("phi_l"), -psi_l, tol.joint + ROUNDING, "rad", True),
-        ("T_f", c.value("T_f"), of_role(g.torque, leader, follower=True), allowed_torque, "N·m", False),
+    recorded = [
+        ("L", c.value("L")[lo:hi], g.length[lo:hi], tol.length + ROUNDING, "m", False),
+        ("F", c.value("F")[lo:hi], g.force[lo:hi], tol.force + k_s * tol.length + ROUNDING, "N", False),
+        ("phi_f", c.value("phi_f")[lo:hi], psi_f, tol.joint + ROUNDING, "rad", True),
+        ("phi_l", c.value("phi_l")[lo:hi], -psi_l, tol.joint + ROUNDING, "rad", True),
+        ("T_f", c.value("T_f")[lo:hi], of_role(g.torque[lo:hi], leader, follower=True), allowed_torque, "N·m", False),
     ]
     roles = "leader" not in unrecorded
-    recorded = [r for r in recorded if r[0] not in unrecorded and (roles or r[0] == "L")]
-    bad = np.zeros(len(t), dtype=bool)
-    diffs = []
+    return [r for r in recorded if r[0] not in unrecorded and (roles or r[0] == "L")]
+
+
+def _recorded_off(recorded: list[tuple[str, np.ndarray, np.ndarray, np.ndarray | float, str, bool]],
+                  known: np.ndarray) -> list[np.ndarray]:
+    """Per recorded value, where it differs from the poses' by more than allowed (role-based
+    values: only where the sample names a leader of the mission, `known`)."""
+    offs = []
     for name, rec, der, allowed, _, wrapped in recorded:
         diff = np.subtract(rec, der)
         if wrapped:
             wrap(diff, out=diff)
         off = ~(np.abs(diff, out=diff) <= allowed)
         if name != "L":
-            off &= known   # role-based values: only where the sample names a leader of the mission
-        diffs.append(off)
-        bad |= off
+            off &= known
+        offs.append(off)
+    return offs
+
+
+def geometry_checks(mission: Mission, c: Columns, g: RodState, tol: Tolerances,
+                    unrecorded: frozenset[str] = frozenset()) -> list[Check]:
+    """The recorded run-level values against the poses (those the source records: `unrecorded`
+    names the others); each joint within its limit; the lateral force within what the joint
+    limits allow. Made over `BLOCK` samples at a time (the same checks as of the whole run)."""
+    t = c.t
+    names = [r[0] for r in _recorded_values(mission, c, g, tol, unrecorded, 0, 0)]
+    agree = Samples()
+    joints = [Bounded(CheckName.GEOMETRY_JOINT, name, mission.agent(name).robot.joint_limit, tol.joint, "rad",
+                      f"|psi_{name}| (joint from the poses)") for name in c.agents]
+    lateral = Bounded(CheckName.GEOMETRY_LATERAL, None, lateral_bound(mission), tol.lateral, "N",
+                      "|lateral| = |T(psi_0) + T(psi_1)|/L")
+    for lo in range(0, len(t), BLOCK):
+        hi = min(lo + BLOCK, len(t))
+        leader = c.leader[lo:hi]
+        known = (leader == 0) | (leader == 1)
+        bad = np.zeros(hi - lo, dtype=bool)
+        for off in _recorded_off(_recorded_values(mission, c, g, tol, unrecorded, lo, hi), known):
+            bad |= off
+        agree.add(lo, bad)
+        for col, acc in enumerate(joints):
+            acc.add(t[lo:hi], np.abs(g.psi[lo:hi, col]))
+        lateral.add(t[lo:hi], np.abs(g.lateral[lo:hi]))
 
     def describe(i: int) -> str:
-        name, rec, der, _, unit, _ = next(r for r, off in zip(recorded, diffs, strict=True) if off[i])
-        return (f"recorded {name} = {rec[i]:.6g} {unit} at t = {t[i]:.3f} s, the poses give {der[i]:.6g} {unit}")
+        leader = c.leader[i:i + 1]
+        one = _recorded_values(mission, c, g, tol, unrecorded, i, i + 1)
+        offs = _recorded_off(one, (leader == 0) | (leader == 1))
+        name, rec, der, _, unit, _ = next(r for r, off in zip(one, offs, strict=True) if off[0])
+        return (f"recorded {name} = {rec[0]:.6g} {unit} at t = {t[i]:.3f} s, the poses give {der[0]:.6g} {unit}")
 
-    skipped = [name for name in ("L", "F", "phi_f", "phi_l", "T_f") if name not in {r[0] for r in recorded}]
-    checks = [_skipping(replace(over_samples(CheckName.GEOMETRY_RECORDED, t, bad, describe), tolerance=tol.length,
+    skipped = [name for name in ("L", "F", "phi_f", "phi_l", "T_f") if name not in names]
+    checks = [_skipping(replace(agree.check(CheckName.GEOMETRY_RECORDED, t, describe), tolerance=tol.length,
                                 unit="m"), skipped)
-              if recorded else Check(CheckName.GEOMETRY_RECORDED, None, None,
-                                     detail="not recorded: L, F, T_f, phi_f, phi_l")]
-    for col, name in enumerate(c.agents):
-        limit = mission.agent(name).robot.joint_limit
-        checks.append(bounded(CheckName.GEOMETRY_JOINT, name, t, np.abs(g.psi[:, col]), limit, tol.joint, "rad",
-                              f"|psi_{name}| (joint from the poses)"))
-    checks.append(bounded(CheckName.GEOMETRY_LATERAL, None, t, np.abs(g.lateral), lateral_bound(mission),
-                          tol.lateral, "N", "|lateral| = |T(psi_0) + T(psi_1)|/L"))
-    return checks
+              if names else Check(CheckName.GEOMETRY_RECORDED, None, None,
+                                  detail="not recorded: L, F, T_f, phi_f, phi_l")]
+    return [*checks, *(acc.check() for acc in joints), lateral.check()]
 
 
 def clearance_check(mission: Mission, c: Columns, g: RodState, tol: Tolerances) -> Check:

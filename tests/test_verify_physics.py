@@ -359,3 +359,44 @@ def test_kinematics_in_blocks_are_the_checks_of_the_whole_run(physical_trace_pat
             vp.BLOCK = saved
     assert repr(blocks) == repr(whole)   # (repr: NaN worst values compare too)
     assert not all(check.ok for check in whole) or not edits   # (every edit breaks some check)
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(block=st.integers(3, 3000),
+       edits=st.lists(st.tuples(st.integers(0, 10**6), st.integers(0, 8), st.integers(0, 2),
+                                st.sampled_from([math.inf, 40.0, -3.0, 0.7, 1e-3])), max_size=8))
+def test_rod_geometry_and_contact_checks_in_blocks_are_those_of_the_whole_run(physical_trace_path: Path, block: int,
+                                                                             edits) -> None:
+    """geometry.*, contact.* and the funnel checks made `BLOCK` samples at a time are the checks of
+    the whole run at once, on a trace whose recorded rod values, poses and modes are edited."""
+    import dataclasses
+
+    import numpy as np
+
+    import ltlcraft.verify as v
+    import ltlcraft.verify_physics as vp
+    from ltlcraft.trace import read_trace
+
+    trace = read_trace(physical_trace_path)
+    c = trace.columns
+    n = len(c)
+    run, agent, mode = np.array(c.run), np.array(c.agent), np.array(c.mode)
+    for at, field, col, value in edits:
+        i = at % n
+        if field < 6:
+            run[i, field] += value   # L, F, T_f, phi_f, phi_l, F_d
+        elif field < 8:
+            agent[i, col % 2, field - 6] += value if math.isfinite(value) else 1.0   # x, y (finite: else bad input)
+        else:
+            mode[i, col % 2] = 4 - mode[i, col % 2] % 5   # another mode
+    c = dataclasses.replace(c, run=run, agent=np.asfortranarray(agent), mode=np.asfortranarray(mode))
+    edited = dataclasses.replace(trace, columns=c)
+    assert block < n <= vp.BLOCK   # (the whole run is one block, `block` cuts it in several)
+    with np.errstate(all="ignore"):
+        whole = v.verify_trace(edited, min_cycles=1)
+        saved, vp.BLOCK, v.BLOCK = vp.BLOCK, block, block
+        try:
+            blocks = v.verify_trace(edited, min_cycles=1)
+        finally:
+            vp.BLOCK = v.BLOCK = saved
+    assert repr(blocks) == repr(whole)   # (repr: NaN worst values compare too)
