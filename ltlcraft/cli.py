@@ -118,14 +118,25 @@ def _describe(err: Exception) -> tuple[str, int]:
 QUICK_EXIT = frozenset({"verify"})
 
 
+# Commands that keep the optional `regex` module out of their process: lark imports it when it is
+# installed (~0.014 s of `ltlcraft verify`'s CPU time) but uses it only for `Lark(regex=True)`,
+# which ltlcraft never asks (its formula grammar's terminals are plain `re` patterns, and the
+# parser's scanner is its own); a process-level choice, like NO_BLAS, never a caller's.
+NO_REGEX = frozenset({"verify"})
+
+
 def entrypoint() -> None:
-    """Console-script and `python -m ltlcraft` target. For the commands of QUICK_EXIT the process
-    exits without the interpreter's teardown (freeing every module, object and array one by one:
-    ~0.045 s CPU after `ltlcraft verify` of an hour's trace, a tenth of its work) once stdout and
-    stderr are flushed and the exit handlers have run: nothing is lost. Should a flush fail (a
-    closed pipe), the ordinary exit reports it as it always does."""
+    """Console-script and `python -m ltlcraft` target: the process-level setting of NO_REGEX, then
+    `main`. For the commands of QUICK_EXIT the process exits without the interpreter's teardown
+    (freeing every module, object and array one by one: ~0.045 s CPU after `ltlcraft verify` of an
+    hour's trace, a tenth of its work) once stdout and stderr are flushed and the exit handlers
+    have run: nothing is lost. Should a flush fail (a closed pipe), the ordinary exit reports it
+    as it always does."""
+    command = _chosen(sys.argv[1:])
+    if command in NO_REGEX and "regex" not in sys.modules:
+        sys.modules["regex"] = None   # type: ignore[assignment]  # (`import regex` then raises ImportError)
     code = main()
-    if _chosen(sys.argv[1:]) in QUICK_EXIT:
+    if command in QUICK_EXIT:
         try:
             sys.stdout.flush()
             sys.stderr.flush()
