@@ -24,7 +24,7 @@ from ltlcraft.sweep.engine import (
     run_task,
     run_tasks,
 )
-from ltlcraft.sweep.measure import DEADLOCK_AFTER
+from ltlcraft.sweep.measure import DEADLOCK_AFTER, deadlock_horizon
 from ltlcraft.sweep.params import (
     SCALES,
     Range,
@@ -72,8 +72,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--duration", type=positive_seconds, metavar="T",
                    help="simulated horizon per run, s (default: spec)")
     p.add_argument("--cycles", type=positive_int, metavar="K", help="suffix cycles to complete per run (default: spec)")
-    p.add_argument("--deadlock-after", type=positive_seconds, default=DEADLOCK_AFTER, metavar="T",
-                   help=f"a run with no provide event for T s is a deadlock (default {DEADLOCK_AFTER:g})")
+    p.add_argument("--deadlock-after", type=positive_seconds, default=None, metavar="T",
+                   help="a run with no provide event for T s is a deadlock (default: the longest gap a "
+                        f"working protocol can leave in this mission, one leg and its election, at least "
+                        f"{DEADLOCK_AFTER:g} s; summary.json records it)")
     p.add_argument("--replay", type=non_negative_int, metavar="I",
                    help="run only run I of this sweep (same other options), keep its trace in DIR")
     p.add_argument("--strict", action="store_true", help="exit 1 unless every run succeeded")
@@ -100,7 +102,7 @@ def replay_command(args: argparse.Namespace, seed: int) -> str:
     for flag, value in (("--duration", args.duration), ("--cycles", args.cycles)):
         if value is not None:
             words += [flag, f"{value:g}"]
-    if args.deadlock_after != DEADLOCK_AFTER:
+    if args.deadlock_after is not None:
         words += ["--deadlock-after", f"{args.deadlock_after:g}"]
     if args.out is not None:
         words += ["--out", str(args.out)]
@@ -135,15 +137,16 @@ def run(args: argparse.Namespace) -> int:
     seed = mission.simulation.seed if args.seed is None else args.seed
     out = args.out if args.out is not None else default_out_dir(mission.name) / "sweep"
     check_writable(out)  # before any run, not after an hour of them
-    plans_for(mission, mission)  # fail fast on an unsatisfiable goal (exit 1) before any run starts
+    plans = plans_for(mission, mission)  # fail fast on an unsatisfiable goal (exit 1) before any run starts
+    horizon = args.deadlock_after if args.deadlock_after is not None else round(deadlock_horizon(mission, plans), 1)
     # Check the requests against this mission once (unknown fault agent, bad override) with run 0.
     run_mission(Task(mission, 0, run_seed(seed, 0), ranges, faults))
     if args.replay is not None:
-        return _replay(mission, seed, ranges, faults, args, out)
-    tasks = [Task(mission, i, run_seed(seed, i), ranges, faults, args.deadlock_after) for i in range(args.runs)]
+        return _replay(mission, seed, ranges, faults, args, out, horizon)
+    tasks = [Task(mission, i, run_seed(seed, i), ranges, faults, horizon) for i in range(args.runs)]
     workers = args.workers or default_workers()
     sink = _Sink(out / "summary.json", SweepProgress(len(tasks)), agents=[a.name for a in mission.agents],
-                 request=_request(args, seed, ranges, workers),
+                 request=_request(args, seed, ranges, workers, horizon),
                  replay=replay_command(args, seed), rerun=rerun_command(args))
     try:
         records = run_tasks(tasks, workers=workers, scheduler=args.scheduler, on_result=sink)
@@ -198,22 +201,23 @@ class _Sink:
         self.saved = time.monotonic()
 
 
-def _request(args: argparse.Namespace, seed: int, ranges: tuple[Range, ...], workers: int) -> dict[str, Any]:
+def _request(args: argparse.Namespace, seed: int, ranges: tuple[Range, ...], workers: int,
+             horizon: float) -> dict[str, Any]:
     """The sweep's inputs as recorded in summary.json, so a reader can re-run it."""
     return {"spec": args.spec, "seed": seed, "runs": args.runs, "vary": [str(r) for r in ranges],
             "faults": list(args.fault), "duration": args.duration, "cycles": args.cycles,
-            "deadlock_after": args.deadlock_after,
+            "deadlock_after": horizon,
             "engine": f"dask {args.scheduler}" if args.scheduler else f"{workers} local workers",
             "seeds": "run i has seed SeedSequence(seed).spawn(n)[i].generate_state(1)[0]; its draws use "
                      "spawn_key (1,) (parameters) and (2,) (faults) of that seed"}
 
 
 def _replay(mission: Mission, seed: int, ranges: tuple[Range, ...], faults: tuple[Fault, ...],
-            args: argparse.Namespace, out: Path) -> int:
+            args: argparse.Namespace, out: Path, horizon: float) -> int:
     i = args.replay
     trace = out / f"run-{i}.jsonl.gz"
     out.mkdir(parents=True, exist_ok=True)
-    rec = run_task(Task(mission, i, run_seed(seed, i), ranges, faults, args.deadlock_after,
+    rec = run_task(Task(mission, i, run_seed(seed, i), ranges, faults, horizon,
                         trace=str(trace), raise_errors=args.debug))
     print(_describe(rec))
     if rec.outcome != "error":

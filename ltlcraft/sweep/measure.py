@@ -7,10 +7,12 @@ recomputed from those, so a stored trace gives the same figures as the live run.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from itertools import pairwise
 
+from ltlcraft.mission.model import Mission
+from ltlcraft.mission.plan import Plan
 from ltlcraft.trace import Claim, Event, Provide, SpinEnd, SyncDetected, Yield
 from ltlcraft.vocab import EndReason, EventKind
 
@@ -18,8 +20,13 @@ from ltlcraft.vocab import EndReason, EventKind
 REACTION = 1.0
 # A sync estimate further than this from the true spin end is a false detection (s).
 SYNC_TOLERANCE = 0.5
-# A run with no provide event for this long is stuck (a deadlock in a sweep; `ltlcraft run` says so) (s).
+# A run with no provide event for this long is stuck (a deadlock in a sweep; `ltlcraft run` says so)
+# (s): the least horizon; `deadlock_horizon` lengthens it for missions with long legs.
 DEADLOCK_AFTER = 60.0
+# The average speed a leg is assumed to keep, as a share of the leader's top speed `u_max`: turns,
+# via-points and the joint rule slow it (office's 12.5 m leg round its core took 72 s at 0.25 m/s,
+# 0.57 of it).
+LEG_SPEED_SHARE = 0.5
 # How the world names the end of a run, and what a sweep calls it.
 OUTCOME_OF_REASON = {EndReason.CYCLES_DONE: "completed", EndReason.DURATION: "timeout",
                      EndReason.CONTACT_LOST: "contact_lost", EndReason.CRUSHED: "crushed"}
@@ -115,3 +122,24 @@ def protocol_figures(events: Sequence[Event], agents: Sequence[str], end_t: floa
         leads={a: sum(e.kind is EventKind.LEAD and e.agent == a for e in events) for a in agents},
         max_gap=max(b - a for a, b in pairwise(marks)),
     )
+
+
+def deadlock_horizon(mission: Mission, plans: Mapping[str, Plan]) -> float:
+    """How long a run may go without a provide before a sweep calls it a deadlock (s): at least
+    DEADLOCK_AFTER, and at least the longest gap a working protocol can leave. Every waypoint
+    provides a service, so between two provides lie one leg (its path through its via-points,
+    driven at LEG_SPEED_SHARE of u_max) and the election before it, which takes at most as long
+    as a follower may legitimately stand still (`sim.agent.stall_horizon`). A fixed 60 s called
+    every run of a mission with a 70 s leg a deadlock."""
+    from ltlcraft.sim.agent import criterion_cap, stall_horizon
+
+    where = {r.name: r.center for r in mission.regions}
+    longest = 0.0
+    for agent in mission.agents:
+        plan = plans[agent.name]
+        for a, b, via in plan.legs():
+            path = [agent.start[:2] if a is None else where[a], *via, where[b]]
+            longest = max(longest, sum(math.dist(p, q) for p, q in pairwise(path)))
+    g, protocol = mission.controllers, mission.protocol
+    election = stall_horizon(criterion_cap(mission.workspace.diameter, protocol), protocol, g)
+    return max(DEADLOCK_AFTER, longest / (LEG_SPEED_SHARE * g.u_max) + election)
