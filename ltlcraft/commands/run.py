@@ -23,7 +23,7 @@ from ltlcraft.report.data import Leg, RunData, extract_legs, run_data, violation
 from ltlcraft.sim.backend import BACKENDS, RunOptions
 from ltlcraft.sim.backend import run as run_backend
 from ltlcraft.sim.outcome import Outcome
-from ltlcraft.sweep.measure import DEADLOCK_AFTER
+from ltlcraft.sweep.measure import DEADLOCK_AFTER, deadlock_horizon
 from ltlcraft.trace import Event, Lead, Provide, read_trace
 from ltlcraft.verify import VerifyResult, verify_trace
 from ltlcraft.vocab import EndReason
@@ -93,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
     trace = result.trace if result.trace is not None else read_trace(options.out)
     data = run_data(trace)
     live.finish(data, result)
-    stalled = stall_note(data, result)
+    stalled = stall_note(data, result, deadlock_horizon(mission, plans))
     if stalled:
         print(f"ltlcraft run: {stalled}", file=sys.stderr)
     verdict = verify_trace(trace, min_cycles=cycles)
@@ -221,15 +221,16 @@ class LiveLegs:
               file=self.stream)
 
 
-def stall_note(data: RunData, result: Outcome) -> str | None:
-    """When the horizon ended a run in which nothing was provided for DEADLOCK_AFTER s or more,
-    the sentence that says so (None otherwise)."""
+def stall_note(data: RunData, result: Outcome, after: float = DEADLOCK_AFTER) -> str | None:
+    """When the horizon ended a run in which nothing was provided for `after` s or more (the
+    mission's deadlock horizon, `sweep.measure.deadlock_horizon`), the sentence that says so
+    (None otherwise)."""
     if result.reason is not EndReason.DURATION:
         return None
     provides = [e.t for e in data.events if isinstance(e, Provide)]
     since = provides[-1] if provides else float(data.t[0])
     gap = result.t - since
-    if gap < DEADLOCK_AFTER:
+    if gap < after:
         return None
     what = f"since t = {since:.1f} s" if provides else "in the whole run"
     return (f"the horizon ({result.t:g} s) ended the run before the cycles were done, and no service was "
