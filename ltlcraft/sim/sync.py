@@ -217,8 +217,8 @@ class ToneDetector:
             z += f * self._phase
             self._phase *= self._rot
         self._z = z
-        self._s1 = sum(self._win)
-        self._s2 = sum(f * f for f in self._win)
-        self._sc = sum(list(self._win)[-self._cycle:])
         w = list(self._win)
+        self._s1 = sum(w)
+        self._s2 = sum(f * f for f in w)
+        self._sc = sum(w[-self._cycle:])
         self._d2 = sum((b - a) ** 2 for a, b in zip(w, w[1:], strict=False))
