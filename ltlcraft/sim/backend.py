@@ -35,8 +35,9 @@ class RunOptions:
     `simulation` values), an optional progress callback `(simulated seconds, legs done)` and one
     that hears each event as it happens (a backend may call it or not; the trace has them all), the
     backend's name, resolved faults to inject (`ltlcraft.sim.faults.resolve`), and whether to
-    keep the trace in memory as it is written (`Outcome.trace`: no reading it back). The trace's
-    format follows `out`'s name (`.jsonl`, `.jsonl.gz`, `.npz`)."""
+    keep the trace in memory as it is written (`Outcome.trace`: no reading it back), and the
+    co-simulation's engine (`ENGINES`). The trace's format follows `out`'s name (`.jsonl`,
+    `.jsonl.gz`, `.npz`)."""
 
     out: Path
     seed: int | None = None
@@ -47,6 +48,13 @@ class RunOptions:
     backend: str = SIMULATED
     faults: tuple[Fault, ...] = ()
     keep: bool = False
+    engine: str = "python"
+
+
+#: The co-simulation's engines: the reference loop ("python", `ltlcraft.sim.world`), its compiled
+#: twin ("fast", `ltlcraft.sim.fast`: needs numba, the `fast` extra; the same trace) and "auto",
+#: the compiled one where it is installed and the run has no faults, else the reference.
+ENGINES = ("auto", "python", "fast")
 
 
 class Backend(Protocol):
@@ -82,12 +90,39 @@ def cosim(mission: Mission, plans: Mapping[str, Plan], options: RunOptions) -> O
     if not math.isfinite(duration) or duration <= 0:
         msg = f"duration must be a positive number of seconds, got {duration}"
         raise SpecError(msg)
+    fast = _fast_engine(options)
     with TraceWriter(options.out, header(mission, plans, seed, SIMULATED, options.faults), keep=options.keep) as writer:
-        outcome = simulate(mission, plans, writer, seed=seed, cycles=cycles, duration=duration,
-                           progress=options.progress, faults=options.faults, on_event=options.on_event)
+        if fast:
+            from ltlcraft.sim.fast.run import simulate as compiled
+
+            outcome = compiled(mission, plans, writer, seed=seed, cycles=cycles, duration=duration,
+                               progress=options.progress, on_event=options.on_event)
+        else:
+            outcome = simulate(mission, plans, writer, seed=seed, cycles=cycles, duration=duration,
+                               progress=options.progress, faults=options.faults, on_event=options.on_event)
         writer.close(outcome.reason)
     return dataclasses.replace(outcome, samples=writer.n_samples, events=writer.n_events,
                                trace=writer.trace() if options.keep else None)
+
+
+def _fast_engine(options: RunOptions) -> bool:
+    """Whether the run goes through the compiled loop (`RunOptions.engine`)."""
+    from ltlcraft.sim.fast.jit import AVAILABLE
+
+    if options.engine not in ENGINES:
+        msg = f"unknown engine {options.engine!r} (known: {', '.join(ENGINES)})"
+        raise SpecError(msg)
+    if options.engine == "python":
+        return False
+    if options.engine == "fast":
+        if not AVAILABLE:
+            msg = "the fast engine needs numba: pip install 'ltlcraft[fast]' (or use --engine python)"
+            raise SpecError(msg)
+        if options.faults:
+            msg = "the fast engine does not inject faults: use --engine python (or auto) with --fault"
+            raise SpecError(msg)
+        return True
+    return AVAILABLE and not options.faults
 
 
 #: Registered executors by name; `RunOptions.backend` picks one.

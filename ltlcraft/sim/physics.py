@@ -123,10 +123,16 @@ class NoiseSource:
         self._bias = np.zeros((3 * k, 1)) if biases is None else np.asarray(biases, dtype=float).reshape(3 * k, 1)
         self._stream: Iterator[tuple[float, ...]] = chain.from_iterable(iter(self._block, None))
 
+    def block(self) -> np.ndarray:
+        """The next NOISE_BLOCK ticks as an array, one row per channel (F, T, lateral of robot 0,
+        then of robot 1, ...), one column per tick: what iterating yields, drawn the same way
+        (the compiled fast path reads the array; both must not be used on one source)."""
+        z = np.concatenate([rng.standard_normal((NOISE_BLOCK, 3)) for rng in self._rngs], axis=1).T
+        return z * self._sigma + self._bias
+
     def _block(self) -> Iterator[tuple[float, ...]]:
         """The next NOISE_BLOCK ticks, one tuple of Python floats per tick."""
-        z = np.concatenate([rng.standard_normal((NOISE_BLOCK, 3)) for rng in self._rngs], axis=1).T
-        return zip(*(z * self._sigma + self._bias).tolist(), strict=True)
+        return zip(*self.block().tolist(), strict=True)
 
     def __iter__(self) -> Iterator[tuple[float, ...]]:
         return self._stream

@@ -1,0 +1,45 @@
+"""The compiled co-simulation (`--engine fast`) against the reference loop: the same trace, byte for
+byte, and the same outcome, on missions with and without obstacles, several seeds, samples at
+100 Hz and at other rates."""
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import pytest
+
+from ltlcraft.mission.product import synthesize
+from ltlcraft.mission.spec import load_mission
+from ltlcraft.sim.backend import RunOptions, run
+
+numba = pytest.importorskip("numba")
+
+SPECS = Path(__file__).resolve().parents[1] / "specs"
+
+
+def _both(tmp_path: Path, spec: str, seed: int, duration: float, rate: float | None = None) -> None:
+    mission = load_mission(SPECS / f"{spec}.yaml")
+    if rate is not None:
+        mission = dataclasses.replace(mission, simulation=dataclasses.replace(mission.simulation, sample_rate=rate))
+    plans = synthesize(mission)
+    ref = run(mission, plans, RunOptions(tmp_path / "ref.jsonl", seed=seed, duration=duration, engine="python"))
+    fast = run(mission, plans, RunOptions(tmp_path / "fast.jsonl", seed=seed, duration=duration, engine="fast"))
+    assert fast == ref
+    a, b = (tmp_path / "ref.jsonl").read_bytes(), (tmp_path / "fast.jsonl").read_bytes()
+    if a != b:
+        la, lb = a.splitlines(), b.splitlines()
+        first = next(i for i, (x, y) in enumerate(zip(la, lb, strict=False)) if x != y) if la != lb[:len(la)] else len(la)
+        pytest.fail(f"traces differ from line {first}:\n{la[first][:400]!r}\n{lb[first][:400]!r}")
+
+
+@pytest.mark.parametrize(("spec", "seed"), [("paper", 0), ("paper", 3), ("until", 1), ("sequencing", 2)])
+def test_fast_trace_is_the_reference(tmp_path: Path, spec: str, seed: int) -> None:
+    _both(tmp_path, spec, seed, 60.0)
+
+
+def test_fast_trace_with_obstacles(tmp_path: Path) -> None:
+    _both(tmp_path, "office", 0, 60.0)
+
+
+def test_fast_trace_other_sample_rate(tmp_path: Path) -> None:
+    _both(tmp_path, "paper", 5, 30.0, rate=7.0)
