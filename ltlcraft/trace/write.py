@@ -338,6 +338,17 @@ class SampleEncoder:
             self.flush()
             self._writer.sample_lines(_exact(exact, values) + "\n", 1)
 
+    def sample_block(self, floats: np.ndarray, codes: np.ndarray) -> None:
+        """Samples as arrays, as the compiled loop records them: the field table's floats (n, 29)
+        and (leader, mode 0, mode 1, violations) codes (n, 4), modes as indices into MODES. A
+        columnar trace takes them as they are; text goes sample by sample through `sample`."""
+        if self._writer.columnar:
+            self.flush()
+            self._writer.keep_block(self._agents, floats, self._f_d_value, codes.astype(np.int64))
+            return
+        for values, (leader, m0, m1, violations) in zip(floats.tolist(), codes.astype(np.int64).tolist(), strict=True):
+            self.sample(tuple(values), leader, MODES[m0], MODES[m1], violations)
+
     def flush(self) -> None:
         """Hand the kept samples to the writer; finish and write the pending fast-path lines (any
         the fast path cannot write redone exactly)."""

@@ -24,7 +24,6 @@ from ltlcraft.sim.fast import agent as fa
 from ltlcraft.sim.fast import follower, plant, world
 from ltlcraft.sim.outcome import Outcome
 from ltlcraft.sim.physics import NoiseSource, Plant
-from ltlcraft.trace.columnar import MODES
 from ltlcraft.trace.model import event_from_json
 from ltlcraft.trace.write import SampleEncoder, TraceWriter
 from ltlcraft.vocab import EndReason, EventKind
@@ -135,22 +134,19 @@ def _event_data(kind: EventKind, row: list[float], own: _Plan) -> dict[str, Any]
 def _record(out: SampleEncoder, names: tuple[str, str], own: list[_Plan], dt: float, ev: np.ndarray,
             samples: np.ndarray, on_event: ref.EventHook | None) -> None:
     """Write a block's samples and events in the reference's order: a tick's events, then its sample."""
-    rows = samples.tolist()
+    n = world.SAMPLE_FLOATS
+    steps = samples[:, world.SAMPLE_STEP]
     at = 0
     for row in ev.tolist():
         step, agent, kind = int(row[0]), int(row[1]), fa.EVENT_KINDS[int(row[2])]
-        while at < len(rows) and rows[at][world.SAMPLE_STEP] < step:
-            _write_sample(out, rows[at])
-            at += 1
+        upto = int(np.searchsorted(steps, step, side="left"))     # the samples of earlier ticks
+        if upto > at:
+            out.sample_block(samples[at:upto, :n], samples[at:upto, n:n + 4])
+            at = upto
         t = step * dt
         data = _event_data(kind, row, own[agent])
         out.event(t, kind, names[agent], data)
         if on_event is not None:
             on_event(event_from_json({"t": t, "event": kind, "agent": names[agent], **data}))
-    for row in rows[at:]:
-        _write_sample(out, row)
-
-
-def _write_sample(out: SampleEncoder, row: list[float]) -> None:
-    n = world.SAMPLE_FLOATS
-    out.sample(tuple(row[:n]), int(row[n]), MODES[int(row[n + 1])], MODES[int(row[n + 2])], int(row[n + 3]))
+    if len(samples) > at:
+        out.sample_block(samples[at:, :n], samples[at:, n:n + 4])
