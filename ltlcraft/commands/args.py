@@ -38,3 +38,13 @@ def positive_seconds(text: str) -> float:
         msg = f"expected a positive number of seconds, got {text!r}"
         raise argparse.ArgumentTypeError(msg)
     return value
+
+
+def engine_argument(p: argparse.ArgumentParser) -> None:
+    """`--engine`, the co-simulation's loop (`ltlcraft.sim.backend.ENGINES`): run and sweep share it."""
+    from ltlcraft.sim.backend import ENGINES
+
+    p.add_argument("--engine", choices=ENGINES, default="auto",
+                   help="the co-simulation's loop: 'python' (the reference), 'fast' (compiled, the same trace; "
+                   "needs numba: pip install 'ltlcraft[fast]') or 'auto' (default: fast where numba is installed "
+                   "and no --fault is given, else python)")

@@ -11,7 +11,7 @@ from typing import TextIO
 
 import numpy as np
 
-from ltlcraft.commands.args import non_negative_int, positive_int, positive_seconds
+from ltlcraft.commands.args import engine_argument, non_negative_int, positive_int, positive_seconds
 from ltlcraft.commands.verify import summary
 from ltlcraft.fsutil import check_folder, write_atomic
 from ltlcraft.mission.examples import DEFAULT_SPEC, mission_file
@@ -57,6 +57,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--duration", type=positive_seconds, metavar="T",
                    help="simulated horizon in seconds (default: simulation.duration)")
     p.add_argument("--backend", default="cosim", choices=sorted(BACKENDS), help="executor (default: cosim)")
+    engine_argument(p)
     p.add_argument("--trace-format", choices=sorted(TRACES), default="jsonl",
                    help="trace.jsonl (default, the interchange format), trace.jsonl.gz, or trace.npz "
                    "(columnar: read many times faster; `ltlcraft convert` converts between them)")
@@ -83,7 +84,8 @@ def run(args: argparse.Namespace) -> int:
     bar = ProgressBar(sys.stderr, duration, legs_needed(plans, cycles)) if tty else None
     live = LiveLegs(mission, sys.stdout, bar)
     options = RunOptions(out / TRACES[args.trace_format], seed=args.seed, cycles=args.cycles,
-                         duration=args.duration, progress=bar, backend=args.backend, on_event=live, keep=True)
+                         duration=args.duration, progress=bar, backend=args.backend, on_event=live, keep=True,
+                         engine=args.engine)
     try:
         result = run_backend(mission, plans, options)
     finally:

@@ -9,7 +9,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from ltlcraft.commands.args import non_negative_int, positive_int, positive_seconds
+from ltlcraft.commands.args import engine_argument, non_negative_int, positive_int, positive_seconds
 from ltlcraft.commands.run import default_out_dir
 from ltlcraft.fsutil import check_writable
 from ltlcraft.mission.examples import DEFAULT_SPEC, mission_file
@@ -63,6 +63,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--fault", action="append", default=[], metavar="KIND[:P=V,...]",
                    help=f"inject a fault in every run: {', '.join(KINDS)}, e.g. bias:force=0.3 or "
                    "delay:agent=G,delay=0.02 (repeatable)")
+    engine_argument(p)
     p.add_argument("--workers", type=positive_int, default=None, metavar="W",
                    help="local worker processes (default: the number of cores)")
     p.add_argument("--scheduler", metavar="ADDRESS",
@@ -140,10 +141,10 @@ def run(args: argparse.Namespace) -> int:
     plans = plans_for(mission, mission)  # fail fast on an unsatisfiable goal (exit 1) before any run starts
     horizon = args.deadlock_after if args.deadlock_after is not None else round(deadlock_horizon(mission, plans), 1)
     # Check the requests against this mission once (unknown fault agent, bad override) with run 0.
-    run_mission(Task(mission, 0, run_seed(seed, 0), ranges, faults))
+    run_mission(Task(mission, 0, run_seed(seed, 0), ranges, faults, engine=args.engine))
     if args.replay is not None:
         return _replay(mission, seed, ranges, faults, args, out, horizon)
-    tasks = [Task(mission, i, run_seed(seed, i), ranges, faults, horizon) for i in range(args.runs)]
+    tasks = [Task(mission, i, run_seed(seed, i), ranges, faults, horizon, engine=args.engine) for i in range(args.runs)]
     workers = args.workers or default_workers()
     sink = _Sink(out / "summary.json", SweepProgress(len(tasks)), agents=[a.name for a in mission.agents],
                  request=_request(args, seed, ranges, workers, horizon),
@@ -208,6 +209,7 @@ def _request(args: argparse.Namespace, seed: int, ranges: tuple[Range, ...], wor
             "faults": list(args.fault), "duration": args.duration, "cycles": args.cycles,
             "deadlock_after": horizon,
             "engine": f"dask {args.scheduler}" if args.scheduler else f"{workers} local workers",
+            "simulator": args.engine,
             "seeds": "run i has seed SeedSequence(seed).spawn(n)[i].generate_state(1)[0]; its draws use "
                      "spawn_key (1,) (parameters) and (2,) (faults) of that seed"}
 
@@ -218,7 +220,7 @@ def _replay(mission: Mission, seed: int, ranges: tuple[Range, ...], faults: tupl
     trace = out / f"run-{i}.jsonl.gz"
     out.mkdir(parents=True, exist_ok=True)
     rec = run_task(Task(mission, i, run_seed(seed, i), ranges, faults, horizon,
-                        trace=str(trace), raise_errors=args.debug))
+                        trace=str(trace), raise_errors=args.debug, engine=args.engine))
     print(_describe(rec))
     if rec.outcome != "error":
         print(f"trace: {trace}")

@@ -40,6 +40,7 @@ class Task:
     deadlock_after: float = 60.0
     trace: str | None = None
     raise_errors: bool = False
+    engine: str = "auto"
 
 
 @functools.lru_cache(maxsize=8)
@@ -77,14 +78,15 @@ def run_task(task: Task) -> RunRecord:
 
     base: dict = {"index": task.index, "seed": task.seed, "overrides": {}, "faults": []}
     with tempfile.TemporaryDirectory(prefix="ltlcraft-sweep-") as tmp:
-        path = Path(task.trace) if task.trace else Path(tmp) / f"run-{task.index}.jsonl"
+        # unkept runs go through the columnar format: no text to format for a file nobody reads
+        path = Path(task.trace) if task.trace else Path(tmp) / f"run-{task.index}.npz"
         try:
             base["overrides"], mission, faults = run_mission(task)
             base["faults"] = [describe(f) for f in faults]
             sim = mission.simulation
             result = run(mission, plans_for(mission, task.mission),
                          RunOptions(out=path, seed=task.seed, cycles=sim.cycles, duration=sim.duration,
-                                    faults=faults, keep=True))
+                                    faults=faults, keep=True, engine=task.engine))
             trace = result.trace  # kept as written (what reading the file gives): no second parse
             assert trace is not None
             verdict = verify_trace(trace, mission, min_cycles=sim.cycles)

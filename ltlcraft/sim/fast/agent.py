@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from ltlcraft.sim import agent as ref
-from ltlcraft.sim.fast import drive, follower, sense
+from ltlcraft.sim.fast import claim, drive, follower, rival, tone
 from ltlcraft.sim.fast.jit import njit
 from ltlcraft.sim.fast.pymath import hypot, pmax, pmin
 from ltlcraft.sim.racing import TIE_OFFSET
@@ -430,6 +430,70 @@ def act(ag, ev: np.ndarray, n: np.ndarray, t: float, x: float, y: float, theta: 
     return _spin(ag, ev, n, t, x, y, theta, force, torque, stamp)
 
 
-# -- the components' adapters (filled in as the sense and drive kernels land) -----------------------
+# -- the components' adapters ----------------------------------------------------------------------
+# positions in `Agent` of the sense components (after state, PPC and plan)
+_TONE, _TONE_WIN, _TONE_HIST, _CLAIM, _RIVAL = 5, 6, 7, 8, 9
+
+
+@njit
+def tone_push(ag, t: float, value: float, fresh: bool) -> float:
+    return tone.tone_push(ag[_TONE], ag[_TONE_WIN], ag[_TONE_HIST], t, value, fresh)
+
+
+@njit
+def tone_reset(ag) -> None:
+    tone.tone_reset(ag[_TONE])
+
+
+@njit
+def tone_c(ag) -> float:
+    """The tone index C_ML of the last window (`ToneDetector.c`)."""
+    return ag[_TONE][tone.C]
+
+
+@njit
+def claim_push(ag, t: float, force: float, torque: float, lateral: float) -> bool:
+    return claim.claim_push(ag[_CLAIM], t, force, torque, lateral)
+
+
+@njit
+def claim_reset(ag, arm_t: float) -> None:
+    claim.claim_reset(ag[_CLAIM], arm_t)
+
+
+@njit
+def claim_building(ag) -> bool:
+    return ag[_CLAIM][claim.BUILDING] != 0.0
+
+
+@njit
+def claim_level(ag) -> tuple[float, float, float]:
+    return claim.claim_level(ag[_CLAIM])
+
+
+@njit
+def rival_until(ag) -> float:
+    return ag[_RIVAL][rival.UNTIL]
+
+
+@njit
+def rival_stop(ag) -> None:
+    ag[_RIVAL][rival.UNTIL] = -_INF
+
+
+@njit
+def rival_push(ag, t: float, x: float, y: float, theta: float, force: float, torque: float, lateral: float) -> bool:
+    return rival.rival_push(ag[_RIVAL], t, x, y, theta, force, torque, lateral)
+
+
+@njit
+def rival_start(ag, until: float, baseline: float) -> None:
+    rival.rival_start(ag[_RIVAL], until, baseline)
+
+
 def agent_arrays(c: ref.Controller, wp: np.ndarray, svc: np.ndarray, centers: np.ndarray) -> tuple[Any, ...]:
-    raise NotImplementedError
+    """The `Agent` tuple of a reference `Controller` that has not stepped, with its own plan's
+    arrays (`ltlcraft.sim.fast.run`)."""
+    ts, win, hist = tone.tone_state(c.tone)
+    return (agent_state(c), follower.ppc_state(c.ppc), wp, svc, centers, ts, win, hist,
+            claim.claim_state(c._claim), rival.rival_state(c._rival))
