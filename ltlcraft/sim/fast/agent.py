@@ -18,8 +18,8 @@ from typing import Any
 import numpy as np
 
 from ltlcraft.sim import agent as ref
-from ltlcraft.sim.fast import claim, drive, follower, rival, tone
-from ltlcraft.sim.fast.jit import njit
+from ltlcraft.sim.fast import claim, drive, follower, rival, spring, tone
+from ltlcraft.sim.fast.jit import njit, objmode
 from ltlcraft.sim.fast.pymath import hypot, pmax, pmin
 from ltlcraft.sim.racing import TIE_OFFSET
 from ltlcraft.vocab import EventKind, Mode
@@ -43,12 +43,12 @@ EVENT_ROW = 3 + EVENT_DATA
 # the agent's variables
 (MODE, FIRST, INDEX, N_LED, BACKED_OFF, TQ, HOLD_UNTIL, SPIN_T0, T_CLAIM, RACE_C, RACE_N, RACE_D, RACE_AT,
  ANCHOR_X, ANCHOR_Y, ANCHOR_TH, ANCHOR_T, MOVED_FLAG, LAST_STAMP, REF_X, REF_Y, REF_TH, REF_COS, REF_SIN, REF_KF,
- REF_KT, REF_L, RETRIES, T_DECIDE, QUIET) = range(30)
+ REF_KT, REF_L, RETRIES, T_DECIDE, QUIET, KEY) = range(31)
 # its constants
 (DIR, DT, STALE_AFTER, R_TURN, SPIN_FOR, FILTER_A, U_BAND, R_BAND, C_CAP, PARTNER_BY, FAIRNESS, STALL_AFTER,
  BETA, W1, W2, T_SYN, F_SYN, ALIGN_TORQUE, ALIGN_GAIN, ALIGN_HOLD, SPIN_AMP, CLAIM_C0, CLAIM_SLOT, CLAIM_ARM,
- RHO_F0, RHO_TAU0, N_PREFIX, N_SUFFIX, TORSION, KAPPA, MAX_FORCE, STIFFNESS, LENGTH) = range(30, 63)
-SIZE = 63
+ RHO_F0, RHO_TAU0, N_PREFIX, N_SUFFIX, TORSION, KAPPA, MAX_FORCE, STIFFNESS, LENGTH) = range(31, 64)
+SIZE = 64
 
 _PI = math.pi
 _TWO_PI = 2.0 * math.pi
@@ -174,12 +174,12 @@ def _anchor(a: np.ndarray, x: float, y: float, theta: float, t: float) -> None:
 @njit
 def _discount_from(a: np.ndarray, x: float, y: float, theta: float, force: float, torque: float) -> None:
     """`Controller._discount_from`."""
-    psi = drive.joint_angle(a[TORSION], a[KAPPA], torque)
+    psi = spring.joint_angle(a[KAPPA], a[TORSION], torque)
     h = theta + a[BETA]
     a[REF_X], a[REF_Y], a[REF_TH], a[REF_COS], a[REF_SIN] = x, y, theta, math.cos(h), math.sin(h)
-    a[REF_KF] = drive.axial_slope(a[MAX_FORCE], a[STIFFNESS], force)
+    a[REF_KF] = spring.axial_slope(a[MAX_FORCE], a[STIFFNESS], force)
     a[REF_KT] = a[TORSION] * (1.0 + 3.0 * a[KAPPA] * psi * psi)
-    a[REF_L] = drive.rod_length(a[LENGTH], a[MAX_FORCE], a[STIFFNESS], force)
+    a[REF_L] = spring.rod_length(a[LENGTH], a[MAX_FORCE], a[STIFFNESS], force)
 
 
 @njit
@@ -384,7 +384,7 @@ def _wait(ag, ev: np.ndarray, n: np.ndarray, base: int, t: float, x: float, y: f
     if _loses_ties(a):
         f_w, t_w, l_w = claim_level(ag)
         rival_start(ag, t + RIVAL_WINDOW,
-                    drive.rod_length(a[LENGTH], a[MAX_FORCE], a[STIFFNESS], f_w) * l_w - t_w)
+                    spring.rod_length(a[LENGTH], a[MAX_FORCE], a[STIFFNESS], f_w) * l_w - t_w)
     a[BACKED_OFF] = 0.0
     a[N_LED] += 1.0
     _anchor(a, x, y, theta, t)
@@ -491,9 +491,87 @@ def rival_start(ag, until: float, baseline: float) -> None:
     rival.rival_start(ag[_RIVAL], until, baseline)
 
 
-def agent_arrays(c: ref.Controller, wp: np.ndarray, svc: np.ndarray, centers: np.ndarray) -> tuple[Any, ...]:
+# positions in `Agent` of the driver's arrays (`ltlcraft.sim.fast.drive.DriveState`)
+_DRIVE, _PATHS, _OFFSETS, _ROUTE = 10, 11, 12, 13
+#: Room in the driver's arrays: path samples (1 cm apart: 655 m of manoeuvre a leg), runs, targets.
+PATH_ROOM, RUN_ROOM, ROUTE_ROOM = 1 << 16, 256, 1024
+#: Each running agent's planning context (arena, roadmap, radii: Python objects the compiled code
+#: cannot hold), by the key in its state vector; `ltlcraft.sim.fast.run` registers and removes them.
+PLANNING: dict[int, drive.Planning] = {}
+
+
+def _state(key: float, s: np.ndarray, paths: np.ndarray, offsets: np.ndarray,
+           route: np.ndarray) -> tuple[drive.Planning, drive.DriveState]:
+    return PLANNING[int(key)], drive.DriveState(s, paths, offsets, route)
+
+
+def _same_arrays(old: drive.DriveState, new: drive.DriveState) -> None:
+    """The compiled code holds the arrays it passed in: a plan must fit them (PATH_ROOM ...)."""
+    if any(a is not b for a, b in zip(old, new, strict=True)):
+        msg = f"a leg's manoeuvre needs more than the compiled path's room ({PATH_ROOM} samples, {ROUTE_ROOM} targets)"
+        raise RuntimeError(msg)
+
+
+def _py_plan(key: float, s: np.ndarray, paths: np.ndarray, offsets: np.ndarray, route: np.ndarray,
+             t: float) -> None:
+    """`drive.drive_plan` into the agent's own arrays (called from compiled code)."""
+    planning, st = _state(key, s, paths, offsets, route)
+    _same_arrays(st, drive.drive_plan(st, planning, t))
+
+
+def _py_begin(key: float, s: np.ndarray, paths: np.ndarray, offsets: np.ndarray, route: np.ndarray, t: float,
+              x: float, y: float, theta: float, force: float, torque: float, gx: float, gy: float) -> None:
+    """`drive.drive_begin` into the agent's own arrays (called from compiled code)."""
+    planning, st = _state(key, s, paths, offsets, route)
+    _same_arrays(st, drive.drive_begin(st, planning, t, x, y, theta, force, torque, (gx, gy)))
+
+
+@njit
+def drive_command(ag, t: float, x: float, y: float, theta: float, force: float, torque: float,
+                  stale: bool) -> tuple[int, float, float]:
+    """`Driver.command` (status OK or ARRIVED, and the command), each plan it needs made in Python."""
+    s, paths, offsets, route = ag[_DRIVE], ag[_PATHS], ag[_OFFSETS], ag[_ROUTE]
+    code, u, r = drive.drive_command(s, paths, offsets, route, t, x, y, theta, force, torque, stale)
+    while code == drive.PLAN:
+        key = ag[_S][KEY]
+        with objmode():
+            _py_plan(key, s, paths, offsets, route, t)
+        code, u, r = drive.drive_resume(s, paths, offsets, route, t, x, y, theta)
+    return code, u, r
+
+
+@njit
+def drive_begin(ag, t: float, x: float, y: float, theta: float, force: float, torque: float, gx: float,
+                gy: float) -> None:
+    """`Driver.begin` (in Python: the route and the first plan)."""
+    key = ag[_S][KEY]
+    s, paths, offsets, route = ag[_DRIVE], ag[_PATHS], ag[_OFFSETS], ag[_ROUTE]
+    with objmode():
+        _py_begin(key, s, paths, offsets, route, t, x, y, theta, force, torque, gx, gy)
+
+
+@njit
+def drive_planned(ag) -> bool:
+    return drive.drive_planned(ag[_DRIVE])
+
+
+@njit
+def drive_stuck(ag) -> bool:
+    return drive.drive_stuck(ag[_DRIVE])
+
+
+def agent_arrays(c: ref.Controller, key: int, wp: np.ndarray, svc: np.ndarray,
+                 centers: np.ndarray) -> tuple[Any, ...]:
     """The `Agent` tuple of a reference `Controller` that has not stepped, with its own plan's
-    arrays (`ltlcraft.sim.fast.run`)."""
+    arrays (`ltlcraft.sim.fast.run`), planning under `key` (registered in PLANNING)."""
     ts, win, hist = tone.tone_state(c.tone)
-    return (agent_state(c), follower.ppc_state(c.ppc), wp, svc, centers, ts, win, hist,
-            claim.claim_state(c._claim), rival.rival_state(c._rival))
+    d = drive.drive_state(c._drive)
+    paths = np.zeros((6, max(PATH_ROOM, d.paths.shape[1])))
+    offsets = np.zeros(max(RUN_ROOM, len(d.offsets)), dtype=np.int64)
+    route = np.zeros((max(ROUTE_ROOM, len(d.route)), 2))
+    paths[:, :d.paths.shape[1]], offsets[:len(d.offsets)], route[:len(d.route)] = d.paths, d.offsets, d.route
+    PLANNING[key] = drive.drive_planning(c._drive)
+    a = agent_state(c)
+    a[KEY] = key
+    return (a, follower.ppc_state(c.ppc), wp, svc, centers, ts, win, hist,
+            claim.claim_state(c._claim), rival.rival_state(c._rival), d.s, paths, offsets, route)

@@ -10,6 +10,7 @@ when it ends, not at each tick). Faults and observers are the reference loop's a
 """
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -31,6 +32,8 @@ from ltlcraft.vocab import EndReason, EventKind
 #: Rows of the sample and event buffers between two writes.
 SAMPLE_ROWS = 4096
 EVENT_ROWS = 256
+#: Keys of the agents' planning contexts (`ltlcraft.sim.fast.agent.PLANNING`), unique in the process.
+_KEYS = itertools.count()
 _REASONS = (EndReason.CONTACT_LOST, EndReason.CONTACT_LOST, EndReason.CRUSHED)   # by plant code
 
 
@@ -65,7 +68,21 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
     leader = 0 if first.leader else 1
     centers = {r.name: r.center for r in mission.regions}
     own = [_Plan(plans[n], centers) for n in names]
-    ags = tuple(fa.agent_arrays(c, o.wp, o.svc, o.centers) for c, o in zip(controllers, own, strict=True))
+    keys = (next(_KEYS), next(_KEYS))
+    ags = tuple(fa.agent_arrays(c, key, o.wp, o.svc, o.centers) for c, key, o in zip(controllers, keys, own, strict=True))
+    try:
+        return _run(mission, out, p, noise, ags, own, names, leader, cycles, duration, progress, on_event)
+    finally:
+        for key in keys:
+            fa.PLANNING.pop(key, None)
+
+
+def _run(mission: Mission, out: SampleEncoder, p: np.ndarray, noise: NoiseSource, ags: tuple[Any, ...],
+         own: list[_Plan], names: tuple[str, str], leader: int, cycles: int, duration: float,
+         progress: ref.ProgressHook | None, on_event: ref.EventHook | None) -> Outcome:
+    """The run from its built state: the compiled loop a noise block at a time."""
+    sim = mission.simulation
+    dt = sim.dt
     if plant.plant_contact(p) != plant.HELD:
         return _lost_at_start(out, p, names[leader], ags)
     every = max(1, round(1.0 / (sim.sample_rate * dt)))
