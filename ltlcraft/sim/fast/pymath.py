@@ -5,12 +5,29 @@ gives the reference's bits.
 power of two, squares each coordinate exactly (Veltkamp splitting) and sums with compensation,
 then corrects the square root once (`vector_norm` in Modules/mathmodule.c). `hypot` here is that
 algorithm for two coordinates, operation for operation.
+
+`x ** 2` in CPython is the C library's `pow(x, 2.0)`, which glibc does not round correctly: it
+differs from `x * x` by an ulp in ~0.1 % of random inputs (0.5 % of those whose square lies
+near a rounding midpoint). numba compiles `x ** 2`, `x ** 2.0` and `math.pow(x, 2.0)` all to
+`x * x` (LLVM rewrites a pow by the constant 2). `square` calls libm's `pow` under a name LLVM
+does not know, so it cannot be rewritten.
 """
 from __future__ import annotations
 
 import math
+from typing import Any
 
-from ltlcraft.sim.fast.jit import njit
+from ltlcraft.sim.fast.jit import AVAILABLE, njit
+
+_pow: Any = math.pow                  # without numba: CPython's own libm pow
+if AVAILABLE:
+    import ctypes
+
+    from llvmlite import binding  # type: ignore[import-untyped]
+    from numba import types
+
+    binding.add_symbol("ltlcraft_libm_pow", ctypes.cast(ctypes.CDLL(None).pow, ctypes.c_void_p).value)
+    _pow = types.ExternalFunction("ltlcraft_libm_pow", types.float64(types.float64, types.float64))
 
 _T27 = 134217729.0          # 2**27 + 1: Veltkamp's splitting constant
 _DBL_MIN = 2.2250738585072014e-308
@@ -84,3 +101,10 @@ def pmax(a: float, b: float) -> float:
 def pmin(a: float, b: float) -> float:
     """Python's `min(a, b)`: the first argument unless the second is smaller (NaN, ±0 alike)."""
     return b if b < a else a
+
+
+@njit
+def square(x: float) -> float:
+    """CPython's `x ** 2` (libm `pow(x, 2.0)`): not always `x * x` (see the module's docstring).
+    Where the square overflows it is inf (CPython raises OverflowError)."""
+    return float(_pow(x, 2.0))
