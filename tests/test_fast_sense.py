@@ -8,11 +8,15 @@ import math
 import numpy as np
 import pytest
 
-from ltlcraft.mission.model import Gains
+from ltlcraft.mission.model import Gains, ObjectParams
+from ltlcraft.sim.leader import axial_slope, rod_length
+from ltlcraft.sim.racing import ClaimDetector, RivalWatch, partner_torque_limit
 from ltlcraft.sim.sync import REFRESH_WINDOWS, ToneDetector
 
 numba = pytest.importorskip("numba")
 
+from ltlcraft.sim.fast import claim as fc  # noqa: E402
+from ltlcraft.sim.fast import rival as fr  # noqa: E402
 from ltlcraft.sim.fast import tone as ft  # noqa: E402
 from ltlcraft.sim.fast.pymath import square  # noqa: E402
 
@@ -164,3 +168,135 @@ def test_one_ulp_in_a_tone_constant_shows() -> None:
         ft.tone_update(s, win, hist, k * 0.01, f)
         differ += s[ft.C] != det.c
     assert differ > 0
+
+
+# --- the claim detector ------------------------------------------------------------------------
+
+
+def _claim_same(det: ClaimDetector, s: np.ndarray) -> None:
+    ref = fc.claim_state(det)
+    assert all(_same(a, b) for a, b in zip(s.tolist(), ref.tolist(), strict=True))
+    assert fc.claim_level(s) == det.level and bool(s[fc.BUILDING]) == det.building
+
+
+@pytest.mark.parametrize(("seed", "dt"), [(0, 1e-3), (1, 1e-3), (2, 2e-3), (3, 3e-3)])
+def test_claim_detector_matches_reference(seed: int, dt: float) -> None:
+    """Waits with noisy (F, T, lateral) readings, level steps and claim-like ramps on any channel,
+    re-armed at random times (some never): the same answers, level, building and state."""
+    rng = np.random.default_rng(seed)
+    det = ClaimDetector(dt, (G.claim_force, G.claim_torque, G.claim_lateral), G.claim_hold)
+    steps = int(60.0 / dt)
+    base = np.array([6.5, 0.0, 0.0])
+    noise = np.array([0.1, 0.01, 0.1])
+    ramp_at, ramp, slope, arm = math.inf, 0, 0.0, math.inf
+    for k in range(int(rng.integers(0, 500))):       # the reference alone before the takeover
+        det.push(k * dt, 6.5, 0.0, 0.0)
+    s = fc.claim_state(det)
+    felt = built = 0
+    for k in range(steps):
+        t = k * dt
+        if rng.random() < 4e-4:                       # a new wait
+            arm = t + rng.uniform(0.0, 2.0) if rng.random() < 0.8 else math.inf
+            det.reset(arm)
+            fc.claim_reset(s, arm)
+            ramp_at, ramp, slope = t + rng.uniform(0.0, 4.0), int(rng.integers(0, 3)), rng.normal(0.0, 40.0)
+            base = base + rng.normal(0.0, [1.0, 0.05, 0.3])
+        r = base + noise * rng.standard_normal(3)
+        if t > ramp_at:
+            r[ramp] += slope * (t - ramp_at) * (0.01 if ramp == 1 else 1.0)
+        force, torque, lateral = r.tolist()
+        got = fc.claim_push(s, t, force, torque, lateral)
+        assert got == det.push(t, force, torque, lateral), k
+        felt += got
+        built += det.building and not got
+        if k % 7 == 0:
+            _claim_same(det, s)
+    _claim_same(det, s)
+    assert felt > 0 and built > 0
+
+
+def test_one_ulp_in_a_claim_constant_shows() -> None:
+    """The comparison is sharp: the fast filter's gain one ulp off changes the state."""
+    det = ClaimDetector(1e-3, (G.claim_force, G.claim_torque, G.claim_lateral), G.claim_hold)
+    s = fc.claim_state(det)
+    s[fc.AF] = np.nextafter(s[fc.AF], 1.0)
+    rng = np.random.default_rng(5)
+    for k, (force, torque, lateral) in enumerate(rng.normal(0.0, 1.0, (2000, 3)).tolist()):
+        det.push(k * 1e-3, force, torque, lateral)
+        fc.claim_push(s, k * 1e-3, force, torque, lateral)
+    with pytest.raises(AssertionError):
+        _claim_same(det, s)
+
+
+# --- the rival watch ---------------------------------------------------------------------------
+
+
+def _rival_same(watch: RivalWatch, s: np.ndarray) -> None:
+    assert all(_same(a, b) for a, b in zip(s.tolist(), fr.rival_state(watch).tolist(), strict=True))
+
+
+def _watch(beta: float, dt: float) -> RivalWatch:
+    limit = partner_torque_limit(G.rho_tau0, G.rho_tau_inf, G.funnel_rate, G.claim_c0)
+    return RivalWatch(ObjectParams(), beta, dt, limit, (G.f_d, G.f_d + G.rho_f_inf), G.claim_hold)
+
+
+@pytest.mark.parametrize(("seed", "beta", "dt"), [(0, 0.0, 1e-3), (1, math.pi, 1e-3), (2, 0.3, 2e-3)])
+def test_rival_watch_matches_reference(seed: int, beta: float, dt: float) -> None:
+    """Watches started at random times with random baselines (some ended early as the agent ends
+    them), readings with gaps, the own pose driving towards and away from the partner, F leaving
+    the funnel (beyond its clip range too) and partner torques over the limit: the same answers
+    and state."""
+    rng = np.random.default_rng(seed)
+    watch = _watch(beta, dt)
+    s = fr.rival_state(watch)                        # the NaN start of a fresh watch
+    x = y = theta = 0.0
+    u, force, torque, lateral = 0.0, G.f_d + 5.0, 0.0, 0.0
+    alarms = pushes = 0
+    for k in range(int(60.0 / dt)):
+        t = k * dt
+        if rng.random() < 5e-4:
+            until, baseline = t + rng.uniform(0.5, 3.0), rng.normal(0.0, 0.3)
+            watch.start(until, baseline)
+            fr.rival_start(s, until, baseline)
+        if rng.random() < 1e-3:                       # a new regime of own motion and readings
+            u = rng.choice([0.0, rng.normal(0.0, 0.3)])
+            force = rng.choice([G.f_d + 5.0, rng.uniform(-5.0, 40.0)])
+            torque, lateral = rng.normal(0.0, 0.5), rng.normal(0.0, 1.5)
+        theta += 0.01 * rng.standard_normal()
+        x += u * dt * math.cos(theta)
+        y += u * dt * math.sin(theta)
+        if t >= watch.until or rng.random() < 0.05:   # the agent pushes fresh readings while watching
+            continue
+        f = force + 0.3 * rng.standard_normal()
+        tq, lat = torque + 0.02 * rng.standard_normal(), lateral + 0.1 * rng.standard_normal()
+        got = fr.rival_push(s, t, x, y, theta, f, tq, lat)
+        assert got == watch.push(t, x, y, theta, f, tq, lat), k
+        pushes += 1
+        if got:
+            alarms += 1
+            watch.until = -math.inf
+            s[fr.UNTIL] = -math.inf
+        _rival_same(watch, s)
+    assert alarms > 0 and pushes > 1000
+
+
+def test_rival_rod_helpers_match_the_leaders() -> None:
+    """`rod_length` and `axial_slope` against `ltlcraft.sim.leader`'s, across and beyond the clip."""
+    o = ObjectParams()
+    for f in np.linspace(-2.0 * o.max_force, 2.0 * o.max_force, 4001).tolist() + [math.nan, math.inf, -math.inf]:
+        assert _same(fr.rod_length(o.length, o.max_force, o.stiffness, f), rod_length(o, f))
+        assert _same(fr.axial_slope(o.max_force, o.stiffness, f), axial_slope(o, f))
+
+
+def test_one_ulp_in_a_rival_constant_shows() -> None:
+    """The comparison is sharp: the low-pass gain one ulp off changes the state."""
+    watch = _watch(0.0, 1e-3)
+    watch.start(math.inf)
+    s = fr.rival_state(watch)
+    s[fr.A] = np.nextafter(s[fr.A], 1.0)
+    rng = np.random.default_rng(6)
+    for k, (f, tq, lat) in enumerate(rng.normal(10.0, 1.0, (2000, 3)).tolist()):
+        watch.push(k * 1e-3, 0.0, 0.0, 0.0, f, tq, lat)
+        fr.rival_push(s, k * 1e-3, 0.0, 0.0, 0.0, f, tq, lat)
+    with pytest.raises(AssertionError):
+        _rival_same(watch, s)
