@@ -6,9 +6,10 @@ power of two, squares each coordinate exactly (Veltkamp splitting) and sums with
 then corrects the square root once (`vector_norm` in Modules/mathmodule.c). `hypot` here is that
 algorithm for two coordinates, operation for operation.
 
-`x ** 2` in CPython is the C library's `pow(x, 2.0)`, which glibc does not round correctly: it
-differs from `x * x` by an ulp in ~0.1 % of random inputs (0.5 % of those whose square lies
-near a rounding midpoint). numba compiles `x ** 2`, `x ** 2.0` and `math.pow(x, 2.0)` all to
+`x ** 2` in CPython is the C library's `pow(x, 2.0)`, which glibc does not always round
+correctly: it differs from the correctly rounded `x * x` by an ulp in ~0.08 % of random inputs
+(248 of 300,000, glibc 2.36; 360 of 801 whose square lies within 1e-4 ulp of a rounding
+midpoint). numba compiles `x ** 2`, `x ** 2.0` and `math.pow(x, 2.0)` all to
 `x * x` (LLVM rewrites a pow by the constant 2). `square` calls libm's `pow` under a name LLVM
 does not know, so it cannot be rewritten.
 """
