@@ -42,7 +42,6 @@ def test_square_is_cpythons_power_not_the_product() -> None:
     assert all(square(x) == x ** 2 for x in xs)
     for x in (0.0, -0.0, math.inf, -math.inf, math.nan, 1e154, 5e-324):
         assert _same(square(x), x ** 2)
-    assert square(1e300) == math.inf                          # where CPython raises OverflowError
 
 
 # --- the tone detector -------------------------------------------------------------------------

@@ -20,15 +20,18 @@ from typing import Any
 
 from ltlcraft.sim.fast.jit import AVAILABLE, njit
 
-_pow: Any = math.pow                  # without numba: CPython's own libm pow
+_pow: Any = math.pow                  # not compiled (no numba, or NUMBA_DISABLE_JIT): CPython's libm pow
 if AVAILABLE:
-    import ctypes
+    from numba import config
 
-    from llvmlite import binding  # type: ignore[import-untyped]
-    from numba import types
+    if not config.DISABLE_JIT:  # type: ignore[attr-defined]
+        import ctypes
 
-    binding.add_symbol("ltlcraft_libm_pow", ctypes.cast(ctypes.CDLL(None).pow, ctypes.c_void_p).value)
-    _pow = types.ExternalFunction("ltlcraft_libm_pow", types.float64(types.float64, types.float64))
+        from llvmlite import binding  # type: ignore[import-untyped]
+        from numba import types
+
+        binding.add_symbol("ltlcraft_libm_pow", ctypes.cast(ctypes.CDLL(None).pow, ctypes.c_void_p).value)
+        _pow = types.ExternalFunction("ltlcraft_libm_pow", types.float64(types.float64, types.float64))
 
 _T27 = 134217729.0          # 2**27 + 1: Veltkamp's splitting constant
 _DBL_MIN = 2.2250738585072014e-308
@@ -107,5 +110,5 @@ def pmin(a: float, b: float) -> float:
 @njit
 def square(x: float) -> float:
     """CPython's `x ** 2` (libm `pow(x, 2.0)`): not always `x * x` (see the module's docstring).
-    Where the square overflows it is inf (CPython raises OverflowError)."""
+    Compiled, a square that overflows is inf (CPython raises OverflowError)."""
     return float(_pow(x, 2.0))
