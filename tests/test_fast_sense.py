@@ -113,6 +113,28 @@ def test_tone_detector_matches_reference(seed: int, f_syn: float, t_syn: float, 
     assert found >= 2 and refreshed >= 1 and stale_blocks > 0 and resets >= 1
 
 
+def test_tone_state_takes_over_at_any_moment() -> None:
+    """`tone_state` of the reference at many moments of a run with spins (mid-block, with a
+    candidate peak pending, disarmed after a detection): the kernel goes on with the same bits."""
+    rng = np.random.default_rng(12)
+    dt = 1e-3
+    det = ToneDetector(1.0, 3.0, dt, G.detect_a_min, G.detect_ratio, G.detect_confirm)
+    steps = int(40.0 / dt)
+    values, fresh, _ = _tone_inputs(rng, steps, dt, 1.0, 3.0)
+    kinds = set()
+    for k in range(steps):
+        t = k * dt
+        if k % 397 == 0:
+            s, win, hist = ft.tone_state(det)
+            kinds.add((det._cand_c > 0.0, det._armed, det._m > 0))
+        est = det.push(t, values[k], fresh[k])
+        got = ft.tone_push(s, win, hist, t, values[k], fresh[k])
+        assert _same(got, math.nan if est is None else est), k
+        if k % 397 == 396:
+            _tone_same(det, s, win, hist)
+    assert {(True, True, True), (False, False, True), (False, True, True)} <= kinds
+
+
 def test_tone_update_matches_reference_on_raw_blocks() -> None:
     """Block averages straight into `_update` (as the sliding-index test feeds them): the same C
     and state over 20 windows, through two refreshes."""
