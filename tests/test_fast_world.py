@@ -42,4 +42,4 @@ def test_fast_trace_with_obstacles(tmp_path: Path) -> None:
 
 
 def test_fast_trace_other_sample_rate(tmp_path: Path) -> None:
-    _both(tmp_path, "paper", 5, 30.0, rate=7.0)
+    _both(tmp_path, "paper", 5, 30.0, rate=8.0)

@@ -39,7 +39,7 @@ _TWO_PI = 2.0 * math.pi
 def _sample(row: np.ndarray, k: int, t: float, p: np.ndarray, o0: tuple[float, float, float], o1: tuple[float, float, float],
             c0: tuple[float, float], c1: tuple[float, float], ag0, ag1, leader: int) -> None:
     """`ltlcraft.sim.world._sample`: one trace sample into `row`."""
-    b0, b1 = plant.body(0), plant.body(1)
+    b0, b1 = 0, plant.BODY
     a0, a1 = ag0[0], ag1[0]
     fag = ag1 if leader == 0 else ag0
     ppc = fag[1]
@@ -69,7 +69,7 @@ def run_chunk(w: np.ndarray, p: np.ndarray, noise: np.ndarray, ag0, ag1, ev: np.
     next tick), else how the run ended (CYCLES_DONE at tick w[W_K], DURATION, or LOST with the
     `contact_lost` event recorded)."""
     dt, every, n_steps, cycles = w[W_DT], int(w[W_EVERY]), int(w[W_N_STEPS]), int(w[W_CYCLES])
-    b0, b1 = plant.body(0), plant.body(1)
+    b0, b1 = 0, plant.BODY
     k = int(w[W_K])
     j = int(w[W_NOISE_AT])
     leader = int(w[W_LEADER])
