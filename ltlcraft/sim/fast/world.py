@@ -16,7 +16,7 @@ import numpy as np
 
 from ltlcraft.sim.fast import agent as fa
 from ltlcraft.sim.fast import follower, plant
-from ltlcraft.sim.fast.jit import njit
+from ltlcraft.sim.fast.jit import borrow, njit
 
 # the world's vector: variables, then constants
 W_K, W_LEADER, W_SPIN_END, W_LEGS, W_NOISE_AT, W_LOST = range(6)
@@ -63,11 +63,27 @@ def _sample(row: np.ndarray, k: int, t: float, p: np.ndarray, o0: tuple[float, f
 
 
 @njit
+def _borrowed(ag):
+    """An agent's arrays as views without reference counts (`borrow`)."""
+    return (borrow(ag[0]), borrow(ag[1]), borrow(ag[2]), borrow(ag[3]), borrow(ag[4]), borrow(ag[5]),
+            borrow(ag[6]), borrow(ag[7]), borrow(ag[8]), borrow(ag[9]), borrow(ag[10]), borrow(ag[11]),
+            borrow(ag[12]), borrow(ag[13]))
+
+
+@njit
 def run_chunk(w: np.ndarray, p: np.ndarray, noise: np.ndarray, ag0, ag1, ev: np.ndarray, n_ev: np.ndarray,
               samples: np.ndarray, n_samples: np.ndarray) -> int:
     """Run ticks from w[W_K] on; MORE when the noise block or a buffer is used up (w[W_K] is the
     next tick), else how the run ended (CYCLES_DONE at tick w[W_K], DURATION, or LOST with the
     `contact_lost` event recorded)."""
+    return _ticks(borrow(w), borrow(p), borrow(noise), _borrowed(ag0), _borrowed(ag1), borrow(ev), borrow(n_ev),
+                  borrow(samples), borrow(n_samples))
+
+
+@njit
+def _ticks(w: np.ndarray, p: np.ndarray, noise: np.ndarray, ag0, ag1, ev: np.ndarray, n_ev: np.ndarray,
+           samples: np.ndarray, n_samples: np.ndarray) -> int:
+    """`run_chunk` on borrowed arrays."""
     dt, every, n_steps, cycles = w[W_DT], int(w[W_EVERY]), int(w[W_N_STEPS]), int(w[W_CYCLES])
     b0, b1 = 0, plant.BODY
     k = int(w[W_K])
