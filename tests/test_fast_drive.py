@@ -236,3 +236,31 @@ def test_python_min_and_max_keep_pythons_nan_order() -> None:
     for a, b in ((1.0, math.nan), (math.nan, 1.0), (1.0, 2.0), (2.0, 1.0), (0.0, -0.0), (-0.0, 0.0)):
         assert same(np.array([k.py_min(a, b), k.py_max(a, b)]), np.array([min(a, b), max(a, b)]))
         assert math.copysign(1.0, k.py_min(a, b)) == math.copysign(1.0, min(a, b))
+
+
+def test_the_nearest_sample_compares_squares_as_cpython_computes_them() -> None:
+    """CPython's `d ** 2` is libm's pow(d, 2.0), which is not always d * d: a run whose first two
+    samples lie where the two disagree on which is nearer the rear point walks as the reference."""
+    mission = load_mission(SPECS / "paper.yaml")
+    d = trailer_leader(mission)
+    x, y, theta = 4.0, 3.0, 0.0
+    d.begin(0.0, x, y, theta, mission.controllers.f_d, torque_of(mission, 0.05), (8.0, 6.0))
+    rx, ry, rth = d.rear(x, y, theta, *d.sense())
+    unit = math.ulp(rx)
+    assert math.ulp(ry) == unit                 # offsets of whole units from the rear point are exact
+    rng = np.random.default_rng(0)
+    for _ in range(100_000):                    # a² + b² = c² + d² in two ways: (pr ∓ qs, ps ± qr)
+        p, q, r, s = (int(v) for v in rng.integers(1 << 13, 1 << 14, 4))
+        xs = [rx + (p * r - q * s) * unit, rx + (p * r + q * s) * unit]
+        ys = [ry + (p * s + q * r) * unit, ry + (p * s - q * r) * unit]
+        dx, dy = [v - rx for v in xs], [v - ry for v in ys]
+        by_pow = dx[1] ** 2 + dy[1] ** 2 >= dx[0] ** 2 + dy[0] ** 2
+        if by_pow != (dx[1] * dx[1] + dy[1] * dy[1] >= dx[0] * dx[0] + dy[0] * dy[0]):
+            break
+    else:
+        pytest.fail("no pair of samples where pow and the product disagree")
+    d._runs = [(xs, ys, [rth, rth], [0.0, 0.0], [1.0, 1.0], [0.5, 0.49])]
+    d._run = d._i = 0
+    d.st = k.drive_state(d)
+    d.command(0.0, x, y, theta, 0.0, 0.0, stale=True)    # stale: the rear point stays where it was
+    assert d._i == (0 if by_pow else 1) and d.st.s[k.SAMPLE] == d._i
