@@ -12,8 +12,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from test_stuck import room
 
-from ltlcraft.mission.model import Mission
+from ltlcraft.mission.model import Mission, Obstacle
+from ltlcraft.mission.plan import Plan
 from ltlcraft.mission.product import synthesize
 from ltlcraft.mission.spec import load_mission
 from ltlcraft.sim import agent as agent_module
@@ -96,6 +98,7 @@ class Twin(Driver):
         want, got = k.drive_scalars(self), self.st.s.copy()
         got[k.SCRATCH] = want[k.SCRATCH]
         assert same(want, got), [(i, want[i], got[i]) for i in range(k.SIZE) if not same(want[i:i + 1], got[i:i + 1])]
+        assert k.drive_planned(self.st.s) == self.planned and k.drive_stuck(self.st.s) == self.stuck
         n = len(self._route)
         assert same(self.st.route[:n], np.array(self._route, dtype=float).reshape(n, 2))
         if self._runs is not self.runs_seen:               # a new plan: its runs, sample by sample
@@ -106,8 +109,9 @@ class Twin(Driver):
 
 
 def run_twins(monkeypatch: pytest.MonkeyPatch, tmp_path: Path, mission: Mission, duration: float,
-              faults: tuple = ()) -> list[Twin]:
-    """The reference co-simulation with each agent's Driver a `Twin`; the twins."""
+              faults: tuple = (), plans: dict[str, Plan] | None = None) -> list[Twin]:
+    """The reference co-simulation (of `plans`, else the mission's own) with each agent's Driver a
+    `Twin`; the twins."""
     made: list[Twin] = []
 
     class Made(Twin):
@@ -118,7 +122,7 @@ def run_twins(monkeypatch: pytest.MonkeyPatch, tmp_path: Path, mission: Mission,
             made.append(self)
 
     monkeypatch.setattr(agent_module, "Driver", Made)
-    plans = synthesize(mission)
+    plans = synthesize(mission) if plans is None else plans
     with TraceWriter(tmp_path / "trace.jsonl", {}) as writer:
         outcome = simulate(mission, plans, writer, seed=0, cycles=1, duration=duration, faults=faults)
         writer.close(outcome.reason)
@@ -149,6 +153,18 @@ def test_stale_readings_are_held_out_as_the_reference_holds_them(monkeypatch: py
     faults = resolve([Dropout(name, rate=3.0, length=0.1) for name in names], names, 5)
     seen = total(run_twins(monkeypatch, tmp_path, mission, 40.0, faults))
     assert seen["stale"] > 500 and seen["steps"] > 10_000, seen
+
+
+@pytest.mark.slow
+def test_a_leader_with_no_manoeuvre_retries_as_the_reference(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    # test_stuck's room: A's only target 0.1 m from a post that compile would refuse
+    text = room("  P2: {center: [4.0, 1.5], radius: 0.15}\n  P3: {center: [1.0, 0.8], radius: 0.15}\n",
+                "{P2: [a2]}", "GF a2", 2.4)
+    (tmp_path / "m.yaml").write_text(text, encoding="utf-8")
+    valid = load_mission(tmp_path / "m.yaml")
+    mission = replace(valid, obstacles=(Obstacle("post", ((4.0, 1.8),), 0.2),))
+    seen = total(run_twins(monkeypatch, tmp_path, mission, 8.0, plans=synthesize(valid)))
+    assert seen["retry"] >= 2 and seen["failed"] >= 3, seen
 
 
 def trailer_leader(mission: Mission) -> Twin:
