@@ -9,8 +9,9 @@ and install the result into the arrays the kernels read.
 
 A Driver's state is four arrays (`DriveState`):
 - `s`, float64: the scalars at the index constants below (ints and flags as floats, a None as
-  a flag beside NaN values), then scratch slots for a pending plan, then constants computed once
-  by the reference constructor (read from a `Driver` by `drive_state`);
+  a flag beside NaN values), then scratch slots for a pending plan, then constants: those the
+  reference constructor computed and the leader module's (read by `drive_scalars`/`drive_state`
+  from a `Driver`, at run time: nothing the reference may change is compiled in);
 - `paths`, float64 (6, capacity): the planned runs' samples (x, y, theta, curvature, direction,
   distance left), the runs concatenated; `offsets`, int64: run k spans
   offsets[k]:offsets[k + 1], s[N_RUNS] runs;
@@ -116,7 +117,17 @@ LENGTH = 53
 #: 2.0, read at run time: CPython's `d ** 2` is libm's pow(d, 2.0), which differs from d * d in
 #: about one square in a thousand; with a constant exponent the compiler would emit d * d.
 TWO = 54
-SIZE = 55
+#: The module constants of `ltlcraft.sim.leader` the step uses, read at run time (a cached
+#: compilation would otherwise keep the values it was compiled with when leader.py changes).
+C_CREEP = 55
+C_CUSP = 56      # CUSP_LEFT
+C_NUDGE = 57
+C_OFF_E = 58     # REPLAN_ERROR (m), and REPLAN_ERROR * 3.0 (rad) as the reference computes it
+C_OFF_TH = 59
+C_STEER_TOL = 60
+C_BRAKE = 61
+C_STUCK = 62     # STUCK_PLANS
+SIZE = 63
 #: The slots that are no reference state (equal states compare outside them).
 SCRATCH = slice(SITE, PLAN_LEN + 1)
 
@@ -262,7 +273,7 @@ def drive_planned(s: np.ndarray) -> bool:
 @njit
 def drive_stuck(s: np.ndarray) -> bool:
     """`Driver.stuck`."""
-    return s[FAILS] >= STUCK_PLANS
+    return s[FAILS] >= s[C_STUCK]
 
 
 @njit
@@ -288,8 +299,8 @@ def _control(s: np.ndarray, paths: np.ndarray, offsets: np.ndarray, route: np.nd
     if site == START:
         if s[NUDGE_ON] != 0.0:
             d = s[NUDGE_D]
-            if hypot(x - s[NUDGE_X], y - s[NUDGE_Y]) < NUDGE:
-                ue = d * CREEP
+            if hypot(x - s[NUDGE_X], y - s[NUDGE_Y]) < s[C_NUDGE]:
+                ue = d * s[C_CREEP]
                 return OK, -s[DIR] * ue, barrier_clip(s[BOUND], s[B_RATE], 0.0, ue, phi, length)
             s[NUDGE_ON] = 0.0
             s[NUDGE_X] = s[NUDGE_Y] = s[NUDGE_D] = math.nan
@@ -329,10 +340,10 @@ def _control(s: np.ndarray, paths: np.ndarray, offsets: np.ndarray, route: np.nd
     dx, dy = rx - paths[0, j], ry - paths[1, j]
     e = -math.sin(th_p) * dx + math.cos(th_p) * dy
     e_th = (rth - th_p + _PI) % TWO_PI - _PI
-    if abs(e) > REPLAN_ERROR or abs(e_th) > REPLAN_ERROR * 3.0:
+    if abs(e) > s[C_OFF_E] or abs(e_th) > s[C_OFF_TH]:
         return _ask(s, HALT, rx, ry, rth, length)
     left = paths[5, j]
-    if left <= CUSP_LEFT:
+    if left <= s[C_CUSP]:
         if i + 1 < n:                                # a cusp: the next run drives the other way
             s[SAMPLE] = i + 1
         elif run + 1 < n_runs:
@@ -349,8 +360,8 @@ def _control(s: np.ndarray, paths: np.ndarray, offsets: np.ndarray, route: np.nd
     steer = math.atan(length * kappa)
     sm = s[STEER_MAX] + 0.5 * (s[BOUND] - s[STEER_MAX])
     steer = sm if steer > sm else (-sm if steer < -sm else steer)
-    v = py_min(s[U_MAX] * math.cos(phi), CREEP + math.sqrt(2.0 * BRAKE * left))
-    v *= py_max(0.0, 1.0 - abs(steer - phi) / STEER_TOL)
+    v = py_min(s[U_MAX] * math.cos(phi), s[C_CREEP] + math.sqrt(2.0 * s[C_BRAKE] * left))
+    v *= py_max(0.0, 1.0 - abs(steer - phi) / s[C_STEER_TOL])
     v *= drive_force_guard(s, d)
     v = py_min(v, s[V] + s[DV])
     s[V] = v
@@ -524,6 +535,8 @@ def drive_scalars(d: Driver) -> np.ndarray:
     s[KAPPA], s[TORSION], s[MAX_FORCE], s[STIFFNESS], s[LENGTH] = (obj.kappa, obj.torsion, obj.max_force,
                                                                  obj.stiffness, obj.length)
     s[TWO] = 2.0
+    s[C_CREEP], s[C_CUSP], s[C_NUDGE], s[C_STEER_TOL], s[C_BRAKE] = CREEP, CUSP_LEFT, NUDGE, STEER_TOL, BRAKE
+    s[C_OFF_E], s[C_OFF_TH], s[C_STUCK] = REPLAN_ERROR, REPLAN_ERROR * 3.0, STUCK_PLANS
     return s
 
 
