@@ -28,6 +28,8 @@ from ltlcraft.trace.write import TraceWriter
 numba = pytest.importorskip("numba")
 
 from ltlcraft.sim.fast import drive as k  # noqa: E402  (after the skip: the kernels need numba)
+from ltlcraft.sim.fast import spring  # noqa: E402
+from ltlcraft.sim.fast.pymath import pmax, pmin  # noqa: E402
 
 SPECS = Path(__file__).resolve().parents[1] / "specs"
 
@@ -237,11 +239,11 @@ def test_the_estimates_and_the_barrier_are_the_reference_functions() -> None:
         for _ in range(3000):
             torque = float(rng.standard_normal() * 10.0 ** rng.uniform(-6, 1))
             force = float(rng.uniform(-2.0, 2.0) * obj.max_force)
-            assert k.joint_angle(obj.kappa, obj.torsion, torque) == leader.joint_angle(obj, torque)
-            assert k.rod_length(obj.length, obj.max_force, obj.stiffness, force) == leader.rod_length(obj, force)
-            assert k.axial_slope(obj.max_force, obj.stiffness, force) == leader.axial_slope(obj, force)
-    assert math.isnan(k.joint_angle(0.5, 2.0, math.nan)) and math.isnan(leader.joint_angle(mission.object, math.nan))
-    assert k.rod_length(1.0, 30.0, 250.0, math.nan) == leader.rod_length(mission.object, math.nan)
+            assert spring.joint_angle(obj.kappa, obj.torsion, torque) == leader.joint_angle(obj, torque)
+            assert spring.rod_length(obj.length, obj.max_force, obj.stiffness, force) == leader.rod_length(obj, force)
+            assert spring.axial_slope(obj.max_force, obj.stiffness, force) == leader.axial_slope(obj, force)
+    assert math.isnan(spring.joint_angle(0.5, 2.0, math.nan)) and math.isnan(leader.joint_angle(mission.object, math.nan))
+    assert spring.rod_length(1.0, 30.0, 250.0, math.nan) == leader.rod_length(mission.object, math.nan)
     for _ in range(3000):
         bound, rate, r, ue, phi, length = (float(v) for v in rng.uniform([0.1, 0.5, -3, -1, -1.2, 0.5],
                                                                           [1.0, 5.0, 3, 1, 1.2, 1.5]))
@@ -250,8 +252,8 @@ def test_the_estimates_and_the_barrier_are_the_reference_functions() -> None:
 
 def test_python_min_and_max_keep_pythons_nan_order() -> None:
     for a, b in ((1.0, math.nan), (math.nan, 1.0), (1.0, 2.0), (2.0, 1.0), (0.0, -0.0), (-0.0, 0.0)):
-        assert same(np.array([k.py_min(a, b), k.py_max(a, b)]), np.array([min(a, b), max(a, b)]))
-        assert math.copysign(1.0, k.py_min(a, b)) == math.copysign(1.0, min(a, b))
+        assert same(np.array([pmin(a, b), pmax(a, b)]), np.array([min(a, b), max(a, b)]))
+        assert math.copysign(1.0, pmin(a, b)) == math.copysign(1.0, min(a, b))
 
 
 def test_the_nearest_sample_compares_squares_as_cpython_computes_them() -> None:

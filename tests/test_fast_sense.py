@@ -17,6 +17,7 @@ numba = pytest.importorskip("numba")
 
 from ltlcraft.sim.fast import claim as fc  # noqa: E402
 from ltlcraft.sim.fast import rival as fr  # noqa: E402
+from ltlcraft.sim.fast import spring  # noqa: E402
 from ltlcraft.sim.fast import tone as ft  # noqa: E402
 from ltlcraft.sim.fast.pymath import square  # noqa: E402
 
@@ -301,12 +302,12 @@ def test_rival_watch_matches_reference(seed: int, beta: float, dt: float) -> Non
     assert alarms > 0 and pushes > 1000
 
 
-def test_rival_rod_helpers_match_the_leaders() -> None:
+def test_spring_estimates_match_the_leaders() -> None:
     """`rod_length` and `axial_slope` against `ltlcraft.sim.leader`'s, across and beyond the clip."""
     o = ObjectParams()
     for f in np.linspace(-2.0 * o.max_force, 2.0 * o.max_force, 4001).tolist() + [math.nan, math.inf, -math.inf]:
-        assert _same(fr.rod_length(o.length, o.max_force, o.stiffness, f), rod_length(o, f))
-        assert _same(fr.axial_slope(o.max_force, o.stiffness, f), axial_slope(o, f))
+        assert _same(spring.rod_length(o.length, o.max_force, o.stiffness, f), rod_length(o, f))
+        assert _same(spring.axial_slope(o.max_force, o.stiffness, f), axial_slope(o, f))
 
 
 def test_one_ulp_in_a_rival_constant_shows() -> None:

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from ltlcraft.sim import agent as ref
-from ltlcraft.sim.fast import claim, drive, follower, rival, tone
+from ltlcraft.sim.fast import claim, drive, follower, rival, spring, tone
 from ltlcraft.sim.fast.jit import njit, objmode
 from ltlcraft.sim.fast.pymath import hypot, pmax, pmin
 from ltlcraft.sim.racing import TIE_OFFSET
@@ -174,12 +174,12 @@ def _anchor(a: np.ndarray, x: float, y: float, theta: float, t: float) -> None:
 @njit
 def _discount_from(a: np.ndarray, x: float, y: float, theta: float, force: float, torque: float) -> None:
     """`Controller._discount_from`."""
-    psi = drive.joint_angle(a[KAPPA], a[TORSION], torque)
+    psi = spring.joint_angle(a[KAPPA], a[TORSION], torque)
     h = theta + a[BETA]
     a[REF_X], a[REF_Y], a[REF_TH], a[REF_COS], a[REF_SIN] = x, y, theta, math.cos(h), math.sin(h)
-    a[REF_KF] = drive.axial_slope(a[MAX_FORCE], a[STIFFNESS], force)
+    a[REF_KF] = spring.axial_slope(a[MAX_FORCE], a[STIFFNESS], force)
     a[REF_KT] = a[TORSION] * (1.0 + 3.0 * a[KAPPA] * psi * psi)
-    a[REF_L] = drive.rod_length(a[LENGTH], a[MAX_FORCE], a[STIFFNESS], force)
+    a[REF_L] = spring.rod_length(a[LENGTH], a[MAX_FORCE], a[STIFFNESS], force)
 
 
 @njit
@@ -384,7 +384,7 @@ def _wait(ag, ev: np.ndarray, n: np.ndarray, base: int, t: float, x: float, y: f
     if _loses_ties(a):
         f_w, t_w, l_w = claim_level(ag)
         rival_start(ag, t + RIVAL_WINDOW,
-                    drive.rod_length(a[LENGTH], a[MAX_FORCE], a[STIFFNESS], f_w) * l_w - t_w)
+                    spring.rod_length(a[LENGTH], a[MAX_FORCE], a[STIFFNESS], f_w) * l_w - t_w)
     a[BACKED_OFF] = 0.0
     a[N_LED] += 1.0
     _anchor(a, x, y, theta, t)

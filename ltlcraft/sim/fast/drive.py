@@ -33,7 +33,8 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 
 from ltlcraft.sim.fast.jit import njit
-from ltlcraft.sim.fast.pymath import hypot
+from ltlcraft.sim.fast.pymath import hypot, pmax, pmin, square
+from ltlcraft.sim.fast.spring import axial_slope, joint_angle, rod_length
 from ltlcraft.sim.leader import (
     BRAKE,
     CREEP,
@@ -114,20 +115,17 @@ TORSION = 50
 MAX_FORCE = 51
 STIFFNESS = 52
 LENGTH = 53
-#: 2.0, read at run time: CPython's `d ** 2` is libm's pow(d, 2.0), which differs from d * d in
-#: about one square in a thousand; with a constant exponent the compiler would emit d * d.
-TWO = 54
 #: The module constants of `ltlcraft.sim.leader` the step uses, read at run time (a cached
 #: compilation would otherwise keep the values it was compiled with when leader.py changes).
-C_CREEP = 55
-C_CUSP = 56      # CUSP_LEFT
-C_NUDGE = 57
-C_OFF_E = 58     # REPLAN_ERROR (m), and REPLAN_ERROR * 3.0 (rad) as the reference computes it
-C_OFF_TH = 59
-C_STEER_TOL = 60
-C_BRAKE = 61
-C_STUCK = 62     # STUCK_PLANS
-SIZE = 63
+C_CREEP = 54
+C_CUSP = 55      # CUSP_LEFT
+C_NUDGE = 56
+C_OFF_E = 57     # REPLAN_ERROR (m), and REPLAN_ERROR * 3.0 (rad) as the reference computes it
+C_OFF_TH = 58
+C_STEER_TOL = 59
+C_BRAKE = 60
+C_STUCK = 61     # STUCK_PLANS
+SIZE = 62
 #: The slots that are no reference state (equal states compare outside them).
 SCRATCH = slice(SITE, PLAN_LEN + 1)
 
@@ -160,44 +158,6 @@ class Planning(NamedTuple):
 
 
 # -- estimates and the barrier ---------------------------------------------------------------------
-@njit
-def py_min(a: float, b: float) -> float:
-    """Python's min(a, b) (the first unless the second is smaller: NaN as Python has it)."""
-    return b if b < a else a
-
-
-@njit
-def py_max(a: float, b: float) -> float:
-    """Python's max(a, b) (the first unless the second is larger)."""
-    return b if b > a else a
-
-
-@njit
-def joint_angle(kappa: float, torsion: float, torque: float) -> float:
-    """`leader.joint_angle` for an object with κ = kappa and k_θ = torsion."""
-    if kappa <= 0.0:
-        return torque / torsion
-    p = 1.0 / (3.0 * kappa)
-    q = torque / (2.0 * torsion * kappa)
-    root = math.sqrt(q * q + p * p * p)
-    return (math.copysign(abs(q + root) ** (1.0 / 3.0), q + root)
-            + math.copysign(abs(q - root) ** (1.0 / 3.0), q - root))
-
-
-@njit
-def rod_length(length: float, max_force: float, stiffness: float, force: float) -> float:
-    """`leader.rod_length` for an object with L0 = length, F̄ = max_force and k_s = stiffness."""
-    share = py_max(0.0, py_min(0.99, force / max_force))
-    return length - max_force / stiffness * math.atanh(share)
-
-
-@njit
-def axial_slope(max_force: float, stiffness: float, force: float) -> float:
-    """`leader.axial_slope` for an object with F̄ = max_force and k_s = stiffness."""
-    share = py_max(-0.99, py_min(0.99, force / max_force))
-    return stiffness * (1.0 - share * share)
-
-
 @njit
 def barrier_clip(bound: float, rate: float, r: float, ue: float, phi: float, length: float) -> float:
     """`JointBarrier(bound, rate).clip(r, ue, phi, length)`."""
@@ -254,7 +214,7 @@ def drive_force_guard(s: np.ndarray, direction: float) -> float:
         margin = s[F] + (ahead if ahead < 0.0 else 0.0) - s[G_LOW]
     else:
         margin = s[G_HIGH] - s[F] - (ahead if ahead > 0.0 else 0.0)
-    return py_max(0.0, py_min(1.0, (margin - s[G_STOP]) / s[G_SPAN]))
+    return pmax(0.0, pmin(1.0, (margin - s[G_STOP]) / s[G_SPAN]))
 
 
 @njit
@@ -326,11 +286,10 @@ def _control(s: np.ndarray, paths: np.ndarray, offsets: np.ndarray, route: np.nd
     run = int(s[RUN])
     base = offsets[run]
     n = offsets[run + 1] - base
-    two = s[TWO]
     i = int(s[SAMPLE])
-    d_i = (paths[0, base + i] - rx) ** two + (paths[1, base + i] - ry) ** two
+    d_i = square(paths[0, base + i] - rx) + square(paths[1, base + i] - ry)
     while i + 1 < n and paths[5, base + i] > 0.0:
-        d_next = (paths[0, base + i + 1] - rx) ** two + (paths[1, base + i + 1] - ry) ** two
+        d_next = square(paths[0, base + i + 1] - rx) + square(paths[1, base + i + 1] - ry)
         if d_next >= d_i:
             break
         i, d_i = i + 1, d_next
@@ -360,10 +319,10 @@ def _control(s: np.ndarray, paths: np.ndarray, offsets: np.ndarray, route: np.nd
     steer = math.atan(length * kappa)
     sm = s[STEER_MAX] + 0.5 * (s[BOUND] - s[STEER_MAX])
     steer = sm if steer > sm else (-sm if steer < -sm else steer)
-    v = py_min(s[U_MAX] * math.cos(phi), s[C_CREEP] + math.sqrt(2.0 * s[C_BRAKE] * left))
-    v *= py_max(0.0, 1.0 - abs(steer - phi) / s[C_STEER_TOL])
+    v = pmin(s[U_MAX] * math.cos(phi), s[C_CREEP] + math.sqrt(2.0 * s[C_BRAKE] * left))
+    v *= pmax(0.0, 1.0 - abs(steer - phi) / s[C_STEER_TOL])
     v *= drive_force_guard(s, d)
-    v = py_min(v, s[V] + s[DV])
+    v = pmin(v, s[V] + s[DV])
     s[V] = v
     ue = d * v / math.cos(phi)
     r = ue * math.sin(phi) / length + s[K_PHI] * (steer - phi)
@@ -534,7 +493,6 @@ def drive_scalars(d: Driver) -> np.ndarray:
     obj = d._obj
     s[KAPPA], s[TORSION], s[MAX_FORCE], s[STIFFNESS], s[LENGTH] = (obj.kappa, obj.torsion, obj.max_force,
                                                                  obj.stiffness, obj.length)
-    s[TWO] = 2.0
     s[C_CREEP], s[C_CUSP], s[C_NUDGE], s[C_STEER_TOL], s[C_BRAKE] = CREEP, CUSP_LEFT, NUDGE, STEER_TOL, BRAKE
     s[C_OFF_E], s[C_OFF_TH], s[C_STUCK] = REPLAN_ERROR, REPLAN_ERROR * 3.0, STUCK_PLANS
     return s

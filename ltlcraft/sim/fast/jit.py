@@ -5,7 +5,10 @@ context that does nothing."""
 from __future__ import annotations
 
 import contextlib
+import hashlib
+import os
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, TypeVar
 
 F = TypeVar("F", bound=Callable[..., Any])
@@ -29,12 +32,46 @@ def _no_objmode(**types: str) -> contextlib.nullcontext[None]:
 objmode: Callable[..., Any] = _no_objmode if numba is None else numba.objmode
 
 
+def _source_digest() -> str:
+    """A digest of every source the compiled code is built from: the simulator's modules (the
+    kernels inline each other and the reference's constants) and the model they read."""
+    root = Path(__file__).resolve().parents[2]
+    files = sorted((root / "sim").rglob("*.py")) + [root / "mission" / "model.py", root / "vocab.py"]
+    h = hashlib.sha1()
+    for f in files:
+        h.update(f.relative_to(root).as_posix().encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _cache_dir() -> str:
+    """Where the compiled kernels are cached: one directory per source digest. numba checks only
+    the stamp of a function's own file, so a kernel that inlines another module's code or
+    constants would otherwise be loaded stale after that module changed (a changed state layout
+    in drive.py kept world.py's cached loop reading the old one)."""
+    base = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "ltlcraft")
+    return os.path.join(base, f"numba-{_source_digest()}")
+
+
+_CACHE: str | None = None
+
+
 def njit(fn: F) -> F:
-    """Compile `fn` in nopython mode, cached on disk (no compile step at install, one per machine
-    on first use), with Python's float semantics (no fast-math: the same bits as the reference)."""
+    """Compile `fn` in nopython mode, cached on disk under `_cache_dir` (no compile step at
+    install, one per machine and version on first use), with Python's float semantics (no
+    fast-math: the same bits as the reference)."""
+    global _CACHE
     if numba is None:
         return fn
-    return numba.njit(cache=True)(fn)  # type: ignore[no-any-return]
+    if _CACHE is None:
+        _CACHE = _cache_dir()
+    saved = numba.config.CACHE_DIR
+    numba.config.CACHE_DIR = _CACHE        # read once, when the dispatcher makes its cache
+    try:
+        return numba.njit(cache=True)(fn)  # type: ignore[no-any-return]
+    finally:
+        numba.config.CACHE_DIR = saved
 
 
 def _borrow_identity(a: Any) -> Any:

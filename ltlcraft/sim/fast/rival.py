@@ -13,7 +13,8 @@ import math
 import numpy as np
 
 from ltlcraft.sim.fast.jit import njit
-from ltlcraft.sim.fast.pymath import pmax, pmin
+from ltlcraft.sim.fast.pymath import pmin
+from ltlcraft.sim.fast.spring import axial_slope, rod_length
 from ltlcraft.sim.racing import RivalWatch
 
 # variables
@@ -34,20 +35,6 @@ def rival_state(watch: RivalWatch) -> np.ndarray:
     s[T_MAX], s[F_LO], s[F_HI] = watch._limits
     s[NEED], s[NEED_F], s[EXPLAIN] = watch._need, watch._need_f, watch._explain
     return s
-
-
-@njit
-def rod_length(length: float, max_force: float, stiffness: float, force: float) -> float:
-    """`ltlcraft.sim.leader.rod_length` of an object with these parameters."""
-    share = pmax(0.0, pmin(0.99, force / max_force))
-    return length - max_force / stiffness * math.atanh(share)
-
-
-@njit
-def axial_slope(max_force: float, stiffness: float, force: float) -> float:
-    """`ltlcraft.sim.leader.axial_slope` of an object with these parameters."""
-    share = pmax(-0.99, pmin(0.99, force / max_force))
-    return stiffness * (1.0 - share * share)
 
 
 @njit
