@@ -75,8 +75,10 @@ def agent_state(c: ref.Controller) -> np.ndarray:
     s[FILTER_A], s[U_BAND], s[R_BAND], s[C_CAP], s[PARTNER_BY] = c._a, c._u_band, c._r_band, c._c_cap, c._partner_by
     s[FAIRNESS], s[STALL_AFTER], s[BETA] = c.fairness, c._stall_after, c._beta
     s[W1], s[W2], s[T_SYN], s[F_SYN] = p.w1, p.w2, p.t_syn, p.f_syn
-    s[ALIGN_TORQUE], s[ALIGN_GAIN], s[ALIGN_HOLD], s[SPIN_AMP] = g.align_torque, g.align_gain, g.align_hold, g.spin_amplitude
-    s[CLAIM_C0], s[CLAIM_SLOT], s[CLAIM_ARM], s[RHO_F0], s[RHO_TAU0] = g.claim_c0, g.claim_slot, g.claim_arm, g.rho_f0, g.rho_tau0
+    s[ALIGN_TORQUE], s[ALIGN_GAIN] = g.align_torque, g.align_gain
+    s[ALIGN_HOLD], s[SPIN_AMP] = g.align_hold, g.spin_amplitude
+    s[CLAIM_C0], s[CLAIM_SLOT], s[CLAIM_ARM] = g.claim_c0, g.claim_slot, g.claim_arm
+    s[RHO_F0], s[RHO_TAU0] = g.rho_f0, g.rho_tau0
     s[N_PREFIX], s[N_SUFFIX] = len(c._prefix), len(c._suffix)
     s[TORSION], s[KAPPA], s[MAX_FORCE], s[STIFFNESS], s[LENGTH] = o.torsion, o.kappa, o.max_force, o.stiffness, o.length
     return s

@@ -34,7 +34,7 @@ import numpy as np
 
 from ltlcraft.sim.fast.jit import njit
 from ltlcraft.sim.fast.pymath import hypot, pmax, pmin, square
-from ltlcraft.sim.fast.spring import axial_slope, joint_angle, rod_length
+from ltlcraft.sim.fast.spring import joint_angle, rod_length
 from ltlcraft.sim.leader import (
     BRAKE,
     CREEP,

@@ -34,7 +34,8 @@ def ppc_state(ppc: PPC) -> np.ndarray:
     s[DECAY], s[RHO_F_INF], s[RHO_TAU_INF], s[LOW_A], s[AVG_B] = decay, rho_f_inf, rho_tau_inf, ppc._a, ppc._b
     b = ppc._budget
     if b is not None:
-        s[BUDGET], s[MAX_FORCE], s[STIFFNESS], s[LAG], s[MAX_ACCEL] = 1.0, b.obj.max_force, b.obj.stiffness, b.lag, b.max_accel
+        s[BUDGET], s[MAX_FORCE], s[STIFFNESS] = 1.0, b.obj.max_force, b.obj.stiffness
+        s[LAG], s[MAX_ACCEL] = b.lag, b.max_accel
         s[X_LOW], s[X_HIGH] = b._x_low, b._x_high
     return s
 

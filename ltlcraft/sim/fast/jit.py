@@ -13,6 +13,7 @@ from typing import Any, TypeVar
 
 F = TypeVar("F", bound=Callable[..., Any])
 
+numba: Any
 try:
     import numba
 except ImportError:  # pragma: no cover - exercised where numba is absent
@@ -69,7 +70,7 @@ def njit(fn: F) -> F:
     saved = numba.config.CACHE_DIR
     numba.config.CACHE_DIR = _CACHE        # read once, when the dispatcher makes its cache
     try:
-        return numba.njit(cache=True)(fn)  # type: ignore[no-any-return]
+        return numba.njit(cache=True)(fn)
     finally:
         numba.config.CACHE_DIR = saved
 
@@ -97,7 +98,7 @@ else:
 
         return arr(arr), codegen
 
-    borrow = _borrow
+    borrow = _borrow  # type: ignore[assignment]
 
 borrow.__doc__ = """A view of an array without its reference count (compiled code only): the
 loop's arrays live as long as its caller holds them, and counting each use atomically cost half

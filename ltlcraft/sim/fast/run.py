@@ -20,7 +20,6 @@ import numpy as np
 from ltlcraft.mission.model import Mission
 from ltlcraft.mission.plan import Plan
 from ltlcraft.sim import world as ref
-from ltlcraft.sim.agent import Controller
 from ltlcraft.sim.fast import agent as fa
 from ltlcraft.sim.fast import follower, plant, world
 from ltlcraft.sim.outcome import Outcome
@@ -69,7 +68,8 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
     centers = {r.name: r.center for r in mission.regions}
     own = [_Plan(plans[n], centers) for n in names]
     keys = (next(_KEYS), next(_KEYS))
-    ags = tuple(fa.agent_arrays(c, key, o.wp, o.svc, o.centers) for c, key, o in zip(controllers, keys, own, strict=True))
+    ags = tuple(fa.agent_arrays(c, key, o.wp, o.svc, o.centers)
+                for c, key, o in zip(controllers, keys, own, strict=True))
     try:
         return _run(mission, out, p, noise, ags, own, names, leader, cycles, duration, progress, on_event)
     finally:

@@ -36,8 +36,9 @@ _TWO_PI = 2.0 * math.pi
 
 
 @njit
-def _sample(row: np.ndarray, k: int, t: float, p: np.ndarray, o0: tuple[float, float, float], o1: tuple[float, float, float],
-            c0: tuple[float, float], c1: tuple[float, float], ag0, ag1, leader: int) -> None:
+def _sample(row: np.ndarray, k: int, t: float, p: np.ndarray, o0: tuple[float, float, float],
+            o1: tuple[float, float, float], c0: tuple[float, float], c1: tuple[float, float], ag0, ag1,
+            leader: int) -> None:
     """`ltlcraft.sim.world._sample`: one trace sample into `row`."""
     b0, b1 = 0, plant.BODY
     a0, a1 = ag0[0], ag1[0]
