@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -337,6 +338,13 @@ def _clearance(mission: Mission) -> float:
 
 
 def check(mission: Mission) -> None:
-    """Raise SpecError naming the mission's source and the first broken rule, if any."""
+    """Raise SpecError naming the mission's source and the first broken rule, if any. A mission
+    that passed is remembered (missions are frozen): a sweep runs one mission many times, and
+    the drivability rules plan manoeuvres (~50 ms for the paper mission, a fifth of a compiled run)."""
+    _checked(mission)
+
+
+@functools.lru_cache(maxsize=32)
+def _checked(mission: Mission) -> None:
     for problem in problems(mission):
         raise SpecError(f"{mission.source or mission.name}: {problem.path}: {problem.message}")
