@@ -63,42 +63,44 @@ def _command(rng: np.random.Generator) -> tuple[float, float]:
     return float(rng.uniform(-1.0, 1.0)), float(rng.uniform(-3.0, 3.0))
 
 
-def _same_state(inj: Injector, arrays: tuple[np.ndarray, ...]) -> None:
-    s = arrays[ff.STATE]
+def _same_state(inj: Injector, s: np.ndarray) -> None:
     assert _bits(*inj._held, inj._stamp) == _bits(s[ff.HELD_F], s[ff.HELD_TQ], s[ff.HELD_LAT], s[ff.STAMP])
     assert (inj._first, inj._used, len(inj._block)) == (bool(s[ff.FIRST]), s[ff.USED], s[ff.BLOCK_LEN])
     if len(inj._block):
-        assert np.array_equal(inj._block, arrays[ff.BLOCK])
+        assert np.array_equal(inj._block, ff.part(s, "block"))
+    clocks, onsets = ff.part(s, "clocks"), ff.part(s, "onsets")
+    assert len(clocks) == len(inj._clocks)
     for c, clock in enumerate(inj._clocks):
-        row = arrays[ff.CLOCKS][c]
-        assert _bits(clock._until, clock._next) == _bits(row[ff.C_UNTIL], arrays[ff.ONSETS][c, int(row[ff.C_AT])])
-    fifo = arrays[ff.FIFO]
-    ring = np.roll(fifo, -int(s[ff.FIFO_AT]), axis=0)
+        row = clocks[c]
+        assert _bits(clock._until, clock._next) == _bits(row[ff.C_UNTIL], onsets[c, int(row[ff.C_AT])])
+    ring = np.roll(ff.part(s, "fifo"), -int(s[ff.FIFO_HEAD]), axis=0)
     assert _bits(*np.ravel(list(inj._fifo))) == _bits(*ring.ravel())
 
 
-def _drive(faults: Sequence[Fault], seed: int, steps: int = 12000, start: int = 0) -> list[dict[str, int]]:
+def _drive(faults: Sequence[Fault], seed: int, steps: int = 8000, start: int = 0) -> list[dict[str, int]]:
     """Drive both robots' reference injectors and kernels with one random run (the kernels take
-    over at tick `start`); every output equal in bits. Per robot: how many ticks sensed a held
+    over at tick `start`); every output equal in bits. Spins start and stop at random, and one
+    lasts from tick 2000 to 6500 (more than a burst noise block). Per robot: how many ticks sensed a held
     reading, how many burst blocks the fast path drew, how many commands changed."""
     concrete = resolve(faults, AGENTS, seed)
     rng = np.random.default_rng(seed)
     refs = [Injector(concrete, a, dt=DT, noise=NOISE, seed=seed, index=i) for i, a in enumerate(AGENTS)]
     horizon = (steps - 1) * DT
-    fast: list[tuple[np.ndarray, ...]] = []
+    fast: list[np.ndarray] = []
     rngs: list[np.random.Generator] = []
     counts = [{"held": 0, "blocks": 0, "changed": 0} for _ in AGENTS]
     readings = [(10.0, 0.0, 0.0)] * 2
-    spinning = False
+    toggled = False
     for k in range(steps):
         t = k * DT
         if k == start:
             fast = [ff.injector_state(inj, horizon) for inj in refs]
             rngs = [ff.noise_rng(inj) for inj in refs]
-            for inj, arrays in zip(refs, fast, strict=True):
-                _same_state(inj, arrays)
+            for inj, state in zip(refs, fast, strict=True):
+                _same_state(inj, state)
         if rng.random() < 1.0 / 700.0:
-            spinning = not spinning
+            toggled = not toggled
+        spinning = toggled or 2000 <= k < 6500
         for i, inj in enumerate(refs):
             readings[i] = _reading(rng, readings[i])
             want, stamp = inj.sense(t, readings[i], spinning)
@@ -106,17 +108,17 @@ def _drive(faults: Sequence[Fault], seed: int, steps: int = 12000, start: int = 
             act = inj.act((u, r))
             if k < start:
                 continue
-            arrays = fast[i]
-            if ff.needs_block(arrays, spinning):
-                assert ff.refill(arrays, rngs[i])
+            state = fast[i]
+            if ff.needs_block(state, spinning):
+                assert ff.refill(state, rngs[i])
                 counts[i]["blocks"] += 1
-            got = ff.inject_sense(arrays, t, *readings[i], spinning)
+            got = ff.inject_sense(state, t, *readings[i], spinning)
             assert _bits(*got) == _bits(*want, stamp), (k, i)
-            assert _bits(*ff.inject_act(arrays, u, r)) == _bits(*act), (k, i)
+            assert _bits(*ff.inject_act(state, u, r)) == _bits(*act), (k, i)
             counts[i]["held"] += stamp < t
             counts[i]["changed"] += act != (u, r)
-    for inj, arrays in zip(refs, fast, strict=True):
-        _same_state(inj, arrays)
+    for inj, state in zip(refs, fast, strict=True):
+        _same_state(inj, state)
     return counts
 
 
@@ -182,8 +184,8 @@ def test_round_step_is_pythons_round() -> None:
 def test_dropout_past_the_horizon_is_refused() -> None:
     inj = Injector(resolve([Dropout(rate=50.0, length=0.01)], AGENTS, 0), "A", dt=DT, noise=NOISE, seed=0,
                    index=0)
-    arrays = ff.injector_state(inj, 1.0)
+    state = ff.injector_state(inj, 1.0)
     for k in range(1001):
-        ff.inject_sense(arrays, k * DT, 1.0, 0.0, 0.0, False)
+        ff.inject_sense(state, k * DT, 1.0, 0.0, 0.0, False)
     with pytest.raises(ValueError, match="horizon"):
-        ff.inject_sense(arrays, 2.0, 1.0, 0.0, 0.0, False)
+        ff.inject_sense(state, 2.0, 1.0, 0.0, 0.0, False)
