@@ -6,10 +6,15 @@ from __future__ import annotations
 import math
 import struct
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from ltlcraft.mission.product import synthesize
+from ltlcraft.mission.spec import load_mission
+from ltlcraft.sim import world
+from ltlcraft.sim.backend import RunOptions, run
 from ltlcraft.sim.faults import (
     Bias,
     Burst,
@@ -21,6 +26,7 @@ from ltlcraft.sim.faults import (
     Quantise,
     Saturation,
     _round,
+    parse_fault,
     resolve,
 )
 
@@ -189,3 +195,50 @@ def test_dropout_past_the_horizon_is_refused() -> None:
         ff.inject_sense(state, k * DT, 1.0, 0.0, 0.0, False)
     with pytest.raises(ValueError, match="horizon"):
         ff.inject_sense(state, 2.0, 1.0, 0.0, 0.0, False)
+
+
+class _Kernels:
+    """An `Injector`'s stand-in for the reference loop: its kernels, burst blocks refilled as asked."""
+
+    def __init__(self, inj: Injector, horizon: float) -> None:
+        self.s, self.rng = ff.injector_state(inj, horizon), ff.noise_rng(inj)
+        self.lag, self.active = inj.lag, inj.active
+        self.blocks = 0
+
+    def sense(self, t: float, reading: tuple[float, float, float], spinning: bool) -> tuple[tuple[float, ...], float]:
+        if ff.needs_block(self.s, spinning):
+            self.blocks += ff.refill(self.s, self.rng)
+        f, tq, lat, stamp = ff.inject_sense(self.s, t, *reading, spinning)
+        return (f, tq, lat), stamp
+
+    def act(self, command: tuple[float, float]) -> tuple[float, float]:
+        return ff.inject_act(self.s, *command)
+
+
+def test_reference_loop_with_the_kernels_writes_the_same_trace(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The kernels wired where the reference loop calls its injectors (real readings and spins,
+    every fault kind, lag included) give the same outcome and trace bytes. The trace prints 6
+    decimals: the tests above are the bit-for-bit ones, this one checks the hand-over."""
+    mission = load_mission(Path(__file__).resolve().parents[1] / "specs" / "paper.yaml")
+    plans = synthesize(mission)
+    seed, duration = 0, 60.0
+    texts = ["dropout", "burst", "quantise", "bias", "delay", "saturation", "lag"]
+    faults = resolve([parse_fault(t) for t in texts], [a.name for a in mission.agents], seed)
+    ref = run(mission, plans, RunOptions(tmp_path / "ref.jsonl", seed=seed, duration=duration, faults=faults))
+    dt = mission.simulation.dt
+    horizon = math.floor(duration / dt + 1e-9) * dt          # the loop's last tick
+    made: list[_Kernels] = []
+    reference = world._injectors
+
+    def kernels(*args: object) -> tuple[_Kernels, ...] | None:
+        pair = reference(*args)
+        if pair is None:
+            return None
+        made.extend(_Kernels(inj, horizon) for inj in pair)
+        return tuple(made)
+
+    monkeypatch.setattr(world, "_injectors", kernels)
+    fast = run(mission, plans, RunOptions(tmp_path / "fast.jsonl", seed=seed, duration=duration, faults=faults))
+    assert len(made) == 2 and min(k.blocks for k in made) >= 2     # spins long enough to refill
+    assert fast == ref
+    assert (tmp_path / "fast.jsonl").read_bytes() == (tmp_path / "ref.jsonl").read_bytes()
