@@ -37,13 +37,12 @@ from __future__ import annotations
 
 import copy
 import math
-from typing import Any
 
 import numpy as np
 
 from ltlcraft.sim.fast.jit import njit
 from ltlcraft.sim.fast.pymath import pmax, pmin
-from ltlcraft.sim.faults import _SENSOR_ORDER, Bias, Burst, Delay, Injector, Quantise, Saturation
+from ltlcraft.sim.faults import _SENSOR_ORDER, Bias, Burst, Delay, DropoutClock, Injector, Quantise, Saturation
 
 # variables
 HELD_F, HELD_TQ, HELD_LAT, STAMP, FIRST, USED, BLOCK_LEN, FIFO_HEAD = range(8)
@@ -115,7 +114,7 @@ def injector_state(inj: Injector, horizon: float) -> np.ndarray:
     return np.concatenate([head, *(t.ravel() for t in tables)])
 
 
-def _onsets(clock: Any, horizon: float) -> list[float]:
+def _onsets(clock: DropoutClock, horizon: float) -> list[float]:
     """A `DropoutClock`'s next onset and the ones after it, drawn as `missing` draws them, until
     one lies beyond `horizon` (its own generator is left alone: a copy draws)."""
     rng = copy.deepcopy(clock._rng)
