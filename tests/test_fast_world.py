@@ -11,19 +11,26 @@ import pytest
 from ltlcraft.mission.product import synthesize
 from ltlcraft.mission.spec import load_mission
 from ltlcraft.sim.backend import RunOptions, run
+from ltlcraft.sim.faults import parse_fault, resolve
 
 numba = pytest.importorskip("numba")
 
 SPECS = Path(__file__).resolve().parents[1] / "specs"
 
 
-def _both(tmp_path: Path, spec: str, seed: int, duration: float, rate: float | None = None) -> None:
+def _both(tmp_path: Path, spec: str, seed: int, duration: float, rate: float | None = None,
+          faults: tuple[str, ...] = ()) -> None:
     mission = load_mission(SPECS / f"{spec}.yaml")
     if rate is not None:
         mission = dataclasses.replace(mission, simulation=dataclasses.replace(mission.simulation, sample_rate=rate))
     plans = synthesize(mission)
-    ref = run(mission, plans, RunOptions(tmp_path / "ref.jsonl", seed=seed, duration=duration, engine="python"))
-    fast = run(mission, plans, RunOptions(tmp_path / "fast.jsonl", seed=seed, duration=duration, engine="fast"))
+    g = mission.controllers
+    injected = resolve([parse_fault(f) for f in faults], [a.name for a in mission.agents], seed,
+                       u_limit=g.uf_max, r_limit=g.rf_max)
+    ref = run(mission, plans, RunOptions(tmp_path / "ref.jsonl", seed=seed, duration=duration, engine="python",
+                                         faults=injected))
+    fast = run(mission, plans, RunOptions(tmp_path / "fast.jsonl", seed=seed, duration=duration, engine="fast",
+                                          faults=injected))
     assert fast == ref
     a, b = (tmp_path / "ref.jsonl").read_bytes(), (tmp_path / "fast.jsonl").read_bytes()
     if a != b:
@@ -43,3 +50,12 @@ def test_fast_trace_with_obstacles(tmp_path: Path) -> None:
 
 def test_fast_trace_other_sample_rate(tmp_path: Path) -> None:
     _both(tmp_path, "paper", 5, 30.0, rate=8.0)
+
+
+@pytest.mark.parametrize(("seed", "faults"), [
+    (0, ("dropout:rate=0.5,length=0.1", "burst:factor=5", "lag:lag=0.05")),
+    (1, ("delay:delay=0.02", "saturation:scale=0.5", "bias:force=0.5", "quantise")),
+    (2, ("dropout:rate=2,length=0.3", "burst:factor=7")),
+])
+def test_fast_trace_with_faults(tmp_path: Path, seed: int, faults: tuple[str, ...]) -> None:
+    _both(tmp_path, "paper", seed, 80.0, faults=faults)

@@ -46,5 +46,5 @@ def engine_argument(p: argparse.ArgumentParser) -> None:
 
     p.add_argument("--engine", choices=ENGINES, default="auto",
                    help="the co-simulation's loop: 'python' (the reference), 'fast' (compiled, the same trace; "
-                   "needs numba: pip install 'ltlcraft[fast]') or 'auto' (default: fast where numba is installed "
-                   "and no --fault is given, else python)")
+                   "needs numba: pip install 'ltlcraft[fast]') or 'auto' (default: fast where numba is installed, "
+                   "else python)")

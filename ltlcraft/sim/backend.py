@@ -53,7 +53,7 @@ class RunOptions:
 
 #: The co-simulation's engines: the reference loop ("python", `ltlcraft.sim.world`), its compiled
 #: twin ("fast", `ltlcraft.sim.fast`: needs numba, the `fast` extra; the same trace) and "auto",
-#: the compiled one where it is installed and the run has no faults, else the reference.
+#: the compiled one where numba is installed, else the reference.
 ENGINES = ("auto", "python", "fast")
 
 
@@ -96,7 +96,7 @@ def cosim(mission: Mission, plans: Mapping[str, Plan], options: RunOptions) -> O
             from ltlcraft.sim.fast.run import simulate as compiled
 
             outcome = compiled(mission, plans, writer, seed=seed, cycles=cycles, duration=duration,
-                               progress=options.progress, on_event=options.on_event)
+                               progress=options.progress, faults=options.faults, on_event=options.on_event)
         else:
             outcome = simulate(mission, plans, writer, seed=seed, cycles=cycles, duration=duration,
                                progress=options.progress, faults=options.faults, on_event=options.on_event)
@@ -118,11 +118,8 @@ def _fast_engine(options: RunOptions) -> bool:
         if not AVAILABLE:
             msg = "the fast engine needs numba: pip install 'ltlcraft[fast]' (or use --engine python)"
             raise SpecError(msg)
-        if options.faults:
-            msg = "the fast engine does not inject faults: use --engine python (or auto) with --fault"
-            raise SpecError(msg)
         return True
-    return AVAILABLE and not options.faults
+    return AVAILABLE
 
 
 #: Registered executors by name; `RunOptions.backend` picks one.

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -21,7 +21,9 @@ from ltlcraft.mission.model import Mission
 from ltlcraft.mission.plan import Plan
 from ltlcraft.sim import world as ref
 from ltlcraft.sim.fast import agent as fa
+from ltlcraft.sim.fast import faults as fault_kernels
 from ltlcraft.sim.fast import follower, plant, world
+from ltlcraft.sim.faults import Fault, Injector
 from ltlcraft.sim.outcome import Outcome
 from ltlcraft.sim.physics import NoiseSource, Plant
 from ltlcraft.trace.model import event_from_json
@@ -51,18 +53,22 @@ class _Plan:
 
 
 def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *, seed: int, cycles: int,
-             duration: float, progress: ref.ProgressHook | None = None,
+             duration: float, progress: ref.ProgressHook | None = None, faults: Sequence[Fault] = (),
              on_event: ref.EventHook | None = None) -> Outcome:
-    """`ltlcraft.sim.world.simulate` without faults or observer, through the compiled loop."""
+    """`ltlcraft.sim.world.simulate` (without its observer) through the compiled loop."""
     sim = mission.simulation
     dt = sim.dt
     first, second = mission.agents
     names = (first.name, second.name)
-    ref_plant = Plant(mission.object, (first.start, second.start), dt, (first.robot, second.robot))
+    inj = ref._injectors(faults, names, dt, sim.noise, seed)
+    wheels = (ref._wheels(first.robot, inj and inj[0]), ref._wheels(second.robot, inj and inj[1]))
+    ref_plant = Plant(mission.object, (first.start, second.start), dt, wheels)
     controllers = ref.build_controllers(mission, plans, ref_plant.betas)
     noise = NoiseSource([np.random.Generator(np.random.PCG64(s)) for s in np.random.SeedSequence(seed).spawn(2)],
                         sim.noise)
-    p = plant.plant_state(mission.object, (first.start, second.start), dt, (first.robot, second.robot))
+    p = plant.plant_state(mission.object, (first.start, second.start), dt, wheels)
+    n_steps = math.floor(duration / dt + 1e-9)
+    injectors = _Injectors(inj, n_steps * dt)
     out = SampleEncoder(writer, names, mission.controllers.f_d)
     leader = 0 if first.leader else 1
     centers = {r.name: r.center for r in mission.regions}
@@ -71,14 +77,14 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
     ags = tuple(fa.agent_arrays(c, key, o.wp, o.svc, o.centers)
                 for c, key, o in zip(controllers, keys, own, strict=True))
     try:
-        return _run(mission, out, p, noise, ags, own, names, leader, cycles, duration, progress, on_event)
+        return _run(mission, out, p, noise, ags, injectors, own, names, leader, cycles, n_steps, progress, on_event)
     finally:
         for key in keys:
             fa.PLANNING.pop(key, None)
 
 
 def _run(mission: Mission, out: SampleEncoder, p: np.ndarray, noise: NoiseSource, ags: tuple[Any, ...],
-         own: list[_Plan], names: tuple[str, str], leader: int, cycles: int, duration: float,
+         injectors: _Injectors, own: list[_Plan], names: tuple[str, str], leader: int, cycles: int, n_steps: int,
          progress: ref.ProgressHook | None, on_event: ref.EventHook | None) -> Outcome:
     """The run from its built state: the compiled loop a noise block at a time."""
     sim = mission.simulation
@@ -88,14 +94,14 @@ def _run(mission: Mission, out: SampleEncoder, p: np.ndarray, noise: NoiseSource
     every = max(1, round(1.0 / (sim.sample_rate * dt)))
     w = np.zeros(world.W_SIZE)
     w[world.W_LEADER], w[world.W_SPIN_END] = leader, math.nan
-    w[world.W_DT], w[world.W_EVERY], w[world.W_N_STEPS] = dt, every, math.floor(duration / dt + 1e-9)
-    w[world.W_CYCLES] = cycles
+    w[world.W_DT], w[world.W_EVERY], w[world.W_N_STEPS] = dt, every, n_steps
+    w[world.W_CYCLES], w[world.W_FAULTY] = cycles, injectors.faulty
     ev = np.zeros((EVENT_ROWS, fa.EVENT_ROW))
     samples = np.zeros((SAMPLE_ROWS, world.SAMPLE_ROW))
     n_ev, n_samples = np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64)
     block = noise.block()
     while True:
-        result = world.run_chunk(w, p, block, ags[0], ags[1], ev, n_ev, samples, n_samples)
+        result = world.run_chunk(w, p, block, ags[0], ags[1], *injectors.states, ev, n_ev, samples, n_samples)
         _record(out, names, own, dt, ev[:n_ev[0]], samples[:n_samples[0]], on_event)
         n_ev[0] = n_samples[0] = 0
         if progress is not None:
@@ -105,6 +111,7 @@ def _run(mission: Mission, out: SampleEncoder, p: np.ndarray, noise: NoiseSource
         if w[world.W_NOISE_AT] >= block.shape[1]:
             block = noise.block()
             w[world.W_NOISE_AT] = 0
+        injectors.refill()
     out.flush()
     legs, violations = int(w[world.W_LEGS]), _violations(ags)
     k = int(w[world.W_K])
@@ -113,6 +120,25 @@ def _run(mission: Mission, out: SampleEncoder, p: np.ndarray, noise: NoiseSource
     if result == world.DURATION:
         return Outcome(EndReason.DURATION, int(w[world.W_N_STEPS]) * dt, legs, violations)
     return Outcome(_REASONS[int(w[world.W_LOST])], k * dt, legs, violations)
+
+
+class _Injectors:
+    """Both robots' fault injectors as the kernels take them (`ltlcraft.sim.fast.faults`), each with
+    its own copy of the reference injector's burst-noise generator; placeholders without faults."""
+
+    def __init__(self, inj: tuple[Injector, Injector] | None, horizon: float) -> None:
+        self.faulty = inj is not None
+        if inj is None:
+            self.states = (np.zeros(1), np.zeros(1))
+            self._rngs: tuple[np.random.Generator, ...] = ()
+        else:
+            self.states = (fault_kernels.injector_state(inj[0], horizon), fault_kernels.injector_state(inj[1], horizon))
+            self._rngs = (fault_kernels.noise_rng(inj[0]), fault_kernels.noise_rng(inj[1]))
+
+    def refill(self) -> None:
+        """Draw the burst noise an injector used up (`faults.refill`; nothing when none did)."""
+        for s, rng in zip(self.states, self._rngs, strict=False):
+            fault_kernels.refill(s, rng)
 
 
 def _violations(ags: tuple[Any, ...]) -> int:

@@ -15,13 +15,13 @@ import math
 import numpy as np
 
 from ltlcraft.sim.fast import agent as fa
-from ltlcraft.sim.fast import follower, plant
+from ltlcraft.sim.fast import faults, follower, plant
 from ltlcraft.sim.fast.jit import borrow, njit
 
 # the world's vector: variables, then constants
 W_K, W_LEADER, W_SPIN_END, W_LEGS, W_NOISE_AT, W_LOST = range(6)
-W_DT, W_EVERY, W_N_STEPS, W_CYCLES = range(6, 10)
-W_SIZE = 10
+W_DT, W_EVERY, W_N_STEPS, W_CYCLES, W_FAULTY = range(6, 11)
+W_SIZE = 11
 #: `run_chunk`'s results: go on (the noise block is used up, or a buffer is full), or how the run ended.
 MORE, CYCLES_DONE, DURATION, LOST = range(4)
 #: Floats in a sample row before its codes (the trace's field table, `SampleEncoder.sample`).
@@ -72,20 +72,22 @@ def _borrowed(ag):
 
 
 @njit
-def run_chunk(w: np.ndarray, p: np.ndarray, noise: np.ndarray, ag0, ag1, ev: np.ndarray, n_ev: np.ndarray,
-              samples: np.ndarray, n_samples: np.ndarray) -> int:
-    """Run ticks from w[W_K] on; MORE when the noise block or a buffer is used up (w[W_K] is the
-    next tick), else how the run ended (CYCLES_DONE at tick w[W_K], DURATION, or LOST with the
-    `contact_lost` event recorded)."""
-    return _ticks(borrow(w), borrow(p), borrow(noise), _borrowed(ag0), _borrowed(ag1), borrow(ev), borrow(n_ev),
-                  borrow(samples), borrow(n_samples))
+def run_chunk(w: np.ndarray, p: np.ndarray, noise: np.ndarray, ag0, ag1, i0: np.ndarray, i1: np.ndarray,
+              ev: np.ndarray, n_ev: np.ndarray, samples: np.ndarray, n_samples: np.ndarray) -> int:
+    """Run ticks from w[W_K] on; MORE when the noise block, a buffer or an injector's burst noise
+    (`faults.needs_block`) is used up (w[W_K] is the next tick), else how the run ended
+    (CYCLES_DONE at tick w[W_K], DURATION, or LOST with the `contact_lost` event recorded).
+    `i0`, `i1`: each robot's fault injector (`ltlcraft.sim.fast.faults`), used when w[W_FAULTY]."""
+    return _ticks(borrow(w), borrow(p), borrow(noise), _borrowed(ag0), _borrowed(ag1), borrow(i0), borrow(i1),
+                  borrow(ev), borrow(n_ev), borrow(samples), borrow(n_samples))
 
 
 @njit
-def _ticks(w: np.ndarray, p: np.ndarray, noise: np.ndarray, ag0, ag1, ev: np.ndarray, n_ev: np.ndarray,
-           samples: np.ndarray, n_samples: np.ndarray) -> int:
+def _ticks(w: np.ndarray, p: np.ndarray, noise: np.ndarray, ag0, ag1, i0: np.ndarray, i1: np.ndarray,
+           ev: np.ndarray, n_ev: np.ndarray, samples: np.ndarray, n_samples: np.ndarray) -> int:
     """`run_chunk` on borrowed arrays."""
     dt, every, n_steps, cycles = w[W_DT], int(w[W_EVERY]), int(w[W_N_STEPS]), int(w[W_CYCLES])
+    faulty = w[W_FAULTY] != 0.0
     b0, b1 = 0, plant.BODY
     k = int(w[W_K])
     j = int(w[W_NOISE_AT])
@@ -101,11 +103,20 @@ def _ticks(w: np.ndarray, p: np.ndarray, noise: np.ndarray, ag0, ag1, ev: np.nda
         x1, y1, th1 = p[b1 + plant.X], p[b1 + plant.Y], p[b1 + plant.TH]
         o0 = (force + noise[0, j], p[plant.TQ0] + noise[1, j], fn + noise[2, j])
         o1 = (force + noise[3, j], p[plant.TQ1] + noise[4, j], fn + noise[5, j])
+        stamp0 = stamp1 = t
+        if faulty:
+            spinning = ag0[0][fa.MODE] == fa.SPIN or ag1[0][fa.MODE] == fa.SPIN
+            if faults.needs_block(i0, spinning) or faults.needs_block(i1, spinning):
+                break
+            f, tq, lat, stamp0 = faults.inject_sense(i0, t, o0[0], o0[1], o0[2], spinning)
+            o0 = (f, tq, lat)
+            f, tq, lat, stamp1 = faults.inject_sense(i1, t, o1[0], o1[1], o1[2], spinning)
+            o1 = (f, tq, lat)
         j += 1
         first = n_ev[0]
-        c0 = fa.act(ag0, ev, n_ev, t, x0, y0, th0, o0[0], o0[1], o0[2], t)
+        c0 = fa.act(ag0, ev, n_ev, t, x0, y0, th0, o0[0], o0[1], o0[2], stamp0)
         mid = n_ev[0]
-        c1 = fa.act(ag1, ev, n_ev, t, x1, y1, th1, o1[0], o1[1], o1[2], t)
+        c1 = fa.act(ag1, ev, n_ev, t, x1, y1, th1, o1[0], o1[1], o1[2], stamp1)
         last = n_ev[0]
         if last > first:
             for e in range(first, last):
@@ -131,7 +142,11 @@ def _ticks(w: np.ndarray, p: np.ndarray, noise: np.ndarray, ag0, ag1, ev: np.nda
         if k % every == 0:
             _sample(samples[n_samples[0]], k, t, p, o0, o1, c0, c1, ag0, ag1, leader)
             n_samples[0] += 1
-        code = plant.plant_step(p, c0[0], c0[1], c1[0], c1[1])
+        u0, r0, u1, r1 = c0[0], c0[1], c1[0], c1[1]
+        if faulty:
+            u0, r0 = faults.inject_act(i0, u0, r0)
+            u1, r1 = faults.inject_act(i1, u1, r1)
+        code = plant.plant_step(p, u0, r0, u1, r1)
         if code != plant.HELD:
             if k == n_steps:
                 k += 1
