@@ -1,12 +1,17 @@
-"""Co-simulation speed and physical limits: the paper mission's speed and memory, and per seed
-the limits each run kept (re-derived from the recorded poses and velocities).
+"""Co-simulation speed and physical limits: the paper mission's speed and memory on both engines,
+sweep throughput, and per seed the limits each run kept (re-derived from the recorded poses and
+velocities).
 
     python bench/sim.py [--duration 120] [--repeat 3] [--profile] [--seeds 5] [--no-speed]
+                        [--sweep-runs 12] [--engines python,fast]
 
-Prints a table, one row per configuration (dt, trace sample rate): simulated span, CPU and wall
-time (best of --repeat), × real time on CPU time (the machine may be shared) and on wall time,
-µs per step, peak traced memory of a 30 s run, and trace bytes per simulated second. The row
-"1.0 ms, 1 Hz" shows the cost of the loop alone, without writing samples.
+Prints a table, one row per engine and configuration (dt, trace sample rate): simulated span, CPU
+and wall time (best of --repeat), × real time on CPU time (the machine may be shared) and on wall
+time, µs per step, peak traced memory of a 30 s run, and trace bytes per simulated second. The row
+"1.0 ms, 1 Hz" shows the cost of the loop alone, without writing samples. The fast engine's
+first run loads numba's cache (not counted: best of --repeat). Then the sweep table: `ltlcraft
+sweep`'s own task runner (simulate, verify, measure) on --sweep-runs paper runs per engine and
+worker count: wall seconds, runs per minute and simulated seconds per wall second.
 
 The second table runs the mission's own cycles (two for the paper) once per seed and prints max
 |φ_l| and |φ_f| (the leader's and the follower's joint, degrees), the largest lateral force, the
@@ -59,13 +64,16 @@ from ltlcraft.mission.product import synthesize  # noqa: E402
 from ltlcraft.mission.spec import load_mission  # noqa: E402
 from ltlcraft.sim.backend import RunOptions, run  # noqa: E402
 from ltlcraft.sim.envelope import trace_envelope  # noqa: E402
+from ltlcraft.sim.fast.jit import AVAILABLE  # noqa: E402
+from ltlcraft.sweep.engine import Task, run_task, run_tasks  # noqa: E402
+from ltlcraft.sweep.params import run_seed  # noqa: E402
 from ltlcraft.trace import MODES, read_trace  # noqa: E402
 
 
-def _once(mission, plans, out: Path, duration: float) -> tuple[float, float, float]:
+def _once(mission, plans, out: Path, duration: float, engine: str) -> tuple[float, float, float]:
     """(CPU seconds, wall seconds, simulated seconds) of one run."""
     c0, t0 = time.process_time(), time.perf_counter()
-    res = run(mission, plans, RunOptions(out, duration=duration, cycles=10**6))
+    res = run(mission, plans, RunOptions(out, duration=duration, cycles=10**6, engine=engine))
     return time.process_time() - c0, time.perf_counter() - t0, res.t
 
 
@@ -77,11 +85,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--profile", action="store_true", help="print the top functions of one run")
     ap.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 of the limits table (0: none)")
     ap.add_argument("--no-speed", action="store_true", help="only the limits table")
+    ap.add_argument("--sweep-runs", type=int, default=12, help="runs per engine and worker count (0: no sweep table)")
+    ap.add_argument("--engines", default="python,fast", help="engines to measure (comma-separated)")
     args = ap.parse_args(argv)
+    args.engines = [e for e in args.engines.split(",") if e != "fast" or AVAILABLE]
     base = load_mission(args.spec)
     plans = synthesize(base)
     if not args.no_speed:
         _speed(base, plans, args)
+        if args.sweep_runs:
+            _sweeps(base, args)
     if args.seeds:
         _limits(base, plans, args.seeds)
     return 0
@@ -118,30 +131,50 @@ def _limits(mission, plans, seeds: int) -> None:
 
 
 def _speed(base, plans, args) -> None:
-    """The speed table: one row per (dt, sample rate)."""
+    """The speed table: one row per engine and (dt, sample rate)."""
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "trace.jsonl"
-        for dt, rate in ((0.001, 100.0), (0.001, 1.0), (0.002, 100.0)):
-            sim = dataclasses.replace(base.simulation, dt=dt, sample_rate=rate)
-            mission = dataclasses.replace(base, simulation=sim)
-            runs = [_once(mission, plans, out, args.duration) for _ in range(args.repeat)]
-            cpu, wall, span = min(r[0] for r in runs), min(r[1] for r in runs), runs[0][2]
-            size = out.stat().st_size
-            tracemalloc.start()
-            _once(mission, plans, out, min(args.duration, 30.0))
-            peak = tracemalloc.get_traced_memory()[1]
-            tracemalloc.stop()
-            rows.append((dt, rate, span, cpu, wall, 1e6 * cpu / (span / dt), peak / 2**20, size / span / 1024))
-        if args.profile:
-            prof = cProfile.Profile()
-            prof.runcall(_once, base, plans, out, 30.0)
-            pstats.Stats(prof, stream=sys.stdout).sort_stats("tottime").print_stats(15)
-    print(f"{'dt (ms)':>8} {'samples (Hz)':>12} {'simulated (s)':>14} {'CPU (s)':>8} {'wall (s)':>9} "
+        for engine in args.engines:
+            for dt, rate in ((0.001, 100.0), (0.001, 1.0), (0.002, 100.0)):
+                sim = dataclasses.replace(base.simulation, dt=dt, sample_rate=rate)
+                mission = dataclasses.replace(base, simulation=sim)
+                runs = [_once(mission, plans, out, args.duration, engine) for _ in range(args.repeat)]
+                cpu, wall, span = min(r[0] for r in runs), min(r[1] for r in runs), runs[0][2]
+                size = out.stat().st_size
+                tracemalloc.start()
+                _once(mission, plans, out, min(args.duration, 30.0), engine)
+                peak = tracemalloc.get_traced_memory()[1]
+                tracemalloc.stop()
+                rows.append((engine, dt, rate, span, cpu, wall, 1e6 * cpu / (span / dt), peak / 2**20,
+                             size / span / 1024))
+            if args.profile:
+                prof = cProfile.Profile()
+                prof.runcall(_once, base, plans, out, 30.0, engine)
+                pstats.Stats(prof, stream=sys.stdout).sort_stats("tottime").print_stats(15)
+    print(f"{'engine':>7} {'dt (ms)':>8} {'samples (Hz)':>12} {'simulated (s)':>14} {'CPU (s)':>8} {'wall (s)':>9} "
           f"{'x real (CPU)':>13} {'x real (wall)':>14} {'us/step':>8} {'peak MiB':>9} {'trace KiB/s':>12}")
-    for dt, rate, span, cpu, wall, us, mib, kib in rows:
-        print(f"{dt * 1e3:8.1f} {rate:12g} {span:14.1f} {cpu:8.2f} {wall:9.2f} {span / cpu:13.1f} "
+    for engine, dt, rate, span, cpu, wall, us, mib, kib in rows:
+        print(f"{engine:>7} {dt * 1e3:8.1f} {rate:12g} {span:14.1f} {cpu:8.2f} {wall:9.2f} {span / cpu:13.1f} "
               f"{span / wall:14.1f} {us:8.2f} {mib:9.2f} {kib:12.1f}")
+
+
+def _sweeps(base, args) -> None:
+    """The sweep table: the sweep's task runner per engine and worker count (wall clock)."""
+    print(f"{'engine':>7} {'workers':>7} {'runs':>5} {'wall (s)':>9} {'runs/min':>9} {'sim s / wall s':>15} "
+          f"{'all certified':>14}")
+    for engine in args.engines:
+        for workers in (1, 2):
+            tasks = [Task(base, i, run_seed(base.simulation.seed, i), engine=engine) for i in range(args.sweep_runs)]
+            if engine == "fast":
+                run_task(tasks[0])                  # load numba's cache in this process first
+            t0 = time.perf_counter()
+            records = list(run_tasks(tasks, workers=workers))
+            wall = time.perf_counter() - t0
+            simulated = sum(r.mission_time for r in records)
+            ok = sum(r.success for r in records)
+            print(f"{engine:>7} {workers:7d} {len(records):5d} {wall:9.1f} {60 * len(records) / wall:9.1f} "
+                  f"{simulated / wall:15.0f} {ok:>8d}/{len(records)}")
 
 
 if __name__ == "__main__":

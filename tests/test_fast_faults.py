@@ -224,7 +224,8 @@ def test_reference_loop_with_the_kernels_writes_the_same_trace(tmp_path: Path, m
     seed, duration = 0, 60.0
     texts = ["dropout", "burst", "quantise", "bias", "delay", "saturation", "lag"]
     faults = resolve([parse_fault(t) for t in texts], [a.name for a in mission.agents], seed)
-    ref = run(mission, plans, RunOptions(tmp_path / "ref.jsonl", seed=seed, duration=duration, faults=faults))
+    ref = run(mission, plans, RunOptions(tmp_path / "ref.jsonl", seed=seed, duration=duration, faults=faults,
+                                         engine="python"))
     dt = mission.simulation.dt
     horizon = math.floor(duration / dt + 1e-9) * dt          # the loop's last tick
     made: list[_Kernels] = []
@@ -238,7 +239,8 @@ def test_reference_loop_with_the_kernels_writes_the_same_trace(tmp_path: Path, m
         return tuple(made)
 
     monkeypatch.setattr(world, "_injectors", kernels)
-    fast = run(mission, plans, RunOptions(tmp_path / "fast.jsonl", seed=seed, duration=duration, faults=faults))
+    fast = run(mission, plans, RunOptions(tmp_path / "fast.jsonl", seed=seed, duration=duration, faults=faults,
+                                          engine="python"))
     assert len(made) == 2 and min(k.blocks for k in made) >= 2     # spins long enough to refill
     assert fast == ref
     assert (tmp_path / "fast.jsonl").read_bytes() == (tmp_path / "ref.jsonl").read_bytes()

@@ -48,7 +48,7 @@ class RunOptions:
     backend: str = SIMULATED
     faults: tuple[Fault, ...] = ()
     keep: bool = False
-    engine: str = "python"
+    engine: str = "auto"
 
 
 #: The co-simulation's engines: the reference loop ("python", `ltlcraft.sim.world`), its compiled
