@@ -3,6 +3,7 @@ and the same outcome (end reason, time, legs, violations, samples, events), plus
 `verify` on both traces.
 
     python bench/engines.py [--spec specs/paper.yaml] [--seeds 200] [--first 0] [--duration T]
+                            [--fault KIND[:P=V,...] ...]
 
 Prints one line per seed that differs (and the first differing line of the traces), then a
 summary: seeds compared, identical traces, identical outcomes and verdicts, and the CPU seconds
@@ -24,6 +25,7 @@ sys.path.insert(0, str(ROOT))  # measure this checkout, not whichever ltlcraft i
 from ltlcraft.mission.product import synthesize  # noqa: E402
 from ltlcraft.mission.spec import load_mission  # noqa: E402
 from ltlcraft.sim.backend import RunOptions, run  # noqa: E402
+from ltlcraft.sim.faults import parse_fault, resolve  # noqa: E402
 from ltlcraft.verify import verify_trace  # noqa: E402
 
 
@@ -33,18 +35,23 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", type=int, default=200)
     ap.add_argument("--first", type=int, default=0)
     ap.add_argument("--duration", type=float, default=None)
+    ap.add_argument("--fault", action="append", default=[], help="as `ltlcraft sweep --fault`, drawn per seed")
     args = ap.parse_args(argv)
     mission = load_mission(args.spec)
     plans = synthesize(mission)
+    requested = [parse_fault(f) for f in args.fault]
+    g, names = mission.controllers, [a.name for a in mission.agents]
     cpu = {"python": 0.0, "fast": 0.0}
     same_trace = same_outcome = same_verdict = 0
     with tempfile.TemporaryDirectory() as tmp:
         for seed in range(args.first, args.first + args.seeds):
             outs, results, verdicts = {}, {}, {}
+            faults = resolve(requested, names, seed, u_limit=g.uf_max, r_limit=g.rf_max)
             for engine in ("python", "fast"):
                 out = Path(tmp) / f"{engine}.jsonl"
                 c0 = time.process_time()
-                results[engine] = run(mission, plans, RunOptions(out, seed=seed, duration=args.duration, engine=engine))
+                results[engine] = run(mission, plans, RunOptions(out, seed=seed, duration=args.duration, engine=engine,
+                                                                 faults=faults))
                 cpu[engine] += time.process_time() - c0
                 outs[engine] = out.read_bytes()
                 v = verify_trace(out, mission, min_cycles=mission.simulation.cycles)
