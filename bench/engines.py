@@ -61,7 +61,7 @@ def main(argv: list[str] | None = None) -> int:
             same_verdict += verdicts["python"] == verdicts["fast"]
             if outs["python"] != outs["fast"] or results["python"] != results["fast"]:
                 a, b = outs["python"].splitlines(), outs["fast"].splitlines()
-                first = next((i for i, (x, y) in enumerate(zip(a, b)) if x != y), min(len(a), len(b)))
+                first = next((i for i, (x, y) in enumerate(zip(a, b, strict=False)) if x != y), min(len(a), len(b)))
                 print(f"seed {seed}: DIFFERS at line {first}: {results['python']} vs {results['fast']}")
                 print(f"  python: {a[first][:300]!r}" if first < len(a) else "  python: (ends)")
                 print(f"  fast:   {b[first][:300]!r}" if first < len(b) else "  fast:   (ends)")
