@@ -48,3 +48,16 @@ def engine_argument(p: argparse.ArgumentParser) -> None:
                    help="the co-simulation's loop: 'python' (the reference), 'fast' (compiled, the same trace; "
                    "needs numba: pip install 'ltlcraft[fast]') or 'auto' (default: fast where numba is installed, "
                    "else python)")
+
+
+def note_compile(engine: str) -> None:
+    """One line on stderr before the fast engine compiles its kernels (the first use of this
+    version: about a minute of CPU, silent otherwise)."""
+    import sys
+
+    from ltlcraft.sim.backend import compiled
+    from ltlcraft.sim.fast.jit import cache_dir, cold
+
+    if compiled(engine) and cold():
+        print(f"ltlcraft: compiling the fast engine (first use of this version, about a minute; cached in "
+              f"{cache_dir()})", file=sys.stderr)

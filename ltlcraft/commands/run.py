@@ -11,7 +11,13 @@ from typing import TextIO
 
 import numpy as np
 
-from ltlcraft.commands.args import engine_argument, non_negative_int, positive_int, positive_seconds
+from ltlcraft.commands.args import (
+    engine_argument,
+    non_negative_int,
+    note_compile,
+    positive_int,
+    positive_seconds,
+)
 from ltlcraft.commands.verify import summary
 from ltlcraft.fsutil import check_folder, write_atomic
 from ltlcraft.mission.examples import DEFAULT_SPEC, mission_file
@@ -83,6 +89,7 @@ def run(args: argparse.Namespace) -> int:
     tty = sys.stderr.isatty()
     bar = ProgressBar(sys.stderr, duration, legs_needed(plans, cycles)) if tty else None
     live = LiveLegs(mission, sys.stdout, bar)
+    note_compile(args.engine)
     options = RunOptions(out / TRACES[args.trace_format], seed=args.seed, cycles=args.cycles,
                          duration=args.duration, progress=bar, backend=args.backend, on_event=live, keep=True,
                          engine=args.engine)

@@ -9,12 +9,19 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from ltlcraft.commands.args import engine_argument, non_negative_int, positive_int, positive_seconds
+from ltlcraft.commands.args import (
+    engine_argument,
+    non_negative_int,
+    note_compile,
+    positive_int,
+    positive_seconds,
+)
 from ltlcraft.commands.run import default_out_dir
 from ltlcraft.fsutil import check_writable
 from ltlcraft.mission.examples import DEFAULT_SPEC, mission_file
 from ltlcraft.mission.model import Mission
 from ltlcraft.mission.spec import load_mission
+from ltlcraft.sim.backend import warm
 from ltlcraft.sim.faults import KINDS, Fault, parse_fault
 from ltlcraft.sweep.engine import (
     Task,
@@ -142,6 +149,8 @@ def run(args: argparse.Namespace) -> int:
     horizon = args.deadlock_after if args.deadlock_after is not None else round(deadlock_horizon(mission, plans), 1)
     # Check the requests against this mission once (unknown fault agent, bad override) with run 0.
     run_mission(Task(mission, 0, run_seed(seed, 0), ranges, faults, engine=args.engine))
+    note_compile(args.engine)
+    warm(mission, plans, args.engine)      # compile once here, not in every worker
     if args.replay is not None:
         return _replay(mission, seed, ranges, faults, args, out, horizon)
     tasks = [Task(mission, i, run_seed(seed, i), ranges, faults, horizon, engine=args.engine) for i in range(args.runs)]

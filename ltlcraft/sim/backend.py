@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import tempfile
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -90,13 +91,13 @@ def cosim(mission: Mission, plans: Mapping[str, Plan], options: RunOptions) -> O
     if not math.isfinite(duration) or duration <= 0:
         msg = f"duration must be a positive number of seconds, got {duration}"
         raise SpecError(msg)
-    fast = _fast_engine(options)
+    fast = compiled(options.engine)
     with TraceWriter(options.out, header(mission, plans, seed, SIMULATED, options.faults), keep=options.keep) as writer:
         if fast:
-            from ltlcraft.sim.fast.run import simulate as compiled
+            from ltlcraft.sim.fast.run import simulate as compiled_simulate
 
-            outcome = compiled(mission, plans, writer, seed=seed, cycles=cycles, duration=duration,
-                               progress=options.progress, faults=options.faults, on_event=options.on_event)
+            outcome = compiled_simulate(mission, plans, writer, seed=seed, cycles=cycles, duration=duration,
+                                        progress=options.progress, faults=options.faults, on_event=options.on_event)
         else:
             outcome = simulate(mission, plans, writer, seed=seed, cycles=cycles, duration=duration,
                                progress=options.progress, faults=options.faults, on_event=options.on_event)
@@ -105,21 +106,32 @@ def cosim(mission: Mission, plans: Mapping[str, Plan], options: RunOptions) -> O
                                trace=writer.trace() if options.keep else None)
 
 
-def _fast_engine(options: RunOptions) -> bool:
-    """Whether the run goes through the compiled loop (`RunOptions.engine`)."""
+def compiled(engine: str) -> bool:
+    """Whether a run with this `RunOptions.engine` goes through the compiled loop; SpecError for
+    an unknown engine, or for "fast" without numba."""
     from ltlcraft.sim.fast.jit import AVAILABLE
 
-    if options.engine not in ENGINES:
-        msg = f"unknown engine {options.engine!r} (known: {', '.join(ENGINES)})"
+    if engine not in ENGINES:
+        msg = f"unknown engine {engine!r} (known: {', '.join(ENGINES)})"
         raise SpecError(msg)
-    if options.engine == "python":
+    if engine == "fast" and not AVAILABLE:
+        msg = "the fast engine needs numba: pip install 'ltlcraft[fast]' (or use --engine python)"
+        raise SpecError(msg)
+    return engine != "python" and AVAILABLE
+
+
+def warm(mission: Mission, plans: Mapping[str, Plan], engine: str) -> bool:
+    """Compile the fast engine's kernels now, if this engine uses them and they are not cached
+    yet (a few simulated steps of `mission`; about a minute of CPU once per version): a sweep
+    does it before its workers start, so they load the kernels instead of each compiling them.
+    Whether it compiled."""
+    from ltlcraft.sim.fast.jit import cold
+
+    if not compiled(engine) or not cold():
         return False
-    if options.engine == "fast":
-        if not AVAILABLE:
-            msg = "the fast engine needs numba: pip install 'ltlcraft[fast]' (or use --engine python)"
-            raise SpecError(msg)
-        return True
-    return AVAILABLE
+    with tempfile.TemporaryDirectory(prefix="ltlcraft-warm-") as tmp:
+        cosim(mission, plans, RunOptions(Path(tmp) / "warm.npz", duration=10 * mission.simulation.dt, engine=engine))
+    return True
 
 
 #: Registered executors by name; `RunOptions.backend` picks one.

@@ -5,6 +5,7 @@ context that does nothing."""
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import os
 from collections.abc import Callable
@@ -45,7 +46,8 @@ def _source_digest() -> str:
     return h.hexdigest()[:16]
 
 
-def _cache_dir() -> str:
+@functools.lru_cache(maxsize=1)
+def cache_dir() -> str:
     """Where the compiled kernels are cached: one directory per source digest. numba checks only
     the stamp of a function's own file, so a kernel that inlines another module's code or
     constants would otherwise be loaded stale after that module changed (a changed state layout
@@ -55,20 +57,20 @@ def _cache_dir() -> str:
     return os.path.join(base, f"numba-{_source_digest()}")
 
 
-_CACHE: str | None = None
+def cold() -> bool:
+    """Whether the kernels still have to be compiled (numba installed, the loop not cached for
+    this version of the sources)."""
+    return numba is not None and not any(Path(cache_dir()).rglob("*run_chunk*.nbi"))
 
 
 def njit(fn: F) -> F:
-    """Compile `fn` in nopython mode, cached on disk under `_cache_dir` (no compile step at
+    """Compile `fn` in nopython mode, cached on disk under `cache_dir` (no compile step at
     install, one per machine and version on first use), with Python's float semantics (no
     fast-math: the same bits as the reference)."""
-    global _CACHE
     if numba is None:
         return fn
-    if _CACHE is None:
-        _CACHE = _cache_dir()
     saved = numba.config.CACHE_DIR
-    numba.config.CACHE_DIR = _CACHE        # read once, when the dispatcher makes its cache
+    numba.config.CACHE_DIR = cache_dir()        # read once, when the dispatcher makes its cache
     try:
         return numba.njit(cache=True)(fn)
     finally:
