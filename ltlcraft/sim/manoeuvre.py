@@ -214,10 +214,11 @@ class Path:
                 ks.append(k)
                 dirs.append(1.0 if ln > 0 else -1.0)
                 dist.append(dist[-1] + abs(step))
-        if not dirs:
+        if dirs:
+            ks.insert(0, ks[0])
+            dirs.insert(0, dirs[0])
+        else:                                   # no pieces (already at the goal): the start alone
             ks, dirs = [0.0], [1.0]
-        ks.insert(0, ks[0])
-        dirs.insert(0, dirs[0])
         d, s_cum = np.array(dirs), np.array(dist)
         left = np.empty(len(d))
         end = len(d) - 1
