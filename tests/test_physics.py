@@ -179,6 +179,9 @@ def _paper_text() -> str:
     (lambda t: t.replace("controllers: {}", "controllers: {rho_f_inf: 26.0}"), "controllers.rho_f_inf", "F̄ − F_d"),
     (lambda t: t.replace("controllers: {}", "controllers: {rho_f0: 2.0}"), "controllers.rho_f0", "start force"),
     (lambda t: t.replace("sample_rate: 100", "sample_rate: 2000"), "simulation.sample_rate", "exceeds"),
+    (lambda t: t + "robot: {radius: 0.45}\n", "agents.A.robot.radius", "the footprints (radii 0.45 + 0.45 m) overlap"),
+    (lambda t: t.replace("start: [1.53, 3.63, 0.50]", "start: [1.53, 3.63, 2.0]"), "agents.A.start",
+     "joint starts deflected 1.5 rad"),
 ])
 def test_infeasible_missions_are_refused_at_compile_located(tmp_path: Path, edit, where: str, fragment: str) -> None:
     path = tmp_path / "m.yaml"

@@ -18,7 +18,7 @@ import math
 
 from ltlcraft.mission.model import Mission
 from ltlcraft.mission.validate import Problem
-from ltlcraft.sim.leader import PLAN_MARGIN, TRACK_MARGIN
+from ltlcraft.sim.leader import PLAN_MARGIN, TRACK_MARGIN, rod_length
 from ltlcraft.sim.manoeuvre import Arena, reachable
 from ltlcraft.sim.physics import axial_force, joint_torque, mount_angle, wrap
 from ltlcraft.sim.sync import spin_limit
@@ -65,6 +65,23 @@ def _funnels(m: Mission) -> list[Problem]:
 def _robots(m: Mission) -> list[Problem]:
     out = []
     f_syn, amp = m.protocol.f_syn, m.controllers.spin_amplitude
+    g, obj = m.controllers, m.object
+    a, b = m.agents
+    shortest = rod_length(obj, g.f_d + max(g.rho_f0, g.rho_f_inf))
+    if a.robot.radius + b.robot.radius >= shortest:
+        out.append(Problem(f"agents.{a.name}.robot.radius",
+                           f"the footprints (radii {a.robot.radius:g} + {b.robot.radius:g} m) overlap: holding F "
+                           f"inside the force funnel (up to F_d + {max(g.rho_f0, g.rho_f_inf):g} N) the rod may be "
+                           f"as short as {shortest:.3g} m; make the robots smaller or the funnel narrower"))
+    (x0, y0, t0), (x1, y1, t1) = a.start, b.start
+    a01 = math.atan2(y1 - y0, x1 - x0)
+    psi = (wrap(a01 - t0 - mount_angle(a.start, b.start)), wrap(a01 + math.pi - t1 - mount_angle(b.start, a.start)))
+    for agent, deflection in zip(m.agents, psi, strict=True):
+        if abs(deflection) > agent.robot.joint_limit:
+            out.append(Problem(f"agents.{agent.name}.start",
+                               f"robot {agent.name}'s joint starts deflected {abs(deflection):.3g} rad, beyond its "
+                               f"joint_limit {agent.robot.joint_limit:g} rad: turn its start heading towards the "
+                               "object (or away from it, mounted at the back)"))
     for a in m.agents:
         lim = a.robot
         if lim.joint_limit >= math.pi / 2 or lim.joint_limit <= PLAN_MARGIN:
