@@ -340,8 +340,9 @@ def _clearance(mission: Mission) -> float:
 def check(mission: Mission) -> None:
     """Raise SpecError naming the mission's source and the first broken rule, if any. A mission
     that passed is remembered (missions are frozen): a sweep runs one mission many times, and
-    the drivability rules plan manoeuvres (~50 ms for the paper mission, a fifth of a compiled run)."""
-    _checked(mission)
+    the drivability rules plan manoeuvres (~50 ms for the paper mission, a fifth of a compiled run).
+    No rule reads the seed, so missions that differ only in it (a sweep's runs) share the check."""
+    _checked(dataclasses.replace(mission, simulation=dataclasses.replace(mission.simulation, seed=0)))
 
 
 @functools.lru_cache(maxsize=32)
