@@ -182,6 +182,9 @@ def _paper_text() -> str:
     (lambda t: t + "robot: {radius: 0.45}\n", "agents.A.robot.radius", "the footprints (radii 0.45 + 0.45 m) overlap"),
     (lambda t: t.replace("start: [1.53, 3.63, 0.50]", "start: [1.53, 3.63, 2.0]"), "agents.A.start",
      "joint starts deflected 1.5 rad"),
+    (lambda t: t.replace("    leader: true\n", "    leader: true\n    robot: {max_accel: 0.3}\n"),
+     "agents.A.robot.max_accel", "below the 0.4 m/s² its partner G speeds up at"),
+    (lambda t: t.replace("stiffness: 250,", "stiffness: 1000,"), "object.stiffness", "force loop is too fast"),
 ])
 def test_infeasible_missions_are_refused_at_compile_located(tmp_path: Path, edit, where: str, fragment: str) -> None:
     path = tmp_path / "m.yaml"

@@ -18,7 +18,7 @@ import math
 
 from ltlcraft.mission.model import Mission
 from ltlcraft.mission.validate import Problem
-from ltlcraft.sim.leader import PLAN_MARGIN, TRACK_MARGIN, rod_length
+from ltlcraft.sim.leader import ACCEL, PLAN_MARGIN, TRACK_MARGIN, axial_slope, rod_length
 from ltlcraft.sim.manoeuvre import Arena, reachable
 from ltlcraft.sim.physics import axial_force, joint_torque, mount_angle, wrap
 from ltlcraft.sim.sync import spin_limit
@@ -82,6 +82,22 @@ def _robots(m: Mission) -> list[Problem]:
                                f"robot {agent.name}'s joint starts deflected {abs(deflection):.3g} rad, beyond its "
                                f"joint_limit {agent.robot.joint_limit:g} rad: turn its start heading towards the "
                                "object (or away from it, mounted at the back)"))
+    slope = axial_slope(obj, g.f_d)
+    for me, other in ((a, b), (b, a)):
+        lead = min(ACCEL, other.robot.max_accel)     # how fast the partner speeds up when it leads
+        if me.robot.max_accel < lead:
+            out.append(Problem(f"agents.{me.name}.robot.max_accel",
+                               f"robot {me.name}'s max_accel {me.robot.max_accel:g} m/s² is below the {lead:g} m/s² "
+                               f"its partner {other.name} speeds up at when it leads: following, {me.name} falls "
+                               "behind and the force leaves its funnel"))
+        loop = slope * 4.0 * g.k_f / g.rho_f_inf * me.robot.lag
+        if loop > 1.0:
+            out.append(Problem("object.stiffness",
+                               f"the follower's force loop is too fast for robot {me.name}'s wheels: spring slope "
+                               f"{slope:.4g} N/m × PPC gain 4 k_f/rho_f_inf = {4.0 * g.k_f / g.rho_f_inf:.4g} m/(s·N) "
+                               f"× lag {me.robot.lag:g} s = {loop:.3g} > 1 (a damping ratio below 1/2: the force "
+                               "oscillates and the object falls); make the object softer, k_f smaller or "
+                               "rho_f_inf wider"))
     for a in m.agents:
         lim = a.robot
         if lim.joint_limit >= math.pi / 2 or lim.joint_limit <= PLAN_MARGIN:
