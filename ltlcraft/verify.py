@@ -515,7 +515,7 @@ def _provide_problems(mission: Mission, agent: Agent, c: Columns, e: Provide, le
         problems.append(f"not offered there ({agent.name} is offered {', '.join(offered) or 'nothing'} at {region})")
     col = c.agents.index(agent.name)
     reg = mission.region(region)
-    why = _outside(c, col, t, reg.center, reg.radius, mission.controllers.u_max, tol)
+    why = _outside(c, col, t, reg.center, reg.radius, agent.robot.max_speed, tol)   # its wheels' bound, not a gain
     if why is not None:
         problems.append(f"{agent.name} is not in {region}: {why}")
     at = max(int(np.searchsorted(c.t, t, "right")) - 1, 0)

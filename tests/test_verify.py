@@ -309,6 +309,21 @@ def test_fairness_bound_counts_consecutive_legs() -> None:
     assert failing(protocol_checks(PAPER, columns(), leads[:9])) == {}
 
 
+def test_validity_allows_the_robots_speed_not_a_controller_gain() -> None:
+    """Between two samples a robot can have driven at most its wheels' max_speed: the allowance for a
+    provide between samples uses that, whatever `controllers.u_max` says (with u_max 20 the old
+    allowance let a provide 0.1 m outside its region pass at 100 Hz; found by the fuzz review)."""
+    c = columns()
+    c.agent[:, 0, AGENT_FIELDS.index("x")], c.agent[:, 0, AGENT_FIELDS.index("y")] = 1.30 + 0.15 + 0.05, 3.47
+    fast_gain = dataclasses.replace(PAPER, controllers=dataclasses.replace(PAPER.controllers, u_max=20.0))
+    event = [Provide(0.05, "A", "P1", "pA1")]   # 0.05 s from both samples, 5 cm outside P1
+    check = validity_check(fast_gain, fast_gain.agents[0], c, event)
+    speed = fast_gain.agents[0].robot.max_speed
+    assert not check.ok and f"0.15 + {0.05 * speed:.4f} m it can drive by then" in check.detail, check.detail
+    c.agent[:, 0, AGENT_FIELDS.index("x")] = 1.30 + 0.15 + 0.05 * speed * 0.9   # within what it can drive
+    assert validity_check(fast_gain, fast_gain.agents[0], c, event).ok
+
+
 def test_validity_counts_each_invalid_provide_once() -> None:
     c = columns(leader=[0, 0, 0, 1, 1, 1], modes=[["lead", "follow"]] * 3 + [["follow", "lead"]] * 3)
     c.agent[:, 0, AGENT_FIELDS.index("x")], c.agent[:, 0, AGENT_FIELDS.index("y")] = 1.30, 3.47  # A in P1
@@ -322,6 +337,6 @@ def test_validity_counts_each_invalid_provide_once() -> None:
     assert check.detail == "provide 'pA1' at P9 (t = 0.200 s): the mission has no region 'P9'"
     problems = [validity_check(PAPER, PAPER.agents[0], c, [e]).detail for e in events[2:]]
     assert "not offered there (A is offered pA1 at P1)" in problems[0]
-    assert "A is not in P4" in problems[1] and f"outside the radius 0.15 + {0.05 * PAPER.controllers.u_max:.4f} m it can drive by then" in problems[1]
+    assert "A is not in P4" in problems[1] and f"outside the radius 0.15 + {0.05 * PAPER.agents[0].robot.max_speed:.4f} m it can drive by then" in problems[1]
     assert problems[2].endswith("A is not the leader")
     assert validity_check(PAPER, PAPER.agents[0], c, events[:1]).ok

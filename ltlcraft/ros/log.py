@@ -134,7 +134,7 @@ def trace_from_log(raw: RawLog, mission: Mission, log: Path) -> Trace:
         unrecorded |= {"F", "T_f"}
 
     columns = Columns(agents=names, t=t, leader=leader.astype(np.int64), mode=mode, run=run, agent=agent)
-    tol = position_tolerance(list(raw.poses.values()), t, mission.controllers.u_max)
+    tol = position_tolerance(list(raw.poses.values()), t, max(a.robot.max_speed for a in mission.agents))
     header = _header(raw, mission, rate, log)
     header = dataclasses.replace(header, unrecorded=frozenset(unrecorded), position_tolerance=tol)
     return Trace(log, header, columns, events, TraceEnd(EndReason.LOG_END, n, len(events)))
