@@ -185,6 +185,12 @@ def _paper_text() -> str:
     (lambda t: t.replace("    leader: true\n", "    leader: true\n    robot: {max_accel: 0.3}\n"),
      "agents.A.robot.max_accel", "below the 0.4 m/s² its partner G speeds up at"),
     (lambda t: t.replace("stiffness: 250,", "stiffness: 1000,"), "object.stiffness", "force loop is too fast"),
+    (lambda t: t.replace("controllers: {}", "controllers: {arrive_radius: 0.02}"), "controllers.arrive_radius",
+     "below 0.05 m"),
+    (lambda t: t.replace("controllers: {}", "controllers: {detect_ratio: 1.0}"), "controllers.detect_ratio",
+     "must be below 1"),
+    (lambda t: t.replace("controllers: {}", "controllers: {u_max: 0}"), "controllers.u_max", "expected a number > 0"),
+    (lambda t: t.replace("controllers: {}", "controllers: {k_f: -0.15}"), "controllers.k_f", "expected a number > 0"),
 ])
 def test_infeasible_missions_are_refused_at_compile_located(tmp_path: Path, edit, where: str, fragment: str) -> None:
     path = tmp_path / "m.yaml"

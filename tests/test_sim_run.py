@@ -7,6 +7,7 @@ from pathlib import Path
 from ltlcraft.cli import main
 from ltlcraft.mission.plan import plans_from_json
 from ltlcraft.mission.spec import load_mission
+from ltlcraft.sim import leader
 from ltlcraft.trace import read_trace
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -35,12 +36,13 @@ def test_run_writes_trace_and_plans_and_prints_the_legs(tmp_path, capsys):
     assert not list(tmp_path.glob("*.html"))
 
 
-def test_run_with_lost_contact_exits_1_and_says_why(tmp_path, capsys):
-    # A follower capped at 5 cm/s cannot keep up with a 30 cm/s leader; the leader's force guard
-    # brakes towards F_d, but with F_d = -1 N (a funnel reaching into tension) it stops only past the
-    # point where the contact opens: the object falls. (With F_d = 0.1 N the guard, braking for where
-    # F is going, now stops in time.)
-    text = PAPER.read_text().replace("controllers: {}", "controllers: {uf_max: 0.05, f_d: -1.0}")
+def test_run_with_lost_contact_exits_1_and_says_why(tmp_path, capsys, monkeypatch):
+    # A follower capped at 5 cm/s cannot keep up with a 25 cm/s leader. The leader's force guard
+    # would brake in time (compile refuses the missions that would not hold the object), so the
+    # guard is set to stop only 9 N below F_d (past the point where the contact opens): the object
+    # falls, and the run says so.
+    monkeypatch.setattr(leader, "GUARD_STOP", -0.5)
+    text = PAPER.read_text().replace("controllers: {}", "controllers: {uf_max: 0.05, f_d: 0.5}")
     spec = tmp_path / "apart.yaml"
     spec.write_text(text)
     assert main(["run", str(spec), "--out", str(tmp_path / "o"), "--duration", "30", "--no-report"]) == 1

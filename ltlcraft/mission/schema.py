@@ -28,7 +28,11 @@ BOUNDS: dict[type, dict[str, tuple[str, float]]] = {
     SimSettings: {"dt": (">", 0), "sample_rate": (">", 0), "duration": (">", 0), "cycles": (">=", 1),
                  "seed": (">=", 0)},
     Noise: {"force": (">=", 0), "torque": (">=", 0), "lateral": (">=", 0)},
-    Gains: {},
+    # every gain, rate, limit, threshold and time of the controllers is positive; the times from a
+    # sync to a claim (claim_c0, claim_arm), the align hold, the peak confirmation and the claim
+    # hold may be zero
+    Gains: {f.name: (">=", 0) if f.name in ("claim_c0", "claim_arm", "align_hold", "detect_confirm", "claim_hold")
+            else (">", 0) for f in dataclasses.fields(Gains)},
     RobotLimits: {"max_speed": (">", 0), "max_turn_rate": (">", 0), "max_accel": (">", 0),
                   "max_turn_accel": (">", 0), "lag": (">=", 0), "joint_limit": (">", 0), "radius": (">=", 0)},
     Tolerances: {f.name: (">=", 0) for f in dataclasses.fields(Tolerances)},

@@ -26,7 +26,7 @@ from ltlcraft.sim.sync import spin_limit
 
 def problems(mission: Mission) -> list[Problem]:
     """Everything that keeps the co-simulation from serving `mission` within the limits (empty: fine)."""
-    out = _funnels(mission) + _robots(mission)
+    out = _funnels(mission) + _robots(mission) + _detection(mission)
     arena = _starts(mission)
     return out + (arena or _regions(mission))
 
@@ -59,6 +59,19 @@ def _funnels(m: Mission) -> list[Problem]:
     if not abs(torque) < g.rho_tau0:
         out.append(Problem("controllers.rho_tau0", f"the follower's start torque |T(0)| = {abs(torque):.3g} N·m "
                            f"must lie inside the initial funnel rho_tau0 = {g.rho_tau0:g} N·m"))
+    return out
+
+
+def _detection(m: Mission) -> list[Problem]:
+    g = m.controllers
+    out = []
+    if g.arrive_radius < MIN_ARRIVE:
+        out.append(Problem("controllers.arrive_radius", f"arrive_radius = {g.arrive_radius:g} m is below "
+                           f"{MIN_ARRIVE:g} m: the leader's tracking stops a few cm off its path's end, so it "
+                           "would stand short of the region's centre"))
+    if not g.detect_ratio < 1.0:
+        out.append(Problem("controllers.detect_ratio", f"detect_ratio = {g.detect_ratio:g} must be below 1 (the "
+                           "tone's share of the window energy): at 1 or more no spin is ever detected"))
     return out
 
 
@@ -123,6 +136,12 @@ def _starts(m: Mission) -> list[Problem]:
             out.append(Problem(f"agents.{a.name}.start", f"robot {a.name}'s footprint (radius {r:g} m) at "
                                f"({x:g}, {y:g}) is not inside the workspace bounds"))
     return out
+
+
+#: m: the smallest arrival radius: the leader's path ends within half of it from the centre, and
+#: its tracking stops a few cm off a path's end (with 0.02 m a leader stood 2.1 cm from the centre,
+#: with a plan in hand, until it backed off; 0.05 m ran clean).
+MIN_ARRIVE = 0.05
 
 
 def _regions(m: Mission) -> list[Problem]:
