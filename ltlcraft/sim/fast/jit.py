@@ -20,8 +20,25 @@ try:
 except ImportError:  # pragma: no cover - exercised where numba is absent
     numba = None
 
-#: Whether numba is installed (the compiled fast path is available).
-AVAILABLE = numba is not None
+
+
+def _libm_pow() -> int | None:
+    """The address of the C library's `pow`, which CPython's float `**` calls (`pymath.square`
+    calls it from compiled code), or None where it cannot be found (ctypes cannot open the
+    process's own symbols on Windows)."""
+    import ctypes
+
+    try:
+        return ctypes.cast(ctypes.CDLL(None).pow, ctypes.c_void_p).value
+    except (OSError, AttributeError, TypeError):
+        return None
+
+
+#: The C library's `pow` (None: not found, or numba absent).
+LIBM_POW = _libm_pow() if numba is not None else None
+#: Whether the compiled fast path is available: numba installed, and the C library's `pow` found
+#: (without it the kernels could not square as CPython does, so the trace could differ).
+AVAILABLE = LIBM_POW is not None
 
 
 def _no_objmode(**types: str) -> contextlib.nullcontext[None]:

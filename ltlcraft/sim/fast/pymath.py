@@ -18,19 +18,17 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from ltlcraft.sim.fast.jit import AVAILABLE, njit
+from ltlcraft.sim.fast.jit import LIBM_POW, njit
 
 _pow: Any = math.pow                  # not compiled (no numba, or NUMBA_DISABLE_JIT): CPython's libm pow
-if AVAILABLE:
+if LIBM_POW is not None:
     from numba import config
 
     if not config.DISABLE_JIT:  # type: ignore[attr-defined]
-        import ctypes
-
         from llvmlite import binding  # type: ignore[import-untyped]
         from numba import types
 
-        binding.add_symbol("ltlcraft_libm_pow", ctypes.cast(ctypes.CDLL(None).pow, ctypes.c_void_p).value)
+        binding.add_symbol("ltlcraft_libm_pow", LIBM_POW)
         _pow = types.ExternalFunction("ltlcraft_libm_pow", types.float64(types.float64, types.float64))
 
 _T27 = 134217729.0          # 2**27 + 1: Veltkamp's splitting constant
