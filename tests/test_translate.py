@@ -12,12 +12,13 @@ from hypothesis import given, settings
 from strategies import exclusive_lasso_words, formulas, random_formula, random_word
 
 from ltlcraft.errors import FormulaSyntaxError
-from ltlcraft.logic.buchi import accepting_lasso, accepts, intersect, is_empty
+from ltlcraft.logic.buchi import Buchi, accepting_lasso, accepts, intersect, is_empty
 from ltlcraft.logic.degen import degeneralize
 from ltlcraft.logic.expand import Alphabet, expand
 from ltlcraft.logic.firstmatch import first_match
 from ltlcraft.logic.formula import FALSE, TRUE, And, F, Formula, G, M, Not, Or, R, U, W, X, ap
 from ltlcraft.logic.lasso import holds
+from ltlcraft.logic.merge import merge_states
 from ltlcraft.logic.parse import parse
 from ltlcraft.logic.randltl import random_formulas
 from ltlcraft.logic.recurrence import recurrence_dba, restarted
@@ -259,6 +260,40 @@ def test_each_simulation_reduction_keeps_the_language_and_never_grows() -> None:
                 for _ in range(10):
                     word = random_word(rng, ATOMS)
                     assert accepts(smaller, *word) == holds(f, *word), (str(f), reduce.__name__, word)
+
+
+def test_merges_checked_against_the_negation_keep_the_language() -> None:
+    """State merges in the simulation order, each checked by the product with the negation's
+    tableau, on reduced tableaux (TGBA) and degeneralised ones (BA): never more states,
+    state-based stays state-based, the language on random words; some merges happen (counted,
+    so that the test keeps exercising them)."""
+    rng = random.Random(37)
+    alphabet = Alphabet(ATOMS, exclusive=False)
+    merged = 0
+    for _ in range(200):
+        f = random_formula(rng, ATOMS, size=rng.randint(3, 14))
+        tableau = scc_filter(expand(simplify(f), alphabet))
+        def negation(f: Formula = f) -> Buchi:
+            return scc_filter(expand(simplify(nnf(Not(f))), alphabet))
+        for aut in (reduce_direct_sim(tableau), degeneralize(tableau)):
+            smaller = merge_states(aut, negation, False, scc_filter)
+            assert smaller.n_states <= aut.n_states and smaller.state_acc == aut.state_acc
+            merged += smaller.n_states < aut.n_states
+            for _ in range(10):
+                word = random_word(rng, ATOMS)
+                assert accepts(smaller, *word) == holds(f, *word), (str(f), aut.state_acc, word)
+    assert merged >= 20
+
+
+def test_a_merge_that_adds_words_is_refused() -> None:
+    """`F a`'s two states are in the simulation order (the accepting sink simulates the
+    waiting state), but merging them would accept `!a` forever: the negation refutes it."""
+    alphabet = Alphabet(("a",), exclusive=False)
+    f = F(ap("a"))
+    aut = scc_filter(expand(f, alphabet))
+    assert aut.n_states == 2
+    kept = merge_states(aut, lambda: scc_filter(expand(nnf(Not(f)), alphabet)), False, scc_filter)
+    assert kept.n_states == 2 and not accepts(kept, [], [set()])
 
 
 def test_conjunctions_built_conjunct_by_conjunct_keep_the_language(monkeypatch) -> None:  # noqa: ANN001

@@ -219,15 +219,26 @@ def _refine(aut: Buchi, letters: Letters) -> tuple[list[int], list[dict[Element,
     return cls, _maximal_edges(aut, letters, [firsts[c] for c in range(len(up))], cls, up)
 
 
-def simulators(aut: Buchi, exclusive: bool, q: int) -> int:
-    """The states directly simulating state q (q among them), as a bitmask; q alone when the
-    simulation would cost too much."""
+def simulation_order(aut: Buchi, exclusive: bool) -> list[int] | None:
+    """For each state, the states directly simulating it (itself among them) as a bitmask;
+    None when the simulation would cost too much."""
     letters = Letters(aut, exclusive)
     pairwise = None if _too_big(aut, letters) else _pairwise(aut, letters)
     if pairwise is None:
-        return 1 << q
+        return None
     cls, up = pairwise
-    return sum(1 << s for s, c in enumerate(cls) if up[cls[q]] >> c & 1)
+    members = [0] * len(up)
+    for s, c in enumerate(cls):
+        members[c] |= 1 << s
+    above = [functools.reduce(operator.or_, (members[c] for c in bit_indices(u)), 0) for u in up]
+    return [above[c] for c in cls]
+
+
+def simulators(aut: Buchi, exclusive: bool, q: int) -> int:
+    """The states directly simulating state q (q among them), as a bitmask; q alone when the
+    simulation would cost too much."""
+    order = simulation_order(aut, exclusive)
+    return 1 << q if order is None else order[q]
 
 
 def too_big_to_reduce(aut: Buchi) -> bool:

@@ -5,8 +5,9 @@ G F / F G and suspendable operands and `firstmatch`'s eventualities met at their
 (Couvreur-style tableau, dominated transitions pruned) → `scc_filter` and `simreduce.reduce_direct_sim`
 (direct-simulation quotient) until stable → the minimal weak DBA instead when it exists and is
 no larger (`wdba`) → for `form="ba"`, `degeneralize` (in every order of few acceptance sets) and
-the same reductions again. Small junctions are also reduced by language containment
-(`containment`). A `G F guarantee` also gets the deterministic automaton of `recurrence`,
+the same reductions again. Both forms then get the state merges that the product with a
+tableau of !f proves harmless (`merge`). Small junctions are also reduced by language
+containment (`containment`). A `G F guarantee` also gets the deterministic automaton of `recurrence`,
 kept when it is smaller. Every step keeps the language; results are memoised per (formula,
 form, exclusive, atoms).
 """
@@ -25,6 +26,7 @@ from ltlcraft.logic.expand import Alphabet, Expander, expand, expand_bounded
 from ltlcraft.logic.firstmatch import first_match
 from ltlcraft.logic.formula import F, Formula, Not, Op
 from ltlcraft.logic.letters import merge_edges
+from ltlcraft.logic.merge import merge_states
 from ltlcraft.logic.parse import as_formula
 from ltlcraft.logic.recurrence import recurrence_dba, recurrence_target, restarted
 from ltlcraft.logic.rewrite import simplify
@@ -40,6 +42,7 @@ MAX_WDBA_INPUT = 200  # larger tableaux are not determinised,
 MAX_WDBA_EDGES_PER_STATE = 6  # nor tableaux with more edges per state
 MAX_ORDERS_ACC = 3  # TGBAs with at most this many acceptance sets
 MAX_ORDERS_STATES = 60  # and states are degeneralised in every order of their sets
+MAX_NEGATION = 100  # merges are checked against tableaux of !f with at most this many states
 
 
 def _reduced(aut: Buchi, exclusive: bool) -> Buchi:
@@ -76,6 +79,13 @@ def _raw_tableau(f: Formula, exclusive: bool, atoms: tuple[str, ...]) -> Buchi:
     """The tableau without its empty states, unreduced: enough for an emptiness check, where
     a product with it costs less than simulation-reducing it first."""
     return scc_filter(expand(_prepared(f), Alphabet(atoms, exclusive)))
+
+
+@functools.lru_cache(maxsize=4096)
+def _negation(f: Formula, exclusive: bool, atoms: tuple[str, ...]) -> Buchi | None:
+    """`_raw_tableau` of !f, or None beyond MAX_NEGATION states."""
+    raw = expand_bounded(_prepared(Not(f)), Alphabet(atoms, exclusive), MAX_NEGATION)
+    return None if raw is None else scc_filter(raw)
 
 
 @functools.lru_cache(maxsize=4096)
@@ -192,6 +202,8 @@ def _usual(f: Formula, form: str, exclusive: bool, atoms: tuple[str, ...]) -> Bu
             weak = minimal_wdba(best, negation, exclusive, at_most=best.n_states)
             if weak is not None:
                 best = weak
+    best = merge_states(best, functools.partial(_negation, f, exclusive, atoms), exclusive,
+                        functools.partial(_reduced, exclusive=exclusive))
     if exclusive:
         # Pruning letters early usually wins; restricting the general automaton never loses
         # states, so keep whichever is smaller: exclusivity never makes an automaton larger.
@@ -242,6 +254,7 @@ def translate(
 
 def clear_caches() -> None:
     """Forget memoised translations (for benchmarks, or to bound a long-running process)."""
-    for cached in (_translate, _usual, _recurrence, _tableau, _prepared, suspend, first_match, is_obligation,
+    for cached in (_translate, _usual, _recurrence, _tableau, _negation, _prepared, suspend,
+                   first_match, is_obligation,
                    reduce_junctions, entails):
         cached.cache_clear()
