@@ -285,9 +285,12 @@ def test_merges_checked_against_the_negation_keep_the_language() -> None:
     assert merged >= 20
 
 
-def test_a_merge_that_adds_words_is_refused() -> None:
+def test_a_merge_that_adds_words_is_refused(monkeypatch) -> None:  # noqa: ANN001
     """`F a`'s two states are in the simulation order (the accepting sink simulates the
     waiting state), but merging them would accept `!a` forever: the negation refutes it."""
+    import ltlcraft.logic.merge as merging
+
+    monkeypatch.setattr(merging, "MIN_STATES", 2)
     alphabet = Alphabet(("a",), exclusive=False)
     f = F(ap("a"))
     aut = scc_filter(expand(f, alphabet))

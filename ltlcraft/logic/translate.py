@@ -84,7 +84,9 @@ def _raw_tableau(f: Formula, exclusive: bool, atoms: tuple[str, ...]) -> Buchi:
 @functools.lru_cache(maxsize=4096)
 def _negation(f: Formula, exclusive: bool, atoms: tuple[str, ...]) -> Buchi | None:
     """`_raw_tableau` of !f, or None beyond MAX_NEGATION states."""
-    raw = expand_bounded(_prepared(Not(f)), Alphabet(atoms, exclusive), MAX_NEGATION)
+    raw = expand_bounded(simplify(Not(f)), Alphabet(atoms, exclusive), MAX_NEGATION)
+    if raw is None:  # suspension and the other rewrites may still make it small
+        raw = expand_bounded(_prepared(Not(f)), Alphabet(atoms, exclusive), MAX_NEGATION)
     return None if raw is None else scc_filter(raw)
 
 
@@ -191,19 +193,24 @@ def _translate(f: Formula, form: str, exclusive: bool, atoms: tuple[str, ...]) -
 def _usual(f: Formula, form: str, exclusive: bool, atoms: tuple[str, ...]) -> Buchi:
     """The reduced tableau, or its minimal weak DBA when it exists and is no larger;
     degeneralised for `form="ba"`."""
+    negation = functools.partial(_negation, f, exclusive, atoms)
     if form == "ba":
-        best = _degeneralized(_usual(f, "tgba", exclusive, atoms), exclusive)
+        tgba = _usual(f, "tgba", exclusive, atoms)
+        best = _degeneralized(tgba, exclusive)
+        # A TGBA with at most one set on states is its own BA: its merges were all tried.
+        tried = tgba.n_acc <= 1 and tgba.marks_on_states
     else:
-        best = _tableau(f, exclusive, atoms)
+        best, tried = _tableau(f, exclusive, atoms), False
         if (best.n_states <= MAX_WDBA_INPUT
                 and best.n_edges <= MAX_WDBA_EDGES_PER_STATE * best.n_states):
             sure = is_obligation(_prepared(f))
-            negation = None if sure else functools.partial(_raw_tableau, Not(f), exclusive, atoms)
-            weak = minimal_wdba(best, negation, exclusive, at_most=best.n_states)
+            def complement() -> Buchi:
+                return negation() or _raw_tableau(Not(f), exclusive, atoms)
+            weak = minimal_wdba(best, None if sure else complement, exclusive, at_most=best.n_states)
             if weak is not None:
                 best = weak
-    best = merge_states(best, functools.partial(_negation, f, exclusive, atoms), exclusive,
-                        functools.partial(_reduced, exclusive=exclusive))
+    if not tried:
+        best = merge_states(best, negation, exclusive, functools.partial(_reduced, exclusive=exclusive))
     if exclusive:
         # Pruning letters early usually wins; restricting the general automaton never loses
         # states, so keep whichever is smaller: exclusivity never makes an automaton larger.
