@@ -262,11 +262,14 @@ def test_each_simulation_reduction_keeps_the_language_and_never_grows() -> None:
                     assert accepts(smaller, *word) == holds(f, *word), (str(f), reduce.__name__, word)
 
 
-def test_merges_checked_against_the_negation_keep_the_language() -> None:
+def test_merges_checked_against_the_negation_keep_the_language(monkeypatch) -> None:  # noqa: ANN001
     """State merges in the simulation order, each checked by the product with the negation's
-    tableau, on reduced tableaux (TGBA) and degeneralised ones (BA): never more states,
-    state-based stays state-based, the language on random words; some merges happen (counted,
-    so that the test keeps exercising them)."""
+    tableau, on reduced tableaux (TGBA) and degeneralised ones (BA), small ones included:
+    never more states, state-based stays state-based, the language on random words; some
+    merges happen (counted, so that the test keeps exercising them)."""
+    import ltlcraft.logic.merge as merging
+
+    monkeypatch.setattr(merging, "MIN_STATES", 2)
     rng = random.Random(37)
     alphabet = Alphabet(ATOMS, exclusive=False)
     merged = 0

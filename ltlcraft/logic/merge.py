@@ -19,7 +19,7 @@ from ltlcraft.logic.letters import bit_indices
 from ltlcraft.logic.properties import is_deterministic
 from ltlcraft.logic.simreduce import simulation_order
 
-MIN_STATES = 5  # smaller automata are left as they are: merges seldom pay there
+MIN_STATES = 7  # smaller automata are left as they are: merges seldom pay there
 MAX_STATES = 24  # nor larger ones
 MAX_PRODUCT_EDGES = 20000  # a product explored beyond this many edges gives up
 
