@@ -132,8 +132,8 @@ def merge_states(aut: Buchi, negation: Callable[[], Buchi | None], exclusive: bo
     so are deterministic ones: after a word u leading to q, the merged state accepts p's
     words, which a deterministic automaton accepts after u only if L(p) ⊆ L(q); with p
     simulating q that means equal languages, which the simulation quotient has merged
-    already but for their marks (over the 484 benchmark and 1,000 random formulas, skipping
-    them lost one merge)."""
+    already but for their marks (over the 484 benchmark and 1,000 random formulas, with a
+    bound of 4 states, skipping them lost one merge)."""
     if not MIN_STATES <= aut.n_states <= MAX_STATES or is_deterministic(aut):
         return aut
     neg: Buchi | None = None
