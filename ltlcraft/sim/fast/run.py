@@ -6,7 +6,8 @@ noise source) and read into the kernels' vectors, so the constants are the refer
 compiled loop runs a noise block (`ltlcraft.sim.physics.NOISE_BLOCK` ticks) at a time; between
 blocks this module writes the samples and events it recorded, in the reference's order (a tick's
 events before its sample), and calls `progress` and `on_event` (so they hear of a block's events
-when it ends, not at each tick). Faults and observers are the reference loop's alone.
+when it ends, not at each tick). Fault injection is compiled too (`ltlcraft.sim.fast.faults`); the
+observer hook (tests of the information boundary) is the reference loop's alone.
 """
 from __future__ import annotations
 
