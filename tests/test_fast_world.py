@@ -10,8 +10,12 @@ import pytest
 
 from ltlcraft.mission.product import synthesize
 from ltlcraft.mission.spec import load_mission
-from ltlcraft.sim.backend import RunOptions, run
+from ltlcraft.cli import main
+from ltlcraft.sim.backend import RunOptions, compiled, run
+from ltlcraft.sim.fast import jit
 from ltlcraft.sim.faults import parse_fault, resolve
+from ltlcraft.sweep.engine import Task, run_task
+from ltlcraft.sweep.params import parse_vary, run_seed
 
 numba = pytest.importorskip("numba")
 
@@ -59,3 +63,24 @@ def test_fast_trace_other_sample_rate(tmp_path: Path) -> None:
 ])
 def test_fast_trace_with_faults(tmp_path: Path, seed: int, faults: tuple[str, ...]) -> None:
     _both(tmp_path, "paper", seed, 80.0, faults=faults)
+
+
+def test_sweep_records_are_the_same_on_both_engines() -> None:
+    """The sweep's own records (outcome, verdicts, protocol figures, failed checks) of runs with
+    drawn noise and faults are equal on both engines."""
+    mission = load_mission(SPECS / "paper.yaml")
+    mission = dataclasses.replace(mission, simulation=dataclasses.replace(mission.simulation, duration=60.0))
+    ranges = (parse_vary("simulation.noise.scale=1:3"),)
+    faults = (parse_fault("dropout:rate=0.5,length=0.1"), parse_fault("burst:factor=5"))
+    for i in range(2):
+        ref, fast = (run_task(Task(mission, i, run_seed(4, i), ranges, faults, engine=e)) for e in ("python", "fast"))
+        assert fast == ref and ref.outcome != "error"
+
+
+def test_fast_engine_without_numba_is_bad_input(monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str],
+                                                tmp_path: Path) -> None:
+    monkeypatch.setattr(jit, "AVAILABLE", False)
+    assert main(["run", str(SPECS / "paper.yaml"), "--engine", "fast", "--out", str(tmp_path), "--no-report"]) == 2
+    err = capsys.readouterr().err
+    assert "the fast engine needs numba: pip install 'ltlcraft[fast]'" in err and "Traceback" not in err
+    assert not compiled("auto")
