@@ -46,18 +46,18 @@ def engine_argument(p: argparse.ArgumentParser) -> None:
 
     p.add_argument("--engine", choices=ENGINES, default="auto",
                    help="the co-simulation's loop: 'python' (the reference), 'fast' (compiled, the same trace; "
-                   "needs numba: pip install 'ltlcraft[fast]') or 'auto' (default: fast where numba is installed, "
-                   "else python)")
+                   "needs numba: pip install 'ltlcraft[fast]') or 'auto' (default: fast where numba is installed and "
+                   "its kernels are compiled, which a sweep does first, else python)")
 
 
 def note_compile(engine: str) -> None:
     """One line on stderr before the fast engine compiles its kernels (the first use of this
-    version: about a minute of CPU, silent otherwise)."""
+    version: about a minute of CPU, silent otherwise): `run --engine fast`, and a sweep."""
     import sys
 
-    from ltlcraft.sim.backend import compiled
-    from ltlcraft.sim.fast.jit import cache_dir, cold
+    from ltlcraft.sim.backend import compiles
+    from ltlcraft.sim.fast.jit import cache_dir
 
-    if compiled(engine) and cold():
+    if compiles(engine):
         print(f"ltlcraft: compiling the fast engine (first use of this version, about a minute; cached in "
               f"{cache_dir()})", file=sys.stderr)

@@ -89,7 +89,8 @@ def run(args: argparse.Namespace) -> int:
     tty = sys.stderr.isatty()
     bar = ProgressBar(sys.stderr, duration, legs_needed(plans, cycles)) if tty else None
     live = LiveLegs(mission, sys.stdout, bar)
-    note_compile(args.engine)
+    if args.engine == "fast":
+        note_compile(args.engine)
     options = RunOptions(out / TRACES[args.trace_format], seed=args.seed, cycles=args.cycles,
                          duration=args.duration, progress=bar, backend=args.backend, on_event=live, keep=True,
                          engine=args.engine)

@@ -54,7 +54,7 @@ class RunOptions:
 
 #: The co-simulation's engines: the reference loop ("python", `ltlcraft.sim.world`), its compiled
 #: twin ("fast", `ltlcraft.sim.fast`: needs numba, the `fast` extra; the same trace) and "auto",
-#: the compiled one where numba is installed, else the reference.
+#: the compiled one where numba is installed and its kernels are compiled, else the reference.
 ENGINES = ("auto", "python", "fast")
 
 
@@ -107,30 +107,41 @@ def cosim(mission: Mission, plans: Mapping[str, Plan], options: RunOptions) -> O
 
 
 def compiled(engine: str) -> bool:
-    """Whether a run with this `RunOptions.engine` goes through the compiled loop; SpecError for
-    an unknown engine, or for "fast" without numba."""
-    from ltlcraft.sim.fast.jit import AVAILABLE
+    """Whether a run with this `RunOptions.engine` goes through the compiled loop: "fast" always
+    (SpecError without numba), "auto" where numba is installed and the kernels are compiled
+    already (a run never waits a minute for them unasked: a sweep compiles them first, `warm`),
+    "python" never; SpecError for an unknown engine."""
+    from ltlcraft.sim.fast.jit import AVAILABLE, cold
 
     if engine not in ENGINES:
         msg = f"unknown engine {engine!r} (known: {', '.join(ENGINES)})"
         raise SpecError(msg)
-    if engine == "fast" and not AVAILABLE:
-        msg = "the fast engine needs numba: pip install 'ltlcraft[fast]' (or use --engine python)"
-        raise SpecError(msg)
-    return engine != "python" and AVAILABLE
+    if engine == "fast":
+        if not AVAILABLE:
+            msg = "the fast engine needs numba: pip install 'ltlcraft[fast]' (or use --engine python)"
+            raise SpecError(msg)
+        return True
+    return engine == "auto" and AVAILABLE and not cold()
+
+
+def compiles(engine: str) -> bool:
+    """Whether `warm` would compile the kernels for this engine now (numba installed, the kernels
+    not cached for this version, the engine not "python")."""
+    from ltlcraft.sim.fast.jit import AVAILABLE, cold
+
+    compiled(engine)                            # an unknown engine, or fast without numba: SpecError
+    return engine != "python" and AVAILABLE and cold()
 
 
 def warm(mission: Mission, plans: Mapping[str, Plan], engine: str) -> bool:
-    """Compile the fast engine's kernels now, if this engine uses them and they are not cached
-    yet (a few simulated steps of `mission`; about a minute of CPU once per version): a sweep
-    does it before its workers start, so they load the kernels instead of each compiling them.
-    Whether it compiled."""
-    from ltlcraft.sim.fast.jit import cold
-
-    if not compiled(engine) or not cold():
+    """Compile the fast engine's kernels now, unless they are cached or the engine is "python"
+    (a few simulated steps of `mission`; about a minute of CPU once per version): a sweep, whose
+    runs repay it many times, does it before its workers start, so they load the kernels instead
+    of each compiling them. Whether it compiled."""
+    if not compiles(engine):
         return False
     with tempfile.TemporaryDirectory(prefix="ltlcraft-warm-") as tmp:
-        cosim(mission, plans, RunOptions(Path(tmp) / "warm.npz", duration=10 * mission.simulation.dt, engine=engine))
+        cosim(mission, plans, RunOptions(Path(tmp) / "warm.npz", duration=10 * mission.simulation.dt, engine="fast"))
     return True
 
 
