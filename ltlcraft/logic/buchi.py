@@ -218,8 +218,9 @@ def accepts(aut: Buchi, prefix: Sequence[Iterable[str]], loop: Sequence[Iterable
     for q, i in nodes:
         j = i + 1 if i + 1 < length else back
         out = []
+        letter = letters[i]
         for e in aut.edges[q]:
-            if e.matches(letters[i]):
+            if letter & e.pos == e.pos and not letter & e.neg:  # e.matches(letter), inlined
                 key = (e.dst, j)
                 k = index.get(key)
                 if k is None:

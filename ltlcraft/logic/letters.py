@@ -212,9 +212,15 @@ def _by_letters(same: dict[int, int]) -> list[tuple[int, int]]:
     return [(region, members) for members, region in grouped.items()]
 
 
+_BYTE_BITS = tuple([i for i in range(8) if m >> i & 1] for m in range(256))
+
+
 def bit_indices(mask: int) -> list[int]:
-    """The positions of the set bits of `mask`, in increasing order (sparse masks bit by bit,
-    long dense ones unpacked by numpy, short dense ones through their binary text)."""
+    """The positions of the set bits of `mask`, in increasing order (masks below 256, most
+    of them, from a table; sparse ones bit by bit, long dense ones unpacked by numpy, short
+    dense ones through their binary text)."""
+    if mask < 256:
+        return _BYTE_BITS[mask][:]  # a copy: the caller owns the list
     length, count = mask.bit_length(), mask.bit_count()
     if count <= 8 or count * 16 <= length:
         out = []
