@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import functools
 
-from ltlcraft.logic.expand import Alphabet, bounded_empty
+from ltlcraft.logic.expand import Alphabet, Expander, bounded_empty
 from ltlcraft.logic.formula import FALSE, TRUE, And, Formula, Not, Op, Or, rebuild
 from ltlcraft.logic.implies import implies
 from ltlcraft.logic.rewrite import nnf, simplify
@@ -18,6 +18,7 @@ from ltlcraft.logic.rewrite import nnf, simplify
 MAX_OPERANDS = 4      # junctions with more operands are left as they are
 MAX_OPERAND_SIZE = 16  # and operands larger than this
 MAX_STATES = 64       # tableaux of f & !g beyond this leave f ⇒ g unknown
+MAX_MEMO = 20000      # formulas a shared expander keeps terms for
 
 
 _CONSTANT = {Op.X: 0, Op.F: 0, Op.G: 0, Op.U: 1, Op.R: 1}  # operand kept on a constant word
@@ -54,7 +55,20 @@ def entails(f: Formula, g: Formula) -> bool:
     h = simplify(And(f, nnf(Not(g))))
     if h is FALSE:
         return True
-    return bool(bounded_empty(h, Alphabet(tuple(sorted(h.atoms())), exclusive=False), MAX_STATES))
+    atoms = tuple(sorted(h.atoms()))
+    ex = expander(atoms)
+    if len(ex.memo) > MAX_MEMO:  # a long run without `clear_caches`: start afresh
+        expander.cache_clear()
+        ex = expander(atoms)
+    return bool(bounded_empty(h, ex.alphabet, MAX_STATES, ex))
+
+
+@functools.lru_cache(maxsize=16)
+def expander(atoms: tuple[str, ...]) -> Expander:
+    """The tableau expander that the implication checks over `atoms` share: the pairs tried
+    in a formula's junctions combine the same operands, whose terms it keeps (a fresh one per
+    check recomputed them). What it memoised never changes its results."""
+    return Expander(Alphabet(atoms, exclusive=False))
 
 
 def _reduced(args: tuple[Formula, ...], conj: bool) -> Formula:

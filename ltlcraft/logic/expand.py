@@ -544,15 +544,16 @@ def expand_bounded(f: Formula, alphabet: Alphabet, max_states: int | None,
     return normalize(Buchi(alphabet.atoms, tuple(edges), len(events), False, str(f), 0))
 
 
-def bounded_empty(f: Formula, alphabet: Alphabet, max_states: int) -> bool | None:
+def bounded_empty(f: Formula, alphabet: Alphabet, max_states: int,
+                  expander: Expander | None = None) -> bool | None:
     """Whether the tableau of the NNF formula f accepts no word; None when it has more than
-    `max_states` states.
+    `max_states` states (explored with `expander` when given, as `expand_bounded`).
 
     Decided on the explored transitions, without building the automaton: every state is
     reachable, so the language is empty unless some SCC has internal transitions that
     together postpone no eventuality forever (the AND of their promises is 0).
     """
-    explored = _explore(f, alphabet, max_states, None)
+    explored = _explore(f, alphabet, max_states, expander)
     if explored is None:
         return None
     raw = explored[1]
