@@ -13,7 +13,7 @@ from collections.abc import Callable
 
 from ltlcraft.logic.buchi import Buchi, Edge, accepts, intersect, is_empty, normalize, scc_map
 from ltlcraft.logic.formula import Formula, Op
-from ltlcraft.logic.letters import Letters, regions
+from ltlcraft.logic.letters import Letters, bit_indices, regions
 
 MAX_SUBSETS = 256
 MAX_PROBES = 12  # cycles tried per SCC of the subset automaton
@@ -24,17 +24,27 @@ def _subsets(aut: Buchi, letters: Letters) -> list[list[tuple[int, int]]] | None
 
     State 0 is the initial subset; the empty subset, if reached, is the rejecting sink.
     """
-    tables = [[letters.table(e) for e in out] for out in aut.edges]
-    index = {frozenset((aut.initial,)): 0}
-    subsets = [frozenset((aut.initial,))]
+    merged = []  # per state: its targets, each with the letters leading there
+    for edges in aut.edges:
+        into: dict[int, int] = {}
+        for e in edges:
+            into[e.dst] = into.get(e.dst, 0) | letters.table(e)
+        merged.append(into)
+    start = 1 << aut.initial  # subsets are bitmasks of states
+    index = {start: 0}
+    subsets = [start]
     delta: list[list[tuple[int, int]]] = []
     for subset in subsets:
         # The letters leading to each target: the successor on a letter is the set of targets
         # whose letters hold it, so regions are split by targets, not by edges.
-        into: dict[int, int] = {}
-        for s in sorted(subset):
-            for tt, e in zip(tables[s], aut.edges[s], strict=True):
-                into[e.dst] = into.get(e.dst, 0) | tt
+        members = bit_indices(subset)
+        if len(members) == 1:
+            into = merged[members[0]]
+        else:
+            into = {}
+            for s in members:
+                for d, tt in merged[s].items():
+                    into[d] = into.get(d, 0) | tt
         targets = list(into)
         out = []
         parts = regions(list(into.values()))
@@ -42,7 +52,9 @@ def _subsets(aut: Buchi, letters: Letters) -> list[list[tuple[int, int]]] | None
         if missing:
             parts.append((missing, []))  # to the empty subset: the rejecting sink
         for region, hit in parts:
-            succ = frozenset(targets[i] for i in hit)
+            succ = 0
+            for i in hit:
+                succ |= 1 << targets[i]
             k = index.get(succ)
             if k is None:
                 if len(subsets) >= MAX_SUBSETS:
