@@ -54,9 +54,9 @@ def degeneralize(aut: Buchi) -> Buchi:
         return 0 if cyclic[comp_of[q]] else n
 
     state(aut.initial, entry_level(aut.initial) if n else 0)
-    edges: list[tuple[Edge, ...]] = []
+    rows: list[list[tuple[int, Edge]]] = []  # (target, edge read): built once marks are known
     for q, level in states:
-        row: list[Edge] = []
+        row: list[tuple[int, Edge]] = []
         for e in aut.edges[q]:
             if not n:
                 dst = state(e.dst, 0)
@@ -66,11 +66,11 @@ def degeneralize(aut: Buchi) -> Buchi:
                 dst = first_copy[e.dst]
             else:
                 dst = state(e.dst, entry_level(e.dst))
-            row.append(Edge(dst, e.pos, e.neg, 0))
-        edges.append(tuple(row))
+            row.append((dst, e))
+        rows.append(row)
     accepting = [not n or level == n for _, level in states]
-    marked = tuple(tuple(Edge(e.dst, e.pos, e.neg, 1 if accepting[k] else 0) for e in out)
-                   for k, out in enumerate(edges))
+    marked = tuple(tuple(Edge(dst, e.pos, e.neg, 1 if accepting[k] else 0) for dst, e in row)
+                   for k, row in enumerate(rows))
     return normalize(Buchi(aut.atoms, marked, 1, True, aut.name, 0))
 
 

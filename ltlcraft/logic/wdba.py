@@ -66,47 +66,56 @@ def _subsets(aut: Buchi, letters: Letters) -> list[list[tuple[int, int]]] | None
     return delta
 
 
-def _word_to(delta: list[list[tuple[int, int]]], start: int, goal: int, inside: set[int],
-             letters: Letters) -> list[frozenset[str]]:
-    """Letters of a shortest non-empty path from start to goal through `inside` (BFS)."""
+def _parents(delta: list[list[tuple[int, int]]], start: int, inside: set[int] | None,
+             goal: int | None = None) -> dict[int, tuple[int, int]]:
+    """BFS from start through `inside` (None: everywhere): each state reached by a non-empty
+    path, with its predecessor and the letters of the edge taken; stops at `goal`."""
     parent: dict[int, tuple[int, int]] = {}
     queue = [start]
     for s in queue:
         for region, d in delta[s]:
-            if d not in inside or d in parent:
+            if d in parent or inside is not None and d not in inside:
                 continue
             parent[d] = (s, region)
             if d == goal:
-                path = []
-                node = d
-                while True:
-                    node, tt = parent[node]
-                    path.append(letters.letter(tt))
-                    if node == start:
-                        return path[::-1]
+                return parent
             queue.append(d)
-    return []
+    return parent
+
+
+def _word(parent: dict[int, tuple[int, int]], start: int, goal: int,
+          letters: Letters) -> list[frozenset[str]]:
+    """Letters of the BFS path from start to goal in `parent` (`_parents`; empty if none)."""
+    if goal not in parent:
+        return []
+    path = []
+    node = goal
+    while True:
+        node, tt = parent[node]
+        path.append(letters.letter(tt))
+        if node == start:
+            return path[::-1]
 
 
 def _verdict(aut: Buchi, delta: list[list[tuple[int, int]]], members: list[int],
-             letters: Letters, most: int) -> bool | None:
+             letters: Letters, most: int, reach: dict[int, tuple[int, int]]) -> bool | None:
     """Whether `aut` accepts the cycles of the SCC `members` of the subset automaton (each with
-    a prefix reaching it), judged on one cycle through each of its first `most` edges; None
-    when these cycles disagree.
+    a prefix reaching it: a shortest one, from `reach`, the BFS tree from the initial state),
+    judged on one cycle through each of its first `most` edges; None when these cycles
+    disagree.
 
     Disagreeing cycles mean no weak DBA of this shape has the language: the language checks
     in `minimal_wdba` would refute it, at the price of the negation's tableau and products.
     """
     inside = set(members)
-    everything = set(range(len(delta)))
     verdicts = set()
     probes = 0
     for q in members:
-        prefix = _word_to(delta, 0, q, everything, letters) if q != 0 else []
+        prefix = _word(reach, 0, q, letters) if q != 0 else []
         for region, d in delta[q]:
             if d not in inside:
                 continue
-            back = [] if d == q else _word_to(delta, d, q, inside, letters)
+            back = [] if d == q else _word(_parents(delta, d, inside, q), d, q, letters)
             verdicts.add(accepts(aut, prefix, [letters.letter(region), *back]))
             probes += 1
             if len(verdicts) > 1:
@@ -125,6 +134,7 @@ def _colors(aut: Buchi, delta: list[list[tuple[int, int]]], letters: Letters,
     An SCC is accepting when its cycles (with a prefix reaching them) are accepted by `aut`.
     """
     comps, comp_of = scc_map([[d for _, d in out] for out in delta])
+    reach = _parents(delta, 0, None)
     color = [0] * len(delta)
     for c, members in enumerate(comps):  # successors' components come first
         below = [color[d] for q in members for _, d in delta[q] if comp_of[d] != c]
@@ -133,7 +143,7 @@ def _colors(aut: Buchi, delta: list[list[tuple[int, int]]], letters: Letters,
         if len(members) == 1 and not any(d == s for _, d in delta[s]):
             value = top if top is not None else 1
         else:
-            good = _verdict(aut, delta, members, letters, probes)
+            good = _verdict(aut, delta, members, letters, probes, reach)
             if good is None:
                 return None
             if top is None:
