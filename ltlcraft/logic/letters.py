@@ -85,6 +85,8 @@ class Letters:
         if got is None:
             if self.exclusive:
                 got = tuple((b, 0) for i, b in enumerate(self.bits) if tt >> i & 1)
+            elif not self.bits or self.bits[-1] == 1 << len(self.bits) - 1:
+                got = _cover(len(self.bits), tt)  # the atoms 0 .. k-1: variable j is atom j
             else:
                 got = tuple(self._lift(c) for c in _cover(len(self.bits), tt))
             self._cubes[tt] = got

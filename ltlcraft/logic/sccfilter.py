@@ -59,6 +59,8 @@ def _partial_marks_matter(aut: Buchi, members: list[int], comp_of: list[int]) ->
 
 
 def _compress(marks: int, keep: list[int]) -> int:
+    if not keep or keep[-1] == len(keep) - 1:  # sets 0 .. k-1 kept: no renumbering
+        return marks & ((1 << len(keep)) - 1)
     return sum(1 << k for k, i in enumerate(keep) if marks >> i & 1)
 
 

@@ -94,6 +94,27 @@ def _lost(mine: Sequence[tuple[int, int, int]], groups: Sequence[list[tuple[int,
     return lost
 
 
+def _lost_plain(mine: Sequence[tuple[int, int, int]], out: Sequence[Sequence[tuple[int, int, int]]],
+                sim: Sequence[int], q: int) -> int:
+    """`_lost` edge by edge, for automata with few edges: r matches an edge (letters, marks
+    m, target d) of q when its edges with marks ⊇ m to targets in `sim[d]` read all its
+    letters."""
+    lost = 0
+    for r in bit_indices(sim[q] & ~(1 << q)):
+        theirs = out[r]
+        for tt, m, d in mine:
+            above = sim[d]
+            for tt2, m2, d2 in theirs:
+                if tt & tt2 and not m & ~m2 and above >> d2 & 1:
+                    tt &= ~tt2
+                    if not tt:
+                        break
+            if tt:
+                lost |= 1 << r
+                break
+    return lost
+
+
 def _one_step(out: Sequence[Sequence[tuple[int, int, int]]], sim: list[int]) -> None:
     """Keep in `sim[q]` only the states r that match each edge of q (letters, marks m) by
     edges with marks ⊇ m, whatever their targets: the simulation's first step, found by
@@ -140,9 +161,9 @@ def _pairwise(aut: Buchi, letters: Letters) -> tuple[list[int], list[int]] | Non
     wider = {sup: functools.reduce(operator.or_, (m for s2, m in having.items() if not sup & ~s2), 0)
              for sup in having}
     sim = [wider[sup] for sup in support]  # r may simulate q only if it reads q's letters
+    groups = None  # small automata are matched edge by edge (`_lost_plain`)
     if aut.n_edges <= SMALL:  # indexing would cost more than it saves
         mine = out
-        groups = [[(m, 1 << d, {d: tt}) for tt, m, d in edges] for edges in out]
     else:
         mine = [_merged(edges) for edges in out]
         if sum(sim[q].bit_count() * len(mine[q]) for q in range(n)) > MAX_WORK:
@@ -162,7 +183,8 @@ def _pairwise(aut: Buchi, letters: Letters) -> tuple[list[int], list[int]] | Non
         for q in range(n):
             if pending[q]:
                 pending[q] = False
-                lost = _lost(mine[q], groups, sim, q)
+                lost = (_lost_plain(mine[q], out, sim, q) if groups is None
+                        else _lost(mine[q], groups, sim, q))
                 if lost:
                     sim[q] &= ~lost
                     for p in preds[q]:
