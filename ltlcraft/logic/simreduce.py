@@ -49,64 +49,51 @@ def _merged(edges: Sequence[tuple[int, int, int]]) -> list[tuple[int, int, int]]
     return [(tt, m, d) for (m, d), tt in merged.items()]
 
 
-def _lost(mine: Sequence[tuple[int, int, int]], groups: Sequence[list[tuple[int, int, dict[int, int]]]],
+def _lost(mine: Sequence[tuple[int, int, int]], out: Sequence[Sequence[tuple[int, int, int]]],
+          groups: Sequence[list[tuple[int, int, dict[int, int]]]] | None,
           sim: Sequence[int], q: int) -> int:
     """The states of `sim[q]` that fail to match some edge (letters, marks, target) of q.
 
     r matches an edge when its edges with more marks to targets in `sim[target]` read all its
-    letters: found through r's targets in that set, one by one when they are few, else by a
-    scan of r's targets with those marks.
+    letters. Without `groups` (automata with few edges), r's edges `out[r]` are scanned one
+    by one; with them, the matches are found through r's targets in that set, one by one
+    when they are few, else by a scan of r's targets with those marks.
     """
     lost = 0
     for r in bit_indices(sim[q] & ~(1 << q)):
-        theirs = groups[r]
         for tt, m, d in mine:
             above = sim[d]
-            for m2, targets, tables in theirs:
-                if m & ~m2:
-                    continue
-                same = tables.get(d)  # an edge to d itself: most matches end here
-                if same is not None:
-                    tt &= ~same
-                    if not tt:
-                        break
-                hit = above & targets & ~(1 << d)
-                if not hit:
-                    continue
-                if hit.bit_count() * 3 > len(tables):
-                    for d2, tt2 in tables.items():
-                        if tt & tt2 and above >> d2 & 1:
-                            tt &= ~tt2
-                            if not tt:
-                                break
-                else:
-                    while hit:
-                        low = hit & -hit
-                        tt &= ~tables[low.bit_length() - 1]
+            if groups is None:
+                for tt2, m2, d2 in out[r]:
+                    if tt & tt2 and not m & ~m2 and above >> d2 & 1:
+                        tt &= ~tt2
                         if not tt:
                             break
-                        hit ^= low
-                if not tt:
-                    break
-            if tt:
-                lost |= 1 << r
-                break
-    return lost
-
-
-def _lost_plain(mine: Sequence[tuple[int, int, int]], out: Sequence[Sequence[tuple[int, int, int]]],
-                sim: Sequence[int], q: int) -> int:
-    """`_lost` edge by edge, for automata with few edges: r matches an edge (letters, marks
-    m, target d) of q when its edges with marks ⊇ m to targets in `sim[d]` read all its
-    letters."""
-    lost = 0
-    for r in bit_indices(sim[q] & ~(1 << q)):
-        theirs = out[r]
-        for tt, m, d in mine:
-            above = sim[d]
-            for tt2, m2, d2 in theirs:
-                if tt & tt2 and not m & ~m2 and above >> d2 & 1:
-                    tt &= ~tt2
+            else:
+                for m2, targets, tables in groups[r]:
+                    if m & ~m2:
+                        continue
+                    same = tables.get(d)  # an edge to d itself: most matches end here
+                    if same is not None:
+                        tt &= ~same
+                        if not tt:
+                            break
+                    hit = above & targets & ~(1 << d)
+                    if not hit:
+                        continue
+                    if hit.bit_count() * 3 > len(tables):
+                        for d2, tt2 in tables.items():
+                            if tt & tt2 and above >> d2 & 1:
+                                tt &= ~tt2
+                                if not tt:
+                                    break
+                    else:
+                        while hit:
+                            low = hit & -hit
+                            tt &= ~tables[low.bit_length() - 1]
+                            if not tt:
+                                break
+                            hit ^= low
                     if not tt:
                         break
             if tt:
@@ -161,7 +148,7 @@ def _pairwise(aut: Buchi, letters: Letters) -> tuple[list[int], list[int]] | Non
     wider = {sup: functools.reduce(operator.or_, (m for s2, m in having.items() if not sup & ~s2), 0)
              for sup in having}
     sim = [wider[sup] for sup in support]  # r may simulate q only if it reads q's letters
-    groups = None  # small automata are matched edge by edge (`_lost_plain`)
+    groups = None  # small automata are matched edge by edge
     if aut.n_edges <= SMALL:  # indexing would cost more than it saves
         mine = out
     else:
@@ -183,8 +170,7 @@ def _pairwise(aut: Buchi, letters: Letters) -> tuple[list[int], list[int]] | Non
         for q in range(n):
             if pending[q]:
                 pending[q] = False
-                lost = (_lost_plain(mine[q], out, sim, q) if groups is None
-                        else _lost(mine[q], groups, sim, q))
+                lost = _lost(mine[q], out, groups, sim, q)
                 if lost:
                     sim[q] &= ~lost
                     for p in preds[q]:
