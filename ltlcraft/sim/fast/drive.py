@@ -23,7 +23,8 @@ None, or PLAN where the reference's `_control` calls `_plan`: the step is then u
 rear pose and rod length in the scratch slots; the caller runs `drive_plan` and then
 `drive_resume`, which finishes the step as the reference does after that `_plan` call (a
 via-point passed: the same step goes on with the next target, and may ask for a plan again;
-otherwise: halt), the held command included. `drive_step` is that loop.
+otherwise: halt), the held command included. `ltlcraft.sim.fast.agent.drive_command` is that loop,
+its plans made through numba's objmode.
 """
 from __future__ import annotations
 
@@ -451,16 +452,6 @@ def drive_begin(st: DriveState, planning: Planning, t: float, x: float, y: float
     st = drive_plan(DriveState(s, st.paths, st.offsets, route), planning, t)
     s[SITE] = START
     return st
-
-
-def drive_step(st: DriveState, planning: Planning, t: float, x: float, y: float, theta: float,
-               force: float, torque: float, stale: bool = False) -> tuple[int, float, float, DriveState]:
-    """One whole `Driver.command` step: the kernel, and each plan it asks for with its resume."""
-    status, u, r = drive_command(st.s, st.paths, st.offsets, st.route, t, x, y, theta, force, torque, stale)
-    while status == PLAN:
-        st = drive_plan(st, planning, t)
-        status, u, r = drive_resume(st.s, st.paths, st.offsets, st.route, t, x, y, theta)
-    return status, u, r, st
 
 
 # -- from a reference Driver ---------------------------------------------------------------------------
