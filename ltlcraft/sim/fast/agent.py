@@ -19,7 +19,7 @@ import numpy as np
 
 from ltlcraft.sim import agent as ref
 from ltlcraft.sim.fast import claim, drive, follower, rival, spring, tone
-from ltlcraft.sim.fast.jit import njit, objmode
+from ltlcraft.sim.fast.jit import inline, njit, objmode
 from ltlcraft.sim.fast.pymath import hypot, pmax, pmin
 from ltlcraft.sim.racing import TIE_OFFSET
 from ltlcraft.vocab import EventKind, Mode
@@ -128,7 +128,7 @@ def _enter(a: np.ndarray, mode: int) -> None:
     a[MODE] = mode
 
 
-@njit
+@inline
 def _law(ag, age: float, force: float, torque: float) -> tuple[float, float]:
     """`Controller._law`: the PPC on fresh data, its bounded coast on stale."""
     if age > ag[_S][STALE_AFTER]:
@@ -136,13 +136,13 @@ def _law(ag, age: float, force: float, torque: float) -> tuple[float, float]:
     return follower.ppc_command(ag[_PPC], force, torque)
 
 
-@njit
+@inline
 def _ppc(ag, t: float, stamp: float, force: float, torque: float) -> tuple[float, float]:
     u, r = _law(ag, t - stamp, force, torque)
     return ag[_S][DIR] * u, r
 
 
-@njit
+@inline
 def _hold(ag, age: float, force: float, torque: float) -> tuple[float, float]:
     """`Controller._hold`: the PPC outside the waiting deadband."""
     a = ag[_S]
@@ -153,13 +153,13 @@ def _hold(ag, age: float, force: float, torque: float) -> tuple[float, float]:
     return a[DIR] * u, r
 
 
-@njit
+@inline
 def _region(ag, i: int) -> int:
     """The region (index into the agent's own regions) of the plan's i-th waypoint."""
     return int(ag[_WP][waypoint(ag[_S], i)])
 
 
-@njit
+@inline
 def _begin(ag, t: float, x: float, y: float, theta: float, force: float, torque: float) -> int:
     """`Controller._begin`: plan the leg to the next waypoint; its region."""
     region = _region(ag, int(ag[_S][INDEX]))
@@ -190,7 +190,7 @@ def _claim_time(t_sync: float, c: float, c0: float, slot: float, led_last: bool)
     return t_sync + c0 + slot * math.ceil(c / slot - 1e-12) + (TIE_OFFSET * slot if led_last else 0.0)
 
 
-@njit
+@inline
 def _enter_wait(ag, t: float, x: float, y: float, theta: float, force: float, torque: float,
                 t_sync: float) -> None:
     """`Controller._enter_wait`: C_i from own data at the own sync instant, the claim scheduled;
@@ -210,7 +210,7 @@ def _enter_wait(ag, t: float, x: float, y: float, theta: float, force: float, to
     a[RACE_C], a[RACE_N], a[RACE_D], a[RACE_AT] = c, a[N_LED], d, a[T_CLAIM]
 
 
-@njit
+@inline
 def _yield(ag, ev: np.ndarray, n: np.ndarray, t: float, x: float, y: float, theta: float, force: float,
            torque: float, stamp: float, cause: int) -> tuple[float, float]:
     """`Controller._yield`: follow from now on (event `yield` with its cause)."""
@@ -230,7 +230,7 @@ def _yield(ag, ev: np.ndarray, n: np.ndarray, t: float, x: float, y: float, thet
 
 
 # -- the mode handlers ----------------------------------------------------------------------------
-@njit
+@inline
 def _follow(ag, ev: np.ndarray, n: np.ndarray, t: float, x: float, y: float, theta: float, force: float,
             torque: float, lateral: float, stamp: float) -> tuple[float, float]:
     """`Controller._follow`."""
@@ -255,7 +255,7 @@ def _follow(ag, ev: np.ndarray, n: np.ndarray, t: float, x: float, y: float, the
     return u, r
 
 
-@njit
+@inline
 def _lead(ag, ev: np.ndarray, n: np.ndarray, base: int, t: float, x: float, y: float, theta: float,
           force: float, torque: float, lateral: float, stamp: float) -> tuple[float, float]:
     """`Controller._lead`; the events handed in are the rows from `base` on."""
@@ -298,7 +298,7 @@ def _lead(ag, ev: np.ndarray, n: np.ndarray, base: int, t: float, x: float, y: f
     return 0.0, 0.0
 
 
-@njit
+@inline
 def _spin(ag, ev: np.ndarray, n: np.ndarray, t: float, x: float, y: float, theta: float, force: float,
           torque: float, stamp: float) -> tuple[float, float]:
     """`Controller._spin`: the profile's exact one-step heading increment as the turn rate."""
@@ -319,7 +319,7 @@ def _spin(ag, ev: np.ndarray, n: np.ndarray, t: float, x: float, y: float, theta
     return u, r
 
 
-@njit
+@inline
 def _align(ag, ev: np.ndarray, n: np.ndarray, t: float, x: float, y: float, theta: float, force: float,
            torque: float, stamp: float) -> tuple[float, float]:
     """`Controller._align`: turn in place until the own joint is relaxed, then hold still."""
@@ -347,7 +347,7 @@ def _realign(a: np.ndarray, torque: float) -> tuple[float, float]:
     return 0.0, 0.0
 
 
-@njit
+@inline
 def _wait(ag, ev: np.ndarray, n: np.ndarray, base: int, t: float, x: float, y: float, theta: float,
           force: float, torque: float, lateral: float, stamp: float) -> tuple[float, float]:
     """`Controller._wait`."""
@@ -395,7 +395,7 @@ def _wait(ag, ev: np.ndarray, n: np.ndarray, base: int, t: float, x: float, y: f
     return _lead(ag, ev, n, base, t, x, y, theta, force, torque, lateral, stamp)
 
 
-@njit
+@inline
 def _first(ag, ev: np.ndarray, n: np.ndarray, base: int, t: float, x: float, y: float, theta: float,
            force: float, torque: float, lateral: float, stamp: float) -> tuple[float, float]:
     """`Controller._first`: the initial leader announces its leg; the follower opens its funnels cold."""
@@ -412,7 +412,7 @@ def _first(ag, ev: np.ndarray, n: np.ndarray, base: int, t: float, x: float, y: 
     return _follow(ag, ev, n, t, x, y, theta, force, torque, lateral, stamp)
 
 
-@njit
+@inline
 def act(ag, ev: np.ndarray, n: np.ndarray, t: float, x: float, y: float, theta: float, force: float,
         torque: float, lateral: float, stamp: float) -> tuple[float, float]:
     """One step of the agent (`Controller.act`): its command; its events appended from row n[0]."""
@@ -437,58 +437,58 @@ def act(ag, ev: np.ndarray, n: np.ndarray, t: float, x: float, y: float, theta: 
 _TONE, _TONE_WIN, _TONE_HIST, _CLAIM, _RIVAL = 5, 6, 7, 8, 9
 
 
-@njit
+@inline
 def tone_push(ag, t: float, value: float, fresh: bool) -> float:
     return tone.tone_push(ag[_TONE], ag[_TONE_WIN], ag[_TONE_HIST], t, value, fresh)
 
 
-@njit
+@inline
 def tone_reset(ag) -> None:
     tone.tone_reset(ag[_TONE])
 
 
-@njit
+@inline
 def tone_c(ag) -> float:
     """The tone index C_ML of the last window (`ToneDetector.c`)."""
     return ag[_TONE][tone.C]
 
 
-@njit
+@inline
 def claim_push(ag, t: float, force: float, torque: float, lateral: float) -> bool:
     return claim.claim_push(ag[_CLAIM], t, force, torque, lateral)
 
 
-@njit
+@inline
 def claim_reset(ag, arm_t: float) -> None:
     claim.claim_reset(ag[_CLAIM], arm_t)
 
 
-@njit
+@inline
 def claim_building(ag) -> bool:
     return ag[_CLAIM][claim.BUILDING] != 0.0
 
 
-@njit
+@inline
 def claim_level(ag) -> tuple[float, float, float]:
     return claim.claim_level(ag[_CLAIM])
 
 
-@njit
+@inline
 def rival_until(ag) -> float:
     return ag[_RIVAL][rival.UNTIL]
 
 
-@njit
+@inline
 def rival_stop(ag) -> None:
     ag[_RIVAL][rival.UNTIL] = -_INF
 
 
-@njit
+@inline
 def rival_push(ag, t: float, x: float, y: float, theta: float, force: float, torque: float, lateral: float) -> bool:
     return rival.rival_push(ag[_RIVAL], t, x, y, theta, force, torque, lateral)
 
 
-@njit
+@inline
 def rival_start(ag, until: float, baseline: float) -> None:
     rival.rival_start(ag[_RIVAL], until, baseline)
 
@@ -528,36 +528,47 @@ def _py_begin(key: float, s: np.ndarray, paths: np.ndarray, offsets: np.ndarray,
     _same_arrays(st, drive.drive_begin(st, planning, t, x, y, theta, force, torque, (gx, gy)))
 
 
-@njit
+@inline
 def drive_command(ag, t: float, x: float, y: float, theta: float, force: float, torque: float,
                   stale: bool) -> tuple[int, float, float]:
     """`Driver.command` (status OK or ARRIVED, and the command), each plan it needs made in Python."""
-    s, paths, offsets, route = ag[_DRIVE], ag[_PATHS], ag[_OFFSETS], ag[_ROUTE]
+    return _drive_command(ag[_S][KEY], ag[_DRIVE], ag[_PATHS], ag[_OFFSETS], ag[_ROUTE], t, x, y, theta, force,
+                          torque, stale)
+
+
+@njit
+def _drive_command(key: float, s: np.ndarray, paths: np.ndarray, offsets: np.ndarray, route: np.ndarray, t: float,
+                   x: float, y: float, theta: float, force: float, torque: float,
+                   stale: bool) -> tuple[int, float, float]:
+    """`drive_command` on the driver's own arrays (a function of its own: it holds an objmode block)."""
     code, u, r = drive.drive_command(s, paths, offsets, route, t, x, y, theta, force, torque, stale)
     while code == drive.PLAN:
-        key = ag[_S][KEY]
         with objmode():
             _py_plan(key, s, paths, offsets, route, t)
         code, u, r = drive.drive_resume(s, paths, offsets, route, t, x, y, theta)
     return code, u, r
 
 
-@njit
+@inline
 def drive_begin(ag, t: float, x: float, y: float, theta: float, force: float, torque: float, gx: float,
                 gy: float) -> None:
     """`Driver.begin` (in Python: the route and the first plan)."""
-    key = ag[_S][KEY]
-    s, paths, offsets, route = ag[_DRIVE], ag[_PATHS], ag[_OFFSETS], ag[_ROUTE]
+    _drive_begin(ag[_S][KEY], ag[_DRIVE], ag[_PATHS], ag[_OFFSETS], ag[_ROUTE], t, x, y, theta, force, torque, gx, gy)
+
+
+@njit
+def _drive_begin(key: float, s: np.ndarray, paths: np.ndarray, offsets: np.ndarray, route: np.ndarray, t: float,
+                 x: float, y: float, theta: float, force: float, torque: float, gx: float, gy: float) -> None:
     with objmode():
         _py_begin(key, s, paths, offsets, route, t, x, y, theta, force, torque, gx, gy)
 
 
-@njit
+@inline
 def drive_planned(ag) -> bool:
     return drive.drive_planned(ag[_DRIVE])
 
 
-@njit
+@inline
 def drive_stuck(ag) -> bool:
     return drive.drive_stuck(ag[_DRIVE])
 

@@ -84,12 +84,23 @@ def njit(fn: F) -> F:
     """Compile `fn` in nopython mode, cached on disk under `cache_dir` (no compile step at
     install, one per machine and version on first use), with Python's float semantics (no
     fast-math: the same bits as the reference)."""
+    return _compiled(fn, "never")
+
+
+def inline(fn: F) -> F:
+    """`njit`, and inlined into each compiled caller (numba's IR inlining). For the functions
+    that take an agent's tuple of arrays: a call passes the tuple as ~100 scalars on the stack
+    and counts each array's reference in and out, which cost more than most of their bodies."""
+    return _compiled(fn, "always")
+
+
+def _compiled(fn: F, how: str) -> F:
     if numba is None:
         return fn
     saved = numba.config.CACHE_DIR
     numba.config.CACHE_DIR = cache_dir()        # read once, when the dispatcher makes its cache
     try:
-        return numba.njit(cache=True)(fn)
+        return numba.njit(cache=True, inline=how)(fn)
     finally:
         numba.config.CACHE_DIR = saved
 
