@@ -412,7 +412,7 @@ def _first(ag, ev: np.ndarray, n: np.ndarray, base: int, t: float, x: float, y: 
     return _follow(ag, ev, n, t, x, y, theta, force, torque, lateral, stamp)
 
 
-@inline
+@njit
 def act(ag, ev: np.ndarray, n: np.ndarray, t: float, x: float, y: float, theta: float, force: float,
         torque: float, lateral: float, stamp: float) -> tuple[float, float]:
     """One step of the agent (`Controller.act`): its command; its events appended from row n[0]."""
