@@ -24,9 +24,10 @@ from ltlcraft.sim import world as ref
 from ltlcraft.sim.fast import agent as fa
 from ltlcraft.sim.fast import faults as fault_kernels
 from ltlcraft.sim.fast import follower, plant, world
+from ltlcraft.sim.fast.noise import NoiseBlocks
 from ltlcraft.sim.faults import Fault, Injector
 from ltlcraft.sim.outcome import Outcome
-from ltlcraft.sim.physics import NoiseSource, Plant
+from ltlcraft.sim.physics import Plant
 from ltlcraft.trace.model import event_from_json
 from ltlcraft.trace.write import SampleEncoder, TraceWriter
 from ltlcraft.vocab import EndReason, EventKind
@@ -65,7 +66,7 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
     wheels = (ref._wheels(first.robot, inj and inj[0]), ref._wheels(second.robot, inj and inj[1]))
     ref_plant = Plant(mission.object, (first.start, second.start), dt, wheels)
     controllers = ref.build_controllers(mission, plans, ref_plant.betas)
-    noise = NoiseSource([np.random.Generator(np.random.PCG64(s)) for s in np.random.SeedSequence(seed).spawn(2)],
+    noise = NoiseBlocks([np.random.Generator(np.random.PCG64(s)) for s in np.random.SeedSequence(seed).spawn(2)],
                         sim.noise)
     p = plant.plant_state(mission.object, (first.start, second.start), dt, wheels)
     n_steps = math.floor(duration / dt + 1e-9)
@@ -84,7 +85,7 @@ def simulate(mission: Mission, plans: Mapping[str, Plan], writer: TraceWriter, *
             fa.PLANNING.pop(key, None)
 
 
-def _run(mission: Mission, out: SampleEncoder, p: np.ndarray, noise: NoiseSource, ags: tuple[Any, ...],
+def _run(mission: Mission, out: SampleEncoder, p: np.ndarray, noise: NoiseBlocks, ags: tuple[Any, ...],
          injectors: _Injectors, own: list[_Plan], names: tuple[str, str], leader: int, cycles: int, n_steps: int,
          progress: ref.ProgressHook | None, on_event: ref.EventHook | None) -> Outcome:
     """The run from its built state: the compiled loop a noise block at a time."""
@@ -100,7 +101,7 @@ def _run(mission: Mission, out: SampleEncoder, p: np.ndarray, noise: NoiseSource
     ev = np.zeros((EVENT_ROWS, fa.EVENT_ROW))
     samples = np.zeros((SAMPLE_ROWS, world.SAMPLE_ROW))
     n_ev, n_samples = np.zeros(1, dtype=np.int64), np.zeros(1, dtype=np.int64)
-    block = noise.block()
+    block = noise.next()
     while True:
         result = world.run_chunk(w, p, block, ags[0], ags[1], *injectors.states, ev, n_ev, samples, n_samples)
         _record(out, names, own, dt, ev[:n_ev[0]], samples[:n_samples[0]], on_event)
@@ -110,7 +111,7 @@ def _run(mission: Mission, out: SampleEncoder, p: np.ndarray, noise: NoiseSource
         if result != world.MORE:
             break
         if w[world.W_NOISE_AT] >= block.shape[1]:
-            block = noise.block()
+            block = noise.next()
             w[world.W_NOISE_AT] = 0
         injectors.refill()
     out.flush()
