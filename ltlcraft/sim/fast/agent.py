@@ -19,7 +19,7 @@ import numpy as np
 
 from ltlcraft.sim import agent as ref
 from ltlcraft.sim.fast import claim, drive, follower, rival, spring, tone
-from ltlcraft.sim.fast.jit import inline, njit, objmode
+from ltlcraft.sim.fast.jit import inline, njit, objmode, with_python
 from ltlcraft.sim.fast.pymath import hypot, pmax, pmin
 from ltlcraft.sim.racing import TIE_OFFSET
 from ltlcraft.vocab import EventKind, Mode
@@ -412,7 +412,7 @@ def _first(ag, ev: np.ndarray, n: np.ndarray, base: int, t: float, x: float, y: 
     return _follow(ag, ev, n, t, x, y, theta, force, torque, lateral, stamp)
 
 
-@njit
+@inline
 def act(ag, ev: np.ndarray, n: np.ndarray, t: float, x: float, y: float, theta: float, force: float,
         torque: float, lateral: float, stamp: float) -> tuple[float, float]:
     """One step of the agent (`Controller.act`): its command; its events appended from row n[0]."""
@@ -536,7 +536,7 @@ def drive_command(ag, t: float, x: float, y: float, theta: float, force: float, 
                           torque, stale)
 
 
-@njit
+@with_python
 def _drive_command(key: float, s: np.ndarray, paths: np.ndarray, offsets: np.ndarray, route: np.ndarray, t: float,
                    x: float, y: float, theta: float, force: float, torque: float,
                    stale: bool) -> tuple[int, float, float]:
@@ -556,7 +556,7 @@ def drive_begin(ag, t: float, x: float, y: float, theta: float, force: float, to
     _drive_begin(ag[_S][KEY], ag[_DRIVE], ag[_PATHS], ag[_OFFSETS], ag[_ROUTE], t, x, y, theta, force, torque, gx, gy)
 
 
-@njit
+@with_python
 def _drive_begin(key: float, s: np.ndarray, paths: np.ndarray, offsets: np.ndarray, route: np.ndarray, t: float,
                  x: float, y: float, theta: float, force: float, torque: float, gx: float, gy: float) -> None:
     with objmode():

@@ -83,53 +83,32 @@ def cold() -> bool:
 def njit(fn: F) -> F:
     """Compile `fn` in nopython mode, cached on disk under `cache_dir` (no compile step at
     install, one per machine and version on first use), with Python's float semantics (no
-    fast-math: the same bits as the reference)."""
-    return _compiled(fn, "never")
+    fast-math: the same bits as the reference), and without numba's reference counting: the
+    kernels allocate nothing, they work on the arrays their Python caller holds, and counting
+    each array's use in and out was a tenth of the loop's instructions (callgrind: 40 calls of
+    NRT_incref/NRT_decref a robot and tick)."""
+    return _compiled(fn, "never", nrt=False)
 
 
 def inline(fn: F) -> F:
     """`njit`, and inlined into each compiled caller (numba's IR inlining). For the functions
-    that take an agent's tuple of arrays: a call passes the tuple as ~100 scalars on the stack
-    and counts each array's reference in and out, which cost more than most of their bodies."""
-    return _compiled(fn, "always")
+    that take an agent's tuple of arrays: a call passes the tuple as ~100 scalars on the stack,
+    which cost more than most of their bodies."""
+    return _compiled(fn, "always", nrt=False)
 
 
-def _compiled(fn: F, how: str) -> F:
+def with_python(fn: F) -> F:
+    """`njit` with numba's runtime, for a kernel holding an `objmode` block (lifting one into
+    the interpreter needs it)."""
+    return _compiled(fn, "never", nrt=True)
+
+
+def _compiled(fn: F, how: str, *, nrt: bool) -> F:
     if numba is None:
         return fn
     saved = numba.config.CACHE_DIR
     numba.config.CACHE_DIR = cache_dir()        # read once, when the dispatcher makes its cache
     try:
-        return numba.njit(cache=True, inline=how)(fn)
+        return numba.njit(cache=True, inline=how, _nrt=nrt)(fn)
     finally:
         numba.config.CACHE_DIR = saved
-
-
-def _borrow_identity(a: Any) -> Any:
-    return a
-
-
-if numba is None:
-    borrow: Callable[[Any], Any] = _borrow_identity
-else:
-    from numba.core import cgutils
-    from numba.extending import intrinsic
-
-    @intrinsic
-    def _borrow(typingctx: Any, arr: Any) -> Any:
-        def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
-            src = context.make_array(arr)(context, builder, value=args[0])
-            out = context.make_array(arr)(context, builder)
-            for name in ("nitems", "itemsize", "data", "shape", "strides"):
-                setattr(out, name, getattr(src, name))
-            out.meminfo = cgutils.get_null_value(out.meminfo.type)
-            out.parent = cgutils.get_null_value(out.parent.type)
-            return out._getvalue()
-
-        return arr(arr), codegen
-
-    borrow = _borrow  # type: ignore[assignment]
-
-borrow.__doc__ = """A view of an array without its reference count (compiled code only): the
-loop's arrays live as long as its caller holds them, and counting each use atomically cost half
-the compiled step (numba's NRT_incref/NRT_decref: 14 % of a run's samples under perf)."""

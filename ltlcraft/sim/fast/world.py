@@ -16,7 +16,7 @@ import numpy as np
 
 from ltlcraft.sim.fast import agent as fa
 from ltlcraft.sim.fast import faults, follower, plant
-from ltlcraft.sim.fast.jit import borrow, njit
+from ltlcraft.sim.fast.jit import njit
 
 # the world's vector: variables, then constants
 W_K, W_LEADER, W_SPIN_END, W_LEGS, W_NOISE_AT, W_LOST = range(6)
@@ -64,28 +64,12 @@ def _sample(row: np.ndarray, k: int, t: float, p: np.ndarray, o0: tuple[float, f
 
 
 @njit
-def _borrowed(ag):
-    """An agent's arrays as views without reference counts (`borrow`)."""
-    return (borrow(ag[0]), borrow(ag[1]), borrow(ag[2]), borrow(ag[3]), borrow(ag[4]), borrow(ag[5]),
-            borrow(ag[6]), borrow(ag[7]), borrow(ag[8]), borrow(ag[9]), borrow(ag[10]), borrow(ag[11]),
-            borrow(ag[12]), borrow(ag[13]))
-
-
-@njit
 def run_chunk(w: np.ndarray, p: np.ndarray, noise: np.ndarray, ag0, ag1, i0: np.ndarray, i1: np.ndarray,
               ev: np.ndarray, n_ev: np.ndarray, samples: np.ndarray, n_samples: np.ndarray) -> int:
     """Run ticks from w[W_K] on; MORE when the noise block, a buffer or an injector's burst noise
     (`faults.needs_block`) is used up (w[W_K] is the next tick), else how the run ended
     (CYCLES_DONE at tick w[W_K], DURATION, or LOST with the `contact_lost` event recorded).
     `i0`, `i1`: each robot's fault injector (`ltlcraft.sim.fast.faults`), used when w[W_FAULTY]."""
-    return _ticks(borrow(w), borrow(p), borrow(noise), _borrowed(ag0), _borrowed(ag1), borrow(i0), borrow(i1),
-                  borrow(ev), borrow(n_ev), borrow(samples), borrow(n_samples))
-
-
-@njit
-def _ticks(w: np.ndarray, p: np.ndarray, noise: np.ndarray, ag0, ag1, i0: np.ndarray, i1: np.ndarray,
-           ev: np.ndarray, n_ev: np.ndarray, samples: np.ndarray, n_samples: np.ndarray) -> int:
-    """`run_chunk` on borrowed arrays."""
     dt, every, n_steps, cycles = w[W_DT], int(w[W_EVERY]), int(w[W_N_STEPS]), int(w[W_CYCLES])
     faulty = w[W_FAULTY] != 0.0
     b0, b1 = 0, plant.BODY
@@ -113,10 +97,18 @@ def _ticks(w: np.ndarray, p: np.ndarray, noise: np.ndarray, ag0, ag1, i0: np.nda
             f, tq, lat, stamp1 = faults.inject_sense(i1, t, o1[0], o1[1], o1[2], spinning)
             o1 = (f, tq, lat)
         j += 1
-        first = n_ev[0]
-        c0 = fa.act(ag0, ev, n_ev, t, x0, y0, th0, o0[0], o0[1], o0[2], stamp0)
-        mid = n_ev[0]
-        c1 = fa.act(ag1, ev, n_ev, t, x1, y1, th1, o1[0], o1[1], o1[2], stamp1)
+        first = mid = n_ev[0]
+        c0 = c1 = (0.0, 0.0)
+        for i in range(2):      # one call site: `act` is inlined once, for both robots
+            if i == 0:
+                ag, x, y, th, o, stamp = ag0, x0, y0, th0, o0, stamp0
+            else:
+                ag, x, y, th, o, stamp = ag1, x1, y1, th1, o1, stamp1
+            c = fa.act(ag, ev, n_ev, t, x, y, th, o[0], o[1], o[2], stamp)
+            if i == 0:
+                c0, mid = c, n_ev[0]
+            else:
+                c1 = c
         last = n_ev[0]
         if last > first:
             for e in range(first, last):
