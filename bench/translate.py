@@ -3,12 +3,14 @@
 Prints, per set, state counts of our BA and TGBA, paired size ratios against LTL2BA, LTL3BA,
 Spot (BA) and Spot (TGBA) from `reference_sizes.csv`, and translation times; writes one row per
 formula to `reports/bench/translate.csv`. Usage: `python bench/translate.py [--quick]
-[--limit-seconds S] [--sets dac,eh,...] [--random N [--seed S]] [--slowest K]`. Times are
-wall-clock, cold caches, the best of three runs for formulas that take under 0.1 s (other load
-on the machine inflates single runs); the CPU time of this process is printed beside them
-(`cpu` columns), since on a shared machine wall time also counts the other processes' turns;
-`--slowest K` lists the K formulas that took the most CPU time. The time limit stays wall time:
-an armed CPU-time interval timer makes this kernel count process CPU time in 4 ms ticks.
+[--limit-seconds S] [--repeat N] [--sets dac,eh,...] [--random N [--seed S]] [--slowest K]`.
+A formula's time is the CPU time of this process (`time.process_time`) for both forms (TGBA,
+then BA) with cold caches, the best of `--repeat` runs (3): the targets are about the
+translator, and on a shared machine a single run also counts other processes' cache and
+frequency effects, by as much as the margins. Each run starts after a garbage collection, so
+that no formula pays for collecting its predecessors' garbage. The wall time of the best run
+is in the CSV too; `--slowest K` lists the K slowest formulas. The time limit is wall time
+(an armed CPU-time interval timer makes this kernel count process CPU time in 4 ms ticks).
 
 `--random N` checks N fresh formulas shaped like Spot's `randltl` (4 atoms, tree sizes 5-30,
 `ltlcraft.logic.randltl`) instead: no tool's reference sizes exist for them, so the baseline is
@@ -19,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import gc
 import signal
 import statistics
 import sys
@@ -38,7 +41,6 @@ from ltlcraft.logic.translate import clear_caches, translate  # noqa: E402
 SHARED = Path(__file__).resolve().parent / "data"
 REFS = ("ltl2ba", "ltl3ba", "spot", "spot-tgba")
 TABLEAU = ("tableau", "tableau-tgba")  # our unreduced tableau (BA, TGBA): the --random baseline
-REPEAT_BELOW = 0.1  # seconds: faster formulas are timed three times, keeping the best
 
 
 class _Timeout(Exception):
@@ -81,14 +83,16 @@ def _tableau(text: str, limit: float) -> tuple[int | None, int | None]:
         signal.setitimer(signal.ITIMER_REAL, 0)
 
 
-def _run(text: str, limit: float) -> tuple[int | None, int | None, float | None, float | None]:
-    """(BA states, TGBA states, wall seconds for both, CPU seconds for both) or Nones on
-    timeout."""
+def _run(text: str, limit: float, repeat: int,
+         ) -> tuple[int | None, int | None, float | None, float | None]:
+    """(BA states, TGBA states, wall seconds, CPU seconds) of the run with the least CPU time
+    among `repeat`, or Nones on timeout."""
     # Spot's strong next `X[!]` equals `X` on infinite words; our grammar has only `X`.
     f = parse(text.replace("X[!]", "X"))
-    best = cpu = None
-    for _ in range(3):
+    wall = cpu = None
+    for _ in range(repeat):
         clear_caches()
+        gc.collect()
         signal.setitimer(signal.ITIMER_REAL, limit)
         try:
             start, start_cpu = time.perf_counter(), time.process_time()
@@ -99,11 +103,9 @@ def _run(text: str, limit: float) -> tuple[int | None, int | None, float | None,
             return None, None, None, None
         finally:
             signal.setitimer(signal.ITIMER_REAL, 0)
-        best = took if best is None else min(best, took)
-        cpu = took_cpu if cpu is None else min(cpu, took_cpu)
-        if took > REPEAT_BELOW:
-            break
-    return ba.n_states, tgba.n_states, best, cpu
+        if cpu is None or took_cpu < cpu:
+            wall, cpu = took, took_cpu
+    return ba.n_states, tgba.n_states, wall, cpu
 
 
 def _ref(row: dict[str, str], tool: str) -> int | None:
@@ -112,7 +114,7 @@ def _ref(row: dict[str, str], tool: str) -> int | None:
 
 
 def _ratio(ours: list[int | None], theirs: list[int | None]) -> str:
-    pairs = [(a, b) for a, b in zip(ours, theirs) if a is not None and b is not None]
+    pairs = [(a, b) for a, b in zip(ours, theirs, strict=True) if a is not None and b is not None]
     if not pairs:
         return "-"
     return f"{sum(a for a, _ in pairs) / max(1, sum(b for _, b in pairs)):.2f}"
@@ -129,6 +131,8 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="every 8th formula only")
     ap.add_argument("--limit-seconds", type=float, default=10.0,
                     help="wall seconds per formula before it counts as a timeout (10)")
+    ap.add_argument("--repeat", type=int, default=3, metavar="N",
+                    help="runs per formula, the one with the least CPU time kept (3)")
     ap.add_argument("--slowest", type=int, default=0, metavar="K",
                     help="also list the K formulas that took the most CPU time")
     ap.add_argument("--sets", default="", help="comma-separated set names (default: all)")
@@ -146,7 +150,7 @@ def main() -> None:
         if args.random:
             base_ba, base_tgba = _tableau(row["formula"], args.limit_seconds)
             row = {**row, "tableau_states": str(base_ba or ""), "tableau-tgba_states": str(base_tgba or "")}
-        ba, tgba, took, cpu = _run(row["formula"], args.limit_seconds)
+        ba, tgba, took, cpu = _run(row["formula"], args.limit_seconds, max(1, args.repeat))
         results.append((row, ba, tgba, took, cpu))
     out = ROOT / "reports" / "bench" / "translate.csv"
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -161,7 +165,8 @@ def main() -> None:
     head = (f"{'set':<11}{'n':>4}{'t/o':>4}{'BA med':>7}{'BA tot':>7}{'TG med':>7}{'TG tot':>7}"
             f"{'/l2ba':>7}{'/l3ba':>7}{'/spotB':>7}{'/spotT':>7}{'/tabB':>7}{'/tabT':>7}"
             f"{'<=l2ba':>8}{'<=spotB':>8}{'<=spotT':>8}"
-            f"{'ms med':>8}{'ms p99':>8}{'ms max':>8}{'cpu med':>8}{'cpu p99':>8}")
+            f"{'cpu med':>8}{'cpu p99':>8}{'cpu max':>8}")
+    print(f"CPU ms per formula (TGBA + BA, cold caches): the best of {max(1, args.repeat)} runs")
     print(head)
     groups: dict[str, list] = {}
     for res in results:
@@ -170,15 +175,13 @@ def main() -> None:
     for name, res in groups.items():
         ba = [r[1] for r in res]
         tg = [r[2] for r in res]
-        times = sorted(r[3] * 1000 for r in res if r[3] is not None)
         cpus = sorted(r[4] * 1000 for r in res if r[4] is not None)
         done_ba = [b for b in ba if b is not None]
         done_tg = [t for t in tg if t is not None]
         ref = {t: [_ref(r[0], t) for r in res] for t in (*REFS, *TABLEAU)}
-        le_l2 = [b <= l for b, l in zip(ba, ref["ltl2ba"]) if b is not None and l is not None]
-        le_sp = [b <= s for b, s in zip(ba, ref["spot"]) if b is not None and s is not None]
-        le_st = [t <= s for t, s in zip(tg, ref["spot-tgba"]) if t is not None and s is not None]
-        p99 = _quantile(times, 0.99)
+        le_l2 = [b <= x for b, x in zip(ba, ref["ltl2ba"], strict=True) if b is not None and x is not None]
+        le_sp = [b <= s for b, s in zip(ba, ref["spot"], strict=True) if b is not None and s is not None]
+        le_st = [t <= s for t, s in zip(tg, ref["spot-tgba"], strict=True) if t is not None and s is not None]
         print(f"{name:<11}{len(res):>4}{len(res) - len(done_ba):>4}"
               f"{statistics.median(done_ba) if done_ba else 0:>7g}{sum(done_ba):>7}"
               f"{statistics.median(done_tg) if done_tg else 0:>7g}{sum(done_tg):>7}"
@@ -186,18 +189,16 @@ def main() -> None:
               f"{_ratio(ba, ref['spot']):>7}{_ratio(tg, ref['spot-tgba']):>7}"
               f"{_ratio(ba, ref['tableau']):>7}{_ratio(tg, ref['tableau-tgba']):>7}"
               f"{f'{sum(le_l2)}/{len(le_l2)}':>8}{f'{sum(le_sp)}/{len(le_sp)}':>8}{f'{sum(le_st)}/{len(le_st)}':>8}"
-              f"{statistics.median(times) if times else 0:>8.2f}{p99:>8.1f}"
-              f"{times[-1] if times else 0:>8.1f}"
-              f"{statistics.median(cpus) if cpus else 0:>8.2f}{_quantile(cpus, 0.99):>8.1f}")
+              f"{statistics.median(cpus) if cpus else 0:>8.2f}{_quantile(cpus, 0.99):>8.1f}"
+              f"{cpus[-1] if cpus else 0:>8.1f}")
     if args.slowest:
         print(f"{'set':<11}{'idx':>5}{'cpu ms':>9}{'BA':>6}{'TGBA':>6}  formula")
         timed = sorted((r for r in results if r[4] is not None), key=lambda r: -r[4])
         for row, ba, tgba, _, cpu in timed[:args.slowest]:
             print(f"{row['set']:<11}{row['idx']:>5}{cpu * 1000:>9.1f}{ba:>6}{tgba:>6}  "
                   f"{row['formula'][:90]}")
-    print(f"times: wall ms per formula (TGBA + BA), cpu: this process's CPU ms; limit "
-          f"{args.limit_seconds:g} s wall; "
-          f"rows written to {out.relative_to(ROOT)}")
+    print(f"cpu: this process's CPU ms (process_time), the best of {max(1, args.repeat)} runs; "
+          f"limit {args.limit_seconds:g} s wall per run; rows written to {out.relative_to(ROOT)}")
 
 
 if __name__ == "__main__":

@@ -202,7 +202,13 @@ def cube_letter(aut: Buchi, edge: Edge) -> frozenset[str]:
 
 
 def accepts(aut: Buchi, prefix: Sequence[Iterable[str]], loop: Sequence[Iterable[str]]) -> bool:
-    """Does the automaton accept the lasso word prefix·loop^ω (letters: sets of true atoms)?
+    """Does the automaton accept the lasso word prefix·loop^ω (letters: sets of true atoms)?"""
+    return accepts_from(aut, (aut.initial,), prefix, loop)
+
+
+def accepts_from(aut: Buchi, starts: Iterable[int], prefix: Sequence[Iterable[str]],
+                 loop: Sequence[Iterable[str]]) -> bool:
+    """Does a run of the automaton from one of the states `starts` accept prefix·loop^ω?
 
     Decided on the product of the automaton with the word's position graph, by looking for a
     reachable SCC whose internal edges carry every acceptance mark.
@@ -212,8 +218,8 @@ def accepts(aut: Buchi, prefix: Sequence[Iterable[str]], loop: Sequence[Iterable
         raise ValueError(msg)
     letters = [letter_mask(aut, x) for x in (*prefix, *loop)]
     length, back = len(letters), len(prefix)
-    index: dict[tuple[int, int], int] = {(aut.initial, 0): 0}
-    nodes = [(aut.initial, 0)]
+    nodes = [(q, 0) for q in dict.fromkeys(starts)]
+    index: dict[tuple[int, int], int] = {node: k for k, node in enumerate(nodes)}
     succ: list[list[tuple[int, int]]] = []
     for q, i in nodes:
         j = i + 1 if i + 1 < length else back

@@ -11,7 +11,7 @@ import functools
 import operator
 from collections.abc import Callable
 
-from ltlcraft.logic.buchi import Buchi, Edge, accepts, intersect, is_empty, normalize, scc_map
+from ltlcraft.logic.buchi import Buchi, Edge, accepts_from, intersect, is_empty, normalize, scc_map
 from ltlcraft.logic.formula import Formula, Op
 from ltlcraft.logic.letters import Letters, bit_indices, regions
 
@@ -19,8 +19,10 @@ MAX_SUBSETS = 256
 MAX_PROBES = 12  # cycles tried per SCC of the subset automaton
 
 
-def _subsets(aut: Buchi, letters: Letters) -> list[list[tuple[int, int]]] | None:
-    """Transitions (letters, successor) of the complete subset automaton, or None if too big.
+def _subsets(aut: Buchi, letters: Letters,
+             ) -> tuple[list[list[tuple[int, int]]], list[int]] | None:
+    """Transitions (letters, successor) of the complete subset automaton and each state's
+    subset (a bitmask of `aut`'s states), or None if too big.
 
     State 0 is the initial subset; the empty subset, if reached, is the rejecting sink.
     """
@@ -63,18 +65,18 @@ def _subsets(aut: Buchi, letters: Letters) -> list[list[tuple[int, int]]] | None
                 subsets.append(succ)
             out.append((region, k))
         delta.append(out)
-    return delta
+    return delta, subsets
 
 
-def _parents(delta: list[list[tuple[int, int]]], start: int, inside: set[int] | None,
-             goal: int | None = None) -> dict[int, tuple[int, int]]:
-    """BFS from start through `inside` (None: everywhere): each state reached by a non-empty
-    path, with its predecessor and the letters of the edge taken; stops at `goal`."""
+def _parents(delta: list[list[tuple[int, int]]], start: int, inside: set[int],
+             goal: int) -> dict[int, tuple[int, int]]:
+    """BFS from start through `inside`: each state reached by a non-empty path, with its
+    predecessor and the letters of the edge taken; stops at `goal`."""
     parent: dict[int, tuple[int, int]] = {}
     queue = [start]
     for s in queue:
         for region, d in delta[s]:
-            if d in parent or inside is not None and d not in inside:
+            if d in parent or d not in inside:
                 continue
             parent[d] = (s, region)
             if d == goal:
@@ -97,13 +99,13 @@ def _word(parent: dict[int, tuple[int, int]], start: int, goal: int,
             return path[::-1]
 
 
-def _verdict(aut: Buchi, delta: list[list[tuple[int, int]]], members: list[int],
-             letters: Letters, most: int, reach: dict[int, tuple[int, int]]) -> bool | None:
-    """Whether `aut` accepts the cycles of the SCC `members` of the subset automaton (each with
-    a prefix reaching it: a shortest one, from `reach`, the BFS tree from the initial state),
-    judged on one cycle through each of its first `most` edges; None when these cycles
-    disagree.
+def _verdict(aut: Buchi, delta: list[list[tuple[int, int]]], subsets: list[int],
+             members: list[int], letters: Letters, most: int) -> bool | None:
+    """Whether `aut` accepts the cycles of the SCC `members` of the subset automaton, judged
+    on one cycle through each of its first `most` edges; None when these cycles disagree.
 
+    A cycle from subset state q is accepted after the words reaching q exactly when some run
+    of `aut` from a state of q's subset accepts the cycle repeated: the prefix is not needed.
     Disagreeing cycles mean no weak DBA of this shape has the language: the language checks
     in `minimal_wdba` would refute it, at the price of the negation's tableau and products.
     """
@@ -111,12 +113,12 @@ def _verdict(aut: Buchi, delta: list[list[tuple[int, int]]], members: list[int],
     verdicts = set()
     probes = 0
     for q in members:
-        prefix = _word(reach, 0, q, letters) if q != 0 else []
+        starts = bit_indices(subsets[q])
         for region, d in delta[q]:
             if d not in inside:
                 continue
             back = [] if d == q else _word(_parents(delta, d, inside, q), d, q, letters)
-            verdicts.add(accepts(aut, prefix, [letters.letter(region), *back]))
+            verdicts.add(accepts_from(aut, starts, [], [letters.letter(region), *back]))
             probes += 1
             if len(verdicts) > 1:
                 return None
@@ -125,8 +127,8 @@ def _verdict(aut: Buchi, delta: list[list[tuple[int, int]]], members: list[int],
     return verdicts.pop()
 
 
-def _colors(aut: Buchi, delta: list[list[tuple[int, int]]], letters: Letters,
-            probes: int) -> list[int] | None:
+def _colors(aut: Buchi, delta: list[list[tuple[int, int]]], subsets: list[int],
+            letters: Letters, probes: int) -> list[int] | None:
     """Löding's colouring: even on accepting SCCs, odd on rejecting ones, non-increasing along
     transitions and as small as possible, so that transient states merge freely; None when
     some SCC is found both accepting and rejecting (`_verdict`).
@@ -134,7 +136,6 @@ def _colors(aut: Buchi, delta: list[list[tuple[int, int]]], letters: Letters,
     An SCC is accepting when its cycles (with a prefix reaching them) are accepted by `aut`.
     """
     comps, comp_of = scc_map([[d for _, d in out] for out in delta])
-    reach = _parents(delta, 0, None)
     color = [0] * len(delta)
     for c, members in enumerate(comps):  # successors' components come first
         below = [color[d] for q in members for _, d in delta[q] if comp_of[d] != c]
@@ -143,7 +144,7 @@ def _colors(aut: Buchi, delta: list[list[tuple[int, int]]], letters: Letters,
         if len(members) == 1 and not any(d == s for _, d in delta[s]):
             value = top if top is not None else 1
         else:
-            good = _verdict(aut, delta, members, letters, probes, reach)
+            good = _verdict(aut, delta, subsets, members, letters, probes)
             if good is None:
                 return None
             if top is None:
@@ -255,11 +256,12 @@ def minimal_wdba(aut: Buchi, negation: Callable[[], Buchi] | None,
     letters = Letters(aut, exclusive)
     if not letters.feasible:
         return None
-    delta = _subsets(aut, letters)
-    if delta is None:
+    subset_automaton = _subsets(aut, letters)
+    if subset_automaton is None:
         return None
+    delta, subsets = subset_automaton
     # A known obligation cannot disagree: one cycle per SCC decides.
-    color = _colors(aut, delta, letters, MAX_PROBES if negation is not None else 1)
+    color = _colors(aut, delta, subsets, letters, MAX_PROBES if negation is not None else 1)
     if color is None:
         return None
     cls, count = _minimize(delta, color)
