@@ -24,6 +24,7 @@ from ltlcraft.logic.wdba import is_safety
 # 2i + 1 as a promise, so that both sets of a term fit in one integer without overlapping.
 Term = tuple[int, int, int, int]
 PRUNE_CHEAP = 16  # pruning at most this many terms costs less than proving it useless
+GROUP_ABOVE = 32  # `_prune` groups the kept terms of longer lists by one part
 JOIN_INDEXED = 24  # products with at least this many right-hand terms find consistent pairs by index
 
 
@@ -79,28 +80,51 @@ def _prune(terms: list[Term], width: int) -> tuple[Term, ...]:
 
     A dominator has strictly fewer obligations and promises, or as many and fewer literals, so
     after a stable sort on those counts (`_weight`) it always comes first. Domination is
-    inclusion of `_packed` terms: one integer operation per pair. `width` is the number of
-    atoms.
+    inclusion of both parts, the literals and the obligations with promises: for a few terms,
+    of one integer packing both; for more, the kept terms are grouped by the part with fewer
+    distinct values among the terms, so that a candidate is compared on the other part only
+    within the groups that may dominate it (`(GFp1 | FGp2) & ...`: 2,900 kept terms with 127
+    distinct cubes, where comparing with every kept term was quadratic). `width` is the
+    number of atoms.
     """
     unique = list(dict.fromkeys(terms))
     if len(unique) < 2:
         return tuple(unique)
-    # `_weight` and `_packed` inlined, sorting (weight, position) pairs: the same stable order
-    shift = 2 * width
+    # `_weight` inlined, sorting (weight, position) pairs: the same stable order
     order = sorted([((t[2] | t[3]).bit_count(), (t[0] | t[1]).bit_count(), i)
                     for i, t in enumerate(unique)])
     kept: list[Term] = []
-    packed: list[int] = []
+    if len(unique) <= GROUP_ABOVE:  # few terms: each packed into one integer, compared in turn
+        shift = 2 * width
+        packed: list[int] = []
+        for _, _, i in order:
+            t = unique[i]
+            key = t[0] | t[1] << width | (t[2] | t[3]) << shift
+            outside = ~key
+            for k in packed:  # a plain loop: this is the translator's innermost one
+                if not k & outside:
+                    break
+            else:
+                kept.append(t)
+                packed.append(key)
+        return tuple(kept)
+    literals = [t[0] | t[1] << width for t in unique]
+    dues = [t[2] | t[3] for t in unique]
+    outer, inner = (dues, literals) if len(set(dues)) < len(set(literals)) else (literals, dues)
+    groups: dict[int, list[int]] = {}  # kept terms: outer part -> their inner parts
     for _, _, i in order:
-        t = unique[i]
-        key = t[0] | t[1] << width | (t[2] | t[3]) << shift
-        outside = ~key
-        for k in packed:  # a plain loop: this is the translator's innermost one
-            if not k & outside:
+        out_missing, in_missing = ~outer[i], ~inner[i]
+        for key, members in groups.items():
+            if not key & out_missing:
+                for member in members:
+                    if not member & in_missing:
+                        break
+                else:
+                    continue
                 break
         else:
-            kept.append(t)
-            packed.append(key)
+            kept.append(unique[i])
+            groups.setdefault(outer[i], []).append(inner[i])
     return tuple(kept)
 
 
