@@ -12,7 +12,7 @@ both take these rules from here, so the check drives what the leader drives.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
 from ltlcraft.geometry import Point
@@ -26,19 +26,23 @@ VIA_RADIUS = 0.3
 VIA_REACH = 0.2
 
 
+#: `plan_leg`'s signature: (start, centre, rod, radius, arena, reach) -> paths or None.
+Planner = Callable[[Pose, Point, float, float, Arena, float], tuple[Path, ...] | None]
+
+
 def manoeuvre(rear: Pose, route: Sequence[Point], rod: float, radius: float, arena: Arena,
-              roadmap: Roadmap | None, arrive: float) -> tuple[int, tuple[Path, ...] | None]:
+              roadmap: Roadmap | None, arrive: float, plan: Planner = plan_leg) -> tuple[int, tuple[Path, ...] | None]:
     """The leader's next manoeuvre along `route` from the rear pose `rear` with the object `rod`
     long (turning `radius`, inside `arena`; `arrive`: the arrival radius): how many targets at the
     head of the route it drops first (via-points whose successor is in sight from the leader,
     straight through the roadmap's grown obstacles) and the manoeuvre to the next one, None when
-    `plan_leg` finds none."""
+    `plan_leg` finds none. `plan` is `plan_leg` or one with its results (the compiled engine's)."""
     front = rear[0] + rod * math.cos(rear[2]), rear[1] + rod * math.sin(rear[2])
     done = 0
     while len(route) - done > 1 and roadmap is not None and roadmap.sees(front, route[done + 1]):
         done += 1
     last = done == len(route) - 1
-    return done, plan_leg(rear, route[done], rod, radius, arena, 0.5 * arrive if last else VIA_REACH)
+    return done, plan(rear, route[done], rod, radius, arena, 0.5 * arrive if last else VIA_REACH)
 
 
 def passing(last: bool, arrive: float) -> float:

@@ -3,9 +3,11 @@
 The kernels mirror `Driver.filter`, `_slope`, `sense`, `rear`, `command`, `_control`,
 `force_guard`, `_halt`, `JointBarrier.clip` and the estimates `joint_angle`, `rod_length` and
 `axial_slope` operation for operation (the same expressions, order and branches). Planning a
-manoeuvre (`ltlcraft.sim.legs.manoeuvre`, a search over Reeds-Shepp words among obstacles) stays
-Python: `drive_begin` and `drive_plan` call it exactly as `Driver.begin` and `Driver._plan` do
-and install the result into the arrays the kernels read.
+manoeuvre: `drive_begin` and `drive_plan` call `ltlcraft.sim.legs.manoeuvre` (in Python: the
+roadmap's line-of-sight test) exactly as `Driver.begin` and `Driver._plan` do, its search over
+Reeds-Shepp words and the paths' samples compiled in an arena without obstacles
+(`ltlcraft.sim.fast.manoeuvre`, the reference's results; Python among obstacles), and install
+the result into the arrays the kernels read.
 
 A Driver's state is four arrays (`DriveState`):
 - `s`, float64: the scalars at the index constants below (ints and flags as floats, a None as
@@ -34,6 +36,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 
 from ltlcraft.sim.fast.jit import njit
+from ltlcraft.sim.fast.manoeuvre import plan_leg_fast, sample
 from ltlcraft.sim.fast.pymath import hypot, pmax, pmin, square
 from ltlcraft.sim.fast.spring import joint_angle, rod_length
 from ltlcraft.sim.leader import (
@@ -405,7 +408,7 @@ def drive_plan(st: DriveState, planning: Planning, t: float) -> DriveState:
     targets = [(float(route[k, 0]), float(route[k, 1])) for k in range(n)]
     rear = (float(s[PLAN_RX]), float(s[PLAN_RY]), float(s[PLAN_RTH]))
     done, found = manoeuvre(rear, targets, float(s[PLAN_LEN]), planning.radius, planning.arena,
-                            planning.roadmap, planning.arrive)
+                            planning.roadmap, planning.arrive, plan_leg_fast)
     route[:n - done] = route[done:n].copy()      # via-points whose successor is in sight are not needed
     s[N_ROUTE] = n - done
     s[GOAL_X], s[GOAL_Y] = route[0]
@@ -417,7 +420,7 @@ def drive_plan(st: DriveState, planning: Planning, t: float) -> DriveState:
         fails = 0
         s[RETRY] = t + REPLAN_EVERY
     s[FAILS] = fails
-    paths, offsets = _install(s, st.paths, st.offsets, [] if found is None else [p.sample(SAMPLE_STEP) for p in found])
+    paths, offsets = _install(s, st.paths, st.offsets, [] if found is None else [sample(p, SAMPLE_STEP) for p in found])
     return DriveState(s, paths, offsets, route)
 
 

@@ -627,7 +627,8 @@ def _path(out: np.ndarray, at: int, start: Pose) -> Path:
     """The Path of `plan_kernel`'s block from `at` (starting at `start`, the reference's own tuple)."""
     n = int(out[at + N_PIECES])
     pieces = tuple((float(out[at + PIECES + 2 * j]), float(out[at + PIECES + 2 * j + 1])) for j in range(n))
-    return Path(start, pieces, float(out[at + LENGTH]), int(out[at + CUSPS]))
+    length: float = float(out[at + LENGTH]) if n else 0          # the reference's sum() of no pieces: int 0
+    return Path(start, pieces, length, int(out[at + CUSPS]))
 
 
 def plan_leg_fast(start: Pose, center: tuple[float, float], rod: float, radius: float, arena: Arena,
