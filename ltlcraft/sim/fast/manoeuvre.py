@@ -90,26 +90,28 @@ def _mod2pi(a: float) -> float:
 @njit
 def _tau_omega(u: float, v: float, xi: float, eta: float, phi: float) -> tuple[float, float]:
     delta = _mod2pi(u - v)
+    cu, cd = math.cos(u), math.cos(delta)
     a = math.sin(u) - math.sin(delta)
-    b = math.cos(u) - math.cos(delta) - 1.0
+    b = cu - cd - 1.0
     t1 = math.atan2(eta * a - xi * b, xi * a + eta * b)
-    t2 = 2.0 * (math.cos(delta) - math.cos(v) - math.cos(u)) + 3.0
+    t2 = 2.0 * (cd - math.cos(v) - cu) + 3.0
     tau = _mod2pi(t1 + math.pi) if t2 < 0 else _mod2pi(t1)
     return tau, _mod2pi(tau - u + v - phi)
 
 
 # -- the base formulas: (found, t, u, v), the word's pieces filled in by `_formula` ---------------
+# sp, cp: sin(phi) and cos(phi), computed once for the four transforms (the same value each time)
 @njit
-def _lsl(x: float, y: float, phi: float) -> tuple[bool, float, float, float]:
-    a, b = x - math.sin(phi), y - 1.0 + math.cos(phi)
+def _lsl(x: float, y: float, phi: float, sp: float, cp: float) -> tuple[bool, float, float, float]:
+    a, b = x - sp, y - 1.0 + cp
     u, t = hypot(a, b), math.atan2(b, a)
     v = _mod2pi(phi - t)
     return t >= -_EPS and v >= -_EPS, t, u, v
 
 
 @njit
-def _lsr(x: float, y: float, phi: float) -> tuple[bool, float, float, float]:
-    a, b = x + math.sin(phi), y - 1.0 - math.cos(phi)
+def _lsr(x: float, y: float, phi: float, sp: float, cp: float) -> tuple[bool, float, float, float]:
+    a, b = x + sp, y - 1.0 - cp
     u1, t1 = hypot(a, b), math.atan2(b, a)
     if u1 * u1 < 4.0:
         return False, 0.0, 0.0, 0.0
@@ -120,8 +122,8 @@ def _lsr(x: float, y: float, phi: float) -> tuple[bool, float, float, float]:
 
 
 @njit
-def _lrl(x: float, y: float, phi: float) -> tuple[bool, float, float, float]:
-    a, b = x - math.sin(phi), y - 1.0 + math.cos(phi)
+def _lrl(x: float, y: float, phi: float, sp: float, cp: float) -> tuple[bool, float, float, float]:
+    a, b = x - sp, y - 1.0 + cp
     u1, theta = hypot(a, b), math.atan2(b, a)
     if u1 > 4.0:
         return False, 0.0, 0.0, 0.0
@@ -132,8 +134,8 @@ def _lrl(x: float, y: float, phi: float) -> tuple[bool, float, float, float]:
 
 
 @njit
-def _lrlr_a(x: float, y: float, phi: float) -> tuple[bool, float, float, float]:
-    xi, eta = x + math.sin(phi), y - 1.0 - math.cos(phi)
+def _lrlr_a(x: float, y: float, phi: float, sp: float, cp: float) -> tuple[bool, float, float, float]:
+    xi, eta = x + sp, y - 1.0 - cp
     rho = 0.25 * (2.0 + hypot(xi, eta))
     if rho > 1.0:
         return False, 0.0, 0.0, 0.0
@@ -143,8 +145,8 @@ def _lrlr_a(x: float, y: float, phi: float) -> tuple[bool, float, float, float]:
 
 
 @njit
-def _lrlr_b(x: float, y: float, phi: float) -> tuple[bool, float, float, float]:
-    xi, eta = x + math.sin(phi), y - 1.0 - math.cos(phi)
+def _lrlr_b(x: float, y: float, phi: float, sp: float, cp: float) -> tuple[bool, float, float, float]:
+    xi, eta = x + sp, y - 1.0 - cp
     rho = (20.0 - xi * xi - eta * eta) / 16.0
     if not 0.0 <= rho <= 1.0:
         return False, 0.0, 0.0, 0.0
@@ -156,8 +158,8 @@ def _lrlr_b(x: float, y: float, phi: float) -> tuple[bool, float, float, float]:
 
 
 @njit
-def _lrsl(x: float, y: float, phi: float) -> tuple[bool, float, float, float]:
-    a, b = x - math.sin(phi), y - 1.0 + math.cos(phi)
+def _lrsl(x: float, y: float, phi: float, sp: float, cp: float) -> tuple[bool, float, float, float]:
+    a, b = x - sp, y - 1.0 + cp
     rho, theta = hypot(a, b), math.atan2(b, a)
     if rho < 2.0:
         return False, 0.0, 0.0, 0.0
@@ -169,8 +171,8 @@ def _lrsl(x: float, y: float, phi: float) -> tuple[bool, float, float, float]:
 
 
 @njit
-def _lrsr(x: float, y: float, phi: float) -> tuple[bool, float, float, float]:
-    a, b = -(y - 1.0 - math.cos(phi)), x + math.sin(phi)
+def _lrsr(x: float, y: float, phi: float, sp: float, cp: float) -> tuple[bool, float, float, float]:
+    a, b = -(y - 1.0 - cp), x + sp
     rho, theta = hypot(a, b), math.atan2(b, a)
     if rho < 2.0:
         return False, 0.0, 0.0, 0.0
@@ -180,8 +182,8 @@ def _lrsr(x: float, y: float, phi: float) -> tuple[bool, float, float, float]:
 
 
 @njit
-def _lrslr(x: float, y: float, phi: float) -> tuple[bool, float, float, float]:
-    xi, eta = x + math.sin(phi), y - 1.0 - math.cos(phi)
+def _lrslr(x: float, y: float, phi: float, sp: float, cp: float) -> tuple[bool, float, float, float]:
+    xi, eta = x + sp, y - 1.0 - cp
     rho = hypot(xi, eta)
     if rho < 2.0:
         return False, 0.0, 0.0, 0.0
@@ -194,25 +196,26 @@ def _lrslr(x: float, y: float, phi: float) -> tuple[bool, float, float, float]:
 
 
 @njit
-def _formula(f: int, x: float, y: float, phi: float, steer: np.ndarray, length: np.ndarray) -> int:
-    """Base formula number f (`_FORMULAS`' order) to (x, y, phi): its word's pieces in `steer` and
-    `length`, and how many (0: no word)."""
+def _formula(f: int, x: float, y: float, phi: float, sp: float, cp: float, steer: np.ndarray,
+             length: np.ndarray) -> int:
+    """Base formula number f (`_FORMULAS`' order) to (x, y, phi), sp and cp its sine and cosine:
+    its word's pieces in `steer` and `length`, and how many (0: no word)."""
     if f == 0:
-        ok, t, u, v = _lsl(x, y, phi)
+        ok, t, u, v = _lsl(x, y, phi, sp, cp)
     elif f == 1:
-        ok, t, u, v = _lsr(x, y, phi)
+        ok, t, u, v = _lsr(x, y, phi, sp, cp)
     elif f == 2:
-        ok, t, u, v = _lrl(x, y, phi)
+        ok, t, u, v = _lrl(x, y, phi, sp, cp)
     elif f == 3:
-        ok, t, u, v = _lrlr_a(x, y, phi)
+        ok, t, u, v = _lrlr_a(x, y, phi, sp, cp)
     elif f == 4:
-        ok, t, u, v = _lrlr_b(x, y, phi)
+        ok, t, u, v = _lrlr_b(x, y, phi, sp, cp)
     elif f == 5:
-        ok, t, u, v = _lrsl(x, y, phi)
+        ok, t, u, v = _lrsl(x, y, phi, sp, cp)
     elif f == 6:
-        ok, t, u, v = _lrsr(x, y, phi)
+        ok, t, u, v = _lrsr(x, y, phi, sp, cp)
     else:
-        ok, t, u, v = _lrslr(x, y, phi)
+        ok, t, u, v = _lrslr(x, y, phi, sp, cp)
     if not ok:
         return 0
     steer[0], length[0] = 1, t
@@ -262,12 +265,16 @@ def _decimal(x: float) -> float:
 
 
 @njit
-def _advance(x: float, y: float, th: float, steer: int, length: float) -> tuple[float, float, float]:
-    """`manoeuvre._advance`: drive one piece (unit radius)."""
-    if steer == 0:
-        return x + length * math.cos(th), y + length * math.sin(th), th
-    th2 = th + steer * length
-    return x + (math.sin(th2) - math.sin(th)) / steer, y - (math.cos(th2) - math.cos(th)) / steer, th2
+def _beyond(dx: float, dy: float, tol: float) -> bool:
+    """`hypot(dx, dy) > tol` (tol > 0 normal, 1e-6 here), hypot only where the squared distance
+    is within a relative 1e-9 of tol² (rounding errors are a few 1e-16: the answer is certain
+    outside that band; a square that underflows is far below tol²)."""
+    d2, t2 = dx * dx + dy * dy, tol * tol
+    if d2 < t2 * (1.0 - 1e-9):
+        return False
+    if d2 > t2 * (1.0 + 1e-9):
+        return True
+    return hypot(dx, dy) > tol
 
 
 @njit
@@ -279,15 +286,30 @@ def drive(x: float, y: float, th: float, curvature: float, length: float) -> tup
     return x + (math.sin(th2) - math.sin(th)) / curvature, y - (math.cos(th2) - math.cos(th)) / curvature, th2
 
 
+#: The scratch arrays of one `plan_kernel` call (`_work`): the candidates of a `_best` (pieces,
+#: piece counts, lengths, cusps, costs), a `reeds_shepp`'s seen keys, one word (base steers and
+#: lengths, transformed steers and lengths, key) and two paths' pieces (a truncation, the best).
+Work = tuple[np.ndarray, ...]
+
+
 @njit
-def _take(steer: np.ndarray, length: np.ndarray, n: int, backwards: bool, refl: int, flip: float,
-          x: float, y: float, phi: float, radius: float, seen: np.ndarray, nseen: int,
-          pieces: np.ndarray, nps: np.ndarray, lens: np.ndarray, cusps: np.ndarray, at: int) -> tuple[int, int]:
-    """One word of `_words` in `reeds_shepp`: transformed, short pieces dropped, skipped when its
-    key was seen, else (when it ends at the goal) appended as candidate `at` in metric pieces.
-    Returns the new (seen count, candidate count); candidate count DEFER past `_LONGEST`."""
-    st = np.empty(MAX_PIECES, dtype=np.int64)
-    ln = np.empty(MAX_PIECES)
+def _work(ngoals: int) -> Work:
+    cap = max(1, ngoals * MAX_WORDS)
+    return (np.empty((cap, 2, MAX_PIECES)), np.empty(cap, dtype=np.int64), np.empty(cap),
+            np.empty(cap, dtype=np.int64), np.empty(cap), np.empty((MAX_WORDS, 2 * MAX_PIECES + 1)),
+            np.empty(MAX_PIECES, dtype=np.int64), np.empty(MAX_PIECES, dtype=np.int64), np.empty(MAX_PIECES),
+            np.empty(MAX_PIECES), np.empty(2 * MAX_PIECES + 1), np.empty((2, MAX_PIECES)),
+            np.empty((2, MAX_PIECES)))
+
+
+@njit
+def _take(n: int, backwards: bool, refl: int, flip: float, x: float, y: float, phi: float, radius: float,
+          nseen: int, at: int, work: Work) -> tuple[int, int]:
+    """The word in the scratch (`_formula`'s) as `_words` yields it to `reeds_shepp`:
+    transformed, short pieces dropped, skipped when its key was seen, else (when it ends at the
+    goal) appended as candidate `at` in metric pieces. Returns the new (seen count, candidate
+    count); candidate count DEFER past `_LONGEST`."""
+    pieces, nps, lens, cusps, _, seen, steer, st, length, ln, key, _, _ = work
     m = 0
     for j in range(n):
         i = n - 1 - j if backwards else j
@@ -298,7 +320,6 @@ def _take(steer: np.ndarray, length: np.ndarray, n: int, backwards: bool, refl: 
     for j in range(m):
         if not abs(ln[j]) < _LONGEST:
             return nseen, DEFER
-    key = np.empty(2 * MAX_PIECES + 1)
     key[0] = m
     for j in range(m):
         key[1 + 2 * j], key[2 + 2 * j] = st[j], _decimal(ln[j])
@@ -314,9 +335,16 @@ def _take(steer: np.ndarray, length: np.ndarray, n: int, backwards: bool, refl: 
     seen[nseen, :] = key
     nseen += 1
     ex, ey, eth = 0.0, 0.0, 0.0
-    for j in range(m):
-        ex, ey, eth = _advance(ex, ey, eth, st[j], ln[j])
-    if hypot(ex - x, ey - y) > END_TOL or abs(_mod2pi(eth - phi)) > END_TOL:
+    es, ec = 0.0, 1.0                            # sin(0.0), cos(0.0): exact in every libm
+    for j in range(m):                           # `_advance` piece by piece, each sine and cosine once
+        if st[j] == 0:
+            ex, ey = ex + ln[j] * ec, ey + ln[j] * es
+        else:
+            eth = eth + st[j] * ln[j]
+            s2, c2 = math.sin(eth), math.cos(eth)
+            ex, ey = ex + (s2 - es) / st[j], ey - (c2 - ec) / st[j]
+            es, ec = s2, c2
+    if _beyond(ex - x, ey - y, END_TOL) or abs(_mod2pi(eth - phi)) > END_TOL:
         return nseen, at
     total = 0.0
     cusp = 0
@@ -330,33 +358,33 @@ def _take(steer: np.ndarray, length: np.ndarray, n: int, backwards: bool, refl: 
 
 
 @njit
-def _reeds_shepp(sx: float, sy: float, sth: float, gx: float, gy: float, gth: float, radius: float,
-                 pieces: np.ndarray, nps: np.ndarray, lens: np.ndarray, cusps: np.ndarray, at: int) -> int:
+def _reeds_shepp(sx: float, sy: float, sth: float, gx: float, gy: float, gth: float, radius: float, at: int,
+                 work: Work) -> int:
     """`manoeuvre.reeds_shepp` from (sx, sy, sth) to (gx, gy, gth): its paths, shortest first,
-    appended to the candidates from `at`; returns the new count (DEFER: plan in Python)."""
+    appended to the scratch's candidates from `at`; returns the new count (DEFER: plan in Python)."""
+    pieces, nps, lens, cusps, _, _, steer, _, length, _, _, _, _ = work
     dx, dy = gx - sx, gy - sy
     c, s = math.cos(sth), math.sin(sth)
     x, y, phi = (c * dx + s * dy) / radius, (-s * dx + c * dy) / radius, _mod2pi(gth - sth)
-    seen = np.empty((MAX_WORDS, 2 * MAX_PIECES + 1))
     nseen = 0
-    steer = np.empty(MAX_PIECES, dtype=np.int64)
-    length = np.empty(MAX_PIECES)
     first = at
     xb, yb = x * math.cos(phi) + y * math.sin(phi), x * math.sin(phi) - y * math.cos(phi)
+    # the transforms' phi, flip * refl * phi, is one of two values: their sines and cosines
+    p1, p2 = 1 * phi, -1 * phi
+    s1, c1, s2, c2 = math.sin(p1), math.cos(p1), math.sin(p2), math.cos(p2)
     for f in range(8):
         for flip in (1, -1):
             for refl in (1, -1):
-                n = _formula(f, flip * x, refl * y, flip * refl * phi, steer, length)
+                fp, sp, cp = (p1, s1, c1) if flip * refl == 1 else (p2, s2, c2)
+                n = _formula(f, flip * x, refl * y, fp, sp, cp, steer, length)
                 if n > 0:
-                    nseen, at = _take(steer, length, n, False, refl, float(flip), x, y, phi, radius, seen, nseen,
-                                      pieces, nps, lens, cusps, at)
+                    nseen, at = _take(n, False, refl, float(flip), x, y, phi, radius, nseen, at, work)
                     if at < 0:
                         return DEFER
                 if _BACKWARDS[f]:
-                    n = _formula(f, flip * xb, refl * yb, flip * refl * phi, steer, length)
+                    n = _formula(f, flip * xb, refl * yb, fp, sp, cp, steer, length)
                     if n > 0:
-                        nseen, at = _take(steer, length, n, True, refl, float(flip), x, y, phi, radius, seen, nseen,
-                                          pieces, nps, lens, cusps, at)
+                        nseen, at = _take(n, True, refl, float(flip), x, y, phi, radius, nseen, at, work)
                         if at < 0:
                             return DEFER
     for i in range(first + 1, at):               # stable insertion sort by length (list.sort)
@@ -395,10 +423,10 @@ def _inside(x: float, y: float, box: np.ndarray, at: int, slack: float) -> bool:
 
 
 @njit
-def _pose_fits(x: float, y: float, th: float, rod: float, boxes: np.ndarray, slack: float) -> bool:
+def _pose_fits(x: float, y: float, c: float, s: float, rod: float, boxes: np.ndarray, slack: float) -> bool:
     """One sample of `Arena.clearance(...) >= -slack`: the rear point in the rear box, the front
-    point (rod ahead along th) in the front box."""
-    return _inside(x, y, boxes, 0, slack) and _inside(x + rod * math.cos(th), y + rod * math.sin(th), boxes, 4, slack)
+    point (rod ahead along the heading whose cosine and sine are c, s) in the front box."""
+    return _inside(x, y, boxes, 0, slack) and _inside(x + rod * c, y + rod * s, boxes, 4, slack)
 
 
 @njit
@@ -416,8 +444,9 @@ def _clearance(x: float, y: float, th: float, rod: float, boxes: np.ndarray) -> 
 def _fits(sx: float, sy: float, sth: float, pieces: np.ndarray, n: int, rod: float, boxes: np.ndarray,
           slack: float) -> bool:
     """`manoeuvre.fits`: every `_poses` sample (every ≤ CHECK_STEP, piece by piece in closed
-    form from the piece's start) inside the arena within `slack`."""
-    if not _pose_fits(sx, sy, sth, rod, boxes, slack):
+    form from the piece's start) inside the arena within `slack`. A sample's heading is the
+    angle the rear point's closed form took the sine and cosine of: the front point reuses them."""
+    if not _pose_fits(sx, sy, math.cos(sth), math.sin(sth), rod, boxes, slack):
         return False
     x, y, th = sx, sy, sth
     for j in range(n):
@@ -428,10 +457,11 @@ def _fits(sx: float, sy: float, sth: float, pieces: np.ndarray, n: int, rod: flo
         for i in range(1, m + 1):
             d = ln * i / m
             if straight:
-                ok = _pose_fits(x + d * c, y + d * s, th, rod, boxes, slack)
+                ok = _pose_fits(x + d * c, y + d * s, c, s, rod, boxes, slack)
             else:
                 pth = th + k * d
-                ok = _pose_fits(x + (math.sin(pth) - s) / k, y - (math.cos(pth) - c) / k, pth, rod, boxes, slack)
+                cp, sp = math.cos(pth), math.sin(pth)
+                ok = _pose_fits(x + (sp - s) / k, y - (cp - c) / k, cp, sp, rod, boxes, slack)
             if not ok:
                 return False
         x, y, th = drive(x, y, th, k, ln)
@@ -442,17 +472,33 @@ def _fits(sx: float, sy: float, sth: float, pieces: np.ndarray, n: int, rod: flo
 def _truncate(sx: float, sy: float, sth: float, pieces: np.ndarray, n: int, length: float, cusps: int,
               cx: float, cy: float, rod: float, reach: float, out: np.ndarray) -> tuple[int, float, int]:
     """`manoeuvre.truncate`: the path up to where the front point first comes within `reach` of
-    (cx, cy), its pieces in `out`; returns (pieces, length, cusps)."""
+    (cx, cy), its pieces in `out`; returns (pieces, length, cusps). Each step is `drive` from
+    the piece's start written out, the front point reusing its sine and cosine; `hypot` is
+    skipped where the squared distance is so far above reach² that hypot > reach is certain
+    (a relative margin of 1e-9 against rounding errors of a few 1e-16; for reach ≥ 1e-100,
+    where no square underflows to matter)."""
     x, y, th = sx, sy, sth
     done = 0.0
+    far = reach * reach * (1.0 + 1e-9) if reach >= 1e-100 else math.inf
     for j in range(n):
         k, ln = pieces[0, j], pieces[1, j]
         m = max(1, int(math.ceil(abs(ln) / CHECK_STEP)))
+        straight = abs(k) < 1e-12
+        c, s = math.cos(th), math.sin(th)
         for i in range(1, m + 1):
-            qx, qy, qth = drive(x, y, th, k, ln * i / m)
-            if hypot(qx + rod * math.cos(qth) - cx, qy + rod * math.sin(qth) - cy) <= reach:
+            d = ln * i / m
+            if straight:
+                qx, qy, qc, qs = x + d * c, y + d * s, c, s
+            else:
+                th2 = th + k * d
+                qc, qs = math.cos(th2), math.sin(th2)
+                qx, qy = x + (qs - s) / k, y - (qc - c) / k
+            ex, ey = qx + rod * qc - cx, qy + rod * qs - cy
+            if ex * ex + ey * ey > far:
+                continue
+            if hypot(ex, ey) <= reach:
                 out[:, :j] = pieces[:, :j]
-                out[0, j], out[1, j] = k, ln * i / m
+                out[0, j], out[1, j] = k, d
                 cusp = 0
                 for p in range(1, j + 1):
                     if out[1, p - 1] * out[1, p] < 0:
@@ -477,33 +523,25 @@ def _put(out: np.ndarray, at: int, sx: float, sy: float, sth: float, pieces: np.
 @njit
 def _best(sx: float, sy: float, sth: float, goals: np.ndarray, ngoals: int, radius: float, boxes: np.ndarray,
           rod: float, slack: float, target: bool, cx: float, cy: float, reach: float, out: np.ndarray,
-          at: int) -> int:
+          at: int, work: Work) -> int:
     """`manoeuvre._best` from (sx, sy, sth) to the first `ngoals` rows of `goals` (with `target`:
     each word cut at (cx, cy) within `reach`): the path into `out` from `at`; returns 1 (found),
     0 (None) or DEFER."""
-    cap = max(1, ngoals * MAX_WORDS)
-    pieces = np.zeros((cap, 2, MAX_PIECES))
-    nps = np.zeros(cap, dtype=np.int64)
-    lens = np.zeros(cap)
-    cusps = np.zeros(cap, dtype=np.int64)
+    pieces, nps, lens, cusps, costs, _, _, _, _, _, _, q, best = work
     count = 0
     for g in range(ngoals):
-        count = _reeds_shepp(sx, sy, sth, goals[g, 0], goals[g, 1], goals[g, 2], radius, pieces, nps, lens, cusps,
-                             count)
+        count = _reeds_shepp(sx, sy, sth, goals[g, 0], goals[g, 1], goals[g, 2], radius, count, work)
         if count < 0:
             return DEFER
-    costs = np.empty(count)
     for i in range(count):
         costs[i] = _cost(pieces[i], nps[i], lens[i], cusps[i])
-    order = np.argsort(costs, kind="mergesort")   # stable: list.sort
+    order = np.argsort(costs[:count], kind="mergesort")   # stable: list.sort
     if not target:
         for i in order:
             if _fits(sx, sy, sth, pieces[i], nps[i], rod, boxes, slack):
                 _put(out, at, sx, sy, sth, pieces[i], nps[i], lens[i], cusps[i])
                 return 1
         return 0
-    q = np.zeros((2, MAX_PIECES))
-    best = np.zeros((2, MAX_PIECES))
     found = False
     best_n, best_len, best_cusps, best_cost = 0, 0.0, 0, 0.0
     for i in order[:SHORTLIST]:
@@ -542,8 +580,9 @@ def plan_kernel(sx: float, sy: float, sth: float, cx: float, cy: float, rod: flo
             ngoals += 1
     if ngoals == 0:
         return
+    work = _work(ngoals)
     slack = pmax(0.0, -_clearance(sx, sy, sth, rod, boxes)) + 1e-6
-    found = _best(sx, sy, sth, goals, ngoals, radius, boxes, rod, slack, True, cx, cy, reach, out, 1)
+    found = _best(sx, sy, sth, goals, ngoals, radius, boxes, rod, slack, True, cx, cy, reach, out, 1, work)
     if found != 0:
         out[0] = found
         return
@@ -563,21 +602,21 @@ def plan_kernel(sx: float, sy: float, sth: float, cx: float, cy: float, rod: flo
         dist[v] = hypot(sx - vias[v, 0], sy - vias[v, 1]) + hypot(vias[v, 0] - cx, vias[v, 1] - cy)
     order = np.argsort(dist, kind="mergesort")    # stable: list.sort
     for v in order[:VIA_TRIES]:
-        first = _best(sx, sy, sth, vias[v:v + 1], 1, radius, boxes, rod, slack, False, cx, cy, reach, out, 1)
+        first = _best(sx, sy, sth, vias[v:v + 1], 1, radius, boxes, rod, slack, False, cx, cy, reach, out, 1, work)
         if first < 0:
             out[0] = DEFER
             return
         if first == 0:
             continue
         vx, vy, vth = vias[v, 0], vias[v, 1], vias[v, 2]
-        second = _best(vx, vy, vth, goals, ngoals, radius, boxes, rod, 1e-6, True, cx, cy, reach, out, 1 + BLOCK)
+        second = _best(vx, vy, vth, goals, ngoals, radius, boxes, rod, 1e-6, True, cx, cy, reach, out, 1 + BLOCK,
+                       work)
         if second < 0:
             out[0] = DEFER
             return
         if second == 1:
             out[0] = 2
             return
-    return
 
 
 @njit
