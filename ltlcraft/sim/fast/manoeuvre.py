@@ -7,8 +7,9 @@ float bits, or None. The kernels mirror the reference operation for operation: t
 formulas under the same transforms in `_words`' order, the same de-duplication, end check,
 metric pieces, sums and sorts, the same `goal_poses`, `truncate`, `_best` and via grid. How
 the reference's Python is reproduced where numba's defaults would differ:
-- `math.hypot` and `math.dist` (CPython's own `vector_norm` for both) are `pymath.hypot`;
-  builtin `max` is `pymath.pmax`;
+- `math.hypot` and `math.dist` (CPython's own `vector_norm` for both: 0 differences between
+  dist(p, q) and hypot(p - q) in 10^6 random pairs) are `pymath.hypot`; builtin `max` is
+  `pymath.pmax`;
 - the stable `list.sort`s are stable sorts (insertion sort, `argsort(kind="mergesort")`), so ties
   keep the reference's order; costs and distances are finite, so `<` orders them as Python does;
 - `reeds_shepp` skips a word whose key `(steer, round(length, 9))` was seen: `_decimal` gives
@@ -19,10 +20,18 @@ the reference's Python is reproduced where numba's defaults would differ:
   where a minimum's sign of zero cannot change the result; with finite inputs it has no NaN, so
   a path fits exactly when every sample's four box distances, both points, are >= -slack
   (checked sample by sample, stopping at the first that is not).
+- a sine or cosine the reference takes twice of the same value is taken once (a transform's
+  phi, a sample's heading for its front point, a piece's end for the next piece's start);
+- `hypot(d) > tol` (a word's end check) and `hypot(d) <= reach` (a truncation step) are decided
+  from the squared distance where that is certain: more than a relative 1e-9 from tol² (for
+  the end check), above reach² (for a step); rounding errors are a few 1e-16. By hypot itself
+  otherwise.
 np.sin/np.cos on arrays (`_poses`, `Arena.clearance`) equal math.sin/cos here (the equality
-tests compare whole plans). Inputs outside that ground (a non-finite start, centre, rod or box,
-a radius <= 0, a word piece of 1e6 radii or more) return DEFER from the kernel and the Python
-`plan_leg` plans: `plan_leg` here is the reference's result in every case.
+tests compare whole plans). The reference's constants are compiled in: numba's cache for them
+is keyed on every simulator source (`ltlcraft.sim.fast.jit.cache_dir`). Inputs outside that
+ground (a non-finite start, centre, rod or box, a radius <= 0, a word piece of 1e6 radii or
+more) return DEFER from the kernel and the Python `plan_leg` plans: `plan_leg_fast` is the
+reference's result in every case.
 
 A path in the kernels is its start pose, `n` pieces in two rows of a (2, MAX_PIECES) array
 (curvature, signed length in metres), its length and cusps. `plan_kernel` writes its result into
@@ -39,6 +48,7 @@ from ltlcraft.sim.fast.jit import njit
 from ltlcraft.sim.fast.pymath import hypot, pmax
 from ltlcraft.sim.manoeuvre import (
     _EPS,
+    _FORMULAS,
     CHECK_STEP,
     CUSP_COST,
     END_TOL,
@@ -61,8 +71,8 @@ from ltlcraft.sim.manoeuvre import (
 #: (8 formulas × 4 transforms, 3 of them also read backwards).
 MAX_PIECES = 5
 MAX_WORDS = 44
-#: Whether each base formula's time-reversed form is a word too (`_FORMULAS`' order).
-_BACKWARDS = (False, False, True, False, False, True, True, False)
+#: Whether each base formula's time-reversed form is a word too (`_FORMULAS`' order, `_formula`'s).
+_BACKWARDS = tuple(backwards for _, backwards in _FORMULAS)
 #: A word piece this long (unit radius) or longer: `_decimal` would not be exact, plan in Python.
 _LONGEST = 1e6
 #: `plan_kernel`'s status: the kernel cannot promise the reference's bits (see the docstring).
