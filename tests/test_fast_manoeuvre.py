@@ -175,6 +175,7 @@ def test_left_to_python() -> None:
     open_arena = Arena.of(((0.0, 0.0), (5.0, 5.0)), 0.2, 0.2, 0.05)
     start, center, rod, radius = (1.0, 1.0, 0.3), (4.0, 3.5), 0.5, 5e-7
     out = np.empty(fm.OUT_SIZE)
-    fm.plan_kernel(*start, *center, rod, radius, np.array((*open_arena.rear, *open_arena.front)), 0.2, out)
+    fm.plan_kernel(*start, *center, rod, radius, np.array((*open_arena.rear, *open_arena.front)), 0.2, out,
+                   *fm.scratch())
     assert out[0] == fm.DEFER
     assert check_leg(start, center, rod, radius, open_arena, 0.2) is not None

@@ -40,6 +40,7 @@ START_X, START_Y, START_TH, N_PIECES, LENGTH, CUSPS and the pieces (curvature, l
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -296,20 +297,42 @@ def drive(x: float, y: float, th: float, curvature: float, length: float) -> tup
     return x + (math.sin(th2) - math.sin(th)) / curvature, y - (math.cos(th2) - math.cos(th)) / curvature, th2
 
 
-#: The scratch arrays of one `plan_kernel` call (`_work`): the candidates of a `_best` (pieces,
-#: piece counts, lengths, cusps, costs), a `reeds_shepp`'s seen keys, one word (base steers and
-#: lengths, transformed steers and lengths, key) and two paths' pieces (a truncation, the best).
+#: The scratch arrays of `plan_kernel` (`scratch`: the kernels allocate nothing, they are
+#: compiled without numba's runtime): the candidates of a `_best` (pieces, piece counts, lengths,
+#: cusps, costs), a `reeds_shepp`'s seen keys, one word (base steers and lengths, transformed
+#: steers and lengths, key), two paths' pieces (a truncation, the best), and the candidates'
+#: order with the merge sort's second buffer.
 Work = tuple[np.ndarray, ...]
+#: `plan_kernel`'s own scratch: the goal poses, the via poses, their distances, order and buffer.
+Grid = tuple[np.ndarray, ...]
 
 
 @njit
-def _work(ngoals: int) -> Work:
-    cap = max(1, ngoals * MAX_WORDS)
-    return (np.empty((cap, 2, MAX_PIECES)), np.empty(cap, dtype=np.int64), np.empty(cap),
-            np.empty(cap, dtype=np.int64), np.empty(cap), np.empty((MAX_WORDS, 2 * MAX_PIECES + 1)),
-            np.empty(MAX_PIECES, dtype=np.int64), np.empty(MAX_PIECES, dtype=np.int64), np.empty(MAX_PIECES),
-            np.empty(MAX_PIECES), np.empty(2 * MAX_PIECES + 1), np.empty((2, MAX_PIECES)),
-            np.empty((2, MAX_PIECES)))
+def _stable_order(keys: np.ndarray, n: int, order: np.ndarray, spare: np.ndarray) -> None:
+    """order[:n]: the indices 0..n-1 by key, ties in index order (what a stable sort gives, as
+    `list.sort`); a bottom-up merge sort through `spare`."""
+    for i in range(n):
+        order[i] = i
+    src, dst = order, spare
+    in_spare = False
+    width = 1
+    while width < n:
+        for lo in range(0, n, 2 * width):
+            mid, hi = min(lo + width, n), min(lo + 2 * width, n)
+            i, j = lo, mid
+            for k in range(lo, hi):
+                if j < hi and (i >= mid or keys[src[j]] < keys[src[i]]):
+                    dst[k] = src[j]
+                    j += 1
+                else:
+                    dst[k] = src[i]
+                    i += 1
+        src, dst = dst, src
+        in_spare = not in_spare
+        width *= 2
+    if in_spare:
+        for i in range(n):
+            order[i] = spare[i]
 
 
 @njit
@@ -319,7 +342,7 @@ def _take(n: int, backwards: bool, refl: int, flip: float, x: float, y: float, p
     transformed, short pieces dropped, skipped when its key was seen, else (when it ends at the
     goal) appended as candidate `at` in metric pieces. Returns the new (seen count, candidate
     count); candidate count DEFER past `_LONGEST`."""
-    pieces, nps, lens, cusps, _, seen, steer, st, length, ln, key, _, _ = work
+    pieces, nps, lens, cusps, _, seen, steer, st, length, ln, key, _, _, _, _ = work
     m = 0
     for j in range(n):
         i = n - 1 - j if backwards else j
@@ -342,7 +365,8 @@ def _take(n: int, backwards: bool, refl: int, flip: float, x: float, y: float, p
                     break
             if same:
                 return nseen, at
-    seen[nseen, :] = key
+    for j in range(2 * m + 1):
+        seen[nseen, j] = key[j]
     nseen += 1
     ex, ey, eth = 0.0, 0.0, 0.0
     es, ec = 0.0, 1.0                            # sin(0.0), cos(0.0): exact in every libm
@@ -372,7 +396,7 @@ def _reeds_shepp(sx: float, sy: float, sth: float, gx: float, gy: float, gth: fl
                  work: Work) -> int:
     """`manoeuvre.reeds_shepp` from (sx, sy, sth) to (gx, gy, gth): its paths, shortest first,
     appended to the scratch's candidates from `at`; returns the new count (DEFER: plan in Python)."""
-    pieces, nps, lens, cusps, _, _, steer, _, length, _, _, _, _ = work
+    pieces, nps, lens, cusps, _, _, steer, _, length, _, _, _, _, _, _ = work
     dx, dy = gx - sx, gy - sy
     c, s = math.cos(sth), math.sin(sth)
     x, y, phi = (c * dx + s * dy) / radius, (-s * dx + c * dy) / radius, _mod2pi(gth - sth)
@@ -507,7 +531,7 @@ def _truncate(sx: float, sy: float, sth: float, pieces: np.ndarray, n: int, leng
             if ex * ex + ey * ey > far:
                 continue
             if hypot(ex, ey) <= reach:
-                out[:, :j] = pieces[:, :j]
+                _copy(pieces, out, j)
                 out[0, j], out[1, j] = k, d
                 cusp = 0
                 for p in range(1, j + 1):
@@ -516,8 +540,15 @@ def _truncate(sx: float, sy: float, sth: float, pieces: np.ndarray, n: int, leng
                 return j + 1, done + abs(ln) * i / m, cusp
         done += abs(ln)
         x, y, th = drive(x, y, th, k, ln)
-    out[:, :n] = pieces[:, :n]
+    _copy(pieces, out, n)
     return n, length, cusps
+
+
+@njit
+def _copy(src: np.ndarray, dst: np.ndarray, n: int) -> None:
+    """A path's first n pieces from src to dst."""
+    for j in range(n):
+        dst[0, j], dst[1, j] = src[0, j], src[1, j]
 
 
 @njit
@@ -537,7 +568,7 @@ def _best(sx: float, sy: float, sth: float, goals: np.ndarray, ngoals: int, radi
     """`manoeuvre._best` from (sx, sy, sth) to the first `ngoals` rows of `goals` (with `target`:
     each word cut at (cx, cy) within `reach`): the path into `out` from `at`; returns 1 (found),
     0 (None) or DEFER."""
-    pieces, nps, lens, cusps, costs, _, _, _, _, _, _, q, best = work
+    pieces, nps, lens, cusps, costs, _, _, _, _, _, _, q, best, order, spare = work
     count = 0
     for g in range(ngoals):
         count = _reeds_shepp(sx, sy, sth, goals[g, 0], goals[g, 1], goals[g, 2], radius, count, work)
@@ -545,26 +576,26 @@ def _best(sx: float, sy: float, sth: float, goals: np.ndarray, ngoals: int, radi
             return DEFER
     for i in range(count):
         costs[i] = _cost(pieces[i], nps[i], lens[i], cusps[i])
-    order = np.argsort(costs[:count], kind="mergesort")   # stable: list.sort
+    _stable_order(costs, count, order, spare)
     if not target:
-        for i in order:
+        for i in order[:count]:
             if _fits(sx, sy, sth, pieces[i], nps[i], rod, boxes, slack):
                 _put(out, at, sx, sy, sth, pieces[i], nps[i], lens[i], cusps[i])
                 return 1
         return 0
     found = False
     best_n, best_len, best_cusps, best_cost = 0, 0.0, 0, 0.0
-    for i in order[:SHORTLIST]:
+    for i in order[:min(count, SHORTLIST)]:
         qn, qlen, qcusps = _truncate(sx, sy, sth, pieces[i], nps[i], lens[i], cusps[i], cx, cy, rod, reach, q)
         qcost = _cost(q, qn, qlen, qcusps)
         if (not found or qcost < best_cost) and _fits(sx, sy, sth, q, qn, rod, boxes, slack):
             found = True
-            best[:, :] = q
+            _copy(q, best, qn)
             best_n, best_len, best_cusps, best_cost = qn, qlen, qcusps, qcost
     if found:
         _put(out, at, sx, sy, sth, best, best_n, best_len, best_cusps)
         return 1
-    for i in order[SHORTLIST:]:
+    for i in order[SHORTLIST:count]:
         if _fits(sx, sy, sth, pieces[i], nps[i], rod, boxes, slack):
             qn, qlen, qcusps = _truncate(sx, sy, sth, pieces[i], nps[i], lens[i], cusps[i], cx, cy, rod, reach, q)
             _put(out, at, sx, sy, sth, q, qn, qlen, qcusps)
@@ -574,12 +605,12 @@ def _best(sx: float, sy: float, sth: float, goals: np.ndarray, ngoals: int, radi
 
 @njit
 def plan_kernel(sx: float, sy: float, sth: float, cx: float, cy: float, rod: float, radius: float,
-                boxes: np.ndarray, reach: float, out: np.ndarray) -> None:
+                boxes: np.ndarray, reach: float, out: np.ndarray, work: Work, grid: Grid) -> None:
     """`manoeuvre.plan_leg` from the rear pose (sx, sy, sth) to the front point on (cx, cy) in the
     obstacle-free arena `boxes` (rear box, front box: x0, y0, x1, y1 each): the status and the
-    paths into `out` (the module's docstring)."""
+    paths into `out` (the module's docstring); `work` and `grid` from `scratch`."""
+    goals, vias, dist, vorder, vspare = grid
     out[0] = 0
-    goals = np.empty((2 + GOAL_HEADINGS, 3))
     ngoals = 0
     extra = (sth, math.atan2(cy - sy, cx - sx))
     for h in range(2 + GOAL_HEADINGS):
@@ -590,14 +621,12 @@ def plan_kernel(sx: float, sy: float, sth: float, cx: float, cy: float, rod: flo
             ngoals += 1
     if ngoals == 0:
         return
-    work = _work(ngoals)
     slack = pmax(0.0, -_clearance(sx, sy, sth, rod, boxes)) + 1e-6
     found = _best(sx, sy, sth, goals, ngoals, radius, boxes, rod, slack, True, cx, cy, reach, out, 1, work)
     if found != 0:
         out[0] = found
         return
     x0, y0, x1, y1 = boxes[0], boxes[1], boxes[2], boxes[3]
-    vias = np.empty((VIA_GRID * VIA_GRID * VIA_HEADINGS, 3))
     nvias = 0
     for i in range(VIA_GRID):
         for j in range(VIA_GRID):
@@ -607,11 +636,10 @@ def plan_kernel(sx: float, sy: float, sth: float, cx: float, cy: float, rod: flo
                 if _clearance(vx, vy, vth, rod, boxes) >= 0.0:
                     vias[nvias, 0], vias[nvias, 1], vias[nvias, 2] = vx, vy, vth
                     nvias += 1
-    dist = np.empty(nvias)
     for v in range(nvias):
         dist[v] = hypot(sx - vias[v, 0], sy - vias[v, 1]) + hypot(vias[v, 0] - cx, vias[v, 1] - cy)
-    order = np.argsort(dist, kind="mergesort")    # stable: list.sort
-    for v in order[:VIA_TRIES]:
+    _stable_order(dist, nvias, vorder, vspare)
+    for v in vorder[:min(nvias, VIA_TRIES)]:
         first = _best(sx, sy, sth, vias[v:v + 1], 1, radius, boxes, rod, slack, False, cx, cy, reach, out, 1, work)
         if first < 0:
             out[0] = DEFER
@@ -630,14 +658,12 @@ def plan_kernel(sx: float, sy: float, sth: float, cx: float, cy: float, rod: flo
 
 
 @njit
-def sample_kernel(sx: float, sy: float, sth: float, pieces: np.ndarray, n: int, ds: float) -> np.ndarray:
-    """`Path.sample(ds)` as a (6, m) array: x, y, theta, curvature, direction, distance left."""
-    m = 1
-    for j in range(n):
-        m += max(1, int(math.ceil(abs(pieces[1, j]) / ds)))
-    out = np.empty((6, m))
+def sample_kernel(sx: float, sy: float, sth: float, pieces: np.ndarray, n: int, ds: float, out: np.ndarray) -> None:
+    """`Path.sample(ds)` into the rows of `out` (7, m), m the samples (`sample_count`): x, y, theta,
+    curvature, direction, distance left, and the distance driven (scratch)."""
+    m = out.shape[1]
+    dist = out[6]
     out[0, 0], out[1, 0], out[2, 0] = sx, sy, sth
-    dist = np.empty(m)
     dist[0] = 0.0
     x, y, th = sx, sy, sth
     at = 1
@@ -661,10 +687,25 @@ def sample_kernel(sx: float, sy: float, sth: float, pieces: np.ndarray, n: int, 
         if i < m - 1 and out[4, i + 1] != out[4, i]:
             end = i
         out[5, i] = dist[end] - dist[i]
-    return out
 
 
 # -- Python side -----------------------------------------------------------------------------------
+@functools.lru_cache(maxsize=1)
+def scratch() -> tuple[Work, Grid]:
+    """`plan_kernel`'s scratch arrays, one set a process: a plan overwrites the last one's (the
+    kernels hold the GIL, so two threads cannot plan at once)."""
+    cap = (2 + GOAL_HEADINGS) * MAX_WORDS
+    vias = VIA_GRID * VIA_GRID * VIA_HEADINGS
+    work = (np.empty((cap, 2, MAX_PIECES)), np.empty(cap, dtype=np.int64), np.empty(cap),
+            np.empty(cap, dtype=np.int64), np.empty(cap), np.empty((MAX_WORDS, 2 * MAX_PIECES + 1)),
+            np.empty(MAX_PIECES, dtype=np.int64), np.empty(MAX_PIECES, dtype=np.int64), np.empty(MAX_PIECES),
+            np.empty(MAX_PIECES), np.empty(2 * MAX_PIECES + 1), np.empty((2, MAX_PIECES)),
+            np.empty((2, MAX_PIECES)), np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64))
+    grid = (np.empty((2 + GOAL_HEADINGS, 3)), np.empty((vias, 3)), np.empty(vias), np.empty(vias, dtype=np.int64),
+            np.empty(vias, dtype=np.int64))
+    return work, grid
+
+
 def _pieces(path: Path) -> np.ndarray:
     a = np.zeros((2, MAX_PIECES))
     for j, (k, ln) in enumerate(path.pieces):
@@ -691,7 +732,7 @@ def plan_leg_fast(start: Pose, center: tuple[float, float], rod: float, radius: 
         return plan_leg(start, center, rod, radius, arena, reach)
     out = np.empty(OUT_SIZE)
     plan_kernel(float(start[0]), float(start[1]), float(start[2]), float(center[0]), float(center[1]), float(rod),
-                float(radius), boxes, float(reach), out)
+                float(radius), boxes, float(reach), out, *scratch())
     status = int(out[0])
     if status == DEFER:
         return plan_leg(start, center, rod, radius, arena, reach)
@@ -705,7 +746,9 @@ def plan_leg_fast(start: Pose, center: tuple[float, float], rod: float, radius: 
 
 
 def sample(path: Path, ds: float) -> PathSamples:
-    """`path.sample(ds)`, compiled."""
-    a = sample_kernel(float(path.start[0]), float(path.start[1]), float(path.start[2]), _pieces(path),
-                      len(path.pieces), float(ds))
+    """`path.sample(ds)`, compiled: as many samples as the reference takes (its own count)."""
+    m = 1 + sum(max(1, math.ceil(abs(ln) / ds)) for _, ln in path.pieces)
+    a = np.empty((7, m))
+    sample_kernel(float(path.start[0]), float(path.start[1]), float(path.start[2]), _pieces(path),
+                  len(path.pieces), float(ds), a)
     return PathSamples(a[0], a[1], a[2], a[3], a[4], a[5])
