@@ -179,3 +179,13 @@ def test_left_to_python() -> None:
                    *fm.scratch())
     assert out[0] == fm.DEFER
     assert check_leg(start, center, rod, radius, open_arena, 0.2) is not None
+
+
+def test_stable_order() -> None:
+    """The kernels' merge sort orders as Python's stable sort does: ties in index order."""
+    rng = random.Random(13)
+    order, spare = np.empty(300, dtype=np.int64), np.empty(300, dtype=np.int64)
+    for n in [*range(0, 20), *(rng.randrange(20, 300) for _ in range(200))]:
+        keys = np.array([rng.choice((0.5, 1.0, 1.5, -0.0, 0.0, rng.uniform(-2.0, 2.0))) for _ in range(n)])
+        fm._stable_order(keys, n, order, spare)
+        assert order[:n].tolist() == sorted(range(n), key=lambda i: keys[i])
