@@ -12,9 +12,9 @@ Path.sample against sample, byte for byte), and prints per outcome (no plan, one
 through the via grid) the legs, the differing ones and the CPU per plan of each side
 (time.process_time; the compiled code loaded before timing).
 
-Reference (this machine kind, 2 cores shared, load ~3.5; --legs 20000 --seed 1): 0 differing
-legs of 20,000 (no plan 9,108, one path 10,546, via grid 346); CPU per plan, reference / compiled:
-no plan 12.5 / 0.43 ms, one path 5.3 / 0.21 ms, via grid 28.1 / 1.1 ms.
+Reference (this machine kind, 2 cores shared, load ~3.5; --legs 5000 --seed 1): 0 differing
+legs of 5,000 (no plan 2,300, one path 2,639, via grid 61); CPU per plan, reference / compiled:
+no plan 5.73 / 0.104 ms, one path 8.44 / 0.352 ms, via grid 73.3 / 1.19 ms.
 """
 from __future__ import annotations
 
