@@ -10,8 +10,9 @@ the reference's Python is reproduced where numba's defaults would differ:
 - `math.hypot` and `math.dist` (CPython's own `vector_norm` for both: 0 differences between
   dist(p, q) and hypot(p - q) in 10^6 random pairs) are `pymath.hypot`; builtin `max` is
   `pymath.pmax`;
-- the stable `list.sort`s are stable sorts (insertion sort, `argsort(kind="mergesort")`), so ties
-  keep the reference's order; costs and distances are finite, so `<` orders them as Python does;
+- the stable `list.sort`s are stable sorts (an insertion sort of a goal's words by length,
+  `_stable_order`'s merge sort elsewhere), so ties keep the reference's order; costs and
+  distances are finite, so `<` orders them as Python does;
 - `reeds_shepp` skips a word whose key `(steer, round(length, 9))` was seen: `_decimal` gives
   the integer N = round-half-even(length * 10**9), exactly (an error-free product), and two
   keys are equal exactly when their N's are (CPython's `round(x, 9)` is the double nearest to
