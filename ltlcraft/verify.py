@@ -194,7 +194,10 @@ def _differences(trace: Any, spec: Any, path: str) -> Iterator[str]:
 
 
 def require_same_mission(recorded: Mission, spec: Mission, trace: str) -> None:
-    """Raise SpecError naming the first fields where the spec differs from the trace's mission."""
+    """Raise SpecError naming the first fields where the spec differs from the trace's mission
+    (nothing to compare when they are one object: a run verified from the writer's memory)."""
+    if recorded is spec:
+        return
     diffs = list(_differences(_plain(recorded), _plain(spec), ""))
     if diffs:
         more = f" (and {len(diffs) - 3} more)" if len(diffs) > 3 else ""

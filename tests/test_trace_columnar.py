@@ -51,6 +51,21 @@ def test_round6_is_pythons_round(values) -> None:
     assert (got.view(np.int64) == want.view(np.int64)).all()
 
 
+def test_round6_into_a_column_block_of_a_bigger_array() -> None:
+    rng = np.random.default_rng(3)
+    values = np.concatenate([rng.normal(0, 50, (200, 5)), (rng.integers(-10**6, 10**6, (200, 2)) + 0.5) / 1e6,
+                             np.full((200, 1), 2e9)], axis=1)
+    values[0, 0], values[1, 1], values[2, 2] = math.nan, math.inf, -0.0
+    out = np.full((200, 12), 7.0)
+    got = round6(values, out=out[:, 2:10])
+    assert got.base is out or got.base is out.base
+    want = np.array([[round(float(v), 6) for v in row] for row in values])
+    assert (out[:, 2:10].view(np.int64) == want.view(np.int64)).all()
+    assert (out[:, :2] == 7.0).all() and (out[:, 10:] == 7.0).all()
+    assert round6(np.empty((0, 8))).shape == (0, 8)
+    assert round6(np.float64(0.1234565)).item() == round(0.1234565, 6)
+
+
 @settings(max_examples=40, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(rows=st.lists(st.tuples(*[st.one_of(finite, st.floats(-10, 10))] * N_FLOATS), min_size=1, max_size=30),
        modes=st.tuples(st.sampled_from(list(Mode)), st.sampled_from(list(Mode))), leader=st.integers(0, 1),
@@ -70,6 +85,37 @@ def test_writer_memory_is_what_reading_the_file_gives(tmp_path: Path, rows, mode
     same_trace(w.trace(), read_trace(path))
 
 
+def test_a_writer_with_no_path_keeps_the_trace_and_writes_nothing(tmp_path: Path, monkeypatch) -> None:
+    """What a sweep's unkept runs use: the trace a .npz writer would give, and no file anywhere."""
+    monkeypatch.chdir(tmp_path)
+    rows = [tuple(float(k * N_FLOATS + i) / 7 for i in range(N_FLOATS)) for k in range(5)]
+
+    def write(path: Path | None):
+        with TraceWriter(path, TraceHeader(MISSION, {}, 0, 0.001, 100.0, "test")) as w:
+            enc = SampleEncoder(w, ("A", "G"), 5.0)
+            for k, values in enumerate(rows):
+                enc.sample(values, 0, Mode.LEAD, Mode.FOLLOW, k)
+                if k == 2:
+                    enc.event(values[0], "provide", "A", {"region": "P1", "service": "pA1"})
+            enc.flush()
+            w.close("duration")
+        return w.trace()
+
+    kept = write(None)
+    assert list(tmp_path.iterdir()) == []
+    assert str(kept.path) == "<memory>"
+    same_trace(kept, write(tmp_path / "t.npz"))
+    assert [p.name for p in tmp_path.iterdir()] == ["t.npz"]
+
+
+def test_a_run_with_no_trace_file_must_keep_its_trace() -> None:
+    from ltlcraft.sim.backend import RunOptions
+
+    with pytest.raises(ValueError, match="keep"):
+        RunOptions(out=None)
+    assert RunOptions(out=None, keep=True).out is None
+
+
 def test_convert_round_trips_byte_for_byte(physical_trace_path: Path, tmp_path: Path, capsys) -> None:
     npz, back, gz = tmp_path / "t.npz", tmp_path / "t.jsonl", tmp_path / "t.jsonl.gz"
     assert main(["convert", str(physical_trace_path), str(npz)]) == 0
@@ -79,6 +125,17 @@ def test_convert_round_trips_byte_for_byte(physical_trace_path: Path, tmp_path: 
     same_trace(read_trace(npz), read_trace(physical_trace_path))
     assert npz.stat().st_size < physical_trace_path.stat().st_size
     assert f"{physical_trace_path} -> {npz}" in capsys.readouterr().out
+
+
+def test_a_gzip_trace_has_the_same_bytes_whenever_it_is_written(physical_trace_path: Path, tmp_path: Path,
+                                                               monkeypatch) -> None:
+    import time
+
+    convert(physical_trace_path, tmp_path / "a.jsonl.gz")
+    later = time.time() + 86400.0
+    monkeypatch.setattr(time, "time", lambda: later)
+    convert(physical_trace_path, tmp_path / "b" / "a.jsonl.gz")
+    assert digest(tmp_path / "a.jsonl.gz") == digest(tmp_path / "b" / "a.jsonl.gz")
 
 
 def test_run_writes_the_columnar_trace(tmp_path: Path, capsys) -> None:

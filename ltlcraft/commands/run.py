@@ -91,7 +91,8 @@ def run(args: argparse.Namespace) -> int:
     live = LiveLegs(mission, sys.stdout, bar)
     if args.engine == "fast":
         note_compile(args.engine)
-    options = RunOptions(out / TRACES[args.trace_format], seed=args.seed, cycles=args.cycles,
+    trace_path = out / TRACES[args.trace_format]
+    options = RunOptions(trace_path, seed=args.seed, cycles=args.cycles,
                          duration=args.duration, progress=bar, backend=args.backend, on_event=live, keep=True,
                          engine=args.engine)
     try:
@@ -100,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
         if bar is not None:
             bar.clear()
     # The trace as written, from memory: legs, verification and report share it (no reading back).
-    trace = result.trace if result.trace is not None else read_trace(options.out)
+    trace = result.trace if result.trace is not None else read_trace(trace_path)
     data = run_data(trace)
     live.finish(data, result)
     stalled = stall_note(data, result, deadlock_horizon(mission, plans))

@@ -38,9 +38,9 @@ class RunOptions:
     backend's name, resolved faults to inject (`ltlcraft.sim.faults.resolve`), and whether to
     keep the trace in memory as it is written (`Outcome.trace`: no reading it back), and the
     co-simulation's engine (`ENGINES`). The trace's format follows `out`'s name (`.jsonl`,
-    `.jsonl.gz`, `.npz`)."""
+    `.jsonl.gz`, `.npz`); with no `out` it is only kept in memory (`keep` is then required)."""
 
-    out: Path
+    out: Path | None
     seed: int | None = None
     cycles: int | None = None
     duration: float | None = None
@@ -50,6 +50,11 @@ class RunOptions:
     faults: tuple[Fault, ...] = ()
     keep: bool = False
     engine: str = "auto"
+
+    def __post_init__(self) -> None:
+        if self.out is None and not self.keep:
+            msg = "RunOptions: a run with no trace file (out=None) must keep its trace (keep=True)"
+            raise ValueError(msg)
 
 
 #: The co-simulation's engines: the reference loop ("python", `ltlcraft.sim.world`), its compiled
@@ -206,4 +211,7 @@ class Execution:
 
 def execute(mission: Mission, plans: Mapping[str, Plan], options: RunOptions) -> Execution:
     """Execute with the backend named in `options`: the trace written and how the run ended."""
+    if options.out is None:
+        msg = "execute needs a trace file (RunOptions.out); use run() for a trace kept in memory only"
+        raise ValueError(msg)
     return Execution(options.out, run(mission, plans, options))

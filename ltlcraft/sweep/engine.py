@@ -9,7 +9,6 @@ from __future__ import annotations
 import functools
 import multiprocessing
 import os
-import tempfile
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, replace
@@ -77,24 +76,23 @@ def run_task(task: Task) -> RunRecord:
     from ltlcraft.verify import verify_trace
 
     base: dict = {"index": task.index, "seed": task.seed, "overrides": {}, "faults": []}
-    with tempfile.TemporaryDirectory(prefix="ltlcraft-sweep-") as tmp:
-        # unkept runs go through the columnar format: no text to format for a file nobody reads
-        path = Path(task.trace) if task.trace else Path(tmp) / f"run-{task.index}.npz"
-        try:
-            base["overrides"], mission, faults = run_mission(task)
-            base["faults"] = [describe(f) for f in faults]
-            sim = mission.simulation
-            result = run(mission, plans_for(mission, task.mission),
-                         RunOptions(out=path, seed=task.seed, cycles=sim.cycles, duration=sim.duration,
-                                    faults=faults, keep=True, engine=task.engine))
-            trace = result.trace  # kept as written (what reading the file gives): no second parse
-            assert trace is not None
-            verdict = verify_trace(trace, mission, min_cycles=sim.cycles)
-            events = trace.events
-        except Exception as err:
-            if task.raise_errors:
-                raise
-            return RunRecord(**base, outcome="error", mission_time=0.0, error=f"{type(err).__name__}: {err}")
+    # an unkept run's trace stays in memory (columns, as a .npz holds them): no file nobody reads
+    path = Path(task.trace) if task.trace else None
+    try:
+        base["overrides"], mission, faults = run_mission(task)
+        base["faults"] = [describe(f) for f in faults]
+        sim = mission.simulation
+        result = run(mission, plans_for(mission, task.mission),
+                     RunOptions(out=path, seed=task.seed, cycles=sim.cycles, duration=sim.duration,
+                                faults=faults, keep=True, engine=task.engine))
+        trace = result.trace  # kept as written (what reading the file gives): no second parse
+        assert trace is not None
+        verdict = verify_trace(trace, mission, min_cycles=sim.cycles)
+        events = trace.events
+    except Exception as err:
+        if task.raise_errors:
+            raise
+        return RunRecord(**base, outcome="error", mission_time=0.0, error=f"{type(err).__name__}: {err}")
     names = [a.name for a in mission.agents]
     fig = protocol_figures(events, names, result.t)
     outcome = OUTCOME_OF_REASON[result.reason]

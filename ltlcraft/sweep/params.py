@@ -8,6 +8,7 @@ stream, so a run can be replayed alone from its seed.
 from __future__ import annotations
 
 import difflib
+import functools
 import math
 import typing
 from collections.abc import Iterator, Mapping, Sequence
@@ -71,7 +72,13 @@ def _numeric_leaves(cls: type, prefix: str = "") -> Iterator[tuple[str, type]]:
 
 def tunable_keys() -> dict[str, type]:
     """Every key `--vary` accepts, mapped to its type (float or int); SCALES keys are factors."""
-    return {**dict(_numeric_leaves(Mission)), **dict.fromkeys(SCALES, float)}
+    return dict(_tunable_keys())
+
+
+@functools.cache
+def _tunable_keys() -> tuple[tuple[str, type], ...]:
+    """`tunable_keys` once per process: walking Mission's type hints costs ~4 ms, once per run."""
+    return (*_numeric_leaves(Mission), *((k, float) for k in SCALES))
 
 
 def _unknown(key: str, known: Sequence[str]) -> SweepError:

@@ -51,24 +51,52 @@ _ARRAYS = {"t": (1, np.float64), "run": (2, np.float64), "agent": (3, np.float64
            "meta": (1, np.uint8)}
 
 
-def round6(values: np.ndarray) -> np.ndarray:
-    """`round(x, 6)` of every element, exactly (the float the JSON text of round(x, 6) reads back as).
+#: Elements `round6` works on at a time: its temporaries (8 bytes each) stay in malloc's reused
+#: heap, while fresh arrays of a whole block would be new pages, which cost a VM more to touch
+#: (~1 ms per MB) than the arithmetic on them.
+ROUND_CHUNK = 8192
+
+
+def round6(values: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """`round(x, 6)` of every element, exactly (the float the JSON text of round(x, 6) reads back as),
+    into `out` when given (an array of the same shape, e.g. a column block of a bigger one).
 
     n = rint(x·10⁶) is the right integer unless x·10⁶ lies within its rounding error of a
-    half-integer; then n/10⁶ is the correctly rounded quotient, i.e. the float nearest to the
-    6-decimal number. The few elements near a tie (and |x| ≥ 10⁹, NaN, inf) take Python's round.
+    half-integer, i.e. unless |x·10⁶ − n| (exact: n is the nearest integer) is that close to ½;
+    then n/10⁶ is the correctly rounded quotient, i.e. the float nearest to the 6-decimal number.
+    The few elements near a tie (and |x| ≥ 10⁹, NaN, inf) take Python's round. Rows are taken
+    about ROUND_CHUNK elements at a time, through temporaries reused from chunk to chunk.
     """
     a = np.asarray(values, dtype=np.float64)
+    if out is None:
+        out = np.empty(a.shape)
+    if a.ndim == 0:
+        out[()] = round(float(a), 6)
+        return out
+    step = max(1, ROUND_CHUNK // max(1, math.prod(a.shape[1:])))
+    shape = (min(step, len(a)), *a.shape[1:])
+    scaled, d, risky = np.empty(shape), np.empty(shape), np.empty(shape, dtype=bool)
     with np.errstate(over="ignore", invalid="ignore"):
-        scaled = a * 1e6
-        n = np.rint(scaled)
-        out = n / 1e6
-        frac = scaled - np.floor(scaled)
-        risky = ~(np.abs(a) < 1e9) | (np.abs(frac - 0.5) <= np.abs(scaled) * 2.3e-16 + 1e-300)
-    if risky.any():
-        idx = np.flatnonzero(risky)
-        flat = out.reshape(-1)
-        flat[idx] = [round(float(v), 6) for v in a.reshape(-1)[idx]]
+        for lo in range(0, len(a), step):
+            x, n = a[lo:lo + step], out[lo:lo + step]
+            s, e, r = scaled[:len(x)], d[:len(x)], risky[:len(x)]
+            np.multiply(x, 1e6, out=s)
+            np.rint(s, out=n)
+            np.subtract(s, n, out=e)
+            np.abs(e, out=e)
+            e -= 0.5
+            np.abs(e, out=e)                                  # distance of x·10⁶ from a half-integer
+            np.abs(s, out=s)
+            s *= 2.3e-16
+            s += 1e-300                                       # the product's rounding error, bounded
+            np.less_equal(e, s, out=r)
+            np.abs(x, out=s)
+            if not s.max() < 1e9:                             # NaN propagates: max is NaN, not < 1e9
+                r |= ~(s < 1e9)
+            n /= 1e6
+            if r.any():
+                idx = np.nonzero(r)
+                n[idx] = [round(float(v), 6) for v in x[idx]]
     return out
 
 
@@ -76,13 +104,15 @@ class ColumnBuffer:
     """Samples gathered in memory as the writer receives them, in chunks of arrays: each row the
     floats of RUN/AGENT fields in the table's order (`t`, agent 0's, agent 1's, the run's) with
     its leader, modes and violation count. Rows given as records (`add`) are kept as they are
-    (JSON writes repr); the simulator's encoder hands blocks (`add_block`), rounded as written."""
+    (JSON writes repr); the simulator's encoder hands blocks (`add_block`), rounded as written,
+    whose constant F_d is put in when the columns are made (one copy of each value in all)."""
 
     __slots__ = ("_chunks", "_pending", "agents", "n")
 
     def __init__(self, agents: tuple[str, ...]) -> None:
         self.agents = agents
-        self._chunks: list[tuple[np.ndarray, np.ndarray]] = []
+        #: (floats, codes, F_d): F_d None when the floats hold its column, else the block's value
+        self._chunks: list[tuple[np.ndarray, np.ndarray, float | None]] = []
         self._pending: list[tuple[Any, ...]] = []
         self.n = 0
 
@@ -95,27 +125,41 @@ class ColumnBuffer:
 
     def add_block(self, floats: np.ndarray, f_d: float, codes: np.ndarray) -> None:
         """Samples the simulator's encoder wrote: their floats without F_d (n, width - 1), rounded
-        here to 6 decimals, the run's F_d (kept as given: its JSON text is written) and codes (n, 4)."""
+        here to 6 decimals (into a fresh array: the caller may reuse its own), the run's F_d (kept as
+        given: its JSON text is written) and codes (n, 4), kept as given."""
         if self._pending:
             self._flush()
-        at = 1 + len(self.agents) * len(AGENT_FIELDS) + RUN_FIELDS.index("F_d")
-        self._chunks.append((np.insert(round6(floats), at, f_d, axis=1), codes))
+        self._chunks.append((round6(floats), codes, f_d))
         self.n += len(floats)
 
     def _flush(self) -> None:
         rows = np.array(self._pending, dtype=np.float64)
-        self._chunks.append((rows[:, :-4], rows[:, -4:].astype(np.int64)))
+        self._chunks.append((rows[:, :-4], rows[:, -4:].astype(np.int64), None))
         self._pending.clear()
 
-    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
-        """(floats (n, 1 + m·len(AGENT_FIELDS) + len(RUN_FIELDS)), codes (n, 4))."""
+    def columns(self) -> tuple[Columns, np.ndarray]:
+        """The samples as `Columns` and each one's violation count: every chunk copied once, straight
+        into the columns' own (column-major) arrays."""
         if self._pending:
             self._flush()
-        m = len(self.agents)
-        width = 1 + m * len(AGENT_FIELDS) + len(RUN_FIELDS)
-        if not self._chunks:
-            return np.empty((0, width)), np.empty((0, 4), dtype=np.int64)
-        return (np.concatenate([f for f, _ in self._chunks]), np.concatenate([c for _, c in self._chunks]))
+        m, k = len(self.agents), len(AGENT_FIELDS)
+        n, split, at = self.n, 1 + m * k, RUN_FIELDS.index("F_d")
+        t, leader, violations = np.empty(n), np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+        mode = np.empty((n, m), dtype=np.int64, order="F")
+        run = np.empty((n, len(RUN_FIELDS)), order="F")
+        agent = np.empty((n, m, k), order="F")
+        lo = 0
+        for floats, codes, f_d in self._chunks:
+            hi = lo + len(floats)
+            t[lo:hi], agent[lo:hi] = floats[:, 0], floats[:, 1:split].reshape(-1, m, k)
+            if f_d is None:
+                run[lo:hi] = floats[:, split:]
+            else:
+                run[lo:hi, :at], run[lo:hi, at], run[lo:hi, at + 1:] = floats[:, split:split + at], f_d, \
+                    floats[:, split + at:]
+            leader[lo:hi], mode[lo:hi], violations[lo:hi] = codes[:, 0], codes[:, 1:1 + m], codes[:, 3]
+            lo = hi
+        return Columns(self.agents, t, leader, mode, run, agent), violations
 
 
 @dataclass(frozen=True, slots=True)
@@ -169,15 +213,6 @@ class Stored:
     events: tuple[str, ...]
     event_at: np.ndarray
     end: Mapping[str, Any]
-
-
-def split_rows(agents: tuple[str, ...], floats: np.ndarray, codes: np.ndarray) -> tuple[Columns, np.ndarray]:
-    """`ColumnBuffer.arrays` as columns and the violation counts."""
-    n, m, k = len(floats), len(agents), len(AGENT_FIELDS)
-    columns = Columns(agents, floats[:, 0].copy(), codes[:, 0].copy(), np.asfortranarray(codes[:, 1:1 + m]),
-                      np.asfortranarray(floats[:, 1 + m * k:]),
-                      np.asfortranarray(floats[:, 1:1 + m * k].reshape(n, m, k)))
-    return columns, codes[:, 3].copy()
 
 
 def write_npz(fh: IO[bytes], stored: Stored) -> None:

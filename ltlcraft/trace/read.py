@@ -8,6 +8,7 @@ the file and, where there is one, the line.
 from __future__ import annotations
 
 import gzip
+import io
 import json
 import math
 import os
@@ -39,9 +40,10 @@ _KINDS = frozenset(EventKind)
 
 
 def open_text(path: Path, mode: str) -> IO[str]:
-    """A trace file as text, gzip-compressed when its name ends in `.gz`."""
+    """A trace file as text, gzip-compressed when its name ends in `.gz` (with a zero time stamp
+    in the gzip header, so the same trace gives the same bytes)."""
     if path.suffix == ".gz":
-        return gzip.open(path, mode + "t", encoding="utf-8", compresslevel=6)  # type: ignore[return-value]
+        return io.TextIOWrapper(gzip.GzipFile(path, mode + "b", compresslevel=6, mtime=0), encoding="utf-8")
     return path.open(mode, encoding="utf-8")
 
 

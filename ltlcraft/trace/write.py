@@ -18,7 +18,7 @@ from typing import IO, Any
 import numpy as np
 
 from ltlcraft.errors import LtlcraftError
-from ltlcraft.trace.columnar import MODES, SUFFIX, ColumnBuffer, Stored, codes, split_rows, write_npz
+from ltlcraft.trace.columnar import MODES, SUFFIX, ColumnBuffer, Stored, codes, write_npz
 from ltlcraft.trace.model import (
     AGENT_FIELDS,
     AGENT_LAYOUT,
@@ -33,6 +33,8 @@ from ltlcraft.trace.read import Trace, open_text, trace_from_stored
 from ltlcraft.vocab import EndReason, EventKind
 
 _KINDS = frozenset(EventKind)
+#: The path of a trace kept in memory only (`TraceWriter(None, ...)`): its messages name it so.
+MEMORY = Path("<memory>")
 
 
 def _dumps(obj: Mapping[str, Any]) -> str:
@@ -45,28 +47,34 @@ class TraceWriter:
     The format follows the name: `.npz` is the columnar trace (`ltlcraft.trace.columnar`, kept in
     memory and written at `close`), anything else JSON Lines (gzip when it ends in `.gz`),
     streamed. With `keep` (always for `.npz`) the samples and events are also kept in memory as
-    columns, so `trace()` gives the written trace without reading the file back.
+    columns, so `trace()` gives the written trace without reading the file back. With no `path`
+    the trace is only kept (as for `.npz`) and no file is written: a sweep's unkept runs, which
+    are verified from memory, so writing one would be work nobody reads (`trace().path` is
+    `MEMORY`).
     """
 
-    def __init__(self, path: str | os.PathLike[str], header: TraceHeader | Mapping[str, Any], *,
+    def __init__(self, path: str | os.PathLike[str] | None, header: TraceHeader | Mapping[str, Any], *,
                  keep: bool = False) -> None:
-        self.path = Path(path)
-        self.columnar = self.path.suffix == SUFFIX
+        self.path = MEMORY if path is None else Path(path)
+        self.columnar = path is None or self.path.suffix == SUFFIX
         # The temporary keeps the real suffix so gzip is chosen the same way.
         self._tmp = self.path.with_name(f".{self.path.name}.partial{self.path.suffix}")
         self._header = header if isinstance(header, TraceHeader) else None
         self._record = dict(header.to_json() if isinstance(header, TraceHeader) else header)
-        try:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._fh: IO[str] | IO[bytes] = self._tmp.open("wb") if self.columnar else open_text(self._tmp, "w")
-        except OSError as err:
-            raise LtlcraftError(f"{self.path}: cannot write the trace ({err.strerror or err})") from None
+        self._fh: IO[str] | IO[bytes] | None = None
+        if path is not None:
+            try:
+                self.path.parent.mkdir(parents=True, exist_ok=True)
+                self._fh = self._tmp.open("wb") if self.columnar else open_text(self._tmp, "w")
+            except OSError as err:
+                raise LtlcraftError(f"{self.path}: cannot write the trace ({err.strerror or err})") from None
         if not self.columnar:
             self._text().write(_dumps({"format": FORMAT, "version": VERSION, **self._record}) + "\n")
         self.keep = keep or self.columnar
         self.buffer: ColumnBuffer | None = None
         self._events: list[tuple[int, str]] = []
         self._end: TraceEnd | None = None
+        self._stored: Stored | None = None
         self.n_samples = 0
         self.n_events = 0
         self._closed = False
@@ -122,29 +130,39 @@ class TraceWriter:
         self.n_events += 1
 
     def stored(self) -> Stored:
-        """What has been written, as the columnar file stores it (needs `keep`)."""
+        """What has been written, as the columnar file stores it (needs `keep`); built once when
+        the writer is closed (both `close` and `trace` need it)."""
+        if self._stored is not None:
+            return self._stored
         if self.buffer is None:
             buf = ColumnBuffer(())
         else:
             buf = self.buffer
-        columns, violations = split_rows(buf.agents, *buf.arrays())
+        columns, violations = buf.columns()
         end = self._end or TraceEnd(EndReason.DURATION, self.n_samples, self.n_events)
-        return Stored(self._record, columns, violations, tuple(line for _, line in self._events),
-                      np.array([at for at, _ in self._events], dtype=np.int64), end.to_json())
+        stored = Stored(self._record, columns, violations, tuple(line for _, line in self._events),
+                        np.array([at for at, _ in self._events], dtype=np.int64), end.to_json())
+        if self._end is not None:
+            self._stored = stored
+        return stored
 
     def close(self, reason: EndReason) -> None:
-        """Write the end record and move the file into place."""
+        """Write the end record and move the file into place (in memory: only the end record)."""
         self._end = TraceEnd(EndReason(reason), self.n_samples, self.n_events)
+        fh = self._fh
+        if fh is None:
+            self._closed = True
+            return
         try:
             if self.columnar:
-                write_npz(self._fh, self.stored())  # type: ignore[arg-type]
+                write_npz(fh, self.stored())  # type: ignore[arg-type]
             else:
                 self._text().write(_dumps(self._end.to_json()) + "\n")
-            self._fh.close()
+            fh.close()
             self._closed = True
             os.replace(self._tmp, self.path)
         except OSError as err:
-            self._fh.close()
+            fh.close()
             self._closed = True
             self._tmp.unlink(missing_ok=True)
             raise LtlcraftError(f"{self.path}: cannot write the trace ({err.strerror or err})") from None
@@ -159,8 +177,9 @@ class TraceWriter:
     def abort(self) -> None:
         """Drop the partial file (on an exception)."""
         if not self._closed:
-            self._fh.close()
-            self._tmp.unlink(missing_ok=True)
+            if self._fh is not None:
+                self._fh.close()
+                self._tmp.unlink(missing_ok=True)
             self._closed = True
 
     def __enter__(self) -> TraceWriter:
