@@ -216,8 +216,13 @@ def accepts_from(aut: Buchi, starts: Iterable[int], prefix: Sequence[Iterable[st
     if not loop:
         msg = "the loop of a lasso word must not be empty"
         raise ValueError(msg)
-    letters = [letter_mask(aut, x) for x in (*prefix, *loop)]
-    length, back = len(letters), len(prefix)
+    return accepts_masks(aut, starts, [letter_mask(aut, x) for x in (*prefix, *loop)], len(prefix))
+
+
+def accepts_masks(aut: Buchi, starts: Iterable[int], letters: Sequence[int], back: int) -> bool:
+    """`accepts_from` for the word letters[:back]·letters[back:]^ω given as bitmasks over
+    `aut.atoms` (back < len(letters)): callers holding masks need not spell letters out."""
+    length = len(letters)
     nodes = [(q, 0) for q in dict.fromkeys(starts)]
     index: dict[tuple[int, int], int] = {node: k for k, node in enumerate(nodes)}
     succ: list[list[tuple[int, int]]] = []

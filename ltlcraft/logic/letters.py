@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import functools
 import operator
-from collections.abc import Sequence
 from functools import cache
 
 import numpy as np
@@ -71,12 +70,12 @@ class Letters:
         self._tables[key] = tt
         return tt
 
-    def letter(self, tt: int) -> frozenset[str]:
-        """The atoms true in the first letter of the non-empty set `tt`."""
+    def letter(self, tt: int) -> int:
+        """The first letter of the non-empty set `tt`, as a bitmask over the automaton's atoms."""
         first = (tt & -tt).bit_length() - 1
         if self.exclusive:
-            return frozenset((self.names[first],))
-        return frozenset(self.names[j] for j in range(len(self.bits)) if first >> j & 1)
+            return self.bits[first]
+        return sum(b for j, b in enumerate(self.bits) if first >> j & 1)
 
     def cubes(self, tt: int) -> tuple[tuple[int, int], ...]:
         """Cubes (pos, neg) whose union is exactly the letters of `tt` (an irredundant cover),
@@ -161,20 +160,18 @@ def merge_edges(aut: Buchi) -> Buchi:
     return normalize(Buchi(aut.atoms, tuple(edges), aut.n_acc, aut.state_acc, aut.name, aut.initial))
 
 
-def regions(tables: Sequence[int]) -> list[tuple[int, list[int]]]:
-    """Split the letters read by some edge into regions read by the same subset of edges.
+def regions(tables: dict[int, int]) -> list[tuple[int, int]]:
+    """Split the letters read by some edge into regions read by the same set of edges.
 
-    Two ways, whichever costs less: refine a partition table by table (cheap for few tables),
-    or give each letter the set of edges reading it and group letters by that set (cheap when
-    tables are small: many edges with narrow labels). Members are bitmasks of edge indices
-    until the end, so splitting copies no lists.
+    `tables` maps each distinct label (truth table) to the set of edges reading it, a bitmask
+    (of edge indices, or of anything one edge stands for); each region comes with the union of
+    the sets reading it, in a deterministic order. Two ways, whichever costs less: refine a
+    partition table by table (cheap for few tables), or give each letter the set of edges
+    reading it and group letters by that set (cheap when tables are small: many edges with
+    narrow labels).
     """
-    same: dict[int, int] = {}
-    for i, tt in enumerate(tables):
-        same[tt] = same.get(tt, 0) | 1 << i
-    by_letter = sum(tt.bit_count() for tt in same)
-    parts = _by_letters(same) if by_letter < len(same) ** 2 else _by_refinement(same)
-    return [(region, bit_indices(members)) for region, members in parts]
+    by_letter = sum(tt.bit_count() for tt in tables)
+    return _by_letters(tables) if by_letter < len(tables) ** 2 else _by_refinement(tables)
 
 
 def _by_refinement(same: dict[int, int]) -> list[tuple[int, int]]:

@@ -11,7 +11,7 @@ import functools
 import operator
 from collections.abc import Callable
 
-from ltlcraft.logic.buchi import Buchi, Edge, accepts_from, intersect, is_empty, normalize, scc_map
+from ltlcraft.logic.buchi import Buchi, Edge, accepts_masks, intersect, is_empty, normalize, scc_map
 from ltlcraft.logic.formula import Formula, Op
 from ltlcraft.logic.letters import Letters, bit_indices, regions
 
@@ -32,31 +32,29 @@ def _subsets(aut: Buchi, letters: Letters,
         for e in edges:
             into[e.dst] = into.get(e.dst, 0) | letters.table(e)
         merged.append(into)
+    alone = [_by_label(into) for into in merged]  # the same per state for one-state subsets
     start = 1 << aut.initial  # subsets are bitmasks of states
     index = {start: 0}
     subsets = [start]
     delta: list[list[tuple[int, int]]] = []
     for subset in subsets:
-        # The letters leading to each target: the successor on a letter is the set of targets
-        # whose letters hold it, so regions are split by targets, not by edges.
+        # The successor on a letter is the set of targets whose letters hold it: regions are
+        # split by targets, not by edges, and a region's set of targets is the successor.
         members = bit_indices(subset)
         if len(members) == 1:
-            into = merged[members[0]]
+            by_label = alone[members[0]]
         else:
             into = {}
             for s in members:
                 for d, tt in merged[s].items():
                     into[d] = into.get(d, 0) | tt
-        targets = list(into)
+            by_label = _by_label(into)
         out = []
-        parts = regions(list(into.values()))
-        missing = letters.full & ~functools.reduce(operator.or_, (r for r, _ in parts), 0)
+        parts = regions(by_label)
+        missing = letters.full & ~functools.reduce(operator.or_, by_label, 0)
         if missing:
-            parts.append((missing, []))  # to the empty subset: the rejecting sink
-        for region, hit in parts:
-            succ = 0
-            for i in hit:
-                succ |= 1 << targets[i]
+            parts.append((missing, 0))  # to the empty subset: the rejecting sink
+        for region, succ in parts:
             k = index.get(succ)
             if k is None:
                 if len(subsets) >= MAX_SUBSETS:
@@ -66,6 +64,15 @@ def _subsets(aut: Buchi, letters: Letters,
             out.append((region, k))
         delta.append(out)
     return delta, subsets
+
+
+def _by_label(into: dict[int, int]) -> dict[int, int]:
+    """Targets (letters per target) regrouped as: each distinct label -> the targets it leads
+    to, a bitmask, in the order of the labels' first targets."""
+    by_label: dict[int, int] = {}
+    for d, tt in into.items():
+        by_label[tt] = by_label.get(tt, 0) | 1 << d
+    return by_label
 
 
 def _parents(delta: list[list[tuple[int, int]]], start: int, inside: set[int],
@@ -86,8 +93,8 @@ def _parents(delta: list[list[tuple[int, int]]], start: int, inside: set[int],
 
 
 def _word(parent: dict[int, tuple[int, int]], start: int, goal: int,
-          letters: Letters) -> list[frozenset[str]]:
-    """Letters of the BFS path from start to goal in `parent` (`_parents`; empty if none)."""
+          letters: Letters) -> list[int]:
+    """Letters (bitmasks over the atoms) of the BFS path from start to goal in `parent` (`_parents`; empty if none)."""
     if goal not in parent:
         return []
     path = []
@@ -118,7 +125,7 @@ def _verdict(aut: Buchi, delta: list[list[tuple[int, int]]], subsets: list[int],
             if d not in inside:
                 continue
             back = [] if d == q else _word(_parents(delta, d, inside, q), d, q, letters)
-            verdicts.add(accepts_from(aut, starts, [], [letters.letter(region), *back]))
+            verdicts.add(accepts_masks(aut, starts, [letters.letter(region), *back], 0))
             probes += 1
             if len(verdicts) > 1:
                 return None
