@@ -6,7 +6,7 @@ import random
 
 from strategies import random_formula, random_word
 
-from ltlcraft.logic.containment import entails, on_constant_words, reduce_junctions
+from ltlcraft.logic.containment import entails, on_constant_words, on_two_letters, reduce_junctions
 from ltlcraft.logic.formula import And, F, G, Not, Or, U, X
 from ltlcraft.logic.lasso import holds
 from ltlcraft.logic.parse import parse
@@ -24,6 +24,24 @@ def test_constant_word_projection_matches_the_semantics() -> None:
         for _ in range(4):
             letter = frozenset(x for x in ATOMS if rng.random() < 0.5)
             assert holds(f, (), (letter,)) == holds(projected, (), (letter,)), (str(f), letter)
+
+
+def test_two_letter_tables_match_the_semantics() -> None:
+    """On every word a·ℓ^ω over the formula's atoms, f holds exactly when its two-letter
+    table has the pair (a, ℓ), and on ℓ^ω exactly when the second table has it."""
+    rng = random.Random(4)
+    for _ in range(200):
+        f = nnf(random_formula(rng, ATOMS, rng.randint(1, 12)))
+        atoms = tuple(sorted(f.atoms()))
+        k = len(atoms)
+        tables = on_two_letters(f, atoms)
+        assert tables is not None
+        now, later = tables
+        for pair in range(1 << 2 * k):
+            a = frozenset(x for j, x in enumerate(atoms) if pair >> j & 1)
+            letter = frozenset(x for j, x in enumerate(atoms) if pair >> k + j & 1)
+            assert bool(now >> pair & 1) == holds(f, (a,), (letter,)), (str(f), a, letter)
+            assert bool(later >> pair & 1) == holds(f, (), (letter,)), (str(f), letter)
 
 
 def test_entailment_is_sound() -> None:

@@ -48,7 +48,7 @@ class Buchi:
     @property
     def n_edges(self) -> int:
         """Number of edges over all states."""
-        return sum(len(out) for out in self.edges)
+        return sum(map(len, self.edges))
 
     @property
     def all_marks(self) -> int:
@@ -178,6 +178,8 @@ def normalize(aut: Buchi) -> Buchi:
 def _sorted_unique(out: Sequence[Edge]) -> tuple[Edge, ...]:
     """The distinct edges by (destination, marks, pos, neg), keyed by plain tuples: hashing and
     comparing those costs less than hashing edges and sorting them through a key function."""
+    if len(out) < 2:
+        return tuple(out)
     keyed = {(e.dst, e.marks, e.pos, e.neg): e for e in out}
     return tuple(keyed[k] for k in sorted(keyed))
 

@@ -204,10 +204,12 @@ def _maximal_edges(aut: Buchi, letters: Letters, first: Sequence[int], cls: Sequ
         present = sum(1 << c for c in by_target)
         kept = {}
         for (m, c), tt in labels.items():
-            for c2 in bit_indices(up[c] & present):  # only pairs to classes above c can dominate
-                for m2, tt2 in by_target[c2]:
-                    if tt & tt2 and not m & ~m2 and (m2, c2) != (m, c):
-                        tt &= ~tt2
+            above = up[c] & present  # only pairs to classes above c can dominate
+            if above != 1 << c or len(by_target[c]) > 1:  # else the pair alone (most pairs)
+                for c2 in bit_indices(above):
+                    for m2, tt2 in by_target[c2]:
+                        if tt & tt2 and not m & ~m2 and (m2, c2) != (m, c):
+                            tt &= ~tt2
             if tt:
                 kept[(m, c)] = tt
         result.append(kept)
@@ -278,9 +280,8 @@ def _quotient(aut: Buchi, letters: Letters, rows: Sequence[Sequence[tuple[int, i
     or `aut` itself when it would have as many states and no fewer edges.
 
     With as many classes as states, all reachable, only fewer edges would pay: the cubes (the
-    letters' covers, the costly part) are abandoned as soon as they are as many as aut's.
+    letters' covers, memoised) are counted before any edge is made.
     """
-    budget = None
     if len(rows) == aut.n_states:
         seen, work = {initial}, [initial]
         while work:
@@ -288,15 +289,10 @@ def _quotient(aut: Buchi, letters: Letters, rows: Sequence[Sequence[tuple[int, i
                 if c not in seen:
                     seen.add(c)
                     work.append(c)
-        budget = aut.n_edges if len(seen) == aut.n_states else None
-    edges = []
-    for row in rows:
-        out = tuple(Edge(c, p, q, m) for c, m, tt in row for p, q in letters.cubes(tt))
-        if budget is not None:
-            budget -= len(out)
-            if budget <= 0:
-                return aut
-        edges.append(out)
+        if (len(seen) == aut.n_states
+                and sum(len(letters.cubes(tt)) for row in rows for _, _, tt in row) >= aut.n_edges):
+            return aut
+    edges = [tuple(Edge(c, p, q, m) for c, m, tt in row for p, q in letters.cubes(tt)) for row in rows]
     return normalize(Buchi(aut.atoms, tuple(edges), aut.n_acc, aut.state_acc, aut.name, initial))
 
 

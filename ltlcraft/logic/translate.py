@@ -19,7 +19,7 @@ import math
 from collections.abc import Sequence
 
 from ltlcraft.logic.buchi import Buchi, Edge, intersect
-from ltlcraft.logic.containment import entails, expander, reduce_junctions
+from ltlcraft.logic.containment import entails, expander, on_two_letters, reduce_junctions
 from ltlcraft.logic.degen import degeneralize
 from ltlcraft.logic.exclusive import one_atom_edges, restrict
 from ltlcraft.logic.expand import Alphabet, Expander, expand, expand_bounded
@@ -263,5 +263,5 @@ def clear_caches() -> None:
     """Forget memoised translations (for benchmarks, or to bound a long-running process)."""
     for cached in (_translate, _usual, _recurrence, _tableau, _negation, _prepared, suspend,
                    first_match, is_obligation,
-                   reduce_junctions, entails, expander):
+                   reduce_junctions, entails, expander, on_two_letters):
         cached.cache_clear()
