@@ -12,7 +12,7 @@ import functools
 import operator
 
 from ltlcraft.logic.expand import Alphabet, Expander, bounded_empty
-from ltlcraft.logic.formula import FALSE, TEMPORAL_BINARY, TRUE, And, Formula, Not, Op, Or, rebuild
+from ltlcraft.logic.formula import FALSE, TEMPORAL_BINARY, TRUE, And, Formula, Not, Op, Or, with_operands
 from ltlcraft.logic.implies import implies
 from ltlcraft.logic.rewrite import nnf, simplify
 
@@ -164,7 +164,7 @@ def reduce_junctions(f: Formula) -> Formula:
     operand implied by (for `&`) or implying (for `|`) another one."""
     if not f.args or f.depth > 60:
         return f
-    node = rebuild(f.op, tuple(reduce_junctions(x) for x in f.args))
+    node = with_operands(f, tuple(reduce_junctions(x) for x in f.args))
     if (node.op in (Op.AND, Op.OR) and len(node.args) <= MAX_OPERANDS
             and all(x.size <= MAX_OPERAND_SIZE for x in node.args)):
         return simplify(_reduced(node.args, node.op is Op.AND))

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import functools
 
-from ltlcraft.logic.formula import TRUE, And, Formula, Not, Op, U, rebuild
+from ltlcraft.logic.formula import TRUE, And, Formula, Not, Op, U, rebuild, with_operands
 from ltlcraft.logic.rewrite import is_eventual, nnf
 
 
@@ -49,7 +49,7 @@ def first_match(f: Formula) -> Formula:
             b, e = split
             left = TRUE if f.op is Op.F else first_match(f.args[0])
             return U(And(left, nnf(Not(b))), And(b, first_match(e)))
-    return rebuild(f.op, tuple(first_match(y) for y in f.args))
+    return with_operands(f, tuple(first_match(y) for y in f.args))
 
 
 def _inside(f: Formula) -> Formula:

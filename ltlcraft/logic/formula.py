@@ -6,6 +6,7 @@ cheaply. Build nodes only through the smart constructors below (`ap`, `Not`, `An
 from __future__ import annotations
 
 import enum
+import operator
 import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -329,3 +330,12 @@ CONSTRUCTORS: dict[Op, Callable[..., Formula]] = {
 def rebuild(op: Op, args: tuple[Formula, ...]) -> Formula:
     """Apply the smart constructor of `op` to new operands (for tree rewriting)."""
     return CONSTRUCTORS[op](*args)
+
+
+def with_operands(f: Formula, args: tuple[Formula, ...]) -> Formula:
+    """`rebuild(f.op, args)`, or f itself when `args` are its own operands: every node is the
+    output of its operator's smart constructor, which returns such a node unchanged, so
+    rewrites leaving the operands alone need not flatten, sort and intern them again."""
+    if len(args) == len(f.args) and all(map(operator.is_, args, f.args)):
+        return f
+    return CONSTRUCTORS[f.op](*args)

@@ -26,6 +26,7 @@ from ltlcraft.logic.formula import (
     W,
     X,
     rebuild,
+    with_operands,
 )
 from ltlcraft.logic.implies import implies
 from ltlcraft.logic.parse import as_formula
@@ -308,7 +309,7 @@ def _local(f: Formula) -> Formula:
 def _simplify(f: Formula) -> Formula:
     if f.op in _LEAVES or f.op is Op.NOT:
         return f
-    node = rebuild(f.op, tuple(_simplify(x) for x in f.args))
+    node = with_operands(f, tuple(_simplify(x) for x in f.args))
     out = _local(node)
     return out if out is node else _simplify(out)
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import functools
 
-from ltlcraft.logic.formula import And, F, Formula, G, Op, Or, X, rebuild
+from ltlcraft.logic.formula import And, F, Formula, G, Op, Or, X, rebuild, with_operands
 from ltlcraft.logic.rewrite import is_eventual, is_universal
 
 # For GF (resp. FG): the junction its argument is split over, the operators stripped from its
@@ -83,4 +83,4 @@ def suspend(f: Formula) -> Formula:
         if f.op is Op.U:
             return Or(b, And(s, suspend(F(b))))
         return And(b, Or(s, suspend(G(b))))
-    return rebuild(f.op, tuple(suspend(y) for y in f.args))
+    return with_operands(f, tuple(suspend(y) for y in f.args))
