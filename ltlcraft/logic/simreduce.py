@@ -188,6 +188,26 @@ def _pairwise(aut: Buchi, letters: Letters) -> tuple[list[int], list[int]] | Non
     return cls, up
 
 
+def _all_apart(aut: Buchi, letters: Letters) -> bool:
+    """Whether no two states can simulate each other for their edges' letters and marks alone:
+    if r and q do, then for every marks value m the letters q reads with marks ⊇ m are those
+    r reads so (each edge of either is matched by edges of the other with more marks). When
+    these letter sets tell every pair of states apart, simulation equivalence is the identity
+    (about half of the co-simulations tried on the benchmark's median formulas)."""
+    values = sorted({e.marks for out in aut.edges for e in out})
+    seen = set()
+    for out in aut.edges:
+        per: dict[int, int] = {}
+        for e in out:
+            per[e.marks] = per.get(e.marks, 0) | letters.table(e)
+        key = tuple(functools.reduce(operator.or_, (tt for m2, tt in per.items() if not m & ~m2), 0)
+                    for m in values)
+        if key in seen:
+            return False
+        seen.add(key)
+    return True
+
+
 def _maximal_edges(aut: Buchi, letters: Letters, first: Sequence[int], cls: Sequence[int],
                    up: Sequence[int]) -> list[dict[Element, int]]:
     """For each class (`first[c]`: one of its states), its (marks, target class) pairs with the
@@ -332,10 +352,13 @@ def reduce_direct_cosim(aut: Buchi, exclusive: bool = False) -> Buchi:
     letters = Letters(back, exclusive)
     if _too_big(back, letters):
         return aut
-    pairwise = _pairwise(back, letters)  # the classes only: the edges are aut's, merged
-    if pairwise is None:
-        return aut
-    cls = pairwise[0]
+    if back.n_edges <= SMALL and _all_apart(back, letters):
+        cls = list(range(back.n_states))  # what `_pairwise` would find, at a fraction of its cost
+    else:
+        pairwise = _pairwise(back, letters)  # the classes only: the edges are aut's, merged
+        if pairwise is None:
+            return aut
+        cls = pairwise[0]
     # Merged states' edges to one class with the same marks become one cover of their labels.
     groups: list[dict[tuple[int, int], int]] = [{} for _ in range(max(cls[:aut.n_states], default=-1) + 1)]
     for s, out in enumerate(aut.edges):
