@@ -7,6 +7,7 @@ false); a Boolean label that is not a cube is written as several edges.
 """
 from __future__ import annotations
 
+import operator
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
@@ -180,7 +181,10 @@ def _sorted_unique(out: Sequence[Edge]) -> tuple[Edge, ...]:
     comparing those costs less than hashing edges and sorting them through a key function."""
     if len(out) < 2:
         return tuple(out)
-    keyed = {(e.dst, e.marks, e.pos, e.neg): e for e in out}
+    keys = [(e.dst, e.marks, e.pos, e.neg) for e in out]
+    if all(map(operator.lt, keys, keys[1:])):  # sorted and distinct already (most states)
+        return tuple(out)
+    keyed = dict(zip(keys, out, strict=True))
     return tuple(keyed[k] for k in sorted(keyed))
 
 

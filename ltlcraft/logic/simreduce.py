@@ -213,22 +213,28 @@ def _maximal_edges(aut: Buchi, letters: Letters, first: Sequence[int], cls: Sequ
     """For each class (`first[c]`: one of its states), its (marks, target class) pairs with the
     letters on which no other pair of the state dominates them."""
     result = []
+    table = letters.table
     for s in first:
         labels: dict[Element, int] = {}
         for e in aut.edges[s]:
             x = (e.marks, cls[e.dst])
-            labels[x] = labels.get(x, 0) | letters.table(e)
+            labels[x] = labels.get(x, 0) | table(e)
+        if len(labels) == 1:  # nothing to compare with (many states)
+            result.append({x: tt for x, tt in labels.items() if tt})
+            continue
         by_target: dict[int, list[tuple[int, int]]] = {}  # target class -> (marks, letters)
         for (m, c), tt in labels.items():
             by_target.setdefault(c, []).append((m, tt))
-        present = sum(1 << c for c in by_target)
+        present = 0
+        for c in by_target:
+            present |= 1 << c
         kept = {}
         for (m, c), tt in labels.items():
             above = up[c] & present  # only pairs to classes above c can dominate
             if above != 1 << c or len(by_target[c]) > 1:  # else the pair alone (most pairs)
                 for c2 in bit_indices(above):
                     for m2, tt2 in by_target[c2]:
-                        if tt & tt2 and not m & ~m2 and (m2, c2) != (m, c):
+                        if tt & tt2 and not m & ~m2 and (c2 != c or m2 != m):
                             tt &= ~tt2
             if tt:
                 kept[(m, c)] = tt
