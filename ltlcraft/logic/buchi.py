@@ -229,16 +229,17 @@ def accepts_masks(aut: Buchi, starts: Iterable[int], letters: Sequence[int], bac
     """`accepts_from` for the word letters[:back]·letters[back:]^ω given as bitmasks over
     `aut.atoms` (back < len(letters)): callers holding masks need not spell letters out."""
     length = len(letters)
-    nodes = [(q, 0) for q in dict.fromkeys(starts)]
-    index: dict[tuple[int, int], int] = {node: k for k, node in enumerate(nodes)}
+    nodes = [q * length for q in dict.fromkeys(starts)]  # (state q, position i) as q * length + i
+    index = {node: k for k, node in enumerate(nodes)}
     succ: list[list[tuple[int, int]]] = []
-    for q, i in nodes:
+    for node in nodes:
+        q, i = divmod(node, length)
         j = i + 1 if i + 1 < length else back
         out = []
         letter = letters[i]
         for e in aut.edges[q]:
             if letter & e.pos == e.pos and not letter & e.neg:  # e.matches(letter), inlined
-                key = (e.dst, j)
+                key = e.dst * length + j
                 k = index.get(key)
                 if k is None:
                     k = index[key] = len(nodes)

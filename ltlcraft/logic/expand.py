@@ -58,12 +58,6 @@ class Alphabet:
         return (rest, 0) if rest & (rest - 1) == 0 else (0, neg)
 
 
-def _dominates(a: Term, b: Term) -> bool:
-    """Term a makes b redundant: a weaker cube, fewer obligations, fewer postponements."""
-    return (a[0] & ~b[0] == 0 and a[1] & ~b[1] == 0
-            and (a[2] | a[3]) & ~(b[2] | b[3]) == 0)
-
-
 def _weight(t: Term) -> tuple[int, int]:
     """Obligations and promises, then literals: a term's dominators weigh no more."""
     return (t[2] | t[3]).bit_count(), (t[0] | t[1]).bit_count()
@@ -136,6 +130,7 @@ class Expander:
         self.width = len(alphabet.atoms)
         self.bit = {name: 1 << i for i, name in enumerate(alphabet.atoms)}
         self.memo: dict[Formula, tuple[Term, ...]] = {}
+        self.packed_memo: dict[Formula, list[int]] = {}
         self.index: dict[Formula, int] = {}  # formula -> i (bits 2i, 2i + 1 of term masks)
         self.formulas: list[Formula] = []
         self.decoded: dict[int, tuple[Formula, ...]] = {}
@@ -258,9 +253,24 @@ class Expander:
         return got
 
     def covers(self, c: Formula, d: Formula) -> bool:
-        """Every term of d is dominated by a term of c, so `c & d` expands exactly like d."""
-        tc = self.terms(c)
-        return all(any(_dominates(x, y) for x in tc) for y in self.terms(d))
+        """Every term of d is dominated by a term of c, so `c & d` expands exactly like d
+        (compared `_packed`, where domination is inclusion)."""
+        tc = self._packed_terms(c)
+        for y in self._packed_terms(d):
+            outside = ~y
+            for x in tc:
+                if not x & outside:
+                    break
+            else:
+                return False
+        return True
+
+    def _packed_terms(self, f: Formula) -> list[int]:
+        """`_packed` of each term of f (memoised like the terms)."""
+        got = self.packed_memo.get(f)
+        if got is None:
+            got = self.packed_memo[f] = [_packed(t, self.width) for t in self.terms(f)]
+        return got
 
     def state(self, nxt: int) -> Formula:
         """The state for the obligations of mask `nxt`, without conjuncts another one covers or

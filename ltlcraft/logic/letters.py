@@ -141,6 +141,8 @@ def merge_edges(aut: Buchi) -> Buchi:
     """The same automaton with the edges sharing a source, target and marks written as one
     irredundant cover of their labels' union (degeneralisation copies edges per level);
     `normalize`d."""
+    if all(len({(e.dst, e.marks) for e in out}) == len(out) for out in aut.edges):
+        return normalize(aut)  # nothing to merge
     letters = Letters(aut, exclusive=False)
     if not letters.feasible:
         return aut
