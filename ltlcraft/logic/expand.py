@@ -278,9 +278,13 @@ class Expander:
         got = self.state_memo.get(nxt)
         if got is not None:
             return got
+        decoded = self.decode(nxt)
+        if len(decoded) == 1:
+            got = self.state_memo[nxt] = self._bounded(list(decoded))
+            return got
         kept: list[Formula] = []
         memo, subsumed = self.subsumed_memo, self._subsumed
-        for c in sorted(self.decode(nxt), key=lambda g: g.sort_key, reverse=True):
+        for c in sorted(decoded, key=lambda g: g.sort_key, reverse=True):
             for d in kept:  # plain loops through the memo: the tableau's hottest test
                 drop = memo.get((c, d))
                 if drop or (drop is None and subsumed(c, d)):
@@ -527,10 +531,13 @@ def _explore(f: Formula, alphabet: Alphabet, max_states: int | None, expander: E
     index = {f: 0}
     states = [f]
     raw: list[list[tuple[int, int, int, int]]] = []
+    known = ex.state_memo
     for s in states:
         out = []
         for pos, neg, nxt, prom in ex.terms(s):
-            dst = ex.state(nxt)
+            dst = known.get(nxt)  # `ex.state(nxt)`, its memo looked up here: most are known
+            if dst is None:
+                dst = ex.state(nxt)
             if dst is FALSE:
                 continue
             k = index.get(dst)

@@ -71,17 +71,19 @@ def scc_filter(aut: Buchi) -> Buchi:
     if not live[comp_of[aut.initial]]:
         return empty_automaton(aut.atoms, aut.n_acc, aut.state_acc, aut.name)
     full = aut.all_marks
-    internal = [(comp_of[s], e.marks) for s, out in enumerate(aut.edges) if good[comp_of[s]]
-                for e in out if comp_of[e.dst] == comp_of[s]]
-    drop = _useless_sets(aut, [m for _, m in internal])
+    drop = 0
     stripped: list[bool] = []
-    if aut.n_acc - drop.bit_count() > 1 and not aut.state_acc:
-        # Only when it saves acceptance sets: stripped edges no longer simulate marked ones.
-        strip = [good[c] and not _partial_marks_matter(aut, members, comp_of)
-                 for c, members in enumerate(comps)]
-        fewer = _useless_sets(aut, [0 if strip[c] and m != full else m for c, m in internal])
-        if fewer.bit_count() > drop.bit_count():
-            stripped, drop = strip, fewer
+    if aut.n_acc > 1:  # else no set to drop, none to save
+        internal = [(comp_of[s], e.marks) for s, out in enumerate(aut.edges) if good[comp_of[s]]
+                    for e in out if comp_of[e.dst] == comp_of[s]]
+        drop = _useless_sets(aut, [m for _, m in internal])
+        if aut.n_acc - drop.bit_count() > 1 and not aut.state_acc:
+            # Only when it saves acceptance sets: stripped edges no longer simulate marked ones.
+            strip = [good[c] and not _partial_marks_matter(aut, members, comp_of)
+                     for c, members in enumerate(comps)]
+            fewer = _useless_sets(aut, [0 if strip[c] and m != full else m for c, m in internal])
+            if fewer.bit_count() > drop.bit_count():
+                stripped, drop = strip, fewer
     keep = [i for i in range(aut.n_acc) if not drop >> i & 1]
     edges = []
     for s, out in enumerate(aut.edges):
